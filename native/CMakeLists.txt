@@ -1,0 +1,25 @@
+# The core: Eigen only.
+add_library(nurbs_atlas_core STATIC
+  src/nurbs.cpp
+  src/model.cpp
+  src/shapes.cpp
+  src/tessellate.cpp
+  src/json.cpp
+  src/model_io.cpp
+)
+target_include_directories(nurbs_atlas_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(nurbs_atlas_core PUBLIC Eigen3::Eigen Threads::Threads)
+target_compile_options(nurbs_atlas_core PRIVATE ${NURBS_ATLAS_WARNINGS})
+
+add_executable(nurbs-atlas cli/main.cpp)
+target_link_libraries(nurbs-atlas PRIVATE nurbs_atlas_core)
+target_compile_options(nurbs-atlas PRIVATE ${NURBS_ATLAS_WARNINGS})
+
+if(NURBS_ATLAS_PYTHON)
+  # The extension lands inside the add-on package, so addon/ is Blender's add-on folder as it is.
+  pybind11_add_module(_native MODULE python/module.cpp)
+  target_link_libraries(_native PRIVATE nurbs_atlas_core)
+  target_compile_options(_native PRIVATE ${NURBS_ATLAS_WARNINGS})
+  set_target_properties(_native PROPERTIES
+    LIBRARY_OUTPUT_DIRECTORY ${PROJECT_SOURCE_DIR}/addon/nurbs_atlas)
+endif()

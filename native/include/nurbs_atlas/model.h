@@ -1,0 +1,66 @@
+#pragma once
+/// \file model.h
+/// A model is a list of trimmed NURBS patches. A patch is a surface plus its
+/// trim loops (closed chains of 2D NURBS curves in the surface's parameter
+/// domain: one outer loop, any number of inner loops = holes) plus a name and
+/// the id of what it came from (Blender object/spline, B-rep face).
+
+#include <string>
+#include <vector>
+
+#include "nurbs_atlas/nurbs.h"
+
+namespace nurbs_atlas {
+
+/// A closed chain of trimming curves; each curve ends where the next begins.
+struct TrimLoop {
+    std::vector<NurbsCurve2> curves;
+    bool outer = true;  ///< false for a hole
+};
+
+struct Patch {
+    NurbsSurface surface;
+    std::vector<TrimLoop> trims;  ///< empty: the whole rectangular domain is kept
+    std::string name;
+    int sourceId = -1;            ///< e.g. Blender spline index or B-rep face index; -1 unknown
+    bool reversed = false;        ///< the kept side's normal is -(S_u × S_v) (a reversed B-rep face)
+
+    bool isTrimmed() const { return !trims.empty(); }
+};
+
+struct Model {
+    std::vector<Patch> patches;
+    double metresPerUnit = 1.0;  ///< length of one model unit in metres (Blender's unit scale)
+};
+
+/// Tolerances of validate(), relative to the patch's size.
+struct ValidateOptions {
+    double zeroAreaRelative = 1e-12;  ///< area / (control-point bbox diagonal)^2 below this is "zero area"
+    double trimGapRelative = 1e-6;    ///< gap between consecutive trim curves / domain diagonal
+    double trimOutsideRelative = 1e-6;///< how far a trim may leave the domain / domain diagonal
+};
+
+/// Every problem in the model, each naming the patch (index and name), the
+/// field, what was expected and what was found: knot counts, decreasing knots,
+/// orders out of range, NaN/Inf, weights <= 0, zero-area patches, trim loops
+/// that are not closed or leave the domain. Empty when the model is usable.
+std::vector<Problem> validate(const Model& model, const ValidateOptions& options = {});
+
+/// The problems of one patch (validate() for a one-patch model, indexed `index`).
+std::vector<Problem> validatePatch(const Patch& patch, int index, const ValidateOptions& options = {});
+
+/// Throws InvalidInput listing every problem of validate().
+void validateOrThrow(const Model& model, const ValidateOptions& options = {});
+
+/// Approximate area of the untrimmed surface by Gauss–Legendre quadrature per knot span.
+double surfaceArea(const NurbsSurface& s, int pointsPerSpan = 4);
+
+/// The trim loops as closed polygons in (u,v), each curve sampled with
+/// `samplesPerCurve` segments per knot span (at least one). No repeated closing point.
+std::vector<std::vector<Eigen::Vector2d>> trimPolygons(const Patch& patch, int samplesPerSpan = 8);
+
+/// Whether (u,v) lies in the kept region: inside the domain, and — for a
+/// trimmed patch — inside the polygons by the even-odd rule.
+bool insideTrim(const std::vector<std::vector<Eigen::Vector2d>>& polygons, const Eigen::Vector2d& uv);
+
+}  // namespace nurbs_atlas

@@ -1,0 +1,42 @@
+#pragma once
+/// \file shapes.h
+/// Exact NURBS forms of analytic shapes: circle arcs, surfaces of revolution
+/// (cylinder, cone, sphere, torus patches), planes — the fixtures of the tests
+/// and the parts of the embedded demo model.
+
+#include "nurbs_atlas/model.h"
+
+namespace nurbs_atlas {
+
+/// A planar rational B-spline profile in the (r, z) half-plane.
+struct Profile {
+    int order = 2;
+    std::vector<double> knots;
+    std::vector<Eigen::Vector2d> points;  ///< (r, z)
+    std::vector<double> weights;          ///< empty = all 1
+};
+
+/// Rational quadratic circle arc from angle a0 to a1 (radians, any sweep up to
+/// 2π), split into equal segments of at most 90°; exact.
+NurbsCurve2 circleArc(const Eigen::Vector2d& centre, double radius, double a0, double a1);
+
+/// A straight profile from (r0, z0) to (r1, z1).
+Profile lineProfile(double r0, double z0, double r1, double z1);
+
+/// The profile of `circleArc` interpreted as (r, z).
+Profile arcProfile(const Eigen::Vector2d& centre, double radius, double a0, double a1);
+
+/// Surface of revolution about the z axis: u runs along the arc from angle a0 to
+/// a1 (rational quadratic), v along the profile. Exact.
+NurbsSurface revolve(const Profile& profile, double a0, double a1);
+
+/// A flat rectangle [0,w]x[0,h] at z = 0 with a cubic parameterisation that is
+/// strongly non-uniform in u and v (developable, not isometric).
+NurbsSurface warpedPlane(double width, double height);
+
+/// A small model with smooth and sharp seams and one trimmed patch: a vase of
+/// four quarter patches with a flat base, and a plate with a circular hole.
+/// The embedded default of the README's main command.
+Model demoModel();
+
+}  // namespace nurbs_atlas

@@ -1,0 +1,194 @@
+#include "nurbs_atlas/model.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace nurbs_atlas {
+
+namespace {
+
+std::string num(double x) {
+    std::ostringstream s;
+    s.precision(8);
+    s << x;
+    return s.str();
+}
+
+std::string pt(const Eigen::Vector2d& p) { return "(" + num(p.x()) + ", " + num(p.y()) + ")"; }
+
+// Gauss–Legendre nodes and weights on [0,1].
+void gaussLegendre(int n, std::vector<double>& x, std::vector<double>& w) {
+    x.resize(n);
+    w.resize(n);
+    for (int i = 0; i < n; ++i) {
+        double z = std::cos(M_PI * (i + 0.75) / (n + 0.5));
+        for (int it = 0; it < 100; ++it) {
+            double p0 = 1.0, p1 = 0.0;
+            for (int k = 0; k < n; ++k) {
+                const double p2 = p1;
+                p1 = p0;
+                p0 = ((2.0 * k + 1.0) * z * p1 - k * p2) / (k + 1.0);
+            }
+            const double dp = n * (z * p0 - p1) / (z * z - 1.0);
+            const double dz = p0 / dp;
+            z -= dz;
+            if (std::abs(dz) < 1e-15) break;
+        }
+        double p0 = 1.0, p1 = 0.0;
+        for (int k = 0; k < n; ++k) {
+            const double p2 = p1;
+            p1 = p0;
+            p0 = ((2.0 * k + 1.0) * z * p1 - k * p2) / (k + 1.0);
+        }
+        const double dp = n * (z * p0 - p1) / (z * z - 1.0);
+        x[i] = 0.5 * (1.0 - z);
+        w[i] = 1.0 / ((1.0 - z * z) * dp * dp);  // = 2/((1-z^2)dp^2) scaled by 1/2
+    }
+}
+
+std::vector<double> distinctKnots(const std::vector<double>& k, int order, int count) {
+    std::vector<double> out;
+    for (int i = order - 1; i <= count; ++i)
+        if (out.empty() || k[i] > out.back()) out.push_back(k[i]);
+    return out;
+}
+
+}  // namespace
+
+double surfaceArea(const NurbsSurface& s, int n) {
+    std::vector<double> gx, gw;
+    gaussLegendre(n, gx, gw);
+    const auto ku = distinctKnots(s.knotsU, s.orderU, s.countU);
+    const auto kv = distinctKnots(s.knotsV, s.orderV, s.countV);
+    double area = 0.0;
+    for (std::size_t a = 0; a + 1 < ku.size(); ++a)
+        for (std::size_t b = 0; b + 1 < kv.size(); ++b) {
+            const double hu = ku[a + 1] - ku[a], hv = kv[b + 1] - kv[b];
+            for (int i = 0; i < n; ++i)
+                for (int j = 0; j < n; ++j) {
+                    const SurfacePoint e = s.evaluate(ku[a] + hu * gx[i], kv[b] + hv * gx[j], 1);
+                    area += gw[i] * gw[j] * hu * hv * e.du.cross(e.dv).norm();
+                }
+        }
+    return area;
+}
+
+std::vector<std::vector<Eigen::Vector2d>> trimPolygons(const Patch& patch, int samplesPerSpan) {
+    std::vector<std::vector<Eigen::Vector2d>> polys;
+    for (const TrimLoop& loop : patch.trims) {
+        std::vector<Eigen::Vector2d> poly;
+        for (const NurbsCurve2& c : loop.curves) {
+            const auto ks = distinctKnots(c.knots, c.order, c.count());
+            const int per = c.order == 2 ? 1 : std::max(samplesPerSpan, 1);
+            for (std::size_t a = 0; a + 1 < ks.size(); ++a)
+                for (int i = 0; i < per; ++i)
+                    poly.push_back(c.evaluatePoint(ks[a] + (ks[a + 1] - ks[a]) * i / per));
+        }
+        polys.push_back(std::move(poly));
+    }
+    return polys;
+}
+
+bool insideTrim(const std::vector<std::vector<Eigen::Vector2d>>& polygons, const Eigen::Vector2d& q) {
+    if (polygons.empty()) return true;
+    bool inside = false;
+    for (const auto& poly : polygons) {
+        const std::size_t n = poly.size();
+        for (std::size_t i = 0, j = n - 1; i < n; j = i++) {
+            const Eigen::Vector2d &a = poly[i], &b = poly[j];
+            if ((a.y() > q.y()) != (b.y() > q.y())) {
+                const double x = a.x() + (q.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y());
+                if (q.x() < x) inside = !inside;
+            }
+        }
+    }
+    return inside;
+}
+
+std::vector<Problem> validatePatch(const Patch& patch, int index, const ValidateOptions& opt) {
+    std::vector<Problem> problems;
+    patch.surface.check("surface", problems);
+    const NurbsSurface& s = patch.surface;
+    if (problems.empty()) {
+        Eigen::Vector3d lo = s.points[0], hi = s.points[0];
+        for (const auto& p : s.points) {
+            lo = lo.cwiseMin(p);
+            hi = hi.cwiseMax(p);
+        }
+        const double diag = (hi - lo).norm();
+        const double area = surfaceArea(s);
+        if (!(area > opt.zeroAreaRelative * diag * diag) || diag == 0.0)
+            problems.push_back(Problem{-1, {}, "surface",
+                                       "a patch of non-zero area (> " + num(opt.zeroAreaRelative) +
+                                           " x bbox diagonal^2)",
+                                       "area " + num(area) + " with control-point bbox diagonal " + num(diag)});
+    }
+    const bool surfaceOk = problems.empty();
+    for (std::size_t l = 0; l < patch.trims.size(); ++l) {
+        const TrimLoop& loop = patch.trims[l];
+        const std::string lf = "trims[" + std::to_string(l) + "]";
+        if (loop.curves.empty()) {
+            problems.push_back(Problem{-1, {}, lf + ".curves", "at least one curve", "none"});
+            continue;
+        }
+        const std::size_t before = problems.size();
+        for (std::size_t c = 0; c < loop.curves.size(); ++c)
+            loop.curves[c].check(lf + ".curves[" + std::to_string(c) + "]", problems);
+        if (problems.size() != before || !surfaceOk) continue;
+        const auto du = s.domainU(), dv = s.domainV();
+        const double ddiag = std::hypot(du[1] - du[0], dv[1] - dv[0]);
+        const double gapTol = opt.trimGapRelative * ddiag, outTol = opt.trimOutsideRelative * ddiag;
+        for (std::size_t c = 0; c < loop.curves.size(); ++c) {
+            const NurbsCurve2& cur = loop.curves[c];
+            const NurbsCurve2& next = loop.curves[(c + 1) % loop.curves.size()];
+            const Eigen::Vector2d end = cur.evaluatePoint(cur.domain()[1]);
+            const Eigen::Vector2d start = next.evaluatePoint(next.domain()[0]);
+            if ((end - start).norm() > gapTol) {
+                const std::size_t cn = (c + 1) % loop.curves.size();
+                problems.push_back(Problem{
+                    -1, {}, lf + ".curves[" + std::to_string(c) + "]",
+                    "a closed loop: its end meets the start of curves[" + std::to_string(cn) + "] " + pt(start) +
+                        " within " + num(gapTol),
+                    "end " + pt(end) + ", gap " + num((end - start).norm())});
+            }
+            const auto dom = cur.domain();
+            const int samples = 8 * std::max(1, cur.count());
+            for (int i = 0; i <= samples; ++i) {
+                const Eigen::Vector2d q = cur.evaluatePoint(dom[0] + (dom[1] - dom[0]) * i / samples);
+                if (q.x() < du[0] - outTol || q.x() > du[1] + outTol || q.y() < dv[0] - outTol ||
+                    q.y() > dv[1] + outTol) {
+                    problems.push_back(Problem{
+                        -1, {}, lf + ".curves[" + std::to_string(c) + "]",
+                        "a curve inside the domain [" + num(du[0]) + ", " + num(du[1]) + "] x [" +
+                            num(dv[0]) + ", " + num(dv[1]) + "]",
+                        "point " + pt(q)});
+                    break;
+                }
+            }
+        }
+    }
+    for (Problem& p : problems) {
+        p.patch = index;
+        p.patchName = patch.name;
+    }
+    return problems;
+}
+
+std::vector<Problem> validate(const Model& model, const ValidateOptions& options) {
+    std::vector<Problem> all;
+    if (!(model.metresPerUnit > 0.0) || !std::isfinite(model.metresPerUnit))
+        all.push_back(Problem{-1, {}, "model.metresPerUnit", "a finite scale > 0", num(model.metresPerUnit)});
+    for (std::size_t i = 0; i < model.patches.size(); ++i) {
+        auto p = validatePatch(model.patches[i], static_cast<int>(i), options);
+        all.insert(all.end(), p.begin(), p.end());
+    }
+    return all;
+}
+
+void validateOrThrow(const Model& model, const ValidateOptions& options) {
+    auto problems = validate(model, options);
+    if (!problems.empty()) throw InvalidInput(std::move(problems));
+}
+
+}  // namespace nurbs_atlas

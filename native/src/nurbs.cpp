@@ -1,0 +1,491 @@
+#include "nurbs_atlas/nurbs.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace nurbs_atlas {
+
+namespace {
+
+std::string num(double x) {
+    std::ostringstream s;
+    s.precision(10);
+    s << x;
+    return s.str();
+}
+
+void add(std::vector<Problem>& problems, const std::string& field, std::string expected,
+         std::string found) {
+    problems.push_back(Problem{-1, {}, field, std::move(expected), std::move(found)});
+}
+
+bool allFinite(const double* x, std::size_t n) {
+    for (std::size_t i = 0; i < n; ++i)
+        if (!std::isfinite(x[i])) return false;
+    return true;
+}
+
+}  // namespace
+
+std::string Problem::message() const {
+    std::ostringstream s;
+    if (patch >= 0) {
+        s << "patch " << patch;
+        if (!patchName.empty()) s << " '" << patchName << "'";
+        s << ": ";
+    } else if (!patchName.empty()) {
+        s << "'" << patchName << "': ";
+    }
+    s << field << ": expected " << expected << ", found " << found;
+    return s.str();
+}
+
+static std::string joinMessages(const std::vector<Problem>& problems) {
+    std::string out;
+    for (const auto& p : problems) {
+        if (!out.empty()) out += '\n';
+        out += p.message();
+    }
+    return out.empty() ? std::string("invalid input") : out;
+}
+
+InvalidInput::InvalidInput(std::vector<Problem> problems)
+    : std::invalid_argument(joinMessages(problems)), problems_(std::move(problems)) {}
+
+// ---------------------------------------------------------------------------
+// Basis functions (Piegl & Tiller, The NURBS Book, A2.1 and A2.3)
+
+int findSpan(const std::vector<double>& knots, int order, int count, double t) {
+    const int p = order - 1;
+    if (t >= knots[count]) {
+        int s = count - 1;
+        while (s > p && knots[s] >= knots[count]) --s;
+        return s;
+    }
+    if (t <= knots[p]) t = knots[p];
+    auto first = knots.begin() + p, last = knots.begin() + count;
+    int s = static_cast<int>(std::upper_bound(first, last, t) - knots.begin()) - 1;
+    return std::clamp(s, p, count - 1);
+}
+
+void evaluateBasis(const std::vector<double>& knots, int order, int count, double t,
+                   int derivatives, BasisValues& out) {
+    const int p = order - 1;
+    t = std::clamp(t, knots[p], knots[count]);
+    const int s = findSpan(knots, order, count, t);
+    out.span = s;
+    const int nd = std::min(derivatives, p);
+
+    double ndu[kMaxOrder][kMaxOrder];
+    double left[kMaxOrder], right[kMaxOrder];
+    ndu[0][0] = 1.0;
+    for (int j = 1; j <= p; ++j) {
+        left[j] = t - knots[s + 1 - j];
+        right[j] = knots[s + j] - t;
+        double saved = 0.0;
+        for (int r = 0; r < j; ++r) {
+            ndu[j][r] = right[r + 1] + left[j - r];  // knot difference, > 0 on a non-empty span
+            const double temp = ndu[r][j - 1] / ndu[j][r];
+            ndu[r][j] = saved + right[r + 1] * temp;
+            saved = left[j - r] * temp;
+        }
+        ndu[j][j] = saved;
+    }
+    for (int j = 0; j <= p; ++j) out.values[0][j] = ndu[j][p];
+    for (int k = 1; k <= 2; ++k)
+        for (int j = 0; j <= p; ++j) out.values[k][j] = 0.0;
+
+    double a[2][kMaxOrder];
+    for (int r = 0; r <= p; ++r) {
+        int s1 = 0, s2 = 1;
+        a[0][0] = 1.0;
+        for (int k = 1; k <= nd; ++k) {
+            double d = 0.0;
+            const int rk = r - k, pk = p - k;
+            if (r >= k) {
+                a[s2][0] = a[s1][0] / ndu[pk + 1][rk];
+                d = a[s2][0] * ndu[rk][pk];
+            }
+            const int j1 = rk >= -1 ? 1 : -rk;
+            const int j2 = (r - 1 <= pk) ? k - 1 : p - r;
+            for (int j = j1; j <= j2; ++j) {
+                a[s2][j] = (a[s1][j] - a[s1][j - 1]) / ndu[pk + 1][rk + j];
+                d += a[s2][j] * ndu[rk + j][pk];
+            }
+            if (r <= pk) {
+                a[s2][k] = -a[s1][k - 1] / ndu[pk + 1][r];
+                d += a[s2][k] * ndu[r][pk];
+            }
+            out.values[k][r] = d;
+            std::swap(s1, s2);
+        }
+    }
+    double factor = p;
+    for (int k = 1; k <= nd; ++k) {
+        for (int j = 0; j <= p; ++j) out.values[k][j] *= factor;
+        factor *= (p - k);
+    }
+}
+
+void checkKnots(const std::vector<double>& knots, int order, int count, const std::string& field,
+                std::vector<Problem>& problems) {
+    const std::size_t want = static_cast<std::size_t>(count) + order;
+    if (knots.size() != want) {
+        add(problems, field,
+            num(static_cast<double>(want)) + " knots (count " + std::to_string(count) + " + order " +
+                std::to_string(order) + ")",
+            std::to_string(knots.size()));
+        return;
+    }
+    for (std::size_t i = 0; i < knots.size(); ++i) {
+        if (!std::isfinite(knots[i])) {
+            add(problems, field + "[" + std::to_string(i) + "]", "a finite knot", num(knots[i]));
+            return;
+        }
+    }
+    for (std::size_t i = 1; i < knots.size(); ++i) {
+        if (knots[i] < knots[i - 1]) {
+            add(problems, field + "[" + std::to_string(i) + "]",
+                "non-decreasing knots (>= " + num(knots[i - 1]) + ")", num(knots[i]));
+            return;
+        }
+    }
+    if (!(knots[order - 1] < knots[count]))
+        add(problems, field, "a non-empty domain knots[order-1] < knots[count]",
+            "[" + num(knots[order - 1]) + ", " + num(knots[count]) + "]");
+}
+
+// ---------------------------------------------------------------------------
+// Surfaces
+
+template <int Dim>
+bool NurbsSurfaceT<Dim>::isRational() const {
+    if (weights.empty()) return false;
+    for (double w : weights)
+        if (w != weights.front()) return true;
+    return false;
+}
+
+template <int Dim>
+SurfacePointT<Dim> NurbsSurfaceT<Dim>::evaluate(double u, double v, int derivatives) const {
+    using V = Vec;
+    BasisValues bu, bv;
+    evaluateBasis(knotsU, orderU, countU, u, derivatives, bu);
+    evaluateBasis(knotsV, orderV, countV, v, derivatives, bv);
+    // Homogeneous sums A = Σ N N w P and W = Σ N N w with their derivatives.
+    V A[3][3];
+    double W[3][3];
+    for (int k = 0; k < 3; ++k)
+        for (int l = 0; l < 3; ++l) {
+            A[k][l] = V::Zero();
+            W[k][l] = 0.0;
+        }
+    const int iu0 = bu.span - orderU + 1, iv0 = bv.span - orderV + 1;
+    const int nd = std::clamp(derivatives, 0, 2);
+    for (int b = 0; b < orderV; ++b) {
+        const int j = iv0 + b;
+        for (int a = 0; a < orderU; ++a) {
+            const int i = iu0 + a;
+            const double w = weight(i, j);
+            const V wp = w * point(i, j);
+            for (int k = 0; k <= nd; ++k) {
+                const double nu = bu.values[k][a];
+                if (nu == 0.0) continue;
+                for (int l = 0; k + l <= nd; ++l) {
+                    const double n = nu * bv.values[l][b];
+                    A[k][l] += n * wp;
+                    W[k][l] += n * w;
+                }
+            }
+        }
+    }
+    SurfacePointT<Dim> r;
+    const double iw = 1.0 / W[0][0];
+    r.p = A[0][0] * iw;
+    if (nd >= 1) {
+        r.du = (A[1][0] - W[1][0] * r.p) * iw;
+        r.dv = (A[0][1] - W[0][1] * r.p) * iw;
+    }
+    if (nd >= 2) {
+        r.duu = (A[2][0] - 2.0 * W[1][0] * r.du - W[2][0] * r.p) * iw;
+        r.duv = (A[1][1] - W[1][0] * r.dv - W[0][1] * r.du - W[1][1] * r.p) * iw;
+        r.dvv = (A[0][2] - 2.0 * W[0][1] * r.dv - W[0][2] * r.p) * iw;
+    }
+    return r;
+}
+
+template <int Dim>
+void NurbsSurfaceT<Dim>::check(const std::string& prefix, std::vector<Problem>& problems) const {
+    const std::size_t before = problems.size();
+    auto orderOk = [&](int order, const char* name) {
+        if (order < 2 || order > kMaxOrder) {
+            add(problems, prefix + "." + name,
+                "an order from 2 to " + std::to_string(kMaxOrder), std::to_string(order));
+            return false;
+        }
+        return true;
+    };
+    const bool ou = orderOk(orderU, "orderU"), ov = orderOk(orderV, "orderV");
+    if (ou && countU < orderU)
+        add(problems, prefix + ".countU", "at least orderU = " + std::to_string(orderU) + " control points",
+            std::to_string(countU));
+    if (ov && countV < orderV)
+        add(problems, prefix + ".countV", "at least orderV = " + std::to_string(orderV) + " control points",
+            std::to_string(countV));
+    if (problems.size() != before) return;
+    checkKnots(knotsU, orderU, countU, prefix + ".knotsU", problems);
+    checkKnots(knotsV, orderV, countV, prefix + ".knotsV", problems);
+    const std::size_t n = static_cast<std::size_t>(countU) * countV;
+    if (points.size() != n) {
+        add(problems, prefix + ".points", std::to_string(n) + " control points (countU " +
+                                              std::to_string(countU) + " x countV " +
+                                              std::to_string(countV) + ")",
+            std::to_string(points.size()));
+        return;
+    }
+    for (std::size_t k = 0; k < n; ++k) {
+        if (!allFinite(points[k].data(), Dim)) {
+            std::ostringstream f;
+            f << points[k].transpose();
+            add(problems,
+                prefix + ".points[" + std::to_string(k) + "] (i=" + std::to_string(k % countU) +
+                    ", j=" + std::to_string(k / countU) + ")",
+                "finite coordinates", f.str());
+            break;
+        }
+    }
+    if (!weights.empty() && weights.size() != n) {
+        add(problems, prefix + ".weights", std::to_string(n) + " weights or none",
+            std::to_string(weights.size()));
+        return;
+    }
+    for (std::size_t k = 0; k < weights.size(); ++k) {
+        if (!(weights[k] > 0.0) || !std::isfinite(weights[k])) {
+            add(problems,
+                prefix + ".weights[" + std::to_string(k) + "] (i=" + std::to_string(k % countU) +
+                    ", j=" + std::to_string(k / countU) + ")",
+                "a finite weight > 0", num(weights[k]));
+            break;
+        }
+    }
+}
+
+template <int Dim>
+void NurbsSurfaceT<Dim>::validate() const {
+    std::vector<Problem> problems;
+    check("surface", problems);
+    if (!problems.empty()) throw InvalidInput(std::move(problems));
+}
+
+template struct NurbsSurfaceT<2>;
+template struct NurbsSurfaceT<3>;
+
+Eigen::Vector3d surfaceNormal(const SurfacePoint& s) {
+    Eigen::Vector3d n = s.du.cross(s.dv);
+    const double len = n.norm();
+    return len > 0.0 && std::isfinite(len) ? Eigen::Vector3d(n / len) : Eigen::Vector3d::Zero();
+}
+
+void evaluateBatch(const NurbsSurface& s, const double* uv, std::size_t n, double* points,
+                   double* du, double* dv, double* duu, double* duv, double* dvv, double* normals) {
+    const int nd = (duu || duv || dvv) ? 2 : ((du || dv || normals) ? 1 : 0);
+    auto put = [](double* out, std::size_t k, const Eigen::Vector3d& x) {
+        if (out) {
+            out[3 * k] = x.x();
+            out[3 * k + 1] = x.y();
+            out[3 * k + 2] = x.z();
+        }
+    };
+    for (std::size_t k = 0; k < n; ++k) {
+        const SurfacePoint e = s.evaluate(uv[2 * k], uv[2 * k + 1], nd);
+        put(points, k, e.p);
+        put(du, k, e.du);
+        put(dv, k, e.dv);
+        put(duu, k, e.duu);
+        put(duv, k, e.duv);
+        put(dvv, k, e.dvv);
+        if (normals) put(normals, k, surfaceNormal(e));
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Curves
+
+std::array<Eigen::Vector2d, 2> NurbsCurve2::evaluate(double t) const {
+    BasisValues b;
+    evaluateBasis(knots, order, count(), t, 1, b);
+    Eigen::Vector2d A = Eigen::Vector2d::Zero(), Ad = Eigen::Vector2d::Zero();
+    double W = 0.0, Wd = 0.0;
+    const int i0 = b.span - order + 1;
+    for (int a = 0; a < order; ++a) {
+        const int i = i0 + a;
+        const double w = weights.empty() ? 1.0 : weights[i];
+        A += b.values[0][a] * w * points[i];
+        Ad += b.values[1][a] * w * points[i];
+        W += b.values[0][a] * w;
+        Wd += b.values[1][a] * w;
+    }
+    const Eigen::Vector2d p = A / W;
+    return {p, (Ad - Wd * p) / W};
+}
+
+void NurbsCurve2::check(const std::string& prefix, std::vector<Problem>& problems) const {
+    if (order < 2 || order > kMaxOrder) {
+        add(problems, prefix + ".order", "an order from 2 to " + std::to_string(kMaxOrder),
+            std::to_string(order));
+        return;
+    }
+    if (count() < order) {
+        add(problems, prefix + ".points", "at least order = " + std::to_string(order) + " points",
+            std::to_string(count()));
+        return;
+    }
+    checkKnots(knots, order, count(), prefix + ".knots", problems);
+    for (int i = 0; i < count(); ++i)
+        if (!allFinite(points[i].data(), 2)) {
+            add(problems, prefix + ".points[" + std::to_string(i) + "]", "finite coordinates",
+                num(points[i].x()) + " " + num(points[i].y()));
+            break;
+        }
+    if (!weights.empty() && static_cast<int>(weights.size()) != count()) {
+        add(problems, prefix + ".weights", std::to_string(count()) + " weights or none",
+            std::to_string(weights.size()));
+        return;
+    }
+    for (std::size_t i = 0; i < weights.size(); ++i)
+        if (!(weights[i] > 0.0) || !std::isfinite(weights[i])) {
+            add(problems, prefix + ".weights[" + std::to_string(i) + "]", "a finite weight > 0",
+                num(weights[i]));
+            break;
+        }
+}
+
+NurbsCurve2 NurbsCurve2::polyline(const std::vector<Eigen::Vector2d>& pts) {
+    NurbsCurve2 c;
+    c.order = 2;
+    c.points = pts;
+    c.knots.assign(pts.size() + 2, 0.0);
+    double t = 0.0;
+    for (std::size_t i = 1; i < pts.size(); ++i) {
+        t += (pts[i] - pts[i - 1]).norm();
+        c.knots[i + 1] = t;
+    }
+    if (pts.size() >= 2) c.knots[pts.size() + 1] = t;
+    return c;
+}
+
+// ---------------------------------------------------------------------------
+// Blender (BLENDER_FACTS.md: the 3.4.1 `calcknots` rule)
+
+std::vector<double> blenderKnotVector(int n, int order, bool cyclic, bool endpoint, bool bezier) {
+    const int repeatInner = bezier ? order - 1 : 1;
+    const int head = endpoint ? (order - (cyclic ? 1 : 0)) : (bezier ? std::min(2, repeatInner) : 1);
+    const int tail = cyclic ? 2 * order - 1 : (endpoint ? order : 0);
+    const int count = n + order + (cyclic ? order - 1 : 0);
+    std::vector<double> k(static_cast<std::size_t>(std::max(count, 0)), 0.0);
+    if (count - tail < 0) return k;
+    int r = head;
+    double cur = 0.0;
+    const int off = (endpoint && cyclic) ? 1 : 0;
+    if (off) {
+        k[0] = 0.0;
+        cur = 1.0;
+    }
+    for (int i = off; i < count - tail; ++i) {
+        k[i] = cur;
+        if (--r == 0) {
+            cur += 1.0;
+            r = repeatInner;
+        }
+    }
+    for (int i = 0; i < tail; ++i) k[count - tail + i] = cur + (k[i] - k[0]);
+    return k;
+}
+
+std::string blenderDirectionProblem(int n, int order, bool cyclic, bool endpoint, bool bezier) {
+    if (order < 2) return "order >= 2, found " + std::to_string(order);
+    if (order > kMaxOrder)
+        return "order <= " + std::to_string(kMaxOrder) + ", found " + std::to_string(order);
+    if (n < 2) return "at least 2 points, found " + std::to_string(n);
+    if (n < order)
+        return "at least order = " + std::to_string(order) + " points, found " + std::to_string(n);
+    if (bezier && cyclic && n % (order - 1) != 0)
+        return "a point count divisible by order-1 = " + std::to_string(order - 1) +
+               " for cyclic Bezier knots, found " + std::to_string(n);
+    if (bezier && !cyclic && !endpoint && n <= order)
+        return "more than order = " + std::to_string(order) + " points for Bezier knots, found " +
+               std::to_string(n);
+    return {};
+}
+
+NurbsSurface surfaceFromBlender(const BlenderSpline& sp, const std::string& name) {
+    std::vector<Problem> problems;
+    auto direction = [&](int n, int order, bool cyclic, bool endpoint, bool bezier, const char* d) {
+        const std::string why = blenderDirectionProblem(n, order, cyclic, endpoint, bezier);
+        if (!why.empty()) {
+            const auto at = why.find(", found ");
+            problems.push_back(Problem{-1, name, std::string("points/order ") + d, why.substr(0, at),
+                                       at == std::string::npos ? std::string() : why.substr(at + 8)});
+        }
+    };
+    direction(sp.countU, sp.orderU, sp.cyclicU, sp.endpointU, sp.bezierU, "u");
+    direction(sp.countV, sp.orderV, sp.cyclicV, sp.endpointV, sp.bezierV, "v");
+    const std::size_t n = static_cast<std::size_t>(std::max(sp.countU, 0)) * std::max(sp.countV, 0);
+    if (problems.empty() && sp.points.size() != n)
+        problems.push_back(Problem{-1, name, "points", std::to_string(n) + " points (u " +
+                                                            std::to_string(sp.countU) + " x v " +
+                                                            std::to_string(sp.countV) + ")",
+                                   std::to_string(sp.points.size())});
+    if (problems.empty()) {
+        for (std::size_t k = 0; k < n; ++k) {
+            const Eigen::Vector4d& p = sp.points[k];
+            const std::string where = "points[" + std::to_string(k) + "] (u " +
+                                      std::to_string(k % sp.countU) + ", v " +
+                                      std::to_string(k / sp.countU) + ")";
+            if (!allFinite(p.data(), 3)) {
+                std::ostringstream f;
+                f << p.head<3>().transpose();
+                problems.push_back(Problem{-1, name, where + ".co", "finite coordinates", f.str()});
+            } else if (!(p.w() > 0.0) || !std::isfinite(p.w())) {
+                problems.push_back(Problem{-1, name, where + ".weight", "a finite weight > 0", num(p.w())});
+            }
+            if (problems.size() >= 8) break;  // enough to show what is wrong
+        }
+    }
+    if (!problems.empty()) throw InvalidInput(std::move(problems));
+
+    NurbsSurface s;
+    s.orderU = sp.orderU;
+    s.orderV = sp.orderV;
+    s.countU = sp.cyclicU ? sp.countU + sp.orderU - 1 : sp.countU;
+    s.countV = sp.cyclicV ? sp.countV + sp.orderV - 1 : sp.countV;
+    s.knotsU = blenderKnotVector(sp.countU, sp.orderU, sp.cyclicU, sp.endpointU, sp.bezierU);
+    s.knotsV = blenderKnotVector(sp.countV, sp.orderV, sp.cyclicV, sp.endpointV, sp.bezierV);
+    s.points.resize(static_cast<std::size_t>(s.countU) * s.countV);
+    s.weights.resize(s.points.size());
+    bool rational = false;
+    for (int j = 0; j < s.countV; ++j)
+        for (int i = 0; i < s.countU; ++i) {
+            const Eigen::Vector4d& p = sp.points[(j % sp.countV) * sp.countU + (i % sp.countU)];
+            s.points[j * s.countU + i] = p.head<3>();
+            s.weights[j * s.countU + i] = p.w();
+            rational = rational || p.w() != sp.points[0].w();
+        }
+    if (!rational) s.weights.clear();  // all equal weights cancel out
+    return s;
+}
+
+std::vector<double> blenderTessellationParameters(int count, int order, bool cyclic, bool endpoint,
+                                                  bool bezier, int resolution) {
+    const std::vector<double> k = blenderKnotVector(count, order, cyclic, endpoint, bezier);
+    const double t0 = k[order - 1];
+    const double t1 = cyclic ? k[count + order - 1] : k[count];
+    const int N = count * std::max(resolution, 1);
+    std::vector<double> t(static_cast<std::size_t>(N));
+    const double step = (t1 - t0) / (cyclic ? N : std::max(N - 1, 1));
+    for (int i = 0; i < N; ++i) t[i] = t0 + step * i;
+    return t;
+}
+
+}  // namespace nurbs_atlas

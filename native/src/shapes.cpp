@@ -1,0 +1,121 @@
+#include "nurbs_atlas/shapes.h"
+
+#include <cmath>
+
+namespace nurbs_atlas {
+
+NurbsCurve2 circleArc(const Eigen::Vector2d& c, double radius, double a0, double a1) {
+    const double sweep = a1 - a0;
+    const int segments = std::max(1, static_cast<int>(std::ceil(std::abs(sweep) / (M_PI / 2) - 1e-12)));
+    const double step = sweep / segments;
+    const double wMid = std::cos(step / 2);
+    NurbsCurve2 arc;
+    arc.order = 3;
+    arc.knots = {0, 0, 0};
+    for (int s = 0; s < segments; ++s) {
+        const double t0 = a0 + step * s, tm = t0 + step / 2;
+        if (s == 0) {
+            arc.points.push_back(c + radius * Eigen::Vector2d(std::cos(t0), std::sin(t0)));
+            arc.weights.push_back(1.0);
+        }
+        arc.points.push_back(c + radius / wMid * Eigen::Vector2d(std::cos(tm), std::sin(tm)));
+        arc.weights.push_back(wMid);
+        const double t1 = t0 + step;
+        arc.points.push_back(c + radius * Eigen::Vector2d(std::cos(t1), std::sin(t1)));
+        arc.weights.push_back(1.0);
+        if (s + 1 < segments) {
+            arc.knots.push_back(s + 1);
+            arc.knots.push_back(s + 1);
+        }
+    }
+    arc.knots.insert(arc.knots.end(), {double(segments), double(segments), double(segments)});
+    return arc;
+}
+
+Profile lineProfile(double r0, double z0, double r1, double z1) {
+    Profile p;
+    p.order = 2;
+    p.knots = {0, 0, 1, 1};
+    p.points = {{r0, z0}, {r1, z1}};
+    return p;
+}
+
+Profile arcProfile(const Eigen::Vector2d& centre, double radius, double a0, double a1) {
+    const NurbsCurve2 arc = circleArc(centre, radius, a0, a1);
+    return Profile{arc.order, arc.knots, arc.points, arc.weights};
+}
+
+NurbsSurface revolve(const Profile& profile, double a0, double a1) {
+    const NurbsCurve2 arc = circleArc({0, 0}, 1.0, a0, a1);  // unit circle: (cos, sin) control net
+    NurbsSurface s;
+    s.orderU = arc.order;
+    s.orderV = profile.order;
+    s.countU = arc.count();
+    s.countV = static_cast<int>(profile.points.size());
+    s.knotsU = arc.knots;
+    s.knotsV = profile.knots;
+    s.points.resize(static_cast<std::size_t>(s.countU) * s.countV);
+    s.weights.resize(s.points.size());
+    for (int j = 0; j < s.countV; ++j)
+        for (int i = 0; i < s.countU; ++i) {
+            const Eigen::Vector2d rz = profile.points[j];
+            const Eigen::Vector2d cs = arc.points[i];
+            s.points[j * s.countU + i] = Eigen::Vector3d(rz.x() * cs.x(), rz.x() * cs.y(), rz.y());
+            s.weights[j * s.countU + i] = arc.weights[i] * (profile.weights.empty() ? 1.0 : profile.weights[j]);
+        }
+    return s;
+}
+
+NurbsSurface warpedPlane(double width, double height) {
+    NurbsSurface s;
+    s.orderU = s.orderV = 4;
+    s.countU = s.countV = 4;
+    s.knotsU = s.knotsV = {0, 0, 0, 0, 1, 1, 1, 1};
+    // Control abscissae bunched at one end: x(u) is monotone but far from linear.
+    const double xs[4] = {0.0, 0.02, 0.15, 1.0};
+    const double ys[4] = {0.0, 0.6, 0.95, 1.0};
+    for (int j = 0; j < 4; ++j)
+        for (int i = 0; i < 4; ++i) s.points.push_back({width * xs[i], height * ys[j], 0.0});
+    return s;
+}
+
+Model demoModel() {
+    Model m;
+    // Vase: a cubic profile, revolved in four quarters (sewn along smooth seams).
+    Profile body;
+    body.order = 4;
+    body.knots = {0, 0, 0, 0, 0.5, 1, 1, 1, 1};
+    body.points = {{0.30, 0.0}, {0.55, 0.25}, {0.20, 0.55}, {0.22, 0.85}, {0.32, 1.0}};
+    for (int q = 0; q < 4; ++q) {
+        Patch p;
+        p.surface = revolve(body, q * M_PI / 2, (q + 1) * M_PI / 2);
+        p.name = "vase " + std::to_string(q + 1);
+        p.sourceId = q;
+        m.patches.push_back(std::move(p));
+    }
+    // Flat base, meeting the body at a sharp 90°-ish edge.
+    Patch base;
+    base.surface = revolve(lineProfile(0.0, 0.0, 0.30, 0.0), 0.0, 2 * M_PI);
+    base.name = "base";
+    base.sourceId = 4;
+    m.patches.push_back(std::move(base));
+    // A plate with a round hole: a trimmed patch (outer loop = domain border, one hole).
+    Patch plate;
+    NurbsSurface& s = plate.surface;
+    s.orderU = s.orderV = 2;
+    s.countU = s.countV = 2;
+    s.knotsU = s.knotsV = {0, 0, 1, 1};
+    s.points = {{0.6, -0.4, 0.0}, {1.4, -0.4, 0.0}, {0.6, 0.4, 0.0}, {1.4, 0.4, 0.0}};
+    TrimLoop outer;
+    outer.curves.push_back(NurbsCurve2::polyline({{0, 0}, {1, 0}, {1, 1}, {0, 1}, {0, 0}}));
+    TrimLoop hole;
+    hole.outer = false;
+    hole.curves.push_back(circleArc({0.5, 0.5}, 0.25, 2 * M_PI, 0.0));  // clockwise: a hole
+    plate.trims = {outer, hole};
+    plate.name = "plate";
+    plate.sourceId = 5;
+    m.patches.push_back(std::move(plate));
+    return m;
+}
+
+}  // namespace nurbs_atlas

@@ -1,0 +1,103 @@
+#include "nurbs_atlas/tessellate.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <sstream>
+
+namespace nurbs_atlas {
+
+std::vector<double> gridParameters(const std::vector<double>& knots, int order, int count, int samplesPerSpan) {
+    const int per = std::max(samplesPerSpan, 1);
+    std::vector<double> distinct;
+    for (int i = order - 1; i <= count; ++i)
+        if (distinct.empty() || knots[i] > distinct.back()) distinct.push_back(knots[i]);
+    std::vector<double> t;
+    for (std::size_t a = 0; a + 1 < distinct.size(); ++a)
+        for (int i = 0; i < per; ++i) t.push_back(distinct[a] + (distinct[a + 1] - distinct[a]) * i / per);
+    t.push_back(distinct.back());
+    return t;
+}
+
+Tessellation tessellateGrid(const Model& model, int samplesPerSpan) {
+    Tessellation out;
+    for (std::size_t pi = 0; pi < model.patches.size(); ++pi) {
+        const Patch& patch = model.patches[pi];
+        const NurbsSurface& s = patch.surface;
+        const auto us = gridParameters(s.knotsU, s.orderU, s.countU, samplesPerSpan);
+        const auto vs = gridParameters(s.knotsV, s.orderV, s.countV, samplesPerSpan);
+        const auto polys = trimPolygons(patch);
+        const int nu = static_cast<int>(us.size()), nv = static_cast<int>(vs.size());
+        const int base = static_cast<int>(out.positions.size());
+        for (int j = 0; j < nv; ++j)
+            for (int i = 0; i < nu; ++i) {
+                out.positions.push_back(s.evaluatePoint(us[i], vs[j]));
+                out.parameters.emplace_back(us[i], vs[j]);
+                out.vertexPatch.push_back(static_cast<int>(pi));
+            }
+        auto id = [&](int i, int j) { return base + j * nu + i; };
+        for (int j = 0; j + 1 < nv; ++j)
+            for (int i = 0; i + 1 < nu; ++i) {
+                const std::array<int, 3> tris[2] = {{id(i, j), id(i + 1, j), id(i + 1, j + 1)},
+                                                    {id(i, j), id(i + 1, j + 1), id(i, j + 1)}};
+                for (const auto& t : tris) {
+                    if (!polys.empty()) {
+                        const Eigen::Vector2d c = (out.parameters[t[0]] + out.parameters[t[1]] +
+                                                   out.parameters[t[2]]) / 3.0;
+                        if (!insideTrim(polys, c)) continue;
+                    }
+                    out.triangles.push_back(t);
+                    out.trianglePatch.push_back(static_cast<int>(pi));
+                }
+            }
+    }
+    // Drop vertices no triangle uses (trimmed away), keeping order.
+    std::vector<int> remap(out.positions.size(), -1);
+    for (const auto& t : out.triangles)
+        for (int v : t) remap[v] = 0;
+    int next = 0;
+    Tessellation kept;
+    for (std::size_t v = 0; v < remap.size(); ++v) {
+        if (remap[v] < 0) continue;
+        remap[v] = next++;
+        kept.positions.push_back(out.positions[v]);
+        kept.parameters.push_back(out.parameters[v]);
+        kept.vertexPatch.push_back(out.vertexPatch[v]);
+    }
+    for (auto t : out.triangles) {
+        for (int& v : t) v = remap[v];
+        kept.triangles.push_back(t);
+    }
+    kept.trianglePatch = std::move(out.trianglePatch);
+    return kept;
+}
+
+std::string toObj(const Tessellation& t, const Model& model, const std::vector<Eigen::Vector2d>* uvs) {
+    std::ostringstream o;
+    o.precision(9);
+    o << "# NURBS Atlas tessellation: " << model.patches.size() << " patches, " << t.positions.size()
+      << " vertices, " << t.triangles.size() << " triangles\n";
+    for (const auto& p : t.positions) o << "v " << p.x() << ' ' << p.y() << ' ' << p.z() << '\n';
+    const auto& tex = uvs ? *uvs : t.parameters;
+    for (const auto& q : tex) o << "vt " << q.x() << ' ' << q.y() << '\n';
+    int current = -1;
+    for (std::size_t k = 0; k < t.triangles.size(); ++k) {
+        if (t.trianglePatch[k] != current) {
+            current = t.trianglePatch[k];
+            const std::string& name = model.patches[current].name;
+            o << "g patch_" << current;
+            if (!name.empty()) {
+                std::string clean = name;
+                std::replace_if(clean.begin(), clean.end(), [](char c) { return c == ' ' || c == '\t'; }, '_');
+                o << '_' << clean;
+            }
+            o << '\n';
+        }
+        const auto& f = t.triangles[k];
+        o << "f";
+        for (int v : f) o << ' ' << v + 1 << '/' << v + 1;
+        o << '\n';
+    }
+    return o.str();
+}
+
+}  // namespace nurbs_atlas

@@ -1,0 +1,31 @@
+include(Catch)
+
+add_executable(nurbs_atlas_tests
+  main_test.cpp
+  nurbs_test.cpp
+  model_test.cpp
+)
+target_link_libraries(nurbs_atlas_tests PRIVATE nurbs_atlas_core Catch2::Catch2)
+target_compile_options(nurbs_atlas_tests PRIVATE ${NURBS_ATLAS_WARNINGS})
+catch_discover_tests(nurbs_atlas_tests)
+
+add_test(NAME cli_demo COMMAND nurbs-atlas demo --out ${CMAKE_BINARY_DIR}/test_out/demo)
+
+if(NURBS_ATLAS_PYTHON)
+  add_test(NAME python_binding
+           COMMAND ${Python_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/python/test_binding.py)
+  set_tests_properties(python_binding PROPERTIES ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/addon")
+endif()
+
+if(NURBS_ATLAS_BLENDER_TESTS)
+  find_program(BLENDER_EXECUTABLE blender REQUIRED)
+  file(GLOB BLENDER_TEST_SCRIPTS ${PROJECT_SOURCE_DIR}/blender_tests/test_*.py)
+  foreach(script ${BLENDER_TEST_SCRIPTS})
+    get_filename_component(name ${script} NAME_WE)
+    add_test(NAME blender_${name}
+             COMMAND ${BLENDER_EXECUTABLE} -b --factory-startup --python-exit-code 1
+                     --python ${script} -- --addon-dir ${PROJECT_SOURCE_DIR}/addon
+                     --out ${CMAKE_BINARY_DIR}/test_out/${name})
+    set_tests_properties(blender_${name} PROPERTIES LABELS blender TIMEOUT 600)
+  endforeach()
+endif()

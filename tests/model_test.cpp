@@ -1,0 +1,181 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <limits>
+
+#include "nurbs_atlas/shapes.h"
+#include "nurbs_atlas/tessellate.h"
+
+using namespace nurbs_atlas;
+using Catch::Matchers::Contains;
+
+namespace {
+
+Patch square(const std::string& name) {
+    Patch p;
+    p.name = name;
+    NurbsSurface& s = p.surface;
+    s.orderU = s.orderV = 2;
+    s.countU = s.countV = 2;
+    s.knotsU = s.knotsV = {0, 0, 1, 1};
+    s.points = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0}};
+    return p;
+}
+
+/// The single problem of a one-patch model (as patch 0 of a model where patch 1 is broken).
+std::vector<Problem> problemsOf(const Patch& broken) {
+    Model m;
+    m.patches.push_back(square("good"));
+    m.patches.push_back(broken);
+    return validate(m);
+}
+
+void expectOne(const std::vector<Problem>& problems, const std::string& field, const std::string& expected) {
+    REQUIRE(problems.size() >= 1u);
+    const Problem& p = problems.front();
+    CHECK(p.patch == 1);
+    CHECK(p.patchName == "broken");
+    CHECK_THAT(p.field, Contains(field));
+    CHECK_THAT(p.expected, Contains(expected));
+    CHECK(!p.found.empty());
+    CHECK_THAT(p.message(), Contains("patch 1 'broken'") && Contains(field));
+}
+
+}  // namespace
+
+TEST_CASE("the demo model is valid", "[model]") {
+    const auto problems = validate(demoModel());
+    for (const auto& p : problems) UNSCOPED_INFO(p.message());
+    CHECK(problems.empty());
+}
+
+TEST_CASE("bad input: knot count", "[model][bad-input]") {
+    Patch p = square("broken");
+    p.surface.knotsU = {0, 0, 1};
+    expectOne(problemsOf(p), "surface.knotsU", "4 knots (count 2 + order 2)");
+    CHECK(problemsOf(p).front().found == "3");
+}
+
+TEST_CASE("bad input: decreasing knots", "[model][bad-input]") {
+    Patch p = square("broken");
+    p.surface.knotsV = {0, 0.5, 0.2, 1};
+    expectOne(problemsOf(p), "surface.knotsV[2]", "non-decreasing");
+    CHECK(problemsOf(p).front().found == "0.2");
+}
+
+TEST_CASE("bad input: order out of range", "[model][bad-input]") {
+    Patch p = square("broken");
+    p.surface.orderU = 1;
+    expectOne(problemsOf(p), "surface.orderU", "order from 2 to");
+    p.surface.orderU = kMaxOrder + 1;
+    expectOne(problemsOf(p), "surface.orderU", "order from 2 to");
+}
+
+TEST_CASE("bad input: NaN and Inf", "[model][bad-input]") {
+    Patch p = square("broken");
+    p.surface.points[3].z() = std::numeric_limits<double>::quiet_NaN();
+    expectOne(problemsOf(p), "surface.points[3] (i=1, j=1)", "finite");
+    p = square("broken");
+    p.surface.knotsU[3] = std::numeric_limits<double>::infinity();
+    expectOne(problemsOf(p), "surface.knotsU[3]", "finite");
+    p = square("broken");
+    p.surface.weights = {1, 1, std::numeric_limits<double>::infinity(), 1};
+    expectOne(problemsOf(p), "surface.weights[2]", "finite weight > 0");
+}
+
+TEST_CASE("bad input: weight <= 0", "[model][bad-input]") {
+    for (double w : {0.0, -1.0}) {
+        Patch p = square("broken");
+        p.surface.weights = {1, w, 1, 1};
+        expectOne(problemsOf(p), "surface.weights[1] (i=1, j=0)", "weight > 0");
+    }
+}
+
+TEST_CASE("bad input: zero-area patches", "[model][bad-input]") {
+    Patch point = square("broken");
+    for (auto& q : point.surface.points) q = {2, 3, 4};
+    expectOne(problemsOf(point), "surface", "non-zero area");
+    Patch line = square("broken");
+    line.surface.points = {{0, 0, 0}, {1, 0, 0}, {0, 0, 0}, {1, 0, 0}};  // collapsed to a segment
+    expectOne(problemsOf(line), "surface", "non-zero area");
+}
+
+TEST_CASE("bad input: trim loop not closed", "[model][bad-input]") {
+    Patch p = square("broken");
+    TrimLoop loop;
+    loop.curves.push_back(NurbsCurve2::polyline({{0.1, 0.1}, {0.9, 0.1}, {0.9, 0.9}}));
+    loop.curves.push_back(NurbsCurve2::polyline({{0.9, 0.9}, {0.1, 0.85}}));
+    p.trims.push_back(loop);
+    expectOne(problemsOf(p), "trims[0].curves[1]", "closed loop");
+}
+
+TEST_CASE("bad input: trim loop leaves the domain", "[model][bad-input]") {
+    Patch p = square("broken");
+    TrimLoop loop;
+    loop.curves.push_back(NurbsCurve2::polyline({{0.1, 0.1}, {1.2, 0.1}, {0.9, 0.9}, {0.1, 0.1}}));
+    p.trims.push_back(loop);
+    expectOne(problemsOf(p), "trims[0].curves[0]", "inside the domain");
+}
+
+TEST_CASE("bad input: a broken trim curve is named", "[model][bad-input]") {
+    Patch p = square("broken");
+    TrimLoop loop;
+    NurbsCurve2 c = NurbsCurve2::polyline({{0.1, 0.1}, {0.9, 0.1}, {0.1, 0.1}});
+    c.weights = {1, -2, 1};
+    loop.curves.push_back(c);
+    p.trims.push_back(loop);
+    expectOne(problemsOf(p), "trims[0].curves[0].weights[1]", "weight > 0");
+}
+
+TEST_CASE("validate reports every problem, not just the first", "[model][bad-input]") {
+    Model m;
+    Patch a = square("a");
+    a.surface.weights = {1, 0, 1, 1};
+    Patch b = square("b");
+    b.surface.knotsU = {1, 0, 0, 1};
+    m.patches = {a, square("fine"), b};
+    const auto problems = validate(m);
+    REQUIRE(problems.size() == 2u);
+    CHECK(problems[0].patch == 0);
+    CHECK(problems[1].patch == 2);
+    CHECK_THROWS_AS(validateOrThrow(m), InvalidInput);
+    CHECK_THROWS_WITH(validateOrThrow(m), Contains("patch 0 'a'") && Contains("patch 2 'b'"));
+}
+
+TEST_CASE("surface area by quadrature", "[model]") {
+    CHECK(surfaceArea(square("s").surface) == Approx(1.0).epsilon(1e-14));
+    const NurbsSurface sphere = revolve(arcProfile({0, 0}, 2.0, -M_PI / 2, M_PI / 2), 0.0, 2 * M_PI);
+    CHECK(surfaceArea(sphere, 8) == Approx(4 * M_PI * 4).epsilon(1e-6));
+    const NurbsSurface cyl = revolve(lineProfile(1.0, 0.0, 1.0, 3.0), 0.0, M_PI / 2);
+    CHECK(surfaceArea(cyl, 8) == Approx(M_PI / 2 * 3).epsilon(1e-8));
+}
+
+TEST_CASE("trim inside test and trimmed tessellation", "[model][tessellate]") {
+    const Model m = demoModel();
+    const Patch& plate = m.patches.back();
+    const auto polys = trimPolygons(plate);
+    CHECK(insideTrim(polys, {0.05, 0.05}));
+    CHECK(!insideTrim(polys, {0.5, 0.5}));  // in the hole
+    CHECK(insideTrim(polys, {0.5, 0.1}));
+    const Tessellation t = tessellateGrid(m, 8);
+    CHECK(t.triangles.size() == t.trianglePatch.size());
+    for (std::size_t k = 0; k < t.triangles.size(); ++k) {
+        if (t.trianglePatch[k] != 5) continue;
+        Eigen::Vector2d c = Eigen::Vector2d::Zero();
+        for (int v : t.triangles[k]) c += t.parameters[v] / 3.0;
+        CHECK((c - Eigen::Vector2d(0.5, 0.5)).norm() > 0.25 - 1e-9);
+    }
+    // Every vertex is exactly the surface at its (u,v).
+    for (std::size_t v = 0; v < t.positions.size(); v += 17) {
+        const Patch& p = m.patches[t.vertexPatch[v]];
+        CHECK((p.surface.evaluatePoint(t.parameters[v].x(), t.parameters[v].y()) - t.positions[v]).norm() == 0.0);
+    }
+}
+
+TEST_CASE("grid parameters nest when the resolution doubles", "[tessellate]") {
+    const std::vector<double> k = {0, 0, 0, 0, 0.3, 1, 1, 1, 1};
+    const auto a = gridParameters(k, 4, 5, 3), b = gridParameters(k, 4, 5, 6);
+    REQUIRE(a.size() == 7u);
+    REQUIRE(b.size() == 13u);
+    for (std::size_t i = 0; i < a.size(); ++i) CHECK(a[i] == Approx(b[2 * i]).margin(1e-15));
+}
