@@ -1,0 +1,1 @@
+"""Plain Python parts of the add-on: no bpy, testable outside Blender."""

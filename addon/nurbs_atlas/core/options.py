@@ -1,0 +1,26 @@
+"""The atlas options, their defaults and ranges — one table used by the add-on
+preferences, the scene settings and the operators, so they cannot drift apart."""
+
+STRICTNESS_ITEMS = (
+    ("NONE", "None", "Patches rotate freely; the main texture direction is ignored"),
+    ("WEAK", "Weak", "Rotation limited around the main texture direction, weighted by how well each patch can follow it"),
+    ("STRONG", "Strong", "The main texture direction is kept strictly"),
+)
+
+DEFAULTS = {
+    "strictness": "WEAK",
+    "direction": (0.0, 0.0, 1.0),
+    "threshold": 0.10,  # deformation threshold, fraction of the average size of two adjacent patches
+    "grid_cells": 16,  # flattening grid cells per direction
+    "texture_size": 2048,  # px
+    "margin": 4,  # px between charts
+    "resolution": 8,  # tessellation samples per knot span
+}
+
+RANGES = {
+    "threshold": (0.001, 10.0),
+    "grid_cells": (2, 128),
+    "texture_size": (64, 16384),
+    "margin": (0, 64),
+    "resolution": (1, 64),
+}

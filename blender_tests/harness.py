@@ -1,0 +1,55 @@
+"""Shared set-up of the headless Blender tests: argument parsing, enabling the
+add-on from the source tree, an empty scene, and a tiny check/report helper.
+Run as: blender -b --factory-startup --python-exit-code 1 --python test_x.py -- --addon-dir DIR --out DIR"""
+
+import argparse
+import os
+import sys
+import traceback
+
+
+def setup():
+    argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--addon-dir", default=os.path.join(os.path.dirname(__file__), "..", "addon"))
+    ap.add_argument("--out", default=os.path.join("/tmp", "nurbs_atlas_blender_tests"))
+    args = ap.parse_args(argv)
+    os.makedirs(args.out, exist_ok=True)
+    import addon_utils
+    import bpy
+
+    sys.path.insert(0, os.path.abspath(args.addon_dir))
+    bpy.ops.wm.read_homefile(use_empty=True)
+    mod = addon_utils.enable("nurbs_atlas", default_set=True, persistent=True)
+    if mod is None:
+        raise SystemExit("could not enable the nurbs_atlas add-on from " + args.addon_dir)
+    bpy.ops.wm.read_homefile(use_empty=True)
+    return args
+
+
+class Checks:
+    """Collects failures so one run reports all of them; exit code 1 when any failed."""
+
+    def __init__(self):
+        self.passed = 0
+        self.failed = []
+
+    def check(self, ok, what):
+        if ok:
+            self.passed += 1
+        else:
+            self.failed.append(what)
+            print("FAIL:", what)
+
+    def run(self, fn, *a):
+        try:
+            fn(self, *a)
+        except Exception:  # a crash in one case is a failure, not the end of the run
+            self.failed.append(fn.__name__ + ": " + traceback.format_exc())
+            print("FAIL:", fn.__name__)
+            traceback.print_exc()
+
+    def finish(self):
+        print(f"{self.passed} passed, {len(self.failed)} failed")
+        if self.failed:
+            sys.exit(1)

@@ -1,0 +1,82 @@
+"""The Python binding: numpy in and out, ValueError with the message for bad input.
+Run with Blender's Python: /usr/bin/python3 tests/python/test_binding.py (PYTHONPATH=addon)."""
+
+import math
+import unittest
+
+import numpy as np
+
+from nurbs_atlas import _native as nat
+
+
+def square(weights=None):
+    pts = np.array([[[0, 0, 0], [1, 0, 0]], [[0, 1, 0], [1, 1, 0]]], dtype=float)
+    return nat.Surface(2, 2, [0, 0, 1, 1], [0, 0, 1, 1], pts, weights)
+
+
+class Binding(unittest.TestCase):
+    def test_knot_vector(self):
+        np.testing.assert_array_equal(nat.knot_vector(5, 3, endpoint=True, bezier=True), [0, 0, 0, 1, 1, 2, 2, 2])
+
+    def test_evaluate_batch(self):
+        s = square()
+        uv = np.random.default_rng(1).random((1000, 2))
+        out = s.evaluate(uv, derivatives=2)
+        np.testing.assert_allclose(out["points"][:, :2], uv, atol=1e-15)
+        np.testing.assert_allclose(out["du"], np.tile([1, 0, 0], (1000, 1)), atol=1e-14)
+        np.testing.assert_allclose(out["normals"], np.tile([0, 0, 1], (1000, 1)), atol=1e-14)
+        self.assertEqual(out["duu"].shape, (1000, 3))
+
+    def test_rational_sphere_from_blender_layout(self):
+        # Quarter circle in u (rational), straight in v: a cylinder piece of radius 2.
+        w = math.sqrt(0.5)
+        pts = []
+        for z in (0.0, 1.0):
+            for (x, y, wt) in ((2, 0, 1), (2, 2, w), (0, 2, 1)):
+                pts.append((x, y, z, wt))
+        s = nat.Surface.from_blender(np.array(pts), 3, 2, 3, 2, endpoint_u=True, endpoint_v=True)
+        uv = np.stack(np.meshgrid(np.linspace(0, 1, 9), np.linspace(0, 1, 5)), -1).reshape(-1, 2)
+        p = s.evaluate(uv)["points"]
+        np.testing.assert_allclose(np.hypot(p[:, 0], p[:, 1]), 2.0, atol=1e-12)
+
+    def test_value_errors(self):
+        with self.assertRaises(ValueError) as e:
+            square(np.array([[1.0, 0.0], [1.0, 1.0]]))
+        self.assertIn("surface.weights[1]", str(e.exception))
+        self.assertIn("weight > 0", str(e.exception))
+        with self.assertRaises(ValueError) as e:
+            nat.Surface(2, 2, [0, 0, 1], [0, 0, 1, 1], np.zeros((2, 2, 3)))
+        self.assertIn("surface.knotsU", str(e.exception))
+        with self.assertRaises(ValueError) as e:
+            square().evaluate(np.zeros((4, 3)))
+        self.assertIn("shape (n, 2)", str(e.exception))
+        with self.assertRaises(ValueError) as e:
+            nat.Surface.from_blender(np.zeros((16, 4)), 4, 4, 4, 4, name="Obj spline 3")
+        self.assertIn("Obj spline 3", str(e.exception))
+
+    def test_model_validate(self):
+        m = nat.Model()
+        m.add_patch(square(), name="ok")
+        bad = nat.Surface(2, 2, [0, 0, 1, 1], [0, 0, 1, 1], np.zeros((2, 2, 3)))  # zero area, structurally fine
+        m.add_patch(bad, name="flat")
+        problems = m.validate()
+        self.assertEqual(len(problems), 1)
+        self.assertEqual(problems[0]["patch"], 1)
+        self.assertEqual(problems[0]["patch_name"], "flat")
+        self.assertIn("non-zero area", problems[0]["expected"])
+        with self.assertRaises(ValueError):
+            m.validate_or_raise()
+        hole = nat.Curve2(2, [0, 0, 1, 2, 2], np.array([[0.2, 0.2], [0.8, 0.2], [0.2, 0.2]]))
+        m2 = nat.Model()
+        m2.add_patch(square(), name="trimmed", trims=[(True, [hole])])
+        self.assertEqual(m2.validate(), [])
+
+    def test_tessellate(self):
+        t = nat.tessellate(nat.demo_model(), 4)
+        self.assertEqual(t["triangles"].dtype, np.int32)
+        self.assertEqual(t["positions"].shape[0], t["parameters"].shape[0])
+        self.assertTrue(t["triangles"].max() < t["positions"].shape[0])
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=1)
