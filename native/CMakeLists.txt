@@ -5,6 +5,11 @@ add_library(nurbs_atlas_core STATIC
   src/shapes.cpp
   src/tessellate.cpp
   src/json.cpp
+  src/run_context.cpp
+  src/flatten.cpp
+  src/texture_fit.cpp
+  src/metrics.cpp
+  src/io_bpt.cpp
   src/model_io.cpp
 )
 target_include_directories(nurbs_atlas_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -4,7 +4,11 @@ add_executable(nurbs_atlas_tests
   main_test.cpp
   nurbs_test.cpp
   model_test.cpp
+  flatten_test.cpp
+  metrics_test.cpp
+  io_bpt_test.cpp
 )
+target_compile_definitions(nurbs_atlas_tests PRIVATE NURBS_ATLAS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(nurbs_atlas_tests PRIVATE nurbs_atlas_core Catch2::Catch2)
 target_compile_options(nurbs_atlas_tests PRIVATE ${NURBS_ATLAS_WARNINGS})
 catch_discover_tests(nurbs_atlas_tests)

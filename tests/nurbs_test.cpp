@@ -278,3 +278,20 @@ TEST_CASE("Blender tessellation parameters", "[nurbs][blender]") {
     REQUIRE(c.size() == 8u);
     CHECK(c[1] - c[0] == Approx(1.0));  // domain [2, 10] in 8 steps, end excluded
 }
+
+TEST_CASE("knot insertion leaves the surface exactly as it was", "[nurbs]") {
+    NurbsSurface s = revolve(arcProfile({2.0, 0.0}, 0.7, -M_PI / 2, M_PI / 2), 0.0, M_PI);
+    const NurbsSurface before = s;
+    insertKnot(s, true, 0.37);
+    insertKnot(s, false, 1.5);
+    insertKnot(s, false, 1.5);
+    insertKnot(s, true, 1.0);  // on an existing knot
+    CHECK(s.countU == before.countU + 2);
+    CHECK(s.countV == before.countV + 2);
+    REQUIRE_NOTHROW(s.validate());
+    for (int i = 0; i <= 20; ++i)
+        for (int j = 0; j <= 20; ++j) {
+            const double u = before.domainU()[1] * i / 20.0, v = before.domainV()[1] * j / 20.0;
+            CHECK((s.evaluatePoint(u, v) - before.evaluatePoint(u, v)).norm() < 1e-13);
+        }
+}

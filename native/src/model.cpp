@@ -4,7 +4,12 @@
 #include <cmath>
 #include <sstream>
 
+#include "quadrature.h"
+
 namespace nurbs_atlas {
+
+using detail::distinctKnots;
+using detail::gaussLegendre;
 
 namespace {
 
@@ -16,43 +21,6 @@ std::string num(double x) {
 }
 
 std::string pt(const Eigen::Vector2d& p) { return "(" + num(p.x()) + ", " + num(p.y()) + ")"; }
-
-// Gauss–Legendre nodes and weights on [0,1].
-void gaussLegendre(int n, std::vector<double>& x, std::vector<double>& w) {
-    x.resize(n);
-    w.resize(n);
-    for (int i = 0; i < n; ++i) {
-        double z = std::cos(M_PI * (i + 0.75) / (n + 0.5));
-        for (int it = 0; it < 100; ++it) {
-            double p0 = 1.0, p1 = 0.0;
-            for (int k = 0; k < n; ++k) {
-                const double p2 = p1;
-                p1 = p0;
-                p0 = ((2.0 * k + 1.0) * z * p1 - k * p2) / (k + 1.0);
-            }
-            const double dp = n * (z * p0 - p1) / (z * z - 1.0);
-            const double dz = p0 / dp;
-            z -= dz;
-            if (std::abs(dz) < 1e-15) break;
-        }
-        double p0 = 1.0, p1 = 0.0;
-        for (int k = 0; k < n; ++k) {
-            const double p2 = p1;
-            p1 = p0;
-            p0 = ((2.0 * k + 1.0) * z * p1 - k * p2) / (k + 1.0);
-        }
-        const double dp = n * (z * p0 - p1) / (z * z - 1.0);
-        x[i] = 0.5 * (1.0 - z);
-        w[i] = 1.0 / ((1.0 - z * z) * dp * dp);  // = 2/((1-z^2)dp^2) scaled by 1/2
-    }
-}
-
-std::vector<double> distinctKnots(const std::vector<double>& k, int order, int count) {
-    std::vector<double> out;
-    for (int i = order - 1; i <= count; ++i)
-        if (out.empty() || k[i] > out.back()) out.push_back(k[i]);
-    return out;
-}
 
 }  // namespace
 

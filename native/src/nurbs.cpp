@@ -278,6 +278,55 @@ void NurbsSurfaceT<Dim>::validate() const {
     if (!problems.empty()) throw InvalidInput(std::move(problems));
 }
 
+template <int Dim>
+void insertKnot(NurbsSurfaceT<Dim>& s, bool alongU, double t) {
+    using H = Eigen::Matrix<double, Dim + 1, 1>;
+    std::vector<double>& U = alongU ? s.knotsU : s.knotsV;
+    const int order = alongU ? s.orderU : s.orderV;
+    const int count = alongU ? s.countU : s.countV;
+    const int other = alongU ? s.countV : s.countU;
+    const int p = order - 1;
+    const int k = findSpan(U, order, count, t);
+    const int newU = alongU ? s.countU + 1 : s.countU, newV = alongU ? s.countV : s.countV + 1;
+    std::vector<typename NurbsSurfaceT<Dim>::Vec> pts(static_cast<std::size_t>(newU) * newV);
+    std::vector<double> ws(pts.size());
+    auto at = [&](int along, int across) { return alongU ? across * s.countU + along : along * s.countU + across; };
+    auto atNew = [&](int along, int across) { return alongU ? across * newU + along : along * newU + across; };
+    for (int c = 0; c < other; ++c) {
+        auto hom = [&](int i) {
+            const int id = at(i, c);
+            const double w = s.weights.empty() ? 1.0 : s.weights[id];
+            H h;
+            h.template head<Dim>() = w * s.points[id];
+            h[Dim] = w;
+            return h;
+        };
+        for (int i = 0; i <= count; ++i) {
+            H q;
+            if (i <= k - p) {
+                q = hom(i);
+            } else if (i > k) {
+                q = hom(i - 1);
+            } else {
+                const double a = (t - U[i]) / (U[i + p] - U[i]);
+                q = a * hom(i) + (1.0 - a) * hom(i - 1);
+            }
+            const int id = atNew(i, c);
+            ws[id] = q[Dim];
+            pts[id] = q.template head<Dim>() / q[Dim];
+        }
+    }
+    U.insert(U.begin() + k + 1, t);
+    s.countU = newU;
+    s.countV = newV;
+    s.points = std::move(pts);
+    const bool rational = !s.weights.empty();
+    s.weights = rational ? std::move(ws) : std::vector<double>();
+}
+
+template void insertKnot<2>(NurbsSurfaceT<2>&, bool, double);
+template void insertKnot<3>(NurbsSurfaceT<3>&, bool, double);
+
 template struct NurbsSurfaceT<2>;
 template struct NurbsSurfaceT<3>;
 

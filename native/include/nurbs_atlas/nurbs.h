@@ -83,6 +83,12 @@ struct NurbsSurfaceT {
     void validate() const;
 };
 
+/// Inserts knot t once into one direction (Boehm, in homogeneous coordinates):
+/// the surface is exactly the same function afterwards, with one more control
+/// point row/column. t must lie inside the domain.
+template <int Dim>
+void insertKnot(NurbsSurfaceT<Dim>& s, bool alongU, double t);
+
 using NurbsSurface = NurbsSurfaceT<3>;
 using TextureSurface = NurbsSurfaceT<2>;
 using SurfacePoint = SurfacePointT<3>;

@@ -1,0 +1,74 @@
+#pragma once
+/// \file flatten.h
+/// Flattening one patch (paper §4): a spring network on a regular grid in the
+/// patch's parameter domain, springs on grid edges and cell diagonals with rest
+/// length = 3D distance, energy E = Σ (‖t_i − t_j‖ / ‖p_i − p_j‖ − 1)².
+
+#include <vector>
+
+#include "nurbs_atlas/model.h"
+#include "nurbs_atlas/run_context.h"
+
+namespace nurbs_atlas {
+
+enum class Diagonals { None = 0, One = 1, Two = 2 };
+
+enum class FlattenSolver {
+    Newton,  ///< default: projected Newton with Eigen's sparse Cholesky (LDLT) and a backtracking line search
+    Paper,   ///< the published one: each vertex relaxed against its 1-ring in turn (nonlinear Gauss–Seidel)
+};
+
+struct FlattenOptions {
+    int gridCells = 16;                    ///< cells per direction (paper: 16); 0 = automatic (see autoGridCells)
+    Diagonals diagonals = Diagonals::Two;  ///< One is the paper's worse variant, kept for its table
+    FlattenSolver solver = FlattenSolver::Newton;
+    int maxIterations = 0;                 ///< Newton steps or Gauss–Seidel sweeps; 0 = solver default (100 / 20000)
+    double tolerance = 1e-13;              ///< stop when the relative energy decrease of a step is below this
+    double zeroLength = 1e-9;              ///< springs shorter than this × grid diagonal are dropped (poles, collapsed edges)
+    /// Newton only: no step may add flipped cells, so a fold-free start stays fold-free.
+    /// On patches whose edge-length minimum folds (poles, closed surfaces) this trades
+    /// energy for a usable texture; false minimises the paper's energy alone.
+    bool preventFoldovers = true;
+};
+
+/// The grid used for a patch: `gridCells`, or with 0 the larger of 16 and the
+/// number of control points along the direction + 4, so that the fit stays well
+/// posed on patches with many control points. Capped at 128.
+int autoGridCells(const NurbsSurface& s, int requested, bool alongU);
+
+struct FlattenResult {
+    int cellsU = 0, cellsV = 0;             ///< vertex (i, j) is index j * (cellsU + 1) + i
+    std::vector<Eigen::Vector2d> params;    ///< (u,v) of each grid vertex
+    std::vector<Eigen::Vector3d> points;    ///< S(u,v)
+    std::vector<Eigen::Vector2d> flat;      ///< the flattened position t of each vertex (model units)
+    std::vector<char> active;               ///< vertex belongs to a kept cell (inside or touching the trim)
+    std::vector<char> activeCell;           ///< per cell (i, j) at j * cellsU + i
+    int springs = 0;                        ///< springs in the network
+    int droppedSprings = 0;                 ///< of (near) zero rest length
+    double startEnergy = 0.0;               ///< energy of the start parameterisation
+    double energy = 0.0;                    ///< final energy
+    int iterations = 0;
+    bool converged = false;
+    int foldovers = 0;                      ///< active cells whose orientation flipped (target: 0)
+    double orientation = 1.0;               ///< +1: t keeps the orientation of (u,v); -1: mirrored (reversed patch)
+    double seconds = 0.0;                   ///< wall time of this patch
+};
+
+/// Flattens one patch. Trimmed patches: the grid spans the bounding box of the
+/// outer trim loop in (u,v), and only cells that touch the kept region carry
+/// springs, so samples far outside the trim cannot distort what is kept.
+/// The result is oriented so that, seen from the patch's kept side
+/// (S_u × S_v, or its opposite for a reversed patch), it is counter-clockwise.
+/// Precondition: the patch validates.
+FlattenResult flattenPatch(const Patch& patch, const FlattenOptions& options = {});
+
+/// Every patch, in parallel on context.threads() workers; identical results for
+/// any thread count. Validates the model first (InvalidInput).
+std::vector<FlattenResult> flattenModel(const Model& model, const FlattenOptions& options = {},
+                                        RunContext* context = nullptr);
+
+/// The spring energy of a placement (for tests and solver comparisons).
+double springEnergy(const FlattenResult& network, const std::vector<Eigen::Vector2d>& flat, Diagonals diagonals,
+                    double zeroLength = 1e-9);
+
+}  // namespace nurbs_atlas

@@ -1,0 +1,45 @@
+#pragma once
+/// \file texture_fit.h
+/// The texture NURBS of a patch (paper §4.3): the patch's orders, knots and
+/// weights, 2D control points least-squares fitted to the flattened grid with
+/// the rational basis R_ij(u,v) = N_i(u) N_j(v) w_ij / Σ N N w.
+///
+/// Beyond the paper: the patch's own spline space often cannot follow the
+/// flattening (the arc-length map of a rational quarter circle is not rational
+/// of degree 2: the best fit stretches 0.90–1.27). Where the fit error exceeds
+/// the tolerance, knots are inserted exactly (Boehm) into the spans that need
+/// them, so the texture keeps the patch's orders and its rational denominator
+/// Σ N N w (refined weights describe the same function) on a superset of its
+/// knots, and is evaluated at the same (u,v) as the patch. `refine = false`
+/// keeps the paper's identical knots.
+
+#include "nurbs_atlas/flatten.h"
+
+namespace nurbs_atlas {
+
+struct FitOptions {
+    /// Weight of the smoothness rows d·(T_ij − T_i+1,j), d·(T_ij − T_i,j+1),
+    /// relative to the mean diagonal of BᵀB. Keeps the fit well posed where
+    /// control points outnumber samples or have no sample in their support.
+    double smoothness = 1e-7;
+    bool refine = true;         ///< insert knots where the patch's own knots cannot follow the flattening
+    double tolerance = 5e-5;    ///< target max fit error / size of the flattening
+    int maxRounds = 4;          ///< refinement rounds (each halves the spans that miss the target)
+};
+
+struct FitResult {
+    TextureSurface texture;
+    int samples = 0;         ///< active grid samples used
+    double maxError = 0.0;   ///< max |T(u_k,v_k) − t_k| / size of the flattening (bbox diagonal)
+    double rmsError = 0.0;   ///< RMS of the same
+    int insertedKnotsU = 0;  ///< knots added to the patch's own (0 = identical knots)
+    int insertedKnotsV = 0;
+};
+
+/// Fits the texture NURBS to `flat` (the flattened samples of `patch`).
+FitResult fitTextureSurface(const Patch& patch, const FlattenResult& flat, const FitOptions& options = {});
+
+/// A texture surface with the patch's orders, knots and weights and the given control points.
+TextureSurface textureLike(const NurbsSurface& s, std::vector<Eigen::Vector2d> points);
+
+}  // namespace nurbs_atlas

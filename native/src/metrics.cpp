@@ -1,0 +1,146 @@
+#include "nurbs_atlas/metrics.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "quadrature.h"
+
+namespace nurbs_atlas {
+
+namespace {
+
+Histogram makeHistogram() {
+    Histogram h;
+    for (int k = 0; k <= 20; ++k) h.edges.push_back(1.0 + 0.05 * k);  // 1.00 … 2.00, then open
+    h.edges.push_back(INFINITY);
+    h.fraction.assign(h.edges.size() - 1, 0.0);
+    return h;
+}
+
+void addTo(Histogram& h, double value, double weight) {
+    const auto it = std::upper_bound(h.edges.begin(), h.edges.end(), value);
+    const long k = std::clamp<long>(static_cast<long>(it - h.edges.begin()) - 1, 0, static_cast<long>(h.fraction.size()) - 1);
+    h.fraction[k] += weight;
+}
+
+}  // namespace
+
+void DistortionAccumulator::add(const Eigen::Matrix<double, 3, 2>& JS, const Eigen::Matrix2d& JT, double measure,
+                                double orientation) {
+    const double area3D = JS.col(0).cross(JS.col(1)).norm() * measure;
+    if (!(area3D > 0.0) || !std::isfinite(area3D)) return;  // a pole or a zero-area triangle: no surface to map
+    const double det = JT.determinant();
+    if (orientation * det < 0.0) ++foldovers_;
+    if (!(std::abs(det) > 0.0) || !std::isfinite(det)) {
+        ++degenerate_;
+        samples_.push_back({INFINITY, 0.0, area3D, 0.0});
+        return;
+    }
+    const Eigen::Matrix<double, 3, 2> J = JS * JT.inverse();
+    const Eigen::Matrix2d G = J.transpose() * J;  // eigenvalues Γ², γ²
+    const double tr = G.trace(), dt = std::max(G.determinant(), 0.0);
+    const double disc = std::sqrt(std::max(tr * tr / 4.0 - dt, 0.0));
+    const double big = std::sqrt(tr / 2.0 + disc);
+    const double small = std::sqrt(std::max(tr / 2.0 - disc, 0.0));
+    samples_.push_back({big, small, area3D, std::abs(det) * measure});
+}
+
+void DistortionAccumulator::merge(const DistortionAccumulator& o) {
+    samples_.insert(samples_.end(), o.samples_.begin(), o.samples_.end());
+    foldovers_ += o.foldovers_;
+    degenerate_ += o.degenerate_;
+}
+
+DistortionMetrics DistortionAccumulator::finish() const {
+    DistortionMetrics m;
+    m.samples = static_cast<long>(samples_.size());
+    m.foldovers = foldovers_;
+    m.degenerate = degenerate_;
+    m.areaHistogram = makeHistogram();
+    m.angleHistogram = makeHistogram();
+    for (const Sample& s : samples_) {
+        m.area3D += s.area3D;
+        m.area2D += s.area2D;
+    }
+    if (samples_.empty() || !(m.area2D > 0.0)) {
+        if (!samples_.empty()) m.l2Stretch = m.lInfStretch = m.areaMax = m.angleMax = m.areaMean = m.angleMean = INFINITY;
+        return m;
+    }
+    const double k = std::sqrt(m.area2D / m.area3D);  // Γ_normalised = Γ · k
+    double sumStretch = 0.0, sumArea = 0.0, sumAngle = 0.0, weight = 0.0;
+    m.lInfStretch = m.areaMax = m.angleMax = 0.0;
+    for (const Sample& s : samples_) {
+        const double big = s.big * k, small = s.small * k;
+        const double sigma = big * small;
+        const double area = std::isfinite(sigma) && sigma > 0.0 ? std::max(sigma, 1.0 / sigma) : INFINITY;
+        const double angle = small > 0.0 ? big / small : INFINITY;
+        sumStretch += 0.5 * (big * big + small * small) * s.area3D;
+        sumArea += area * s.area3D;
+        sumAngle += angle * s.area3D;
+        weight += s.area3D;
+        m.lInfStretch = std::max(m.lInfStretch, big);
+        m.areaMax = std::max(m.areaMax, area);
+        m.angleMax = std::max(m.angleMax, angle);
+        addTo(m.areaHistogram, area, s.area3D / m.area3D);
+        addTo(m.angleHistogram, angle, s.area3D / m.area3D);
+    }
+    m.l2Stretch = std::sqrt(sumStretch / weight);
+    m.areaMean = sumArea / weight;
+    m.angleMean = sumAngle / weight;
+    return m;
+}
+
+void accumulateContinuous(const Patch& patch, const NurbsSurfaceT<2>& texture, DistortionAccumulator& acc,
+                          int cellsPerSpan, double orientation) {
+    const NurbsSurface& s = patch.surface;
+    std::vector<double> gx, gw;
+    detail::gaussLegendre(3, gx, gw);
+    const auto polys = trimPolygons(patch);
+    auto cells = [&](const std::vector<double>& knots, int order, int count) {
+        const auto ks = detail::distinctKnots(knots, order, count);
+        const int spans = static_cast<int>(ks.size()) - 1;
+        const int per = std::max(cellsPerSpan, (32 + spans - 1) / spans);
+        std::vector<double> edges;
+        for (int a = 0; a < spans; ++a)
+            for (int i = 0; i < per; ++i) edges.push_back(ks[a] + (ks[a + 1] - ks[a]) * i / per);
+        edges.push_back(ks.back());
+        return edges;
+    };
+    const auto eu = cells(s.knotsU, s.orderU, s.countU), ev = cells(s.knotsV, s.orderV, s.countV);
+    for (std::size_t b = 0; b + 1 < ev.size(); ++b)
+        for (std::size_t a = 0; a + 1 < eu.size(); ++a) {
+            const double hu = eu[a + 1] - eu[a], hv = ev[b + 1] - ev[b];
+            for (int j = 0; j < 3; ++j)
+                for (int i = 0; i < 3; ++i) {
+                    const double u = eu[a] + hu * gx[i], v = ev[b] + hv * gx[j];
+                    if (!polys.empty() && !insideTrim(polys, {u, v})) continue;
+                    const SurfacePoint S = s.evaluate(u, v, 1);
+                    const SurfacePointT<2> T = texture.evaluate(u, v, 1);
+                    Eigen::Matrix<double, 3, 2> JS;
+                    JS << S.du, S.dv;
+                    Eigen::Matrix2d JT;
+                    JT << T.du, T.dv;
+                    acc.add(JS, JT, gw[i] * gw[j] * hu * hv, orientation);
+                }
+        }
+}
+
+void accumulateMesh(const std::vector<Eigen::Vector3d>& positions, const std::vector<Eigen::Vector2d>& uvs,
+                    const std::vector<std::array<int, 3>>& triangles, DistortionAccumulator& acc, double orientation) {
+    for (const auto& t : triangles) {
+        Eigen::Matrix<double, 3, 2> JS;
+        JS << positions[t[1]] - positions[t[0]], positions[t[2]] - positions[t[0]];
+        Eigen::Matrix2d JT;
+        JT << uvs[t[1]] - uvs[t[0]], uvs[t[2]] - uvs[t[0]];
+        acc.add(JS, JT, 0.5, orientation);
+    }
+}
+
+DistortionMetrics continuousDistortion(const Patch& patch, const NurbsSurfaceT<2>& texture, int cellsPerSpan,
+                                       double orientation) {
+    DistortionAccumulator acc;
+    accumulateContinuous(patch, texture, acc, cellsPerSpan, orientation);
+    return acc.finish();
+}
+
+}  // namespace nurbs_atlas

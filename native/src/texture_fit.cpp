@@ -1,0 +1,165 @@
+#include "nurbs_atlas/texture_fit.h"
+
+#include <Eigen/Sparse>
+#include <Eigen/SparseCholesky>
+
+#include <algorithm>
+#include <cmath>
+
+namespace nurbs_atlas {
+
+TextureSurface textureLike(const NurbsSurface& s, std::vector<Eigen::Vector2d> points) {
+    TextureSurface t;
+    t.orderU = s.orderU;
+    t.orderV = s.orderV;
+    t.countU = s.countU;
+    t.countV = s.countV;
+    t.knotsU = s.knotsU;
+    t.knotsV = s.knotsV;
+    t.weights = s.weights;
+    t.points = std::move(points);
+    return t;
+}
+
+namespace {
+
+/// One least-squares fit on the spline space of `s` (its knots and weights).
+FitResult fitOnBasis(const NurbsSurface& s, const FlattenResult& flat, const FitOptions& opt) {
+    const int n = s.countU * s.countV;
+    std::vector<Eigen::Triplet<double>> rows;
+    std::vector<int> sampleIds;
+    BasisValues bu, bv;
+    int m = 0;
+    for (std::size_t k = 0; k < flat.params.size(); ++k) {
+        if (!flat.active[k]) continue;
+        evaluateBasis(s.knotsU, s.orderU, s.countU, flat.params[k].x(), 0, bu);
+        evaluateBasis(s.knotsV, s.orderV, s.countV, flat.params[k].y(), 0, bv);
+        const int i0 = bu.span - s.orderU + 1, j0 = bv.span - s.orderV + 1;
+        double W = 0.0;
+        for (int b = 0; b < s.orderV; ++b)
+            for (int a = 0; a < s.orderU; ++a) W += bu.values[0][a] * bv.values[0][b] * s.weight(i0 + a, j0 + b);
+        for (int b = 0; b < s.orderV; ++b)
+            for (int a = 0; a < s.orderU; ++a) {
+                const double R = bu.values[0][a] * bv.values[0][b] * s.weight(i0 + a, j0 + b) / W;
+                if (R != 0.0) rows.emplace_back(m, (j0 + b) * s.countU + (i0 + a), R);
+            }
+        sampleIds.push_back(static_cast<int>(k));
+        ++m;
+    }
+    if (m == 0) {  // nothing kept to fit (cannot happen for a patch that validates)
+        FitResult none;
+        none.texture = textureLike(s, std::vector<Eigen::Vector2d>(n, Eigen::Vector2d::Zero()));
+        none.maxError = none.rmsError = INFINITY;
+        return none;
+    }
+    Eigen::SparseMatrix<double> B(m, n);
+    B.setFromTriplets(rows.begin(), rows.end());
+    Eigen::SparseMatrix<double> A = (B.transpose() * B).pruned();
+    double meanDiag = 0.0;
+    for (int k = 0; k < n; ++k) meanDiag += A.coeff(k, k);
+    meanDiag = std::max(meanDiag / n, 1e-300);
+    // Smoothness rows: first differences of neighbouring control points.
+    std::vector<Eigen::Triplet<double>> drows;
+    int dr = 0;
+    for (int j = 0; j < s.countV; ++j)
+        for (int i = 0; i < s.countU; ++i) {
+            if (i + 1 < s.countU) {
+                drows.emplace_back(dr, j * s.countU + i, 1.0);
+                drows.emplace_back(dr++, j * s.countU + i + 1, -1.0);
+            }
+            if (j + 1 < s.countV) {
+                drows.emplace_back(dr, j * s.countU + i, 1.0);
+                drows.emplace_back(dr++, (j + 1) * s.countU + i, -1.0);
+            }
+        }
+    Eigen::SparseMatrix<double> D(dr, n);
+    D.setFromTriplets(drows.begin(), drows.end());
+    A += (opt.smoothness * meanDiag) * Eigen::SparseMatrix<double>(D.transpose() * D);
+    Eigen::MatrixXd rhs(m, 2);
+    for (int r = 0; r < m; ++r) rhs.row(r) = flat.flat[sampleIds[r]].transpose();
+    const Eigen::MatrixXd Btr = B.transpose() * rhs;
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(A);
+    Eigen::MatrixXd T = ldlt.solve(Btr);
+    std::vector<Eigen::Vector2d> pts(n);
+    for (int k = 0; k < n; ++k) pts[k] = T.row(k).transpose();
+    FitResult out;
+    out.texture = textureLike(s, std::move(pts));
+    out.samples = m;
+    // Errors relative to the size of the flattening.
+    Eigen::Vector2d lo = Eigen::Vector2d::Constant(INFINITY), hi = -lo;
+    for (int id : sampleIds) {
+        lo = lo.cwiseMin(flat.flat[id]);
+        hi = hi.cwiseMax(flat.flat[id]);
+    }
+    const double size = std::max((hi - lo).norm(), 1e-300);
+    double sum2 = 0.0, worst = 0.0;
+    for (int id : sampleIds) {
+        const double e = (out.texture.evaluatePoint(flat.params[id].x(), flat.params[id].y()) - flat.flat[id]).norm();
+        sum2 += e * e;
+        worst = std::max(worst, e);
+    }
+    out.maxError = worst / size;
+    out.rmsError = m > 0 ? std::sqrt(sum2 / m) / size : 0.0;
+    return out;
+}
+
+/// Midpoints of the spans (in one direction) holding a sample whose error exceeds `limit`.
+std::vector<double> spansToSplit(const TextureSurface& tex, const FlattenResult& flat, bool alongU, double limit,
+                                 int maxSpans) {
+    const std::vector<double>& k = alongU ? tex.knotsU : tex.knotsV;
+    const int order = alongU ? tex.orderU : tex.orderV, count = alongU ? tex.countU : tex.countV;
+    std::vector<double> distinct;
+    for (int i = order - 1; i <= count; ++i)
+        if (distinct.empty() || k[i] > distinct.back()) distinct.push_back(k[i]);
+    const int spans = static_cast<int>(distinct.size()) - 1;
+    if (spans <= 0) return {};
+    std::vector<char> split(static_cast<std::size_t>(std::max(spans, 0)), 0);
+    for (std::size_t id = 0; id < flat.params.size(); ++id) {
+        if (!flat.active[id]) continue;
+        const double e = (tex.evaluatePoint(flat.params[id].x(), flat.params[id].y()) - flat.flat[id]).norm();
+        if (e <= limit) continue;
+        const double t = alongU ? flat.params[id].x() : flat.params[id].y();
+        const int span = std::clamp(static_cast<int>(std::upper_bound(distinct.begin(), distinct.end(), t) - distinct.begin()) - 1, 0, spans - 1);
+        split[span] = 1;
+        // A sample on a knot belongs to both spans.
+        if (span > 0 && t == distinct[span]) split[span - 1] = 1;
+    }
+    std::vector<double> out;
+    for (int a = 0; a < spans && spans + static_cast<int>(out.size()) < maxSpans; ++a)
+        if (split[a]) out.push_back(0.5 * (distinct[a] + distinct[a + 1]));
+    return out;
+}
+
+}  // namespace
+
+FitResult fitTextureSurface(const Patch& patch, const FlattenResult& flat, const FitOptions& opt) {
+    NurbsSurface basis = patch.surface;
+    FitResult best = fitOnBasis(basis, flat, opt);
+    if (!opt.refine) return best;
+    // At least two samples per span keep the refined fit determined by data.
+    const int maxSpansU = std::max(1, flat.cellsU / 2), maxSpansV = std::max(1, flat.cellsV / 2);
+    int addedU = 0, addedV = 0;
+    for (int round = 0; round < opt.maxRounds && best.maxError > opt.tolerance; ++round) {
+        Eigen::Vector2d lo = Eigen::Vector2d::Constant(INFINITY), hi = -lo;
+        for (std::size_t id = 0; id < flat.flat.size(); ++id)
+            if (flat.active[id]) {
+                lo = lo.cwiseMin(flat.flat[id]);
+                hi = hi.cwiseMax(flat.flat[id]);
+            }
+        const double limit = opt.tolerance * (hi - lo).norm();
+        const auto su = spansToSplit(best.texture, flat, true, limit, maxSpansU);
+        const auto sv = spansToSplit(best.texture, flat, false, limit, maxSpansV);
+        if (su.empty() && sv.empty()) break;
+        for (double t : su) insertKnot(basis, true, t);
+        for (double t : sv) insertKnot(basis, false, t);
+        addedU += static_cast<int>(su.size());
+        addedV += static_cast<int>(sv.size());
+        FitResult next = fitOnBasis(basis, flat, opt);
+        next.insertedKnotsU = addedU;
+        next.insertedKnotsV = addedV;
+        best = std::move(next);
+    }
+    return best;
+}
+
+}  // namespace nurbs_atlas

@@ -1,0 +1,101 @@
+#include <catch2/catch.hpp>
+
+#include "fixtures.h"
+#include "nurbs_atlas/metrics.h"
+#include "nurbs_atlas/tessellate.h"
+#include "nurbs_atlas/texture_fit.h"
+
+using namespace nurbs_atlas;
+using namespace fixtures;
+
+TEST_CASE("an affine map with known singular values gives exactly those", "[metrics]") {
+    // J = J_S J_T⁻¹ with singular values 2 and 0.5 (area preserving: no normalisation effect).
+    const double c = std::cos(0.3), s = std::sin(0.3);
+    Eigen::Matrix<double, 3, 2> JS;
+    JS << 2 * c, -0.5 * s, 2 * s, 0.5 * c, 0, 0;  // a rotation of diag(2, 0.5), embedded in 3D
+    const Eigen::Matrix2d JT = Eigen::Matrix2d::Identity();
+    DistortionAccumulator acc;
+    acc.add(JS, JT, 1.0);
+    const DistortionMetrics m = acc.finish();
+    CHECK(m.lInfStretch == Approx(2.0).epsilon(1e-14));
+    CHECK(m.l2Stretch == Approx(std::sqrt((4.0 + 0.25) / 2.0)).epsilon(1e-14));
+    CHECK(m.angleMax == Approx(4.0).epsilon(1e-14));
+    CHECK(m.areaMean == Approx(1.0).epsilon(1e-14));
+    // The same through a non-trivial texture Jacobian: J_S = J · J_T.
+    Eigen::Matrix2d T;
+    T << 1.5, 0.4, -0.2, 0.9;
+    Eigen::Matrix<double, 3, 2> JS2 = JS * T;
+    DistortionAccumulator acc2;
+    acc2.add(JS2, T, 1.0);
+    const DistortionMetrics m2 = acc2.finish();
+    CHECK(m2.lInfStretch == Approx(2.0).epsilon(1e-13));
+    CHECK(m2.angleMean == Approx(4.0).epsilon(1e-13));
+    // Scale does not matter after normalisation: a texture twice as big gives the same figures.
+    DistortionAccumulator acc3;
+    acc3.add(JS, 2.0 * JT, 1.0);
+    CHECK(acc3.finish().lInfStretch == Approx(2.0).epsilon(1e-14));
+    // Area distortion: diag(2, 2) against half the area elsewhere.
+    Eigen::Matrix<double, 3, 2> big;
+    big << 2, 0, 0, 2, 0, 0;
+    Eigen::Matrix<double, 3, 2> unit;
+    unit << 1, 0, 0, 1, 0, 0;
+    DistortionAccumulator a4;
+    a4.add(big, JT, 1.0);
+    a4.add(unit, JT, 4.0);  // same 3D area 4 each; 2D areas 1 and 4
+    const DistortionMetrics m4 = a4.finish();
+    // Normalised σ: total 3D 8, 2D 5 → σ_n = σ·5/8: 4·5/8 = 2.5 and 1·5/8 = 0.625 → max(σ,1/σ) = 2.5, 1.6
+    CHECK(m4.areaMax == Approx(2.5).epsilon(1e-14));
+    CHECK(m4.areaMean == Approx((2.5 + 1.6) / 2).epsilon(1e-14));
+    CHECK(m4.angleMax == Approx(1.0).epsilon(1e-14));
+}
+
+TEST_CASE("fold-overs and degenerate samples are counted", "[metrics]") {
+    Eigen::Matrix<double, 3, 2> JS;
+    JS << 1, 0, 0, 1, 0, 0;
+    Eigen::Matrix2d flip;
+    flip << -1, 0, 0, 1;
+    DistortionAccumulator acc;
+    acc.add(JS, Eigen::Matrix2d::Identity(), 1.0);
+    acc.add(JS, flip, 1.0);
+    acc.add(JS, Eigen::Matrix2d::Zero(), 1.0);
+    const DistortionMetrics m = acc.finish();
+    CHECK(m.foldovers == 1);
+    CHECK(m.degenerate == 1);
+    CHECK(std::isinf(m.lInfStretch));
+}
+
+TEST_CASE("mesh and continuous metrics agree on a finely tessellated patch", "[metrics]") {
+    for (const NurbsSurface& s : {torusPatch(), saddle(), cylinderPatch()}) {
+        Model m;
+        m.patches.push_back(patchOf(s, "p"));
+        const Patch& p = m.patches[0];
+        const FitResult fit = fitTextureSurface(p, flattenPatch(p));
+        const DistortionMetrics cont = continuousDistortion(p, fit.texture, 8);
+        const Tessellation t = tessellateGrid(m, 256);
+        std::vector<Eigen::Vector2d> uvs;
+        for (const auto& q : t.parameters) uvs.push_back(fit.texture.evaluatePoint(q.x(), q.y()));
+        DistortionAccumulator acc;
+        accumulateMesh(t.positions, uvs, t.triangles, acc);
+        const DistortionMetrics mesh = acc.finish();
+        INFO("continuous L2 " << cont.l2Stretch << " mesh " << mesh.l2Stretch << "; area " << cont.areaMean << " / "
+                              << mesh.areaMean << "; angle " << cont.angleMean << " / " << mesh.angleMean);
+        CHECK(std::abs(mesh.l2Stretch - cont.l2Stretch) < 1e-3);
+        CHECK(std::abs(mesh.areaMean - cont.areaMean) < 1e-3);
+        CHECK(std::abs(mesh.angleMean - cont.angleMean) < 1e-3);
+        CHECK(std::abs(mesh.lInfStretch - cont.lInfStretch) < 1e-2 * cont.lInfStretch);
+        CHECK(mesh.area3D == Approx(cont.area3D).epsilon(1e-3));
+        CHECK(mesh.foldovers == 0);
+    }
+}
+
+TEST_CASE("histograms hold the area fractions", "[metrics]") {
+    const Patch p = patchOf(torusPatch(), "torus");
+    const FitResult fit = fitTextureSurface(p, flattenPatch(p));
+    const DistortionMetrics m = continuousDistortion(p, fit.texture);
+    double a = 0, b = 0;
+    for (double f : m.areaHistogram.fraction) a += f;
+    for (double f : m.angleHistogram.fraction) b += f;
+    CHECK(a == Approx(1.0).epsilon(1e-12));
+    CHECK(b == Approx(1.0).epsilon(1e-12));
+    CHECK(m.areaHistogram.edges.front() == 1.0);
+}
