@@ -88,8 +88,26 @@ def test_extraction(c):
     c.check("2 patches" in msg and "2 splines skipped" in msg, f"last message: {msg}")
 
 
+def test_flatten_blender_sphere(c):
+    """Blender's own NURBS sphere primitive (cyclic, with poles): finite, no grid fold-overs."""
+    from nurbs_atlas.core.native import native
+
+    bpy.ops.wm.read_homefile(use_empty=True)
+    ob = new_surface("sphere", (0, 0, 0))
+    ex = extract_surfaces([ob])
+    c.check(ex.model.patch_count == 1, f"sphere patches {ex.model.patch_count}")
+    (r,) = native().flatten(ex.model)
+    c.check(np.isfinite(r["grid_flat"]).all(), "sphere flattening finite")
+    c.check(r["dropped_springs"] > 0, f"pole springs dropped: {r['dropped_springs']}")
+    c.check(r["grid_foldovers"] == 0, f"sphere grid fold-overs {r['grid_foldovers']}")
+    c.check(np.isfinite(r["metrics"]["l2_stretch"]), f"sphere L2 {r['metrics']['l2_stretch']}")
+    print(f"Blender NURBS sphere: energy {r['energy']:.4g}, L2 {r['metrics']['l2_stretch']:.4f}, "
+          f"Linf {r['metrics']['linf_stretch']:.4g}, texture fold-over samples {r['metrics']['foldovers']}")
+
+
 c = harness.Checks()
 c.run(test_preferences)
 c.run(test_register_cycle)
 c.run(test_extraction)
+c.run(test_flatten_blender_sphere)
 c.finish()

@@ -14,6 +14,13 @@ target_compile_options(nurbs_atlas_tests PRIVATE ${NURBS_ATLAS_WARNINGS})
 catch_discover_tests(nurbs_atlas_tests)
 
 add_test(NAME cli_demo COMMAND nurbs-atlas demo --out ${CMAKE_BINARY_DIR}/test_out/demo)
+add_test(NAME cli_flatten_demo COMMAND nurbs-atlas flatten demo --out ${CMAKE_BINARY_DIR}/test_out/flatten_demo)
+set_tests_properties(cli_flatten_demo PROPERTIES PASS_REGULAR_EXPRESSION "grid fold-overs 0")
+# Bad input: a clear error and a non-zero exit, never a crash.
+add_test(NAME cli_flatten_missing_file COMMAND nurbs-atlas flatten /nonexistent/model.bpt)
+set_tests_properties(cli_flatten_missing_file PROPERTIES WILL_FAIL TRUE)
+add_test(NAME cli_bad_option COMMAND nurbs-atlas flatten demo --grid x)
+set_tests_properties(cli_bad_option PROPERTIES WILL_FAIL TRUE)
 
 if(NURBS_ATLAS_PYTHON)
   add_test(NAME python_binding

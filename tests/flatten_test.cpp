@@ -236,3 +236,12 @@ TEST_CASE("the Newton solver reaches the paper solver's energy on the fixtures",
         CHECK(fast.energy <= slow.energy * (1 + 1e-9) + 1e-24);
     }
 }
+
+TEST_CASE("regression: a pole cell of zero area is not counted as a fold-over", "[flatten]") {
+    // The demo's base disc flattens exactly (energy ~1e-28); its pole cells have two
+    // coincident vertices, whose rounding-level negative area was once counted as a flip.
+    const Model m = demoModel();
+    const FlattenResult r = flattenPatch(m.patches[4]);
+    CHECK(r.energy < 1e-20);
+    CHECK(r.foldovers == 0);
+}

@@ -8,7 +8,14 @@
 #include <string>
 #include <vector>
 
+#include <algorithm>
+#include <chrono>
+
+#include "nurbs_atlas/io_bpt.h"
+#include "nurbs_atlas/json.h"
+#include "nurbs_atlas/metrics.h"
 #include "nurbs_atlas/model_io.h"
+#include "nurbs_atlas/texture_fit.h"
 #include "nurbs_atlas/shapes.h"
 #include "nurbs_atlas/tessellate.h"
 
@@ -23,6 +30,12 @@ const char* kUsage =
     "commands:\n"
     "  demo --out DIR [--resolution N]   run on the embedded demo model; writes model.json,\n"
     "                                    validation.json and tessellation.obj into DIR\n"
+    "  flatten MODEL.bpt --out DIR       flatten every patch and fit its texture NURBS; writes\n"
+    "        [--grid N] [--solver newton|paper] [--diagonals 0|1|2] [--threads N]\n"
+    "                                    flatten.json (per patch and overall metrics) and\n"
+    "                                    flattened.obj (patches side by side, vt = texture NURBS)\n"
+    "  bench-flatten MODEL.bpt [--grid N] per-patch flatten time and energy, paper solver against\n"
+    "                                    Newton, one thread, in one run (a benchmark, not a test)\n"
     "  help                              this text\n"
     "\n"
     "options:\n"
@@ -72,6 +85,143 @@ void writeFile(const fs::path& path, const std::string& text) {
     if (!f) throw std::runtime_error("cannot write " + path.string());
 }
 
+Model readModel(const std::string& path) {
+    const std::string ext = fs::path(path).extension().string();
+    if (ext == ".bpt") return readBpt(path);
+    if (path == "demo") return demoModel();
+    throw std::invalid_argument("cannot read '" + path + "': expected a .bpt file (or 'demo')");
+}
+
+FlattenOptions flattenOptions(const Args& a) {
+    FlattenOptions o;
+    o.gridCells = intOption(a, "grid", 16, 0, 512);
+    o.diagonals = static_cast<Diagonals>(intOption(a, "diagonals", 2, 0, 2));
+    if (a.options.count("solver")) {
+        const std::string s = a.options.at("solver");
+        if (s == "paper") o.solver = FlattenSolver::Paper;
+        else if (s != "newton") throw std::invalid_argument("--solver: expected newton or paper, found '" + s + "'");
+    }
+    return o;
+}
+
+void writeMetrics(JsonWriter& w, const DistortionMetrics& m) {
+    w.beginObject()
+        .field("l2_stretch", m.l2Stretch)
+        .field("linf_stretch", m.lInfStretch)
+        .field("area_mean", m.areaMean)
+        .field("area_max", m.areaMax)
+        .field("angle_mean", m.angleMean)
+        .field("angle_max", m.angleMax)
+        .field("area_3d", m.area3D)
+        .field("area_2d", m.area2D)
+        .field("foldovers", m.foldovers)
+        .field("degenerate", m.degenerate);
+    w.key("area_histogram").array(m.areaHistogram.fraction);
+    w.key("angle_histogram").array(m.angleHistogram.fraction);
+    w.key("histogram_edges").array(std::vector<double>(m.areaHistogram.edges.begin(), m.areaHistogram.edges.end() - 1));
+    w.endObject();
+}
+
+int runFlatten(const Args& a) {
+    if (a.positional.empty()) throw std::invalid_argument("flatten: expected a model file");
+    const Model model = readModel(a.positional[0]);
+    const FlattenOptions opt = flattenOptions(a);
+    auto out = a.options.count("out") ? fs::path(a.options.at("out")) : fs::path("out/flatten");
+    fs::create_directories(out);
+    RunContext ctx(intOption(a, "threads", 0, 0, 256));
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto flats = flattenModel(model, opt, &ctx);
+    std::vector<FitResult> fits(model.patches.size());
+    parallelFor(static_cast<int>(fits.size()), ctx.threads(), &ctx,
+                [&](int i) { fits[i] = fitTextureSurface(model.patches[i], flats[i]); });
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    DistortionAccumulator all;
+    JsonWriter w;
+    w.beginObject().field("model", a.positional[0]).field("patches", model.patches.size()).field("seconds", seconds);
+    w.key("per_patch").beginArray();
+    int folds = 0;
+    for (std::size_t i = 0; i < model.patches.size(); ++i) {
+        DistortionAccumulator acc;
+        accumulateContinuous(model.patches[i], fits[i].texture, acc, 4, flats[i].orientation);
+        const DistortionMetrics m = acc.finish();
+        all.merge(acc);
+        folds += flats[i].foldovers;
+        w.beginObject().field("name", model.patches[i].name).field("energy", flats[i].energy)
+            .field("start_energy", flats[i].startEnergy).field("iterations", flats[i].iterations)
+            .field("converged", flats[i].converged).field("grid_foldovers", flats[i].foldovers)
+            .field("dropped_springs", flats[i].droppedSprings).field("fit_max_error", fits[i].maxError)
+            .field("fit_rms_error", fits[i].rmsError).field("inserted_knots_u", fits[i].insertedKnotsU)
+            .field("inserted_knots_v", fits[i].insertedKnotsV).field("seconds", flats[i].seconds);
+        w.key("metrics");
+        writeMetrics(w, m);
+        w.endObject();
+    }
+    w.endArray();
+    const DistortionMetrics total = all.finish();
+    w.key("overall");
+    writeMetrics(w, total);
+    w.endObject();
+    writeFile(out / "flatten.json", w.str());
+    // Patches side by side, each UV from its texture NURBS, normalised into [0,1]².
+    const Tessellation t = tessellateGrid(model, intOption(a, "resolution", 8, 1, 256));
+    std::vector<Eigen::Vector2d> uv(t.positions.size());
+    std::vector<Eigen::Vector2d> lo(model.patches.size(), Eigen::Vector2d::Constant(INFINITY)), hi(lo.size(), -lo[0]);
+    for (std::size_t v = 0; v < uv.size(); ++v) {
+        const int p = t.vertexPatch[v];
+        uv[v] = fits[p].texture.evaluatePoint(t.parameters[v].x(), t.parameters[v].y());
+        lo[p] = lo[p].cwiseMin(uv[v]);
+        hi[p] = hi[p].cwiseMax(uv[v]);
+    }
+    double x = 0.0, height = 0.0;
+    std::vector<double> offset(lo.size());
+    for (std::size_t p = 0; p < lo.size(); ++p) {
+        offset[p] = x - lo[p].x();
+        x += (hi[p] - lo[p]).x() * 1.05;
+        height = std::max(height, (hi[p] - lo[p]).y());
+    }
+    const double scale = 1.0 / std::max(x, height);
+    for (std::size_t v = 0; v < uv.size(); ++v) {
+        const int p = t.vertexPatch[v];
+        uv[v] = Eigen::Vector2d((uv[v].x() + offset[p]) * scale, (uv[v].y() - lo[p].y()) * scale);
+    }
+    writeFile(out / "flattened.obj", toObj(t, model, &uv));
+    std::printf("%zu patches in %.3f s: L2 stretch %.4f, Linf %.3f, area distortion mean %.4f, angle mean %.4f, "
+                "grid fold-overs %d, texture fold-over samples %ld\n",
+                model.patches.size(), seconds, total.l2Stretch, total.lInfStretch, total.areaMean, total.angleMean, folds,
+                total.foldovers);
+    std::cout << "  " << (out / "flatten.json").string() << "\n  " << (out / "flattened.obj").string() << "\n";
+    return 0;
+}
+
+int runBenchFlatten(const Args& a) {
+    if (a.positional.empty()) throw std::invalid_argument("bench-flatten: expected a model file");
+    const Model model = readModel(a.positional[0]);
+    validateOrThrow(model);
+    FlattenOptions newton = flattenOptions(a), paper = newton;
+    paper.solver = FlattenSolver::Paper;
+    FlattenOptions newtonFree = newton;
+    newtonFree.preventFoldovers = false;
+    double tn = 0, tp = 0, tf = 0;
+    int lower = 0, lowerFree = 0;
+    std::printf("%-14s %12s %9s %12s %9s %12s %9s\n", "patch", "paper E", "ms", "newton E", "ms", "free E", "ms");
+    for (const Patch& p : model.patches) {
+        const FlattenResult rp = flattenPatch(p, paper), rn = flattenPatch(p, newton), rf = flattenPatch(p, newtonFree);
+        tp += rp.seconds;
+        tn += rn.seconds;
+        tf += rf.seconds;
+        lower += rn.energy <= rp.energy * (1 + 1e-9);
+        lowerFree += rf.energy <= rp.energy * (1 + 1e-9);
+        std::printf("%-14s %12.6g %9.3f %12.6g %9.3f %12.6g %9.3f\n", p.name.c_str(), rp.energy, rp.seconds * 1e3, rn.energy,
+                    rn.seconds * 1e3, rf.energy, rf.seconds * 1e3);
+    }
+    const double n = static_cast<double>(model.patches.size());
+    std::printf("mean per patch: paper %.3f ms, newton %.3f ms (fold-free) / %.3f ms (energy only); speed-up %.1fx / %.1fx\n",
+                tp / n * 1e3, tn / n * 1e3, tf / n * 1e3, tp / tn, tp / tf);
+    std::printf("newton energy <= paper on %d / %zu patches (fold-free), %d / %zu (energy only)\n", lower,
+                model.patches.size(), lowerFree, model.patches.size());
+    return 0;
+}
+
 int runDemo(const Args& a) {
     auto out = a.options.count("out") ? fs::path(a.options.at("out")) : fs::path("out/demo");
     const int resolution = intOption(a, "resolution", 8, 1, 256);
@@ -98,6 +248,8 @@ int main(int argc, char** argv) {
     const Args args = parse(argc, argv);
     try {
         if (args.command == "demo") return runDemo(args);
+        if (args.command == "flatten") return runFlatten(args);
+        if (args.command == "bench-flatten") return runBenchFlatten(args);
         if (args.command.empty() || args.command == "help" || args.options.count("help")) {
             std::cout << kUsage;
             return args.command.empty() ? 2 : 0;

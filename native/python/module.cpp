@@ -6,7 +6,10 @@
 
 #include <sstream>
 
+#include "nurbs_atlas/io_bpt.h"
+#include "nurbs_atlas/metrics.h"
 #include "nurbs_atlas/model_io.h"
+#include "nurbs_atlas/texture_fit.h"
 #include "nurbs_atlas/shapes.h"
 #include "nurbs_atlas/tessellate.h"
 
@@ -140,6 +143,44 @@ py::list problemList(const std::vector<Problem>& problems) {
     return out;
 }
 
+py::dict metricsDict(const DistortionMetrics& m) {
+    py::dict d;
+    d["l2_stretch"] = m.l2Stretch;
+    d["linf_stretch"] = m.lInfStretch;
+    d["area_mean"] = m.areaMean;
+    d["area_max"] = m.areaMax;
+    d["angle_mean"] = m.angleMean;
+    d["angle_max"] = m.angleMax;
+    d["area_3d"] = m.area3D;
+    d["area_2d"] = m.area2D;
+    d["foldovers"] = m.foldovers;
+    d["degenerate"] = m.degenerate;
+    d["area_histogram"] = m.areaHistogram.fraction;
+    d["angle_histogram"] = m.angleHistogram.fraction;
+    return d;
+}
+
+DArray points2(const std::vector<Eigen::Vector2d>& pts, int rows, int cols) {
+    DArray a({static_cast<py::ssize_t>(rows), static_cast<py::ssize_t>(cols), py::ssize_t(2)});
+    for (std::size_t k = 0; k < pts.size(); ++k) {
+        a.mutable_data()[2 * k] = pts[k].x();
+        a.mutable_data()[2 * k + 1] = pts[k].y();
+    }
+    return a;
+}
+
+FlattenOptions flattenOptionsFrom(int gridCells, const std::string& solver, int diagonals, bool preventFoldovers) {
+    FlattenOptions o;
+    o.gridCells = gridCells;
+    if (solver == "paper") o.solver = FlattenSolver::Paper;
+    else if (solver != "newton")
+        throw InvalidInput({Problem{-1, {}, "solver", "'newton' or 'paper'", "'" + solver + "'"}});
+    if (diagonals < 0 || diagonals > 2) throw InvalidInput({Problem{-1, {}, "diagonals", "0, 1 or 2", std::to_string(diagonals)}});
+    o.diagonals = static_cast<Diagonals>(diagonals);
+    o.preventFoldovers = preventFoldovers;
+    return o;
+}
+
 }  // namespace
 
 PYBIND11_MODULE(_native, m) {
@@ -266,6 +307,78 @@ PYBIND11_MODULE(_native, m) {
              "Raises ValueError listing every problem.")
         .def("to_json", &modelToJson);
 
+    m.def("read_bpt", &readBpt, py::arg("path"), "Reads a .bpt Bezier patch file (ValueError naming the line when bad).");
+    m.def("flatten", [](const Model& model, int gridCells, const std::string& solver, int diagonals, bool preventFoldovers,
+                        int threads) {
+              const FlattenOptions opt = flattenOptionsFrom(gridCells, solver, diagonals, preventFoldovers);
+              std::vector<FlattenResult> flats;
+              std::vector<FitResult> fits;
+              std::vector<DistortionMetrics> metrics;
+              {
+                  py::gil_scoped_release release;
+                  RunContext ctx(threads);
+                  flats = flattenModel(model, opt, &ctx);
+                  fits.resize(flats.size());
+                  metrics.resize(flats.size());
+                  parallelFor(static_cast<int>(flats.size()), threads, &ctx, [&](int i) {
+                      fits[i] = fitTextureSurface(model.patches[i], flats[i]);
+                      metrics[i] = continuousDistortion(model.patches[i], fits[i].texture, 4, flats[i].orientation);
+                  });
+              }
+              py::list out;
+              for (std::size_t i = 0; i < flats.size(); ++i) {
+                  const FlattenResult& f = flats[i];
+                  const TextureSurface& t = fits[i].texture;
+                  py::dict d;
+                  d["energy"] = f.energy;
+                  d["start_energy"] = f.startEnergy;
+                  d["iterations"] = f.iterations;
+                  d["converged"] = f.converged;
+                  d["grid_foldovers"] = f.foldovers;
+                  d["dropped_springs"] = f.droppedSprings;
+                  d["grid_uv"] = points2(f.params, f.cellsV + 1, f.cellsU + 1);
+                  d["grid_flat"] = points2(f.flat, f.cellsV + 1, f.cellsU + 1);
+                  d["texture_knots_u"] = fromVector(t.knotsU);
+                  d["texture_knots_v"] = fromVector(t.knotsV);
+                  d["texture_order_u"] = t.orderU;
+                  d["texture_order_v"] = t.orderV;
+                  d["texture_points"] = points2(t.points, t.countV, t.countU);
+                  d["texture_weights"] = fromVector(t.weights);
+                  d["fit_max_error"] = fits[i].maxError;
+                  d["fit_rms_error"] = fits[i].rmsError;
+                  d["metrics"] = metricsDict(metrics[i]);
+                  out.append(d);
+              }
+              return out;
+          },
+          py::arg("model"), py::arg("grid_cells") = 16, py::arg("solver") = "newton", py::arg("diagonals") = 2,
+          py::arg("prevent_foldovers") = true, py::arg("threads") = 0,
+          "Flattens every patch (in parallel, GIL released), fits its texture NURBS and measures it: one dict per patch.");
+    m.def("mesh_distortion", [](const DArray& positions, const DArray& uvs, const IArray& triangles) {
+              const py::ssize_t n = requireShape(positions, "positions", -1, 3);
+              requireShape(uvs, "uvs", n, 2);
+              if (triangles.ndim() != 2 || triangles.shape(1) != 3) shapeError("triangles", "(m, 3)", triangles);
+              std::vector<Eigen::Vector3d> p(n);
+              std::vector<Eigen::Vector2d> q(n);
+              for (py::ssize_t i = 0; i < n; ++i) {
+                  p[i] = Eigen::Vector3d(positions.at(i, 0), positions.at(i, 1), positions.at(i, 2));
+                  q[i] = Eigen::Vector2d(uvs.at(i, 0), uvs.at(i, 1));
+              }
+              std::vector<std::array<int, 3>> tri(triangles.shape(0));
+              for (py::ssize_t k = 0; k < triangles.shape(0); ++k)
+                  for (int c = 0; c < 3; ++c) {
+                      const int v = triangles.at(k, c);
+                      if (v < 0 || v >= n)
+                          throw InvalidInput({Problem{-1, {}, "triangles[" + std::to_string(k) + "]",
+                                                      "vertex indices from 0 to " + std::to_string(n - 1), std::to_string(v)}});
+                      tri[k][c] = v;
+                  }
+              DistortionAccumulator acc;
+              accumulateMesh(p, q, tri, acc);
+              return metricsDict(acc.finish());
+          },
+          py::arg("positions"), py::arg("uvs"), py::arg("triangles"),
+          "Stretch, area and angle distortion of any triangle mesh with UVs (the same definition as the continuous metrics).");
     m.def("demo_model", &demoModel, "The embedded demo model (a vase and a trimmed plate).");
     m.def("tessellate", [](const Model& model, int samplesPerSpan) {
               Tessellation t;

@@ -431,12 +431,14 @@ int countFlipped(const FlattenResult& r, const std::vector<Eigen::Vector2d>& t, 
             if (!r.activeCell[j * r.cellsU + i]) continue;
             const Eigen::Vector2d q[4] = {t[vid(r, i, j)], t[vid(r, i + 1, j)], t[vid(r, i + 1, j + 1)],
                                           t[vid(r, i, j + 1)]};
-            double area = 0.0;
+            double area = 0.0, perimeter2 = 0.0;
             for (int k = 0; k < 4; ++k) {
                 const Eigen::Vector2d &a = q[k], &b = q[(k + 1) % 4];
-                area += a.x() * b.y() - a.y() * b.x();
+                area += (a - q[0]).x() * (b - q[0]).y() - (a - q[0]).y() * (b - q[0]).x();
+                perimeter2 += (b - a).squaredNorm();
             }
-            if (orientation * area < 0.0) ++folds;
+            // A cell collapsed at a pole has (nearly) zero area: only a clear sign counts as a flip.
+            if (orientation * area < -1e-12 * perimeter2) ++folds;
         }
     return folds;
 }

@@ -78,5 +78,28 @@ class Binding(unittest.TestCase):
         self.assertTrue(t["triangles"].max() < t["positions"].shape[0])
 
 
+    def test_flatten_developable(self):
+        m = nat.Model()
+        pts = np.array([[[0, 0, 0], [1, 0, 0]], [[0, 2, 0], [1, 2, 0]]], dtype=float)
+        m.add_patch(nat.Surface(2, 2, [0, 0, 1, 1], [0, 0, 1, 1], pts), name="rect")
+        (r,) = nat.flatten(m, grid_cells=8)
+        self.assertLess(r["energy"], 1e-20)
+        self.assertEqual(r["grid_flat"].shape, (9, 9, 2))
+        self.assertAlmostEqual(r["metrics"]["l2_stretch"], 1.0, places=9)
+        self.assertEqual(r["metrics"]["foldovers"], 0)
+        with self.assertRaises(ValueError):
+            nat.flatten(m, solver="fast")
+
+    def test_mesh_distortion(self):
+        pos = np.array([[0, 0, 0], [2, 0, 0], [0, 0.5, 0]], dtype=float)
+        uv = np.array([[0, 0], [1, 0], [0, 1]], dtype=float)
+        d = nat.mesh_distortion(pos, uv, np.array([[0, 1, 2]], dtype=np.int32))
+        self.assertAlmostEqual(d["linf_stretch"], 2.0, places=12)
+        self.assertAlmostEqual(d["angle_max"], 4.0, places=12)
+        with self.assertRaises(ValueError) as e:
+            nat.mesh_distortion(pos, uv, np.array([[0, 1, 5]], dtype=np.int32))
+        self.assertIn("triangles[0]", str(e.exception))
+
+
 if __name__ == "__main__":
     unittest.main(verbosity=1)
