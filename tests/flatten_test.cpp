@@ -32,6 +32,12 @@ bool finite(const FlattenResult& r) {
     return std::isfinite(r.energy);
 }
 
+/// The non-developable fixtures of the paper's diagonal comparison.
+std::vector<Patch> curvedPatches() {
+    return {patchOf(sphereOctant(), "sphere octant"), patchOf(torusPatch(), "torus patch"), patchOf(saddle(), "saddle"),
+            patchOf(blenderStyleSphere(), "Blender-style sphere with poles")};
+}
+
 }  // namespace
 
 TEST_CASE("developable patches flatten with stretch 1", "[flatten]") {
@@ -64,12 +70,7 @@ TEST_CASE("developable patches flatten with stretch 1", "[flatten]") {
 }
 
 TEST_CASE("curved patches: finite, no fold-overs in the flattening, two diagonals beat one on L2", "[flatten]") {
-    const std::vector<Patch> patches = {
-        patchOf(sphereOctant(), "sphere octant"),
-        patchOf(torusPatch(), "torus patch"),
-        patchOf(saddle(), "saddle"),
-        patchOf(blenderStyleSphere(), "Blender-style sphere with poles"),
-    };
+    const std::vector<Patch> patches = curvedPatches();
     for (const Patch& p : patches) {
         FlattenOptions one;
         one.diagonals = Diagonals::One;
@@ -87,12 +88,7 @@ TEST_CASE("curved patches: finite, no fold-overs in the flattening, two diagonal
 
 // KNOWN SHORTFALLS (issue 3 stays open): these run and report, but do not fail the suite.
 TEST_CASE("KNOWN SHORTFALL: two diagonals beat one on Linf, and textures are fold-free at poles", "[flatten][!mayfail]") {
-    const std::vector<Patch> patches = {
-        patchOf(sphereOctant(), "sphere octant"),
-        patchOf(torusPatch(), "torus patch"),
-        patchOf(saddle(), "saddle"),
-        patchOf(blenderStyleSphere(), "Blender-style sphere with poles"),
-    };
+    const std::vector<Patch> patches = curvedPatches();
     for (const Patch& p : patches) {
         FlattenOptions one;
         one.diagonals = Diagonals::One;
