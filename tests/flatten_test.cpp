@@ -159,6 +159,12 @@ TEST_CASE("parallel flattening equals a one-thread run bit for bit", "[flatten]"
         CHECK(a[i].energy == b[i].energy);
     }
     CHECK(one.progress() == Approx(0.0));  // no total set: progress stays 0, advance counted
+    // The whole flatten → fit → measure pipeline too.
+    RunContext one2(1), two2(2);
+    const ModelTexture ta = textureModel(m, {}, {}, &one2), tb = textureModel(m, {}, {}, &two2);
+    CHECK(ta.overall.l2Stretch == tb.overall.l2Stretch);
+    CHECK(ta.overall.lInfStretch == tb.overall.lInfStretch);
+    for (std::size_t i = 0; i < ta.patches.size(); ++i) CHECK(ta.patches[i].fit.texture.points == tb.patches[i].fit.texture.points);
 }
 
 TEST_CASE("cancelling stops flattenModel with Cancelled", "[flatten]") {

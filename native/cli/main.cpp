@@ -130,34 +130,28 @@ int runFlatten(const Args& a) {
     fs::create_directories(out);
     RunContext ctx(intOption(a, "threads", 0, 0, 256));
     const auto t0 = std::chrono::steady_clock::now();
-    const auto flats = flattenModel(model, opt, &ctx);
-    std::vector<FitResult> fits(model.patches.size());
-    parallelFor(static_cast<int>(fits.size()), ctx.threads(), &ctx,
-                [&](int i) { fits[i] = fitTextureSurface(model.patches[i], flats[i]); });
+    const ModelTexture result = textureModel(model, opt, {}, &ctx);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    DistortionAccumulator all;
     JsonWriter w;
     w.beginObject().field("model", a.positional[0]).field("patches", model.patches.size()).field("seconds", seconds);
     w.key("per_patch").beginArray();
     int folds = 0;
     for (std::size_t i = 0; i < model.patches.size(); ++i) {
-        DistortionAccumulator acc;
-        accumulateContinuous(model.patches[i], fits[i].texture, acc, 4, flats[i].orientation);
-        const DistortionMetrics m = acc.finish();
-        all.merge(acc);
-        folds += flats[i].foldovers;
-        w.beginObject().field("name", model.patches[i].name).field("energy", flats[i].energy)
-            .field("start_energy", flats[i].startEnergy).field("iterations", flats[i].iterations)
-            .field("converged", flats[i].converged).field("grid_foldovers", flats[i].foldovers)
-            .field("dropped_springs", flats[i].droppedSprings).field("fit_max_error", fits[i].maxError)
-            .field("fit_rms_error", fits[i].rmsError).field("inserted_knots_u", fits[i].insertedKnotsU)
-            .field("inserted_knots_v", fits[i].insertedKnotsV).field("seconds", flats[i].seconds);
+        const FlattenResult& f = result.patches[i].flat;
+        const FitResult& fit = result.patches[i].fit;
+        folds += f.foldovers;
+        w.beginObject().field("name", model.patches[i].name).field("energy", f.energy)
+            .field("start_energy", f.startEnergy).field("iterations", f.iterations)
+            .field("converged", f.converged).field("grid_foldovers", f.foldovers)
+            .field("dropped_springs", f.droppedSprings).field("fit_max_error", fit.maxError)
+            .field("fit_rms_error", fit.rmsError).field("inserted_knots_u", fit.insertedKnotsU)
+            .field("inserted_knots_v", fit.insertedKnotsV).field("seconds", f.seconds);
         w.key("metrics");
-        writeMetrics(w, m);
+        writeMetrics(w, result.patches[i].metrics);
         w.endObject();
     }
     w.endArray();
-    const DistortionMetrics total = all.finish();
+    const DistortionMetrics& total = result.overall;
     w.key("overall");
     writeMetrics(w, total);
     w.endObject();
@@ -168,7 +162,7 @@ int runFlatten(const Args& a) {
     std::vector<Eigen::Vector2d> lo(model.patches.size(), Eigen::Vector2d::Constant(INFINITY)), hi(lo.size(), -lo[0]);
     for (std::size_t v = 0; v < uv.size(); ++v) {
         const int p = t.vertexPatch[v];
-        uv[v] = fits[p].texture.evaluatePoint(t.parameters[v].x(), t.parameters[v].y());
+        uv[v] = result.patches[p].fit.texture.evaluatePoint(t.parameters[v].x(), t.parameters[v].y());
         lo[p] = lo[p].cwiseMin(uv[v]);
         hi[p] = hi[p].cwiseMax(uv[v]);
     }

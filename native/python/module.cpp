@@ -311,24 +311,16 @@ PYBIND11_MODULE(_native, m) {
     m.def("flatten", [](const Model& model, int gridCells, const std::string& solver, int diagonals, bool preventFoldovers,
                         int threads) {
               const FlattenOptions opt = flattenOptionsFrom(gridCells, solver, diagonals, preventFoldovers);
-              std::vector<FlattenResult> flats;
-              std::vector<FitResult> fits;
-              std::vector<DistortionMetrics> metrics;
+              ModelTexture result;
               {
                   py::gil_scoped_release release;
                   RunContext ctx(threads);
-                  flats = flattenModel(model, opt, &ctx);
-                  fits.resize(flats.size());
-                  metrics.resize(flats.size());
-                  parallelFor(static_cast<int>(flats.size()), threads, &ctx, [&](int i) {
-                      fits[i] = fitTextureSurface(model.patches[i], flats[i]);
-                      metrics[i] = continuousDistortion(model.patches[i], fits[i].texture, 4, flats[i].orientation);
-                  });
+                  result = textureModel(model, opt, {}, &ctx);
               }
               py::list out;
-              for (std::size_t i = 0; i < flats.size(); ++i) {
-                  const FlattenResult& f = flats[i];
-                  const TextureSurface& t = fits[i].texture;
+              for (const PatchTexture& p : result.patches) {
+                  const FlattenResult& f = p.flat;
+                  const TextureSurface& t = p.fit.texture;
                   py::dict d;
                   d["energy"] = f.energy;
                   d["start_energy"] = f.startEnergy;
@@ -344,9 +336,9 @@ PYBIND11_MODULE(_native, m) {
                   d["texture_order_v"] = t.orderV;
                   d["texture_points"] = points2(t.points, t.countV, t.countU);
                   d["texture_weights"] = fromVector(t.weights);
-                  d["fit_max_error"] = fits[i].maxError;
-                  d["fit_rms_error"] = fits[i].rmsError;
-                  d["metrics"] = metricsDict(metrics[i]);
+                  d["fit_max_error"] = p.fit.maxError;
+                  d["fit_rms_error"] = p.fit.rmsError;
+                  d["metrics"] = metricsDict(p.metrics);
                   out.append(d);
               }
               return out;

@@ -163,3 +163,25 @@ FitResult fitTextureSurface(const Patch& patch, const FlattenResult& flat, const
 }
 
 }  // namespace nurbs_atlas
+
+namespace nurbs_atlas {
+
+ModelTexture textureModel(const Model& model, const FlattenOptions& flatten, const FitOptions& fit, RunContext* context) {
+    std::vector<FlattenResult> flats = flattenModel(model, flatten, context);
+    ModelTexture out;
+    out.patches.resize(flats.size());
+    std::vector<DistortionAccumulator> acc(flats.size());
+    parallelFor(static_cast<int>(flats.size()), context ? context->threads() : 0, context, [&](int i) {
+        PatchTexture& p = out.patches[i];
+        p.flat = std::move(flats[i]);
+        p.fit = fitTextureSurface(model.patches[i], p.flat, fit);
+        accumulateContinuous(model.patches[i], p.fit.texture, acc[i], 4, p.flat.orientation);
+        p.metrics = acc[i].finish();
+    });
+    DistortionAccumulator all;
+    for (const auto& a : acc) all.merge(a);  // in patch order: deterministic
+    out.overall = all.finish();
+    return out;
+}
+
+}  // namespace nurbs_atlas

@@ -14,6 +14,7 @@
 /// keeps the paper's identical knots.
 
 #include "nurbs_atlas/flatten.h"
+#include "nurbs_atlas/metrics.h"
 
 namespace nurbs_atlas {
 
@@ -38,6 +39,23 @@ struct FitResult {
 
 /// Fits the texture NURBS to `flat` (the flattened samples of `patch`).
 FitResult fitTextureSurface(const Patch& patch, const FlattenResult& flat, const FitOptions& options = {});
+
+/// One patch flattened, its texture NURBS fitted, and the continuous distortion of that texture.
+struct PatchTexture {
+    FlattenResult flat;
+    FitResult fit;
+    DistortionMetrics metrics;
+};
+
+struct ModelTexture {
+    std::vector<PatchTexture> patches;
+    DistortionMetrics overall;  ///< all patches measured together (one normalisation)
+};
+
+/// Flatten, fit and measure every patch, in parallel on context.threads()
+/// workers; the same result for any thread count. Validates the model first.
+ModelTexture textureModel(const Model& model, const FlattenOptions& flatten = {}, const FitOptions& fit = {},
+                          RunContext* context = nullptr);
 
 /// A texture surface with the patch's orders, knots and weights and the given control points.
 TextureSurface textureLike(const NurbsSurface& s, std::vector<Eigen::Vector2d> points);
