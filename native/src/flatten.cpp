@@ -361,10 +361,15 @@ void solveNewton(const std::vector<Spring>& springs, std::vector<Eigen::Vector2d
                 for (std::size_t v = 0; v < t.size(); ++v)
                     trial[v] = index[v] >= 0 ? Eigen::Vector2d(t[v] + alpha * step.segment<2>(2 * index[v])) : t[v];
                 const double Et = energyOf(springs, trial);
-                if (Et <= E + 1e-4 * alpha * slope && (!opt.preventFoldovers || countFlipped(r, trial, orientation) <= flipped)) {
+                if (!(Et <= E + 1e-4 * alpha * slope)) {
+                    alpha *= 0.5;
+                    continue;
+                }
+                const int trialFlipped = opt.preventFoldovers ? countFlipped(r, trial, orientation) : 0;
+                if (trialFlipped <= flipped) {
                     const double decrease = E - Et;
                     t.swap(trial);
-                    if (opt.preventFoldovers) flipped = countFlipped(r, t, orientation);
+                    flipped = trialFlipped;
                     accepted = true;
                     r.iterations = it + 1;
                     if (decrease <= opt.tolerance * E) r.converged = true;

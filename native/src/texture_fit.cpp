@@ -23,6 +23,17 @@ TextureSurface textureLike(const NurbsSurface& s, std::vector<Eigen::Vector2d> p
 
 namespace {
 
+/// Diagonal of the bounding box of the active flattened samples: the size fit errors are relative to.
+double flatSize(const FlattenResult& flat) {
+    Eigen::Vector2d lo = Eigen::Vector2d::Constant(INFINITY), hi = -lo;
+    for (std::size_t id = 0; id < flat.flat.size(); ++id)
+        if (flat.active[id]) {
+            lo = lo.cwiseMin(flat.flat[id]);
+            hi = hi.cwiseMax(flat.flat[id]);
+        }
+    return std::max((hi - lo).norm(), 1e-300);
+}
+
 /// One least-squares fit on the spline space of `s` (its knots and weights).
 FitResult fitOnBasis(const NurbsSurface& s, const FlattenResult& flat, const FitOptions& opt) {
     const int n = s.countU * s.countV;
@@ -85,13 +96,7 @@ FitResult fitOnBasis(const NurbsSurface& s, const FlattenResult& flat, const Fit
     FitResult out;
     out.texture = textureLike(s, std::move(pts));
     out.samples = m;
-    // Errors relative to the size of the flattening.
-    Eigen::Vector2d lo = Eigen::Vector2d::Constant(INFINITY), hi = -lo;
-    for (int id : sampleIds) {
-        lo = lo.cwiseMin(flat.flat[id]);
-        hi = hi.cwiseMax(flat.flat[id]);
-    }
-    const double size = std::max((hi - lo).norm(), 1e-300);
+    const double size = flatSize(flat);  // errors are relative to the size of the flattening
     double sum2 = 0.0, worst = 0.0;
     for (int id : sampleIds) {
         const double e = (out.texture.evaluatePoint(flat.params[id].x(), flat.params[id].y()) - flat.flat[id]).norm();
@@ -139,14 +144,8 @@ FitResult fitTextureSurface(const Patch& patch, const FlattenResult& flat, const
     // At least two samples per span keep the refined fit determined by data.
     const int maxSpansU = std::max(1, flat.cellsU / 2), maxSpansV = std::max(1, flat.cellsV / 2);
     int addedU = 0, addedV = 0;
+    const double limit = opt.tolerance * flatSize(flat);
     for (int round = 0; round < opt.maxRounds && best.maxError > opt.tolerance; ++round) {
-        Eigen::Vector2d lo = Eigen::Vector2d::Constant(INFINITY), hi = -lo;
-        for (std::size_t id = 0; id < flat.flat.size(); ++id)
-            if (flat.active[id]) {
-                lo = lo.cwiseMin(flat.flat[id]);
-                hi = hi.cwiseMax(flat.flat[id]);
-            }
-        const double limit = opt.tolerance * (hi - lo).norm();
         const auto su = spansToSplit(best.texture, flat, true, limit, maxSpansU);
         const auto sv = spansToSplit(best.texture, flat, false, limit, maxSpansV);
         if (su.empty() && sv.empty()) break;
