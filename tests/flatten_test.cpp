@@ -38,6 +38,13 @@ std::vector<Patch> curvedPatches() {
             patchOf(blenderStyleSphere(), "Blender-style sphere with poles")};
 }
 
+/// The patch flattened with two diagonals and with one (the paper's Table 1 comparison).
+std::pair<Flattened, Flattened> twoAndOneDiagonals(const Patch& p) {
+    FlattenOptions one;
+    one.diagonals = Diagonals::One;
+    return {run(p), run(p, one)};
+}
+
 }  // namespace
 
 TEST_CASE("developable patches flatten with stretch 1", "[flatten]") {
@@ -72,9 +79,7 @@ TEST_CASE("developable patches flatten with stretch 1", "[flatten]") {
 TEST_CASE("curved patches: finite, no fold-overs in the flattening, two diagonals beat one on L2", "[flatten]") {
     const std::vector<Patch> patches = curvedPatches();
     for (const Patch& p : patches) {
-        FlattenOptions one;
-        one.diagonals = Diagonals::One;
-        const Flattened two = run(p), single = run(p, one);
+        const auto [two, single] = twoAndOneDiagonals(p);
         INFO(p.name << ": two L2 " << two.metrics.l2Stretch << " Linf " << two.metrics.lInfStretch << " | one L2 "
                     << single.metrics.l2Stretch << " Linf " << single.metrics.lInfStretch << " | dropped "
                     << two.flat.droppedSprings);
@@ -90,9 +95,7 @@ TEST_CASE("curved patches: finite, no fold-overs in the flattening, two diagonal
 TEST_CASE("KNOWN SHORTFALL: two diagonals beat one on Linf, and textures are fold-free at poles", "[flatten][!mayfail]") {
     const std::vector<Patch> patches = curvedPatches();
     for (const Patch& p : patches) {
-        FlattenOptions one;
-        one.diagonals = Diagonals::One;
-        const Flattened two = run(p), single = run(p, one);
+        const auto [two, single] = twoAndOneDiagonals(p);
         INFO(p.name << ": two Linf " << two.metrics.lInfStretch << " one Linf " << single.metrics.lInfStretch
                     << "; texture fold-over samples " << two.metrics.foldovers);
         CHECK(two.metrics.lInfStretch < single.metrics.lInfStretch);

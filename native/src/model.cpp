@@ -4,21 +4,18 @@
 #include <cmath>
 #include <sstream>
 
+#include "format.h"
+
 #include "quadrature.h"
 
 namespace nurbs_atlas {
+
+using detail::num;
 
 using detail::distinctKnots;
 using detail::gaussLegendre;
 
 namespace {
-
-std::string num(double x) {
-    std::ostringstream s;
-    s.precision(8);
-    s << x;
-    return s.str();
-}
 
 std::string pt(const Eigen::Vector2d& p) { return "(" + num(p.x()) + ", " + num(p.y()) + ")"; }
 

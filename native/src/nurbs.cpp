@@ -4,16 +4,13 @@
 #include <cmath>
 #include <sstream>
 
+#include "format.h"
+
 namespace nurbs_atlas {
 
-namespace {
+using detail::num;
 
-std::string num(double x) {
-    std::ostringstream s;
-    s.precision(10);
-    s << x;
-    return s.str();
-}
+namespace {
 
 void add(std::vector<Problem>& problems, const std::string& field, std::string expected,
          std::string found) {
