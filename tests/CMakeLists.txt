@@ -19,6 +19,10 @@ set_tests_properties(cli_flatten_demo PROPERTIES PASS_REGULAR_EXPRESSION "grid f
 # Bad input: a clear error and a non-zero exit, never a crash.
 add_test(NAME cli_flatten_missing_file COMMAND nurbs-atlas flatten /nonexistent/model.bpt)
 set_tests_properties(cli_flatten_missing_file PROPERTIES WILL_FAIL TRUE)
+# An unknown format: exit 1 and a message saying what was expected.
+add_test(NAME cli_unknown_format
+         COMMAND sh -c "out=$($0 flatten model.xyz 2>&1); rc=$?; echo \"$out\"; [ $rc -eq 1 ] && echo \"$out\" | grep -q 'expected a .bpt file'"
+                 $<TARGET_FILE:nurbs-atlas>)
 add_test(NAME cli_bad_option COMMAND nurbs-atlas flatten demo --grid x)
 set_tests_properties(cli_bad_option PROPERTIES WILL_FAIL TRUE)
 
