@@ -11,6 +11,11 @@ add_library(nurbs_atlas_core STATIC
   src/metrics.cpp
   src/io_bpt.cpp
   src/model_io.cpp
+  src/polygon.cpp
+  src/seams.cpp
+  src/charts.cpp
+  src/atlas.cpp
+  src/uv_check.cpp
 )
 target_include_directories(nurbs_atlas_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(nurbs_atlas_core PUBLIC Eigen3::Eigen Threads::Threads)

@@ -5,12 +5,14 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include <algorithm>
 #include <chrono>
 
+#include "nurbs_atlas/atlas.h"
 #include "nurbs_atlas/io_bpt.h"
 #include "nurbs_atlas/json.h"
 #include "nurbs_atlas/metrics.h"
@@ -34,6 +36,11 @@ const char* kUsage =
     "        [--grid N] [--solver newton|paper] [--diagonals 0|1|2] [--threads N]\n"
     "                                    flatten.json (per patch and overall metrics) and\n"
     "                                    flattened.obj (patches side by side, vt = texture NURBS)\n"
+    "  atlas MODEL.bpt|demo --out DIR    the texture atlas: flatten, fit, sew into charts, pack;\n"
+    "        [--threshold X] [--strictness none|weak|strong] [--direction X,Y,Z]\n"
+    "        [--grid N] [--threads N] [--resolution N] [--texture-size N] [--margin PX]\n"
+    "                                    writes atlas.json, atlas.obj (vt = texture NURBS) and\n"
+    "                                    atlas.svg (the layout) and checks the UVs independently\n"
     "  bench-flatten MODEL.bpt [--grid N] per-patch flatten time and energy, paper solver against\n"
     "                                    Newton, one thread, in one run (a benchmark, not a test)\n"
     "  help                              this text\n"
@@ -79,6 +86,20 @@ int intOption(const Args& a, const std::string& name, int fallback, int lo, int 
     }
 }
 
+double doubleOption(const Args& a, const std::string& name, double fallback, double lo, double hi) {
+    auto it = a.options.find(name);
+    if (it == a.options.end()) return fallback;
+    try {
+        std::size_t used = 0;
+        const double v = std::stod(it->second, &used);
+        if (used != it->second.size() || !(v >= lo && v <= hi)) throw std::out_of_range("range");
+        return v;
+    } catch (const std::exception&) {
+        throw std::invalid_argument("--" + name + ": expected a number from " + std::to_string(lo) + " to " +
+                                    std::to_string(hi) + ", found '" + it->second + "'");
+    }
+}
+
 void writeFile(const fs::path& path, const std::string& text) {
     std::ofstream f(path, std::ios::binary);
     f << text;
@@ -102,24 +123,6 @@ FlattenOptions flattenOptions(const Args& a) {
         else if (s != "newton") throw std::invalid_argument("--solver: expected newton or paper, found '" + s + "'");
     }
     return o;
-}
-
-void writeMetrics(JsonWriter& w, const DistortionMetrics& m) {
-    w.beginObject()
-        .field("l2_stretch", m.l2Stretch)
-        .field("linf_stretch", m.lInfStretch)
-        .field("area_mean", m.areaMean)
-        .field("area_max", m.areaMax)
-        .field("angle_mean", m.angleMean)
-        .field("angle_max", m.angleMax)
-        .field("area_3d", m.area3D)
-        .field("area_2d", m.area2D)
-        .field("foldovers", m.foldovers)
-        .field("degenerate", m.degenerate);
-    w.key("area_histogram").array(m.areaHistogram.fraction);
-    w.key("angle_histogram").array(m.angleHistogram.fraction);
-    w.key("histogram_edges").array(std::vector<double>(m.areaHistogram.edges.begin(), m.areaHistogram.edges.end() - 1));
-    w.endObject();
 }
 
 int runFlatten(const Args& a) {
@@ -147,13 +150,13 @@ int runFlatten(const Args& a) {
             .field("fit_rms_error", fit.rmsError).field("inserted_knots_u", fit.insertedKnotsU)
             .field("inserted_knots_v", fit.insertedKnotsV).field("seconds", f.seconds);
         w.key("metrics");
-        writeMetrics(w, result.patches[i].metrics);
+        writeJson(w, result.patches[i].metrics);
         w.endObject();
     }
     w.endArray();
     const DistortionMetrics& total = result.overall;
     w.key("overall");
-    writeMetrics(w, total);
+    writeJson(w, total);
     w.endObject();
     writeFile(out / "flatten.json", w.str());
     // Patches side by side, each UV from its texture NURBS, normalised into [0,1]².
@@ -216,6 +219,91 @@ int runBenchFlatten(const Args& a) {
     return 0;
 }
 
+AtlasOptions atlasOptions(const Args& a) {
+    AtlasOptions o;
+    o.flatten = flattenOptions(a);
+    o.charts.threshold = doubleOption(a, "threshold", o.charts.threshold, 0.0, 1e6);
+    if (a.options.count("strictness")) {
+        const std::string s = a.options.at("strictness");
+        if (s == "none") o.charts.strictness = Strictness::None;
+        else if (s == "weak") o.charts.strictness = Strictness::Weak;
+        else if (s == "strong") o.charts.strictness = Strictness::Strong;
+        else throw std::invalid_argument("--strictness: expected none, weak or strong, found '" + s + "'");
+    }
+    if (a.options.count("direction")) {
+        const std::string s = a.options.at("direction");
+        Eigen::Vector3d d;
+        char c1 = 0, c2 = 0;
+        std::istringstream in(s);
+        if (!(in >> d.x() >> c1 >> d.y() >> c2 >> d.z()) || c1 != ',' || c2 != ',' || !d.allFinite() || d.norm() == 0.0)
+            throw std::invalid_argument("--direction: expected a non-zero vector X,Y,Z, found '" + s + "'");
+        o.charts.direction = d;
+    }
+    o.textureSize = intOption(a, "texture-size", o.textureSize, 16, 65536);
+    o.marginPixels = intOption(a, "margin", o.marginPixels, 0, 1024);
+    return o;
+}
+
+std::string layoutSvg(const AtlasResult& atlas) {
+    const double px = 1024.0;
+    std::ostringstream s;
+    s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << px << "\" height=\"" << px << "\" viewBox=\"0 0 "
+      << px << " " << px << "\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\" stroke=\"black\"/>\n";
+    for (std::size_t p = 0; p < atlas.patches.size(); ++p) {
+        const int chart = atlas.patches[p].chart;
+        const int hue = (chart * 137) % 360;
+        for (const auto& loop : atlas.seams.boundaries[p].loops) {
+            s << "<polygon fill=\"hsl(" << hue << ",60%,75%)\" fill-opacity=\"0.8\" stroke=\"black\" stroke-width=\"0.5\" points=\"";
+            for (const auto& v : loop.vertices) {
+                const Eigen::Vector2d t = atlas.patches[p].texture.evaluatePoint(v.uv.x(), v.uv.y());
+                s << t.x() * px << "," << (1.0 - t.y()) * px << " ";
+            }
+            s << "\"/>\n";
+        }
+    }
+    s << "</svg>\n";
+    return s.str();
+}
+
+int runAtlas(const Args& a) {
+    if (a.positional.empty()) throw std::invalid_argument("atlas: expected a model file");
+    const Model model = readModel(a.positional[0]);
+    const AtlasOptions opt = atlasOptions(a);
+    auto out = a.options.count("out") ? fs::path(a.options.at("out")) : fs::path("out/atlas");
+    fs::create_directories(out);
+    RunContext ctx(intOption(a, "threads", 0, 0, 256));
+    const AtlasResult atlas = buildAtlas(model, opt, &ctx);
+    const AtlasMesh mesh = atlasMesh(model, atlas, intOption(a, "resolution", 8, 1, 256));
+    const UvCheck check = checkAtlasMesh(atlas, mesh);
+    writeFile(out / "atlas.json", atlasJson(model, atlas));
+    writeFile(out / "atlas.obj", toObj(mesh.mesh, model, &mesh.uvs));
+    writeFile(out / "atlas.svg", layoutSvg(atlas));
+    const auto& m = atlas.overall;
+    std::printf("%zu patches -> %zu charts (%d seams: %d cut by deformation, %d by overlap, %d by orientation, %d by adjustment) in %.3f s\n",
+                model.patches.size(), atlas.charts.size(), static_cast<int>(atlas.seams.seams.size()),
+                atlas.chartStats.cuts, atlas.chartStats.overlapCuts, atlas.chartStats.orientationCuts, atlas.chartStats.adjustmentCuts,
+                atlas.seconds.total);
+    std::printf("  L2 stretch %.4f, Linf %.3f, area distortion mean %.4f, angle mean %.4f, fold-over samples %ld\n",
+                m.l2Stretch, m.lInfStretch, m.areaMean, m.angleMean, m.foldovers);
+    std::printf("  packing efficiency %.3f, max sewn gap %.2e of chart size\n", atlas.packingEfficiency,
+                atlas.chartStats.maxGapAfter);
+    std::printf("  UV check on %ld triangles: overlaps within charts %ld, between charts %ld, flipped %ld, "
+                "max seam gap %.2e\n",
+                check.triangles, check.overlapsWithinCharts, check.overlapsBetweenCharts, check.flipped,
+                check.maxSeamGap);
+    if (!check.overlappingPatches.empty()) {
+        std::printf("  overlapping patch pairs:");
+        for (const auto& pq : check.overlappingPatches) std::printf(" %d-%d", pq[0], pq[1]);
+        std::printf("\n");
+    }
+    std::printf("  time: flatten %.3f, fit %.3f, seams %.3f, placement %.3f, segmentation %.3f, overlap %.3f, "
+                "adjust %.3f, pack %.3f s\n",
+                atlas.seconds.flatten, atlas.seconds.fit, atlas.seconds.seams, atlas.seconds.placement,
+                atlas.seconds.segmentation, atlas.seconds.overlap, atlas.seconds.adjust, atlas.seconds.pack);
+    for (const char* f : {"atlas.json", "atlas.obj", "atlas.svg"}) std::cout << "  " << (out / f).string() << "\n";
+    return 0;
+}
+
 int runDemo(const Args& a) {
     auto out = a.options.count("out") ? fs::path(a.options.at("out")) : fs::path("out/demo");
     const int resolution = intOption(a, "resolution", 8, 1, 256);
@@ -243,6 +331,7 @@ int main(int argc, char** argv) {
     try {
         if (args.command == "demo") return runDemo(args);
         if (args.command == "flatten") return runFlatten(args);
+        if (args.command == "atlas") return runAtlas(args);
         if (args.command == "bench-flatten") return runBenchFlatten(args);
         if (args.command.empty() || args.command == "help" || args.options.count("help")) {
             std::cout << kUsage;

@@ -1,5 +1,7 @@
 #include "nurbs_atlas/metrics.h"
 
+#include "nurbs_atlas/json.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -141,6 +143,24 @@ DistortionMetrics continuousDistortion(const Patch& patch, const NurbsSurfaceT<2
     DistortionAccumulator acc;
     accumulateContinuous(patch, texture, acc, cellsPerSpan, orientation);
     return acc.finish();
+}
+
+void writeJson(JsonWriter& w, const DistortionMetrics& m) {
+    w.beginObject()
+        .field("l2_stretch", m.l2Stretch)
+        .field("linf_stretch", m.lInfStretch)
+        .field("area_mean", m.areaMean)
+        .field("area_max", m.areaMax)
+        .field("angle_mean", m.angleMean)
+        .field("angle_max", m.angleMax)
+        .field("area_3d", m.area3D)
+        .field("area_2d", m.area2D)
+        .field("foldovers", m.foldovers)
+        .field("degenerate", m.degenerate);
+    w.key("area_histogram").array(m.areaHistogram.fraction);
+    w.key("angle_histogram").array(m.angleHistogram.fraction);
+    w.key("histogram_edges").array(std::vector<double>(m.areaHistogram.edges.begin(), m.areaHistogram.edges.end() - 1));
+    w.endObject();
 }
 
 }  // namespace nurbs_atlas

@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "basis_row.h"
+
 namespace nurbs_atlas {
 
 TextureSurface textureLike(const NurbsSurface& s, std::vector<Eigen::Vector2d> points) {
@@ -34,26 +36,22 @@ double flatSize(const FlattenResult& flat) {
     return std::max((hi - lo).norm(), 1e-300);
 }
 
+/// Weight of the rows tying a pole's control points, relative to the mean diagonal of BᵀB.
+constexpr double kTieWeight = 1e4;
+
 /// One least-squares fit on the spline space of `s` (its knots and weights).
 FitResult fitOnBasis(const NurbsSurface& s, const FlattenResult& flat, const FitOptions& opt) {
     const int n = s.countU * s.countV;
     std::vector<Eigen::Triplet<double>> rows;
     std::vector<int> sampleIds;
-    BasisValues bu, bv;
+    std::vector<std::pair<int, double>> row;
     int m = 0;
+    const auto collapsed = detail::collapsedEdges(s);
     for (std::size_t k = 0; k < flat.params.size(); ++k) {
         if (!flat.active[k]) continue;
-        evaluateBasis(s.knotsU, s.orderU, s.countU, flat.params[k].x(), 0, bu);
-        evaluateBasis(s.knotsV, s.orderV, s.countV, flat.params[k].y(), 0, bv);
-        const int i0 = bu.span - s.orderU + 1, j0 = bv.span - s.orderV + 1;
-        double W = 0.0;
-        for (int b = 0; b < s.orderV; ++b)
-            for (int a = 0; a < s.orderU; ++a) W += bu.values[0][a] * bv.values[0][b] * s.weight(i0 + a, j0 + b);
-        for (int b = 0; b < s.orderV; ++b)
-            for (int a = 0; a < s.orderU; ++a) {
-                const double R = bu.values[0][a] * bv.values[0][b] * s.weight(i0 + a, j0 + b) / W;
-                if (R != 0.0) rows.emplace_back(m, (j0 + b) * s.countU + (i0 + a), R);
-            }
+        if (detail::onCollapsedEdge(s, collapsed, flat.params[k].x(), flat.params[k].y())) continue;
+        detail::rationalBasisRow(s, flat.params[k].x(), flat.params[k].y(), row);
+        for (const auto& [col, R] : row) rows.emplace_back(m, col, R);
         sampleIds.push_back(static_cast<int>(k));
         ++m;
     }
@@ -70,22 +68,11 @@ FitResult fitOnBasis(const NurbsSurface& s, const FlattenResult& flat, const Fit
     for (int k = 0; k < n; ++k) meanDiag += A.coeff(k, k);
     meanDiag = std::max(meanDiag / n, 1e-300);
     // Smoothness rows: first differences of neighbouring control points.
-    std::vector<Eigen::Triplet<double>> drows;
-    int dr = 0;
-    for (int j = 0; j < s.countV; ++j)
-        for (int i = 0; i < s.countU; ++i) {
-            if (i + 1 < s.countU) {
-                drows.emplace_back(dr, j * s.countU + i, 1.0);
-                drows.emplace_back(dr++, j * s.countU + i + 1, -1.0);
-            }
-            if (j + 1 < s.countV) {
-                drows.emplace_back(dr, j * s.countU + i, 1.0);
-                drows.emplace_back(dr++, (j + 1) * s.countU + i, -1.0);
-            }
-        }
-    Eigen::SparseMatrix<double> D(dr, n);
-    D.setFromTriplets(drows.begin(), drows.end());
+    const Eigen::SparseMatrix<double> D = detail::differenceMatrix(s);
     A += (opt.smoothness * meanDiag) * Eigen::SparseMatrix<double>(D.transpose() * D);
+    // Poles stay points: their grid samples are left out above, their control points tied.
+    const Eigen::SparseMatrix<double> Tie = detail::tieMatrix(s.countU, s.countV, collapsed);
+    if (Tie.rows() > 0) A += (kTieWeight * meanDiag) * Eigen::SparseMatrix<double>(Tie.transpose() * Tie);
     Eigen::MatrixXd rhs(m, 2);
     for (int r = 0; r < m; ++r) rhs.row(r) = flat.flat[sampleIds[r]].transpose();
     const Eigen::MatrixXd Btr = B.transpose() * rhs;
@@ -110,7 +97,7 @@ FitResult fitOnBasis(const NurbsSurface& s, const FlattenResult& flat, const Fit
 
 /// Midpoints of the spans (in one direction) holding a sample whose error exceeds `limit`.
 std::vector<double> spansToSplit(const TextureSurface& tex, const FlattenResult& flat, bool alongU, double limit,
-                                 int maxSpans) {
+                                 int maxSpans, const std::array<bool, 4>& collapsed) {
     const std::vector<double>& k = alongU ? tex.knotsU : tex.knotsV;
     const int order = alongU ? tex.orderU : tex.orderV, count = alongU ? tex.countU : tex.countV;
     std::vector<double> distinct;
@@ -120,7 +107,8 @@ std::vector<double> spansToSplit(const TextureSurface& tex, const FlattenResult&
     if (spans <= 0) return {};
     std::vector<char> split(static_cast<std::size_t>(std::max(spans, 0)), 0);
     for (std::size_t id = 0; id < flat.params.size(); ++id) {
-        if (!flat.active[id]) continue;
+        if (!flat.active[id] || detail::onCollapsedEdge(tex, collapsed, flat.params[id].x(), flat.params[id].y()))
+            continue;
         const double e = (tex.evaluatePoint(flat.params[id].x(), flat.params[id].y()) - flat.flat[id]).norm();
         if (e <= limit) continue;
         const double t = alongU ? flat.params[id].x() : flat.params[id].y();
@@ -139,6 +127,7 @@ std::vector<double> spansToSplit(const TextureSurface& tex, const FlattenResult&
 
 FitResult fitTextureSurface(const Patch& patch, const FlattenResult& flat, const FitOptions& opt) {
     NurbsSurface basis = patch.surface;
+    const auto collapsed = detail::collapsedEdges(basis);
     FitResult best = fitOnBasis(basis, flat, opt);
     if (!opt.refine) return best;
     // At least two samples per span keep the refined fit determined by data.
@@ -146,8 +135,8 @@ FitResult fitTextureSurface(const Patch& patch, const FlattenResult& flat, const
     int addedU = 0, addedV = 0;
     const double limit = opt.tolerance * flatSize(flat);
     for (int round = 0; round < opt.maxRounds && best.maxError > opt.tolerance; ++round) {
-        const auto su = spansToSplit(best.texture, flat, true, limit, maxSpansU);
-        const auto sv = spansToSplit(best.texture, flat, false, limit, maxSpansV);
+        const auto su = spansToSplit(best.texture, flat, true, limit, maxSpansU, collapsed);
+        const auto sv = spansToSplit(best.texture, flat, false, limit, maxSpansV, collapsed);
         if (su.empty() && sv.empty()) break;
         for (double t : su) insertKnot(basis, true, t);
         for (double t : sv) insertKnot(basis, false, t);

@@ -70,6 +70,10 @@ void accumulateContinuous(const Patch& patch, const NurbsSurfaceT<2>& texture, D
 void accumulateMesh(const std::vector<Eigen::Vector3d>& positions, const std::vector<Eigen::Vector2d>& uvs,
                     const std::vector<std::array<int, 3>>& triangles, DistortionAccumulator& acc, double orientation = 1.0);
 
+class JsonWriter;
+/// The metrics as one JSON object (the same field names in every report).
+void writeJson(JsonWriter& w, const DistortionMetrics& m);
+
 DistortionMetrics continuousDistortion(const Patch& patch, const NurbsSurfaceT<2>& texture, int cellsPerSpan = 4,
                                        double orientation = 1.0);
 

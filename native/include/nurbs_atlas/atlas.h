@@ -1,0 +1,80 @@
+#pragma once
+/// \file atlas.h
+/// The whole pipeline: flatten → fit → seams → charts → pack → measure.
+/// Packing here is a shelf packing of the charts' bounding boxes (the
+/// published one); the packing issue replaces it.
+#include <vector>
+
+#include "nurbs_atlas/charts.h"
+#include "nurbs_atlas/tessellate.h"
+#include "nurbs_atlas/uv_check.h"
+#include "nurbs_atlas/texture_fit.h"
+
+namespace nurbs_atlas {
+
+struct AtlasOptions {
+    FlattenOptions flatten;
+    FitOptions fit;
+    SeamOptions seams;
+    ChartOptions charts;
+    int textureSize = 2048;  ///< target image size in pixels (square)
+    int marginPixels = 4;    ///< gap between charts, in pixels of that image
+};
+
+struct AtlasTimings {
+    double flatten = 0, fit = 0, seams = 0, placement = 0, segmentation = 0, overlap = 0, adjust = 0, pack = 0,
+           metrics = 0, total = 0;
+};
+
+struct AtlasPatch {
+    TextureSurface texture;      ///< final texture NURBS: (u,v) → atlas coordinates in [0,1]²
+    int chart = -1;
+    int orientation = 1;         ///< sign of det J_T relative to (u,v): triangles are wound with it
+    DistortionMetrics metrics;   ///< continuous, of the final texture
+    double flattenEnergy = 0.0;
+    int flattenIterations = 0;
+    int gridFoldovers = 0;
+    double fitMaxError = 0.0;
+    int insertedKnots = 0;
+};
+
+struct AtlasChart {
+    std::vector<int> patches;
+    Eigen::Vector2d lo = Eigen::Vector2d::Zero(), hi = Eigen::Vector2d::Zero();  ///< box in the atlas
+    double area = 0.0;           ///< area of its patches' outlines in the atlas
+};
+
+struct AtlasResult {
+    std::vector<AtlasPatch> patches;
+    std::vector<AtlasChart> charts;
+    SeamGraph seams;
+    std::vector<SeamState> seamStates;
+    std::vector<int> cutOrder;
+    ChartStats chartStats;
+    DistortionMetrics overall;     ///< all patches in one normalisation
+    double packingEfficiency = 0.0;///< Σ chart area / atlas area
+    double atlasScale = 0.0;       ///< atlas units per model unit
+    AtlasTimings seconds;
+};
+
+/// Runs the pipeline; per-patch stages in parallel on context.threads() workers,
+/// with the same result for any thread count. Validates the model first.
+AtlasResult buildAtlas(const Model& model, const AtlasOptions& options = {}, RunContext* context = nullptr);
+
+/// The model tessellated (grid per knot span) with every vertex's UV the
+/// patch's final texture NURBS at its (u,v); triangles of a patch with
+/// orientation -1 are wound the other way, so every UV triangle is counter-clockwise.
+struct AtlasMesh {
+    Tessellation mesh;
+    std::vector<Eigen::Vector2d> uvs;
+};
+AtlasMesh atlasMesh(const Model& model, const AtlasResult& atlas, int samplesPerSpan);
+
+/// checkUvLayout on an atlas mesh, measuring seam gaps only between patch pairs
+/// whose seams are all sewn.
+UvCheck checkAtlasMesh(const AtlasResult& atlas, const AtlasMesh& mesh, const UvCheckOptions& options = {});
+
+/// JSON report of an atlas: options-independent summary, charts, seams, patches, metrics, timings.
+std::string atlasJson(const Model& model, const AtlasResult& atlas);
+
+}  // namespace nurbs_atlas

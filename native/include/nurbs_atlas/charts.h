@@ -1,0 +1,113 @@
+#pragma once
+/// \file charts.h
+/// Sewing flattened patches into charts (paper §5, as read in METHOD.md §5).
+///
+/// Every patch stays whole and moves rigidly (rotation + translation, plus a
+/// mirror where its orientation disagrees with its neighbours') until the last
+/// step; springs between sewn boundary points pull the patches together:
+///  1. orientation: made consistent across the seam graph (a breadth-first walk
+///     over seams in order of weight; a seam that contradicts the walk is cut);
+///  2. alignment to the main texture direction and its rotation bound α (§5.2);
+///  3. start: rotations propagated along the maximum spanning tree of the seams,
+///     clamped to α, then translations by one sparse linear solve (§5.1);
+///  4. relaxation of one patch against its neighbours — translation to the
+///     sewn barycentre, closed-form rotation clamped to α — driven by a priority
+///     queue of how far each patch's neighbours moved (§5.3–5.4);
+///  5. segmentation (§5.5): while some spring is longer than the deformation
+///     threshold (× the mean size of its two patches), the seam holding the
+///     longest one (relative to its threshold) is cut and only the patches the
+///     cut disturbs are relaxed again — never a full re-solve. The unit cut is a
+///     whole seam: a half-sewn seam is a slit that neither a painter nor a
+///     sewer wants;
+///  6. overlap removal (§5.6): greedy clustering of single-patch charts along
+///     the sewn seams, heaviest first, refusing a merge that would put two
+///     overlapping patches in one chart. The overlap test is the exact
+///     intersection area of the patches' trimmed outlines in chart space, with
+///     sewn boundary points at their spring centres;
+///  7. adjustment (§5.7): the texture control points move by least squares
+///     (with smoothness rows weighted as a Dirichlet energy in (u,v)) so that
+///     both sides of every sewn spring meet at their common centre; repeated
+///     until they do. A seam whose closing would fold a patch or raise its
+///     stretch by more than adjustStretchLimit is cut instead.
+#include <vector>
+
+#include "nurbs_atlas/seams.h"
+
+namespace nurbs_atlas {
+
+enum class Strictness { None = 0, Weak = 1, Strong = 2 };
+
+struct ChartOptions {
+    Strictness strictness = Strictness::None;
+    Eigen::Vector3d direction = Eigen::Vector3d::UnitZ();  ///< main texture direction (mapped to the atlas' +V)
+    double threshold = 0.1;          ///< deformation threshold: spring length / mean size of its two patches
+    bool removeOverlaps = true;
+    double overlapTolerance = 1e-3;  ///< overlap area / smaller patch area above which two patches overlap
+    int adjustRounds = 40;           ///< adjustment rounds at most
+    double adjustTolerance = 1e-7;   ///< stop when every sewn gap is below this × chart size
+    double adjustSmoothness = 1e-3;  ///< weight d of the smoothness rows relative to the data rows
+    double relaxTolerance = 1e-6;    ///< a patch that moves less than this × its size is settled
+    double adjustStretchLimit = 0.02;///< a seam is cut if adjusting it raises a patch's L2 stretch by more
+};
+
+enum class SeamState {
+    Sewn = 0,
+    CutSegmentation = 1,  ///< cut because a spring exceeded the deformation threshold
+    CutOverlap = 2,       ///< its patches stayed in different charts to avoid an overlap
+    CutOrientation = 3,   ///< it contradicted the orientation of the rest of its component
+    CutSelf = 4,          ///< a patch meeting itself
+    CutAdjustment = 5,    ///< closing its gap would fold a patch or stretch it beyond adjustStretchLimit
+};
+const char* seamStateName(SeamState s);
+
+struct PatchPlacement {
+    double rotation = 0.0;            ///< radians, applied after the mirror
+    Eigen::Vector2d translation = Eigen::Vector2d::Zero();
+    bool mirrored = false;            ///< x → −x before rotating, to agree with its neighbours
+    int orientation = 1;              ///< final sign of det J_T relative to (u,v)
+    double alignedRotation = 0.0;     ///< rotation that points the patch's main direction along +V
+    double alpha = 1e300;             ///< allowed |rotation − alignedRotation| (infinite for strictness none)
+    Eigen::Vector2d mainDirection = Eigen::Vector2d::Zero();  ///< d of §5.2 in the patch's own texture space
+    double size = 0.0;                ///< size of the patch (diagonal of its flattened bounding box)
+    int chart = -1;
+};
+
+struct ChartStats {
+    int cuts = 0;                     ///< seams cut by segmentation
+    int overlapCuts = 0;              ///< seams cut by overlap removal
+    int orientationCuts = 0;
+    int adjustmentCuts = 0;           ///< seams cut because closing them would fold or overstretch a patch
+    int relaxations = 0;              ///< single-patch relaxation steps in all
+    double longestRemaining = 0.0;    ///< longest spring after segmentation (model units)
+    double longestRemainingRatio = 0.0;  ///< its length / mean size of its two patches (≤ threshold)
+    int adjustRounds = 0;
+    double maxGapBefore = 0.0;        ///< largest sewn gap / chart size before adjustment
+    double maxGapAfter = 0.0;         ///< and after
+    int overlapsWithinCharts = 0;     ///< patch pairs in one chart that still overlap after adjustment (target 0)
+    double secondsPlacement = 0.0, secondsSegmentation = 0.0, secondsOverlap = 0.0, secondsAdjust = 0.0;
+};
+
+struct ChartResult {
+    std::vector<PatchPlacement> placements;
+    std::vector<TextureSurface> textures;  ///< final texture NURBS per patch, in chart space (model units)
+    std::vector<SeamState> seamStates;     ///< per seam of the graph
+    std::vector<int> cutOrder;             ///< per seam: position in the segmentation's cut sequence, or -1
+    std::vector<std::vector<int>> charts;  ///< patches of each chart, ascending; charts ordered by first patch
+    ChartStats stats;
+};
+
+/// Builds the charts from each patch's texture NURBS (`textures`, in its own
+/// flattened space, model units) and the sign of det J_T of each
+/// (`orientations`, +1 or -1). Precondition: seams were built for this model.
+ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& textures,
+                        const std::vector<int>& orientations, const SeamGraph& seams,
+                        const ChartOptions& options = {}, RunContext* context = nullptr);
+
+/// The rotation bound of §5.2 for one texture: the area-weighted sum d of the
+/// main direction projected into the tangent plane and mapped into texture
+/// space (each sample normalised for Strong), and α = 2·arccos(|d| / area).
+/// Returns d; `alpha` receives α (π when |d| = 0; infinite for None).
+Eigen::Vector2d mainTextureDirection(const Patch& patch, const TextureSurface& texture,
+                                     const Eigen::Vector3d& direction, Strictness strictness, double& alpha);
+
+}  // namespace nurbs_atlas

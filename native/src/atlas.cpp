@@ -1,0 +1,257 @@
+#include "nurbs_atlas/atlas.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "nurbs_atlas/json.h"
+#include "polygon.h"
+
+namespace nurbs_atlas {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+struct Shelf {
+    std::vector<Eigen::Vector2d> at;  // lower-left corner of each box
+    double width = 0.0, height = 0.0;
+};
+
+/// Shelf packing (sorted by height, tallest first) into rows of at most `rowWidth`.
+Shelf shelfPack(const std::vector<Eigen::Vector2d>& boxes, const std::vector<int>& byHeight, double rowWidth,
+                double gap) {
+    Shelf s;
+    s.at.assign(boxes.size(), Eigen::Vector2d::Zero());
+    double x = gap, y = gap, rowH = 0.0;
+    for (int k : byHeight) {
+        const Eigen::Vector2d b = boxes[k];
+        if (x > gap && x + b.x() + gap > rowWidth) {
+            y += rowH + gap;
+            x = gap;
+            rowH = 0.0;
+        }
+        s.at[k] = {x, y};
+        x += b.x() + gap;
+        rowH = std::max(rowH, b.y());
+        s.width = std::max(s.width, x);
+    }
+    s.height = y + rowH + gap;
+    return s;
+}
+
+}  // namespace
+
+AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunContext* context) {
+    const auto start = Clock::now();
+    validateOrThrow(model);
+    const int n = static_cast<int>(model.patches.size());
+    const int threads = context ? context->threads() : 0;
+    AtlasResult out;
+    if (context) context->setTotal(2L * n + 4);
+
+    auto t = Clock::now();
+    std::vector<FlattenResult> flats = flattenModel(model, options.flatten, context);
+    out.seconds.flatten = since(t);
+    if (context) context->advance(n);
+
+    t = Clock::now();
+    std::vector<FitResult> fits(n);
+    parallelFor(n, threads, context, [&](int p) { fits[p] = fitTextureSurface(model.patches[p], flats[p], options.fit); });
+    if (context) context->throwIfCancelled();
+    out.seconds.fit = since(t);
+    if (context) context->advance(n);
+
+    t = Clock::now();
+    out.seams = buildSeams(model, options.seams, context);
+    out.seconds.seams = since(t);
+    if (context) context->advance();
+
+    std::vector<TextureSurface> textures(n);
+    std::vector<int> orientation(n);
+    for (int p = 0; p < n; ++p) {
+        textures[p] = fits[p].texture;
+        orientation[p] = flats[p].orientation < 0 ? -1 : 1;
+    }
+    ChartResult charts = buildCharts(model, textures, orientation, out.seams, options.charts, context);
+    out.seconds.placement = charts.stats.secondsPlacement;
+    out.seconds.segmentation = charts.stats.secondsSegmentation;
+    out.seconds.overlap = charts.stats.secondsOverlap;
+    out.seconds.adjust = charts.stats.secondsAdjust;
+    if (context) context->advance();
+
+    // Pack the charts' boxes (chart space is model units), then scale into [0,1]².
+    t = Clock::now();
+    const int nc = static_cast<int>(charts.charts.size());
+    std::vector<Eigen::Vector2d> lo(nc, Eigen::Vector2d::Constant(1e300)), hi(nc, Eigen::Vector2d::Constant(-1e300));
+    std::vector<double> chartArea(nc, 0.0);
+    for (int p = 0; p < n; ++p) {
+        const int k = charts.placements[p].chart;
+        detail::Region2 region;
+        for (const auto& loop : out.seams.boundaries[p].loops) {
+            detail::Loop2 l;
+            for (const auto& v : loop.vertices) {
+                l.push_back(charts.textures[p].evaluatePoint(v.uv.x(), v.uv.y()));
+                lo[k] = lo[k].cwiseMin(l.back());
+                hi[k] = hi[k].cwiseMax(l.back());
+            }
+            region.push_back(std::move(l));
+        }
+        chartArea[k] += std::abs(detail::regionArea(region));
+    }
+    std::vector<Eigen::Vector2d> boxes(nc);
+    double boxArea = 0.0, widest = 0.0;
+    for (int k = 0; k < nc; ++k) {
+        boxes[k] = (hi[k] - lo[k]).cwiseMax(Eigen::Vector2d::Zero());
+        boxArea += boxes[k].prod();
+        widest = std::max(widest, boxes[k].x());
+    }
+    std::vector<int> byHeight(nc);
+    for (int k = 0; k < nc; ++k) byHeight[k] = k;
+    std::stable_sort(byHeight.begin(), byHeight.end(), [&](int a, int b) { return boxes[a].y() > boxes[b].y(); });
+    const double marginFraction = static_cast<double>(options.marginPixels) / std::max(1, options.textureSize);
+    Shelf best;
+    double bestSide = 1e300;
+    double gap = 0.0;
+    for (int pass = 0; pass < 2; ++pass) {  // the gap depends on the final side: estimate, then correct
+        const double guessSide = pass == 0 ? std::sqrt(std::max(boxArea, 1e-300)) : bestSide;
+        gap = marginFraction * guessSide;
+        bestSide = 1e300;
+        for (int f = 0; f <= 20; ++f) {
+            const double width = std::max(widest + 2 * gap, std::sqrt(boxArea) * (0.8 + 0.06 * f) + 2 * gap);
+            Shelf s = shelfPack(boxes, byHeight, width, gap);
+            const double side = std::max(s.width, s.height);
+            if (side < bestSide) {
+                bestSide = side;
+                best = std::move(s);
+            }
+        }
+    }
+    const double scale = nc > 0 && bestSide > 0.0 ? 1.0 / bestSide : 1.0;
+    out.atlasScale = scale;
+    out.charts.resize(nc);
+    double used = 0.0;
+    for (int k = 0; k < nc; ++k) {
+        out.charts[k].patches = charts.charts[k];
+        out.charts[k].lo = best.at[k] * scale;
+        out.charts[k].hi = (best.at[k] + boxes[k]) * scale;
+        out.charts[k].area = chartArea[k] * scale * scale;
+        used += out.charts[k].area;
+    }
+    out.packingEfficiency = used;  // the atlas is the unit square
+    out.patches.resize(n);
+    for (int p = 0; p < n; ++p) {
+        AtlasPatch& ap = out.patches[p];
+        const int k = charts.placements[p].chart;
+        ap.texture = charts.textures[p];
+        for (auto& x : ap.texture.points) x = (x - lo[k] + best.at[k]) * scale;
+        ap.chart = k;
+        ap.orientation = charts.placements[p].orientation;
+        ap.flattenEnergy = flats[p].energy;
+        ap.flattenIterations = flats[p].iterations;
+        ap.gridFoldovers = flats[p].foldovers;
+        ap.fitMaxError = fits[p].maxError;
+        ap.insertedKnots = fits[p].insertedKnotsU + fits[p].insertedKnotsV;
+    }
+    out.seamStates = std::move(charts.seamStates);
+    out.cutOrder = std::move(charts.cutOrder);
+    out.chartStats = charts.stats;
+    out.seconds.pack = since(t);
+
+    t = Clock::now();
+    std::vector<DistortionAccumulator> acc(n);
+    parallelFor(n, threads, context, [&](int p) {
+        accumulateContinuous(model.patches[p], out.patches[p].texture, acc[p], 4, out.patches[p].orientation);
+        out.patches[p].metrics = acc[p].finish();
+    });
+    if (context) context->throwIfCancelled();
+    DistortionAccumulator all;
+    for (const auto& a : acc) all.merge(a);
+    out.overall = all.finish();
+    out.seconds.metrics = since(t);
+    out.seconds.total = since(start);
+    if (context) context->advance(2);
+    return out;
+}
+
+AtlasMesh atlasMesh(const Model& model, const AtlasResult& atlas, int samplesPerSpan) {
+    AtlasMesh m;
+    m.mesh = tessellateGrid(model, samplesPerSpan);
+    m.uvs.resize(m.mesh.positions.size());
+    for (std::size_t v = 0; v < m.uvs.size(); ++v)
+        m.uvs[v] = atlas.patches[m.mesh.vertexPatch[v]].texture.evaluatePoint(m.mesh.parameters[v].x(),
+                                                                                m.mesh.parameters[v].y());
+    for (std::size_t t = 0; t < m.mesh.triangles.size(); ++t)
+        if (atlas.patches[m.mesh.trianglePatch[t]].orientation < 0) std::swap(m.mesh.triangles[t][1], m.mesh.triangles[t][2]);
+    return m;
+}
+
+UvCheck checkAtlasMesh(const AtlasResult& atlas, const AtlasMesh& m, const UvCheckOptions& options) {
+    const int n = static_cast<int>(atlas.patches.size());
+    std::vector<int> chart(n), sign(n, 1);
+    for (int p = 0; p < n; ++p) chart[p] = atlas.patches[p].chart;
+    std::vector<std::pair<int, int>> cut, sewn;
+    for (std::size_t k = 0; k < atlas.seams.seams.size(); ++k) {
+        const Seam& s = atlas.seams.seams[k];
+        (atlas.seamStates[k] == SeamState::Sewn ? sewn : cut).emplace_back(s.a, s.b);
+    }
+    std::sort(cut.begin(), cut.end());
+    std::sort(sewn.begin(), sewn.end());
+    UvCheckOptions o = options;
+    o.measurePair = [&](int p, int q) {
+        return std::binary_search(sewn.begin(), sewn.end(), std::make_pair(p, q)) &&
+               !std::binary_search(cut.begin(), cut.end(), std::make_pair(p, q));
+    };
+    return checkUvLayout(m.mesh.positions, m.uvs, m.mesh.triangles, m.mesh.trianglePatch, chart, sign, o);
+}
+
+std::string atlasJson(const Model& model, const AtlasResult& a) {
+    JsonWriter w;
+    w.beginObject().field("patches", model.patches.size()).field("charts", a.charts.size())
+        .field("seams", a.seams.seams.size()).field("springs", a.seams.springs.size())
+        .field("packing_efficiency", a.packingEfficiency).field("atlas_scale", a.atlasScale);
+    const ChartStats& s = a.chartStats;
+    w.key("chart_stats").beginObject().field("segmentation_cuts", s.cuts).field("overlap_cuts", s.overlapCuts)
+        .field("orientation_cuts", s.orientationCuts).field("adjustment_cuts", s.adjustmentCuts).field("relaxations", s.relaxations)
+        .field("longest_remaining", s.longestRemaining).field("longest_remaining_ratio", s.longestRemainingRatio)
+        .field("adjust_rounds", s.adjustRounds).field("max_gap_before", s.maxGapBefore)
+        .field("max_gap_after", s.maxGapAfter).field("overlaps_within_charts", s.overlapsWithinCharts).endObject();
+    w.key("seconds").beginObject().field("flatten", a.seconds.flatten).field("fit", a.seconds.fit)
+        .field("seams", a.seconds.seams).field("placement", a.seconds.placement)
+        .field("segmentation", a.seconds.segmentation).field("overlap", a.seconds.overlap)
+        .field("adjust", a.seconds.adjust).field("pack", a.seconds.pack).field("metrics", a.seconds.metrics)
+        .field("total", a.seconds.total).endObject();
+    w.key("overall");
+    writeJson(w, a.overall);
+    w.key("charts").beginArray();
+    for (const auto& c : a.charts) {
+        w.beginObject().key("patches").beginArray();
+        for (int p : c.patches) w.value(p);
+        w.endArray().key("box").array({c.lo.x(), c.lo.y(), c.hi.x(), c.hi.y()}).field("area", c.area).endObject();
+    }
+    w.endArray();
+    w.key("seam_list").beginArray();
+    for (std::size_t k = 0; k < a.seams.seams.size(); ++k) {
+        const Seam& sm = a.seams.seams[k];
+        w.beginObject().field("a", sm.a).field("b", sm.b).field("state", seamStateName(a.seamStates[k]))
+            .field("cut_order", a.cutOrder[k]).field("length", sm.length).field("normal_dot", sm.normalDot)
+            .field("springs", sm.springs.size()).endObject();
+    }
+    w.endArray();
+    w.key("per_patch").beginArray();
+    for (std::size_t p = 0; p < a.patches.size(); ++p) {
+        const AtlasPatch& ap = a.patches[p];
+        w.beginObject().field("name", model.patches[p].name).field("chart", ap.chart)
+            .field("orientation", ap.orientation).field("flatten_energy", ap.flattenEnergy)
+            .field("grid_foldovers", ap.gridFoldovers).field("fit_max_error", ap.fitMaxError)
+            .field("inserted_knots", ap.insertedKnots);
+        w.key("metrics");
+        writeJson(w, ap.metrics);
+        w.endObject();
+    }
+    w.endArray().endObject();
+    return w.str();
+}
+
+}  // namespace nurbs_atlas

@@ -1,0 +1,843 @@
+#include "nurbs_atlas/charts.h"
+
+#include <Eigen/Sparse>
+#include <Eigen/SparseCholesky>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <queue>
+#include <set>
+
+#include "nurbs_atlas/metrics.h"
+
+#include "basis_row.h"
+#include "polygon.h"
+
+namespace nurbs_atlas {
+
+const char* seamStateName(SeamState s) {
+    switch (s) {
+        case SeamState::Sewn: return "sewn";
+        case SeamState::CutSegmentation: return "cut (deformation)";
+        case SeamState::CutOverlap: return "cut (overlap)";
+        case SeamState::CutOrientation: return "cut (orientation)";
+        case SeamState::CutSelf: return "cut (self)";
+        case SeamState::CutAdjustment: return "cut (adjustment)";
+    }
+    return "?";
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+constexpr double kPi = 3.14159265358979323846;
+
+double wrapAngle(double a) {
+    a = std::fmod(a + kPi, 2.0 * kPi);
+    if (a < 0.0) a += 2.0 * kPi;
+    return a - kPi;
+}
+
+Eigen::Matrix2d rot(double a) {
+    Eigen::Matrix2d r;
+    r << std::cos(a), -std::sin(a), std::sin(a), std::cos(a);
+    return r;
+}
+
+double cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+TextureSurface transformed(const TextureSurface& t, bool mirror, double angle, const Eigen::Vector2d& c) {
+    TextureSurface out = t;
+    const Eigen::Matrix2d R = rot(angle);
+    for (auto& p : out.points) {
+        Eigen::Vector2d q = p;
+        if (mirror) q.x() = -q.x();
+        p = R * q + c;
+    }
+    return out;
+}
+
+/// Working state of the chart solver.
+struct Solver {
+    Solver(const SeamGraph& graph, const ChartOptions& options) : g(graph), opt(options) {}
+    const SeamGraph& g;
+    const ChartOptions& opt;
+    int n = 0;
+    std::vector<TextureSurface> local;      // mirrored textures, before the rigid motion
+    std::vector<Eigen::Vector2d> tA, tB;    // per spring: local texture coordinates of both ends
+    std::vector<char> active;               // per spring: its seam is sewn
+    std::vector<std::vector<int>> incident; // per patch: springs touching it
+    std::vector<double> theta, theta0, alpha, size;
+    std::vector<Eigen::Vector2d> c;
+    int relaxations = 0;
+
+    Eigen::Vector2d end(int s, bool aSide) const {
+        const Spring& sp = g.springs[s];
+        const int p = aSide ? sp.a : sp.b;
+        return rot(theta[p]) * (aSide ? tA[s] : tB[s]) + c[p];
+    }
+    double clampRotation(int p, double t) const {
+        if (!(alpha[p] < kPi)) return t;
+        const double d = std::clamp(wrapAngle(t - theta0[p]), -alpha[p], alpha[p]);
+        return theta0[p] + d;
+    }
+
+    /// Best rigid motion of patch p against fixed neighbours; returns how far its sewn points moved.
+    double relax(int p) {
+        double W = 0.0;
+        Eigen::Vector2d bp = Eigen::Vector2d::Zero(), bn = Eigen::Vector2d::Zero();
+        for (int s : incident[p]) {
+            if (!active[s]) continue;
+            const bool aSide = g.springs[s].a == p;
+            const double w = g.springs[s].weight;
+            bp += w * end(s, aSide);
+            bn += w * end(s, !aSide);
+            W += w;
+        }
+        if (!(W > 0.0)) return 0.0;
+        bp /= W;
+        bn /= W;
+        double sx = 0.0, sd = 0.0;
+        for (int s : incident[p]) {
+            if (!active[s]) continue;
+            const bool aSide = g.springs[s].a == p;
+            const double w = g.springs[s].weight;
+            const Eigen::Vector2d a = end(s, aSide) - bp, b = end(s, !aSide) - bn;
+            sx += w * cross2(a, b);
+            sd += w * a.dot(b);
+        }
+        const double gamma = (sx == 0.0 && sd == 0.0) ? 0.0 : std::atan2(sx, sd);
+        const double tn = clampRotation(p, theta[p] + gamma);
+        const double g2 = tn - theta[p];
+        const Eigen::Vector2d cn = rot(g2) * (c[p] - bp) + bn;
+        double moved = 0.0;
+        const Eigen::Matrix2d Rold = rot(theta[p]), Rnew = rot(tn);
+        for (int s : incident[p]) {
+            if (!active[s]) continue;
+            const bool aSide = g.springs[s].a == p;
+            const Eigen::Vector2d t = aSide ? tA[s] : tB[s];
+            moved = std::max(moved, (Rnew * t + cn - (Rold * t + c[p])).norm());
+        }
+        theta[p] = tn;
+        c[p] = cn;
+        ++relaxations;
+        return moved;
+    }
+
+    /// Priority-queue relaxation (§5.4) starting from the patches in `seeds`.
+    void relaxQueue(const std::vector<int>& seeds, int budget) {
+        std::vector<double> key(n, 0.0);
+        std::set<std::pair<double, int>> queue;  // (-key, patch): most disturbed first, ties by index
+        auto bump = [&](int q, double by) {
+            if (key[q] > 0.0) queue.erase({-key[q], q});
+            key[q] += by;
+            queue.insert({-key[q], q});
+        };
+        for (int p : seeds) bump(p, 1e300);
+        int steps = 0;
+        while (!queue.empty() && steps < budget) {
+            auto [k, p] = *queue.begin();
+            queue.erase(queue.begin());
+            key[p] = 0.0;
+            if (-k < opt.relaxTolerance * size[p] && -k < 1e300) continue;
+            const double moved = relax(p);
+            ++steps;
+            if (!(moved > opt.relaxTolerance * size[p])) continue;
+            for (int s : incident[p]) {
+                if (!active[s]) continue;
+                const int q = g.springs[s].a == p ? g.springs[s].b : g.springs[s].a;
+                if (key[q] < 1e300) bump(q, moved);
+            }
+        }
+    }
+};
+
+std::vector<Eigen::Vector2d> outlineLocal(const PatchBoundary& b, int loop, const TextureSurface& t) {
+    std::vector<Eigen::Vector2d> out;
+    for (const auto& v : b.loops[loop].vertices) out.push_back(t.evaluatePoint(v.uv.x(), v.uv.y()));
+    return out;
+}
+
+struct UnionFind {
+    std::vector<int> parent;
+    explicit UnionFind(int n) : parent(n) {
+        for (int i = 0; i < n; ++i) parent[i] = i;
+    }
+    int find(int x) {
+        while (parent[x] != x) x = parent[x] = parent[parent[x]];
+        return x;
+    }
+};
+
+struct AdjustContext {
+    const Model& model;
+    const SeamGraph& g;
+    const ChartOptions& opt;
+    int threads;
+    RunContext* context;
+};
+
+struct Adjusted {
+    std::vector<TextureSurface> textures;
+    int rounds = 0;
+    double gapBefore = 0.0, gapAfter = 0.0;  ///< largest sewn gap / size of its group
+};
+
+detail::Region2 outlineRegion(const PatchBoundary& b, const TextureSurface& t) {
+    detail::Region2 r;
+    for (std::size_t L = 0; L < b.loops.size(); ++L) r.push_back(outlineLocal(b, static_cast<int>(L), t));
+    return r;
+}
+
+/// §5.7: moves the control points of every patch by least squares so that both
+/// ends of every active spring meet at their centre, repeated until the gaps
+/// are below the tolerance. `groups` partitions the patches (components or
+/// charts); gaps are measured relative to the size of a patch's group.
+Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active,
+                        const std::vector<TextureSurface>& start, const std::vector<std::vector<int>>& groups) {
+    const SeamGraph& g = ac.g;
+    const ChartOptions& opt = ac.opt;
+    const int n = static_cast<int>(start.size());
+    const int nsp = static_cast<int>(g.springs.size());
+    Adjusted out;
+    out.textures = start;
+    std::vector<double> groupSize(n, 1.0);
+    for (const auto& grp : groups) {
+        detail::Box2 b;
+        for (int p : grp)
+            for (const auto& loop : g.boundaries[p].loops)
+                for (const auto& v : loop.vertices) b.add(start[p].evaluatePoint(v.uv.x(), v.uv.y()));
+        const double size = b.empty() ? 1.0 : std::max((b.hi - b.lo).norm(), 1e-300);
+        for (int p : grp) groupSize[p] = size;
+    }
+    auto maxGap = [&]() {
+        double worst = 0.0;
+        for (int s = 0; s < nsp; ++s) {
+            if (!active[s]) continue;
+            const Spring& sp = g.springs[s];
+            const Eigen::Vector2d a = out.textures[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y());
+            const Eigen::Vector2d b = out.textures[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y());
+            worst = std::max(worst, (a - b).norm() / groupSize[sp.a]);
+        }
+        return worst;
+    };
+    out.gapBefore = maxGap();
+    // Per patch: rows at its sewn points only (METHOD.md §5.7); the rest of the net follows
+    // through the smoothness rows. Pinning the free boundary instead makes the displacement
+    // jump at the corners where a sewn edge meets a free one, and the control net overshoots
+    // into fold-overs (teapot patch 6: L2 1.0001 → 1.94).
+    struct Rows {
+        std::vector<std::pair<int, bool>> sewn;  // (spring, this patch is side A)
+        std::vector<int> self;                   // self-seam springs: both sides move alike
+        Eigen::SparseMatrix<double> B;
+        Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
+        bool ok = false;
+    };
+    std::vector<std::vector<int>> incident(n), selfSprings(n);
+    for (int s = 0; s < nsp; ++s)
+        if (g.springs[s].a == g.springs[s].b)
+            selfSprings[g.springs[s].a].push_back(s);
+        else if (active[s]) {
+            incident[g.springs[s].a].push_back(s);
+            incident[g.springs[s].b].push_back(s);
+        }
+    std::vector<Rows> rows(n);
+    parallelFor(n, ac.threads, ac.context, [&](int p) {
+        Rows& R = rows[p];
+        for (int s : incident[p]) R.sewn.emplace_back(s, g.springs[s].a == p);
+        if (R.sewn.empty()) return;
+        R.self = selfSprings[p];
+        const TextureSurface& T = start[p];
+        const int ms = static_cast<int>(R.sewn.size()), m = ms + static_cast<int>(R.self.size());
+        const int nc = T.countU * T.countV;
+        std::vector<Eigen::Triplet<double>> trip;
+        std::vector<std::pair<int, double>> row;
+        for (int r = 0; r < ms; ++r) {
+            const Spring& sp = g.springs[R.sewn[r].first];
+            const Eigen::Vector2d uv = R.sewn[r].second ? sp.uvA : sp.uvB;
+            detail::rationalBasisRow(T, uv.x(), uv.y(), row);
+            for (const auto& [col, v] : row) trip.emplace_back(r, col, v);
+        }
+        // Rows Δ(uvA) − Δ(uvB) = 0 across a self seam.
+        for (int r = ms; r < m; ++r) {
+            const Spring& sp = g.springs[R.self[r - ms]];
+            detail::rationalBasisRow(T, sp.uvA.x(), sp.uvA.y(), row);
+            for (const auto& [col, v] : row) trip.emplace_back(r, col, v);
+            detail::rationalBasisRow(T, sp.uvB.x(), sp.uvB.y(), row);
+            for (const auto& [col, v] : row) trip.emplace_back(r, col, -v);
+        }
+        R.B.resize(m, nc);
+        R.B.setFromTriplets(trip.begin(), trip.end());
+        Eigen::SparseMatrix<double> A = (R.B.transpose() * R.B).pruned();
+        double meanDiag = 0.0;
+        for (int k = 0; k < nc; ++k) meanDiag += A.coeff(k, k);
+        meanDiag = std::max(meanDiag / nc, 1e-300);
+        const Eigen::SparseMatrix<double> D = detail::differenceMatrix(T);
+        A += (opt.adjustSmoothness * opt.adjustSmoothness * meanDiag) * Eigen::SparseMatrix<double>(D.transpose() * D);
+        // A pole must move as one point, or the map tears open there.
+        const Eigen::SparseMatrix<double> Tie =
+            detail::tieMatrix(T.countU, T.countV, detail::collapsedEdges(ac.model.patches[p].surface));
+        if (Tie.rows() > 0) A += (1e4 * meanDiag) * Eigen::SparseMatrix<double>(Tie.transpose() * Tie);
+        R.ldlt.compute(A);
+        R.ok = R.ldlt.info() == Eigen::Success;
+    });
+    double gap = out.gapBefore;
+    while (out.rounds < opt.adjustRounds && gap > opt.adjustTolerance) {
+        std::vector<TextureSurface> next = out.textures;
+        parallelFor(n, ac.threads, ac.context, [&](int p) {
+            Rows& R = rows[p];
+            if (!R.ok) return;
+            const int m = static_cast<int>(R.B.rows());
+            Eigen::MatrixXd delta = Eigen::MatrixXd::Zero(m, 2);
+            for (int r = 0; r < static_cast<int>(R.sewn.size()); ++r) {
+                const Spring& sp = g.springs[R.sewn[r].first];
+                const Eigen::Vector2d a = out.textures[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y());
+                const Eigen::Vector2d b = out.textures[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y());
+                delta.row(r) = (0.5 * (a + b) - (R.sewn[r].second ? a : b)).transpose();
+            }
+            const Eigen::MatrixXd dT = R.ldlt.solve(Eigen::MatrixXd(R.B.transpose() * delta));
+            for (int k = 0; k < static_cast<int>(next[p].points.size()); ++k) next[p].points[k] += dT.row(k).transpose();
+        });
+        if (ac.context) ac.context->throwIfCancelled();
+        out.textures = std::move(next);
+        ++out.rounds;
+        gap = maxGap();
+    }
+    out.gapAfter = gap;
+    return out;
+}
+
+struct PatchHealth {
+    long foldovers = 0;
+    double l2 = 1.0;
+};
+
+/// Fold-overs and L2 stretch of a texture on a 12×12 grid of cell centres (a quick
+/// check, not the reported metric).
+PatchHealth patchHealth(const Patch& patch, const TextureSurface& texture, int orientation) {
+    const NurbsSurface& s = patch.surface;
+    const auto du = s.domainU(), dv = s.domainV();
+    const auto polys = patch.isTrimmed() ? trimPolygons(patch, 8) : std::vector<std::vector<Eigen::Vector2d>>{};
+    const int N = 12;
+    DistortionAccumulator acc;
+    for (int j = 0; j < N; ++j)
+        for (int i = 0; i < N; ++i) {
+            const double u = du[0] + (du[1] - du[0]) * (i + 0.5) / N, v = dv[0] + (dv[1] - dv[0]) * (j + 0.5) / N;
+            if (patch.isTrimmed() && !insideTrim(polys, {u, v})) continue;
+            const SurfacePoint p = s.evaluate(u, v, 1);
+            const auto t = texture.evaluate(u, v, 1);
+            Eigen::Matrix<double, 3, 2> JS;
+            JS << p.du, p.dv;
+            Eigen::Matrix2d JT;
+            JT << t.du, t.dv;
+            acc.add(JS, JT, 1.0, orientation);
+        }
+    const DistortionMetrics m = acc.finish();
+    return {m.foldovers, m.l2Stretch};
+}
+
+}  // namespace
+
+Eigen::Vector2d mainTextureDirection(const Patch& patch, const TextureSurface& texture,
+                                     const Eigen::Vector3d& direction, Strictness strictness, double& alpha) {
+    alpha = 1e300;
+    if (strictness == Strictness::None || direction.norm() == 0.0) return Eigen::Vector2d::Zero();
+    const Eigen::Vector3d D = direction.normalized();
+    const NurbsSurface& s = patch.surface;
+    const auto du = s.domainU(), dv = s.domainV();
+    const auto polys = patch.isTrimmed() ? trimPolygons(patch, 8) : std::vector<std::vector<Eigen::Vector2d>>{};
+    const int N = 24;
+    Eigen::Vector2d d = Eigen::Vector2d::Zero();
+    double area = 0.0;
+    for (int j = 0; j < N; ++j)
+        for (int i = 0; i < N; ++i) {
+            const double u = du[0] + (du[1] - du[0]) * (i + 0.5) / N, v = dv[0] + (dv[1] - dv[0]) * (j + 0.5) / N;
+            if (patch.isTrimmed() && !insideTrim(polys, {u, v})) continue;
+            const SurfacePoint p = s.evaluate(u, v, 1);
+            const Eigen::Vector3d nrm = p.du.cross(p.dv);
+            const double dA = nrm.norm();
+            if (!(dA > 0.0)) continue;
+            const Eigen::Vector3d tan = D - D.dot(nrm / dA) * (nrm / dA);
+            area += dA;
+            if (tan.norm() < 1e-12) continue;
+            Eigen::Matrix<double, 3, 2> JS;
+            JS << p.du, p.dv;
+            const Eigen::Vector2d w = (JS.transpose() * JS).ldlt().solve(JS.transpose() * tan);
+            const auto tp = texture.evaluate(u, v, 1);
+            Eigen::Matrix2d JT;
+            JT << tp.du, tp.dv;
+            const Eigen::Vector2d m = JT * w;
+            if (!(m.norm() > 0.0)) continue;
+            const double len = strictness == Strictness::Strong ? 1.0 : tan.norm();
+            d += dA * len * m.normalized();
+        }
+    if (!(area > 0.0)) {
+        alpha = kPi;
+        return Eigen::Vector2d::Zero();
+    }
+    alpha = 2.0 * std::acos(std::min(1.0, d.norm() / area));
+    return d / area;
+}
+
+ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& textures,
+                        const std::vector<int>& orientations, const SeamGraph& g, const ChartOptions& opt,
+                        RunContext* context) {
+    const int n = static_cast<int>(model.patches.size());
+    if (static_cast<int>(textures.size()) != n || static_cast<int>(orientations.size()) != n ||
+        static_cast<int>(g.boundaries.size()) != n)
+        throw InvalidInput({Problem{-1, "", "textures/orientations/seams",
+                                    "one entry per patch (" + std::to_string(n) + ")",
+                                    std::to_string(textures.size()) + "/" + std::to_string(orientations.size()) +
+                                        "/" + std::to_string(g.boundaries.size())}});
+    const int threads = context ? context->threads() : 0;
+    auto t0 = Clock::now();
+    ChartResult out;
+    out.placements.resize(n);
+    const int ns = static_cast<int>(g.seams.size());
+    out.seamStates.assign(ns, SeamState::Sewn);
+    out.cutOrder.assign(ns, -1);
+    for (int s = 0; s < ns; ++s)
+        if (g.seams[s].self) out.seamStates[s] = SeamState::CutSelf;
+
+    // 1. Orientation: a Prim walk over the heaviest seams; each patch's flip follows its parent's.
+    std::vector<int> flip(n, 0);  // 0 unknown, ±1
+    std::vector<std::vector<int>> patchSeams(n);
+    for (int s = 0; s < ns; ++s)
+        if (!g.seams[s].self) {
+            patchSeams[g.seams[s].a].push_back(s);
+            patchSeams[g.seams[s].b].push_back(s);
+        }
+    std::vector<int> component(n, -1);
+    std::vector<int> treeParentSeam(n, -1), order;
+    for (int root = 0; root < n; ++root) {
+        if (flip[root]) continue;
+        flip[root] = 1;
+        component[root] = root;
+        order.push_back(root);
+        std::priority_queue<std::pair<double, int>> frontier;  // (weight, -seam): heaviest, then lowest index
+        for (int s : patchSeams[root]) frontier.push({g.seams[s].weight, -s});
+        while (!frontier.empty()) {
+            const int s = -frontier.top().second;
+            frontier.pop();
+            const Seam& sm = g.seams[s];
+            const int q = flip[sm.a] ? sm.b : sm.a, p = q == sm.a ? sm.b : sm.a;
+            if (flip[q]) continue;
+            // Consistent when o_p·o_q·relative = +1 with o = orientation × flip.
+            flip[q] = orientations[p] * flip[p] * orientations[q] * sm.relativeOrientation;
+            component[q] = root;
+            treeParentSeam[q] = s;
+            order.push_back(q);
+            for (int s2 : patchSeams[q]) frontier.push({g.seams[s2].weight, -s2});
+        }
+    }
+    // Keep the majority (by area) of each component unflipped: the file's orientation wins.
+    {
+        std::map<int, double> flipped, all;
+        std::vector<double> area(n, 0.0);
+        for (int p = 0; p < n; ++p) {
+            double A = 0.0;
+            for (int L = 0; L < static_cast<int>(g.boundaries[p].loops.size()); ++L) {
+                const auto& loop = g.boundaries[p].loops[L];
+                // 3D area is not needed exactly: the perimeter² is a fine proxy for the vote.
+                for (const auto& v : loop.vertices) A += v.length;
+            }
+            area[p] = A * A;
+            all[component[p]] += area[p];
+            if (flip[p] < 0) flipped[component[p]] += area[p];
+        }
+        for (int p = 0; p < n; ++p)
+            if (flipped[component[p]] > 0.5 * all[component[p]]) flip[p] = -flip[p];
+    }
+    for (int s = 0; s < ns; ++s) {
+        const Seam& sm = g.seams[s];
+        if (sm.self) continue;
+        if (orientations[sm.a] * flip[sm.a] * orientations[sm.b] * flip[sm.b] * sm.relativeOrientation != 1) {
+            out.seamStates[s] = SeamState::CutOrientation;
+            ++out.stats.orientationCuts;
+        }
+    }
+
+    Solver S(g, opt);
+    S.n = n;
+    S.local.resize(n);
+    S.theta.assign(n, 0.0);
+    S.theta0.assign(n, 0.0);
+    S.alpha.assign(n, 1e300);
+    S.size.assign(n, 1.0);
+    S.c.assign(n, Eigen::Vector2d::Zero());
+    std::vector<std::vector<std::vector<Eigen::Vector2d>>> outlines(n);  // per patch, per loop, local
+    parallelFor(n, threads, context, [&](int p) {
+        S.local[p] = transformed(textures[p], flip[p] < 0, 0.0, Eigen::Vector2d::Zero());
+        PatchPlacement& pl = out.placements[p];
+        pl.mirrored = flip[p] < 0;
+        pl.orientation = orientations[p] * flip[p];
+        double a;
+        pl.mainDirection = mainTextureDirection(model.patches[p], S.local[p], opt.direction, opt.strictness, a);
+        pl.alpha = a;
+        pl.alignedRotation = pl.mainDirection.norm() > 0.0
+                                 ? wrapAngle(kPi / 2 - std::atan2(pl.mainDirection.y(), pl.mainDirection.x()))
+                                 : 0.0;
+        outlines[p].resize(g.boundaries[p].loops.size());
+        detail::Box2 box;
+        for (int L = 0; L < static_cast<int>(g.boundaries[p].loops.size()); ++L) {
+            outlines[p][L] = outlineLocal(g.boundaries[p], L, S.local[p]);
+            for (const auto& x : outlines[p][L]) box.add(x);
+        }
+        pl.size = box.empty() ? 0.0 : (box.hi - box.lo).norm();
+    });
+    if (context) context->throwIfCancelled();
+    for (int p = 0; p < n; ++p) {
+        S.theta0[p] = out.placements[p].alignedRotation;
+        S.alpha[p] = out.placements[p].alpha;
+        S.size[p] = out.placements[p].size > 0.0 ? out.placements[p].size : 1.0;
+    }
+    const int nsp = static_cast<int>(g.springs.size());
+    S.tA.resize(nsp);
+    S.tB.resize(nsp);
+    S.active.assign(nsp, 0);
+    S.incident.assign(n, {});
+    for (int s = 0; s < nsp; ++s) {
+        const Spring& sp = g.springs[s];
+        S.tA[s] = S.local[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y());
+        S.tB[s] = S.local[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y());
+        S.active[s] = out.seamStates[sp.seam] == SeamState::Sewn;
+        if (sp.a == sp.b) continue;  // a self seam: only the adjustment uses it
+        S.incident[sp.a].push_back(s);
+        S.incident[sp.b].push_back(s);
+    }
+    auto seamActive = [&](int s) { return out.seamStates[s] == SeamState::Sewn; };
+
+    // 3. Start: rotations along the maximum spanning tree (the orientation walk's
+    // tree, rebuilt without cut seams), then translations by one linear solve.
+    {
+        std::vector<char> done(n, 0);
+        for (int root = 0; root < n; ++root) {
+            if (done[root]) continue;
+            done[root] = 1;
+            S.theta[root] = S.theta0[root];
+            std::priority_queue<std::pair<double, int>> frontier;
+            for (int s : patchSeams[root])
+                if (seamActive(s)) frontier.push({g.seams[s].weight, -s});
+            while (!frontier.empty()) {
+                const int s = -frontier.top().second;
+                frontier.pop();
+                const Seam& sm = g.seams[s];
+                const int q = done[sm.a] ? sm.b : sm.a, p = q == sm.a ? sm.b : sm.a;
+                if (done[q]) continue;
+                // Relative rotation that lays q's side of the seam onto p's (weighted Procrustes).
+                Eigen::Vector2d mp = Eigen::Vector2d::Zero(), mq = Eigen::Vector2d::Zero();
+                double W = 0.0;
+                for (int id : sm.springs) {
+                    const Spring& sp = g.springs[id];
+                    const Eigen::Vector2d xp = rot(S.theta[p]) * (sp.a == p ? S.tA[id] : S.tB[id]);
+                    const Eigen::Vector2d xq = sp.a == q ? S.tA[id] : S.tB[id];
+                    mp += sp.weight * xp;
+                    mq += sp.weight * xq;
+                    W += sp.weight;
+                }
+                mp /= W;
+                mq /= W;
+                double sx = 0.0, sd = 0.0;
+                for (int id : sm.springs) {
+                    const Spring& sp = g.springs[id];
+                    const Eigen::Vector2d xp = rot(S.theta[p]) * (sp.a == p ? S.tA[id] : S.tB[id]) - mp;
+                    const Eigen::Vector2d xq = (sp.a == q ? S.tA[id] : S.tB[id]) - mq;
+                    sx += sp.weight * cross2(xq, xp);
+                    sd += sp.weight * xq.dot(xp);
+                }
+                S.theta[q] = S.clampRotation(q, std::atan2(sx, sd));
+                done[q] = 1;
+                for (int s2 : patchSeams[q])
+                    if (seamActive(s2)) frontier.push({g.seams[s2].weight, -s2});
+            }
+        }
+        std::vector<Eigen::Triplet<double>> L;
+        Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, 2);
+        double maxDiag = 0.0;
+        std::vector<double> diag(n, 0.0);
+        for (int s = 0; s < nsp; ++s) {
+            if (!S.active[s]) continue;
+            const Spring& sp = g.springs[s];
+            const double w = sp.weight;
+            const Eigen::Vector2d r = rot(S.theta[sp.a]) * S.tA[s] - rot(S.theta[sp.b]) * S.tB[s];
+            L.emplace_back(sp.a, sp.a, w);
+            L.emplace_back(sp.b, sp.b, w);
+            L.emplace_back(sp.a, sp.b, -w);
+            L.emplace_back(sp.b, sp.a, -w);
+            diag[sp.a] += w;
+            diag[sp.b] += w;
+            rhs.row(sp.a) -= w * r.transpose();
+            rhs.row(sp.b) += w * r.transpose();
+        }
+        for (double d : diag) maxDiag = std::max(maxDiag, d);
+        // A tiny diagonal fixes each component's free translation (its mean goes to ~0).
+        const double mu = std::max(maxDiag, 1e-300) * 1e-10;
+        for (int p = 0; p < n; ++p) L.emplace_back(p, p, mu);
+        Eigen::SparseMatrix<double> A(n, n);
+        A.setFromTriplets(L.begin(), L.end());
+        Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(A);
+        const Eigen::MatrixXd C = ldlt.solve(rhs);
+        for (int p = 0; p < n; ++p) S.c[p] = C.row(p).transpose();
+    }
+    // 4. Relaxation of everything once from the start.
+    std::vector<int> all(n);
+    for (int p = 0; p < n; ++p) all[p] = p;
+    const int budget = 200 * n + 1000;
+    S.relaxQueue(all, budget);
+    out.stats.secondsPlacement = since(t0);
+    if (context) context->throwIfCancelled();
+
+    // 5. Segmentation.
+    auto t1 = Clock::now();
+    auto ratioOf = [&](int s) {
+        const Spring& sp = g.springs[s];
+        const double len = (S.end(s, true) - S.end(s, false)).norm();
+        return len / (0.5 * (S.size[sp.a] + S.size[sp.b]));
+    };
+    int cuts = 0;
+    for (;;) {
+        double worst = -1.0;
+        int worstSpring = -1;
+        for (int s = 0; s < nsp; ++s) {
+            if (!S.active[s]) continue;
+            const double r = ratioOf(s);
+            if (r > worst) {
+                worst = r;
+                worstSpring = s;
+            }
+        }
+        if (worstSpring < 0 || worst <= opt.threshold) {
+            if (worstSpring >= 0) {
+                out.stats.longestRemainingRatio = worst;
+                double longest = 0.0;
+                for (int s = 0; s < nsp; ++s)
+                    if (S.active[s]) longest = std::max(longest, (S.end(s, true) - S.end(s, false)).norm());
+                out.stats.longestRemaining = longest;
+            }
+            break;
+        }
+        const int seam = g.springs[worstSpring].seam;
+        out.seamStates[seam] = SeamState::CutSegmentation;
+        out.cutOrder[seam] = cuts++;
+        for (int s : g.seams[seam].springs) S.active[s] = 0;
+        S.relaxQueue({g.seams[seam].a, g.seams[seam].b}, budget);
+        if (context) context->throwIfCancelled();
+    }
+    out.stats.cuts = cuts;
+    out.stats.relaxations = S.relaxations;
+    out.stats.secondsSegmentation = since(t1);
+
+    // The rigid placement as texture NURBS in chart space.
+    std::vector<TextureSurface> placed(n);
+    for (int p = 0; p < n; ++p) {
+        out.placements[p].rotation = S.theta[p];
+        out.placements[p].translation = S.c[p];
+        placed[p] = transformed(S.local[p], false, S.theta[p], S.c[p]);
+    }
+    const AdjustContext actx{model, g, opt, threads, context};
+
+    // 6. Overlap removal (§5.6). The paper tests outlines with the sewn points at their
+    // spring centres; we test the outlines after a trial adjustment instead, which are
+    // what the chart would really look like, so touching seams do not count as overlaps.
+    auto t2 = Clock::now();
+    UnionFind comp(n);
+    for (int s = 0; s < ns; ++s)
+        if (seamActive(s)) comp.parent[comp.find(g.seams[s].a)] = comp.find(g.seams[s].b);
+    std::vector<std::vector<int>> groups(n);
+    for (int p = 0; p < n; ++p) groups[comp.find(p)].push_back(p);
+    std::vector<std::vector<int>> overlapsOf(n);
+    if (opt.removeOverlaps) {
+        const Adjusted trial = adjustTextures(actx, S.active, placed, groups);
+        std::vector<detail::Region2> region(n);
+        std::vector<double> regionA(n, 0.0);
+        std::vector<detail::Box2> box(n);
+        parallelFor(n, threads, context, [&](int p) {
+            region[p] = outlineRegion(g.boundaries[p], trial.textures[p]);
+            regionA[p] = std::abs(detail::regionArea(region[p]));
+            box[p] = detail::regionBox(region[p]);
+        });
+        std::vector<std::pair<int, int>> candidates;
+        for (const auto& grp : groups)
+            for (std::size_t i = 0; i < grp.size(); ++i)
+                for (std::size_t j = i + 1; j < grp.size(); ++j)
+                    if (box[grp[i]].overlaps(box[grp[j]])) candidates.emplace_back(grp[i], grp[j]);
+        std::vector<char> overlapping(candidates.size(), 0);
+        parallelFor(static_cast<int>(candidates.size()), threads, context, [&](int k) {
+            const auto [p, q] = candidates[k];
+            const double inter = detail::intersectionArea(region[p], region[q]);
+            overlapping[k] = inter > opt.overlapTolerance * std::min(regionA[p], regionA[q]);
+        });
+        for (std::size_t k = 0; k < candidates.size(); ++k)
+            if (overlapping[k]) {
+                overlapsOf[candidates[k].first].push_back(candidates[k].second);
+                overlapsOf[candidates[k].second].push_back(candidates[k].first);
+            }
+    }
+    // Greedy clustering: heaviest pair of charts first.
+    std::vector<int> chartOf(n);
+    std::vector<std::vector<int>> members(n);
+    std::vector<std::map<int, double>> between(n);  // chart -> neighbour chart -> Σ weight
+    for (int p = 0; p < n; ++p) {
+        chartOf[p] = p;
+        members[p] = {p};
+    }
+    for (int s = 0; s < ns; ++s)
+        if (seamActive(s) && comp.find(g.seams[s].a) == comp.find(g.seams[s].b)) {
+            between[g.seams[s].a][g.seams[s].b] += g.seams[s].weight;
+            between[g.seams[s].b][g.seams[s].a] += g.seams[s].weight;
+        }
+    {
+        struct Entry {
+            double w;
+            int x, y;
+            bool operator<(const Entry& o) const {
+                if (w != o.w) return w < o.w;
+                if (x != o.x) return x > o.x;
+                return y > o.y;
+            }
+        };
+        std::priority_queue<Entry> pq;
+        for (int x = 0; x < n; ++x)
+            for (const auto& [y, w] : between[x])
+                if (x < y) pq.push({w, x, y});
+        std::set<std::pair<int, int>> refused;
+        while (!pq.empty()) {
+            const Entry e = pq.top();
+            pq.pop();
+            if (members[e.x].empty() || members[e.y].empty()) continue;  // merged away
+            auto it = between[e.x].find(e.y);
+            if (it == between[e.x].end() || it->second != e.w) continue;  // stale
+            if (refused.count({e.x, e.y})) continue;
+            bool clash = false;
+            for (int p : members[e.x]) {
+                for (int q : overlapsOf[p])
+                    if (chartOf[q] == e.y) {
+                        clash = true;
+                        break;
+                    }
+                if (clash) break;
+            }
+            if (clash) {
+                refused.insert({e.x, e.y});
+                continue;
+            }
+            // Merge y into x.
+            for (int q : members[e.y]) {
+                chartOf[q] = e.x;
+                members[e.x].push_back(q);
+            }
+            members[e.y].clear();
+            between[e.x].erase(e.y);
+            for (const auto& [z, w] : between[e.y]) {
+                if (z == e.x) continue;
+                between[z].erase(e.y);
+                between[e.x][z] += w;
+                between[z][e.x] = between[e.x][z];
+                const int lo = std::min(e.x, z), hi = std::max(e.x, z);
+                // A merged chart is a new pair: an earlier refusal no longer applies to it as a whole,
+                // but the clash test above re-checks every patch pair, so re-queue.
+                refused.erase({lo, hi});
+                pq.push({between[e.x][z], lo, hi});
+            }
+            between[e.y].clear();
+        }
+    }
+    for (int s = 0; s < ns; ++s)
+        if (seamActive(s) && chartOf[g.seams[s].a] != chartOf[g.seams[s].b]) {
+            out.seamStates[s] = SeamState::CutOverlap;
+            ++out.stats.overlapCuts;
+            for (int id : g.seams[s].springs) S.active[id] = 0;
+        }
+    // Charts are the components of the sewn seams (clustering merged along them only).
+    auto makeCharts = [&]() {
+        UnionFind uf(n);
+        for (int k = 0; k < ns; ++k)
+            if (seamActive(k)) uf.parent[uf.find(g.seams[k].a)] = uf.find(g.seams[k].b);
+        out.charts.clear();
+        std::map<int, int> index;
+        for (int p = 0; p < n; ++p) {
+            auto it = index.find(uf.find(p));
+            if (it == index.end()) {
+                it = index.emplace(uf.find(p), static_cast<int>(out.charts.size())).first;
+                out.charts.emplace_back();
+            }
+            out.charts[it->second].push_back(p);
+            out.placements[p].chart = it->second;
+        }
+    };
+    makeCharts();
+    out.stats.secondsOverlap = since(t2);
+    if (context) context->throwIfCancelled();
+
+    // 7. Adjustment (§5.7) of the rigid placement, with the final sewn seams.
+    auto t3 = Clock::now();
+    // Beyond the paper: a seam whose closing would fold a patch or stretch it by more
+    // than adjustStretchLimit is cut (the patch's widest sewn gap first), and the
+    // charts are adjusted again, so the adjustment never trades a gap for a fold.
+    std::vector<PatchHealth> healthy(n);
+    parallelFor(n, threads, context, [&](int p) {
+        healthy[p] = patchHealth(model.patches[p], placed[p], out.placements[p].orientation);
+    });
+    std::vector<double> rigidGap(ns, 0.0);  // largest spring gap of each seam in the rigid placement
+    for (int k = 0; k < nsp; ++k) {
+        const Spring& sp = g.springs[k];
+        if (sp.a == sp.b) continue;
+        const double d = (placed[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y()) -
+                          placed[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y())).norm();
+        rigidGap[sp.seam] = std::max(rigidGap[sp.seam], d);
+    }
+    Adjusted fin;
+    for (;;) {
+        fin = adjustTextures(actx, S.active, placed, out.charts);
+        std::vector<char> broken(n, 0);
+        parallelFor(n, threads, context, [&](int p) {
+            const PatchHealth h = patchHealth(model.patches[p], fin.textures[p], out.placements[p].orientation);
+            broken[p] = h.foldovers > healthy[p].foldovers || h.l2 > healthy[p].l2 + opt.adjustStretchLimit;
+        });
+        bool cut = false;
+        for (int p = 0; p < n; ++p) {
+            if (!broken[p]) continue;
+            int worst = -1;
+            for (int k : patchSeams[p])
+                if (seamActive(k) && (worst < 0 || rigidGap[k] > rigidGap[worst])) worst = k;
+            if (worst < 0) continue;
+            out.seamStates[worst] = SeamState::CutAdjustment;
+            ++out.stats.adjustmentCuts;
+            for (int id : g.seams[worst].springs) S.active[id] = 0;
+            cut = true;
+        }
+        if (!cut) break;
+        makeCharts();
+    }
+    out.textures = fin.textures;
+    out.stats.adjustRounds = fin.rounds;
+    out.stats.maxGapBefore = fin.gapBefore;
+    out.stats.maxGapAfter = fin.gapAfter;
+    // Verify: no two patches of one chart overlap on their final outlines.
+    {
+        std::vector<detail::Region2> region(n);
+        std::vector<double> area(n);
+        parallelFor(n, threads, context, [&](int p) {
+            region[p] = outlineRegion(g.boundaries[p], out.textures[p]);
+            area[p] = std::abs(detail::regionArea(region[p]));
+        });
+        std::vector<std::pair<int, int>> pairs;
+        for (const auto& ch : out.charts)
+            for (std::size_t i = 0; i < ch.size(); ++i)
+                for (std::size_t j = i + 1; j < ch.size(); ++j) pairs.emplace_back(ch[i], ch[j]);
+        std::vector<char> bad(pairs.size(), 0);
+        parallelFor(static_cast<int>(pairs.size()), threads, context, [&](int k) {
+            const auto [p, q] = pairs[k];
+            bad[k] = detail::intersectionArea(region[p], region[q]) > opt.overlapTolerance * std::min(area[p], area[q]);
+        });
+        for (char x : bad) out.stats.overlapsWithinCharts += x;
+    }
+    out.stats.secondsAdjust = since(t3);
+    return out;
+}
+
+}  // namespace nurbs_atlas

@@ -1,0 +1,39 @@
+#pragma once
+// Internal: exact area computations on closed polygons in the plane (chart
+// outlines). A region is a set of loops, outer loops counter-clockwise and holes
+// clockwise, so that the signed areas add up to the region's area.
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace nurbs_atlas::detail {
+
+using Loop2 = std::vector<Eigen::Vector2d>;  // closed: no repeated end point
+using Region2 = std::vector<Loop2>;
+
+double signedArea(const Loop2& loop);
+double regionArea(const Region2& region);
+
+struct Box2 {
+    Eigen::Vector2d lo{1e300, 1e300}, hi{-1e300, -1e300};
+    void add(const Eigen::Vector2d& p) {
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+    }
+    bool overlaps(const Box2& o) const {
+        return lo.x() <= o.hi.x() && o.lo.x() <= hi.x() && lo.y() <= o.hi.y() && o.lo.y() <= hi.y();
+    }
+    bool empty() const { return lo.x() > hi.x(); }
+};
+Box2 regionBox(const Region2& region);
+
+/// Even-odd point in region.
+bool insideRegion(const Region2& region, const Eigen::Vector2d& p);
+
+/// Area of the intersection of two regions, exactly for polygons: by Green's
+/// theorem, the parts of A's boundary inside B plus the parts of B's boundary
+/// inside A. Boundaries that coincide with opposite orientation (a sewn seam)
+/// contribute nothing, so regions that only touch give ~0.
+double intersectionArea(const Region2& a, const Region2& b);
+
+}  // namespace nurbs_atlas::detail
