@@ -36,7 +36,8 @@ const char* kUsage =
     "        [--grid N] [--solver newton|paper] [--diagonals 0|1|2] [--threads N]\n"
     "                                    flatten.json (per patch and overall metrics) and\n"
     "                                    flattened.obj (patches side by side, vt = texture NURBS)\n"
-    "  atlas MODEL.bpt|demo --out DIR    the texture atlas: flatten, fit, sew into charts, pack;\n"
+    "  atlas MODEL.bpt|demo|box|cylinder --out DIR\n"
+    "                                    the texture atlas: flatten, fit, sew into charts, pack;\n"
     "        [--threshold X] [--strictness none|weak|strong] [--direction X,Y,Z]\n"
     "        [--grid N] [--threads N] [--resolution N] [--texture-size N] [--margin PX]\n"
     "                                    writes atlas.json, atlas.obj (vt = texture NURBS) and\n"
@@ -110,7 +111,9 @@ Model readModel(const std::string& path) {
     const std::string ext = fs::path(path).extension().string();
     if (ext == ".bpt") return readBpt(path);
     if (path == "demo") return demoModel();
-    throw std::invalid_argument("cannot read '" + path + "': expected a .bpt file (or 'demo')");
+    if (path == "box") return filletedBox(2.0, 1.4, 0.8, 0.25, 0.25);
+    if (path == "cylinder") return cylinderPatches(0.5, 1.0, 4);
+    throw std::invalid_argument("cannot read '" + path + "': expected a .bpt file (or an embedded model: demo, box, cylinder)");
 }
 
 FlattenOptions flattenOptions(const Args& a) {

@@ -4,6 +4,7 @@
 #include <Eigen/SparseCholesky>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -152,6 +153,127 @@ struct Solver {
                 const int q = g.springs[s].a == p ? g.springs[s].b : g.springs[s].a;
                 if (key[q] < 1e300) bump(q, moved);
             }
+        }
+    }
+
+    /// Patches joined to `seeds` by active springs.
+    std::vector<int> componentOf(const std::vector<int>& seeds) const {
+        std::vector<char> seen(n, 0);
+        std::vector<int> out, stack(seeds);
+        for (int p : seeds) seen[p] = 1;
+        while (!stack.empty()) {
+            const int p = stack.back();
+            stack.pop_back();
+            out.push_back(p);
+            for (int s : incident[p]) {
+                if (!active[s]) continue;
+                const int q = g.springs[s].a == p ? g.springs[s].b : g.springs[s].a;
+                if (!seen[q]) {
+                    seen[q] = 1;
+                    stack.push_back(q);
+                }
+            }
+        }
+        std::sort(out.begin(), out.end());
+        return out;
+    }
+
+    double energyOf(const std::vector<int>& patches) const {
+        double e = 0.0;
+        for (int p : patches)
+            for (int s : incident[p])
+                if (active[s] && g.springs[s].a == p) e += g.springs[s].weight * (end(s, true) - end(s, false)).squaredNorm();
+        return e;
+    }
+
+    std::vector<int> blockOf;  // per seam: its block in newtonRelax, or -1
+    std::vector<Eigen::Matrix<double, 6, 6>> blocks;
+    std::vector<std::array<int, 2>> blockPatches;
+
+    /// Gauss–Newton on the rigid motions (θ, c) of the patches of one component,
+    /// rotations projected onto their bounds; stops when no sewn point moves more
+    /// than the tolerance. The priority-queue relaxation alone converges slowly on
+    /// frustrated charts (closed solids), where this takes a few steps.
+    void newtonRelax(const std::vector<int>& patches, int maxIterations) {
+        const int m = static_cast<int>(patches.size());
+        if (m < 2) return;
+        if (blockOf.size() != g.seams.size()) blockOf.assign(g.seams.size(), -1);
+        std::vector<int> local(n, -1);
+        for (int k = 0; k < m; ++k) local[patches[k]] = k;
+        double minSize = 1e300;
+        for (int p : patches) minSize = std::min(minSize, size[p]);
+        for (int it = 0; it < maxIterations; ++it) {
+            // H summed per seam (one 6×6 block per patch pair), then assembled.
+            std::vector<int> touched;
+            Eigen::VectorXd grad = Eigen::VectorXd::Zero(3 * m);
+            for (int p : patches)
+                for (int s : incident[p]) {
+                    const Spring& sp = g.springs[s];
+                    if (!active[s] || sp.a != p) continue;
+                    const int ia = 3 * local[sp.a], ib = 3 * local[sp.b];
+                    const Eigen::Vector2d ra = rot(theta[sp.a]) * tA[s], rb = rot(theta[sp.b]) * tB[s];
+                    const Eigen::Vector2d r = ra + c[sp.a] - rb - c[sp.b];
+                    // Jacobian columns: θa, ca (2), θb, cb (2).
+                    Eigen::Matrix<double, 2, 6> J;
+                    J << -ra.y(), 1, 0, rb.y(), -1, 0, ra.x(), 0, 1, -rb.x(), 0, -1;
+                    const double w = sp.weight;
+                    if (blockOf[sp.seam] < 0) {
+                        blockOf[sp.seam] = static_cast<int>(touched.size());
+                        touched.push_back(sp.seam);
+                        blocks.resize(touched.size());
+                        blocks.back().setZero();
+                        blockPatches.resize(touched.size());
+                        blockPatches.back() = {ia, ib};
+                    }
+                    blocks[blockOf[sp.seam]] += w * J.transpose() * J;
+                    const Eigen::Matrix<double, 6, 1> gr = w * J.transpose() * r;
+                    grad.segment<3>(ia) += gr.head<3>();
+                    grad.segment<3>(ib) += gr.tail<3>();
+                }
+            std::vector<Eigen::Triplet<double>> trip;
+            trip.reserve(36 * touched.size() + 3 * m);
+            double maxDiag = 0.0;
+            for (std::size_t k = 0; k < touched.size(); ++k) {
+                const auto& B = blocks[k];
+                const int idx[6] = {blockPatches[k][0],     blockPatches[k][0] + 1, blockPatches[k][0] + 2,
+                                    blockPatches[k][1],     blockPatches[k][1] + 1, blockPatches[k][1] + 2};
+                for (int x = 0; x < 6; ++x) {
+                    maxDiag = std::max(maxDiag, B(x, x));
+                    for (int y = 0; y < 6; ++y)
+                        if (B(x, y) != 0.0) trip.emplace_back(idx[x], idx[y], B(x, y));
+                }
+                blockOf[touched[k]] = -1;
+            }
+            // A tiny diagonal fixes the free motion of the whole component.
+            for (int k = 0; k < 3 * m; ++k) trip.emplace_back(k, k, 1e-10 * std::max(maxDiag, 1e-300));
+            Eigen::SparseMatrix<double> H(3 * m, 3 * m);
+            H.setFromTriplets(trip.begin(), trip.end());
+            Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(H);
+            if (ldlt.info() != Eigen::Success) return;
+            const Eigen::VectorXd step = -ldlt.solve(grad);
+            const std::vector<double> theta0(theta);
+            const std::vector<Eigen::Vector2d> c0(c);
+            const double e0 = energyOf(patches);
+            double scale = 1.0, moved = 0.0;
+            for (int tries = 0; tries < 8; ++tries, scale *= 0.5) {
+                for (int k = 0; k < m; ++k) {
+                    const int p = patches[k];
+                    theta[p] = clampRotation(p, theta0[p] + scale * step[3 * k]);
+                    c[p] = c0[p] + scale * Eigen::Vector2d(step[3 * k + 1], step[3 * k + 2]);
+                }
+                if (energyOf(patches) <= e0) break;
+            }
+            if (energyOf(patches) > e0) {  // no descent: keep what we had
+                theta = theta0;
+                c = c0;
+                return;
+            }
+            for (int k = 0; k < m; ++k) {
+                const int p = patches[k];
+                moved = std::max(moved, (std::abs(theta[p] - theta0[p]) * size[p] + (c[p] - c0[p]).norm()));
+            }
+            ++relaxations;
+            if (moved < opt.relaxTolerance * minSize) return;
         }
     }
 };
@@ -586,8 +708,17 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     // 4. Relaxation of everything once from the start.
     std::vector<int> all(n);
     for (int p = 0; p < n; ++p) all[p] = p;
-    const int budget = 200 * n + 1000;
+    const int budget = 20 * n + 100;
     S.relaxQueue(all, budget);
+    {
+        std::vector<char> done(n, 0);
+        for (int p = 0; p < n; ++p) {
+            if (done[p]) continue;
+            const auto comp = S.componentOf({p});
+            for (int q : comp) done[q] = 1;
+            S.newtonRelax(comp, 30);
+        }
+    }
     out.stats.secondsPlacement = since(t0);
     if (context) context->throwIfCancelled();
 
@@ -624,7 +755,13 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         out.seamStates[seam] = SeamState::CutSegmentation;
         out.cutOrder[seam] = cuts++;
         for (int s : g.seams[seam].springs) S.active[s] = 0;
-        S.relaxQueue({g.seams[seam].a, g.seams[seam].b}, budget);
+        // Relax what the cut disturbed: the queue first (local), then Newton on the
+        // component(s) the two patches now belong to.
+        const auto compA = S.componentOf({g.seams[seam].a});
+        S.relaxQueue({g.seams[seam].a, g.seams[seam].b}, 10 * static_cast<int>(compA.size()) + 50);
+        S.newtonRelax(S.componentOf({g.seams[seam].a}), 10);
+        if (!std::binary_search(compA.begin(), compA.end(), g.seams[seam].b))
+            S.newtonRelax(S.componentOf({g.seams[seam].b}), 10);
         if (context) context->throwIfCancelled();
     }
     out.stats.cuts = cuts;
@@ -639,6 +776,9 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         placed[p] = transformed(S.local[p], false, S.theta[p], S.c[p]);
     }
     const AdjustContext actx{model, g, opt, threads, context};
+    // Outlines of two patches along one seam follow the same curve with different
+    // vertices: they may stray apart by the polylines' chordal error, on both sides.
+    const double eps = 4.0 * g.chordTolerance;
 
     // 6. Overlap removal (§5.6). The paper tests outlines with the sewn points at their
     // spring centres; we test the outlines after a trial adjustment instead, which are
@@ -668,7 +808,7 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         std::vector<char> overlapping(candidates.size(), 0);
         parallelFor(static_cast<int>(candidates.size()), threads, context, [&](int k) {
             const auto [p, q] = candidates[k];
-            const double inter = detail::intersectionArea(region[p], region[q]);
+            const double inter = detail::intersectionArea(region[p], region[q], eps);
             overlapping[k] = inter > opt.overlapTolerance * std::min(regionA[p], regionA[q]);
         });
         for (std::size_t k = 0; k < candidates.size(); ++k)
@@ -790,7 +930,41 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
                           placed[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y())).norm();
         rigidGap[sp.seam] = std::max(rigidGap[sp.seam], d);
     }
+    // Pairs of one chart whose final outlines overlap (exact, as in overlap removal).
+    auto overlapsAfter = [&](const std::vector<TextureSurface>& tex) {
+        std::vector<detail::Region2> region(n);
+        std::vector<double> area(n);
+        std::vector<detail::Box2> box(n);
+        parallelFor(n, threads, context, [&](int p) {
+            region[p] = outlineRegion(g.boundaries[p], tex[p]);
+            area[p] = std::abs(detail::regionArea(region[p]));
+            box[p] = detail::regionBox(region[p]);
+        });
+        std::vector<std::pair<int, int>> pairs;
+        for (const auto& ch : out.charts)
+            for (std::size_t i = 0; i < ch.size(); ++i)
+                for (std::size_t j = i + 1; j < ch.size(); ++j)
+                    if (box[ch[i]].overlaps(box[ch[j]])) pairs.emplace_back(ch[i], ch[j]);
+        std::vector<char> bad(pairs.size(), 0);
+        parallelFor(static_cast<int>(pairs.size()), threads, context, [&](int k) {
+            const auto [p, q] = pairs[k];
+            bad[k] = detail::intersectionArea(region[p], region[q], eps) > opt.overlapTolerance * std::min(area[p], area[q]);
+        });
+        std::vector<std::pair<int, int>> out;
+        for (std::size_t k = 0; k < pairs.size(); ++k)
+            if (bad[k]) out.push_back(pairs[k]);
+        return out;
+    };
+    // The sewn seam of the given patches with the widest rigid gap, or -1.
+    auto widestSeam = [&](std::initializer_list<int> patches) {
+        int worst = -1;
+        for (int p : patches)
+            for (int k : patchSeams[p])
+                if (seamActive(k) && (worst < 0 || rigidGap[k] > rigidGap[worst])) worst = k;
+        return worst;
+    };
     Adjusted fin;
+    std::vector<std::pair<int, int>> overlapping;
     for (;;) {
         fin = adjustTextures(actx, S.active, placed, out.charts);
         std::vector<char> broken(n, 0);
@@ -798,16 +972,27 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
             const PatchHealth h = patchHealth(model.patches[p], fin.textures[p], out.placements[p].orientation);
             broken[p] = h.foldovers > healthy[p].foldovers || h.l2 > healthy[p].l2 + opt.adjustStretchLimit;
         });
+        overlapping = opt.removeOverlaps ? overlapsAfter(fin.textures) : std::vector<std::pair<int, int>>{};
+        // Closing the gaps can still fold a patch, or overlap two (a fan of patches
+        // around a curved pole cannot close): cut the widest sewn seam there.
+        std::vector<int> toCut;
+        for (int p = 0; p < n; ++p)
+            if (broken[p]) toCut.push_back(widestSeam({p}));
+        for (const auto& [p, q] : overlapping) toCut.push_back(widestSeam({p, q}));
+        // One cut per chart and pass (the widest), since one cut may resolve several.
+        std::map<int, int> perChart;
+        for (int k : toCut) {
+            if (k < 0) continue;
+            const int c = out.placements[g.seams[k].a].chart;
+            auto it = perChart.find(c);
+            if (it == perChart.end() || rigidGap[k] > rigidGap[it->second]) perChart[c] = k;
+        }
         bool cut = false;
-        for (int p = 0; p < n; ++p) {
-            if (!broken[p]) continue;
-            int worst = -1;
-            for (int k : patchSeams[p])
-                if (seamActive(k) && (worst < 0 || rigidGap[k] > rigidGap[worst])) worst = k;
-            if (worst < 0) continue;
-            out.seamStates[worst] = SeamState::CutAdjustment;
+        for (const auto& [c, k] : perChart) {
+            (void)c;
+            out.seamStates[k] = SeamState::CutAdjustment;
             ++out.stats.adjustmentCuts;
-            for (int id : g.seams[worst].springs) S.active[id] = 0;
+            for (int id : g.seams[k].springs) S.active[id] = 0;
             cut = true;
         }
         if (!cut) break;
@@ -817,25 +1002,7 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     out.stats.adjustRounds = fin.rounds;
     out.stats.maxGapBefore = fin.gapBefore;
     out.stats.maxGapAfter = fin.gapAfter;
-    // Verify: no two patches of one chart overlap on their final outlines.
-    {
-        std::vector<detail::Region2> region(n);
-        std::vector<double> area(n);
-        parallelFor(n, threads, context, [&](int p) {
-            region[p] = outlineRegion(g.boundaries[p], out.textures[p]);
-            area[p] = std::abs(detail::regionArea(region[p]));
-        });
-        std::vector<std::pair<int, int>> pairs;
-        for (const auto& ch : out.charts)
-            for (std::size_t i = 0; i < ch.size(); ++i)
-                for (std::size_t j = i + 1; j < ch.size(); ++j) pairs.emplace_back(ch[i], ch[j]);
-        std::vector<char> bad(pairs.size(), 0);
-        parallelFor(static_cast<int>(pairs.size()), threads, context, [&](int k) {
-            const auto [p, q] = pairs[k];
-            bad[k] = detail::intersectionArea(region[p], region[q]) > opt.overlapTolerance * std::min(area[p], area[q]);
-        });
-        for (char x : bad) out.stats.overlapsWithinCharts += x;
-    }
+    out.stats.overlapsWithinCharts = static_cast<int>(overlapping.size());
     out.stats.secondsAdjust = since(t3);
     return out;
 }

@@ -68,13 +68,27 @@ std::vector<Edge> edgesOf(const Region2& r) {
 
 double cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
 
-// Σ over the parts of `from`'s edges that lie inside `in` of the shoelace term.
-double boundaryInside(const std::vector<Edge>& from, const std::vector<Edge>& inEdges, const Region2& in,
-                      const Box2& inBox) {
+double segmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    const Eigen::Vector2d d = b - a;
+    const double dd = d.squaredNorm();
+    const double t = dd > 0.0 ? std::clamp((p - a).dot(d) / dd, 0.0, 1.0) : 0.0;
+    return (a + t * d - p).norm();
+}
+
+// Σ over the parts of `from`'s edges that lie inside `in` of the shoelace term
+// (times `sign`, the orientation of `from`). Parts within `eps` of in's boundary
+// are shared boundary: counted once (by the `countShared` side) where both run
+// the same way, and not at all where they run opposite ways (two regions that
+// touch along a seam).
+double boundaryInside(const std::vector<Edge>& from, double sign, const std::vector<Edge>& inEdges, double inSign,
+                      const Region2& in, const Box2& inBox, double eps, bool countShared) {
     double sum = 0.0;
     std::vector<double> cuts;
+    Box2 grown = inBox;
+    grown.lo.array() -= eps;
+    grown.hi.array() += eps;
     for (const Edge& e : from) {
-        if (!e.box.overlaps(inBox)) continue;  // entirely outside
+        if (!e.box.overlaps(grown)) continue;  // entirely outside
         cuts.assign({0.0, 1.0});
         const Eigen::Vector2d d = e.b - e.a;
         for (const Edge& f : inEdges) {
@@ -89,8 +103,23 @@ double boundaryInside(const std::vector<Edge>& from, const std::vector<Edge>& in
         std::sort(cuts.begin(), cuts.end());
         for (std::size_t k = 0; k + 1 < cuts.size(); ++k) {
             if (cuts[k + 1] <= cuts[k]) continue;
-            const Eigen::Vector2d p = e.a + cuts[k] * d, q = e.a + cuts[k + 1] * d;
-            if (insideRegion(in, 0.5 * (p + q))) sum += 0.5 * cross(p, q);
+            const Eigen::Vector2d p = e.a + cuts[k] * d, q = e.a + cuts[k + 1] * d, m = 0.5 * (p + q);
+            double best = eps;
+            const Edge* near = nullptr;
+            for (const Edge& f : inEdges) {
+                if (m.x() < f.box.lo.x() - eps || m.x() > f.box.hi.x() + eps || m.y() < f.box.lo.y() - eps ||
+                    m.y() > f.box.hi.y() + eps)
+                    continue;
+                const double dist = segmentDistance(m, f.a, f.b);
+                if (dist <= best) {
+                    best = dist;
+                    near = &f;
+                }
+            }
+            bool count;
+            if (near) count = countShared && sign * inSign * d.dot(near->b - near->a) > 0.0;
+            else count = insideRegion(in, m);
+            if (count) sum += 0.5 * sign * cross(p, q);
         }
     }
     return sum;
@@ -98,11 +127,18 @@ double boundaryInside(const std::vector<Edge>& from, const std::vector<Edge>& in
 
 }  // namespace
 
-double intersectionArea(const Region2& a, const Region2& b) {
-    const Box2 ba = regionBox(a), bb = regionBox(b);
-    if (ba.empty() || bb.empty() || !ba.overlaps(bb)) return 0.0;
+double intersectionArea(const Region2& a, const Region2& b, double eps) {
+    Box2 ba = regionBox(a), bb = regionBox(b);
+    if (ba.empty() || bb.empty()) return 0.0;
+    Box2 ga = ba;
+    ga.lo.array() -= eps;
+    ga.hi.array() += eps;
+    if (!ga.overlaps(bb)) return 0.0;
+    // Green's theorem wants both regions counter-clockwise (a mirrored patch's outline is not).
+    const double sa = regionArea(a) < 0.0 ? -1.0 : 1.0, sb = regionArea(b) < 0.0 ? -1.0 : 1.0;
     const auto ea = edgesOf(a), eb = edgesOf(b);
-    return std::max(0.0, boundaryInside(ea, eb, b, bb) + boundaryInside(eb, ea, a, ba));
+    return std::max(0.0, boundaryInside(ea, sa, eb, sb, b, bb, eps, true) +
+                             boundaryInside(eb, sb, ea, sa, a, ba, eps, false));
 }
 
 }  // namespace nurbs_atlas::detail

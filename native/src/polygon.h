@@ -32,8 +32,11 @@ bool insideRegion(const Region2& region, const Eigen::Vector2d& p);
 
 /// Area of the intersection of two regions, exactly for polygons: by Green's
 /// theorem, the parts of A's boundary inside B plus the parts of B's boundary
-/// inside A. Boundaries that coincide with opposite orientation (a sewn seam)
-/// contribute nothing, so regions that only touch give ~0.
-double intersectionArea(const Region2& a, const Region2& b);
+/// inside A. Boundary pieces closer than `eps` to the other region's boundary
+/// are shared: counted once where both run the same way, not at all where they
+/// run opposite ways (two patches touching along a seam, whose polylines follow
+/// the same curve with different vertices), so regions that only touch give 0.
+/// Either region may be mirrored (all its loops reversed).
+double intersectionArea(const Region2& a, const Region2& b, double eps);
 
 }  // namespace nurbs_atlas::detail

@@ -240,6 +240,7 @@ SeamGraph buildSeams(const Model& model, const SeamOptions& options, RunContext*
     const double size = g.modelSize > 0.0 ? g.modelSize : 1.0;
     g.tolerance = options.sewTolerance * size;
     const double chord = options.chordTolerance * size;
+    g.chordTolerance = chord;
     g.boundaries.resize(n);
     const int threads = context ? context->threads() : 0;
     parallelFor(n, threads, context, [&](int p) {

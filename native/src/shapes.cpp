@@ -118,4 +118,88 @@ Model demoModel() {
     return m;
 }
 
+Model cylinderPatches(double radius, double height, int count) {
+    Model m;
+    for (int k = 0; k < count; ++k) {
+        Patch p;
+        p.surface = revolve(lineProfile(radius, 0.0, radius, height), 2 * M_PI * k / count, 2 * M_PI * (k + 1) / count);
+        p.name = "cylinder " + std::to_string(k + 1);
+        p.sourceId = k;
+        m.patches.push_back(std::move(p));
+    }
+    return m;
+}
+
+namespace {
+
+NurbsSurface bilinear(const Eigen::Vector3d& p00, const Eigen::Vector3d& p10, const Eigen::Vector3d& p01,
+                      const Eigen::Vector3d& p11) {
+    NurbsSurface s;
+    s.orderU = s.orderV = 2;
+    s.countU = s.countV = 2;
+    s.knotsU = s.knotsV = {0, 0, 1, 1};
+    s.points = {p00, p10, p01, p11};
+    return s;
+}
+
+NurbsCurve2 segment(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return NurbsCurve2::polyline({a, b}); }
+
+}  // namespace
+
+Model filletedBox(double W, double D, double H, double r, double rh) {
+    Model m;
+    const double x = W / 2, y = D / 2, xi = x - r, yi = y - r;
+    auto add = [&](NurbsSurface s, const std::string& name, bool reversed) {
+        Patch p;
+        p.surface = std::move(s);
+        p.name = name;
+        p.reversed = reversed;
+        p.sourceId = static_cast<int>(m.patches.size());
+        m.patches.push_back(std::move(p));
+    };
+    // Sides, each with S_u × S_v pointing out of the box.
+    add(bilinear({-xi, -y, 0}, {xi, -y, 0}, {-xi, -y, H}, {xi, -y, H}), "side -y", false);
+    add(bilinear({x, -yi, 0}, {x, yi, 0}, {x, -yi, H}, {x, yi, H}), "side +x", false);
+    add(bilinear({xi, y, 0}, {-xi, y, 0}, {xi, y, H}, {-xi, y, H}), "side +y", false);
+    add(bilinear({-x, yi, 0}, {-x, -yi, 0}, {-x, yi, H}, {-x, -yi, H}), "side -x", false);
+    // Fillets: quarter cylinders about the vertical edges (revolve's normal points outwards).
+    const Eigen::Vector2d centres[4] = {{xi, -yi}, {xi, yi}, {-xi, yi}, {-xi, -yi}};
+    for (int k = 0; k < 4; ++k) {
+        NurbsSurface f = revolve(lineProfile(r, 0.0, r, H), -M_PI / 2 + k * M_PI / 2, k * M_PI / 2);
+        for (auto& p : f.points) p += Eigen::Vector3d(centres[k].x(), centres[k].y(), 0.0);
+        add(std::move(f), "fillet " + std::to_string(k + 1), false);
+    }
+    // Top and bottom: planes whose (u,v) is (x,y), trimmed to the rounded rectangle with the hole.
+    auto cap = [&](double z, bool top) {
+        NurbsSurface s;
+        s.orderU = s.orderV = 2;
+        s.countU = s.countV = 2;
+        s.knotsU = {-x, -x, x, x};
+        s.knotsV = {-y, -y, y, y};
+        s.points = {{-x, -y, z}, {x, -y, z}, {-x, y, z}, {x, y, z}};
+        TrimLoop outer;
+        outer.curves = {segment({-xi, -y}, {xi, -y}), circleArc({xi, -yi}, r, -M_PI / 2, 0.0),
+                        segment({x, -yi}, {x, yi}),   circleArc({xi, yi}, r, 0.0, M_PI / 2),
+                        segment({xi, y}, {-xi, y}),   circleArc({-xi, yi}, r, M_PI / 2, M_PI),
+                        segment({-x, yi}, {-x, -yi}), circleArc({-xi, -yi}, r, M_PI, 1.5 * M_PI)};
+        TrimLoop hole;
+        hole.outer = false;
+        hole.curves = {circleArc({0.0, 0.0}, rh, 2 * M_PI, 0.0)};
+        Patch p;
+        p.surface = std::move(s);
+        p.trims = {outer, hole};
+        p.name = top ? "top" : "bottom";
+        p.reversed = !top;  // the bottom's outside is -z, against S_u × S_v
+        p.sourceId = static_cast<int>(m.patches.size());
+        m.patches.push_back(std::move(p));
+    };
+    cap(H, true);
+    cap(0.0, false);
+    // The hole's wall: its outside (out of the solid) faces the axis, against revolve's normal.
+    for (int k = 0; k < 4; ++k)
+        add(revolve(lineProfile(rh, 0.0, rh, H), k * M_PI / 2, (k + 1) * M_PI / 2), "hole " + std::to_string(k + 1),
+            true);
+    return m;
+}
+
 }  // namespace nurbs_atlas

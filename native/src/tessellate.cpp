@@ -18,6 +18,58 @@ std::vector<double> gridParameters(const std::vector<double>& knots, int order, 
     return t;
 }
 
+namespace {
+
+double cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+/// Moves every vertex of the patch's kept triangles that lies outside the trim
+/// onto the nearest point of the trim polygons, so that the mesh ends at the trim
+/// instead of overhanging it; triangles that snapping collapses or turns over are dropped.
+void snapToTrim(const Patch& patch, const std::vector<std::vector<Eigen::Vector2d>>& polys, int base,
+                Tessellation& out) {
+    const std::size_t first = std::find_if(out.trianglePatch.begin(), out.trianglePatch.end(),
+                                           [&](int p) { return p == out.vertexPatch[base]; }) -
+                              out.trianglePatch.begin();
+    std::vector<char> used(out.positions.size() - base, 0);
+    for (std::size_t t = first; t < out.triangles.size(); ++t)
+        for (int v : out.triangles[t]) used[v - base] = 1;
+    for (std::size_t k = 0; k < used.size(); ++k) {
+        if (!used[k]) continue;
+        Eigen::Vector2d& uv = out.parameters[base + k];
+        if (insideTrim(polys, uv)) continue;
+        double best = 1e300;
+        Eigen::Vector2d nearest = uv;
+        for (const auto& poly : polys)
+            for (std::size_t i = 0; i < poly.size(); ++i) {
+                const Eigen::Vector2d a = poly[i], d = poly[(i + 1) % poly.size()] - a;
+                const double dd = d.squaredNorm();
+                const double t = dd > 0.0 ? std::clamp((uv - a).dot(d) / dd, 0.0, 1.0) : 0.0;
+                const Eigen::Vector2d q = a + t * d;
+                if ((q - uv).squaredNorm() < best) {
+                    best = (q - uv).squaredNorm();
+                    nearest = q;
+                }
+            }
+        uv = nearest;
+        out.positions[base + k] = patch.surface.evaluatePoint(uv.x(), uv.y());
+    }
+    // Drop triangles that snapping collapsed or turned over in (u,v).
+    std::size_t keep = first;
+    for (std::size_t t = first; t < out.triangles.size(); ++t) {
+        const auto& T = out.triangles[t];
+        const auto& a = out.parameters[T[0]];
+        const double area = cross2(out.parameters[T[1]] - a, out.parameters[T[2]] - a);
+        if (!(area > 0.0)) continue;
+        out.triangles[keep] = T;
+        out.trianglePatch[keep] = out.trianglePatch[t];
+        ++keep;
+    }
+    out.triangles.resize(keep);
+    out.trianglePatch.resize(keep);
+}
+
+}  // namespace
+
 Tessellation tessellateGrid(const Model& model, int samplesPerSpan) {
     Tessellation out;
     for (std::size_t pi = 0; pi < model.patches.size(); ++pi) {
@@ -25,7 +77,7 @@ Tessellation tessellateGrid(const Model& model, int samplesPerSpan) {
         const NurbsSurface& s = patch.surface;
         const auto us = gridParameters(s.knotsU, s.orderU, s.countU, samplesPerSpan);
         const auto vs = gridParameters(s.knotsV, s.orderV, s.countV, samplesPerSpan);
-        const auto polys = trimPolygons(patch);
+        const auto polys = trimPolygons(patch, 32);
         const int nu = static_cast<int>(us.size()), nv = static_cast<int>(vs.size());
         const int base = static_cast<int>(out.positions.size());
         for (int j = 0; j < nv; ++j)
@@ -49,6 +101,7 @@ Tessellation tessellateGrid(const Model& model, int samplesPerSpan) {
                     out.trianglePatch.push_back(static_cast<int>(pi));
                 }
             }
+        if (!polys.empty()) snapToTrim(patch, polys, base, out);
     }
     // Drop vertices no triangle uses (trimmed away), keeping order.
     std::vector<int> remap(out.positions.size(), -1);

@@ -42,7 +42,7 @@ struct ChartOptions {
     Eigen::Vector3d direction = Eigen::Vector3d::UnitZ();  ///< main texture direction (mapped to the atlas' +V)
     double threshold = 0.1;          ///< deformation threshold: spring length / mean size of its two patches
     bool removeOverlaps = true;
-    double overlapTolerance = 1e-3;  ///< overlap area / smaller patch area above which two patches overlap
+    double overlapTolerance = 1e-5;  ///< overlap area / smaller patch area above which two patches overlap
     int adjustRounds = 40;           ///< adjustment rounds at most
     double adjustTolerance = 1e-7;   ///< stop when every sewn gap is below this × chart size
     double adjustSmoothness = 1e-3;  ///< weight d of the smoothness rows relative to the data rows
@@ -56,7 +56,7 @@ enum class SeamState {
     CutOverlap = 2,       ///< its patches stayed in different charts to avoid an overlap
     CutOrientation = 3,   ///< it contradicted the orientation of the rest of its component
     CutSelf = 4,          ///< a patch meeting itself
-    CutAdjustment = 5,    ///< closing its gap would fold a patch or stretch it beyond adjustStretchLimit
+    CutAdjustment = 5,    ///< closing its gap would fold a patch, stretch it beyond adjustStretchLimit or overlap two
 };
 const char* seamStateName(SeamState s);
 

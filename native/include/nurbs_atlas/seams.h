@@ -87,6 +87,7 @@ struct SeamGraph {
     std::vector<Spring> springs;
     std::vector<Seam> seams;
     double tolerance = 0.0;                 ///< absolute sewing distance used
+    double chordTolerance = 0.0;            ///< absolute chordal tolerance of the boundary polylines
     double modelSize = 0.0;                 ///< model bounding-box diagonal
 };
 

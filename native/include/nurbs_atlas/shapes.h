@@ -34,6 +34,18 @@ NurbsSurface revolve(const Profile& profile, double a0, double a1);
 /// strongly non-uniform in u and v (developable, not isometric).
 NurbsSurface warpedPlane(double width, double height);
 
+/// A closed cylinder (axis z, from z = 0 to `height`) split into `count`
+/// rectangular rational patches around the axis, sewn along smooth seams.
+Model cylinderPatches(double radius, double height, int count);
+
+/// A CAD-like solid from NURBS patches: a width × depth × height box whose four
+/// vertical edges are filleted with `radius`, drilled through by a round hole
+/// of `holeRadius` at its centre. Patches: 4 planar sides, 4 quarter-cylinder
+/// fillets (smooth seams to the sides), a trimmed top and bottom (rounded
+/// rectangle outer loop, circular hole; sharp seams to the sides and fillets)
+/// and the hole's wall in 4 quarters. 14 patches; kept sides point out of the solid.
+Model filletedBox(double width, double depth, double height, double radius, double holeRadius);
+
 /// A small model with smooth and sharp seams and one trimmed patch: a vase of
 /// four quarter patches with a flat base, and a plate with a circular hole.
 /// The embedded default of the README's main command.

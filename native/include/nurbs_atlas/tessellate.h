@@ -20,7 +20,9 @@ struct Tessellation {
 
 /// A grid per patch with `samplesPerSpan` segments in every knot span, so that
 /// doubling it nests the grid. Trimmed patches keep the triangles whose centroid
-/// is inside the trim (a grid cut, not a conforming trim triangulation).
+/// is inside the trim, with their outside vertices snapped onto the trim (a
+/// snapped grid, not a conforming trim triangulation: the CAD path uses Open
+/// CASCADE's mesher).
 Tessellation tessellateGrid(const Model& model, int samplesPerSpan);
 
 /// The grid parameters of one direction: every distinct knot in the domain and
