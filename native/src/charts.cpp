@@ -741,16 +741,7 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
                 worstSpring = s;
             }
         }
-        if (worstSpring < 0 || worst <= opt.threshold) {
-            if (worstSpring >= 0) {
-                out.stats.longestRemainingRatio = worst;
-                double longest = 0.0;
-                for (int s = 0; s < nsp; ++s)
-                    if (S.active[s]) longest = std::max(longest, (S.end(s, true) - S.end(s, false)).norm());
-                out.stats.longestRemaining = longest;
-            }
-            break;
-        }
+        if (worstSpring < 0 || worst <= opt.threshold) break;
         const int seam = g.springs[worstSpring].seam;
         out.seamStates[seam] = SeamState::CutSegmentation;
         out.cutOrder[seam] = cuts++;
@@ -764,34 +755,109 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
             S.newtonRelax(S.componentOf({g.seams[seam].b}), 10);
         if (context) context->throwIfCancelled();
     }
-    out.stats.cuts = cuts;
-    out.stats.relaxations = S.relaxations;
-    out.stats.secondsSegmentation = since(t1);
-
-    // The rigid placement as texture NURBS in chart space.
-    std::vector<TextureSurface> placed(n);
-    for (int p = 0; p < n; ++p) {
-        out.placements[p].rotation = S.theta[p];
-        out.placements[p].translation = S.c[p];
-        placed[p] = transformed(S.local[p], false, S.theta[p], S.c[p]);
-    }
     const AdjustContext actx{model, g, opt, threads, context};
     // Outlines of two patches along one seam follow the same curve with different
     // vertices: they may stray apart by the polylines' chordal error, on both sides.
     const double eps = 4.0 * g.chordTolerance;
+    // The rigid placement as texture NURBS in chart space.
+    std::vector<TextureSurface> placed(n);
+    auto place = [&]() {
+        for (int p = 0; p < n; ++p) {
+            out.placements[p].rotation = S.theta[p];
+            out.placements[p].translation = S.c[p];
+            placed[p] = transformed(S.local[p], false, S.theta[p], S.c[p]);
+        }
+    };
+    auto components = [&]() {
+        UnionFind comp(n);
+        for (int k = 0; k < ns; ++k)
+            if (seamActive(k)) comp.parent[comp.find(g.seams[k].a)] = comp.find(g.seams[k].b);
+        std::vector<std::vector<int>> groups;
+        std::map<int, int> index;
+        for (int p = 0; p < n; ++p) {
+            auto it = index.emplace(comp.find(p), static_cast<int>(groups.size())).first;
+            if (it->second == static_cast<int>(groups.size())) groups.emplace_back();
+            groups[it->second].push_back(p);
+        }
+        return groups;
+    };
+    // Fold-overs and stretch of every patch as flattened: what the adjustment may not worsen.
+    std::vector<PatchHealth> healthy(n);
+    parallelFor(n, threads, context, [&](int p) {
+        healthy[p] = patchHealth(model.patches[p], S.local[p], out.placements[p].orientation);
+    });
+    auto brokenBy = [&](const std::vector<TextureSurface>& tex) {
+        std::vector<char> broken(n, 0);
+        parallelFor(n, threads, context, [&](int p) {
+            const PatchHealth h = patchHealth(model.patches[p], tex[p], out.placements[p].orientation);
+            broken[p] = h.foldovers > healthy[p].foldovers || h.l2 > healthy[p].l2 + opt.adjustStretchLimit;
+        });
+        return broken;
+    };
+    // Segmentation goes on inside every component whose adjustment would fold a patch
+    // or stretch it by more than adjustStretchLimit: the gaps the threshold allowed
+    // there cannot be closed. Cuts follow the same longest-spring order, so a smaller
+    // threshold still only adds cuts.
+    place();
+    std::vector<std::vector<int>> groups = components();
+    Adjusted trial = adjustTextures(actx, S.active, placed, groups);
+    for (;;) {
+        const std::vector<char> broken = brokenBy(trial.textures);
+        std::vector<char> groupBroken(groups.size(), 0);
+        bool any = false;
+        for (std::size_t k = 0; k < groups.size(); ++k)
+            for (int p : groups[k])
+                if (broken[p]) groupBroken[k] = 1, any = true;
+        if (!any) break;
+        // The globally longest spring, as if the threshold were lower: the cut sets of
+        // all thresholds stay nested.
+        double worst = -1.0;
+        int worstSpring = -1;
+        for (int k = 0; k < nsp; ++k)
+            if (S.active[k]) {
+                const double r = ratioOf(k);
+                if (r > worst) {
+                    worst = r;
+                    worstSpring = k;
+                }
+            }
+        bool cutAny = false;
+        if (worstSpring >= 0) {
+            const int seam = g.springs[worstSpring].seam;
+            out.seamStates[seam] = SeamState::CutSegmentation;
+            out.cutOrder[seam] = cuts++;
+            for (int id : g.seams[seam].springs) S.active[id] = 0;
+            const auto compA = S.componentOf({g.seams[seam].a});
+            S.relaxQueue({g.seams[seam].a, g.seams[seam].b}, 10 * static_cast<int>(compA.size()) + 50);
+            S.newtonRelax(S.componentOf({g.seams[seam].a}), 10);
+            if (!std::binary_search(compA.begin(), compA.end(), g.seams[seam].b))
+                S.newtonRelax(S.componentOf({g.seams[seam].b}), 10);
+            cutAny = true;
+        }
+        if (!cutAny) break;
+        place();
+        groups = components();
+        trial = adjustTextures(actx, S.active, placed, groups);
+        if (context) context->throwIfCancelled();
+    }
+    for (int k = 0; k < nsp; ++k)
+        if (S.active[k]) {
+            out.stats.longestRemainingRatio = std::max(out.stats.longestRemainingRatio, ratioOf(k));
+            out.stats.longestRemaining = std::max(out.stats.longestRemaining, (S.end(k, true) - S.end(k, false)).norm());
+        }
+    out.stats.cuts = cuts;
+    out.stats.relaxations = S.relaxations;
+    out.stats.secondsSegmentation = since(t1);
 
     // 6. Overlap removal (§5.6). The paper tests outlines with the sewn points at their
-    // spring centres; we test the outlines after a trial adjustment instead, which are
+    // spring centres; we test the outlines after the trial adjustment instead, which are
     // what the chart would really look like, so touching seams do not count as overlaps.
     auto t2 = Clock::now();
     UnionFind comp(n);
-    for (int s = 0; s < ns; ++s)
-        if (seamActive(s)) comp.parent[comp.find(g.seams[s].a)] = comp.find(g.seams[s].b);
-    std::vector<std::vector<int>> groups(n);
-    for (int p = 0; p < n; ++p) groups[comp.find(p)].push_back(p);
+    for (int k = 0; k < ns; ++k)
+        if (seamActive(k)) comp.parent[comp.find(g.seams[k].a)] = comp.find(g.seams[k].b);
     std::vector<std::vector<int>> overlapsOf(n);
     if (opt.removeOverlaps) {
-        const Adjusted trial = adjustTextures(actx, S.active, placed, groups);
         std::vector<detail::Region2> region(n);
         std::vector<double> regionA(n, 0.0);
         std::vector<detail::Box2> box(n);
@@ -918,10 +984,6 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     // Beyond the paper: a seam whose closing would fold a patch or stretch it by more
     // than adjustStretchLimit is cut (the patch's widest sewn gap first), and the
     // charts are adjusted again, so the adjustment never trades a gap for a fold.
-    std::vector<PatchHealth> healthy(n);
-    parallelFor(n, threads, context, [&](int p) {
-        healthy[p] = patchHealth(model.patches[p], placed[p], out.placements[p].orientation);
-    });
     std::vector<double> rigidGap(ns, 0.0);  // largest spring gap of each seam in the rigid placement
     for (int k = 0; k < nsp; ++k) {
         const Spring& sp = g.springs[k];
@@ -967,11 +1029,7 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     std::vector<std::pair<int, int>> overlapping;
     for (;;) {
         fin = adjustTextures(actx, S.active, placed, out.charts);
-        std::vector<char> broken(n, 0);
-        parallelFor(n, threads, context, [&](int p) {
-            const PatchHealth h = patchHealth(model.patches[p], fin.textures[p], out.placements[p].orientation);
-            broken[p] = h.foldovers > healthy[p].foldovers || h.l2 > healthy[p].l2 + opt.adjustStretchLimit;
-        });
+        const std::vector<char> broken = brokenBy(fin.textures);
         overlapping = opt.removeOverlaps ? overlapsAfter(fin.textures) : std::vector<std::pair<int, int>>{};
         // Closing the gaps can still fold a patch, or overlap two (a fan of patches
         // around a curved pole cannot close): cut the widest sewn seam there.
