@@ -114,9 +114,10 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
     Shelf best;
     double bestSide = 1e300;
     double gap = 0.0;
-    for (int pass = 0; pass < 2; ++pass) {  // the gap depends on the final side: estimate, then correct
-        const double guessSide = pass == 0 ? std::sqrt(std::max(boxArea, 1e-300)) : bestSide;
-        gap = marginFraction * guessSide;
+    // The gap (model units) must be marginFraction of the final side, which depends on
+    // the gap: iterate from an estimate until the packing honours the margin.
+    gap = marginFraction * std::sqrt(std::max(boxArea, 1e-300));
+    for (int pass = 0; pass < 30; ++pass) {
         bestSide = 1e300;
         for (int f = 0; f <= 20; ++f) {
             const double width = std::max(widest + 2 * gap, std::sqrt(boxArea) * (0.8 + 0.06 * f) + 2 * gap);
@@ -127,6 +128,8 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
                 best = std::move(s);
             }
         }
+        if (gap >= marginFraction * bestSide) break;
+        gap = std::max(marginFraction * bestSide, gap * 1.0001);
     }
     const double scale = nc > 0 && bestSide > 0.0 ? 1.0 / bestSide : 1.0;
     out.atlasScale = scale;

@@ -73,13 +73,19 @@ struct Solver {
     std::vector<char> active;               // per spring: its seam is sewn
     std::vector<std::vector<int>> incident; // per patch: springs touching it
     std::vector<double> theta, theta0, alpha, size;
+    std::vector<Eigen::Matrix2d> R;         // rot(theta), kept with it (rotations are evaluated per spring)
     std::vector<Eigen::Vector2d> c;
     int relaxations = 0;
+
+    void setTheta(int p, double t) {
+        theta[p] = t;
+        R[p] = rot(t);
+    }
 
     Eigen::Vector2d end(int s, bool aSide) const {
         const Spring& sp = g.springs[s];
         const int p = aSide ? sp.a : sp.b;
-        return rot(theta[p]) * (aSide ? tA[s] : tB[s]) + c[p];
+        return R[p] * (aSide ? tA[s] : tB[s]) + c[p];
     }
     double clampRotation(int p, double t) const {
         if (!(alpha[p] < kPi)) return t;
@@ -116,14 +122,14 @@ struct Solver {
         const double g2 = tn - theta[p];
         const Eigen::Vector2d cn = rot(g2) * (c[p] - bp) + bn;
         double moved = 0.0;
-        const Eigen::Matrix2d Rold = rot(theta[p]), Rnew = rot(tn);
+        const Eigen::Matrix2d Rold = R[p], Rnew = rot(tn);
         for (int s : incident[p]) {
             if (!active[s]) continue;
             const bool aSide = g.springs[s].a == p;
             const Eigen::Vector2d t = aSide ? tA[s] : tB[s];
             moved = std::max(moved, (Rnew * t + cn - (Rold * t + c[p])).norm());
         }
-        theta[p] = tn;
+        setTheta(p, tn);
         c[p] = cn;
         ++relaxations;
         return moved;
@@ -186,6 +192,140 @@ struct Solver {
         return e;
     }
 
+    std::vector<std::vector<int>> patchSeams;  // per patch: its seams (not self seams)
+    std::vector<double> phi;                   // per seam a–b: the best θ_a − θ_b for its springs alone
+
+    bool seamOn(int k) const { return !g.seams[k].springs.empty() && active[g.seams[k].springs[0]]; }
+
+    /// The relative rotation that best lays each seam's two sides onto each other
+    /// (weighted Procrustes on the springs' local coordinates).
+    void computeSeamRotations() {
+        phi.assign(g.seams.size(), 0.0);
+        for (std::size_t k = 0; k < g.seams.size(); ++k) {
+            const Seam& sm = g.seams[k];
+            if (sm.self || sm.springs.empty()) continue;
+            Eigen::Vector2d ma = Eigen::Vector2d::Zero(), mb = Eigen::Vector2d::Zero();
+            double W = 0.0;
+            auto sides = [&](int id, Eigen::Vector2d& xa, Eigen::Vector2d& xb) {
+                const bool aIsA = g.springs[id].a == sm.a;
+                xa = aIsA ? tA[id] : tB[id];
+                xb = aIsA ? tB[id] : tA[id];
+            };
+            for (int id : sm.springs) {
+                Eigen::Vector2d xa, xb;
+                sides(id, xa, xb);
+                ma += g.springs[id].weight * xa;
+                mb += g.springs[id].weight * xb;
+                W += g.springs[id].weight;
+            }
+            ma /= W;
+            mb /= W;
+            double sx = 0.0, sd = 0.0;
+            for (int id : sm.springs) {
+                Eigen::Vector2d xa, xb;
+                sides(id, xa, xb);
+                sx += g.springs[id].weight * cross2(xa - ma, xb - mb);
+                sd += g.springs[id].weight * (xa - ma).dot(xb - mb);
+            }
+            // R(θa) xa ≈ R(θb) xb + c  ⇔  R(θa − θb) lays xb onto xa... so θa − θb is the
+            // angle ψ with R(ψ)(xa − ma) ≈ xb − mb (then R(θb)R(ψ) xa ≈ R(θb) xb).
+            phi[k] = std::atan2(sx, sd);
+        }
+    }
+
+    /// Whether a sewn seam of the component has its two sides turned more than
+    /// 90° from their best relative rotation (a chain folded onto itself, which
+    /// local relaxation cannot undo).
+    bool folded(const std::vector<int>& comp) const {
+        for (int p : comp)
+            for (int k : patchSeams[p])
+                if (g.seams[k].a == p && seamOn(k) &&
+                    std::abs(wrapAngle(theta[g.seams[k].a] - theta[g.seams[k].b] - phi[k])) > kPi / 2)
+                    return true;
+        return false;
+    }
+
+    /// The start of §5.1 for one component: rotations propagated from its first
+    /// patch along the maximum spanning tree of its sewn seams (clamped to each
+    /// patch's α), then translations by one sparse linear solve.
+    void start(const std::vector<int>& comp, bool aligned) {
+        if (comp.empty()) return;
+        std::vector<char> done(n, 0);
+        const int root = comp.front();
+        done[root] = 1;
+        if (aligned) setTheta(root, clampRotation(root, theta0[root]));
+        std::priority_queue<std::pair<double, int>> frontier;  // (weight, -seam)
+        for (int k : patchSeams[root])
+            if (seamOn(k)) frontier.push({g.seams[k].weight, -k});
+        while (!frontier.empty()) {
+            const int k = -frontier.top().second;
+            frontier.pop();
+            const Seam& sm = g.seams[k];
+            const bool aDone = done[sm.a];
+            const int q = aDone ? sm.b : sm.a;
+            if (done[q]) continue;
+            setTheta(q, clampRotation(q, aDone ? theta[sm.a] - phi[k] : theta[sm.b] + phi[k]));
+            done[q] = 1;
+            for (int k2 : patchSeams[q])
+                if (seamOn(k2)) frontier.push({g.seams[k2].weight, -k2});
+        }
+        // Translations: minimise Σ w |R_a t_a + c_a − R_b t_b − c_b|² over the component.
+        const int m = static_cast<int>(comp.size());
+        std::vector<int> local(n, -1);
+        for (int i = 0; i < m; ++i) local[comp[i]] = i;
+        std::vector<Eigen::Triplet<double>> L;
+        Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(m, 2);
+        double maxDiag = 0.0;
+        std::vector<double> diag(m, 0.0);
+        for (int p : comp)
+            for (int s : incident[p]) {
+                const Spring& sp = g.springs[s];
+                if (!active[s] || sp.a != p) continue;
+                const int ia = local[sp.a], ib = local[sp.b];
+                const double w = sp.weight;
+                const Eigen::Vector2d r = R[sp.a] * tA[s] - R[sp.b] * tB[s];
+                L.emplace_back(ia, ia, w);
+                L.emplace_back(ib, ib, w);
+                L.emplace_back(ia, ib, -w);
+                L.emplace_back(ib, ia, -w);
+                diag[ia] += w;
+                diag[ib] += w;
+                rhs.row(ia) -= w * r.transpose();
+                rhs.row(ib) += w * r.transpose();
+            }
+        for (double d : diag) maxDiag = std::max(maxDiag, d);
+        if (!(maxDiag > 0.0)) return;  // nothing sewn: the patch stays where it is
+        // A tiny diagonal fixes the component's free translation (pulls its mean to its old place).
+        const double mu = maxDiag * 1e-10;
+        for (int i = 0; i < m; ++i) {
+            L.emplace_back(i, i, mu);
+            rhs.row(i) += mu * c[comp[i]].transpose();
+        }
+        Eigen::SparseMatrix<double> A(m, m);
+        A.setFromTriplets(L.begin(), L.end());
+        Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(A);
+        const Eigen::MatrixXd C = ldlt.solve(rhs);
+        for (int i = 0; i < m; ++i) c[comp[i]] = C.row(i).transpose();
+    }
+
+    /// Relaxes the component(s) of the given patches after a change (a cut): the
+    /// queue first, Newton to finish, and a fresh start where the chain is folded.
+    void settle(const std::vector<int>& patches) {
+        std::vector<char> done(n, 0);
+        for (int p : patches) {
+            if (done[p]) continue;
+            const auto comp = componentOf({p});
+            for (int q : comp) done[q] = 1;
+            relaxQueue({p}, 10 * static_cast<int>(comp.size()) + 50);
+            newtonRelax(comp, 10);
+            if (folded(comp)) {
+                start(comp, false);
+                relaxQueue(comp, 10 * static_cast<int>(comp.size()) + 50);
+                newtonRelax(comp, 30);
+            }
+        }
+    }
+
     std::vector<int> blockOf;  // per seam: its block in newtonRelax, or -1
     std::vector<Eigen::Matrix<double, 6, 6>> blocks;
     std::vector<std::array<int, 2>> blockPatches;
@@ -211,7 +351,7 @@ struct Solver {
                     const Spring& sp = g.springs[s];
                     if (!active[s] || sp.a != p) continue;
                     const int ia = 3 * local[sp.a], ib = 3 * local[sp.b];
-                    const Eigen::Vector2d ra = rot(theta[sp.a]) * tA[s], rb = rot(theta[sp.b]) * tB[s];
+                    const Eigen::Vector2d ra = R[sp.a] * tA[s], rb = R[sp.b] * tB[s];
                     const Eigen::Vector2d r = ra + c[sp.a] - rb - c[sp.b];
                     // Jacobian columns: θa, ca (2), θb, cb (2).
                     Eigen::Matrix<double, 2, 6> J;
@@ -258,13 +398,13 @@ struct Solver {
             for (int tries = 0; tries < 8; ++tries, scale *= 0.5) {
                 for (int k = 0; k < m; ++k) {
                     const int p = patches[k];
-                    theta[p] = clampRotation(p, theta0[p] + scale * step[3 * k]);
+                    setTheta(p, clampRotation(p, theta0[p] + scale * step[3 * k]));
                     c[p] = c0[p] + scale * Eigen::Vector2d(step[3 * k + 1], step[3 * k + 2]);
                 }
                 if (energyOf(patches) <= e0) break;
             }
             if (energyOf(patches) > e0) {  // no descent: keep what we had
-                theta = theta0;
+                for (int p : patches) setTheta(p, theta0[p]);
                 c = c0;
                 return;
             }
@@ -315,10 +455,11 @@ detail::Region2 outlineRegion(const PatchBoundary& b, const TextureSurface& t) {
     return r;
 }
 
-/// §5.7: moves the control points of every patch by least squares so that both
-/// ends of every active spring meet at their centre, repeated until the gaps
-/// are below the tolerance. `groups` partitions the patches (components or
-/// charts); gaps are measured relative to the size of a patch's group.
+/// §5.7: moves the control points of the patches in `groups` by least squares so
+/// that both ends of every active spring meet at their centre, repeated until the
+/// gaps are below the tolerance. `groups` are whole components of the active
+/// springs (or charts); the other patches keep `start`. Gaps are measured
+/// relative to the size of a patch's group.
 Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active,
                         const std::vector<TextureSurface>& start, const std::vector<std::vector<int>>& groups) {
     const SeamGraph& g = ac.g;
@@ -327,6 +468,9 @@ Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active
     const int nsp = static_cast<int>(g.springs.size());
     Adjusted out;
     out.textures = start;
+    std::vector<char> member(n, 0);  // only the patches of `groups` move
+    for (const auto& grp : groups)
+        for (int p : grp) member[p] = 1;
     std::vector<double> groupSize(n, 1.0);
     for (const auto& grp : groups) {
         detail::Box2 b;
@@ -339,7 +483,7 @@ Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active
     auto maxGap = [&]() {
         double worst = 0.0;
         for (int s = 0; s < nsp; ++s) {
-            if (!active[s]) continue;
+            if (!active[s] || !member[g.springs[s].a]) continue;
             const Spring& sp = g.springs[s];
             const Eigen::Vector2d a = out.textures[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y());
             const Eigen::Vector2d b = out.textures[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y());
@@ -363,13 +507,14 @@ Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active
     for (int s = 0; s < nsp; ++s)
         if (g.springs[s].a == g.springs[s].b)
             selfSprings[g.springs[s].a].push_back(s);
-        else if (active[s]) {
+        else if (active[s] && member[g.springs[s].a]) {
             incident[g.springs[s].a].push_back(s);
             incident[g.springs[s].b].push_back(s);
         }
     std::vector<Rows> rows(n);
     parallelFor(n, ac.threads, ac.context, [&](int p) {
         Rows& R = rows[p];
+        if (!member[p]) return;
         for (int s : incident[p]) R.sewn.emplace_back(s, g.springs[s].a == p);
         if (R.sewn.empty()) return;
         R.self = selfSprings[p];
@@ -438,17 +583,22 @@ struct PatchHealth {
     double l2 = 1.0;
 };
 
-/// Fold-overs and L2 stretch of a texture on a 12×12 grid of cell centres (a quick
-/// check, not the reported metric).
+/// Fold-overs and L2 stretch of a texture on a 16×16 grid (a quick check, not the
+/// reported metric).
 PatchHealth patchHealth(const Patch& patch, const TextureSurface& texture, int orientation) {
     const NurbsSurface& s = patch.surface;
     const auto du = s.domainU(), dv = s.domainV();
     const auto polys = patch.isTrimmed() ? trimPolygons(patch, 8) : std::vector<std::vector<Eigen::Vector2d>>{};
-    const int N = 12;
+    // 12 cell centres per direction, and two lines just inside the border, where the
+    // adjustment moves the net most (a fold often sits in a corner).
+    std::vector<double> ts = {0.002, 0.02};
+    for (int k = 0; k < 12; ++k) ts.push_back((k + 0.5) / 12);
+    ts.push_back(0.98);
+    ts.push_back(0.998);
     DistortionAccumulator acc;
-    for (int j = 0; j < N; ++j)
-        for (int i = 0; i < N; ++i) {
-            const double u = du[0] + (du[1] - du[0]) * (i + 0.5) / N, v = dv[0] + (dv[1] - dv[0]) * (j + 0.5) / N;
+    for (double tv : ts)
+        for (double tu : ts) {
+            const double u = du[0] + (du[1] - du[0]) * tu, v = dv[0] + (dv[1] - dv[0]) * tv;
             if (patch.isTrimmed() && !insideTrim(polys, {u, v})) continue;
             const SurfacePoint p = s.evaluate(u, v, 1);
             const auto t = texture.evaluate(u, v, 1);
@@ -587,6 +737,7 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     S.n = n;
     S.local.resize(n);
     S.theta.assign(n, 0.0);
+    S.R.assign(n, Eigen::Matrix2d::Identity());
     S.theta0.assign(n, 0.0);
     S.alpha.assign(n, 1e300);
     S.size.assign(n, 1.0);
@@ -633,77 +784,18 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     }
     auto seamActive = [&](int s) { return out.seamStates[s] == SeamState::Sewn; };
 
-    // 3. Start: rotations along the maximum spanning tree (the orientation walk's
-    // tree, rebuilt without cut seams), then translations by one linear solve.
+    S.patchSeams = patchSeams;
+    S.computeSeamRotations();
+
+    // 3. Start (§5.1), per component of the sewn seams.
     {
         std::vector<char> done(n, 0);
-        for (int root = 0; root < n; ++root) {
-            if (done[root]) continue;
-            done[root] = 1;
-            S.theta[root] = S.theta0[root];
-            std::priority_queue<std::pair<double, int>> frontier;
-            for (int s : patchSeams[root])
-                if (seamActive(s)) frontier.push({g.seams[s].weight, -s});
-            while (!frontier.empty()) {
-                const int s = -frontier.top().second;
-                frontier.pop();
-                const Seam& sm = g.seams[s];
-                const int q = done[sm.a] ? sm.b : sm.a, p = q == sm.a ? sm.b : sm.a;
-                if (done[q]) continue;
-                // Relative rotation that lays q's side of the seam onto p's (weighted Procrustes).
-                Eigen::Vector2d mp = Eigen::Vector2d::Zero(), mq = Eigen::Vector2d::Zero();
-                double W = 0.0;
-                for (int id : sm.springs) {
-                    const Spring& sp = g.springs[id];
-                    const Eigen::Vector2d xp = rot(S.theta[p]) * (sp.a == p ? S.tA[id] : S.tB[id]);
-                    const Eigen::Vector2d xq = sp.a == q ? S.tA[id] : S.tB[id];
-                    mp += sp.weight * xp;
-                    mq += sp.weight * xq;
-                    W += sp.weight;
-                }
-                mp /= W;
-                mq /= W;
-                double sx = 0.0, sd = 0.0;
-                for (int id : sm.springs) {
-                    const Spring& sp = g.springs[id];
-                    const Eigen::Vector2d xp = rot(S.theta[p]) * (sp.a == p ? S.tA[id] : S.tB[id]) - mp;
-                    const Eigen::Vector2d xq = (sp.a == q ? S.tA[id] : S.tB[id]) - mq;
-                    sx += sp.weight * cross2(xq, xp);
-                    sd += sp.weight * xq.dot(xp);
-                }
-                S.theta[q] = S.clampRotation(q, std::atan2(sx, sd));
-                done[q] = 1;
-                for (int s2 : patchSeams[q])
-                    if (seamActive(s2)) frontier.push({g.seams[s2].weight, -s2});
-            }
+        for (int p = 0; p < n; ++p) {
+            if (done[p]) continue;
+            const auto comp = S.componentOf({p});
+            for (int q : comp) done[q] = 1;
+            S.start(comp, true);
         }
-        std::vector<Eigen::Triplet<double>> L;
-        Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, 2);
-        double maxDiag = 0.0;
-        std::vector<double> diag(n, 0.0);
-        for (int s = 0; s < nsp; ++s) {
-            if (!S.active[s]) continue;
-            const Spring& sp = g.springs[s];
-            const double w = sp.weight;
-            const Eigen::Vector2d r = rot(S.theta[sp.a]) * S.tA[s] - rot(S.theta[sp.b]) * S.tB[s];
-            L.emplace_back(sp.a, sp.a, w);
-            L.emplace_back(sp.b, sp.b, w);
-            L.emplace_back(sp.a, sp.b, -w);
-            L.emplace_back(sp.b, sp.a, -w);
-            diag[sp.a] += w;
-            diag[sp.b] += w;
-            rhs.row(sp.a) -= w * r.transpose();
-            rhs.row(sp.b) += w * r.transpose();
-        }
-        for (double d : diag) maxDiag = std::max(maxDiag, d);
-        // A tiny diagonal fixes each component's free translation (its mean goes to ~0).
-        const double mu = std::max(maxDiag, 1e-300) * 1e-10;
-        for (int p = 0; p < n; ++p) L.emplace_back(p, p, mu);
-        Eigen::SparseMatrix<double> A(n, n);
-        A.setFromTriplets(L.begin(), L.end());
-        Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(A);
-        const Eigen::MatrixXd C = ldlt.solve(rhs);
-        for (int p = 0; p < n; ++p) S.c[p] = C.row(p).transpose();
     }
     // 4. Relaxation of everything once from the start.
     std::vector<int> all(n);
@@ -729,30 +821,40 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         const double len = (S.end(s, true) - S.end(s, false)).norm();
         return len / (0.5 * (S.size[sp.a] + S.size[sp.b]));
     };
-    int cuts = 0;
-    for (;;) {
-        double worst = -1.0;
-        int worstSpring = -1;
-        for (int s = 0; s < nsp; ++s) {
-            if (!S.active[s]) continue;
-            const double r = ratioOf(s);
-            if (r > worst) {
-                worst = r;
-                worstSpring = s;
+    // Which spring goes first: its length ratio times the feature term 10^(1 − n·n)
+    // (×1 smooth, ×10 a right angle, ×100 a fold-back), so that where a cut is due,
+    // sharp features are cut before smooth seams. The order does not depend on the
+    // threshold, so the cut sets of all thresholds are nested.
+    auto rankOf = [&](int s) { return ratioOf(s) * std::pow(10.0, 1.0 - g.springs[s].normalDot); };
+    // The spring to cut next and whether any spring still exceeds the threshold.
+    auto nextCut = [&](double& maxRatio) {
+        double best = -1.0;
+        int which = -1;
+        maxRatio = 0.0;
+        for (int k = 0; k < nsp; ++k) {
+            if (!S.active[k]) continue;
+            maxRatio = std::max(maxRatio, ratioOf(k));
+            const double r = rankOf(k);
+            if (r > best) {
+                best = r;
+                which = k;
             }
         }
-        if (worstSpring < 0 || worst <= opt.threshold) break;
-        const int seam = g.springs[worstSpring].seam;
+        return which;
+    };
+    int cuts = 0;
+    // Cuts one seam and relaxes only what it disturbed (never a full re-solve).
+    auto cutSeam = [&](int seam) {
         out.seamStates[seam] = SeamState::CutSegmentation;
         out.cutOrder[seam] = cuts++;
-        for (int s : g.seams[seam].springs) S.active[s] = 0;
-        // Relax what the cut disturbed: the queue first (local), then Newton on the
-        // component(s) the two patches now belong to.
-        const auto compA = S.componentOf({g.seams[seam].a});
-        S.relaxQueue({g.seams[seam].a, g.seams[seam].b}, 10 * static_cast<int>(compA.size()) + 50);
-        S.newtonRelax(S.componentOf({g.seams[seam].a}), 10);
-        if (!std::binary_search(compA.begin(), compA.end(), g.seams[seam].b))
-            S.newtonRelax(S.componentOf({g.seams[seam].b}), 10);
+        for (int id : g.seams[seam].springs) S.active[id] = 0;
+        S.settle({g.seams[seam].a, g.seams[seam].b});
+    };
+    for (;;) {
+        double worst = 0.0;
+        const int worstSpring = nextCut(worst);
+        if (worstSpring < 0 || worst <= opt.threshold) break;
+        cutSeam(g.springs[worstSpring].seam);
         if (context) context->throwIfCancelled();
     }
     const AdjustContext actx{model, g, opt, threads, context};
@@ -786,9 +888,14 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     parallelFor(n, threads, context, [&](int p) {
         healthy[p] = patchHealth(model.patches[p], S.local[p], out.placements[p].orientation);
     });
-    auto brokenBy = [&](const std::vector<TextureSurface>& tex) {
+    // Which patches of `groups` the textures fold or overstretch (the rest: 0).
+    auto brokenBy = [&](const std::vector<TextureSurface>& tex, const std::vector<std::vector<int>>& groups) {
+        std::vector<int> list;
+        for (const auto& grp : groups)
+            if (grp.size() > 1) list.insert(list.end(), grp.begin(), grp.end());
         std::vector<char> broken(n, 0);
-        parallelFor(n, threads, context, [&](int p) {
+        parallelFor(static_cast<int>(list.size()), threads, context, [&](int i) {
+            const int p = list[i];
             const PatchHealth h = patchHealth(model.patches[p], tex[p], out.placements[p].orientation);
             broken[p] = h.foldovers > healthy[p].foldovers || h.l2 > healthy[p].l2 + opt.adjustStretchLimit;
         });
@@ -801,45 +908,31 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     place();
     std::vector<std::vector<int>> groups = components();
     Adjusted trial = adjustTextures(actx, S.active, placed, groups);
+    std::vector<char> broken = brokenBy(trial.textures, groups);
     for (;;) {
-        const std::vector<char> broken = brokenBy(trial.textures);
-        std::vector<char> groupBroken(groups.size(), 0);
-        bool any = false;
-        for (std::size_t k = 0; k < groups.size(); ++k)
-            for (int p : groups[k])
-                if (broken[p]) groupBroken[k] = 1, any = true;
-        if (!any) break;
-        // The globally longest spring, as if the threshold were lower: the cut sets of
-        // all thresholds stay nested.
-        double worst = -1.0;
-        int worstSpring = -1;
-        for (int k = 0; k < nsp; ++k)
-            if (S.active[k]) {
-                const double r = ratioOf(k);
-                if (r > worst) {
-                    worst = r;
-                    worstSpring = k;
-                }
-            }
-        bool cutAny = false;
-        if (worstSpring >= 0) {
-            const int seam = g.springs[worstSpring].seam;
-            out.seamStates[seam] = SeamState::CutSegmentation;
-            out.cutOrder[seam] = cuts++;
-            for (int id : g.seams[seam].springs) S.active[id] = 0;
-            const auto compA = S.componentOf({g.seams[seam].a});
-            S.relaxQueue({g.seams[seam].a, g.seams[seam].b}, 10 * static_cast<int>(compA.size()) + 50);
-            S.newtonRelax(S.componentOf({g.seams[seam].a}), 10);
-            if (!std::binary_search(compA.begin(), compA.end(), g.seams[seam].b))
-                S.newtonRelax(S.componentOf({g.seams[seam].b}), 10);
-            cutAny = true;
-        }
-        if (!cutAny) break;
+        if (std::find(broken.begin(), broken.end(), 1) == broken.end()) break;
+        // The next spring in the same order, as if the threshold were lower: the cut
+        // sets of all thresholds stay nested.
+        double worst = 0.0;
+        const int worstSpring = nextCut(worst);
+        if (worstSpring < 0) break;
+        const int seam = g.springs[worstSpring].seam;
+        cutSeam(seam);
+        // Only the component(s) of the cut moved: adjust and check those again.
+        std::vector<std::vector<int>> changed = {S.componentOf({g.seams[seam].a})};
+        if (!std::binary_search(changed[0].begin(), changed[0].end(), g.seams[seam].b))
+            changed.push_back(S.componentOf({g.seams[seam].b}));
         place();
-        groups = components();
-        trial = adjustTextures(actx, S.active, placed, groups);
+        const Adjusted part = adjustTextures(actx, S.active, placed, changed);
+        const std::vector<char> again = brokenBy(part.textures, changed);
+        for (const auto& grp : changed)
+            for (int p : grp) {
+                trial.textures[p] = part.textures[p];
+                broken[p] = again[p];
+            }
         if (context) context->throwIfCancelled();
     }
+    groups = components();
     for (int k = 0; k < nsp; ++k)
         if (S.active[k]) {
             out.stats.longestRemainingRatio = std::max(out.stats.longestRemainingRatio, ratioOf(k));
@@ -1029,7 +1122,7 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     std::vector<std::pair<int, int>> overlapping;
     for (;;) {
         fin = adjustTextures(actx, S.active, placed, out.charts);
-        const std::vector<char> broken = brokenBy(fin.textures);
+        const std::vector<char> broken = brokenBy(fin.textures, out.charts);
         overlapping = opt.removeOverlaps ? overlapsAfter(fin.textures) : std::vector<std::pair<int, int>>{};
         // Closing the gaps can still fold a patch, or overlap two (a fan of patches
         // around a curved pole cannot close): cut the widest sewn seam there.

@@ -425,7 +425,21 @@ SeamGraph buildSeams(const Model& model, const SeamOptions& options, RunContext*
         }
     for (int r = 0; r < static_cast<int>(runs.size()); ++r) {
         const Run& run = runs[r];
-        for (int ci : run.contacts) {
+        // Quadrature lengths along the run only (not the loop edges that leave the seam).
+        std::vector<double> runLength(run.contacts.size(), 0.0);
+        {
+            const auto& loop = g.boundaries[run.a].loops[run.loop];
+            const int m = static_cast<int>(loop.vertices.size());
+            for (std::size_t q = 0; q + 1 < run.contacts.size(); ++q) {
+                const int k0 = contacts[run.a][run.contacts[q]].vertex, k1 = contacts[run.a][run.contacts[q + 1]].vertex;
+                if ((k0 + 1) % m != k1) continue;
+                const double e = (loop.vertices[k1].point - loop.vertices[k0].point).norm();
+                runLength[q] += 0.5 * e;
+                runLength[q + 1] += 0.5 * e;
+            }
+        }
+        for (std::size_t q = 0; q < run.contacts.size(); ++q) {
+            const int ci = run.contacts[q];
             const Contact& c = contacts[run.a][ci];
             const int m = static_cast<int>(g.boundaries[c.b].loops[c.loopB].vertices.size());
             for (int k : {c.segmentB, (c.segmentB + 1) % m}) {
@@ -450,7 +464,21 @@ SeamGraph buildSeams(const Model& model, const SeamOptions& options, RunContext*
             sid = it->second;
         }
         const Run& run = runs[r];
-        for (int ci : run.contacts) {
+        // Quadrature lengths along the run only (not the loop edges that leave the seam).
+        std::vector<double> runLength(run.contacts.size(), 0.0);
+        {
+            const auto& loop = g.boundaries[run.a].loops[run.loop];
+            const int m = static_cast<int>(loop.vertices.size());
+            for (std::size_t q = 0; q + 1 < run.contacts.size(); ++q) {
+                const int k0 = contacts[run.a][run.contacts[q]].vertex, k1 = contacts[run.a][run.contacts[q + 1]].vertex;
+                if ((k0 + 1) % m != k1) continue;
+                const double e = (loop.vertices[k1].point - loop.vertices[k0].point).norm();
+                runLength[q] += 0.5 * e;
+                runLength[q + 1] += 0.5 * e;
+            }
+        }
+        for (std::size_t q = 0; q < run.contacts.size(); ++q) {
+            const int ci = run.contacts[q];
             const Contact& c = contacts[run.a][ci];
             const BoundaryVertex& v = g.boundaries[run.a].loops[c.vertexLoop].vertices[c.vertex];
             Spring sp;
@@ -462,6 +490,7 @@ SeamGraph buildSeams(const Model& model, const SeamOptions& options, RunContext*
             sp.segmentB = c.segmentB;
             sp.uvA = v.uv;
             sp.uvB = c.uvB;
+            sp.length = runLength[q];
             sp.normalDot = v.normal.dot(c.normalB);      // sign fixed below, per seam
             sp.weight = v.tangent.dot(c.tangentB);       // temporarily: tangent agreement
             sp.seam = sid;
@@ -473,7 +502,7 @@ SeamGraph buildSeams(const Model& model, const SeamOptions& options, RunContext*
         double tangent = 0.0, lengthA = 0.0, lengthB = 0.0, dot = 0.0;
         for (int id : s.springs) {
             const Spring& sp = g.springs[id];
-            const double l = g.boundaries[sp.a].loops[sp.loopA].vertices[sp.vertexA].length;
+            const double l = sp.length;
             tangent += l * sp.weight;
             (sp.a == s.a ? lengthA : lengthB) += l;
         }
@@ -482,7 +511,7 @@ SeamGraph buildSeams(const Model& model, const SeamOptions& options, RunContext*
         double wl = 0.0;
         for (int id : s.springs) {
             Spring& sp = g.springs[id];
-            const double l = g.boundaries[sp.a].loops[sp.loopA].vertices[sp.vertexA].length;
+            const double l = sp.length;
             sp.normalDot = std::clamp(sp.normalDot * s.relativeOrientation, -1.0, 1.0);
             sp.weight = std::pow(10.0, sp.normalDot) * l;
             s.weight += sp.weight;

@@ -65,7 +65,8 @@ struct Spring {
     int loopA = 0, vertexA = 0;    ///< A is this boundary vertex of patch a
     int loopB = 0, segmentB = 0;   ///< B lies on this segment (vertex k to k+1) of patch b's loop
     Eigen::Vector2d uvA, uvB;
-    double weight = 0.0;           ///< 10^(n_a·n_b) × quadrature length (METHOD.md §5.2)
+    double length = 0.0;           ///< quadrature length of A along the seam (half its sewn neighbouring edges)
+    double weight = 0.0;           ///< 10^(n_a·n_b) × length (METHOD.md §5.2)
     double normalDot = 1.0;        ///< n_a·n_b with both normals on the same side (1 smooth, 0 a right angle)
     int seam = -1;
 };

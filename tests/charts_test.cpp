@@ -1,0 +1,358 @@
+// Seams, charts and the atlas (paper §5): analytic fixtures with known answers,
+// the filleted box for features, the teapot (when ../shared is present), and the
+// properties the issue asks for, checked on the tessellated UVs independently.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <functional>
+#include <set>
+
+#include "fixtures.h"
+#include "nurbs_atlas/atlas.h"
+#include "nurbs_atlas/io_bpt.h"
+#include "polygon.h"
+
+using namespace nurbs_atlas;
+using fixtures::sharedModel;
+
+namespace {
+
+Model boxModel() { return filletedBox(2.0, 1.4, 0.8, 0.25, 0.25); }
+
+/// Every patch in exactly one chart, charts listing their patches.
+void checkPartition(const AtlasResult& a, int patches) {
+    std::vector<int> seen(patches, 0);
+    for (std::size_t c = 0; c < a.charts.size(); ++c)
+        for (int p : a.charts[c].patches) {
+            ++seen[p];
+            CHECK(a.patches[p].chart == static_cast<int>(c));
+        }
+    for (int p = 0; p < patches; ++p) CHECK(seen[p] == 1);
+}
+
+double chartDiagonal(const AtlasChart& c) { return (c.hi - c.lo).norm(); }
+
+double smallestSewnChart(const AtlasResult& a) {
+    double smallest = 1e300;
+    for (std::size_t k = 0; k < a.seams.seams.size(); ++k)
+        if (a.seamStates[k] == SeamState::Sewn)
+            smallest = std::min(smallest, chartDiagonal(a.charts[a.patches[a.seams.seams[k].a].chart]));
+    return smallest;
+}
+
+/// The independent check on a tessellation: no overlaps, no flips.
+UvCheck checkMesh(const Model& m, const AtlasResult& a, int resolution = 8) {
+    const AtlasMesh mesh = atlasMesh(m, a, resolution);
+    const UvCheck c = checkAtlasMesh(a, mesh);
+    INFO("overlaps within " << c.overlapsWithinCharts << " between " << c.overlapsBetweenCharts << " flipped "
+                            << c.flipped << " seam gap " << c.maxSeamGap);
+    CHECK(c.overlapsWithinCharts == 0);
+    CHECK(c.overlapsBetweenCharts == 0);
+    CHECK(c.flipped == 0);
+    return c;
+}
+
+}  // namespace
+
+TEST_CASE("polygon intersection area is exact and ignores touching boundaries", "[charts][polygon]") {
+    using detail::Region2;
+    auto square = [](double x, double y, double s) {
+        return Region2{{{x, y}, {x + s, y}, {x + s, y + s}, {x, y + s}}};
+    };
+    CHECK(detail::intersectionArea(square(0, 0, 1), square(0.5, 0, 1), 1e-9) == Approx(0.5));
+    CHECK(detail::intersectionArea(square(0, 0, 1), square(0.25, 0.25, 0.5), 1e-9) == Approx(0.25));
+    CHECK(detail::intersectionArea(square(0, 0, 1), square(1, 0, 1), 1e-9) == Approx(0.0).margin(1e-12));
+    CHECK(detail::intersectionArea(square(0, 0, 1), square(3, 0, 1), 1e-9) == 0.0);
+    // The same square counts once; a mirrored copy (clockwise) as well.
+    CHECK(detail::intersectionArea(square(0, 0, 1), square(0, 0, 1), 1e-9) == Approx(1.0));
+    Region2 cw = square(0.5, 0.5, 1);
+    std::reverse(cw[0].begin(), cw[0].end());
+    CHECK(detail::intersectionArea(square(0, 0, 1), cw, 1e-9) == Approx(0.25));
+    // A hole: the square inside it does not overlap the ring.
+    Region2 ring = square(0, 0, 3);
+    Region2 hole = square(1, 1, 1);
+    std::reverse(hole[0].begin(), hole[0].end());
+    ring.push_back(hole[0]);
+    CHECK(detail::regionArea(ring) == Approx(8.0));
+    CHECK(detail::intersectionArea(ring, square(1, 1, 1), 1e-9) == Approx(0.0).margin(1e-12));
+    CHECK(detail::intersectionArea(ring, square(0.5, 0.5, 1), 1e-9) == Approx(0.75));
+    // Two neighbours along one curved seam, sampled with different vertices: touching, not overlapping.
+    Region2 left{{}}, right{{}};
+    const int n = 40;
+    for (int k = 0; k <= n; ++k) {  // the shared seam x = 0.05 sin(pi y), y from 0 to 1
+        const double y = static_cast<double>(k) / n;
+        left[0].push_back({0.05 * std::sin(M_PI * y), y});
+    }
+    left[0].push_back({-1, 1});
+    left[0].push_back({-1, 0});  // counter-clockwise: up the seam, back on the left
+    for (int k = 0; k <= n + 3; ++k) {
+        const double y = 1.0 - static_cast<double>(k) / (n + 3);
+        right[0].push_back({0.05 * std::sin(M_PI * y), y});
+    }
+    right[0].push_back({1, 0});
+    right[0].push_back({1, 1});  // counter-clockwise: down the seam, back on the right
+    CHECK(detail::regionArea(left) > 0.0);
+    CHECK(detail::regionArea(right) > 0.0);
+    CHECK(detail::intersectionArea(left, right, 1e-3) < 1e-6);
+}
+
+TEST_CASE("the UV check finds overlaps and flips, and not touching triangles", "[charts][uvcheck]") {
+    const std::vector<Eigen::Vector3d> pos = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0}, {0.2, 0.2, 1}, {1.2, 0.2, 1}, {0.2, 1.2, 1}};
+    std::vector<Eigen::Vector2d> uv;
+    for (const auto& p : pos) uv.emplace_back(p.x(), p.y());
+    // Triangles 0 and 1 touch along an edge; triangle 2 overlaps triangle 0.
+    const std::vector<std::array<int, 3>> tris = {{0, 1, 2}, {1, 3, 2}, {4, 5, 6}};
+    UvCheck c = checkUvLayout(pos, uv, tris, {0, 0, 1}, {0, 1}, {1, 1});
+    CHECK(c.overlapsWithinCharts == 0);
+    CHECK(c.overlapsBetweenCharts == 2);  // triangle 2 overlaps both 0 and 1
+    CHECK(c.flipped == 0);
+    c = checkUvLayout(pos, uv, {{0, 2, 1}}, {0}, {0}, {1});
+    CHECK(c.flipped == 1);
+}
+
+TEST_CASE("seams: a cylinder of four patches has four smooth seams, a closed patch a self seam", "[charts][seams]") {
+    const Model cyl = cylinderPatches(0.5, 1.0, 4);
+    const SeamGraph g = buildSeams(cyl);
+    REQUIRE(g.seams.size() == 4);
+    std::set<std::pair<int, int>> pairs;
+    for (const Seam& s : g.seams) {
+        CHECK_FALSE(s.self);
+        CHECK(s.relativeOrientation == 1);
+        CHECK(s.normalDot == Approx(1.0).margin(1e-9));
+        CHECK(s.length == Approx(1.0).epsilon(1e-3));
+        pairs.insert({s.a, s.b});
+        for (int id : s.springs) {  // both ends of every spring are one 3D point
+            const Spring& sp = g.springs[id];
+            const Eigen::Vector3d pa = cyl.patches[sp.a].surface.evaluatePoint(sp.uvA.x(), sp.uvA.y());
+            const Eigen::Vector3d pb = cyl.patches[sp.b].surface.evaluatePoint(sp.uvB.x(), sp.uvB.y());
+            CHECK((pa - pb).norm() < 1e-9);
+        }
+    }
+    CHECK(pairs == std::set<std::pair<int, int>>{{0, 1}, {1, 2}, {2, 3}, {0, 3}});
+
+    const Model whole = cylinderPatches(0.5, 1.0, 1);
+    const SeamGraph gw = buildSeams(whole);
+    REQUIRE(gw.seams.size() == 1);
+    CHECK(gw.seams[0].self);
+}
+
+TEST_CASE("seams: the filleted box has sharp and smooth seams where they are", "[charts][seams]") {
+    const Model box = boxModel();
+    const SeamGraph g = buildSeams(box);
+    int sharp = 0, smooth = 0;
+    for (const Seam& s : g.seams) {
+        CHECK_FALSE(s.self);
+        if (std::abs(s.normalDot) < 1e-6) ++sharp;
+        else if (s.normalDot > 1 - 1e-6) ++smooth;
+        // S_u × S_v agree across the seam unless one patch is reversed (bottom, hole wall).
+        CHECK(s.relativeOrientation == (box.patches[s.a].reversed == box.patches[s.b].reversed ? 1 : -1));
+    }
+    CHECK(sharp == 24);   // top and bottom against 4 sides, 4 fillets and 4 hole quarters
+    CHECK(smooth == 12);  // sides against fillets, hole quarters against each other
+}
+
+TEST_CASE("a cylinder of four patches gives one chart with one cut and seams that meet", "[charts][atlas]") {
+    const Model cyl = cylinderPatches(0.5, 1.0, 4);
+    const AtlasResult a = buildAtlas(cyl);
+    REQUIRE(a.charts.size() == 1);
+    int cut = 0;
+    for (SeamState s : a.seamStates) cut += s != SeamState::Sewn;
+    CHECK(cut == 1);
+    CHECK(a.overall.l2Stretch <= 1.001);
+    CHECK(a.overall.foldovers == 0);
+    CHECK(a.chartStats.maxGapAfter <= 1e-4);
+    checkPartition(a, 4);
+    const UvCheck c = checkMesh(cyl, a);
+    CHECK(c.seamPairs > 0);
+    CHECK(c.maxSeamGap <= 1e-4 * chartDiagonal(a.charts[0]));
+}
+
+TEST_CASE("a mirrored patch is turned to agree with its neighbours", "[charts][atlas]") {
+    Model cyl = cylinderPatches(0.5, 1.0, 4);
+    // Reverse patch 1's u direction: same surface, opposite S_u × S_v.
+    NurbsSurface& s = cyl.patches[1].surface;
+    std::vector<Eigen::Vector3d> pts(s.points.size());
+    std::vector<double> w(s.weights.size());
+    for (int j = 0; j < s.countV; ++j)
+        for (int i = 0; i < s.countU; ++i) {
+            pts[j * s.countU + i] = s.point(s.countU - 1 - i, j);
+            if (!w.empty()) w[j * s.countU + i] = s.weight(s.countU - 1 - i, j);
+        }
+    std::vector<double> k(s.knotsU.size());
+    for (std::size_t i = 0; i < k.size(); ++i) k[i] = s.knotsU.front() + s.knotsU.back() - s.knotsU[k.size() - 1 - i];
+    s.points = pts;
+    s.weights = w;
+    s.knotsU = k;
+    const SeamGraph g = buildSeams(cyl);
+    int mirrored = 0;
+    for (const Seam& sm : g.seams) mirrored += sm.relativeOrientation < 0;
+    CHECK(mirrored == 2);
+    const AtlasResult a = buildAtlas(cyl);
+    CHECK(a.charts.size() == 1);
+    CHECK(a.overall.l2Stretch <= 1.001);
+    CHECK(a.overall.foldovers == 0);
+    checkMesh(cyl, a);
+}
+
+TEST_CASE("the filleted box: sharp seams are cut before smooth ones, and no chart overlaps itself", "[charts][atlas]") {
+    const Model box = boxModel();
+    const AtlasResult a = buildAtlas(box);
+    const auto& seams = a.seams.seams;
+    auto smooth = [&](int k) { return seams[k].normalDot > 1 - 1e-6; };
+    auto sharp = [&](int k) { return std::abs(seams[k].normalDot) < 1e-6; };
+    std::vector<int> order;  // seams in cut order
+    for (std::size_t k = 0; k < seams.size(); ++k)
+        if (a.cutOrder[k] >= 0) order.push_back(static_cast<int>(k));
+    std::sort(order.begin(), order.end(), [&](int x, int y) { return a.cutOrder[x] < a.cutOrder[y]; });
+    // A smooth cut that opens a closed ring of smooth seams (the hole's wall, the side
+    // band) is forced by topology; every other smooth cut must come after every sharp one.
+    auto opensRing = [&](std::size_t at) {
+        const int k = order[at];
+        std::vector<int> parent(box.patches.size());
+        for (std::size_t p = 0; p < parent.size(); ++p) parent[p] = static_cast<int>(p);
+        std::function<int(int)> find = [&](int x) { return parent[x] == x ? x : parent[x] = find(parent[x]); };
+        for (std::size_t j = 0; j < seams.size(); ++j) {
+            const bool stillSewn = a.cutOrder[j] < 0 ? !seams[j].self : a.cutOrder[j] > a.cutOrder[k];
+            if (static_cast<int>(j) != k && stillSewn && smooth(static_cast<int>(j)))
+                parent[find(seams[j].a)] = find(seams[j].b);
+        }
+        return find(seams[k].a) == find(seams[k].b);
+    };
+    int sharpCuts = 0, lastSharp = -1, firstSmooth = 1 << 30, ringCuts = 0;
+    for (std::size_t i = 0; i < order.size(); ++i) {
+        const int k = order[i];
+        if (sharp(k)) {
+            ++sharpCuts;
+            lastSharp = a.cutOrder[k];
+        } else if (smooth(k)) {
+            if (opensRing(i)) ++ringCuts;
+            else firstSmooth = std::min(firstSmooth, a.cutOrder[k]);
+        }
+    }
+    INFO("sharp cuts " << sharpCuts << ", last sharp cut #" << lastSharp << ", first smooth (non-ring) cut #"
+                       << firstSmooth << ", ring-opening cuts " << ringCuts);
+    CHECK(sharpCuts > 0);
+    CHECK(lastSharp < firstSmooth);
+    CHECK(ringCuts <= 2);  // at most one per ring
+    CHECK(a.chartStats.overlapsWithinCharts == 0);
+    CHECK(a.charts.size() < box.patches.size());
+    CHECK(a.overall.l2Stretch <= 1.01);
+    checkPartition(a, static_cast<int>(box.patches.size()));
+    const UvCheck c = checkMesh(box, a);
+    CHECK(c.maxSeamGap <= 1e-3 * smallestSewnChart(a));
+}
+
+TEST_CASE("the teapot: whole patches, fewer charts, no overlap, seams continuous", "[charts][atlas][shared]") {
+    const std::string path = sharedModel("teapot.bpt");
+    if (path.empty()) {
+        WARN("../shared/data/models/teapot.bpt not found: skipped (the box and cylinder cover the same paths)");
+        return;
+    }
+    const Model teapot = readBpt(path);
+    const AtlasResult a = buildAtlas(teapot);
+    checkPartition(a, static_cast<int>(teapot.patches.size()));
+    CHECK(a.charts.size() < teapot.patches.size());
+    CHECK(a.chartStats.overlapsWithinCharts == 0);
+    CHECK(a.overall.l2Stretch <= 1.01);
+    const UvCheck c = checkMesh(teapot, a);
+    CHECK(c.seamPairs > 0);
+    CHECK(c.maxSeamGap <= 1e-3 * smallestSewnChart(a));
+}
+
+TEST_CASE("strictness strong keeps every patch within its alpha; none ignores the direction", "[charts][atlas]") {
+    Model m = demoModel();
+    const Eigen::Vector3d up(0, 0, 1);
+    AtlasOptions strong;
+    strong.charts.strictness = Strictness::Strong;
+    strong.charts.direction = up;
+    const AtlasResult a = buildAtlas(m, strong);
+    int bounded = 0;
+    for (std::size_t p = 0; p < m.patches.size(); ++p) {
+        double alpha = 0.0, alphaFinal = 0.0;
+        // α of the patch as flattened, and the direction its final texture maps `up` to.
+        const FlattenResult f = flattenPatch(m.patches[p]);
+        const FitResult fit = fitTextureSurface(m.patches[p], f);
+        mainTextureDirection(m.patches[p], fit.texture, up, Strictness::Strong, alpha);
+        const Eigen::Vector2d d = mainTextureDirection(m.patches[p], a.patches[p].texture, up, Strictness::Strong, alphaFinal);
+        if (!(alpha < M_PI) || d.norm() == 0.0) continue;  // no preferred direction on this patch
+        ++bounded;
+        const double angle = std::abs(std::atan2(d.x(), d.y()));  // from +V
+        INFO(m.patches[p].name << ": angle to +V " << angle << ", alpha " << alpha);
+        CHECK(angle <= alpha + 1e-3);
+    }
+    CHECK(bounded >= 4);  // the vase quarters and the plate at least
+    checkMesh(m, a);
+
+    AtlasOptions noneUp, noneSide;
+    noneUp.charts.direction = up;
+    noneSide.charts.direction = Eigen::Vector3d(1, 0, 0);
+    const AtlasResult x = buildAtlas(m, noneUp), y = buildAtlas(m, noneSide);
+    REQUIRE(x.patches.size() == y.patches.size());
+    for (std::size_t p = 0; p < x.patches.size(); ++p) CHECK(x.patches[p].texture.points == y.patches[p].texture.points);
+}
+
+TEST_CASE("a smaller deformation threshold never gives fewer charts nor a longer remaining spring", "[charts][atlas]") {
+    std::vector<std::pair<std::string, Model>> models = {{"box", boxModel()}, {"demo", demoModel()}};
+    const std::string teapot = sharedModel("teapot.bpt");
+    if (!teapot.empty()) models.emplace_back("teapot", readBpt(teapot));
+    else WARN("../shared/data/models/teapot.bpt not found: teapot skipped");
+    for (const auto& [name, model] : models) {
+        std::size_t charts = 0;
+        double longest = 1e300;
+        for (double t : {0.4, 0.2, 0.1, 0.05, 0.025, 0.01}) {
+            AtlasOptions o;
+            o.charts.threshold = t;
+            const AtlasResult a = buildAtlas(model, o);
+            INFO(name << " threshold " << t << ": " << a.charts.size() << " charts, longest remaining spring "
+                      << a.chartStats.longestRemaining);
+            CHECK(a.charts.size() >= charts);
+            CHECK(a.chartStats.longestRemaining <= longest * (1 + 1e-9));
+            CHECK(a.chartStats.longestRemainingRatio <= t);
+            charts = a.charts.size();
+            longest = a.chartStats.longestRemaining;
+        }
+    }
+}
+
+TEST_CASE("the atlas is identical with one and with two threads", "[charts][atlas]") {
+    for (const Model& m : {boxModel(), demoModel()}) {
+        RunContext one(1), two(2);
+        const AtlasResult a = buildAtlas(m, {}, &one), b = buildAtlas(m, {}, &two);
+        REQUIRE(a.charts.size() == b.charts.size());
+        CHECK(a.seamStates == b.seamStates);
+        for (std::size_t p = 0; p < a.patches.size(); ++p) CHECK(a.patches[p].texture.points == b.patches[p].texture.points);
+    }
+}
+
+TEST_CASE("the atlas fits the unit square with its margin", "[charts][atlas]") {
+    const Model m = demoModel();
+    AtlasOptions o;
+    o.textureSize = 1024;
+    o.marginPixels = 8;
+    const AtlasResult a = buildAtlas(m, o);
+    const double margin = 8.0 / 1024;
+    for (std::size_t k = 0; k < a.charts.size(); ++k) {
+        const AtlasChart& c = a.charts[k];
+        CHECK(c.lo.minCoeff() >= margin * 0.5 - 1e-12);
+        CHECK(c.hi.maxCoeff() <= 1.0 - margin * 0.5 + 1e-12);
+        for (std::size_t j = k + 1; j < a.charts.size(); ++j) {  // boxes apart by the margin
+            const AtlasChart& d = a.charts[j];
+            const bool apart = c.hi.x() + margin * 0.999 <= d.lo.x() || d.hi.x() + margin * 0.999 <= c.lo.x() ||
+                               c.hi.y() + margin * 0.999 <= d.lo.y() || d.hi.y() + margin * 0.999 <= c.lo.y();
+            CHECK(apart);
+        }
+    }
+    CHECK(a.packingEfficiency > 0.2);
+    CHECK(a.packingEfficiency <= 1.0);
+}
+
+TEST_CASE("buildCharts names what is wrong with its input", "[charts]") {
+    const Model m = cylinderPatches(0.5, 1.0, 2);
+    const SeamGraph g = buildSeams(m);
+    try {
+        buildCharts(m, {}, {1, 1}, g);
+        FAIL("expected InvalidInput");
+    } catch (const InvalidInput& e) {
+        CHECK(std::string(e.what()).find("one entry per patch (2)") != std::string::npos);
+    }
+}
