@@ -111,6 +111,26 @@ TEST_CASE("poles: zero-length springs are dropped, never NaN", "[flatten]") {
     CHECK(r.foldovers == 0);
 }
 
+TEST_CASE("regression: a pole patch flattens the same at any coordinate offset", "[flatten]") {
+    // A bicubic quarter disc whose first row collapses to the centre (as the
+    // teapot's bottom). At x offset 13.5758568 the pole row, evaluated, was 1e-15
+    // long instead of 0 and entered the conformal start with weight 1e8: the
+    // flattening stopped at energy 250 with a fold instead of 0.014.
+    const NurbsSurface disc = bicubic([](double u, double v) {
+        const double a = 0.5 * M_PI * u, r = 1.5 * v;
+        return Eigen::Vector3d(r * std::cos(a), r * std::sin(a), 0.15 * v * v);
+    });
+    const FlattenResult ref = flattenPatch(patchOf(disc, "disc"));
+    for (double offset : {13.5758568, 13.575856799999999, 1e3 * M_PI, -7.25}) {
+        NurbsSurface moved = disc;
+        for (auto& p : moved.points) p.x() += offset;
+        const FlattenResult r = flattenPatch(patchOf(moved, "disc"));
+        INFO("offset " << offset << ": energy " << r.energy << " (at 0: " << ref.energy << ")");
+        CHECK(r.energy == Approx(ref.energy).epsilon(1e-6).margin(1e-12));
+        CHECK(r.foldovers == 0);
+    }
+}
+
 TEST_CASE("KNOWN SHORTFALL: the Newton solver reaches the paper solver's energy or lower", "[flatten][!mayfail]") {
     std::vector<Patch> patches = {patchOf(sphereOctant(), "octant"), patchOf(torusPatch(), "torus"),
                                   patchOf(saddle(), "saddle"), patchOf(blenderStyleSphere(), "sphere")};

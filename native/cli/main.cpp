@@ -42,6 +42,8 @@ const char* kUsage =
     "        [--grid N] [--threads N] [--resolution N] [--texture-size N] [--margin PX]\n"
     "                                    writes atlas.json, atlas.obj (vt = texture NURBS) and\n"
     "                                    atlas.svg (the layout) and checks the UVs independently\n"
+    "  bench-charts MODEL... [--copies N] chart generation time per stage on one thread for the models\n"
+    "                                    side by side (N copies each), a benchmark, not a test\n"
     "  bench-flatten MODEL.bpt [--grid N] per-patch flatten time and energy, paper solver against\n"
     "                                    Newton, one thread, in one run (a benchmark, not a test)\n"
     "  help                              this text\n"
@@ -307,6 +309,40 @@ int runAtlas(const Args& a) {
     return 0;
 }
 
+int runBenchCharts(const Args& a) {
+    if (a.positional.empty()) throw std::invalid_argument("bench-charts: expected model files");
+    const int copies = intOption(a, "copies", 1, 1, 1000);
+    Model model;
+    double offset = 0.0;
+    for (int c = 0; c < copies; ++c)
+        for (const std::string& path : a.positional) {
+            Model part = readModel(path);
+            Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+            for (const auto& p : part.patches)
+                for (const auto& x : p.surface.points) {
+                    lo = lo.cwiseMin(x);
+                    hi = hi.cwiseMax(x);
+                }
+            for (auto& p : part.patches) {
+                for (auto& x : p.surface.points) x.x() += offset - lo.x();
+                model.patches.push_back(std::move(p));
+            }
+            offset += (hi - lo).x() * 1.2 + 1e-3;
+        }
+    RunContext one(1);
+    const AtlasResult atlas = buildAtlas(model, atlasOptions(a), &one);
+    const auto& t = atlas.seconds;
+    const double charts = t.placement + t.segmentation + t.overlap + t.adjust;
+    std::printf("%zu patches, %zu seams -> %zu charts on one thread\n", model.patches.size(), atlas.seams.seams.size(),
+                atlas.charts.size());
+    std::printf("  flatten %.3f s, fit %.3f s, seams %.3f s, placement %.3f s, segmentation %.3f s, overlap %.3f s, "
+                "adjust %.3f s, pack %.3f s, metrics %.3f s, total %.3f s\n",
+                t.flatten, t.fit, t.seams, t.placement, t.segmentation, t.overlap, t.adjust, t.pack, t.metrics, t.total);
+    std::printf("  chart generation (placement + segmentation + overlap + adjust): %.3f s; L2 %.4f, Linf %.3f\n", charts,
+                atlas.overall.l2Stretch, atlas.overall.lInfStretch);
+    return 0;
+}
+
 int runDemo(const Args& a) {
     auto out = a.options.count("out") ? fs::path(a.options.at("out")) : fs::path("out/demo");
     const int resolution = intOption(a, "resolution", 8, 1, 256);
@@ -335,6 +371,7 @@ int main(int argc, char** argv) {
         if (args.command == "demo") return runDemo(args);
         if (args.command == "flatten") return runFlatten(args);
         if (args.command == "atlas") return runAtlas(args);
+        if (args.command == "bench-charts") return runBenchCharts(args);
         if (args.command == "bench-flatten") return runBenchFlatten(args);
         if (args.command.empty() || args.command == "help" || args.options.count("help")) {
             std::cout << kUsage;

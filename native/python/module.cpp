@@ -6,6 +6,7 @@
 
 #include <sstream>
 
+#include "nurbs_atlas/atlas.h"
 #include "nurbs_atlas/io_bpt.h"
 #include "nurbs_atlas/metrics.h"
 #include "nurbs_atlas/model_io.h"
@@ -179,6 +180,140 @@ FlattenOptions flattenOptionsFrom(int gridCells, const std::string& solver, int 
     o.diagonals = static_cast<Diagonals>(diagonals);
     o.preventFoldovers = preventFoldovers;
     return o;
+}
+
+/// A list of texture NURBS (one per patch) that can be evaluated at many (u,v):
+/// what an atlas mesh keeps so that a re-tessellation needs no new atlas.
+struct TextureSet {
+    std::vector<TextureSurface> textures;
+    std::vector<int> orientation;  // winding of each patch's triangles
+};
+
+py::dict textureDict(const TextureSurface& t, int orientation) {
+    py::dict d;
+    d["order_u"] = t.orderU;
+    d["order_v"] = t.orderV;
+    d["knots_u"] = fromVector(t.knotsU);
+    d["knots_v"] = fromVector(t.knotsV);
+    d["points"] = points2(t.points, t.countV, t.countU);
+    d["weights"] = fromVector(t.weights);
+    d["orientation"] = orientation;
+    return d;
+}
+
+TextureSet textureSetFrom(const py::list& dicts) {
+    TextureSet set;
+    int index = 0;
+    for (const py::handle& h : dicts) {
+        const py::dict d = py::reinterpret_borrow<py::dict>(h);
+        const std::string where = "textures[" + std::to_string(index) + "]";
+        TextureSurface t;
+        t.orderU = d["order_u"].cast<int>();
+        t.orderV = d["order_v"].cast<int>();
+        t.knotsU = toVector(d["knots_u"].cast<DArray>(), where + ".knots_u");
+        t.knotsV = toVector(d["knots_v"].cast<DArray>(), where + ".knots_v");
+        const DArray pts = d["points"].cast<DArray>();
+        if (pts.ndim() != 3 || pts.shape(2) != 2) shapeError(where + ".points", "(count_v, count_u, 2)", pts);
+        t.countV = static_cast<int>(pts.shape(0));
+        t.countU = static_cast<int>(pts.shape(1));
+        for (py::ssize_t j = 0; j < pts.shape(0); ++j)
+            for (py::ssize_t i = 0; i < pts.shape(1); ++i) t.points.emplace_back(pts.at(j, i, 0), pts.at(j, i, 1));
+        if (d.contains("weights") && !d["weights"].is_none()) t.weights = toVector(d["weights"].cast<DArray>(), where + ".weights");
+        t.validate();
+        set.textures.push_back(std::move(t));
+        set.orientation.push_back(d.contains("orientation") ? d["orientation"].cast<int>() : 1);
+        ++index;
+    }
+    return set;
+}
+
+/// UVs of (patch, u, v) samples: n patch indices and an (n, 2) array of parameters.
+DArray evaluateTextures(const std::vector<TextureSurface>& textures, const IArray& patch, const DArray& uv) {
+    const py::ssize_t n = requireShape(uv, "uv", -1, 2);
+    if (patch.ndim() != 1 || patch.shape(0) != n) shapeError("patch", "(" + std::to_string(n) + ",)", patch);
+    DArray out = matrix(n, 2);
+    const int32_t* pi = patch.data();
+    const double* q = uv.data();
+    for (py::ssize_t k = 0; k < n; ++k)
+        if (pi[k] < 0 || pi[k] >= static_cast<int>(textures.size()))
+            throw InvalidInput({Problem{-1, {}, "patch[" + std::to_string(k) + "]",
+                                        "a patch index from 0 to " + std::to_string(textures.size() - 1),
+                                        std::to_string(pi[k])}});
+    double* o = out.mutable_data();
+    {
+        py::gil_scoped_release release;
+        for (py::ssize_t k = 0; k < n; ++k) {
+            const Eigen::Vector2d t = textures[pi[k]].evaluatePoint(q[2 * k], q[2 * k + 1]);
+            o[2 * k] = t.x();
+            o[2 * k + 1] = t.y();
+        }
+    }
+    return out;
+}
+
+py::dict meshDict(const Tessellation& t, const std::vector<Eigen::Vector2d>& uvs) {
+    const auto nv = static_cast<py::ssize_t>(t.positions.size());
+    const auto nt = static_cast<py::ssize_t>(t.triangles.size());
+    DArray pos = matrix(nv, 3), par = matrix(nv, 2), uv = matrix(nv, 2);
+    IArray vp(nv), tri({nt, py::ssize_t(3)}), tp(nt);
+    for (py::ssize_t i = 0; i < nv; ++i) {
+        for (int c = 0; c < 3; ++c) pos.mutable_at(i, c) = t.positions[i][c];
+        par.mutable_at(i, 0) = t.parameters[i].x();
+        par.mutable_at(i, 1) = t.parameters[i].y();
+        if (!uvs.empty()) {
+            uv.mutable_at(i, 0) = uvs[i].x();
+            uv.mutable_at(i, 1) = uvs[i].y();
+        }
+        vp.mutable_at(i) = t.vertexPatch[i];
+    }
+    for (py::ssize_t i = 0; i < nt; ++i) {
+        for (int c = 0; c < 3; ++c) tri.mutable_at(i, c) = t.triangles[i][c];
+        tp.mutable_at(i) = t.trianglePatch[i];
+    }
+    py::dict d;
+    d["positions"] = pos;
+    d["parameters"] = par;
+    d["vertex_patch"] = vp;
+    d["triangles"] = tri;
+    d["triangle_patch"] = tp;
+    if (!uvs.empty()) d["uvs"] = uv;
+    return d;
+}
+
+Strictness strictnessFrom(const std::string& s) {
+    if (s == "NONE" || s == "none") return Strictness::None;
+    if (s == "WEAK" || s == "weak") return Strictness::Weak;
+    if (s == "STRONG" || s == "strong") return Strictness::Strong;
+    throw InvalidInput({Problem{-1, {}, "strictness", "'NONE', 'WEAK' or 'STRONG'", "'" + s + "'"}});
+}
+
+py::dict atlasSummary(const AtlasResult& a) {
+    py::dict d;
+    d["patches"] = a.patches.size();
+    d["charts"] = a.charts.size();
+    d["seams"] = a.seams.seams.size();
+    d["packing_efficiency"] = a.packingEfficiency;
+    d["metrics"] = metricsDict(a.overall);
+    const ChartStats& s = a.chartStats;
+    d["segmentation_cuts"] = s.cuts;
+    d["overlap_cuts"] = s.overlapCuts;
+    d["orientation_cuts"] = s.orientationCuts;
+    d["adjustment_cuts"] = s.adjustmentCuts;
+    d["max_gap"] = s.maxGapAfter;
+    d["overlaps_within_charts"] = s.overlapsWithinCharts;
+    py::dict t;
+    t["flatten"] = a.seconds.flatten;
+    t["fit"] = a.seconds.fit;
+    t["seams"] = a.seconds.seams;
+    t["placement"] = a.seconds.placement;
+    t["segmentation"] = a.seconds.segmentation;
+    t["overlap"] = a.seconds.overlap;
+    t["adjust"] = a.seconds.adjust;
+    t["pack"] = a.seconds.pack;
+    t["metrics"] = a.seconds.metrics;
+    t["total"] = a.seconds.total;
+    d["seconds"] = t;
+    return d;
 }
 
 }  // namespace
@@ -371,34 +506,144 @@ PYBIND11_MODULE(_native, m) {
           },
           py::arg("positions"), py::arg("uvs"), py::arg("triangles"),
           "Stretch, area and angle distortion of any triangle mesh with UVs (the same definition as the continuous metrics).");
+
+    py::class_<RunContext>(m, "RunContext",
+                           "Progress and cancellation of a long call: pass it in, poll progress, call cancel() from "
+                           "another thread; the call then raises nurbs_atlas._native.Cancelled.")
+        .def(py::init<int>(), py::arg("threads") = 0)
+        .def("cancel", &RunContext::cancel)
+        .def_property_readonly("cancelled", &RunContext::cancelled)
+        .def_property_readonly("progress", &RunContext::progress);
+    py::register_exception<Cancelled>(m, "Cancelled");
+
+    py::class_<TextureSet>(m, "TextureSet", "The texture NURBS of an atlas, one per patch, evaluable at any (u,v).")
+        .def(py::init(&textureSetFrom), py::arg("textures"))
+        .def("__len__", [](const TextureSet& t) { return t.textures.size(); })
+        .def("evaluate", [](const TextureSet& t, const IArray& patch, const DArray& uv) {
+                 return evaluateTextures(t.textures, patch, uv);
+             },
+             py::arg("patch"), py::arg("uv"), "Atlas UVs (n, 2) of n (patch, (u,v)) samples.")
+        .def("orientation", [](const TextureSet& t) {
+            IArray o(static_cast<py::ssize_t>(t.orientation.size()));
+            std::copy(t.orientation.begin(), t.orientation.end(), o.mutable_data());
+            return o;
+        })
+        .def("to_list", [](const TextureSet& t) {
+            py::list out;
+            for (std::size_t i = 0; i < t.textures.size(); ++i) out.append(textureDict(t.textures[i], t.orientation[i]));
+            return out;
+        });
+
+    py::class_<AtlasResult>(m, "Atlas", "A texture atlas of a model: charts of whole patches, a texture NURBS per patch.")
+        .def_property_readonly("summary", &atlasSummary)
+        .def_property_readonly("charts", [](const AtlasResult& a) {
+            py::list out;
+            for (const auto& c : a.charts) out.append(py::cast(c.patches));
+            return out;
+        })
+        .def_property_readonly("patch_chart", [](const AtlasResult& a) {
+            IArray o(static_cast<py::ssize_t>(a.patches.size()));
+            for (std::size_t i = 0; i < a.patches.size(); ++i) o.mutable_at(i) = a.patches[i].chart;
+            return o;
+        })
+        .def_property_readonly("seams", [](const AtlasResult& a) {
+            py::list out;
+            for (std::size_t k = 0; k < a.seams.seams.size(); ++k) {
+                py::dict d;
+                d["a"] = a.seams.seams[k].a;
+                d["b"] = a.seams.seams[k].b;
+                d["state"] = seamStateName(a.seamStates[k]);
+                d["cut_order"] = a.cutOrder[k];
+                d["length"] = a.seams.seams[k].length;
+                d["normal_dot"] = a.seams.seams[k].normalDot;
+                out.append(d);
+            }
+            return out;
+        })
+        .def("patch_metrics", [](const AtlasResult& a, int i) {
+            if (i < 0 || i >= static_cast<int>(a.patches.size())) throw py::index_error("patch index out of range");
+            return metricsDict(a.patches[i].metrics);
+        })
+        .def("texture_set", [](const AtlasResult& a) {
+            TextureSet t;
+            for (const auto& p : a.patches) {
+                t.textures.push_back(p.texture);
+                t.orientation.push_back(p.orientation);
+            }
+            return t;
+        })
+        .def("mesh", [](const AtlasResult& a, const Model& model, int samplesPerSpan) {
+                 if (model.patches.size() != a.patches.size())
+                     throw InvalidInput({Problem{-1, {}, "model", "the model of the atlas (" + std::to_string(a.patches.size()) +
+                                                 " patches)", std::to_string(model.patches.size()) + " patches"}});
+                 AtlasMesh mesh;
+                 {
+                     py::gil_scoped_release release;
+                     mesh = atlasMesh(model, a, samplesPerSpan);
+                 }
+                 return meshDict(mesh.mesh, mesh.uvs);
+             },
+             py::arg("model"), py::arg("samples_per_span") = 8,
+             "The model tessellated with samples_per_span per knot span, UVs from the texture NURBS, triangles "
+             "wound so that every UV triangle is counter-clockwise.")
+        .def("check", [](const AtlasResult& a, const Model& model, int samplesPerSpan) {
+                 UvCheck c;
+                 {
+                     py::gil_scoped_release release;
+                     c = checkAtlasMesh(a, atlasMesh(model, a, samplesPerSpan));
+                 }
+                 py::dict d;
+                 d["triangles"] = c.triangles;
+                 d["overlaps_within_charts"] = c.overlapsWithinCharts;
+                 d["overlaps_between_charts"] = c.overlapsBetweenCharts;
+                 d["flipped"] = c.flipped;
+                 d["max_seam_gap"] = c.maxSeamGap;
+                 return d;
+             },
+             py::arg("model"), py::arg("samples_per_span") = 8, "The independent UV check on a tessellation.")
+        .def("to_json", [](const AtlasResult& a, const Model& model) { return atlasJson(model, a); });
+
+    m.def("build_atlas",
+          [](const Model& model, const std::string& strictness, const std::array<double, 3>& direction, double threshold,
+             int gridCells, int textureSize, int margin, int threads, RunContext* context) {
+              AtlasOptions o;
+              o.flatten.gridCells = gridCells;
+              o.charts.strictness = strictnessFrom(strictness);
+              o.charts.direction = Eigen::Vector3d(direction[0], direction[1], direction[2]);
+              if (!o.charts.direction.allFinite())
+                  throw InvalidInput({Problem{-1, {}, "direction", "a finite 3D vector", "a non-finite one"}});
+              if (!(threshold > 0.0) || !std::isfinite(threshold))
+                  throw InvalidInput({Problem{-1, {}, "threshold", "a positive fraction of the patch size",
+                                              std::to_string(threshold)}});
+              if (gridCells < 0 || gridCells > 512)
+                  throw InvalidInput({Problem{-1, {}, "grid_cells", "0 (automatic) to 512", std::to_string(gridCells)}});
+              if (textureSize < 16) throw InvalidInput({Problem{-1, {}, "texture_size", "at least 16", std::to_string(textureSize)}});
+              if (margin < 0) throw InvalidInput({Problem{-1, {}, "margin", "0 or more pixels", std::to_string(margin)}});
+              o.textureSize = textureSize;
+              o.marginPixels = margin;
+              AtlasResult a;
+              {
+                  py::gil_scoped_release release;
+                  RunContext own(threads);
+                  a = buildAtlas(model, o, context ? context : &own);
+              }
+              return a;
+          },
+          py::arg("model"), py::arg("strictness") = "NONE", py::arg("direction") = std::array<double, 3>{0, 0, 1},
+          py::arg("threshold") = 0.1, py::arg("grid_cells") = 16, py::arg("texture_size") = 2048, py::arg("margin") = 4,
+          py::arg("threads") = 0, py::arg("context") = nullptr,
+          "The whole pipeline (flatten, fit, seams, charts, pack), GIL released; ValueError for bad input naming the "
+          "patch and field, Cancelled when the context was cancelled.");
     m.def("demo_model", &demoModel, "The embedded demo model (a vase and a trimmed plate).");
+    m.def("filleted_box", &filletedBox, py::arg("width") = 2.0, py::arg("depth") = 1.4, py::arg("height") = 0.8,
+          py::arg("radius") = 0.25, py::arg("hole_radius") = 0.25, "A CAD-like test solid of 14 NURBS patches.");
     m.def("tessellate", [](const Model& model, int samplesPerSpan) {
               Tessellation t;
               {
                   py::gil_scoped_release release;
                   t = tessellateGrid(model, samplesPerSpan);
               }
-              const auto nv = static_cast<py::ssize_t>(t.positions.size());
-              const auto nt = static_cast<py::ssize_t>(t.triangles.size());
-              DArray pos = matrix(nv, 3), par = matrix(nv, 2);
-              IArray vp(nv), tri({nt, py::ssize_t(3)}), tp(nt);
-              for (py::ssize_t i = 0; i < nv; ++i) {
-                  for (int c = 0; c < 3; ++c) pos.mutable_at(i, c) = t.positions[i][c];
-                  par.mutable_at(i, 0) = t.parameters[i].x();
-                  par.mutable_at(i, 1) = t.parameters[i].y();
-                  vp.mutable_at(i) = t.vertexPatch[i];
-              }
-              for (py::ssize_t i = 0; i < nt; ++i) {
-                  for (int c = 0; c < 3; ++c) tri.mutable_at(i, c) = t.triangles[i][c];
-                  tp.mutable_at(i) = t.trianglePatch[i];
-              }
-              py::dict d;
-              d["positions"] = pos;
-              d["parameters"] = par;
-              d["vertex_patch"] = vp;
-              d["triangles"] = tri;
-              d["triangle_patch"] = tp;
-              return d;
+              return meshDict(t, {});
           },
           py::arg("model"), py::arg("samples_per_span") = 8,
           "A grid tessellation with (u,v) per vertex: dict of positions, parameters, vertex_patch, triangles, triangle_patch.");

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <queue>
 #include <set>
 
@@ -435,12 +436,31 @@ struct UnionFind {
     }
 };
 
+// A trial adjustment (to see whether a chart can be closed without folds or
+// overlaps) needs the shape of the deformation, not its last digits.
+constexpr double kTrialTolerance = 1e-4;
+constexpr int kTrialRounds = 12;
+
+// The least-squares system of one patch's adjustment: rows at its sewn points and
+// across its self seam, factorised once. It depends on the patch's basis and on
+// which of its springs are sewn only, so it is cached across adjustments.
+struct AdjustRows {
+    std::vector<int> key;                    // the sewn incident springs it was built for
+    std::vector<std::pair<int, bool>> sewn;  // (spring, this patch is side A)
+    std::vector<int> self;                   // self-seam springs: both sides move alike
+    Eigen::SparseMatrix<double> B;
+    std::unique_ptr<Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>>> ldlt;
+    bool ok = false;
+    bool built = false;
+};
+
 struct AdjustContext {
     const Model& model;
     const SeamGraph& g;
     const ChartOptions& opt;
     int threads;
     RunContext* context;
+    std::vector<AdjustRows>* cache;  // per patch
 };
 
 struct Adjusted {
@@ -461,7 +481,8 @@ detail::Region2 outlineRegion(const PatchBoundary& b, const TextureSurface& t) {
 /// springs (or charts); the other patches keep `start`. Gaps are measured
 /// relative to the size of a patch's group.
 Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active,
-                        const std::vector<TextureSurface>& start, const std::vector<std::vector<int>>& groups) {
+                        const std::vector<TextureSurface>& start, const std::vector<std::vector<int>>& groups,
+                        double tolerance, int maxRounds) {
     const SeamGraph& g = ac.g;
     const ChartOptions& opt = ac.opt;
     const int n = static_cast<int>(start.size());
@@ -469,8 +490,12 @@ Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active
     Adjusted out;
     out.textures = start;
     std::vector<char> member(n, 0);  // only the patches of `groups` move
+    std::vector<int> members;
     for (const auto& grp : groups)
-        for (int p : grp) member[p] = 1;
+        for (int p : grp) {
+            member[p] = 1;
+            members.push_back(p);
+        }
     std::vector<double> groupSize(n, 1.0);
     for (const auto& grp : groups) {
         detail::Box2 b;
@@ -496,13 +521,6 @@ Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active
     // through the smoothness rows. Pinning the free boundary instead makes the displacement
     // jump at the corners where a sewn edge meets a free one, and the control net overshoots
     // into fold-overs (teapot patch 6: L2 1.0001 → 1.94).
-    struct Rows {
-        std::vector<std::pair<int, bool>> sewn;  // (spring, this patch is side A)
-        std::vector<int> self;                   // self-seam springs: both sides move alike
-        Eigen::SparseMatrix<double> B;
-        Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
-        bool ok = false;
-    };
     std::vector<std::vector<int>> incident(n), selfSprings(n);
     for (int s = 0; s < nsp; ++s)
         if (g.springs[s].a == g.springs[s].b)
@@ -511,10 +529,16 @@ Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active
             incident[g.springs[s].a].push_back(s);
             incident[g.springs[s].b].push_back(s);
         }
-    std::vector<Rows> rows(n);
-    parallelFor(n, ac.threads, ac.context, [&](int p) {
-        Rows& R = rows[p];
-        if (!member[p]) return;
+    std::vector<AdjustRows>& rows = *ac.cache;
+    parallelFor(static_cast<int>(members.size()), ac.threads, ac.context, [&](int i) {
+        const int p = members[i];
+        AdjustRows& R = rows[p];
+        if (R.built && R.key == incident[p]) return;  // the same sewn springs: reuse
+        R.built = true;
+        R.ok = false;
+        R.key = incident[p];
+        R.sewn.clear();
+        R.self.clear();
         for (int s : incident[p]) R.sewn.emplace_back(s, g.springs[s].a == p);
         if (R.sewn.empty()) return;
         R.self = selfSprings[p];
@@ -549,14 +573,17 @@ Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active
         const Eigen::SparseMatrix<double> Tie =
             detail::tieMatrix(T.countU, T.countV, detail::collapsedEdges(ac.model.patches[p].surface));
         if (Tie.rows() > 0) A += (1e4 * meanDiag) * Eigen::SparseMatrix<double>(Tie.transpose() * Tie);
-        R.ldlt.compute(A);
-        R.ok = R.ldlt.info() == Eigen::Success;
+        R.ldlt = std::make_unique<Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>>>(A);
+        R.ok = R.ldlt->info() == Eigen::Success;
     });
     double gap = out.gapBefore;
-    while (out.rounds < opt.adjustRounds && gap > opt.adjustTolerance) {
-        std::vector<TextureSurface> next = out.textures;
-        parallelFor(n, ac.threads, ac.context, [&](int p) {
-            Rows& R = rows[p];
+    std::vector<Eigen::MatrixXd> change(n);
+    while (out.rounds < maxRounds && gap > tolerance) {
+        // Jacobi: every patch's change from the same current textures, then applied.
+        parallelFor(static_cast<int>(members.size()), ac.threads, ac.context, [&](int i) {
+            const int p = members[i];
+            AdjustRows& R = rows[p];
+            change[p].resize(0, 0);
             if (!R.ok) return;
             const int m = static_cast<int>(R.B.rows());
             Eigen::MatrixXd delta = Eigen::MatrixXd::Zero(m, 2);
@@ -566,11 +593,11 @@ Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active
                 const Eigen::Vector2d b = out.textures[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y());
                 delta.row(r) = (0.5 * (a + b) - (R.sewn[r].second ? a : b)).transpose();
             }
-            const Eigen::MatrixXd dT = R.ldlt.solve(Eigen::MatrixXd(R.B.transpose() * delta));
-            for (int k = 0; k < static_cast<int>(next[p].points.size()); ++k) next[p].points[k] += dT.row(k).transpose();
+            change[p] = R.ldlt->solve(Eigen::MatrixXd(R.B.transpose() * delta));
         });
         if (ac.context) ac.context->throwIfCancelled();
-        out.textures = std::move(next);
+        for (int p : members)
+            for (int k = 0; k < static_cast<int>(change[p].rows()); ++k) out.textures[p].points[k] += change[p].row(k).transpose();
         ++out.rounds;
         gap = maxGap();
     }
@@ -827,12 +854,12 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     // threshold, so the cut sets of all thresholds are nested.
     auto rankOf = [&](int s) { return ratioOf(s) * std::pow(10.0, 1.0 - g.springs[s].normalDot); };
     // The spring to cut next and whether any spring still exceeds the threshold.
-    auto nextCut = [&](double& maxRatio) {
+    auto nextCut = [&](double& maxRatio, const std::vector<char>* only) {
         double best = -1.0;
         int which = -1;
         maxRatio = 0.0;
         for (int k = 0; k < nsp; ++k) {
-            if (!S.active[k]) continue;
+            if (!S.active[k] || (only && !(*only)[g.springs[k].a])) continue;
             maxRatio = std::max(maxRatio, ratioOf(k));
             const double r = rankOf(k);
             if (r > best) {
@@ -852,15 +879,16 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     };
     for (;;) {
         double worst = 0.0;
-        const int worstSpring = nextCut(worst);
+        const int worstSpring = nextCut(worst, nullptr);
         if (worstSpring < 0 || worst <= opt.threshold) break;
         cutSeam(g.springs[worstSpring].seam);
         if (context) context->throwIfCancelled();
     }
-    const AdjustContext actx{model, g, opt, threads, context};
+    std::vector<AdjustRows> adjustCache(n);
+    const AdjustContext actx{model, g, opt, threads, context, &adjustCache};
     // Outlines of two patches along one seam follow the same curve with different
     // vertices: they may stray apart by the polylines' chordal error, on both sides.
-    const double eps = 4.0 * g.chordTolerance;
+    auto epsOf = [&](int p, int q) { return 4.0 * std::max(g.chordTolerances[p], g.chordTolerances[q]); };
     // The rigid placement as texture NURBS in chart space.
     std::vector<TextureSurface> placed(n);
     auto place = [&]() {
@@ -903,18 +931,21 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     };
     // Segmentation goes on inside every component whose adjustment would fold a patch
     // or stretch it by more than adjustStretchLimit: the gaps the threshold allowed
-    // there cannot be closed. Cuts follow the same longest-spring order, so a smaller
-    // threshold still only adds cuts.
+    // there cannot be closed. Cuts there follow the same order as above.
     place();
     std::vector<std::vector<int>> groups = components();
-    Adjusted trial = adjustTextures(actx, S.active, placed, groups);
+    Adjusted trial = adjustTextures(actx, S.active, placed, groups, kTrialTolerance, kTrialRounds);
     std::vector<char> broken = brokenBy(trial.textures, groups);
     for (;;) {
         if (std::find(broken.begin(), broken.end(), 1) == broken.end()) break;
-        // The next spring in the same order, as if the threshold were lower: the cut
-        // sets of all thresholds stay nested.
+        // The next spring in the same order within the components that failed, as if
+        // the threshold were lower there (a patch elsewhere keeps its seams).
+        std::vector<char> inBroken(n, 0);
+        for (int p = 0; p < n; ++p)
+            if (broken[p])
+                for (int q : S.componentOf({p})) inBroken[q] = 1;
         double worst = 0.0;
-        const int worstSpring = nextCut(worst);
+        const int worstSpring = nextCut(worst, &inBroken);
         if (worstSpring < 0) break;
         const int seam = g.springs[worstSpring].seam;
         cutSeam(seam);
@@ -923,7 +954,7 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         if (!std::binary_search(changed[0].begin(), changed[0].end(), g.seams[seam].b))
             changed.push_back(S.componentOf({g.seams[seam].b}));
         place();
-        const Adjusted part = adjustTextures(actx, S.active, placed, changed);
+        const Adjusted part = adjustTextures(actx, S.active, placed, changed, kTrialTolerance, kTrialRounds);
         const std::vector<char> again = brokenBy(part.textures, changed);
         for (const auto& grp : changed)
             for (int p : grp) {
@@ -967,7 +998,7 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         std::vector<char> overlapping(candidates.size(), 0);
         parallelFor(static_cast<int>(candidates.size()), threads, context, [&](int k) {
             const auto [p, q] = candidates[k];
-            const double inter = detail::intersectionArea(region[p], region[q], eps);
+            const double inter = detail::intersectionArea(region[p], region[q], epsOf(p, q));
             overlapping[k] = inter > opt.overlapTolerance * std::min(regionA[p], regionA[q]);
         });
         for (std::size_t k = 0; k < candidates.size(); ++k)
@@ -1103,7 +1134,7 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         std::vector<char> bad(pairs.size(), 0);
         parallelFor(static_cast<int>(pairs.size()), threads, context, [&](int k) {
             const auto [p, q] = pairs[k];
-            bad[k] = detail::intersectionArea(region[p], region[q], eps) > opt.overlapTolerance * std::min(area[p], area[q]);
+            bad[k] = detail::intersectionArea(region[p], region[q], epsOf(p, q)) > opt.overlapTolerance * std::min(area[p], area[q]);
         });
         std::vector<std::pair<int, int>> out;
         for (std::size_t k = 0; k < pairs.size(); ++k)
@@ -1121,7 +1152,7 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     Adjusted fin;
     std::vector<std::pair<int, int>> overlapping;
     for (;;) {
-        fin = adjustTextures(actx, S.active, placed, out.charts);
+        fin = adjustTextures(actx, S.active, placed, out.charts, opt.adjustTolerance, opt.adjustRounds);
         const std::vector<char> broken = brokenBy(fin.textures, out.charts);
         overlapping = opt.removeOverlaps ? overlapsAfter(fin.textures) : std::vector<std::pair<int, int>>{};
         // Closing the gaps can still fold a patch, or overlap two (a fan of patches

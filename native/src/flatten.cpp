@@ -201,11 +201,21 @@ std::vector<Eigen::Vector2d> conformalStart(const FlattenResult& r, const std::v
     std::vector<Eigen::Triplet<double>> rows;
     int row = 0;
     Eigen::VectorXd pinned = Eigen::VectorXd::Zero(2 * n);
+    // Edges shorter than the springs' zero length are collapsed (a pole), whatever
+    // rounding left of them: a pole row evaluated at a large coordinate offset is
+    // 1e-15 long, not 0, and must not enter the system with weight 1/sqrt(area).
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+    for (const auto& p : r.points) {
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+    }
+    const double minEdge = 1e-9 * (hi - lo).norm();
     auto triangle = [&](int v0, int v1, int v2) {
         const Eigen::Vector3d e1 = r.points[v1] - r.points[v0], e2 = r.points[v2] - r.points[v0];
+        if (e1.norm() <= minEdge || e2.norm() <= minEdge || (e2 - e1).norm() <= minEdge) return;  // a pole
         const Eigen::Vector3d nrm = e1.cross(e2);
         const double area2 = nrm.norm();
-        if (!(area2 > 1e-14 * (e1.squaredNorm() + e2.squaredNorm()))) return;  // degenerate (pole)
+        if (!(area2 > 1e-14 * (e1.squaredNorm() + e2.squaredNorm()))) return;  // degenerate
         const double l1 = e1.norm();
         const Eigen::Vector2d q[3] = {{0.0, 0.0}, {l1, 0.0}, {e2.dot(e1) / l1, area2 / l1}};
         const int id[3] = {v0, v1, v2};

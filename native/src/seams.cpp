@@ -238,13 +238,23 @@ SeamGraph buildSeams(const Model& model, const SeamOptions& options, RunContext*
     const int n = static_cast<int>(model.patches.size());
     g.modelSize = modelDiagonal(model);
     const double size = g.modelSize > 0.0 ? g.modelSize : 1.0;
-    g.tolerance = options.sewTolerance * size;
-    const double chord = options.chordTolerance * size;
-    g.chordTolerance = chord;
+    // Tolerances follow each patch's size, so a scene of small and large objects
+    // (or a model in metres or in microns) is sewn and sampled alike everywhere.
+    g.patchSize.resize(n);
+    g.chordTolerances.resize(n);
+    double largest = 0.0;
+    for (int p = 0; p < n; ++p) {
+        Model one;
+        one.patches.push_back(model.patches[p]);
+        g.patchSize[p] = std::max(modelDiagonal(one), 1e-300 * size);
+        g.chordTolerances[p] = options.chordTolerance * g.patchSize[p];
+        largest = std::max(largest, g.patchSize[p]);
+    }
+    g.tolerance = options.sewTolerance * largest;
     g.boundaries.resize(n);
     const int threads = context ? context->threads() : 0;
     parallelFor(n, threads, context, [&](int p) {
-        g.boundaries[p] = patchBoundary(model.patches[p], chord, g.tolerance, options);
+        g.boundaries[p] = patchBoundary(model.patches[p], g.chordTolerances[p], options.sewTolerance * g.patchSize[p], options);
     });
 
     // Index every non-degenerate segment.
@@ -260,7 +270,9 @@ SeamGraph buildSeams(const Model& model, const SeamOptions& options, RunContext*
                 total += (loop.vertices[(k + 1) % m].point - loop.vertices[k].point).norm();
             }
         }
-    const double pad = g.tolerance + chord;
+    double maxChord = 0.0;
+    for (double c : g.chordTolerances) maxChord = std::max(maxChord, c);
+    const double pad = g.tolerance + maxChord;
     const double cell = std::max(4.0 * pad, segments.empty() ? 1.0 : 2.0 * total / segments.size());
     SegmentGrid grid(cell);
     for (int id = 0; id < static_cast<int>(segments.size()); ++id) {
@@ -294,7 +306,9 @@ SeamGraph buildSeams(const Model& model, const SeamOptions& options, RunContext*
                     double s;
                     const double d = pointSegment(v.point, lb.vertices[r.segment].point,
                                                   lb.vertices[(r.segment + 1) % m].point, s);
-                    if (d > pad) continue;
+                    // Sewn within sewTolerance of the larger patch, plus b's chordal error here.
+                    const double tolAB = options.sewTolerance * std::max(g.patchSize[a], g.patchSize[r.patch]);
+                    if (d > tolAB + g.chordTolerances[r.patch]) continue;
                     if (r.patch == a) {
                         // A patch meets itself only away from this vertex in the domain.
                         const Eigen::Vector2d uvs = lb.vertices[r.segment].uv;
@@ -342,7 +356,7 @@ SeamGraph buildSeams(const Model& model, const SeamOptions& options, RunContext*
                     }
                     uv = c.evaluatePoint(t);
                     P = sb.evaluatePoint(uv.x(), uv.y());
-                    if ((P - v.point).norm() > g.tolerance) continue;
+                    if ((P - v.point).norm() > options.sewTolerance * std::max(g.patchSize[a], g.patchSize[b])) continue;
                     Contact ct;
                     ct.vertexLoop = L;
                     ct.vertex = k;

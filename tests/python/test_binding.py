@@ -100,6 +100,42 @@ class Binding(unittest.TestCase):
             nat.mesh_distortion(pos, uv, np.array([[0, 1, 5]], dtype=np.int32))
         self.assertIn("triangles[0]", str(e.exception))
 
+    def test_build_atlas(self):
+        model = nat.demo_model()
+        atlas = nat.build_atlas(model, threads=1)
+        summary = atlas.summary
+        self.assertEqual(summary["patches"], 6)
+        self.assertLessEqual(summary["charts"], 6)
+        self.assertLess(summary["metrics"]["l2_stretch"], 1.01)
+        self.assertEqual(sorted(p for c in atlas.charts for p in c), list(range(6)))
+        mesh = atlas.mesh(model, 4)
+        uv = mesh["uvs"]
+        self.assertEqual(uv.shape, (mesh["positions"].shape[0], 2))
+        self.assertTrue(((uv >= 0) & (uv <= 1)).all())
+        check = atlas.check(model, 4)
+        self.assertEqual(check["overlaps_within_charts"], 0)
+        self.assertEqual(check["overlaps_between_charts"], 0)
+        self.assertEqual(check["flipped"], 0)
+        # The texture set round-trips through plain data and gives the same UVs.
+        textures = nat.TextureSet(atlas.texture_set().to_list())
+        again = textures.evaluate(mesh["vertex_patch"], mesh["parameters"])
+        self.assertTrue(np.array_equal(again, uv))
+        with self.assertRaises(ValueError) as e:
+            textures.evaluate(np.array([7], dtype=np.int32), np.zeros((1, 2)))
+        self.assertIn("patch[0]", str(e.exception))
+
+    def test_build_atlas_bad_options_and_cancel(self):
+        model = nat.demo_model()
+        with self.assertRaises(ValueError) as e:
+            nat.build_atlas(model, strictness="HARD")
+        self.assertIn("strictness", str(e.exception))
+        with self.assertRaises(ValueError):
+            nat.build_atlas(model, threshold=0.0)
+        ctx = nat.RunContext(1)
+        ctx.cancel()
+        with self.assertRaises(nat.Cancelled):
+            nat.build_atlas(model, context=ctx)
+
 
 if __name__ == "__main__":
     unittest.main(verbosity=1)

@@ -22,8 +22,8 @@
 namespace nurbs_atlas {
 
 struct SeamOptions {
-    double sewTolerance = 1e-4;    ///< 3D distance for sewing, × model bounding-box diagonal
-    double chordTolerance = 5e-4;  ///< boundary polyline deviation from the curve, × model diagonal
+    double sewTolerance = 1e-4;    ///< 3D distance for sewing, × the larger patch's bounding-box diagonal
+    double chordTolerance = 5e-4;  ///< boundary polyline deviation from the curve, × the patch's diagonal
     int samplesPerSpan = 8;        ///< initial segments per knot span of a boundary curve
     int maxRefinement = 5;         ///< bisections of a segment that misses the chordal tolerance
 };
@@ -87,8 +87,9 @@ struct SeamGraph {
     std::vector<PatchBoundary> boundaries;  ///< per patch
     std::vector<Spring> springs;
     std::vector<Seam> seams;
-    double tolerance = 0.0;                 ///< absolute sewing distance used
-    double chordTolerance = 0.0;            ///< absolute chordal tolerance of the boundary polylines
+    double tolerance = 0.0;                 ///< largest absolute sewing distance used
+    std::vector<double> patchSize;          ///< per patch: control-point bounding-box diagonal
+    std::vector<double> chordTolerances;    ///< per patch: absolute chordal tolerance of its boundary polylines
     double modelSize = 0.0;                 ///< model bounding-box diagonal
 };
 
