@@ -19,6 +19,14 @@ catch_discover_tests(nurbs_atlas_tests)
 add_test(NAME cli_demo COMMAND nurbs-atlas demo --out ${CMAKE_BINARY_DIR}/test_out/demo)
 add_test(NAME cli_flatten_demo COMMAND nurbs-atlas flatten demo --out ${CMAKE_BINARY_DIR}/test_out/flatten_demo)
 set_tests_properties(cli_flatten_demo PROPERTIES PASS_REGULAR_EXPRESSION "grid fold-overs 0")
+# The atlas on the embedded models, checked by the independent UV check it prints.
+foreach(model demo box cylinder)
+  add_test(NAME cli_atlas_${model} COMMAND nurbs-atlas atlas ${model} --out ${CMAKE_BINARY_DIR}/test_out/atlas_${model})
+  set_tests_properties(cli_atlas_${model} PROPERTIES
+    PASS_REGULAR_EXPRESSION "overlaps within charts 0, between charts 0, flipped 0,")
+endforeach()
+add_test(NAME cli_atlas_bad_strictness COMMAND nurbs-atlas atlas demo --strictness hard)
+set_tests_properties(cli_atlas_bad_strictness PROPERTIES WILL_FAIL TRUE)
 # Bad input: a clear error and a non-zero exit, never a crash.
 add_test(NAME cli_flatten_missing_file COMMAND nurbs-atlas flatten /nonexistent/model.bpt)
 set_tests_properties(cli_flatten_missing_file PROPERTIES WILL_FAIL TRUE)

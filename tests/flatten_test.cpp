@@ -199,7 +199,7 @@ TEST_CASE("cancelling stops flattenModel with Cancelled", "[flatten]") {
 
 TEST_CASE("trimmed patches: grid on the trim, holes carry no springs", "[flatten]") {
     const Model m = demoModel();
-    const Patch& plate = m.patches.back();
+    const Patch& plate = m.patches[5];  // the plate with the hole
     REQUIRE(plate.isTrimmed());
     const Flattened f = run(plate);
     int inactive = 0;

@@ -152,7 +152,7 @@ TEST_CASE("surface area by quadrature", "[model]") {
 
 TEST_CASE("trim inside test and trimmed tessellation", "[model][tessellate]") {
     const Model m = demoModel();
-    const Patch& plate = m.patches.back();
+    const Patch& plate = m.patches[5];  // the plate with the hole
     const auto polys = trimPolygons(plate);
     CHECK(insideTrim(polys, {0.05, 0.05}));
     CHECK(!insideTrim(polys, {0.5, 0.5}));  // in the hole

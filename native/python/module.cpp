@@ -634,7 +634,7 @@ PYBIND11_MODULE(_native, m) {
           py::arg("threads") = 0, py::arg("context") = nullptr,
           "The whole pipeline (flatten, fit, seams, charts, pack), GIL released; ValueError for bad input naming the "
           "patch and field, Cancelled when the context was cancelled.");
-    m.def("demo_model", &demoModel, "The embedded demo model (a vase and a trimmed plate).");
+    m.def("demo_model", &demoModel, "The embedded demo model: a vase, a trimmed plate and a filleted, drilled box (20 patches).");
     m.def("filleted_box", &filletedBox, py::arg("width") = 2.0, py::arg("depth") = 1.4, py::arg("height") = 0.8,
           py::arg("radius") = 0.25, py::arg("hole_radius") = 0.25, "A CAD-like test solid of 14 NURBS patches.");
     m.def("tessellate", [](const Model& model, int samplesPerSpan) {

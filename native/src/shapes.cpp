@@ -115,6 +115,14 @@ Model demoModel() {
     plate.name = "plate";
     plate.sourceId = 5;
     m.patches.push_back(std::move(plate));
+    // A CAD-like part beside them: the filleted, drilled box (sharp and smooth seams, holes).
+    Model box = filletedBox(1.2, 0.8, 0.5, 0.15, 0.15);
+    for (Patch& p : box.patches) {
+        for (auto& x : p.surface.points) x += Eigen::Vector3d(2.4, 0.0, 0.0);
+        p.name = "box " + p.name;
+        p.sourceId = static_cast<int>(m.patches.size());
+        m.patches.push_back(std::move(p));
+    }
     return m;
 }
 

@@ -104,10 +104,10 @@ class Binding(unittest.TestCase):
         model = nat.demo_model()
         atlas = nat.build_atlas(model, threads=1)
         summary = atlas.summary
-        self.assertEqual(summary["patches"], 6)
-        self.assertLessEqual(summary["charts"], 6)
+        self.assertEqual(summary["patches"], 20)
+        self.assertLess(summary["charts"], 20)
         self.assertLess(summary["metrics"]["l2_stretch"], 1.01)
-        self.assertEqual(sorted(p for c in atlas.charts for p in c), list(range(6)))
+        self.assertEqual(sorted(p for c in atlas.charts for p in c), list(range(20)))
         mesh = atlas.mesh(model, 4)
         uv = mesh["uvs"]
         self.assertEqual(uv.shape, (mesh["positions"].shape[0], 2))
@@ -121,7 +121,7 @@ class Binding(unittest.TestCase):
         again = textures.evaluate(mesh["vertex_patch"], mesh["parameters"])
         self.assertTrue(np.array_equal(again, uv))
         with self.assertRaises(ValueError) as e:
-            textures.evaluate(np.array([7], dtype=np.int32), np.zeros((1, 2)))
+            textures.evaluate(np.array([99], dtype=np.int32), np.zeros((1, 2)))
         self.assertIn("patch[0]", str(e.exception))
 
     def test_build_atlas_bad_options_and_cancel(self):

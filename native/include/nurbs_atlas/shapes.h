@@ -46,9 +46,10 @@ Model cylinderPatches(double radius, double height, int count);
 /// and the hole's wall in 4 quarters. 14 patches; kept sides point out of the solid.
 Model filletedBox(double width, double depth, double height, double radius, double holeRadius);
 
-/// A small model with smooth and sharp seams and one trimmed patch: a vase of
-/// four quarter patches with a flat base, and a plate with a circular hole.
-/// The embedded default of the README's main command.
+/// The embedded default of the README's main command: a vase of four quarter
+/// patches with a flat base, a plate with a circular hole (a trimmed patch), and
+/// beside them a filleted, drilled box (filletedBox, 14 patches) — 20 patches
+/// with smooth and sharp seams, holes and poles.
 Model demoModel();
 
 }  // namespace nurbs_atlas
