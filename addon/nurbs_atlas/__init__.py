@@ -23,7 +23,10 @@ def _classes():
         preferences.NurbsAtlasPreferences,
         properties.NurbsAtlasSettings,
         operators.NURBS_ATLAS_OT_check,
+        operators.NURBS_ATLAS_OT_generate,
+        operators.NURBS_ATLAS_OT_retessellate,
         ui.NURBS_ATLAS_PT_view3d,
+        ui.NURBS_ATLAS_PT_uv,
     )
 
 

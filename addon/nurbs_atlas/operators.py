@@ -1,7 +1,18 @@
-import bpy
+import threading
+import time
 
+import bpy
+import numpy as np
+
+from . import preferences
 from .blender_io.extract import extract_surfaces
-from .core.native import NativeUnavailable
+from .blender_io.material import make_image, make_material
+from .blender_io.mesh_out import build_mesh, wound_triangles
+from .core import model_store
+from .core.native import NativeUnavailable, native
+from .core.options import DEFAULTS, RANGES, STRICTNESS_ITEMS
+
+STORE_KEY = "nurbs_atlas"  # custom property on the atlas object: model + texture NURBS (JSON)
 
 
 class NURBS_ATLAS_OT_check(bpy.types.Operator):
@@ -33,4 +44,241 @@ class NURBS_ATLAS_OT_check(bpy.types.Operator):
         settings.last_message = (f"{ex.model.patch_count} patches, {len(ex.skipped)} splines skipped, "
                                  f"{len(problems)} problems")
         self.report({'INFO'}, settings.last_message)
+        return {'FINISHED'}
+
+
+def _problem_messages(problems, sources):
+    out = []
+    for p in problems:
+        o, i = sources[p["patch"]] if 0 <= p["patch"] < len(sources) else ("?", -1)
+        out.append(f"{o!r} spline {i}: {p['field']}: expected {p['expected']}, found {p['found']}")
+    return out
+
+
+class NURBS_ATLAS_OT_generate(bpy.types.Operator):
+    """Build a texture atlas of the selected NURBS surfaces: a mesh with "NURBS Atlas" UVs, an image and a material ready for Texture Paint"""
+
+    bl_idname = "nurbs_atlas.generate"
+    bl_label = "Generate Atlas"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    strictness: bpy.props.EnumProperty(name="Alignment Strictness", items=STRICTNESS_ITEMS,
+                                       default=DEFAULTS["strictness"])
+    direction: bpy.props.FloatVectorProperty(name="Main Texture Direction", size=3, default=DEFAULTS["direction"],
+                                             subtype="DIRECTION")
+    threshold: bpy.props.FloatProperty(name="Deformation Threshold", default=DEFAULTS["threshold"],
+                                       min=RANGES["threshold"][0], max=RANGES["threshold"][1], subtype="FACTOR")
+    grid_cells: bpy.props.IntProperty(name="Grid Cells", default=DEFAULTS["grid_cells"],
+                                      min=RANGES["grid_cells"][0], max=RANGES["grid_cells"][1])
+    texture_size: bpy.props.IntProperty(name="Texture Size", default=DEFAULTS["texture_size"],
+                                        min=RANGES["texture_size"][0], max=RANGES["texture_size"][1], subtype="PIXEL")
+    margin: bpy.props.IntProperty(name="Margin", default=DEFAULTS["margin"], min=RANGES["margin"][0],
+                                  max=RANGES["margin"][1], subtype="PIXEL")
+    resolution: bpy.props.IntProperty(name="Resolution", default=DEFAULTS["resolution"],
+                                      min=RANGES["resolution"][0], max=RANGES["resolution"][1],
+                                      description="Tessellation samples per knot span")
+
+    @classmethod
+    def poll(cls, context):
+        return any(ob.type == 'SURFACE' for ob in context.selected_objects)
+
+    # -- options ---------------------------------------------------------------------------------
+    def _take_defaults(self, context):
+        """Options the caller did not give come from the add-on preferences (strictness,
+        threshold, grid cells) and from the scene's sidebar settings (the rest)."""
+        prefs = preferences.get(context)
+        scene = context.scene.nurbs_atlas
+        for name, source in (("strictness", prefs), ("threshold", prefs), ("grid_cells", prefs),
+                             ("direction", scene), ("texture_size", scene), ("margin", scene),
+                             ("resolution", scene)):
+            if source is not None and not self.properties.is_property_set(name):
+                setattr(self, name, getattr(source, name))
+
+    def _options(self):
+        return dict(strictness=self.strictness, direction=tuple(self.direction), threshold=self.threshold,
+                    grid_cells=self.grid_cells, texture_size=self.texture_size, margin=self.margin)
+
+    # -- stages ------------------------------------------------------------------------------------
+    def _prepare(self, context):
+        """The model of the selected surfaces, or None after reporting why not."""
+        ex = extract_surfaces(context.selected_objects)
+        for s in ex.skipped:
+            self.report({'WARNING'}, s.message())
+        if ex.model.patch_count == 0:
+            self.report({'ERROR'}, "no usable NURBS surface among the selected objects"
+                                   + (f" ({len(ex.skipped)} splines skipped)" if ex.skipped else ""))
+            return None
+        problems = ex.model.validate()
+        if problems:
+            for msg in _problem_messages(problems, ex.sources):
+                self.report({'ERROR'}, msg)
+            return None
+        return ex
+
+    def _finish(self, context, ex, atlas):
+        """Creates the atlas object, its image and material; removes what it made on failure."""
+        made = []
+        try:
+            nat = native()
+            active = context.view_layer.objects.active
+            base = (active.name if active is not None and active.type == 'SURFACE'
+                    else next(ob.name for ob in context.selected_objects if ob.type == 'SURFACE'))
+            name = f"{base} Atlas"
+            m = atlas.mesh(ex.model, self.resolution)
+            mesh = build_mesh(bpy, name, m["positions"], m["parameters"], m["uvs"], m["triangles"],
+                              m["triangle_patch"])
+            made.append(("meshes", mesh))
+            image = make_image(bpy, name, self.texture_size)
+            made.append(("images", image))
+            mat = make_material(bpy, name, image)
+            made.append(("materials", mat))
+            mesh.materials.append(mat)
+            ob = bpy.data.objects.new(name, mesh)
+            made.append(("objects", ob))
+            summary = atlas.summary
+            ob[STORE_KEY] = model_store.store(
+                ex.model, atlas.texture_set(), resolution=self.resolution, options=self._options(),
+                sources=[list(s) for s in ex.sources], charts=atlas.charts,
+                figures={"patches": summary["patches"], "charts": summary["charts"],
+                         "l2_stretch": summary["metrics"]["l2_stretch"],
+                         "linf_stretch": summary["metrics"]["linf_stretch"],
+                         "packing_efficiency": summary["packing_efficiency"]})
+            context.collection.objects.link(ob)
+        except Exception:
+            for kind, block in reversed(made):
+                getattr(bpy.data, kind).remove(block)
+            raise
+        for other in context.selected_objects:
+            other.select_set(False)
+        ob.select_set(True)
+        context.view_layer.objects.active = ob
+        s = context.scene.nurbs_atlas
+        s.last_patches = summary["patches"]
+        s.last_skipped = len(ex.skipped)
+        s.last_charts = summary["charts"]
+        s.last_l2 = summary["metrics"]["l2_stretch"]
+        s.last_linf = summary["metrics"]["linf_stretch"]
+        s.last_packing = summary["packing_efficiency"]
+        s.last_seconds = summary["seconds"]["total"]
+        s.last_message = (f"{summary['patches']} patches → {summary['charts']} charts, "
+                          f"L2 {s.last_l2:.4f}, L∞ {s.last_linf:.2f}, packing {s.last_packing:.2f}, "
+                          f"{s.last_seconds:.2f} s")
+        self.report({'INFO'}, f"{name}: {s.last_message}")
+        return ob
+
+    def _build(self, model, run_context):
+        return native().build_atlas(model, context=run_context, **self._options())
+
+    # -- entry points ------------------------------------------------------------------------------
+    def execute(self, context):
+        self._take_defaults(context)
+        try:
+            ex = self._prepare(context)
+            if ex is None:
+                return {'CANCELLED'}
+            atlas = self._build(ex.model, native().RunContext(0))
+            self._finish(context, ex, atlas)
+        except NativeUnavailable as exc:
+            self.report({'ERROR'}, str(exc))
+            return {'CANCELLED'}
+        except ValueError as exc:
+            self.report({'ERROR'}, str(exc))
+            return {'CANCELLED'}
+        return {'FINISHED'}
+
+    def invoke(self, context, event):
+        """Interactive: the atlas is built in a worker thread (the native code releases
+        the GIL); Esc cancels within one work unit and leaves the scene as it was."""
+        self._take_defaults(context)
+        try:
+            self._ex = self._prepare(context)
+        except NativeUnavailable as exc:
+            self.report({'ERROR'}, str(exc))
+            return {'CANCELLED'}
+        if self._ex is None:
+            return {'CANCELLED'}
+        self._ctx = native().RunContext(0)
+        self._result = {}
+
+        def work():
+            try:
+                self._result["atlas"] = self._build(self._ex.model, self._ctx)
+            except BaseException as exc:  # reported on the main thread
+                self._result["error"] = exc
+
+        self._thread = threading.Thread(target=work, daemon=True)
+        self._thread.start()
+        wm = context.window_manager
+        self._timer = wm.event_timer_add(0.1, window=context.window)
+        wm.progress_begin(0, 100)
+        wm.modal_handler_add(self)
+        return {'RUNNING_MODAL'}
+
+    def _end(self, context):
+        wm = context.window_manager
+        wm.event_timer_remove(self._timer)
+        wm.progress_end()
+
+    def modal(self, context, event):
+        if event.type == 'ESC':
+            self._ctx.cancel()
+            self._thread.join()
+            self._end(context)
+            self.report({'WARNING'}, "atlas cancelled; nothing was changed")
+            return {'CANCELLED'}
+        if event.type != 'TIMER':
+            return {'PASS_THROUGH'}
+        context.window_manager.progress_update(int(100 * self._ctx.progress))
+        if self._thread.is_alive():
+            return {'RUNNING_MODAL'}
+        self._end(context)
+        error = self._result.get("error")
+        if error is not None:
+            self.report({'ERROR'}, str(error))
+            return {'CANCELLED'}
+        try:
+            self._finish(context, self._ex, self._result["atlas"])
+        except (ValueError, RuntimeError) as exc:
+            self.report({'ERROR'}, str(exc))
+            return {'CANCELLED'}
+        return {'FINISHED'}
+
+
+class NURBS_ATLAS_OT_retessellate(bpy.types.Operator):
+    """Tessellate an atlas mesh again at another resolution: the same UVs at the same (u,v), no new atlas"""
+
+    bl_idname = "nurbs_atlas.retessellate"
+    bl_label = "Retessellate Atlas"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    resolution: bpy.props.IntProperty(name="Resolution", default=DEFAULTS["resolution"],
+                                      min=RANGES["resolution"][0], max=RANGES["resolution"][1],
+                                      description="Tessellation samples per knot span")
+
+    @classmethod
+    def poll(cls, context):
+        ob = context.active_object
+        return ob is not None and ob.type == 'MESH' and STORE_KEY in ob
+
+    def execute(self, context):
+        ob = context.active_object
+        try:
+            model, textures, data = model_store.load(ob[STORE_KEY])
+            t = native().tessellate(model, self.resolution)
+            tris = wound_triangles(t["triangles"], t["triangle_patch"], textures.orientation())
+            uvs = textures.evaluate(t["vertex_patch"], t["parameters"])
+        except (ValueError, NativeUnavailable) as exc:
+            self.report({'ERROR'}, f"{ob.name!r}: {exc}")
+            return {'CANCELLED'}
+        old = ob.data
+        mesh = build_mesh(bpy, old.name, t["positions"], t["parameters"], uvs, tris, t["triangle_patch"])
+        for mat in old.materials:
+            mesh.materials.append(mat)
+        ob.data = mesh
+        if old.users == 0:
+            bpy.data.meshes.remove(old)
+        data["resolution"] = self.resolution
+        import json
+        ob[STORE_KEY] = json.dumps(data)
+        self.report({'INFO'}, f"{ob.name}: {len(mesh.polygons)} triangles at resolution {self.resolution}")
         return {'FINISHED'}

@@ -24,4 +24,9 @@ class NurbsAtlasSettings(bpy.types.PropertyGroup):
     # Last run
     last_patches: bpy.props.IntProperty(name="Patches", default=0)
     last_skipped: bpy.props.IntProperty(name="Skipped Splines", default=0)
+    last_charts: bpy.props.IntProperty(name="Charts", default=0)
+    last_l2: bpy.props.FloatProperty(name="L2 Stretch", default=0.0, precision=4)
+    last_linf: bpy.props.FloatProperty(name="L∞ Stretch", default=0.0, precision=2)
+    last_packing: bpy.props.FloatProperty(name="Packing Efficiency", default=0.0, precision=3)
+    last_seconds: bpy.props.FloatProperty(name="Time", default=0.0, precision=2, description="Seconds the last atlas took")
     last_message: bpy.props.StringProperty(name="Last Result", default="")

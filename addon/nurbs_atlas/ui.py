@@ -1,6 +1,31 @@
 import bpy
 
 
+def draw_settings(layout, context):
+    s = context.scene.nurbs_atlas
+    col = layout.column()
+    col.prop(s, "strictness")
+    col.prop(s, "direction")
+    col.prop(s, "threshold")
+    col.prop(s, "grid_cells")
+    col.prop(s, "texture_size")
+    col.prop(s, "margin")
+    col.prop(s, "resolution")
+    row = col.row(align=True)
+    op = row.operator("nurbs_atlas.generate")
+    for name in ("strictness", "direction", "threshold", "grid_cells", "texture_size", "margin", "resolution"):
+        setattr(op, name, getattr(s, name))
+    row.operator("nurbs_atlas.check", text="", icon='CHECKMARK')
+    col.operator("nurbs_atlas.retessellate").resolution = s.resolution
+    if s.last_charts:
+        box = col.box()
+        box.label(text=f"Patches {s.last_patches}, charts {s.last_charts}")
+        box.label(text=f"L2 stretch {s.last_l2:.4f}, L∞ {s.last_linf:.2f}")
+        box.label(text=f"Packing {s.last_packing:.2f}, {s.last_seconds:.2f} s")
+    elif s.last_message:
+        col.label(text=s.last_message)
+
+
 class NURBS_ATLAS_PT_view3d(bpy.types.Panel):
     bl_label = "NURBS Atlas"
     bl_space_type = 'VIEW_3D'
@@ -8,15 +33,14 @@ class NURBS_ATLAS_PT_view3d(bpy.types.Panel):
     bl_category = "NURBS Atlas"
 
     def draw(self, context):
-        s = context.scene.nurbs_atlas
-        col = self.layout.column()
-        col.prop(s, "strictness")
-        col.prop(s, "direction")
-        col.prop(s, "threshold")
-        col.prop(s, "grid_cells")
-        col.prop(s, "texture_size")
-        col.prop(s, "margin")
-        col.prop(s, "resolution")
-        col.operator("nurbs_atlas.check")
-        if s.last_message:
-            col.label(text=s.last_message)
+        draw_settings(self.layout, context)
+
+
+class NURBS_ATLAS_PT_uv(bpy.types.Panel):
+    bl_label = "NURBS Atlas"
+    bl_space_type = 'IMAGE_EDITOR'
+    bl_region_type = 'UI'
+    bl_category = "NURBS Atlas"
+
+    def draw(self, context):
+        draw_settings(self.layout, context)

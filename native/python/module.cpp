@@ -603,6 +603,57 @@ PYBIND11_MODULE(_native, m) {
              py::arg("model"), py::arg("samples_per_span") = 8, "The independent UV check on a tessellation.")
         .def("to_json", [](const AtlasResult& a, const Model& model) { return atlasJson(model, a); });
 
+    m.def("uv_check",
+          [](const DArray& positions, const DArray& uvs, const IArray& triangles, const IArray& trianglePatch,
+             const IArray& patchChart) {
+              const py::ssize_t n = requireShape(positions, "positions", -1, 3);
+              requireShape(uvs, "uvs", n, 2);
+              if (triangles.ndim() != 2 || triangles.shape(1) != 3) shapeError("triangles", "(m, 3)", triangles);
+              const py::ssize_t nt = triangles.shape(0);
+              if (trianglePatch.ndim() != 1 || trianglePatch.shape(0) != nt)
+                  shapeError("triangle_patch", "(" + std::to_string(nt) + ",)", trianglePatch);
+              std::vector<Eigen::Vector3d> p(n);
+              std::vector<Eigen::Vector2d> q(n);
+              for (py::ssize_t i = 0; i < n; ++i) {
+                  p[i] = Eigen::Vector3d(positions.at(i, 0), positions.at(i, 1), positions.at(i, 2));
+                  q[i] = Eigen::Vector2d(uvs.at(i, 0), uvs.at(i, 1));
+              }
+              std::vector<std::array<int, 3>> tri(nt);
+              std::vector<int> tp(nt);
+              const int patches = static_cast<int>(patchChart.ndim() == 1 ? patchChart.shape(0) : 0);
+              for (py::ssize_t k = 0; k < nt; ++k) {
+                  for (int c = 0; c < 3; ++c) {
+                      const int v = triangles.at(k, c);
+                      if (v < 0 || v >= n)
+                          throw InvalidInput({Problem{-1, {}, "triangles[" + std::to_string(k) + "]",
+                                                      "vertex indices from 0 to " + std::to_string(n - 1), std::to_string(v)}});
+                      tri[k][c] = v;
+                  }
+                  tp[k] = trianglePatch.at(k);
+                  if (tp[k] < 0 || tp[k] >= patches)
+                      throw InvalidInput({Problem{-1, {}, "triangle_patch[" + std::to_string(k) + "]",
+                                                  "a patch index from 0 to " + std::to_string(patches - 1),
+                                                  std::to_string(tp[k])}});
+              }
+              std::vector<int> chart(patchChart.data(), patchChart.data() + patches), sign(patches, 1);
+              UvCheck c;
+              {
+                  py::gil_scoped_release release;
+                  c = checkUvLayout(p, q, tri, tp, chart, sign);
+              }
+              py::dict d;
+              d["triangles"] = c.triangles;
+              d["overlaps_within_charts"] = c.overlapsWithinCharts;
+              d["overlaps_between_charts"] = c.overlapsBetweenCharts;
+              d["flipped"] = c.flipped;
+              d["zero_area"] = c.zeroArea;
+              d["seam_pairs"] = c.seamPairs;
+              d["max_seam_gap"] = c.maxSeamGap;
+              return d;
+          },
+          py::arg("positions"), py::arg("uvs"), py::arg("triangles"), py::arg("triangle_patch"), py::arg("patch_chart"),
+          "The independent UV check of any triangle mesh: overlapping triangle pairs within and between charts, flipped "
+          "triangles (counter-clockwise expected), UV gaps where two patches of one chart meet in 3D.");
     m.def("build_atlas",
           [](const Model& model, const std::string& strictness, const std::array<double, 3>& direction, double threshold,
              int gridCells, int textureSize, int margin, int threads, RunContext* context) {

@@ -1,0 +1,83 @@
+"""Atlas meshes in Blender: triangles from native arrays into a Mesh datablock with
+the "NURBS Atlas" UV layer, the "nurbs_patch" face attribute and the "nurbs_uv"
+face-corner attribute, all through foreach_set (no Python loop over elements)."""
+
+import numpy as np
+
+UV_LAYER = "NURBS Atlas"
+PATCH_ATTRIBUTE = "nurbs_patch"
+PARAM_ATTRIBUTE = "nurbs_uv"
+
+
+def wound_triangles(triangles, triangle_patch, orientation):
+    """Triangles of patches whose texture is mirrored (orientation -1) wound the other
+    way, so that every UV triangle is counter-clockwise and neighbours agree."""
+    tris = np.array(triangles, dtype=np.int64, copy=True)
+    flip = orientation[triangle_patch] < 0
+    tris[flip, 1], tris[flip, 2] = triangles[flip, 2], triangles[flip, 1]
+    return tris
+
+
+def weld(positions, triangles, tolerance):
+    """Merges vertices closer than `tolerance` (patches sharing an edge share its
+    vertices, so the mesh is connected and shades smoothly); triangles that collapse
+    (at a pole) are dropped. Returns (positions, triangles, kept triangle mask)."""
+    if len(positions) == 0:
+        return positions, triangles, np.ones(len(triangles), dtype=bool)
+    key = np.round(positions / max(tolerance, 1e-300)).astype(np.int64)
+    _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    new_tris = inverse[triangles]
+    keep = (new_tris[:, 0] != new_tris[:, 1]) & (new_tris[:, 1] != new_tris[:, 2]) & (new_tris[:, 0] != new_tris[:, 2])
+    return positions[first], new_tris[keep], keep
+
+
+def build_mesh(bpy, name, positions, parameters, uvs, triangles, triangle_patch):
+    """A new Mesh: `positions` (n,3), per-vertex `parameters` (u,v) and `uvs` (n,2),
+    `triangles` (m,3) already wound, `triangle_patch` (m,). Vertices at one 3D point are
+    welded; UVs and (u,v) are per face corner, so welding loses nothing."""
+    positions = np.asarray(positions, dtype=np.float64)
+    triangles = np.asarray(triangles, dtype=np.int64)
+    corner_uv = np.asarray(uvs, dtype=np.float64)[triangles].reshape(-1, 2)
+    corner_param = np.asarray(parameters, dtype=np.float64)[triangles].reshape(-1, 2)
+    extent = float(np.linalg.norm(positions.max(axis=0) - positions.min(axis=0))) if len(positions) else 1.0
+    verts, tris, keep = weld(positions, triangles, 1e-9 * max(extent, 1e-300))
+    corner_keep = np.repeat(keep, 3)
+    corner_uv, corner_param = corner_uv[corner_keep], corner_param[corner_keep]
+    patch = np.asarray(triangle_patch, dtype=np.int32)[keep]
+
+    mesh = bpy.data.meshes.new(name)
+    nt = len(tris)
+    mesh.vertices.add(len(verts))
+    mesh.vertices.foreach_set("co", verts.astype(np.float32).ravel())
+    mesh.loops.add(3 * nt)
+    mesh.loops.foreach_set("vertex_index", tris.astype(np.int32).ravel())
+    mesh.polygons.add(nt)
+    mesh.polygons.foreach_set("loop_start", np.arange(0, 3 * nt, 3, dtype=np.int32))
+    mesh.polygons.foreach_set("loop_total", np.full(nt, 3, dtype=np.int32))
+    mesh.polygons.foreach_set("use_smooth", np.ones(nt, dtype=bool))
+    mesh.update(calc_edges=True)
+    uv = mesh.uv_layers.new(name=UV_LAYER)
+    uv.data.foreach_set("uv", corner_uv.astype(np.float32).ravel())
+    mesh.uv_layers.active = uv
+    attr = mesh.attributes.new(PATCH_ATTRIBUTE, 'INT', 'FACE')
+    attr.data.foreach_set("value", patch)
+    param = mesh.attributes.new(PARAM_ATTRIBUTE, 'FLOAT2', 'CORNER')
+    param.data.foreach_set("vector", corner_param.astype(np.float32).ravel())
+    mesh.validate(verbose=False)
+    return mesh
+
+
+def read_corners(mesh):
+    """(patch per corner, (u,v) per corner, UV per corner) of an atlas mesh, as arrays."""
+    nl = len(mesh.loops)
+    param = np.empty(2 * nl, dtype=np.float32)
+    mesh.attributes[PARAM_ATTRIBUTE].data.foreach_get("vector", param)
+    uv = np.empty(2 * nl, dtype=np.float32)
+    mesh.uv_layers[UV_LAYER].data.foreach_get("uv", uv)
+    npoly = len(mesh.polygons)
+    face_patch = np.empty(npoly, dtype=np.int32)
+    mesh.attributes[PATCH_ATTRIBUTE].data.foreach_get("value", face_patch)
+    totals = np.empty(npoly, dtype=np.int32)
+    mesh.polygons.foreach_get("loop_total", totals)
+    return np.repeat(face_patch, totals), param.reshape(-1, 2), uv.reshape(-1, 2)

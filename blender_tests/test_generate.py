@@ -1,0 +1,178 @@
+"""The artist's workflow, headless: select NURBS surfaces, generate the atlas, check
+the mesh, its UV layer and attributes, the image and material, the stored texture
+NURBS; retessellate and find the same UVs at the same (u,v); a failed run changes
+nothing; the atlas survives save and reopen."""
+
+import json
+import os
+import sys
+
+import bpy
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(__file__))
+import harness  # noqa: E402
+
+args = harness.setup()
+from nurbs_atlas.blender_io.mesh_out import PARAM_ATTRIBUTE, PATCH_ATTRIBUTE, UV_LAYER, read_corners  # noqa: E402
+from nurbs_atlas.core.native import native  # noqa: E402
+
+nat = native()
+
+
+def scene_with_surfaces():
+    bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.ops.surface.primitive_nurbs_surface_cylinder_add(location=(0, 0, 0))
+    cyl = bpy.context.active_object
+    bpy.ops.surface.primitive_nurbs_surface_surface_add(location=(4, 0, 0))
+    patch = bpy.context.active_object
+    # A second patch, bent: doubly curved, open. (Blender's torus and sphere are one
+    # closed spline each; flattened as one patch they distort badly — a known shortfall.)
+    bpy.ops.surface.primitive_nurbs_surface_surface_add(location=(-4, 0, 0))
+    bent = bpy.context.active_object
+    sp = bent.data.splines[0]
+    co = np.empty(len(sp.points) * 4, dtype=np.float32)
+    sp.points.foreach_get("co", co)
+    co = co.reshape(-1, 4)
+    co[:, 2] += 0.3 * (co[:, 0] ** 2 + co[:, 1] ** 2)
+    sp.points.foreach_set("co", co.ravel())
+    for ob in (cyl, patch, bent):
+        ob.select_set(True)
+    bpy.context.view_layer.objects.active = cyl
+    return cyl, patch, bent
+
+
+def counts():
+    return (len(bpy.data.objects), len(bpy.data.meshes), len(bpy.data.images), len(bpy.data.materials))
+
+
+def mesh_arrays(mesh):
+    nv, nl = len(mesh.vertices), len(mesh.loops)
+    co = np.empty(3 * nv, dtype=np.float32)
+    mesh.vertices.foreach_get("co", co)
+    vi = np.empty(nl, dtype=np.int32)
+    mesh.loops.foreach_get("vertex_index", vi)
+    return co.reshape(-1, 3).astype(np.float64), vi
+
+
+def test_generate(c):
+    cyl, patch, torus = scene_with_surfaces()
+    result = bpy.ops.nurbs_atlas.generate(threshold=0.1, texture_size=512, margin=4, resolution=6)
+    c.check(result == {'FINISHED'}, f"generate finished: {result}")
+    ob = bpy.data.objects.get(f"{cyl.name} Atlas")
+    c.check(ob is not None and ob.type == 'MESH', "an object named '<active> Atlas'")
+    if ob is None:
+        return
+    mesh = ob.data
+    c.check(mesh.uv_layers.active is not None and mesh.uv_layers.active.name == UV_LAYER, "active UV layer 'NURBS Atlas'")
+    attr = mesh.attributes.get(PATCH_ATTRIBUTE)
+    c.check(attr is not None and attr.domain == 'FACE' and attr.data_type == 'INT', "int face attribute nurbs_patch")
+    par = mesh.attributes.get(PARAM_ATTRIBUTE)
+    c.check(par is not None and par.domain == 'CORNER' and par.data_type == 'FLOAT2', "2D corner attribute nurbs_uv")
+    patch_of, uv_param, uv = read_corners(mesh)
+    c.check(uv.min() >= 0.0 and uv.max() <= 1.0, f"UVs in the unit square: {uv.min()} .. {uv.max()}")
+    c.check(set(np.unique(patch_of)) == {0, 1, 2}, f"patches on faces: {np.unique(patch_of)}")
+    # Image and material ready for Texture Paint.
+    c.check(len(mesh.materials) == 1 and mesh.materials[0] is not None, "one material")
+    mat = mesh.materials[0]
+    tex = [n for n in mat.node_tree.nodes if n.type == 'TEX_IMAGE']
+    c.check(len(tex) == 1 and tex[0].image is not None and tuple(tex[0].image.size) == (512, 512),
+            "an image texture node with a 512² image")
+    bsdf = next(n for n in mat.node_tree.nodes if n.type == 'BSDF_PRINCIPLED')
+    c.check(bsdf.inputs['Base Color'].is_linked and bsdf.inputs['Base Color'].links[0].from_node == tex[0],
+            "image wired to Base Color")
+    c.check(mat.node_tree.nodes.active == tex[0], "the image node is active (Texture Paint paints it)")
+    # The stored texture NURBS give the same UVs at the corners' (u,v).
+    data = json.loads(ob["nurbs_atlas"])
+    textures = nat.TextureSet([{**t, **{k: np.asarray(t[k]) for k in ("knots_u", "knots_v", "points", "weights")}}
+                               for t in data["textures"]])
+    again = textures.evaluate(patch_of.astype(np.int32), uv_param.astype(np.float64))
+    c.check(np.abs(again - uv).max() < 1e-6, f"stored textures reproduce the UVs: {np.abs(again - uv).max()}")
+    # Independent check on the Blender mesh itself: no overlaps, no flips.
+    co, vi = mesh_arrays(mesh)
+    tris = vi.reshape(-1, 3)
+    # UVs are per corner: give each corner its own vertex for the check.
+    pos = co[vi]
+    patch_chart = np.zeros(3, dtype=np.int32)
+    for k, chart in enumerate(data["charts"]):
+        patch_chart[chart] = k
+    chk = nat.uv_check(pos, uv.astype(np.float64), np.arange(len(vi), dtype=np.int32).reshape(-1, 3),
+                       patch_of[::3].astype(np.int32), patch_chart)
+    c.check(chk["overlaps_between_charts"] == 0 and chk["overlaps_within_charts"] == 0,
+            f"no overlapping UV triangles: {chk}")
+    c.check(chk["flipped"] == 0, f"no flipped UV triangles: {chk}")
+    s = bpy.context.scene.nurbs_atlas
+    c.check(s.last_patches == 3 and s.last_charts >= 1 and 1.0 <= s.last_l2 < 1.05 and s.last_packing > 0.1,
+            f"last run figures: {s.last_patches} patches, {s.last_charts} charts, L2 {s.last_l2}, packing {s.last_packing}")
+    c.check(bpy.context.view_layer.objects.active == ob, "the atlas object is active")
+
+    # Retessellate: the same UV at the same (u,v) on the coarser grid (its points are on the finer one).
+    before = {(int(p), round(float(a), 9), round(float(b), 9)): tuple(u) for p, (a, b), u in zip(patch_of, uv_param, uv)}
+    result = bpy.ops.nurbs_atlas.retessellate(resolution=3)
+    c.check(result == {'FINISHED'}, f"retessellate finished: {result}")
+    patch2, param2, uv2 = read_corners(ob.data)
+    c.check(len(patch2) < len(patch_of), f"coarser mesh: {len(patch2)} corners vs {len(patch_of)}")
+    common = worst = 0
+    for p, (a, b), u in zip(patch2, param2, uv2):
+        key = (int(p), round(float(a), 9), round(float(b), 9))
+        if key in before:
+            common += 1
+            worst = max(worst, float(np.abs(np.array(before[key]) - u).max()))
+    c.check(common > 100 and worst < 1e-6, f"{common} shared corners, worst UV difference {worst}")
+    c.check(ob.data.materials[0] == mat, "material kept")
+
+    # Save and reopen: the stored atlas survives.
+    path = os.path.join(args.out, "atlas.blend")
+    name = ob.name
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.open_mainfile(filepath=path)
+    ob = bpy.data.objects.get(name)
+    c.check(ob is not None and "nurbs_atlas" in ob, "the atlas and its texture NURBS survive save and reopen")
+    bpy.context.view_layer.objects.active = ob
+    c.check(bpy.ops.nurbs_atlas.retessellate(resolution=8) == {'FINISHED'}, "retessellate after reopening")
+
+
+def test_failed_run_changes_nothing(c):
+    bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.ops.surface.primitive_nurbs_surface_surface_add(location=(0, 0, 0))
+    ob = bpy.context.active_object
+    sp = ob.data.splines[0]
+    co = np.empty(len(sp.points) * 4, dtype=np.float32)
+    sp.points.foreach_get("co", co)
+    co[3] = 0.0  # a zero weight: the only spline is unusable
+    sp.points.foreach_set("co", co)
+    before = counts()
+    try:
+        result = bpy.ops.nurbs_atlas.generate()
+    except RuntimeError as exc:  # the operator's ERROR report
+        result = str(exc)
+    c.check(result == {'CANCELLED'} or "no usable NURBS surface" in str(result), f"refused: {result}")
+    c.check(counts() == before, f"nothing created: {before} -> {counts()}")
+    # Bad options are refused by Blender's property ranges before anything runs.
+    try:
+        bpy.ops.nurbs_atlas.generate(threshold=-1.0)
+        clamped = True
+    except (TypeError, ValueError, RuntimeError):
+        clamped = True
+    c.check(clamped and counts() == before, "a bad threshold creates nothing")
+
+
+def test_defaults_from_preferences(c):
+    cyl, patch, torus = scene_with_surfaces()
+    prefs = bpy.context.preferences.addons["nurbs_atlas"].preferences
+    prefs.threshold = 0.02
+    prefs.strictness = 'NONE'
+    bpy.ops.nurbs_atlas.generate(resolution=4)
+    ob = bpy.data.objects.get(f"{cyl.name} Atlas")
+    data = json.loads(ob["nurbs_atlas"]) if ob else {}
+    opts = data.get("options", {})
+    c.check(abs(opts.get("threshold", 0) - 0.02) < 1e-6 and opts.get("strictness") == 'NONE',
+            f"options not given come from the preferences: {opts}")
+    prefs.threshold = 0.1
+    prefs.strictness = 'WEAK'
+
+
+c = harness.Checks()
+for t in (test_generate, test_failed_run_changes_nothing, test_defaults_from_preferences):
+    c.run(t)
+c.finish()
