@@ -460,11 +460,12 @@ struct AdjustContext {
     const ChartOptions& opt;
     int threads;
     RunContext* context;
-    std::vector<AdjustRows>* cache;  // per patch
+    std::vector<AdjustRows>* cache;                  // per patch
+    const std::vector<std::vector<int>>* incidentOf;  // per patch: its springs (both sides)
+    const std::vector<std::vector<int>>* selfOf;      // per patch: its self-seam springs
 };
 
 struct Adjusted {
-    std::vector<TextureSurface> textures;
     int rounds = 0;
     double gapBefore = 0.0, gapAfter = 0.0;  ///< largest sewn gap / size of its group
 };
@@ -482,36 +483,39 @@ detail::Region2 outlineRegion(const PatchBoundary& b, const TextureSurface& t) {
 /// relative to the size of a patch's group.
 Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active,
                         const std::vector<TextureSurface>& start, const std::vector<std::vector<int>>& groups,
-                        double tolerance, int maxRounds) {
+                        double tolerance, int maxRounds, std::vector<TextureSurface>& textures) {
     const SeamGraph& g = ac.g;
     const ChartOptions& opt = ac.opt;
     const int n = static_cast<int>(start.size());
     const int nsp = static_cast<int>(g.springs.size());
     Adjusted out;
-    out.textures = start;
     std::vector<char> member(n, 0);  // only the patches of `groups` move
     std::vector<int> members;
     for (const auto& grp : groups)
         for (int p : grp) {
             member[p] = 1;
             members.push_back(p);
+            textures[p] = start[p];
         }
+    // Group size from the control points' box (the texture lies inside it).
     std::vector<double> groupSize(n, 1.0);
     for (const auto& grp : groups) {
         detail::Box2 b;
         for (int p : grp)
-            for (const auto& loop : g.boundaries[p].loops)
-                for (const auto& v : loop.vertices) b.add(start[p].evaluatePoint(v.uv.x(), v.uv.y()));
+            for (const auto& x : start[p].points) b.add(x);
         const double size = b.empty() ? 1.0 : std::max((b.hi - b.lo).norm(), 1e-300);
         for (int p : grp) groupSize[p] = size;
     }
+    std::vector<int> sewn;  // the active springs among the members
+    for (int p : members)
+        for (int s : (*ac.incidentOf)[p])
+            if (active[s] && g.springs[s].a == p) sewn.push_back(s);
     auto maxGap = [&]() {
         double worst = 0.0;
-        for (int s = 0; s < nsp; ++s) {
-            if (!active[s] || !member[g.springs[s].a]) continue;
+        for (int s : sewn) {
             const Spring& sp = g.springs[s];
-            const Eigen::Vector2d a = out.textures[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y());
-            const Eigen::Vector2d b = out.textures[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y());
+            const Eigen::Vector2d a = textures[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y());
+            const Eigen::Vector2d b = textures[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y());
             worst = std::max(worst, (a - b).norm() / groupSize[sp.a]);
         }
         return worst;
@@ -521,14 +525,11 @@ Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active
     // through the smoothness rows. Pinning the free boundary instead makes the displacement
     // jump at the corners where a sewn edge meets a free one, and the control net overshoots
     // into fold-overs (teapot patch 6: L2 1.0001 → 1.94).
-    std::vector<std::vector<int>> incident(n), selfSprings(n);
-    for (int s = 0; s < nsp; ++s)
-        if (g.springs[s].a == g.springs[s].b)
-            selfSprings[g.springs[s].a].push_back(s);
-        else if (active[s] && member[g.springs[s].a]) {
-            incident[g.springs[s].a].push_back(s);
-            incident[g.springs[s].b].push_back(s);
-        }
+    std::vector<std::vector<int>> incident(n);
+    for (int p : members)
+        for (int s : (*ac.incidentOf)[p])
+            if (active[s]) incident[p].push_back(s);
+    const std::vector<std::vector<int>>& selfSprings = *ac.selfOf;
     std::vector<AdjustRows>& rows = *ac.cache;
     parallelFor(static_cast<int>(members.size()), ac.threads, ac.context, [&](int i) {
         const int p = members[i];
@@ -589,15 +590,15 @@ Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active
             Eigen::MatrixXd delta = Eigen::MatrixXd::Zero(m, 2);
             for (int r = 0; r < static_cast<int>(R.sewn.size()); ++r) {
                 const Spring& sp = g.springs[R.sewn[r].first];
-                const Eigen::Vector2d a = out.textures[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y());
-                const Eigen::Vector2d b = out.textures[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y());
+                const Eigen::Vector2d a = textures[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y());
+                const Eigen::Vector2d b = textures[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y());
                 delta.row(r) = (0.5 * (a + b) - (R.sewn[r].second ? a : b)).transpose();
             }
             change[p] = R.ldlt->solve(Eigen::MatrixXd(R.B.transpose() * delta));
         });
         if (ac.context) ac.context->throwIfCancelled();
         for (int p : members)
-            for (int k = 0; k < static_cast<int>(change[p].rows()); ++k) out.textures[p].points[k] += change[p].row(k).transpose();
+            for (int k = 0; k < static_cast<int>(change[p].rows()); ++k) textures[p].points[k] += change[p].row(k).transpose();
         ++out.rounds;
         gap = maxGap();
     }
@@ -885,14 +886,17 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         if (context) context->throwIfCancelled();
     }
     std::vector<AdjustRows> adjustCache(n);
-    const AdjustContext actx{model, g, opt, threads, context, &adjustCache};
+    std::vector<std::vector<int>> selfSprings(n);
+    for (int k = 0; k < nsp; ++k)
+        if (g.springs[k].a == g.springs[k].b) selfSprings[g.springs[k].a].push_back(k);
+    const AdjustContext actx{model, g, opt, threads, context, &adjustCache, &S.incident, &selfSprings};
     // Outlines of two patches along one seam follow the same curve with different
     // vertices: they may stray apart by the polylines' chordal error, on both sides.
     auto epsOf = [&](int p, int q) { return 4.0 * std::max(g.chordTolerances[p], g.chordTolerances[q]); };
     // The rigid placement as texture NURBS in chart space.
     std::vector<TextureSurface> placed(n);
-    auto place = [&]() {
-        for (int p = 0; p < n; ++p) {
+    auto place = [&](const std::vector<int>& patches) {
+        for (int p : patches) {
             out.placements[p].rotation = S.theta[p];
             out.placements[p].translation = S.c[p];
             placed[p] = transformed(S.local[p], false, S.theta[p], S.c[p]);
@@ -932,10 +936,11 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     // Segmentation goes on inside every component whose adjustment would fold a patch
     // or stretch it by more than adjustStretchLimit: the gaps the threshold allowed
     // there cannot be closed. Cuts there follow the same order as above.
-    place();
+    place(all);
     std::vector<std::vector<int>> groups = components();
-    Adjusted trial = adjustTextures(actx, S.active, placed, groups, kTrialTolerance, kTrialRounds);
-    std::vector<char> broken = brokenBy(trial.textures, groups);
+    std::vector<TextureSurface> trialTextures(n);
+    adjustTextures(actx, S.active, placed, groups, kTrialTolerance, kTrialRounds, trialTextures);
+    std::vector<char> broken = brokenBy(trialTextures, groups);
     for (;;) {
         if (std::find(broken.begin(), broken.end(), 1) == broken.end()) break;
         // The next spring in the same order within the components that failed, as if
@@ -953,14 +958,11 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         std::vector<std::vector<int>> changed = {S.componentOf({g.seams[seam].a})};
         if (!std::binary_search(changed[0].begin(), changed[0].end(), g.seams[seam].b))
             changed.push_back(S.componentOf({g.seams[seam].b}));
-        place();
-        const Adjusted part = adjustTextures(actx, S.active, placed, changed, kTrialTolerance, kTrialRounds);
-        const std::vector<char> again = brokenBy(part.textures, changed);
+        for (const auto& grp : changed) place(grp);
+        adjustTextures(actx, S.active, placed, changed, kTrialTolerance, kTrialRounds, trialTextures);
+        const std::vector<char> again = brokenBy(trialTextures, changed);
         for (const auto& grp : changed)
-            for (int p : grp) {
-                trial.textures[p] = part.textures[p];
-                broken[p] = again[p];
-            }
+            for (int p : grp) broken[p] = again[p];
         if (context) context->throwIfCancelled();
     }
     groups = components();
@@ -986,7 +988,7 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         std::vector<double> regionA(n, 0.0);
         std::vector<detail::Box2> box(n);
         parallelFor(n, threads, context, [&](int p) {
-            region[p] = outlineRegion(g.boundaries[p], trial.textures[p]);
+            region[p] = outlineRegion(g.boundaries[p], trialTextures[p]);
             regionA[p] = std::abs(detail::regionArea(region[p]));
             box[p] = detail::regionBox(region[p]);
         });
@@ -1152,9 +1154,10 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     Adjusted fin;
     std::vector<std::pair<int, int>> overlapping;
     for (;;) {
-        fin = adjustTextures(actx, S.active, placed, out.charts, opt.adjustTolerance, opt.adjustRounds);
-        const std::vector<char> broken = brokenBy(fin.textures, out.charts);
-        overlapping = opt.removeOverlaps ? overlapsAfter(fin.textures) : std::vector<std::pair<int, int>>{};
+        out.textures.resize(n);
+        fin = adjustTextures(actx, S.active, placed, out.charts, opt.adjustTolerance, opt.adjustRounds, out.textures);
+        const std::vector<char> broken = brokenBy(out.textures, out.charts);
+        overlapping = opt.removeOverlaps ? overlapsAfter(out.textures) : std::vector<std::pair<int, int>>{};
         // Closing the gaps can still fold a patch, or overlap two (a fan of patches
         // around a curved pole cannot close): cut the widest sewn seam there.
         std::vector<int> toCut;
@@ -1180,7 +1183,6 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         if (!cut) break;
         makeCharts();
     }
-    out.textures = fin.textures;
     out.stats.adjustRounds = fin.rounds;
     out.stats.maxGapBefore = fin.gapBefore;
     out.stats.maxGapAfter = fin.gapAfter;
