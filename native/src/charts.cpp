@@ -138,6 +138,7 @@ struct Solver {
 
     /// Priority-queue relaxation (§5.4) starting from the patches in `seeds`.
     void relaxQueue(const std::vector<int>& seeds, int budget) {
+        if (stamp.size() != static_cast<std::size_t>(n)) stamp.assign(n, -1);
         std::vector<double> key(n, 0.0);
         std::set<std::pair<double, int>> queue;  // (-key, patch): most disturbed first, ties by index
         auto bump = [&](int q, double by) {
@@ -155,13 +156,18 @@ struct Solver {
             const double moved = relax(p);
             ++steps;
             if (!(moved > opt.relaxTolerance * size[p])) continue;
+            ++stampNow;
             for (int s : incident[p]) {
                 if (!active[s]) continue;
                 const int q = g.springs[s].a == p ? g.springs[s].b : g.springs[s].a;
+                if (stamp[q] == stampNow) continue;  // each neighbour once
+                stamp[q] = stampNow;
                 if (key[q] < 1e300) bump(q, moved);
             }
         }
     }
+    std::vector<long> stamp;  // per patch: last relaxation that visited it as a neighbour
+    long stampNow = 0;
 
     /// Patches joined to `seeds` by active springs.
     std::vector<int> componentOf(const std::vector<int>& seeds) const {
@@ -439,7 +445,7 @@ struct UnionFind {
 // A trial adjustment (to see whether a chart can be closed without folds or
 // overlaps) needs the shape of the deformation, not its last digits.
 constexpr double kTrialTolerance = 1e-4;
-constexpr int kTrialRounds = 12;
+constexpr int kTrialRounds = 5;
 
 // The least-squares system of one patch's adjustment: rows at its sewn points and
 // across its self seam, factorised once. It depends on the patch's basis and on
