@@ -15,6 +15,7 @@ add_library(nurbs_atlas_core STATIC
   src/seams.cpp
   src/charts.cpp
   src/atlas.cpp
+  src/pack.cpp
   src/uv_check.cpp
 )
 target_include_directories(nurbs_atlas_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

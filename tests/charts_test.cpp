@@ -324,26 +324,89 @@ TEST_CASE("the atlas is identical with one and with two threads", "[charts][atla
     }
 }
 
-TEST_CASE("the atlas fits the unit square with its margin", "[charts][atlas]") {
+namespace {
+
+double pointSegment2(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    const Eigen::Vector2d d = b - a;
+    const double t = d.squaredNorm() > 0 ? std::clamp((p - a).dot(d) / d.squaredNorm(), 0.0, 1.0) : 0.0;
+    return (a + t * d - p).norm();
+}
+
+/// Smallest distance between the outlines of two packed charts.
+double gapBetween(const ChartOutline& x, const ChartOutline& y, const PackResult& r, int i, int j) {
+    double best = 1e300;
+    for (const auto& lx : x.loops)
+        for (const auto& p : lx) {
+            const Eigen::Vector2d q = packedPoint(r, i, p);
+            for (const auto& ly : y.loops)
+                for (std::size_t k = 0; k < ly.size(); ++k)
+                    best = std::min(best, pointSegment2(q, packedPoint(r, j, ly[k]), packedPoint(r, j, ly[(k + 1) % ly.size()])));
+        }
+    return best;
+}
+
+std::vector<ChartOutline> lShapes(int count) {
+    std::vector<ChartOutline> out;
+    for (int k = 0; k < count; ++k) {
+        const double w = 1.0 + 0.37 * (k % 5), h = 0.6 + 0.23 * (k % 3), t = 0.3;
+        ChartOutline c;
+        c.loops.push_back({{0, 0}, {w, 0}, {w, t}, {t, t}, {t, h}, {0, h}});
+        c.area = w * t + (h - t) * t;
+        out.push_back(c);
+    }
+    return out;
+}
+
+}  // namespace
+
+TEST_CASE("packing: charts inside the unit square, apart by the margin, tighter on outlines", "[pack]") {
+    const auto charts = lShapes(24);
+    for (PackMethod method : {PackMethod::Boxes, PackMethod::Horizon})
+        for (bool rotate : {false, true}) {
+            PackOptions o;
+            o.method = method;
+            o.allowRotation = rotate;
+            o.textureSize = 1024;
+            o.marginPixels = 8;
+            const PackResult r = packCharts(charts, o);
+            const double margin = 8.0 / 1024;
+            INFO("method " << static_cast<int>(method) << " rotate " << rotate << " efficiency " << r.efficiency);
+            for (std::size_t i = 0; i < charts.size(); ++i) {
+                if (!rotate) CHECK(r.charts[i].quarterTurns == 0);
+                for (const auto& l : charts[i].loops)
+                    for (const auto& p : l) {
+                        const Eigen::Vector2d q = packedPoint(r, static_cast<int>(i), p);
+                        CHECK(q.minCoeff() >= margin * 0.5 - 1e-9);
+                        CHECK(q.maxCoeff() <= 1.0 - margin * 0.5 + 1e-9);
+                    }
+                for (std::size_t j = i + 1; j < charts.size(); ++j)
+                    CHECK(gapBetween(charts[i], charts[j], r, static_cast<int>(i), static_cast<int>(j)) >= 0.999 * margin);
+            }
+            CHECK(r.efficiency > 0.3);
+            CHECK(r.efficiency <= 1.0);
+        }
+    PackOptions boxes, horizon;
+    boxes.method = PackMethod::Boxes;
+    CHECK(packCharts(charts, horizon).efficiency > packCharts(charts, boxes).efficiency);
+}
+
+TEST_CASE("the atlas fits the unit square with its margin, and its texture is the packed chart", "[charts][atlas]") {
     const Model m = demoModel();
     AtlasOptions o;
     o.textureSize = 1024;
     o.marginPixels = 8;
     const AtlasResult a = buildAtlas(m, o);
     const double margin = 8.0 / 1024;
-    for (std::size_t k = 0; k < a.charts.size(); ++k) {
-        const AtlasChart& c = a.charts[k];
-        CHECK(c.lo.minCoeff() >= margin * 0.5 - 1e-12);
-        CHECK(c.hi.maxCoeff() <= 1.0 - margin * 0.5 + 1e-12);
-        for (std::size_t j = k + 1; j < a.charts.size(); ++j) {  // boxes apart by the margin
-            const AtlasChart& d = a.charts[j];
-            const bool apart = c.hi.x() + margin * 0.999 <= d.lo.x() || d.hi.x() + margin * 0.999 <= c.lo.x() ||
-                               c.hi.y() + margin * 0.999 <= d.lo.y() || d.hi.y() + margin * 0.999 <= c.lo.y();
-            CHECK(apart);
-        }
-    }
-    CHECK(a.packingEfficiency > 0.2);
+    for (std::size_t p = 0; p < m.patches.size(); ++p)
+        for (const auto& loop : a.seams.boundaries[p].loops)
+            for (const auto& v : loop.vertices) {
+                const Eigen::Vector2d t = a.patches[p].texture.evaluatePoint(v.uv.x(), v.uv.y());
+                CHECK(t.minCoeff() >= margin * 0.5 - 1e-9);
+                CHECK(t.maxCoeff() <= 1.0 - margin * 0.5 + 1e-9);
+            }
+    CHECK(a.packingEfficiency > 0.3);
     CHECK(a.packingEfficiency <= 1.0);
+    checkMesh(m, a);
 }
 
 TEST_CASE("buildCharts names what is wrong with its input", "[charts]") {

@@ -40,6 +40,7 @@ const char* kUsage =
     "                                    the texture atlas: flatten, fit, sew into charts, pack;\n"
     "        [--threshold X] [--strictness none|weak|strong] [--direction X,Y,Z]\n"
     "        [--grid N] [--threads N] [--resolution N] [--texture-size N] [--margin PX]\n"
+    "        [--pack horizon|boxes]\n"
     "                                    writes atlas.json, atlas.obj (vt = texture NURBS) and\n"
     "                                    atlas.svg (the layout) and checks the UVs independently\n"
     "  bench-charts MODEL... [--copies N] chart generation time per stage on one thread for the models\n"
@@ -243,6 +244,11 @@ AtlasOptions atlasOptions(const Args& a) {
         if (!(in >> d.x() >> c1 >> d.y() >> c2 >> d.z()) || c1 != ',' || c2 != ',' || !d.allFinite() || d.norm() == 0.0)
             throw std::invalid_argument("--direction: expected a non-zero vector X,Y,Z, found '" + s + "'");
         o.charts.direction = d;
+    }
+    if (a.options.count("pack")) {
+        const std::string s = a.options.at("pack");
+        if (s == "boxes") o.pack.method = PackMethod::Boxes;
+        else if (s != "horizon") throw std::invalid_argument("--pack: expected horizon or boxes, found '" + s + "'");
     }
     o.textureSize = intOption(a, "texture-size", o.textureSize, 16, 65536);
     o.marginPixels = intOption(a, "margin", o.marginPixels, 0, 1024);

@@ -14,33 +14,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-struct Shelf {
-    std::vector<Eigen::Vector2d> at;  // lower-left corner of each box
-    double width = 0.0, height = 0.0;
-};
-
-/// Shelf packing (sorted by height, tallest first) into rows of at most `rowWidth`.
-Shelf shelfPack(const std::vector<Eigen::Vector2d>& boxes, const std::vector<int>& byHeight, double rowWidth,
-                double gap) {
-    Shelf s;
-    s.at.assign(boxes.size(), Eigen::Vector2d::Zero());
-    double x = gap, y = gap, rowH = 0.0;
-    for (int k : byHeight) {
-        const Eigen::Vector2d b = boxes[k];
-        if (x > gap && x + b.x() + gap > rowWidth) {
-            y += rowH + gap;
-            x = gap;
-            rowH = 0.0;
-        }
-        s.at[k] = {x, y};
-        x += b.x() + gap;
-        rowH = std::max(rowH, b.y());
-        s.width = std::max(s.width, x);
-    }
-    s.height = y + rowH + gap;
-    return s;
-}
-
 }  // namespace
 
 AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunContext* context) {
@@ -81,74 +54,43 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
     out.seconds.adjust = charts.stats.secondsAdjust;
     if (context) context->advance();
 
-    // Pack the charts' boxes (chart space is model units), then scale into [0,1]².
+    // Pack the charts (chart space is model units) into [0,1]².
     t = Clock::now();
     const int nc = static_cast<int>(charts.charts.size());
-    std::vector<Eigen::Vector2d> lo(nc, Eigen::Vector2d::Constant(1e300)), hi(nc, Eigen::Vector2d::Constant(-1e300));
-    std::vector<double> chartArea(nc, 0.0);
+    std::vector<ChartOutline> outlines(nc);
     for (int p = 0; p < n; ++p) {
         const int k = charts.placements[p].chart;
-        detail::Region2 region;
+        double patchArea = 0.0;  // signed over the patch's loops (holes subtract), then its size
         for (const auto& loop : out.seams.boundaries[p].loops) {
-            detail::Loop2 l;
-            for (const auto& v : loop.vertices) {
-                l.push_back(charts.textures[p].evaluatePoint(v.uv.x(), v.uv.y()));
-                lo[k] = lo[k].cwiseMin(l.back());
-                hi[k] = hi[k].cwiseMax(l.back());
-            }
-            region.push_back(std::move(l));
+            std::vector<Eigen::Vector2d> l;
+            l.reserve(loop.vertices.size());
+            for (const auto& v : loop.vertices) l.push_back(charts.textures[p].evaluatePoint(v.uv.x(), v.uv.y()));
+            patchArea += detail::signedArea(l);
+            outlines[k].loops.push_back(std::move(l));
         }
-        chartArea[k] += std::abs(detail::regionArea(region));
+        outlines[k].area += std::abs(patchArea);
     }
-    std::vector<Eigen::Vector2d> boxes(nc);
-    double boxArea = 0.0, widest = 0.0;
-    for (int k = 0; k < nc; ++k) {
-        boxes[k] = (hi[k] - lo[k]).cwiseMax(Eigen::Vector2d::Zero());
-        boxArea += boxes[k].prod();
-        widest = std::max(widest, boxes[k].x());
-    }
-    std::vector<int> byHeight(nc);
-    for (int k = 0; k < nc; ++k) byHeight[k] = k;
-    std::stable_sort(byHeight.begin(), byHeight.end(), [&](int a, int b) { return boxes[a].y() > boxes[b].y(); });
-    const double marginFraction = static_cast<double>(options.marginPixels) / std::max(1, options.textureSize);
-    Shelf best;
-    double bestSide = 1e300;
-    double gap = 0.0;
-    // The gap (model units) must be marginFraction of the final side, which depends on
-    // the gap: iterate from an estimate until the packing honours the margin.
-    gap = marginFraction * std::sqrt(std::max(boxArea, 1e-300));
-    for (int pass = 0; pass < 30; ++pass) {
-        bestSide = 1e300;
-        for (int f = 0; f <= 20; ++f) {
-            const double width = std::max(widest + 2 * gap, std::sqrt(boxArea) * (0.8 + 0.06 * f) + 2 * gap);
-            Shelf s = shelfPack(boxes, byHeight, width, gap);
-            const double side = std::max(s.width, s.height);
-            if (side < bestSide) {
-                bestSide = side;
-                best = std::move(s);
-            }
-        }
-        if (gap >= marginFraction * bestSide) break;
-        gap = std::max(marginFraction * bestSide, gap * 1.0001);
-    }
-    const double scale = nc > 0 && bestSide > 0.0 ? 1.0 / bestSide : 1.0;
-    out.atlasScale = scale;
+    PackOptions po = options.pack;
+    po.textureSize = options.textureSize;
+    po.marginPixels = options.marginPixels;
+    po.allowRotation = po.allowRotation && options.charts.strictness == Strictness::None;
+    const PackResult packed = packCharts(outlines, po);
+    out.atlasScale = packed.scale;
     out.charts.resize(nc);
-    double used = 0.0;
     for (int k = 0; k < nc; ++k) {
         out.charts[k].patches = charts.charts[k];
-        out.charts[k].lo = best.at[k] * scale;
-        out.charts[k].hi = (best.at[k] + boxes[k]) * scale;
-        out.charts[k].area = chartArea[k] * scale * scale;
-        used += out.charts[k].area;
+        out.charts[k].lo = packed.charts[k].lo;
+        out.charts[k].hi = packed.charts[k].hi;
+        out.charts[k].quarterTurns = packed.charts[k].quarterTurns;
+        out.charts[k].area = outlines[k].area * packed.scale * packed.scale;
     }
-    out.packingEfficiency = used;  // the atlas is the unit square
+    out.packingEfficiency = packed.efficiency;
     out.patches.resize(n);
     for (int p = 0; p < n; ++p) {
         AtlasPatch& ap = out.patches[p];
         const int k = charts.placements[p].chart;
         ap.texture = charts.textures[p];
-        for (auto& x : ap.texture.points) x = (x - lo[k] + best.at[k]) * scale;
+        for (auto& x : ap.texture.points) x = packedPoint(packed, k, x);
         ap.chart = k;
         ap.orientation = charts.placements[p].orientation;
         ap.flattenEnergy = flats[p].energy;

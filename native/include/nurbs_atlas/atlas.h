@@ -1,11 +1,10 @@
 #pragma once
 /// \file atlas.h
 /// The whole pipeline: flatten → fit → seams → charts → pack → measure.
-/// Packing here is a shelf packing of the charts' bounding boxes (the
-/// published one); the packing issue replaces it.
 #include <vector>
 
 #include "nurbs_atlas/charts.h"
+#include "nurbs_atlas/pack.h"
 #include "nurbs_atlas/tessellate.h"
 #include "nurbs_atlas/uv_check.h"
 #include "nurbs_atlas/texture_fit.h"
@@ -17,6 +16,7 @@ struct AtlasOptions {
     FitOptions fit;
     SeamOptions seams;
     ChartOptions charts;
+    PackOptions pack;        ///< method and rotations (rotations only with strictness none); size and margin below
     int textureSize = 2048;  ///< target image size in pixels (square)
     int marginPixels = 4;    ///< gap between charts, in pixels of that image
 };
@@ -42,6 +42,7 @@ struct AtlasChart {
     std::vector<int> patches;
     Eigen::Vector2d lo = Eigen::Vector2d::Zero(), hi = Eigen::Vector2d::Zero();  ///< box in the atlas
     double area = 0.0;           ///< area of its patches' outlines in the atlas
+    int quarterTurns = 0;        ///< the packing's counter-clockwise quarter turns
 };
 
 struct AtlasResult {

@@ -1,0 +1,54 @@
+#pragma once
+/// \file pack.h
+/// Packing charts into the unit square (paper §6 and beyond).
+///  * `Boxes`: the paper's — the charts' bounding boxes sorted by height on shelves,
+///    the shelf width chosen to keep the atlas square and small (Sander et al. 2001).
+///  * `Horizon` (default): Lévy et al. 2002 on the charts' real outlines — each chart
+///    drops onto the horizon (the top profile of what is packed) where it ends lowest,
+///    on a raster, so charts interlock instead of boxing; several atlas widths are
+///    tried, and the shelf packing too, and the tightest result is kept.
+/// 90° rotations are tried only when allowed (alignment strictness none), so a main
+/// texture direction stays up. A margin in pixels of the target texture keeps filtering
+/// from bleeding between charts.
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace nurbs_atlas {
+
+enum class PackMethod { Boxes = 0, Horizon = 1 };
+
+struct PackOptions {
+    PackMethod method = PackMethod::Horizon;
+    bool allowRotation = true;  ///< quarter turns
+    int textureSize = 2048;     ///< pixels of the square target image
+    int marginPixels = 4;       ///< gap between charts (and to the border: half of it)
+    int resolution = 512;       ///< horizon raster cells across the atlas (finer: tighter, slower)
+};
+
+/// One chart: its outline loops in chart space (any orientation: only their extremes
+/// are used) and its area (patches of one chart may be mirrored relative to (u,v), so
+/// signed loop areas do not add up to it).
+struct ChartOutline {
+    std::vector<std::vector<Eigen::Vector2d>> loops;
+    double area = 0.0;
+};
+
+struct PackedChart {
+    int quarterTurns = 0;                       ///< counter-clockwise, applied first
+    Eigen::Vector2d offset = Eigen::Vector2d::Zero();  ///< then added (chart units)
+    Eigen::Vector2d lo, hi;                     ///< box in the atlas [0,1]²
+};
+
+struct PackResult {
+    std::vector<PackedChart> charts;
+    double scale = 1.0;        ///< atlas units per chart unit (after the offset)
+    double efficiency = 0.0;   ///< Σ chart area / atlas area
+};
+
+/// The atlas position of chart-space point p of chart k: scale · (rot(k) p + offset).
+Eigen::Vector2d packedPoint(const PackResult& r, int chart, const Eigen::Vector2d& p);
+
+PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions& options = {});
+
+}  // namespace nurbs_atlas

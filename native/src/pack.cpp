@@ -1,0 +1,262 @@
+#include "nurbs_atlas/pack.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "polygon.h"
+
+namespace nurbs_atlas {
+
+namespace {
+
+Eigen::Vector2d turn(const Eigen::Vector2d& p, int q) {
+    switch (q & 3) {
+        case 1: return {-p.y(), p.x()};
+        case 2: return {-p.x(), -p.y()};
+        case 3: return {p.y(), -p.x()};
+        default: return p;
+    }
+}
+
+struct Item {
+    Eigen::Vector2d lo, hi;  // box after the turn
+    double area = 0.0;
+};
+
+/// Shelf packing of boxes (with gaps) into rows of at most `width`; returns positions.
+struct Shelves {
+    std::vector<Eigen::Vector2d> at;
+    double width = 0.0, height = 0.0;
+};
+
+Shelves shelves(const std::vector<Eigen::Vector2d>& size, const std::vector<int>& order, double width, double gap) {
+    Shelves s;
+    s.at.assign(size.size(), Eigen::Vector2d::Zero());
+    double x = gap, y = gap, rowH = 0.0;
+    for (int k : order) {
+        if (x > gap && x + size[k].x() + gap > width) {
+            y += rowH + gap;
+            x = gap;
+            rowH = 0.0;
+        }
+        s.at[k] = {x, y};
+        x += size[k].x() + gap;
+        rowH = std::max(rowH, size[k].y());
+        s.width = std::max(s.width, x);
+    }
+    s.height = y + rowH + gap;
+    return s;
+}
+
+/// Column profiles of a turned chart on a raster of `cell`: per column the lowest and
+/// highest occupied cell (from the outline: in a column, the extremes lie on it).
+struct Profile {
+    int x0 = 0, width = 0;  // first column (relative to the chart's box) and count
+    std::vector<int> bottom, top;
+};
+
+Profile profileOf(const ChartOutline& outline, int q, const Eigen::Vector2d& lo, double cell, int margin) {
+    Profile pr;
+    double maxX = 0.0;
+    for (const auto& loop : outline.loops)
+        for (const auto& p : loop) maxX = std::max(maxX, turn(p, q).x() - lo.x());
+    const int cols = std::max(1, static_cast<int>(std::ceil(maxX / cell)) + 1);
+    std::vector<double> bot(cols, 1e300), top(cols, -1e300);
+    for (const auto& loop : outline.loops) {
+        const std::size_t n = loop.size();
+        for (std::size_t i = 0; i < n; ++i) {
+            const Eigen::Vector2d a = turn(loop[i], q) - lo, b = turn(loop[(i + 1) % n], q) - lo;
+            const int steps = std::max(1, static_cast<int>(std::ceil((b - a).norm() / (0.5 * cell))));
+            for (int k = 0; k <= steps; ++k) {
+                const Eigen::Vector2d p = a + (b - a) * (static_cast<double>(k) / steps);
+                const int c = std::clamp(static_cast<int>(std::floor(p.x() / cell)), 0, cols - 1);
+                bot[c] = std::min(bot[c], p.y());
+                top[c] = std::max(top[c], p.y());
+            }
+        }
+    }
+    // Dilate by the margin: columns widen and each column takes its neighbours' extremes.
+    pr.x0 = -margin;
+    pr.width = cols + 2 * margin;
+    pr.bottom.assign(pr.width, 1 << 30);
+    pr.top.assign(pr.width, -(1 << 30));
+    for (int c = 0; c < cols; ++c) {
+        if (bot[c] > top[c]) continue;
+        const int b = static_cast<int>(std::floor(bot[c] / cell)) - margin;
+        const int t = static_cast<int>(std::ceil(top[c] / cell)) + margin;
+        for (int d = -margin; d <= margin; ++d) {
+            const int k = c + margin + d;
+            pr.bottom[k] = std::min(pr.bottom[k], b);
+            pr.top[k] = std::max(pr.top[k], t);
+        }
+    }
+    return pr;
+}
+
+}  // namespace
+
+Eigen::Vector2d packedPoint(const PackResult& r, int chart, const Eigen::Vector2d& p) {
+    const PackedChart& c = r.charts[chart];
+    return r.scale * (turn(p, c.quarterTurns) + c.offset);
+}
+
+PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions& options) {
+    PackResult out;
+    const int n = static_cast<int>(charts.size());
+    out.charts.resize(n);
+    if (n == 0) return out;
+    std::vector<double> area(n, 0.0);
+    double total = 0.0;
+    for (int k = 0; k < n; ++k) {
+        area[k] = charts[k].area;
+        total += area[k];
+    }
+    auto boxOf = [&](int k, int q) {
+        detail::Box2 b;
+        for (const auto& loop : charts[k].loops)
+            for (const auto& p : loop) b.add(turn(p, q));
+        return b;
+    };
+    const double marginFraction = static_cast<double>(options.marginPixels) / std::max(1, options.textureSize);
+    double boxArea = 0.0;
+    std::vector<detail::Box2> box0(n);
+    for (int k = 0; k < n; ++k) {
+        box0[k] = boxOf(k, 0);
+        boxArea += (box0[k].hi - box0[k].lo).prod();
+    }
+    double usedW = 0.0, usedH = 0.0;
+
+    if (options.method == PackMethod::Boxes) {
+        std::vector<Eigen::Vector2d> size(n);
+        double widest = 0.0;
+        for (int k = 0; k < n; ++k) {
+            size[k] = box0[k].hi - box0[k].lo;
+            widest = std::max(widest, size[k].x());
+        }
+        std::vector<int> order(n);
+        std::iota(order.begin(), order.end(), 0);
+        std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return size[a].y() > size[b].y(); });
+        // The gap is marginFraction of the final side, which depends on the gap: iterate.
+        double gap = marginFraction * std::sqrt(std::max(boxArea, 1e-300)), bestSide = 1e300;
+        Shelves best;
+        for (int pass = 0; pass < 30; ++pass) {
+            bestSide = 1e300;
+            for (int f = 0; f <= 20; ++f) {
+                const double width = std::max(widest + 2 * gap, std::sqrt(boxArea) * (0.8 + 0.06 * f) + 2 * gap);
+                Shelves s = shelves(size, order, width, gap);
+                const double side = std::max(s.width, s.height);
+                if (side < bestSide) {
+                    bestSide = side;
+                    best = std::move(s);
+                }
+            }
+            if (gap >= marginFraction * bestSide) break;
+            gap = std::max(marginFraction * bestSide, gap * 1.0001);
+        }
+        for (int k = 0; k < n; ++k) {
+            out.charts[k].offset = best.at[k] - box0[k].lo;
+            usedW = std::max(usedW, best.at[k].x() + size[k].x());
+            usedH = std::max(usedH, best.at[k].y() + size[k].y());
+        }
+        usedW = usedH = bestSide;
+    } else {
+        // Horizon packing on a raster whose cell is about one margin (or 1/resolution).
+        const double side0 = std::sqrt(total / 0.6);
+        const int res = std::max(64, options.resolution);
+        double bestSide = 1e300;
+        std::vector<PackedChart> bestCharts;
+        std::vector<int> order(n);
+        std::iota(order.begin(), order.end(), 0);
+        std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return area[a] > area[b]; });
+        const int turns = options.allowRotation ? 4 : 1;
+        for (double widthFactor : {0.7, 0.85, 1.0, 1.15, 1.3, 1.5, 1.8}) {
+            const double cell = side0 * widthFactor / res;
+            const int margin = options.marginPixels > 0
+                                   ? std::max(1, static_cast<int>(std::ceil(marginFraction * res * 1.2)))
+                                   : 0;
+            const int W = res;
+            std::vector<int> horizon(W, 0);
+            std::vector<PackedChart> placed(n);
+            int height = 0;
+            bool failed = false;
+            for (int k : order) {
+                int bestY = 1 << 30, bestX = 0, bestQ = 0;
+                Profile bestP;
+                for (int q = 0; q < turns; ++q) {
+                    const detail::Box2 b = boxOf(k, q);
+                    Profile pr = profileOf(charts[k], q, b.lo, cell, margin);
+                    if (pr.width > W) continue;
+                    for (int x = 0; x + pr.width <= W; ++x) {
+                        int y = 0;
+                        for (int i = 0; i < pr.width; ++i)
+                            if (pr.top[i] >= pr.bottom[i]) y = std::max(y, horizon[x + i] - pr.bottom[i]);
+                        int topY = 0;
+                        for (int i = 0; i < pr.width; ++i)
+                            if (pr.top[i] >= pr.bottom[i]) topY = std::max(topY, y + pr.top[i]);
+                        if (topY < bestY || (topY == bestY && x < bestX)) {
+                            bestY = topY;
+                            bestX = x;
+                            bestQ = q;
+                            bestP = pr;
+                        }
+                    }
+                }
+                if (bestY == (1 << 30)) {
+                    failed = true;  // wider than the raster at this width: try a wider one
+                    break;
+                }
+                // Drop at (bestX, y): recompute y for the chosen turn, then raise the horizon.
+                int y = 0;
+                for (int i = 0; i < bestP.width; ++i)
+                    if (bestP.top[i] >= bestP.bottom[i]) y = std::max(y, horizon[bestX + i] - bestP.bottom[i]);
+                for (int i = 0; i < bestP.width; ++i)
+                    if (bestP.top[i] >= bestP.bottom[i]) horizon[bestX + i] = std::max(horizon[bestX + i], y + bestP.top[i]);
+                const detail::Box2 b = boxOf(k, bestQ);
+                placed[k].quarterTurns = bestQ;
+                // Column 0 of the profile (after its -margin start) sits at raster column bestX.
+                placed[k].offset = Eigen::Vector2d((bestX + margin) * cell, y * cell) - b.lo;
+                height = std::max(height, bestY);
+            }
+            if (failed) continue;
+            // The used box in chart units, with half a margin around.
+            detail::Box2 used;
+            for (int k = 0; k < n; ++k) {
+                const detail::Box2 b = boxOf(k, placed[k].quarterTurns);
+                used.add(b.lo + placed[k].offset);
+                used.add(b.hi + placed[k].offset);
+            }
+            const double pad = 0.5 * margin * cell;
+            const double side = std::max(used.hi.x() - used.lo.x(), used.hi.y() - used.lo.y()) + 2 * pad;
+            if (side < bestSide) {
+                bestSide = side;
+                bestCharts = placed;
+                for (auto& c : bestCharts) c.offset += Eigen::Vector2d::Constant(pad) - used.lo;
+            }
+        }
+        if (bestCharts.empty()) {  // cannot happen for finite charts; fall back to boxes
+            PackOptions o = options;
+            o.method = PackMethod::Boxes;
+            return packCharts(charts, o);
+        }
+        out.charts = bestCharts;
+        usedW = usedH = bestSide;
+    }
+    out.scale = 1.0 / std::max(std::max(usedW, usedH), 1e-300);
+    for (int k = 0; k < n; ++k) {
+        const detail::Box2 b = boxOf(k, out.charts[k].quarterTurns);
+        out.charts[k].lo = out.scale * (b.lo + out.charts[k].offset);
+        out.charts[k].hi = out.scale * (b.hi + out.charts[k].offset);
+    }
+    out.efficiency = total * out.scale * out.scale;
+    if (options.method == PackMethod::Horizon) {
+        // A few large charts of awkward shape can sit better on shelves: keep the tighter.
+        PackOptions o = options;
+        o.method = PackMethod::Boxes;
+        PackResult boxes = packCharts(charts, o);
+        if (boxes.efficiency > out.efficiency) return boxes;
+    }
+    return out;
+}
+
+}  // namespace nurbs_atlas
