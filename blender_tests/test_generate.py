@@ -121,6 +121,19 @@ def test_generate(c):
     c.check(common > 100 and worst < 1e-6, f"{common} shared corners, worst UV difference {worst}")
     c.check(ob.data.materials[0] == mat, "material kept")
 
+    # The sewing pattern: true size in mm, every cut seam labelled on both sides.
+    svg_path = os.path.join(args.out, "pattern.svg")
+    c.check(bpy.ops.nurbs_atlas.export_pattern(filepath=svg_path) == {'FINISHED'}, "export_pattern finished")
+    svg = open(svg_path, encoding="utf-8").read() if os.path.exists(svg_path) else ""
+    labels = [line for line in svg.splitlines() if line.startswith("<text") and 'fill' not in line]
+    c.check(svg.startswith("<svg") and "100 mm" in svg, "an SVG with a scale bar")
+    import re
+    names = re.findall(r'<text x="[^"]*" y="[^"]*">([A-Z]+)</text>', svg)
+    c.check(len(names) >= 2 and all(names.count(x) == 2 for x in set(names)),
+            f"each cut-seam label appears on both sides: {sorted(set(names))} ({len(names)} marks)")
+    width_mm = float(re.search(r'width="([0-9.]+)mm"', svg).group(1)) if svg else 0.0
+    c.check(width_mm > 2000.0, f"true size: a 2 m Blender cylinder gives a pattern over 2000 mm wide, got {width_mm}")
+
     # Save and reopen: the stored atlas survives.
     path = os.path.join(args.out, "atlas.blend")
     name = ob.name

@@ -16,6 +16,7 @@ add_library(nurbs_atlas_core STATIC
   src/charts.cpp
   src/atlas.cpp
   src/pack.cpp
+  src/pattern.cpp
   src/uv_check.cpp
 )
 target_include_directories(nurbs_atlas_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -25,6 +25,7 @@ def _classes():
         operators.NURBS_ATLAS_OT_check,
         operators.NURBS_ATLAS_OT_generate,
         operators.NURBS_ATLAS_OT_retessellate,
+        operators.NURBS_ATLAS_OT_export_pattern,
         ui.NURBS_ATLAS_PT_view3d,
         ui.NURBS_ATLAS_PT_uv,
     )

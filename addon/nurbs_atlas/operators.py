@@ -102,6 +102,7 @@ class NURBS_ATLAS_OT_generate(bpy.types.Operator):
     def _prepare(self, context):
         """The model of the selected surfaces, or None after reporting why not."""
         ex = extract_surfaces(context.selected_objects)
+        ex.model.metres_per_unit = context.scene.unit_settings.scale_length  # for the true-size pattern
         for s in ex.skipped:
             self.report({'WARNING'}, s.message())
         if ex.model.patch_count == 0:
@@ -138,7 +139,8 @@ class NURBS_ATLAS_OT_generate(bpy.types.Operator):
             summary = atlas.summary
             ob[STORE_KEY] = model_store.store(
                 ex.model, atlas.texture_set(), resolution=self.resolution, options=self._options(),
-                sources=[list(s) for s in ex.sources], charts=atlas.charts,
+                sources=[list(s) for s in ex.sources], charts=atlas.charts, seam_states=atlas.seam_states,
+                atlas_scale=atlas.atlas_scale,
                 figures={"patches": summary["patches"], "charts": summary["charts"],
                          "l2_stretch": summary["metrics"]["l2_stretch"],
                          "linf_stretch": summary["metrics"]["linf_stretch"],
@@ -281,4 +283,45 @@ class NURBS_ATLAS_OT_retessellate(bpy.types.Operator):
         import json
         ob[STORE_KEY] = json.dumps(data)
         self.report({'INFO'}, f"{ob.name}: {len(mesh.polygons)} triangles at resolution {self.resolution}")
+        return {'FINISHED'}
+
+
+class NURBS_ATLAS_OT_export_pattern(bpy.types.Operator):
+    """Write the sewing pattern of the active atlas: every chart at true size (mm), cut seams labelled and notched on both sides"""
+
+    bl_idname = "nurbs_atlas.export_pattern"
+    bl_label = "Export Sewing Pattern"
+    bl_options = {'REGISTER'}
+
+    filepath: bpy.props.StringProperty(subtype='FILE_PATH', default="pattern.svg")
+    filter_glob: bpy.props.StringProperty(default="*.svg", options={'HIDDEN'})
+
+    @classmethod
+    def poll(cls, context):
+        ob = context.active_object
+        return ob is not None and ob.type == 'MESH' and STORE_KEY in ob
+
+    def invoke(self, context, event):
+        self.filepath = bpy.path.ensure_ext(bpy.path.clean_name(context.active_object.name), ".svg")
+        context.window_manager.fileselect_add(self)
+        return {'RUNNING_MODAL'}
+
+    def execute(self, context):
+        ob = context.active_object
+        try:
+            model, textures, data = model_store.load(ob[STORE_KEY])
+            if "seam_states" not in data:
+                raise ValueError("stored atlas data: expected seam states (generate the atlas again)")
+            n = model.patch_count
+            chart = np.zeros(n, dtype=np.int32)
+            for k, members in enumerate(data["charts"]):
+                chart[members] = k
+            svg = native().sewing_pattern_svg(model, textures, chart, data["seam_states"], data["atlas_scale"])
+            path = bpy.path.abspath(self.filepath)
+            with open(path, "w", encoding="utf-8") as f:
+                f.write(svg)
+        except (ValueError, OSError, NativeUnavailable) as exc:
+            self.report({'ERROR'}, f"{ob.name!r}: {exc}")
+            return {'CANCELLED'}
+        self.report({'INFO'}, f"sewing pattern written to {path}")
         return {'FINISHED'}

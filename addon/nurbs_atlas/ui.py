@@ -17,6 +17,7 @@ def draw_settings(layout, context):
         setattr(op, name, getattr(s, name))
     row.operator("nurbs_atlas.check", text="", icon='CHECKMARK')
     col.operator("nurbs_atlas.retessellate").resolution = s.resolution
+    col.operator("nurbs_atlas.export_pattern", icon='EXPORT')
     if s.last_charts:
         box = col.box()
         box.label(text=f"Patches {s.last_patches}, charts {s.last_charts}")

@@ -14,6 +14,7 @@
 
 #include "nurbs_atlas/atlas.h"
 #include "nurbs_atlas/io_bpt.h"
+#include "nurbs_atlas/pattern.h"
 #include "nurbs_atlas/json.h"
 #include "nurbs_atlas/metrics.h"
 #include "nurbs_atlas/model_io.h"
@@ -41,8 +42,9 @@ const char* kUsage =
     "        [--threshold X] [--strictness none|weak|strong] [--direction X,Y,Z]\n"
     "        [--grid N] [--threads N] [--resolution N] [--texture-size N] [--margin PX]\n"
     "        [--pack horizon|boxes]\n"
-    "                                    writes atlas.json, atlas.obj (vt = texture NURBS) and\n"
-    "                                    atlas.svg (the layout) and checks the UVs independently\n"
+    "                                    writes atlas.json, atlas.obj (vt = texture NURBS), atlas.svg\n"
+    "                                    and atlas.png (the layout), pattern.svg (the sewing pattern\n"
+    "                                    at true size) and checks the UVs independently\n"
     "  bench-charts MODEL... [--copies N] chart generation time per stage on one thread for the models\n"
     "                                    side by side (N copies each), a benchmark, not a test\n"
     "  bench-flatten MODEL.bpt [--grid N] per-patch flatten time and energy, paper solver against\n"
@@ -289,6 +291,8 @@ int runAtlas(const Args& a) {
     writeFile(out / "atlas.json", atlasJson(model, atlas));
     writeFile(out / "atlas.obj", toObj(mesh.mesh, model, &mesh.uvs));
     writeFile(out / "atlas.svg", layoutSvg(atlas));
+    writeFile(out / "atlas.png", layoutPng(atlas, 1024));
+    writeFile(out / "pattern.svg", sewingPatternSvg(model, atlas));
     const auto& m = atlas.overall;
     std::printf("%zu patches -> %zu charts (%d seams: %d cut by deformation, %d by overlap, %d by orientation, %d by adjustment) in %.3f s\n",
                 model.patches.size(), atlas.charts.size(), static_cast<int>(atlas.seams.seams.size()),
@@ -311,7 +315,7 @@ int runAtlas(const Args& a) {
                 "adjust %.3f, pack %.3f s\n",
                 atlas.seconds.flatten, atlas.seconds.fit, atlas.seconds.seams, atlas.seconds.placement,
                 atlas.seconds.segmentation, atlas.seconds.overlap, atlas.seconds.adjust, atlas.seconds.pack);
-    for (const char* f : {"atlas.json", "atlas.obj", "atlas.svg"}) std::cout << "  " << (out / f).string() << "\n";
+    for (const char* f : {"atlas.json", "atlas.obj", "atlas.svg", "atlas.png", "pattern.svg"}) std::cout << "  " << (out / f).string() << "\n";
     return 0;
 }
 

@@ -8,6 +8,7 @@
 
 #include "nurbs_atlas/atlas.h"
 #include "nurbs_atlas/io_bpt.h"
+#include "nurbs_atlas/pattern.h"
 #include "nurbs_atlas/metrics.h"
 #include "nurbs_atlas/model_io.h"
 #include "nurbs_atlas/texture_fit.h"
@@ -601,7 +602,41 @@ PYBIND11_MODULE(_native, m) {
                  return d;
              },
              py::arg("model"), py::arg("samples_per_span") = 8, "The independent UV check on a tessellation.")
-        .def("to_json", [](const AtlasResult& a, const Model& model) { return atlasJson(model, a); });
+        .def("to_json", [](const AtlasResult& a, const Model& model) { return atlasJson(model, a); })
+        .def_property_readonly("atlas_scale", [](const AtlasResult& a) { return a.atlasScale; })
+        .def_property_readonly("seam_states", [](const AtlasResult& a) {
+            py::list out;
+            for (SeamState st : a.seamStates) out.append(static_cast<int>(st));
+            return out;
+        })
+        .def("pattern_svg", [](const AtlasResult& a, const Model& model) { return sewingPatternSvg(model, a); },
+             py::arg("model"), "The sewing pattern at true size (mm) as SVG text.")
+        .def("layout_png", [](const AtlasResult& a, int size) { return py::bytes(layoutPng(a, size)); },
+             py::arg("size") = 1024, "The atlas layout as PNG bytes.");
+
+    m.def("sewing_pattern_svg",
+          [](const Model& model, const TextureSet& textures, const IArray& patchChart, const std::vector<int>& seamStates,
+             double atlasScale) {
+              const std::size_t n = model.patches.size();
+              if (textures.textures.size() != n || patchChart.ndim() != 1 || static_cast<std::size_t>(patchChart.shape(0)) != n)
+                  throw InvalidInput({Problem{-1, {}, "textures/patch_chart", "one per patch (" + std::to_string(n) + ")",
+                                              std::to_string(textures.textures.size()) + " textures"}});
+              std::string svg;
+              {
+                  py::gil_scoped_release release;
+                  const SeamGraph g = buildSeams(model);
+                  if (g.seams.size() != seamStates.size())
+                      throw InvalidInput({Problem{-1, {}, "seam_states", std::to_string(g.seams.size()) +
+                                                  " states (the model's seams)", std::to_string(seamStates.size())}});
+                  std::vector<SeamState> states;
+                  for (int v : seamStates) states.push_back(static_cast<SeamState>(std::clamp(v, 0, 5)));
+                  svg = sewingPatternSvg(model, g, states, textures.textures,
+                                         std::vector<int>(patchChart.data(), patchChart.data() + n), atlasScale);
+              }
+              return svg;
+          },
+          py::arg("model"), py::arg("textures"), py::arg("patch_chart"), py::arg("seam_states"), py::arg("atlas_scale"),
+          "The sewing pattern of a stored atlas (its seams are rebuilt from the model, deterministically).");
 
     m.def("uv_check",
           [](const DArray& positions, const DArray& uvs, const IArray& triangles, const IArray& trianglePatch,

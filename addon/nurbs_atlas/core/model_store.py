@@ -19,6 +19,7 @@ def model_from_data(data):
     """A native Model from model_to_data's output (ValueError naming the patch when broken)."""
     nat = native()
     model = nat.Model()
+    model.metres_per_unit = float(data.get("metres_per_unit", 1.0))
     for index, p in enumerate(data["patches"]):
         try:
             points = np.asarray(p["points"], dtype=np.float64).reshape(p["count_v"], p["count_u"], 3)
