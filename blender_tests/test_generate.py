@@ -71,7 +71,8 @@ def test_generate(c):
     c.check(par is not None and par.domain == 'CORNER' and par.data_type == 'FLOAT2', "2D corner attribute nurbs_uv")
     patch_of, uv_param, uv = read_corners(mesh)
     c.check(uv.min() >= 0.0 and uv.max() <= 1.0, f"UVs in the unit square: {uv.min()} .. {uv.max()}")
-    c.check(set(np.unique(patch_of)) == {0, 1, 2}, f"patches on faces: {np.unique(patch_of)}")
+    # The cylinder is closed: it is cut into 4 pieces, so 6 patches in all.
+    c.check(set(np.unique(patch_of)) == set(range(6)), f"patches on faces: {np.unique(patch_of)}")
     # Image and material ready for Texture Paint.
     c.check(len(mesh.materials) == 1 and mesh.materials[0] is not None, "one material")
     mat = mesh.materials[0]
@@ -93,7 +94,7 @@ def test_generate(c):
     tris = vi.reshape(-1, 3)
     # UVs are per corner: give each corner its own vertex for the check.
     pos = co[vi]
-    patch_chart = np.zeros(3, dtype=np.int32)
+    patch_chart = np.zeros(len(data["textures"]), dtype=np.int32)
     for k, chart in enumerate(data["charts"]):
         patch_chart[chart] = k
     chk = nat.uv_check(pos, uv.astype(np.float64), np.arange(len(vi), dtype=np.int32).reshape(-1, 3),
@@ -102,16 +103,16 @@ def test_generate(c):
             f"no overlapping UV triangles: {chk}")
     c.check(chk["flipped"] == 0, f"no flipped UV triangles: {chk}")
     s = bpy.context.scene.nurbs_atlas
-    c.check(s.last_patches == 3 and s.last_charts >= 1 and 1.0 <= s.last_l2 < 1.05 and s.last_packing > 0.1,
+    c.check(s.last_patches == 6 and s.last_charts >= 1 and 1.0 <= s.last_l2 < 1.05 and s.last_packing > 0.1,
             f"last run figures: {s.last_patches} patches, {s.last_charts} charts, L2 {s.last_l2}, packing {s.last_packing}")
     c.check(bpy.context.view_layer.objects.active == ob, "the atlas object is active")
 
-    # Retessellate: the same UV at the same (u,v) on the coarser grid (its points are on the finer one).
+    # Retessellate from r = 6 to 2r = 12: the same UV at the same (patch, u, v) (the grids nest).
     before = {(int(p), round(float(a), 9), round(float(b), 9)): tuple(u) for p, (a, b), u in zip(patch_of, uv_param, uv)}
-    result = bpy.ops.nurbs_atlas.retessellate(resolution=3)
+    result = bpy.ops.nurbs_atlas.retessellate(resolution=12)
     c.check(result == {'FINISHED'}, f"retessellate finished: {result}")
     patch2, param2, uv2 = read_corners(ob.data)
-    c.check(len(patch2) < len(patch_of), f"coarser mesh: {len(patch2)} corners vs {len(patch_of)}")
+    c.check(len(patch2) > len(patch_of), f"finer mesh: {len(patch2)} corners vs {len(patch_of)}")
     common = worst = 0
     for p, (a, b), u in zip(patch2, param2, uv2):
         key = (int(p), round(float(a), 9), round(float(b), 9))
@@ -142,7 +143,10 @@ def test_generate(c):
     ob = bpy.data.objects.get(name)
     c.check(ob is not None and "nurbs_atlas" in ob, "the atlas and its texture NURBS survive save and reopen")
     bpy.context.view_layer.objects.active = ob
-    c.check(bpy.ops.nurbs_atlas.retessellate(resolution=8) == {'FINISHED'}, "retessellate after reopening")
+    c.check(bpy.ops.nurbs_atlas.retessellate(resolution=12) == {'FINISHED'}, "retessellate after reopening")
+    patch3, param3, uv3 = read_corners(ob.data)
+    c.check(len(patch3) == len(patch2) and np.abs(uv3 - uv2).max() < 1e-6 and np.array_equal(patch3, patch2),
+            "after save, reopen and re-tessellation: the same UVs")
 
 
 def test_failed_run_changes_nothing(c):
@@ -185,7 +189,109 @@ def test_defaults_from_preferences(c):
     prefs.strictness = 'WEAK'
 
 
+def test_primitives(c):
+    """Every NURBS surface primitive alone: the atlas is clean (the closed ones are cut into pieces)."""
+    for kind in ("surface", "cylinder", "sphere", "torus"):
+        bpy.ops.wm.read_homefile(use_empty=True)
+        getattr(bpy.ops.surface, f"primitive_nurbs_surface_{kind}_add")()
+        src = bpy.context.active_object
+        src.select_set(True)
+        result = bpy.ops.nurbs_atlas.generate(resolution=6, texture_size=256)
+        ob = bpy.data.objects.get(f"{src.name} Atlas")
+        c.check(result == {'FINISHED'} and ob is not None, f"{kind}: generate finished")
+        if ob is None:
+            continue
+        patch_of, uv_param, uv = read_corners(ob.data)
+        data = json.loads(ob["nurbs_atlas"])
+        chart = np.zeros(len(data["textures"]), dtype=np.int32)
+        for k, members in enumerate(data["charts"]):
+            chart[members] = k
+        co, vi = mesh_arrays(ob.data)
+        chk = nat.uv_check(co[vi], uv.astype(np.float64), np.arange(len(vi), dtype=np.int32).reshape(-1, 3),
+                           patch_of[::3].astype(np.int32), chart)
+        c.check(uv.min() >= 0 and uv.max() <= 1, f"{kind}: UVs in [0,1]²")
+        c.check(chk["overlaps_within_charts"] == 0 and chk["overlaps_between_charts"] == 0 and chk["flipped"] == 0,
+                f"{kind}: clean UVs {chk}")
+        s = bpy.context.scene.nurbs_atlas
+        c.check(s.last_l2 < 1.02, f"{kind}: L2 stretch {s.last_l2}")
+
+
+def test_paint_bake_undo(c):
+    cyl, patch, bent = scene_with_surfaces()
+    objects_before = sorted(o.name for o in bpy.data.objects)
+    bpy.ops.ed.undo_push(message="before atlas")
+    c.check(bpy.ops.nurbs_atlas.generate(resolution=4, texture_size=128) == {'FINISHED'}, "generate")
+    ob = bpy.context.view_layer.objects.active
+    image = ob.active_material.node_tree.nodes.active.image
+    # Texture Paint starts with the atlas image as the paint slot.
+    bpy.ops.object.mode_set(mode='TEXTURE_PAINT')
+    mat = ob.active_material
+    slots = list(mat.texture_paint_images)
+    c.check(image in slots and mat.texture_paint_images[mat.paint_active_slot] == image,
+            f"Texture Paint slot is the atlas image: {[i.name for i in slots]}")
+    bpy.ops.object.mode_set(mode='OBJECT')
+    # A Cycles bake (of the normals: independent of the image's own content) writes into the image.
+    scene = bpy.context.scene
+    scene.render.engine = 'CYCLES'
+    scene.cycles.samples = 1
+    scene.cycles.device = 'CPU'
+    for o in bpy.context.selected_objects:
+        o.select_set(False)
+    ob.select_set(True)
+    px = np.empty(128 * 128 * 4, dtype=np.float32)
+    image.pixels.foreach_get(px)
+    image.pixels.foreach_set(np.zeros_like(px))
+    bpy.ops.object.bake(type='NORMAL', margin=2)
+    image.pixels.foreach_get(px)
+    rgb = px.reshape(-1, 4)[:, :3]
+    c.check(float((rgb.max(axis=1) > 0.05).mean()) > 0.1, f"the bake wrote non-black pixels: {(rgb.max(axis=1) > 0.05).mean()}")
+    # Undo restores the scene as it was before the atlas.
+    bpy.ops.ed.undo_push(message="after bake")
+    for _ in range(3):
+        if sorted(o.name for o in bpy.data.objects) == objects_before:
+            break
+        bpy.ops.ed.undo()
+    c.check(sorted(o.name for o in bpy.data.objects) == objects_before,
+            f"undo restores the objects: {sorted(o.name for o in bpy.data.objects)}")
+
+
+def test_pattern_true_size(c):
+    """A flat 100 mm wide patch is 100 mm ± 0.5 % wide in the SVG, and the SVG parses as XML."""
+    import xml.etree.ElementTree as ET
+    bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.context.scene.unit_settings.scale_length = 0.001  # 1 Blender unit = 1 mm
+    bpy.ops.surface.primitive_nurbs_surface_surface_add()
+    ob = bpy.context.active_object
+    sp = ob.data.splines[0]
+    sp.use_endpoint_u = sp.use_endpoint_v = True  # the surface spans its control box
+    co = np.empty(len(sp.points) * 4, dtype=np.float32)
+    sp.points.foreach_get("co", co)
+    co = co.reshape(-1, 4)
+    co[:, 0] = (co[:, 0] - co[:, 0].min()) / (co[:, 0].max() - co[:, 0].min()) * 100.0  # 100 units wide
+    co[:, 1] = (co[:, 1] - co[:, 1].min()) / (co[:, 1].max() - co[:, 1].min()) * 60.0
+    co[:, 2] = 0.0
+    sp.points.foreach_set("co", co.ravel())
+    ob.select_set(True)
+    c.check(bpy.ops.nurbs_atlas.generate(resolution=4, texture_size=256) == {'FINISHED'}, "generate")
+    path = os.path.join(args.out, "pattern_100mm.svg")
+    c.check(bpy.ops.nurbs_atlas.export_pattern(filepath=path) == {'FINISHED'}, "export")
+    root = ET.parse(path).getroot()
+    ns = "{http://www.w3.org/2000/svg}"
+    xs, ys = [], []
+    for path_el in root.iter(ns + "path"):
+        if path_el.get("stroke") != "black":
+            continue
+        nums = [float(v) for v in path_el.get("d").replace("M", " ").replace("L", " ").split()]
+        xs += nums[0::2]
+        ys += nums[1::2]
+    width, height = max(xs) - min(xs), max(ys) - min(ys)
+    longer, shorter = max(width, height), min(width, height)
+    c.check(abs(longer - 100.0) <= 0.5 and abs(shorter - 60.0) <= 0.3,
+            f"true size: the piece is {longer:.3f} × {shorter:.3f} mm (100 × 60)")
+
+
 c = harness.Checks()
-for t in (test_generate, test_failed_run_changes_nothing, test_defaults_from_preferences):
+for t in (test_generate, test_failed_run_changes_nothing, test_defaults_from_preferences, test_primitives,
+          test_paint_bake_undo, test_pattern_true_size):
     c.run(t)
 c.finish()

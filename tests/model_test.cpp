@@ -179,3 +179,30 @@ TEST_CASE("grid parameters nest when the resolution doubles", "[tessellate]") {
     REQUIRE(b.size() == 13u);
     for (std::size_t i = 0; i < a.size(); ++i) CHECK(a[i] == Approx(b[2 * i]).margin(1e-15));
 }
+
+TEST_CASE("closed patches split into exact pieces at the same (u,v)", "[model][split]") {
+    const Model whole = cylinderPatches(0.5, 1.0, 1);  // one rational patch around the full circle
+    CHECK(closedDirection(whole.patches[0].surface, true));
+    CHECK_FALSE(closedDirection(whole.patches[0].surface, false));
+    std::vector<int> origin;
+    const Model parts = splitClosedPatches(whole, 4, &origin);
+    REQUIRE(parts.patches.size() == 4);
+    CHECK(origin == std::vector<int>{0, 0, 0, 0});
+    const NurbsSurface& s = whole.patches[0].surface;
+    const auto du = s.domainU(), dv = s.domainV();
+    for (std::size_t k = 0; k < 4; ++k) {
+        const NurbsSurface& q = parts.patches[k].surface;
+        REQUIRE_NOTHROW(q.validate());
+        const auto qu = q.domainU();
+        CHECK(qu[0] == Approx(du[0] + (du[1] - du[0]) * k / 4.0));
+        CHECK(qu[1] == Approx(du[0] + (du[1] - du[0]) * (k + 1) / 4.0));
+        for (double a : {0.0, 0.13, 0.5, 0.91, 1.0})
+            for (double b : {0.0, 0.4, 1.0}) {
+                const double u = qu[0] + (qu[1] - qu[0]) * a, v = dv[0] + (dv[1] - dv[0]) * b;
+                CHECK((q.evaluatePoint(u, v) - s.evaluatePoint(u, v)).norm() < 1e-12);
+            }
+    }
+    // Open patches and collapsed edges are not closed directions; trimmed patches are kept.
+    CHECK_FALSE(closedDirection(demoModel().patches[0].surface, true));
+    CHECK(splitClosedPatches(cylinderPatches(0.5, 1.0, 4), 4).patches.size() == 4);
+}

@@ -114,6 +114,12 @@ class NURBS_ATLAS_OT_generate(bpy.types.Operator):
             for msg in _problem_messages(problems, ex.sources):
                 self.report({'ERROR'}, msg)
             return None
+        # A spline closed on itself (Blender's cylinder, sphere, torus) is cut into pieces
+        # that flatten well; "nurbs_patch" numbers the pieces, each keeps its (u,v).
+        model, origin = native().split_closed_patches(ex.model, 4)
+        model.metres_per_unit = ex.model.metres_per_unit
+        ex.model = model
+        ex.sources = [ex.sources[i] for i in origin]
         return ex
 
     def _finish(self, context, ex, atlas):

@@ -41,7 +41,7 @@ const char* kUsage =
     "                                    the texture atlas: flatten, fit, sew into charts, pack;\n"
     "        [--threshold X] [--strictness none|weak|strong] [--direction X,Y,Z]\n"
     "        [--grid N] [--threads N] [--resolution N] [--texture-size N] [--margin PX]\n"
-    "        [--pack horizon|boxes]\n"
+    "        [--pack horizon|boxes] [--no-split]\n"
     "                                    writes atlas.json, atlas.obj (vt = texture NURBS), atlas.svg\n"
     "                                    and atlas.png (the layout), pattern.svg (the sewing pattern\n"
     "                                    at true size) and checks the UVs independently\n"
@@ -280,7 +280,9 @@ std::string layoutSvg(const AtlasResult& atlas) {
 
 int runAtlas(const Args& a) {
     if (a.positional.empty()) throw std::invalid_argument("atlas: expected a model file");
-    const Model model = readModel(a.positional[0]);
+    // Patches closed on themselves are cut into 4 pieces per closed direction first.
+    const Model model = a.options.count("no-split") ? readModel(a.positional[0])
+                                                    : splitClosedPatches(readModel(a.positional[0]), 4);
     const AtlasOptions opt = atlasOptions(a);
     auto out = a.options.count("out") ? fs::path(a.options.at("out")) : fs::path("out/atlas");
     fs::create_directories(out);

@@ -443,6 +443,15 @@ PYBIND11_MODULE(_native, m) {
              "Raises ValueError listing every problem.")
         .def("to_json", &modelToJson);
 
+    m.def("split_closed_patches",
+          [](const Model& model, int pieces) {
+              std::vector<int> origin;
+              Model out = splitClosedPatches(model, pieces, &origin);
+              return py::make_tuple(out, origin);
+          },
+          py::arg("model"), py::arg("pieces") = 4,
+          "(model, origin): every untrimmed patch that closes on itself cut into `pieces` per closed direction, "
+          "exactly, at the same (u,v); origin[i] is the original index of piece i.");
     m.def("read_bpt", &readBpt, py::arg("path"), "Reads a .bpt Bezier patch file (ValueError naming the line when bad).");
     m.def("flatten", [](const Model& model, int gridCells, const std::string& solver, int diagonals, bool preventFoldovers,
                         int threads) {

@@ -156,4 +156,97 @@ void validateOrThrow(const Model& model, const ValidateOptions& options) {
     if (!problems.empty()) throw InvalidInput(std::move(problems));
 }
 
+std::pair<NurbsSurface, NurbsSurface> splitSurface(const NurbsSurface& in, bool alongU, double t) {
+    NurbsSurface s = in;
+    const int order = alongU ? s.orderU : s.orderV;
+    const int p = order - 1;
+    {
+        const std::vector<double>& K = alongU ? s.knotsU : s.knotsV;
+        const int have = static_cast<int>(std::count(K.begin(), K.end(), t));
+        for (int k = have; k < p; ++k) insertKnot(s, alongU, t);
+    }
+    const std::vector<double>& K = alongU ? s.knotsU : s.knotsV;
+    const int first = static_cast<int>(std::find(K.begin(), K.end(), t) - K.begin());  // first knot equal to t
+    const int count = alongU ? s.countU : s.countV, other = alongU ? s.countV : s.countU;
+    // Control point first-1 is the point at t; the left piece ends there, the right starts there.
+    const int leftCount = first, rightCount = count - first + 1;
+    auto piece = [&](int from, int n, std::vector<double> knots) {
+        NurbsSurface r;
+        r.orderU = s.orderU;
+        r.orderV = s.orderV;
+        r.countU = alongU ? n : s.countU;
+        r.countV = alongU ? s.countV : n;
+        (alongU ? r.knotsU : r.knotsV) = std::move(knots);
+        (alongU ? r.knotsV : r.knotsU) = alongU ? s.knotsV : s.knotsU;
+        for (int j = 0; j < r.countV; ++j)
+            for (int i = 0; i < r.countU; ++i) {
+                const int si = alongU ? i + from : i, sj = alongU ? j : j + from;
+                r.points.push_back(s.point(si, sj));
+                if (!s.weights.empty()) r.weights.push_back(s.weight(si, sj));
+            }
+        (void)other;
+        return r;
+    };
+    std::vector<double> leftKnots(K.begin(), K.begin() + first + p);
+    leftKnots.push_back(t);
+    std::vector<double> rightKnots = {t};
+    rightKnots.insert(rightKnots.end(), K.begin() + first, K.end());
+    return {piece(0, leftCount, leftKnots), piece(first - 1, rightCount, rightKnots)};
+}
+
+bool closedDirection(const NurbsSurface& s, bool alongU, double tolerance) {
+    const auto du = s.domainU(), dv = s.domainV();
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+    for (const auto& x : s.points) {
+        lo = lo.cwiseMin(x);
+        hi = hi.cwiseMax(x);
+    }
+    const double tol = tolerance * std::max((hi - lo).norm(), 1e-300);
+    const int samples = 9;
+    bool degenerate = true;  // a collapsed edge is not a closed direction
+    for (int k = 0; k < samples; ++k) {
+        const double w = (alongU ? dv[0] + (dv[1] - dv[0]) * k / (samples - 1) : du[0] + (du[1] - du[0]) * k / (samples - 1));
+        const Eigen::Vector3d a = alongU ? s.evaluatePoint(du[0], w) : s.evaluatePoint(w, dv[0]);
+        const Eigen::Vector3d b = alongU ? s.evaluatePoint(du[1], w) : s.evaluatePoint(w, dv[1]);
+        if ((a - b).norm() > tol) return false;
+        const Eigen::Vector3d m = alongU ? s.evaluatePoint(0.5 * (du[0] + du[1]), w) : s.evaluatePoint(w, 0.5 * (dv[0] + dv[1]));
+        if ((m - a).norm() > tol) degenerate = false;
+    }
+    return !degenerate;
+}
+
+Model splitClosedPatches(const Model& model, int pieces, std::vector<int>* origin) {
+    Model out;
+    out.metresPerUnit = model.metresPerUnit;
+    if (origin) origin->clear();
+    pieces = std::max(pieces, 2);
+    for (std::size_t i = 0; i < model.patches.size(); ++i) {
+        const Patch& p = model.patches[i];
+        std::vector<NurbsSurface> parts = {p.surface};
+        if (!p.isTrimmed())
+            for (bool alongU : {true, false}) {
+                if (!closedDirection(p.surface, alongU)) continue;
+                const auto d = alongU ? p.surface.domainU() : p.surface.domainV();
+                std::vector<NurbsSurface> next;
+                for (NurbsSurface rest : parts) {
+                    for (int k = 1; k < pieces; ++k) {
+                        auto halves = splitSurface(rest, alongU, d[0] + (d[1] - d[0]) * k / pieces);
+                        next.push_back(std::move(halves.first));
+                        rest = std::move(halves.second);
+                    }
+                    next.push_back(std::move(rest));
+                }
+                parts = std::move(next);
+            }
+        for (std::size_t k = 0; k < parts.size(); ++k) {
+            Patch q = p;
+            q.surface = std::move(parts[k]);
+            if (parts.size() > 1) q.name = p.name + " [" + std::to_string(k + 1) + "/" + std::to_string(parts.size()) + "]";
+            out.patches.push_back(std::move(q));
+            if (origin) origin->push_back(static_cast<int>(i));
+        }
+    }
+    return out;
+}
+
 }  // namespace nurbs_atlas

@@ -6,6 +6,7 @@
 /// the id of what it came from (Blender object/spline, B-rep face).
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "nurbs_atlas/nurbs.h"
@@ -58,6 +59,24 @@ double surfaceArea(const NurbsSurface& s, int pointsPerSpan = 4);
 /// The trim loops as closed polygons in (u,v), each curve sampled with
 /// `samplesPerCurve` segments per knot span (at least one). No repeated closing point.
 std::vector<std::vector<Eigen::Vector2d>> trimPolygons(const Patch& patch, int samplesPerSpan = 8);
+
+/// The two pieces of a surface cut at parameter t of one direction (t strictly
+/// inside the domain): knot t inserted to full multiplicity (exact, Boehm), the
+/// control net split there. Each piece evaluates exactly as the surface on its side,
+/// at the same (u,v).
+std::pair<NurbsSurface, NurbsSurface> splitSurface(const NurbsSurface& s, bool alongU, double t);
+
+/// Whether the surface closes on itself in one direction (S(start, w) = S(end, w)
+/// for every w, to `tolerance` × its size): a cylinder around u, a torus both ways.
+bool closedDirection(const NurbsSurface& s, bool alongU, double tolerance = 1e-9);
+
+/// The model with every untrimmed patch that closes on itself cut into `pieces`
+/// equal parameter intervals in each closed direction. A closed patch flattened
+/// whole must tear or fold somewhere (Blender's one-spline torus: L2 14); as
+/// pieces, each flattens well and the charts sew back what can be sewn. A piece
+/// keeps its patch's parameters: (u,v) on a piece are (u,v) on the original.
+/// `origin[i]` receives the original index of piece i. Trimmed patches are kept.
+Model splitClosedPatches(const Model& model, int pieces, std::vector<int>* origin = nullptr);
 
 /// Whether (u,v) lies in the kept region: inside the domain, and — for a
 /// trimmed patch — inside the polygons by the even-odd rule.
