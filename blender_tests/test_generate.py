@@ -128,6 +128,9 @@ def test_generate(c):
     svg = open(svg_path, encoding="utf-8").read() if os.path.exists(svg_path) else ""
     labels = [line for line in svg.splitlines() if line.startswith("<text") and 'fill' not in line]
     c.check(svg.startswith("<svg") and "100 mm" in svg, "an SVG with a scale bar")
+    png_path = svg_path[:-4] + ".png"
+    c.check(os.path.exists(png_path) and open(png_path, "rb").read(8) == b"\x89PNG\r\n\x1a\n",
+            "the atlas layout PNG beside it")
     import re
     names = re.findall(r'<text x="[^"]*" y="[^"]*">([A-Z]+)</text>', svg)
     c.check(len(names) >= 2 and all(names.count(x) == 2 for x in set(names)),

@@ -293,7 +293,7 @@ class NURBS_ATLAS_OT_retessellate(bpy.types.Operator):
 
 
 class NURBS_ATLAS_OT_export_pattern(bpy.types.Operator):
-    """Write the sewing pattern of the active atlas: every chart at true size (mm), cut seams labelled and notched on both sides"""
+    """Write the sewing pattern of the active atlas: every chart at true size (mm), cut seams labelled and notched on both sides; and the atlas layout as PNG beside it"""
 
     bl_idname = "nurbs_atlas.export_pattern"
     bl_label = "Export Sewing Pattern"
@@ -326,8 +326,12 @@ class NURBS_ATLAS_OT_export_pattern(bpy.types.Operator):
             path = bpy.path.abspath(self.filepath)
             with open(path, "w", encoding="utf-8") as f:
                 f.write(svg)
+            # The atlas layout beside it, as PNG.
+            png_path = path[:-4] + ".png" if path.lower().endswith(".svg") else path + ".png"
+            with open(png_path, "wb") as f:
+                f.write(native().layout_png(model, textures, chart, 1024))
         except (ValueError, OSError, NativeUnavailable) as exc:
             self.report({'ERROR'}, f"{ob.name!r}: {exc}")
             return {'CANCELLED'}
-        self.report({'INFO'}, f"sewing pattern written to {path}")
+        self.report({'INFO'}, f"sewing pattern written to {path}, layout to {png_path}")
         return {'FINISHED'}

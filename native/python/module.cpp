@@ -623,6 +623,23 @@ PYBIND11_MODULE(_native, m) {
         .def("layout_png", [](const AtlasResult& a, int size) { return py::bytes(layoutPng(a, size)); },
              py::arg("size") = 1024, "The atlas layout as PNG bytes.");
 
+    m.def("layout_png",
+          [](const Model& model, const TextureSet& textures, const IArray& patchChart, int size) {
+              const std::size_t n = model.patches.size();
+              if (textures.textures.size() != n || patchChart.ndim() != 1 || static_cast<std::size_t>(patchChart.shape(0)) != n)
+                  throw InvalidInput({Problem{-1, {}, "textures/patch_chart", "one per patch (" + std::to_string(n) + ")",
+                                              std::to_string(textures.textures.size()) + " textures"}});
+              std::string png;
+              {
+                  py::gil_scoped_release release;
+                  const SeamGraph g = buildSeams(model);
+                  png = layoutPng(g.boundaries, textures.textures,
+                                  std::vector<int>(patchChart.data(), patchChart.data() + n), size);
+              }
+              return py::bytes(png);
+          },
+          py::arg("model"), py::arg("textures"), py::arg("patch_chart"), py::arg("size") = 1024,
+          "The layout of a stored atlas as PNG bytes.");
     m.def("sewing_pattern_svg",
           [](const Model& model, const TextureSet& textures, const IArray& patchChart, const std::vector<int>& seamStates,
              double atlasScale) {

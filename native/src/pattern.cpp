@@ -197,6 +197,17 @@ void chunk(std::string& png, const char* type, const std::string& data) {
 }  // namespace
 
 std::string layoutPng(const AtlasResult& atlas, int size) {
+    std::vector<TextureSurface> textures;
+    std::vector<int> chart;
+    for (const auto& p : atlas.patches) {
+        textures.push_back(p.texture);
+        chart.push_back(p.chart);
+    }
+    return layoutPng(atlas.seams.boundaries, textures, chart, size);
+}
+
+std::string layoutPng(const std::vector<PatchBoundary>& boundaries, const std::vector<TextureSurface>& textures,
+                      const std::vector<int>& patchChart, int size) {
     size = std::clamp(size, 16, 8192);
     std::vector<unsigned char> rgb(static_cast<std::size_t>(size) * size * 3, 255);
     auto colour = [](int chart, double shade) {
@@ -209,15 +220,15 @@ std::string layoutPng(const AtlasResult& atlas, int size) {
                                             static_cast<unsigned char>(255 * (0.45 + 0.4 * g) * shade),
                                             static_cast<unsigned char>(255 * (0.45 + 0.4 * b) * shade)};
     };
-    for (std::size_t p = 0; p < atlas.patches.size(); ++p) {
+    for (std::size_t p = 0; p < textures.size(); ++p) {
         detail::Region2 region;
-        for (const auto& loop : atlas.seams.boundaries[p].loops) {
+        for (const auto& loop : boundaries[p].loops) {
             detail::Loop2 l;
-            for (const auto& v : loop.vertices) l.push_back(atlas.patches[p].texture.evaluatePoint(v.uv.x(), v.uv.y()) * size);
+            for (const auto& v : loop.vertices) l.push_back(textures[p].evaluatePoint(v.uv.x(), v.uv.y()) * size);
             region.push_back(std::move(l));
         }
         const detail::Box2 b = detail::regionBox(region);
-        const auto fill = colour(atlas.patches[p].chart, 1.0);
+        const auto fill = colour(patchChart[p], 1.0);
         const int y0 = std::max(0, static_cast<int>(b.lo.y())), y1 = std::min(size - 1, static_cast<int>(b.hi.y()) + 1);
         for (int y = y0; y <= y1; ++y) {
             // Scanline crossings of the region (even-odd).
@@ -238,7 +249,7 @@ std::string layoutPng(const AtlasResult& atlas, int size) {
                 }
         }
         // Patch border, darker.
-        const auto edge = colour(atlas.patches[p].chart, 0.55);
+        const auto edge = colour(patchChart[p], 0.55);
         for (const auto& l : region)
             for (std::size_t i = 0; i < l.size(); ++i) {
                 const Eigen::Vector2d a = l[i], c = l[(i + 1) % l.size()];

@@ -31,4 +31,8 @@ std::string sewingPatternSvg(const Model& model, const AtlasResult& atlas, const
 /// patch borders darker (uncompressed deflate: no zlib needed).
 std::string layoutPng(const AtlasResult& atlas, int size = 1024);
 
+/// The same from the parts of a stored atlas: each patch's boundary, final texture and chart.
+std::string layoutPng(const std::vector<PatchBoundary>& boundaries, const std::vector<TextureSurface>& textures,
+                      const std::vector<int>& patchChart, int size = 1024);
+
 }  // namespace nurbs_atlas
