@@ -23,8 +23,16 @@ target_include_directories(nurbs_atlas_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/i
 target_link_libraries(nurbs_atlas_core PUBLIC Eigen3::Eigen Threads::Threads)
 target_compile_options(nurbs_atlas_core PRIVATE ${NURBS_ATLAS_WARNINGS})
 
+if(NURBS_ATLAS_CAD)
+  add_subdirectory(cad)
+endif()
+
 add_executable(nurbs-atlas cli/main.cpp)
 target_link_libraries(nurbs-atlas PRIVATE nurbs_atlas_core)
+if(NURBS_ATLAS_CAD)
+  target_link_libraries(nurbs-atlas PRIVATE nurbs_atlas_cad)
+  target_compile_definitions(nurbs-atlas PRIVATE NURBS_ATLAS_HAS_CAD=1)
+endif()
 target_compile_options(nurbs-atlas PRIVATE ${NURBS_ATLAS_WARNINGS})
 
 if(NURBS_ATLAS_PYTHON)

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -13,6 +14,9 @@
 #include <chrono>
 
 #include "nurbs_atlas/atlas.h"
+#ifdef NURBS_ATLAS_HAS_CAD
+#include "nurbs_atlas/cad.h"
+#endif
 #include "nurbs_atlas/io_bpt.h"
 #include "nurbs_atlas/pattern.h"
 #include "nurbs_atlas/json.h"
@@ -37,7 +41,7 @@ const char* kUsage =
     "        [--grid N] [--solver newton|paper] [--diagonals 0|1|2] [--threads N]\n"
     "                                    flatten.json (per patch and overall metrics) and\n"
     "                                    flattened.obj (patches side by side, vt = texture NURBS)\n"
-    "  atlas MODEL.bpt|demo|box|cylinder --out DIR\n"
+    "  atlas MODEL.bpt|.step|.iges|.brep|demo|box|cylinder --out DIR\n"
     "                                    the texture atlas: flatten, fit, sew into charts, pack;\n"
     "        [--threshold X] [--strictness none|weak|strong] [--direction X,Y,Z]\n"
     "        [--grid N] [--threads N] [--resolution N] [--texture-size N] [--margin PX]\n"
@@ -118,7 +122,10 @@ Model readModel(const std::string& path) {
     if (path == "demo") return demoModel();
     if (path == "box") return filletedBox(2.0, 1.4, 0.8, 0.25, 0.25);
     if (path == "cylinder") return cylinderPatches(0.5, 1.0, 4);
-    throw std::invalid_argument("cannot read '" + path + "': expected a .bpt file (or an embedded model: demo, box, cylinder)");
+#ifdef NURBS_ATLAS_HAS_CAD
+    if (isCadFile(path)) return readCad(path).model;
+#endif
+    throw std::invalid_argument("cannot read '" + path + "': expected a .bpt, .step, .iges or .brep file (or an embedded model: demo, box, cylinder)");
 }
 
 FlattenOptions flattenOptions(const Args& a) {
@@ -280,15 +287,44 @@ std::string layoutSvg(const AtlasResult& atlas) {
 
 int runAtlas(const Args& a) {
     if (a.positional.empty()) throw std::invalid_argument("atlas: expected a model file");
-    // Patches closed on themselves are cut into 4 pieces per closed direction first.
-    const Model model = a.options.count("no-split") ? readModel(a.positional[0])
-                                                    : splitClosedPatches(readModel(a.positional[0]), 4);
+    const std::string& path = a.positional[0];
+    Model model;
+#ifdef NURBS_ATLAS_HAS_CAD
+    std::unique_ptr<CadImport> cad;
+    if (isCadFile(path)) {
+        const auto t0 = std::chrono::steady_clock::now();
+        cad = std::make_unique<CadImport>(readCad(path));
+        std::printf("%s: %d faces (%d trimmed) read in %.3f s, %zu skipped\n", cad->format.c_str(), cad->faces,
+                    cad->trimmedFaces, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+                    cad->skipped.size());
+        for (const auto& sk : cad->skipped) std::printf("  face %d skipped: %s\n", sk.face, sk.reason.c_str());
+        model = cad->model;
+    } else
+#endif
+    {
+        // Patches closed on themselves are cut into 4 pieces per closed direction first.
+        model = a.options.count("no-split") ? readModel(path) : splitClosedPatches(readModel(path), 4);
+    }
     const AtlasOptions opt = atlasOptions(a);
     auto out = a.options.count("out") ? fs::path(a.options.at("out")) : fs::path("out/atlas");
     fs::create_directories(out);
     RunContext ctx(intOption(a, "threads", 0, 0, 256));
     const AtlasResult atlas = buildAtlas(model, opt, &ctx);
-    const AtlasMesh mesh = atlasMesh(model, atlas, intOption(a, "resolution", 8, 1, 256));
+    AtlasMesh mesh;
+#ifdef NURBS_ATLAS_HAS_CAD
+    if (cad) {
+        // Open CASCADE's trimmed, watertight mesh; UVs from the texture NURBS at its (u,v).
+        mesh.mesh = tessellateCad(*cad, 1e-3);
+        mesh.uvs.resize(mesh.mesh.positions.size());
+        for (std::size_t v = 0; v < mesh.uvs.size(); ++v)
+            mesh.uvs[v] = atlas.patches[mesh.mesh.vertexPatch[v]].texture.evaluatePoint(mesh.mesh.parameters[v].x(),
+                                                                                          mesh.mesh.parameters[v].y());
+        for (std::size_t t = 0; t < mesh.mesh.triangles.size(); ++t)
+            if (atlas.patches[mesh.mesh.trianglePatch[t]].orientation < 0)
+                std::swap(mesh.mesh.triangles[t][1], mesh.mesh.triangles[t][2]);
+    } else
+#endif
+        mesh = atlasMesh(model, atlas, intOption(a, "resolution", 8, 1, 256));
     const UvCheck check = checkAtlasMesh(atlas, mesh);
     writeFile(out / "atlas.json", atlasJson(model, atlas));
     writeFile(out / "atlas.obj", toObj(mesh.mesh, model, &mesh.uvs));

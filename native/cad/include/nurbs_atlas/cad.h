@@ -1,0 +1,45 @@
+#pragma once
+/// \file cad.h
+/// Trimmed NURBS from CAD files through Open CASCADE — the only code that includes
+/// it. STEP (.step/.stp), IGES (.iges/.igs) and BRep (.brep): every face becomes a
+/// patch with its exact NURBS (analytic and Bezier faces converted, periodic ones
+/// made non-periodic), its trim loops from the pcurves (outer loop and holes),
+/// the face's orientation, its name, and the file's unit. Faces that cannot be
+/// converted are listed with the reason, never dropped silently.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "nurbs_atlas/model.h"
+#include "nurbs_atlas/tessellate.h"
+
+namespace nurbs_atlas {
+
+struct CadSkipped {
+    int face = -1;        ///< 1-based face index in the file's shape
+    std::string reason;
+};
+
+struct CadImport {
+    Model model;                      ///< one patch per usable face; Patch::sourceId = face index
+    std::vector<CadSkipped> skipped;  ///< faces left out and why
+    int faces = 0;                    ///< faces in the file (Open CASCADE's count)
+    int trimmedFaces = 0;             ///< of the patches, those with trims other than their domain
+    std::string format;               ///< "STEP", "IGES" or "BRep"
+    std::shared_ptr<void> shape;      ///< the Open CASCADE shape (for meshing); opaque here
+};
+
+/// Reads a CAD file. Throws InvalidInput naming the file when it cannot be read or
+/// holds no face (the reason from Open CASCADE when it gives one).
+CadImport readCad(const std::string& path);
+
+/// Whether the path has one of the extensions readCad understands.
+bool isCadFile(const std::string& path);
+
+/// Open CASCADE's mesher on the imported shape (watertight across shared edges)
+/// at a deflection relative to the model's size; every vertex keeps the (u,v) of
+/// its face, so any texture NURBS can be evaluated there. Triangles are counter-
+/// clockwise along S_u × S_v of their patch (as tessellateGrid's).
+Tessellation tessellateCad(const CadImport& cad, double relativeDeflection = 1e-3);
+
+}  // namespace nurbs_atlas
