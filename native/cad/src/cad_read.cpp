@@ -116,6 +116,52 @@ Handle(Geom_BSplineSurface) faceSurface(const TopoDS_Face& face, std::string& wh
     return bs;
 }
 
+/// Puts the trims of a face on a closed surface together: each curve of a loop is
+/// moved by whole periods to start where the previous one ended (pcurves on either
+/// side of a seam), the loop into the domain; then gaps and overshoots within the
+/// file's tolerance (1e-3 of the domain) are closed by moving end control points —
+/// clamped B-splines end at their end control points, so this closes them exactly.
+void tidyTrims(Patch& patch, bool closedU, bool closedV, double u0, double u1, double v0, double v1) {
+    const double pu = u1 - u0, pv = v1 - v0, tol = 1e-3 * std::hypot(pu, pv);
+    auto shiftCurve = [](NurbsCurve2& c, const Eigen::Vector2d& d) {
+        for (auto& p : c.points) p += d;
+    };
+    auto periods = [&](const Eigen::Vector2d& d) {
+        return Eigen::Vector2d(closedU ? std::round(d.x() / pu) * pu : 0.0, closedV ? std::round(d.y() / pv) * pv : 0.0);
+    };
+    for (auto& loop : patch.trims) {
+        for (std::size_t k = 1; k < loop.curves.size(); ++k) {
+            const Eigen::Vector2d gap = loop.curves[k - 1].points.back() - loop.curves[k].points.front();
+            const Eigen::Vector2d d = periods(gap);
+            if (d.norm() > 0.0) shiftCurve(loop.curves[k], d);
+        }
+        Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e300), hi = -lo;
+        for (const auto& c : loop.curves)
+            for (const auto& p : c.points) {
+                lo = lo.cwiseMin(p);
+                hi = hi.cwiseMax(p);
+            }
+        const Eigen::Vector2d centre = 0.5 * (lo + hi);
+        Eigen::Vector2d d(closedU ? -std::floor((centre.x() - u0) / pu) * pu : 0.0,
+                          closedV ? -std::floor((centre.y() - v0) / pv) * pv : 0.0);
+        if (d.norm() > 0.0)
+            for (auto& c : loop.curves) shiftCurve(c, d);
+        // Close small gaps (the next curve's start wins) and pull slight overshoots in.
+        for (std::size_t k = 0; k < loop.curves.size(); ++k) {
+            NurbsCurve2& c = loop.curves[k];
+            const NurbsCurve2& next = loop.curves[(k + 1) % loop.curves.size()];
+            if ((c.points.back() - next.points.front()).norm() <= tol) c.points.back() = next.points.front();
+        }
+        for (auto& c : loop.curves)
+            for (auto& p : c.points) {
+                if (p.x() < u0 && p.x() > u0 - tol) p.x() = u0;
+                if (p.x() > u1 && p.x() < u1 + tol) p.x() = u1;
+                if (p.y() < v0 && p.y() > v0 - tol) p.y() = v0;
+                if (p.y() > v1 && p.y() < v1 + tol) p.y() = v1;
+            }
+    }
+}
+
 }  // namespace
 
 bool isCadFile(const std::string& path) {
@@ -180,6 +226,7 @@ CadImport readCad(const std::string& path) {
             }
             Patch patch;
             patch.surface = toSurface(bs);
+            const bool closedU = bs->IsUClosed(), closedV = bs->IsVClosed();
             patch.name = "face " + std::to_string(fi);
             patch.sourceId = fi;
             patch.reversed = face.Orientation() == TopAbs_REVERSED;
@@ -196,6 +243,11 @@ CadImport readCad(const std::string& path) {
                     Handle(Geom2d_Curve) pc = BRep_Tool::CurveOnSurface(edge, face, a, b);
                     if (pc.IsNull()) continue;
                     if (BRep_Tool::Degenerated(edge) && std::abs(b - a) < 1e-12) continue;
+                    if (!pc->IsPeriodic()) {  // parameters a hair outside the curve's range occur
+                        a = std::max(a, pc->FirstParameter());
+                        b = std::min(b, pc->LastParameter());
+                    }
+                    if (!(b > a)) continue;
                     Handle(Geom2d_BSplineCurve) bc =
                         Geom2dConvert::CurveToBSplineCurve(new Geom2d_TrimmedCurve(pc, a, b));
                     if (ex.Orientation() == TopAbs_REVERSED) bc->Reverse();
@@ -203,8 +255,9 @@ CadImport readCad(const std::string& path) {
                 }
                 if (!loop.curves.empty()) patch.trims.push_back(std::move(loop));
             }
-            // Pcurves of a periodic face may lie a period away from the (now open) domain.
+            // Pcurves of a closed face may lie a period away from the (now open) domain.
             if (!patch.trims.empty()) {
+                tidyTrims(patch, closedU, closedV, u0, u1, v0, v1);
                 Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e300), hi = -lo;
                 for (const auto& l : patch.trims)
                     for (const auto& c : l.curves)
@@ -212,18 +265,10 @@ CadImport readCad(const std::string& path) {
                             lo = lo.cwiseMin(p);
                             hi = hi.cwiseMax(p);
                         }
-                const double pu = u1 - u0, pv = v1 - v0;
-                const double cu = 0.5 * (lo.x() + hi.x()), cv = 0.5 * (lo.y() + hi.y());
-                const double su = (cu < u0 || cu > u1) ? -std::floor((cu - u0) / pu) * pu : 0.0;
-                const double sv = (cv < v0 || cv > v1) ? -std::floor((cv - v0) / pv) * pv : 0.0;
-                if (su != 0.0 || sv != 0.0)
-                    for (auto& l : patch.trims)
-                        for (auto& c : l.curves)
-                            for (auto& p : c.points) p += Eigen::Vector2d(su, sv);
                 // A face whose trim is its whole domain is untrimmed.
-                const double du = 1e-7 * pu, dv = 1e-7 * pv;
-                if (patch.trims.size() == 1 && std::abs(lo.x() + su - u0) < du && std::abs(hi.x() + su - u1) < du &&
-                    std::abs(lo.y() + sv - v0) < dv && std::abs(hi.y() + sv - v1) < dv && patch.trims[0].curves.size() <= 4)
+                const double du = 1e-7 * (u1 - u0), dv = 1e-7 * (v1 - v0);
+                if (patch.trims.size() == 1 && std::abs(lo.x() - u0) < du && std::abs(hi.x() - u1) < du &&
+                    std::abs(lo.y() - v0) < dv && std::abs(hi.y() - v1) < dv && patch.trims[0].curves.size() <= 4)
                     patch.trims.clear();
             }
             const auto problems = validatePatch(patch, static_cast<int>(out.model.patches.size()));
@@ -268,12 +313,14 @@ Tessellation tessellateCad(const CadImport& cad, double relativeDeflection) {
             t.positions.push_back(s.evaluatePoint(uv.X(), uv.Y()));  // the patch itself at the node's (u,v)
             t.vertexPatch.push_back(patch);
         }
-        // Open CASCADE winds triangles along the face's orientation; ours follow S_u × S_v.
-        const bool flip = face.Orientation() == TopAbs_REVERSED;
+        // Ours are counter-clockwise in (u,v) (along S_u × S_v): orient each by its (u,v) area.
         for (int k = 1; k <= tri->NbTriangles(); ++k) {
             int a, b, c;
             tri->Triangle(k).Get(a, b, c);
-            if (flip) std::swap(b, c);
+            const Eigen::Vector2d pa = t.parameters[base + a - 1], pb = t.parameters[base + b - 1],
+                                  pc = t.parameters[base + c - 1];
+            const Eigen::Vector2d e1 = pb - pa, e2 = pc - pa;
+            if (e1.x() * e2.y() - e1.y() * e2.x() < 0.0) std::swap(b, c);
             t.triangles.push_back({base + a - 1, base + b - 1, base + c - 1});
             t.trianglePatch.push_back(patch);
         }
