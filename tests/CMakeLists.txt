@@ -16,6 +16,17 @@ target_link_libraries(nurbs_atlas_tests PRIVATE nurbs_atlas_core Catch2::Catch2)
 target_compile_options(nurbs_atlas_tests PRIVATE ${NURBS_ATLAS_WARNINGS})
 catch_discover_tests(nurbs_atlas_tests)
 
+if(NURBS_ATLAS_CAD)
+  add_executable(nurbs_atlas_cad_tests main_test.cpp cad_test.cpp)
+  target_compile_definitions(nurbs_atlas_cad_tests PRIVATE NURBS_ATLAS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_libraries(nurbs_atlas_cad_tests PRIVATE nurbs_atlas_cad Catch2::Catch2)
+  target_compile_options(nurbs_atlas_cad_tests PRIVATE ${NURBS_ATLAS_WARNINGS})
+  catch_discover_tests(nurbs_atlas_cad_tests)
+  add_test(NAME cli_atlas_part COMMAND nurbs-atlas atlas part --out ${CMAKE_BINARY_DIR}/test_out/atlas_part)
+  set_tests_properties(cli_atlas_part PROPERTIES
+    PASS_REGULAR_EXPRESSION "overlaps within charts 0, between charts 0, flipped 0,")
+endif()
+
 add_test(NAME cli_demo COMMAND nurbs-atlas demo --out ${CMAKE_BINARY_DIR}/test_out/demo)
 add_test(NAME cli_flatten_demo COMMAND nurbs-atlas flatten demo --out ${CMAKE_BINARY_DIR}/test_out/flatten_demo)
 set_tests_properties(cli_flatten_demo PROPERTIES PASS_REGULAR_EXPRESSION "grid fold-overs 0")

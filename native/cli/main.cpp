@@ -41,7 +41,7 @@ const char* kUsage =
     "        [--grid N] [--solver newton|paper] [--diagonals 0|1|2] [--threads N]\n"
     "                                    flatten.json (per patch and overall metrics) and\n"
     "                                    flattened.obj (patches side by side, vt = texture NURBS)\n"
-    "  atlas MODEL.bpt|.step|.iges|.brep|demo|box|cylinder --out DIR\n"
+    "  atlas MODEL.bpt|.step|.iges|.brep|demo|box|cylinder|part --out DIR\n"
     "                                    the texture atlas: flatten, fit, sew into charts, pack;\n"
     "        [--threshold X] [--strictness none|weak|strong] [--direction X,Y,Z]\n"
     "        [--grid N] [--threads N] [--resolution N] [--texture-size N] [--margin PX]\n"
@@ -287,7 +287,14 @@ std::string layoutSvg(const AtlasResult& atlas) {
 
 int runAtlas(const Args& a) {
     if (a.positional.empty()) throw std::invalid_argument("atlas: expected a model file");
-    const std::string& path = a.positional[0];
+    std::string path = a.positional[0];
+#ifdef NURBS_ATLAS_HAS_CAD
+    if (path == "part") {  // the embedded CAD part, built with Open CASCADE
+        fs::create_directories(a.options.count("out") ? fs::path(a.options.at("out")) : fs::path("out/atlas"));
+        path = ((a.options.count("out") ? fs::path(a.options.at("out")) : fs::path("out/atlas")) / "part.brep").string();
+        writeCadDemoPart(path);
+    }
+#endif
     Model model;
 #ifdef NURBS_ATLAS_HAS_CAD
     std::unique_ptr<CadImport> cad;

@@ -1,6 +1,12 @@
 #include "nurbs_atlas/cad.h"
 
+#include <BRepAlgoAPI_Cut.hxx>
 #include <BRepBuilderAPI_NurbsConvert.hxx>
+#include <BRepFilletAPI_MakeFillet.hxx>
+#include <BRepPrimAPI_MakeBox.hxx>
+#include <BRepPrimAPI_MakeCylinder.hxx>
+#include <gp_Ax2.hxx>
+#include <TopoDS_Edge.hxx>
 #include <BRepMesh_IncrementalMesh.hxx>
 #include <BRepTools.hxx>
 #include <BRepTools_WireExplorer.hxx>
@@ -32,6 +38,7 @@
 #include <TopTools_IndexedMapOfShape.hxx>
 #include <TopoDS.hxx>
 #include <TopoDS_Face.hxx>
+#include <TopoDS_Vertex.hxx>
 #include <TopoDS_Shape.hxx>
 #include <TopoDS_Wire.hxx>
 
@@ -129,11 +136,34 @@ void tidyTrims(Patch& patch, bool closedU, bool closedV, double u0, double u1, d
     auto periods = [&](const Eigen::Vector2d& d) {
         return Eigen::Vector2d(closedU ? std::round(d.x() / pu) * pu : 0.0, closedV ? std::round(d.y() / pv) * pv : 0.0);
     };
+    auto reverseCurve = [](NurbsCurve2& c) {
+        const double a = c.knots.front(), b = c.knots.back();
+        std::reverse(c.points.begin(), c.points.end());
+        std::reverse(c.weights.begin(), c.weights.end());
+        std::reverse(c.knots.begin(), c.knots.end());
+        for (double& k : c.knots) k = a + b - k;
+    };
     for (auto& loop : patch.trims) {
-        for (std::size_t k = 1; k < loop.curves.size(); ++k) {
-            const Eigen::Vector2d gap = loop.curves[k - 1].points.back() - loop.curves[k].points.front();
-            const Eigen::Vector2d d = periods(gap);
-            if (d.norm() > 0.0) shiftCurve(loop.curves[k], d);
+        auto chain = [&]() {
+            for (std::size_t k = 1; k < loop.curves.size(); ++k) {
+                const Eigen::Vector2d gap = loop.curves[k - 1].points.back() - loop.curves[k].points.front();
+                const Eigen::Vector2d d = periods(gap);
+                if (d.norm() > 0.0) shiftCurve(loop.curves[k], d);
+            }
+        };
+        chain();
+        // A loop that closes only a whole number of periods away has a curve running the
+        // wrong way round the surface (one circle of a cylinder band): turn the curve
+        // that spans half that jump, and chain again.
+        if (!loop.curves.empty()) {
+            const Eigen::Vector2d jump = loop.curves.back().points.back() - loop.curves.front().points.front();
+            if (jump.norm() > tol && (jump - periods(jump)).norm() <= tol)
+                for (auto& c : loop.curves)
+                    if ((c.points.back() - c.points.front() - 0.5 * jump).norm() <= tol) {
+                        reverseCurve(c);
+                        chain();
+                        break;
+                    }
         }
         Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e300), hi = -lo;
         for (const auto& c : loop.curves)
@@ -284,6 +314,26 @@ CadImport readCad(const std::string& path) {
     }
     out.shape = std::shared_ptr<void>(new TopoDS_Shape(nurbs), [](void* p) { delete static_cast<TopoDS_Shape*>(p); });
     return out;
+}
+
+void writeCadDemoPart(const std::string& path) {
+    try {
+        TopoDS_Shape block = BRepPrimAPI_MakeBox(60.0, 40.0, 20.0).Shape();
+        BRepFilletAPI_MakeFillet fillet(block);
+        for (TopExp_Explorer ex(block, TopAbs_EDGE); ex.More(); ex.Next()) {
+            const TopoDS_Edge& e = TopoDS::Edge(ex.Current());
+            TopoDS_Vertex a, b;
+            TopExp::Vertices(e, a, b);
+            const gp_Pnt pa = BRep_Tool::Pnt(a), pb = BRep_Tool::Pnt(b);
+            if (std::abs(pa.X() - pb.X()) < 1e-9 && std::abs(pa.Y() - pb.Y()) < 1e-9) fillet.Add(6.0, e);  // vertical
+        }
+        TopoDS_Shape rounded = fillet.Shape();
+        TopoDS_Shape hole = BRepPrimAPI_MakeCylinder(gp_Ax2(gp_Pnt(30.0, 20.0, -1.0), gp_Dir(0, 0, 1)), 8.0, 22.0).Shape();
+        TopoDS_Shape part = BRepAlgoAPI_Cut(rounded, hole).Shape();
+        if (!BRepTools::Write(part, path.c_str())) fail(path, "a writable .brep path", "a write error");
+    } catch (const Standard_Failure& f) {
+        fail(path, "the embedded part built", std::string("Open CASCADE failed: ") + f.GetMessageString());
+    }
 }
 
 Tessellation tessellateCad(const CadImport& cad, double relativeDeflection) {

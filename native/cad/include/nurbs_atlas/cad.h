@@ -36,6 +36,11 @@ CadImport readCad(const std::string& path);
 /// Whether the path has one of the extensions readCad understands.
 bool isCadFile(const std::string& path);
 
+/// Builds the embedded CAD test part with Open CASCADE — a 60 × 40 × 20 mm block
+/// with its vertical edges filleted (r 6) and a through hole (r 8) — and writes it
+/// as a .brep file, so tests and the README need no downloaded file.
+void writeCadDemoPart(const std::string& path);
+
 /// Open CASCADE's mesher on the imported shape (watertight across shared edges)
 /// at a deflection relative to the model's size; every vertex keeps the (u,v) of
 /// its face, so any texture NURBS can be evaluated there. Triangles are counter-
