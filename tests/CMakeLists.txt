@@ -43,7 +43,7 @@ add_test(NAME cli_flatten_missing_file COMMAND nurbs-atlas flatten /nonexistent/
 set_tests_properties(cli_flatten_missing_file PROPERTIES WILL_FAIL TRUE)
 # An unknown format: exit 1 and a message saying what was expected.
 add_test(NAME cli_unknown_format
-         COMMAND sh -c "out=$($0 flatten model.xyz 2>&1); rc=$?; echo \"$out\"; [ $rc -eq 1 ] && echo \"$out\" | grep -q 'expected a .bpt file'"
+         COMMAND sh -c "out=$($0 flatten model.xyz 2>&1); rc=$?; echo \"$out\"; [ $rc -eq 1 ] && echo \"$out\" | grep -q 'expected a .bpt, .step, .iges or .brep file'"
                  $<TARGET_FILE:nurbs-atlas>)
 add_test(NAME cli_bad_option COMMAND nurbs-atlas flatten demo --grid x)
 set_tests_properties(cli_bad_option PROPERTIES WILL_FAIL TRUE)
