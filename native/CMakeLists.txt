@@ -22,6 +22,7 @@ add_library(nurbs_atlas_core STATIC
 target_include_directories(nurbs_atlas_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(nurbs_atlas_core PUBLIC Eigen3::Eigen Threads::Threads)
 target_compile_options(nurbs_atlas_core PRIVATE ${NURBS_ATLAS_WARNINGS})
+set_target_properties(nurbs_atlas_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 if(NURBS_ATLAS_CAD)
   add_subdirectory(cad)
@@ -39,6 +40,10 @@ if(NURBS_ATLAS_PYTHON)
   # The extension lands inside the add-on package, so addon/ is Blender's add-on folder as it is.
   pybind11_add_module(_native MODULE python/module.cpp)
   target_link_libraries(_native PRIVATE nurbs_atlas_core)
+  if(NURBS_ATLAS_CAD)
+    target_link_libraries(_native PRIVATE nurbs_atlas_cad)
+    target_compile_definitions(_native PRIVATE NURBS_ATLAS_HAS_CAD=1)
+  endif()
   target_compile_options(_native PRIVATE ${NURBS_ATLAS_WARNINGS})
   set_target_properties(_native PROPERTIES
     LIBRARY_OUTPUT_DIRECTORY ${PROJECT_SOURCE_DIR}/addon/nurbs_atlas)

@@ -26,6 +26,7 @@ def _classes():
         operators.NURBS_ATLAS_OT_generate,
         operators.NURBS_ATLAS_OT_retessellate,
         operators.NURBS_ATLAS_OT_export_pattern,
+        operators.IMPORT_SCENE_OT_nurbs_atlas_cad,
         ui.NURBS_ATLAS_PT_view3d,
         ui.NURBS_ATLAS_PT_uv,
     )
@@ -36,14 +37,20 @@ def register():
 
     from . import properties
 
+    from . import operators
+
     for cls in _classes():
         bpy.utils.register_class(cls)
     bpy.types.Scene.nurbs_atlas = bpy.props.PointerProperty(type=properties.NurbsAtlasSettings)
+    bpy.types.TOPBAR_MT_file_import.append(operators.menu_import)
 
 
 def unregister():
     import bpy
 
+    from . import operators
+
+    bpy.types.TOPBAR_MT_file_import.remove(operators.menu_import)
     if hasattr(bpy.types.Scene, "nurbs_atlas"):
         del bpy.types.Scene.nurbs_atlas
     for cls in reversed(_classes()):

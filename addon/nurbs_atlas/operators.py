@@ -13,6 +13,35 @@ from .core.native import NativeUnavailable, native
 from .core.options import DEFAULTS, RANGES, STRICTNESS_ITEMS
 
 STORE_KEY = "nurbs_atlas"  # custom property on the atlas object: model + texture NURBS (JSON)
+CAD_KEY = "nurbs_atlas_model"  # custom property on an imported CAD object: its exact trimmed NURBS (JSON)
+
+
+def _is_cad_object(ob):
+    return ob.type == 'MESH' and CAD_KEY in ob
+
+
+def _sources_model(context):
+    """SURFACE objects and imported CAD objects among the selection as one model
+    (world transforms applied), with per patch (object name, spline or face)."""
+    import json
+    ex = extract_surfaces(context.selected_objects)
+    cad_objects = [ob for ob in context.selected_objects if _is_cad_object(ob)]
+    if not cad_objects:
+        return ex
+    data = model_store.model_to_data(ex.model)
+    for ob in cad_objects:
+        stored = json.loads(ob[CAD_KEY])
+        m = np.array(ob.matrix_world, dtype=np.float64)
+        for p in stored["patches"]:
+            pts = np.asarray(p["points"], dtype=np.float64)
+            p["points"] = (pts @ m[:3, :3].T + m[:3, 3]).tolist()
+            # A mirroring transform turns the kept side.
+            if np.linalg.det(m[:3, :3]) < 0:
+                p["reversed"] = not p["reversed"]
+            data["patches"].append(p)
+            ex.sources.append((ob.name, p["source_id"]))
+    ex.model = model_store.model_from_data(data)
+    return ex
 
 
 class NURBS_ATLAS_OT_check(bpy.types.Operator):
@@ -80,7 +109,7 @@ class NURBS_ATLAS_OT_generate(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        return any(ob.type == 'SURFACE' for ob in context.selected_objects)
+        return any(ob.type == 'SURFACE' or _is_cad_object(ob) for ob in context.selected_objects)
 
     # -- options ---------------------------------------------------------------------------------
     def _take_defaults(self, context):
@@ -101,7 +130,7 @@ class NURBS_ATLAS_OT_generate(bpy.types.Operator):
     # -- stages ------------------------------------------------------------------------------------
     def _prepare(self, context):
         """The model of the selected surfaces, or None after reporting why not."""
-        ex = extract_surfaces(context.selected_objects)
+        ex = _sources_model(context)
         ex.model.metres_per_unit = context.scene.unit_settings.scale_length  # for the true-size pattern
         for s in ex.skipped:
             self.report({'WARNING'}, s.message())
@@ -128,8 +157,9 @@ class NURBS_ATLAS_OT_generate(bpy.types.Operator):
         try:
             nat = native()
             active = context.view_layer.objects.active
-            base = (active.name if active is not None and active.type == 'SURFACE'
-                    else next(ob.name for ob in context.selected_objects if ob.type == 'SURFACE'))
+            base = (active.name if active is not None and (active.type == 'SURFACE' or _is_cad_object(active))
+                    else next(ob.name for ob in context.selected_objects
+                              if ob.type == 'SURFACE' or _is_cad_object(ob)))
             name = f"{base} Atlas"
             m = atlas.mesh(ex.model, self.resolution)
             mesh = build_mesh(bpy, name, m["positions"], m["parameters"], m["uvs"], m["triangles"],
@@ -335,3 +365,71 @@ class NURBS_ATLAS_OT_export_pattern(bpy.types.Operator):
             return {'CANCELLED'}
         self.report({'INFO'}, f"sewing pattern written to {path}, layout to {png_path}")
         return {'FINISHED'}
+
+
+class IMPORT_SCENE_OT_nurbs_atlas_cad(bpy.types.Operator):
+    """Import a CAD model (STEP, IGES, BRep) keeping its exact trimmed NURBS: a mesh from Open CASCADE's mesher with the nurbs_patch and nurbs_uv attributes; Generate Atlas works on it"""
+
+    bl_idname = "import_scene.nurbs_atlas_cad"
+    bl_label = "Import CAD (NURBS Atlas)"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    filepath: bpy.props.StringProperty(subtype='FILE_PATH')
+    filter_glob: bpy.props.StringProperty(default="*.step;*.stp;*.iges;*.igs;*.brep", options={'HIDDEN'})
+    deflection: bpy.props.FloatProperty(name="Deflection", default=1e-3, min=1e-5, max=0.1,
+                                        description="Mesh deflection, fraction of the model size")
+
+    def invoke(self, context, event):
+        context.window_manager.fileselect_add(self)
+        return {'RUNNING_MODAL'}
+
+    def execute(self, context):
+        import json
+        import os
+        path = bpy.path.abspath(self.filepath)
+        try:
+            nat = native()
+            if not hasattr(nat, "read_cad"):
+                raise ValueError("this build has no Open CASCADE reader")
+            cad = nat.read_cad(path)
+            t = cad.tessellate(self.deflection)
+        except (ValueError, NativeUnavailable) as exc:
+            self.report({'ERROR'}, str(exc))
+            return {'CANCELLED'}
+        for face, reason in cad.skipped:
+            self.report({'WARNING'}, f"{os.path.basename(path)}: face {face} skipped: {reason}")
+        if cad.model.patch_count == 0:
+            self.report({'ERROR'}, f"{os.path.basename(path)}: no usable face")
+            return {'CANCELLED'}
+        # The file is in millimetres; the scene in its own units.
+        factor = 0.001 / context.scene.unit_settings.scale_length
+        data = model_store.model_to_data(cad.model)
+        for p in data["patches"]:
+            p["points"] = (np.asarray(p["points"], dtype=np.float64) * factor).tolist()
+        data["metres_per_unit"] = context.scene.unit_settings.scale_length
+        name = os.path.splitext(os.path.basename(path))[0]
+        made = []
+        try:
+            mesh = build_mesh(bpy, name, np.asarray(t["positions"]) * factor, t["parameters"], None, t["triangles"],
+                              t["triangle_patch"], uv_layer=False)
+            made.append(("meshes", mesh))
+            ob = bpy.data.objects.new(name, mesh)
+            made.append(("objects", ob))
+            ob[CAD_KEY] = json.dumps(data)
+            ob["nurbs_atlas_source"] = path
+            context.collection.objects.link(ob)
+        except Exception:
+            for kind, block in reversed(made):
+                getattr(bpy.data, kind).remove(block)
+            raise
+        for other in context.selected_objects:
+            other.select_set(False)
+        ob.select_set(True)
+        context.view_layer.objects.active = ob
+        self.report({'INFO'}, f"{name}: {cad.faces} faces ({cad.trimmed_faces} trimmed), "
+                              f"{len(cad.skipped)} skipped, {len(mesh.polygons)} triangles")
+        return {'FINISHED'}
+
+
+def menu_import(self, context):
+    self.layout.operator(IMPORT_SCENE_OT_nurbs_atlas_cad.bl_idname, text="CAD model (NURBS Atlas) (.step, .iges, .brep)")

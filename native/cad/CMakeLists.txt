@@ -5,3 +5,4 @@ target_include_directories(nurbs_atlas_cad SYSTEM PRIVATE ${OpenCASCADE_INCLUDE_
 target_link_libraries(nurbs_atlas_cad PUBLIC nurbs_atlas_core
   PRIVATE TKSTEP TKIGES TKXSBase TKShHealing TKMesh TKBO TKFillet TKPrim TKTopAlgo TKBRep TKGeomAlgo TKGeomBase TKG3d TKG2d TKMath TKernel)
 target_compile_options(nurbs_atlas_cad PRIVATE ${NURBS_ATLAS_WARNINGS})
+set_target_properties(nurbs_atlas_cad PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -8,6 +8,9 @@
 
 #include "nurbs_atlas/atlas.h"
 #include "nurbs_atlas/io_bpt.h"
+#ifdef NURBS_ATLAS_HAS_CAD
+#include "nurbs_atlas/cad.h"
+#endif
 #include "nurbs_atlas/pattern.h"
 #include "nurbs_atlas/metrics.h"
 #include "nurbs_atlas/model_io.h"
@@ -443,6 +446,39 @@ PYBIND11_MODULE(_native, m) {
              "Raises ValueError listing every problem.")
         .def("to_json", &modelToJson);
 
+#ifdef NURBS_ATLAS_HAS_CAD
+    py::class_<CadImport>(m, "CadImport", "A CAD file read through Open CASCADE: a model of trimmed NURBS patches.")
+        .def_readonly("model", &CadImport::model)
+        .def_readonly("faces", &CadImport::faces)
+        .def_readonly("trimmed_faces", &CadImport::trimmedFaces)
+        .def_readonly("format", &CadImport::format)
+        .def_property_readonly("skipped", [](const CadImport& c) {
+            py::list out;
+            for (const auto& s : c.skipped) out.append(py::make_tuple(s.face, s.reason));
+            return out;
+        })
+        .def("tessellate", [](const CadImport& c, double relativeDeflection) {
+                 Tessellation t;
+                 {
+                     py::gil_scoped_release release;
+                     t = tessellateCad(c, relativeDeflection);
+                 }
+                 return meshDict(t, {});
+             },
+             py::arg("relative_deflection") = 1e-3,
+             "Open CASCADE's trimmed, watertight mesh with the (u,v) of each node (dict as tessellate()).");
+    m.def("read_cad", [](const std::string& path) {
+              CadImport c;
+              {
+                  py::gil_scoped_release release;
+                  c = readCad(path);
+              }
+              return c;
+          },
+          py::arg("path"), "Reads .step/.stp/.iges/.igs/.brep (ValueError naming the file when unreadable).");
+    m.def("write_cad_demo_part", &writeCadDemoPart, py::arg("path"),
+          "Writes the embedded CAD test part (a filleted, drilled block built with Open CASCADE) as .brep.");
+#endif
     m.def("split_closed_patches",
           [](const Model& model, int pieces) {
               std::vector<int> origin;

@@ -32,13 +32,13 @@ def weld(positions, triangles, tolerance):
     return positions[first], new_tris[keep], keep
 
 
-def build_mesh(bpy, name, positions, parameters, uvs, triangles, triangle_patch):
+def build_mesh(bpy, name, positions, parameters, uvs, triangles, triangle_patch, uv_layer=True):
     """A new Mesh: `positions` (n,3), per-vertex `parameters` (u,v) and `uvs` (n,2),
     `triangles` (m,3) already wound, `triangle_patch` (m,). Vertices at one 3D point are
     welded; UVs and (u,v) are per face corner, so welding loses nothing."""
     positions = np.asarray(positions, dtype=np.float64)
     triangles = np.asarray(triangles, dtype=np.int64)
-    corner_uv = np.asarray(uvs, dtype=np.float64)[triangles].reshape(-1, 2)
+    corner_uv = np.asarray(uvs if uvs is not None else parameters, dtype=np.float64)[triangles].reshape(-1, 2)
     corner_param = np.asarray(parameters, dtype=np.float64)[triangles].reshape(-1, 2)
     extent = float(np.linalg.norm(positions.max(axis=0) - positions.min(axis=0))) if len(positions) else 1.0
     verts, tris, keep = weld(positions, triangles, 1e-9 * max(extent, 1e-300))
@@ -57,9 +57,10 @@ def build_mesh(bpy, name, positions, parameters, uvs, triangles, triangle_patch)
     mesh.polygons.foreach_set("loop_total", np.full(nt, 3, dtype=np.int32))
     mesh.polygons.foreach_set("use_smooth", np.ones(nt, dtype=bool))
     mesh.update(calc_edges=True)
-    uv = mesh.uv_layers.new(name=UV_LAYER)
-    uv.data.foreach_set("uv", corner_uv.astype(np.float32).ravel())
-    mesh.uv_layers.active = uv
+    if uv_layer:
+        uv = mesh.uv_layers.new(name=UV_LAYER)
+        uv.data.foreach_set("uv", corner_uv.astype(np.float32).ravel())
+        mesh.uv_layers.active = uv
     attr = mesh.attributes.new(PATCH_ATTRIBUTE, 'INT', 'FACE')
     attr.data.foreach_set("value", patch)
     param = mesh.attributes.new(PARAM_ATTRIBUTE, 'FLOAT2', 'CORNER')
