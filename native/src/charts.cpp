@@ -137,7 +137,8 @@ struct Solver {
     }
 
     /// Priority-queue relaxation (§5.4) starting from the patches in `seeds`.
-    void relaxQueue(const std::vector<int>& seeds, int budget) {
+    /// Returns whether the queue ran empty (every patch settled) within the budget.
+    bool relaxQueue(const std::vector<int>& seeds, int budget) {
         if (stamp.size() != static_cast<std::size_t>(n)) stamp.assign(n, -1);
         std::vector<double> key(n, 0.0);
         std::set<std::pair<double, int>> queue;  // (-key, patch): most disturbed first, ties by index
@@ -165,6 +166,7 @@ struct Solver {
                 if (key[q] < 1e300) bump(q, moved);
             }
         }
+        return queue.empty();
     }
     std::vector<long> stamp;  // per patch: last relaxation that visited it as a neighbour
     long stampNow = 0;
@@ -323,12 +325,11 @@ struct Solver {
             if (done[p]) continue;
             const auto comp = componentOf({p});
             for (int q : comp) done[q] = 1;
-            relaxQueue({p}, 10 * static_cast<int>(comp.size()) + 50);
-            newtonRelax(comp, 10);
-            if (folded(comp)) {
+            // Newton only where the queue did not settle within its budget (a frustrated chart).
+            if (!relaxQueue({p}, 10 * static_cast<int>(comp.size()) + 50)) newtonRelax(comp, 10);
+            if (folded(comp)) {  // a fresh start unfolds the chain; Newton finishes it
                 start(comp, false);
-                relaxQueue(comp, 10 * static_cast<int>(comp.size()) + 50);
-                newtonRelax(comp, 30);
+                newtonRelax(comp, 20);
             }
         }
     }
