@@ -859,7 +859,9 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     // Which spring goes first: its length ratio times the feature term 10^(1 − n·n)
     // (×1 smooth, ×10 a right angle, ×100 a fold-back), so that where a cut is due,
     // sharp features are cut before smooth seams. The order does not depend on the
-    // threshold, so the cut sets of all thresholds are nested.
+    // threshold, so the threshold phase's cut sets are nested across thresholds; the
+    // continuation below keeps the order but only within failing components, so for
+    // the whole run nesting is what the tests check, not a guarantee.
     auto rankOf = [&](int s) { return ratioOf(s) * std::pow(10.0, 1.0 - g.springs[s].normalDot); };
     // The spring to cut next and whether any spring still exceeds the threshold.
     auto nextCut = [&](double& maxRatio, const std::vector<char>* only) {

@@ -14,11 +14,13 @@
 ///     sewn barycentre, closed-form rotation clamped to α — driven by a priority
 ///     queue of how far each patch's neighbours moved (§5.3–5.4);
 ///  5. segmentation (§5.5): while some spring is longer than the deformation
-///     threshold (× the mean size of its two patches), the seam holding the
-///     longest one (relative to its threshold) is cut and only the patches the
-///     cut disturbs are relaxed again — never a full re-solve. The unit cut is a
-///     whole seam: a half-sewn seam is a slit that neither a painter nor a
-///     sewer wants;
+///     threshold (× the mean size of its two patches), a seam is cut — the one
+///     holding the spring of largest length ratio × 10^(1 − n·n), so sharp
+///     features go before smooth seams — and only the component the cut
+///     disturbs is relaxed again, never a full re-solve. It goes on, in the same
+///     order, inside any component whose trial adjustment would fold a patch or
+///     stretch it by more than adjustStretchLimit. The unit cut is a whole seam:
+///     a half-sewn seam is a slit that neither a painter nor a sewer wants;
 ///  6. overlap removal (§5.6): greedy clustering of single-patch charts along
 ///     the sewn seams, heaviest first, refusing a merge that would put two
 ///     overlapping patches in one chart. The overlap test is the exact
