@@ -315,6 +315,13 @@ TEST_CASE("a smaller deformation threshold never gives fewer charts nor a longer
     }
 }
 
+TEST_CASE("regression: the atlas's progress ends at exactly 1", "[charts][atlas]") {
+    // flattenModel advanced the context per patch and buildAtlas did again: progress ran to 1.5.
+    RunContext ctx(1);
+    buildAtlas(boxModel(), {}, &ctx);
+    CHECK(ctx.progress() == Approx(1.0));
+}
+
 TEST_CASE("the atlas is identical with one and with two threads", "[charts][atlas]") {
     for (const Model& m : {boxModel(), demoModel()}) {
         RunContext one(1), two(2);

@@ -25,9 +25,8 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
     if (context) context->setTotal(2L * n + 4);
 
     auto t = Clock::now();
-    std::vector<FlattenResult> flats = flattenModel(model, options.flatten, context);
+    std::vector<FlattenResult> flats = flattenModel(model, options.flatten, context);  // advances n
     out.seconds.flatten = since(t);
-    if (context) context->advance(n);
 
     t = Clock::now();
     std::vector<FitResult> fits(n);
