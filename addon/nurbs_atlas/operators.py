@@ -1,5 +1,6 @@
+import json
+import os
 import threading
-import time
 
 import bpy
 import numpy as np
@@ -23,7 +24,6 @@ def _is_cad_object(ob):
 def _sources_model(context):
     """SURFACE objects and imported CAD objects among the selection as one model
     (world transforms applied), with per patch (object name, spline or face)."""
-    import json
     ex = extract_surfaces(context.selected_objects)
     cad_objects = [ob for ob in context.selected_objects if _is_cad_object(ob)]
     if not cad_objects:
@@ -316,7 +316,6 @@ class NURBS_ATLAS_OT_retessellate(bpy.types.Operator):
         if old.users == 0:
             bpy.data.meshes.remove(old)
         data["resolution"] = self.resolution
-        import json
         ob[STORE_KEY] = json.dumps(data)
         self.report({'INFO'}, f"{ob.name}: {len(mesh.polygons)} triangles at resolution {self.resolution}")
         return {'FINISHED'}
@@ -384,8 +383,6 @@ class IMPORT_SCENE_OT_nurbs_atlas_cad(bpy.types.Operator):
         return {'RUNNING_MODAL'}
 
     def execute(self, context):
-        import json
-        import os
         path = bpy.path.abspath(self.filepath)
         try:
             nat = native()
