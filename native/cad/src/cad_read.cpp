@@ -125,11 +125,14 @@ Handle(Geom_BSplineSurface) faceSurface(const TopoDS_Face& face, std::string& wh
 
 /// Puts the trims of a face on a closed surface together: each curve of a loop is
 /// moved by whole periods to start where the previous one ended (pcurves on either
-/// side of a seam), the loop into the domain; then gaps and overshoots within the
-/// file's tolerance (1e-3 of the domain) are closed by moving end control points —
-/// clamped B-splines end at their end control points, so this closes them exactly.
+/// side of a seam), the loop into the domain; then gaps within the file's tolerance
+/// (1e-3 of the domain) are closed by moving end control points — clamped B-splines
+/// end at their end control points, so this closes them exactly — and control points
+/// up to 2 % outside the domain are pulled onto it.
 void tidyTrims(Patch& patch, bool closedU, bool closedV, double u0, double u1, double v0, double v1) {
     const double pu = u1 - u0, pv = v1 - v0, tol = 1e-3 * std::hypot(pu, pv);
+    // Pcurves reach past the surface's domain by up to about 1 % in real files.
+    const double overshoot = 2e-2 * std::hypot(pu, pv);
     auto shiftCurve = [](NurbsCurve2& c, const Eigen::Vector2d& d) {
         for (auto& p : c.points) p += d;
     };
@@ -184,10 +187,10 @@ void tidyTrims(Patch& patch, bool closedU, bool closedV, double u0, double u1, d
         }
         for (auto& c : loop.curves)
             for (auto& p : c.points) {
-                if (p.x() < u0 && p.x() > u0 - tol) p.x() = u0;
-                if (p.x() > u1 && p.x() < u1 + tol) p.x() = u1;
-                if (p.y() < v0 && p.y() > v0 - tol) p.y() = v0;
-                if (p.y() > v1 && p.y() < v1 + tol) p.y() = v1;
+                if (p.x() < u0 && p.x() > u0 - overshoot) p.x() = u0;
+                if (p.x() > u1 && p.x() < u1 + overshoot) p.x() = u1;
+                if (p.y() < v0 && p.y() > v0 - overshoot) p.y() = v0;
+                if (p.y() > v1 && p.y() < v1 + overshoot) p.y() = v1;
             }
     }
 }
@@ -256,7 +259,9 @@ CadImport readCad(const std::string& path) {
             }
             Patch patch;
             patch.surface = toSurface(bs);
-            const bool closedU = bs->IsUClosed(), closedV = bs->IsVClosed();
+            // Closed as Open CASCADE says, or as the converted surface evaluates (to 1e-6).
+            const bool closedU = bs->IsUClosed() || closedDirection(patch.surface, true, 1e-6);
+            const bool closedV = bs->IsVClosed() || closedDirection(patch.surface, false, 1e-6);
             patch.name = "face " + std::to_string(fi);
             patch.sourceId = fi;
             patch.reversed = face.Orientation() == TopAbs_REVERSED;
