@@ -20,16 +20,7 @@ std::string tempPath(const std::string& name) {
 /// The atlas of a CAD import on Open CASCADE's own mesh, checked independently.
 UvCheck cadAtlasCheck(const CadImport& cad, AtlasResult& atlas) {
     atlas = buildAtlas(cad.model);
-    AtlasMesh mesh;
-    mesh.mesh = tessellateCad(cad, 1e-3);
-    mesh.uvs.resize(mesh.mesh.positions.size());
-    for (std::size_t v = 0; v < mesh.uvs.size(); ++v)
-        mesh.uvs[v] = atlas.patches[mesh.mesh.vertexPatch[v]].texture.evaluatePoint(mesh.mesh.parameters[v].x(),
-                                                                                      mesh.mesh.parameters[v].y());
-    for (std::size_t t = 0; t < mesh.mesh.triangles.size(); ++t)
-        if (atlas.patches[mesh.mesh.trianglePatch[t]].orientation < 0)
-            std::swap(mesh.mesh.triangles[t][1], mesh.mesh.triangles[t][2]);
-    return checkAtlasMesh(atlas, mesh);
+    return checkAtlasMesh(atlas, atlasMeshOf(tessellateCad(cad, 1e-3), atlas));
 }
 
 }  // namespace

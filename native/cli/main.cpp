@@ -321,14 +321,7 @@ int runAtlas(const Args& a) {
 #ifdef NURBS_ATLAS_HAS_CAD
     if (cad) {
         // Open CASCADE's trimmed, watertight mesh; UVs from the texture NURBS at its (u,v).
-        mesh.mesh = tessellateCad(*cad, 1e-3);
-        mesh.uvs.resize(mesh.mesh.positions.size());
-        for (std::size_t v = 0; v < mesh.uvs.size(); ++v)
-            mesh.uvs[v] = atlas.patches[mesh.mesh.vertexPatch[v]].texture.evaluatePoint(mesh.mesh.parameters[v].x(),
-                                                                                          mesh.mesh.parameters[v].y());
-        for (std::size_t t = 0; t < mesh.mesh.triangles.size(); ++t)
-            if (atlas.patches[mesh.mesh.trianglePatch[t]].orientation < 0)
-                std::swap(mesh.mesh.triangles[t][1], mesh.mesh.triangles[t][2]);
+        mesh = atlasMeshOf(tessellateCad(*cad, 1e-3), atlas);
     } else
 #endif
         mesh = atlasMesh(model, atlas, intOption(a, "resolution", 8, 1, 256));

@@ -120,8 +120,12 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
 }
 
 AtlasMesh atlasMesh(const Model& model, const AtlasResult& atlas, int samplesPerSpan) {
+    return atlasMeshOf(tessellateGrid(model, samplesPerSpan), atlas);
+}
+
+AtlasMesh atlasMeshOf(Tessellation mesh, const AtlasResult& atlas) {
     AtlasMesh m;
-    m.mesh = tessellateGrid(model, samplesPerSpan);
+    m.mesh = std::move(mesh);
     m.uvs.resize(m.mesh.positions.size());
     for (std::size_t v = 0; v < m.uvs.size(); ++v)
         m.uvs[v] = atlas.patches[m.mesh.vertexPatch[v]].texture.evaluatePoint(m.mesh.parameters[v].x(),

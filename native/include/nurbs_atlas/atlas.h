@@ -71,6 +71,10 @@ struct AtlasMesh {
 };
 AtlasMesh atlasMesh(const Model& model, const AtlasResult& atlas, int samplesPerSpan);
 
+/// The same on any tessellation with (u,v) per vertex — Open CASCADE's trimmed mesh of
+/// a CAD model, for one: UVs from the texture NURBS, triangles wound by orientation.
+AtlasMesh atlasMeshOf(Tessellation mesh, const AtlasResult& atlas);
+
 /// checkUvLayout on an atlas mesh, measuring seam gaps only between patch pairs
 /// whose seams are all sewn.
 UvCheck checkAtlasMesh(const AtlasResult& atlas, const AtlasMesh& mesh, const UvCheckOptions& options = {});
