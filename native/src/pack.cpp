@@ -94,11 +94,201 @@ Profile profileOf(const ChartOutline& outline, int q, const Eigen::Vector2d& lo,
     return pr;
 }
 
+/// A chart rasterised: per row (from the bottom of its turned box, dilated by the
+/// margin) the occupied cell spans [a, b).
+struct Mask {
+    int width = 0, height = 0;
+    std::vector<std::vector<std::pair<int, int>>> rows;
+};
+
+Mask maskOf(const ChartOutline& outline, int q, const Eigen::Vector2d& lo, double cell, int margin) {
+    double maxX = 0.0, maxY = 0.0;
+    for (const auto& loop : outline.loops)
+        for (const auto& p : loop) {
+            const Eigen::Vector2d t = turn(p, q) - lo;
+            maxX = std::max(maxX, t.x());
+            maxY = std::max(maxY, t.y());
+        }
+    const int w = std::max(1, static_cast<int>(std::ceil(maxX / cell))), h = std::max(1, static_cast<int>(std::ceil(maxY / cell)));
+    std::vector<std::vector<std::pair<int, int>>> raw(h);
+    for (int r = 0; r < h; ++r) {
+        // Crossings of the cell row's band at three heights, so thin parts are kept.
+        std::vector<std::pair<int, int>> spans;
+        for (double f : {0.05, 0.5, 0.95}) {
+            const double y = (r + f) * cell;
+            std::vector<double> xs;
+            for (const auto& loop : outline.loops)
+                for (std::size_t i = 0, j = loop.size() - 1; i < loop.size(); j = i++) {
+                    const Eigen::Vector2d a = turn(loop[i], q) - lo, b = turn(loop[j], q) - lo;
+                    if ((a.y() > y) != (b.y() > y)) xs.push_back(a.x() + (y - a.y()) / (b.y() - a.y()) * (b.x() - a.x()));
+                }
+            std::sort(xs.begin(), xs.end());
+            for (std::size_t k = 0; k + 1 < xs.size(); k += 2)
+                spans.emplace_back(static_cast<int>(std::floor(xs[k] / cell)), static_cast<int>(std::ceil(xs[k + 1] / cell)));
+        }
+        std::sort(spans.begin(), spans.end());
+        for (const auto& sp : spans) {
+            if (!raw[r].empty() && sp.first <= raw[r].back().second) raw[r].back().second = std::max(raw[r].back().second, sp.second);
+            else raw[r].push_back(sp);
+        }
+    }
+    // Dilate by the margin: spans widen, and each row takes its neighbours' spans.
+    Mask m;
+    m.width = w + 2 * margin;
+    m.height = h + 2 * margin;
+    m.rows.resize(m.height);
+    for (int r = 0; r < m.height; ++r) {
+        std::vector<std::pair<int, int>> spans;
+        for (int d = -margin; d <= margin; ++d) {
+            const int src = r - margin + d;
+            if (src < 0 || src >= h) continue;
+            for (const auto& sp : raw[src]) spans.emplace_back(sp.first, sp.second + 2 * margin);
+        }
+        std::sort(spans.begin(), spans.end());
+        for (const auto& sp : spans) {
+            if (!m.rows[r].empty() && sp.first <= m.rows[r].back().second)
+                m.rows[r].back().second = std::max(m.rows[r].back().second, sp.second);
+            else m.rows[r].push_back(sp);
+        }
+    }
+    return m;
+}
+
+/// Occupied cells per canvas row, as sorted disjoint spans.
+struct Canvas {
+    std::vector<std::vector<std::pair<int, int>>> rows;
+    const std::vector<std::pair<int, int>>& row(int y) {
+        if (y >= static_cast<int>(rows.size())) rows.resize(y + 1);
+        return rows[y];
+    }
+    /// The smallest x' >= x where the mask fits at row y, or -1 if none below `width`.
+    int fitFrom(const Mask& m, int x, int y, int width) {
+        while (x + m.width <= width) {
+            int next = x;
+            for (int r = 0; r < m.height && next == x; ++r) {
+                const auto& occ = row(y + r);
+                for (const auto& sp : m.rows[r]) {
+                    const int a = x + sp.first, b = x + sp.second;
+                    auto it = std::lower_bound(occ.begin(), occ.end(), std::make_pair(b, 0));
+                    if (it != occ.begin()) {
+                        const auto& o = *(it - 1);
+                        if (o.second > a) next = std::max(next, x + (o.second - a));
+                    }
+                    if (next != x) break;
+                }
+            }
+            if (next == x) return x;
+            x = next;
+        }
+        return -1;
+    }
+    void place(const Mask& m, int x, int y) {
+        for (int r = 0; r < m.height; ++r) {
+            row(y + r);
+            auto& occ = rows[y + r];
+            for (const auto& sp : m.rows[r]) occ.emplace_back(x + sp.first, x + sp.second);
+            std::sort(occ.begin(), occ.end());
+            std::vector<std::pair<int, int>> merged;
+            for (const auto& o : occ) {
+                if (!merged.empty() && o.first <= merged.back().second) merged.back().second = std::max(merged.back().second, o.second);
+                else merged.push_back(o);
+            }
+            occ = std::move(merged);
+        }
+    }
+};
+
 }  // namespace
 
 Eigen::Vector2d packedPoint(const PackResult& r, int chart, const Eigen::Vector2d& p) {
     const PackedChart& c = r.charts[chart];
     return r.scale * (turn(p, c.quarterTurns) + c.offset);
+}
+
+/// Bottom-left placement anywhere in the free cells of a raster (charts largest first):
+/// a chart may sit in the hole under another's overhang, which the horizon cannot reach.
+PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& options,
+                    const std::vector<double>& area, double total) {
+    const int n = static_cast<int>(charts.size());
+    auto boxOf = [&](int k, int q) {
+        detail::Box2 b;
+        for (const auto& loop : charts[k].loops)
+            for (const auto& p : loop) b.add(turn(p, q));
+        return b;
+    };
+    const double marginFraction = static_cast<double>(options.marginPixels) / std::max(1, options.textureSize);
+    const int res = std::max(64, options.resolution);
+    const int margin = options.marginPixels > 0 ? std::max(1, static_cast<int>(std::ceil(marginFraction * res * 1.2))) : 0;
+    const int turns = options.allowRotation ? 4 : 1;
+    std::vector<int> order(n);
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return area[a] > area[b]; });
+    const double side0 = std::sqrt(total / 0.65);
+    PackResult best;
+    double bestSide = 1e300;
+    for (double widthFactor : {0.8, 0.9, 1.0, 1.1, 1.25}) {
+        const double cell = side0 * widthFactor / res;
+        Canvas canvas;
+        std::vector<PackedChart> placed(n);
+        bool failed = false;
+        for (int k : order) {
+            long bestKey = -1;
+            int bx = 0, by = 0, bq = 0;
+            Mask bm;
+            for (int q = 0; q < turns; ++q) {
+                const detail::Box2 b = boxOf(k, q);
+                Mask m = maskOf(charts[k], q, b.lo, cell, margin);
+                if (m.width > res) continue;
+                for (int y = 0;; ++y) {
+                    // Stop once no placement at this y can beat the best found.
+                    if (bestKey >= 0 && static_cast<long>(y + m.height) * (res + 1) > bestKey) break;
+                    const int x = canvas.fitFrom(m, 0, y, res);
+                    if (x >= 0) {
+                        const long key = static_cast<long>(y + m.height) * (res + 1) + x;
+                        if (bestKey < 0 || key < bestKey) {
+                            bestKey = key;
+                            bx = x;
+                            by = y;
+                            bq = q;
+                            bm = m;
+                        }
+                        break;
+                    }
+                }
+            }
+            if (bestKey < 0) {
+                failed = true;
+                break;
+            }
+            canvas.place(bm, bx, by);
+            const detail::Box2 b = boxOf(k, bq);
+            placed[k].quarterTurns = bq;
+            placed[k].offset = Eigen::Vector2d((bx + margin) * cell, (by + margin) * cell) - b.lo;
+        }
+        if (failed) continue;
+        detail::Box2 used;
+        for (int k = 0; k < n; ++k) {
+            const detail::Box2 b = boxOf(k, placed[k].quarterTurns);
+            used.add(b.lo + placed[k].offset);
+            used.add(b.hi + placed[k].offset);
+        }
+        const double pad = 0.5 * margin * cell;
+        const double side = std::max(used.hi.x() - used.lo.x(), used.hi.y() - used.lo.y()) + 2 * pad;
+        if (side < bestSide) {
+            bestSide = side;
+            best.charts = placed;
+            for (auto& c : best.charts) c.offset += Eigen::Vector2d::Constant(pad) - used.lo;
+        }
+    }
+    if (best.charts.empty()) return best;  // efficiency 0: never chosen
+    best.scale = 1.0 / std::max(bestSide, 1e-300);
+    for (int k = 0; k < n; ++k) {
+        const detail::Box2 b = boxOf(k, best.charts[k].quarterTurns);
+        best.charts[k].lo = best.scale * (b.lo + best.charts[k].offset);
+        best.charts[k].hi = best.scale * (b.hi + best.charts[k].offset);
+    }
+    best.efficiency = total * best.scale * best.scale;
+    return best;
 }
 
 PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions& options) {
@@ -250,7 +440,10 @@ PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions
     }
     out.efficiency = total * out.scale * out.scale;
     if (options.method == PackMethod::Horizon) {
-        // A few large charts of awkward shape can sit better on shelves: keep the tighter.
+        // Charts dropped anywhere in the free space (holes under overhangs included),
+        // and shelves for a few large charts of awkward shape: keep the tightest.
+        PackResult free = packFree(charts, options, area, total);
+        if (free.efficiency > out.efficiency) out = std::move(free);
         PackOptions o = options;
         o.method = PackMethod::Boxes;
         PackResult boxes = packCharts(charts, o);
