@@ -69,11 +69,42 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
         }
         outlines[k].area += std::abs(patchArea);
     }
+    // With strictness none a chart may turn freely: each is also tried turned to the
+    // angle of its smallest bounding box (3° steps over a quarter turn); the tighter
+    // of the two packings is kept.
     PackOptions po = options.pack;
     po.textureSize = options.textureSize;
     po.marginPixels = options.marginPixels;
     po.allowRotation = po.allowRotation && options.charts.strictness == Strictness::None;
-    const PackResult packed = packCharts(outlines, po);
+    std::vector<double> preTurn(nc, 0.0);
+    PackResult packed = packCharts(outlines, po);
+    if (po.allowRotation) {
+        std::vector<ChartOutline> turned = outlines;
+        std::vector<double> angle(nc, 0.0);
+        parallelFor(nc, threads, context, [&](int k) {
+            double bestArea = 1e300;
+            for (int step = 0; step < 30; ++step) {
+                const double a = step * (3.14159265358979323846 / 2) / 30;
+                const double c = std::cos(a), s = std::sin(a);
+                detail::Box2 b;
+                for (const auto& l : outlines[k].loops)
+                    for (const auto& x : l) b.add(Eigen::Vector2d(c * x.x() - s * x.y(), s * x.x() + c * x.y()));
+                const double area = (b.hi - b.lo).prod();
+                if (area < bestArea * (1 - 1e-9)) {
+                    bestArea = area;
+                    angle[k] = a;
+                }
+            }
+            const double c = std::cos(angle[k]), s = std::sin(angle[k]);
+            for (auto& l : turned[k].loops)
+                for (auto& x : l) x = Eigen::Vector2d(c * x.x() - s * x.y(), s * x.x() + c * x.y());
+        });
+        PackResult other = packCharts(turned, po);
+        if (other.efficiency > packed.efficiency) {
+            packed = std::move(other);
+            preTurn = angle;
+        }
+    }
     out.atlasScale = packed.scale;
     out.charts.resize(nc);
     for (int k = 0; k < nc; ++k) {
@@ -89,7 +120,9 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
         AtlasPatch& ap = out.patches[p];
         const int k = charts.placements[p].chart;
         ap.texture = charts.textures[p];
-        for (auto& x : ap.texture.points) x = packedPoint(packed, k, x);
+        const double c = std::cos(preTurn[k]), sn = std::sin(preTurn[k]);
+        for (auto& x : ap.texture.points)
+            x = packedPoint(packed, k, Eigen::Vector2d(c * x.x() - sn * x.y(), sn * x.x() + c * x.y()));
         ap.chart = k;
         ap.orientation = charts.placements[p].orientation;
         ap.flattenEnergy = flats[p].energy;

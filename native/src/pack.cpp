@@ -274,6 +274,9 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
         }
         const double pad = 0.5 * margin * cell;
         const double side = std::max(used.hi.x() - used.lo.x(), used.hi.y() - used.lo.y()) + 2 * pad;
+        // The raster's margin is a fixed number of cells: it must still be the margin of
+        // the final (square) side, or this candidate is too tall for it.
+        if (options.marginPixels > 0 && margin * cell < marginFraction * side * (1 - 1e-12)) continue;
         if (side < bestSide) {
             bestSide = side;
             best.charts = placed;
@@ -418,6 +421,7 @@ PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions
             }
             const double pad = 0.5 * margin * cell;
             const double side = std::max(used.hi.x() - used.lo.x(), used.hi.y() - used.lo.y()) + 2 * pad;
+            if (options.marginPixels > 0 && margin * cell < marginFraction * side * (1 - 1e-12)) continue;
             if (side < bestSide) {
                 bestSide = side;
                 bestCharts = placed;
