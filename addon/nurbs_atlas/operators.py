@@ -65,9 +65,8 @@ class NURBS_ATLAS_OT_check(bpy.types.Operator):
         for s in ex.skipped:
             self.report({'WARNING'}, s.message())
         problems = ex.model.validate()
-        for p in problems:
-            o, i = ex.sources[p["patch"]] if p["patch"] >= 0 else ("?", -1)
-            self.report({'WARNING'}, f"{o!r} spline {i}: {p['field']}: expected {p['expected']}, found {p['found']}")
+        for msg in _problem_messages(problems, ex.sources):
+            self.report({'WARNING'}, msg)
         settings.last_patches = ex.model.patch_count
         settings.last_skipped = len(ex.skipped)
         settings.last_message = (f"{ex.model.patch_count} patches, {len(ex.skipped)} splines skipped, "
