@@ -398,6 +398,39 @@ TEST_CASE("packing: charts inside the unit square, apart by the margin, tighter 
     CHECK(packCharts(charts, horizon).efficiency > packCharts(charts, boxes).efficiency);
 }
 
+TEST_CASE("regression: slivers thinner than a raster cell keep their margin", "[pack]") {
+    // The free placement sampled each raster row at three heights: a sliver between two
+    // of them was left out of its mask and other charts were packed over it (Ventilator:
+    // 29 overlapping triangle pairs between charts).
+    std::vector<ChartOutline> charts;
+    for (int k = 0; k < 6; ++k) {
+        ChartOutline big;
+        big.loops.push_back({{0, 0}, {1, 0}, {1, 1}, {0, 1}});
+        big.area = 1.0;
+        charts.push_back(big);
+    }
+    for (int k = 0; k < 30; ++k) {
+        const double w = 0.5 + 0.05 * k, t = 0.0002;  // below the first scanline of a cell (~0.006)
+        ChartOutline sliver;
+        sliver.loops.push_back({{0, 0}, {w, 0.3 * t}, {w, t}, {0, 0.7 * t}});
+        sliver.area = w * 0.7 * t;
+        charts.push_back(sliver);
+    }
+    PackOptions o;
+    o.method = PackMethod::Free;
+    o.allowRotation = false;  // lying flat, each sliver sits under the first scanline of its row
+    o.textureSize = 2048;
+    o.marginPixels = 4;
+    const PackResult r = packCharts(charts, o);
+    const double margin = 4.0 / 2048;
+    double worst = 1e300;
+    for (std::size_t i = 0; i < charts.size(); ++i)
+        for (std::size_t j = i + 1; j < charts.size(); ++j)
+            worst = std::min(worst, gapBetween(charts[i], charts[j], r, static_cast<int>(i), static_cast<int>(j)));
+    INFO("smallest gap " << worst << " (margin " << margin << "), efficiency " << r.efficiency);
+    CHECK(worst >= 0.999 * margin);
+}
+
 TEST_CASE("the atlas fits the unit square with its margin, and its texture is the packed chart", "[charts][atlas]") {
     const Model m = demoModel();
     AtlasOptions o;

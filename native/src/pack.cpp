@@ -111,6 +111,28 @@ Mask maskOf(const ChartOutline& outline, int q, const Eigen::Vector2d& lo, doubl
         }
     const int w = std::max(1, static_cast<int>(std::ceil(maxX / cell))), h = std::max(1, static_cast<int>(std::ceil(maxY / cell)));
     std::vector<std::vector<std::pair<int, int>>> raw(h);
+    // Every edge covers the cells of its pieces in each row band it crosses: with the
+    // scanlines below this is conservative — a part of the chart that no scanline
+    // crosses lies between two of them, and its own edges then cover it.
+    std::vector<std::vector<std::pair<int, int>>> edgeSpans(h);
+    for (const auto& loop : outline.loops)
+        for (std::size_t i = 0, j = loop.size() - 1; i < loop.size(); j = i++) {
+            const Eigen::Vector2d a = turn(loop[j], q) - lo, b = turn(loop[i], q) - lo;
+            const int r0 = std::clamp(static_cast<int>(std::floor(std::min(a.y(), b.y()) / cell)), 0, h - 1);
+            const int r1 = std::clamp(static_cast<int>(std::floor(std::max(a.y(), b.y()) / cell)), 0, h - 1);
+            for (int r = r0; r <= r1; ++r) {
+                const double y0 = r * cell, y1 = (r + 1) * cell;
+                double xa = a.x(), xb = b.x();
+                if (a.y() != b.y()) {  // clip the edge to the band
+                    const double ta = std::clamp((y0 - a.y()) / (b.y() - a.y()), 0.0, 1.0);
+                    const double tb = std::clamp((y1 - a.y()) / (b.y() - a.y()), 0.0, 1.0);
+                    xa = a.x() + (b.x() - a.x()) * ta;
+                    xb = a.x() + (b.x() - a.x()) * tb;
+                }
+                edgeSpans[r].emplace_back(static_cast<int>(std::floor(std::min(xa, xb) / cell)),
+                                          static_cast<int>(std::ceil(std::max(xa, xb) / cell)) + 1);
+            }
+        }
     for (int r = 0; r < h; ++r) {
         // Crossings of the cell row's band at three heights, so thin parts are kept.
         std::vector<std::pair<int, int>> spans;
@@ -126,6 +148,7 @@ Mask maskOf(const ChartOutline& outline, int q, const Eigen::Vector2d& lo, doubl
             for (std::size_t k = 0; k + 1 < xs.size(); k += 2)
                 spans.emplace_back(static_cast<int>(std::floor(xs[k] / cell)), static_cast<int>(std::ceil(xs[k + 1] / cell)));
         }
+        spans.insert(spans.end(), edgeSpans[r].begin(), edgeSpans[r].end());
         std::sort(spans.begin(), spans.end());
         for (const auto& sp : spans) {
             if (!raw[r].empty() && sp.first <= raw[r].back().second) raw[r].back().second = std::max(raw[r].back().second, sp.second);
@@ -304,6 +327,13 @@ PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions
     for (int k = 0; k < n; ++k) {
         area[k] = charts[k].area;
         total += area[k];
+    }
+    if (options.method == PackMethod::Free) {
+        PackResult free = packFree(charts, options, area, total);
+        if (!free.charts.empty()) return free;
+        PackOptions o = options;  // nothing fitted the raster: shelves
+        o.method = PackMethod::Boxes;
+        return packCharts(charts, o);
     }
     auto boxOf = [&](int k, int q) {
         detail::Box2 b;

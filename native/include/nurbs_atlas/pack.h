@@ -16,7 +16,9 @@
 
 namespace nurbs_atlas {
 
-enum class PackMethod { Boxes = 0, Horizon = 1 };
+/// Horizon (the default) runs free placement, the horizon and shelves and keeps the
+/// tightest; Free and Boxes run one alone.
+enum class PackMethod { Boxes = 0, Horizon = 1, Free = 2 };
 
 struct PackOptions {
     PackMethod method = PackMethod::Horizon;
