@@ -217,6 +217,21 @@ double pointSegment(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Ei
     return (a + s * d - p).norm();
 }
 
+/// The spring of one contact: A at boundary vertex `v` of patch `a`, B where it projected.
+Spring springOf(int a, const Contact& c, const BoundaryVertex& v, int seam) {
+    Spring sp;
+    sp.a = a;
+    sp.b = c.b;
+    sp.loopA = c.vertexLoop;
+    sp.vertexA = c.vertex;
+    sp.loopB = c.loopB;
+    sp.segmentB = c.segmentB;
+    sp.uvA = v.uv;
+    sp.uvB = c.uvB;
+    sp.seam = seam;
+    return sp;
+}
+
 struct UnionFind {
     std::vector<int> parent;
     explicit UnionFind(int n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
@@ -439,21 +454,7 @@ SeamGraph buildSeams(const Model& model, const SeamOptions& options, RunContext*
         }
     for (int r = 0; r < static_cast<int>(runs.size()); ++r) {
         const Run& run = runs[r];
-        // Quadrature lengths along the run only (not the loop edges that leave the seam).
-        std::vector<double> runLength(run.contacts.size(), 0.0);
-        {
-            const auto& loop = g.boundaries[run.a].loops[run.loop];
-            const int m = static_cast<int>(loop.vertices.size());
-            for (std::size_t q = 0; q + 1 < run.contacts.size(); ++q) {
-                const int k0 = contacts[run.a][run.contacts[q]].vertex, k1 = contacts[run.a][run.contacts[q + 1]].vertex;
-                if ((k0 + 1) % m != k1) continue;
-                const double e = (loop.vertices[k1].point - loop.vertices[k0].point).norm();
-                runLength[q] += 0.5 * e;
-                runLength[q + 1] += 0.5 * e;
-            }
-        }
-        for (std::size_t q = 0; q < run.contacts.size(); ++q) {
-            const int ci = run.contacts[q];
+        for (int ci : run.contacts) {
             const Contact& c = contacts[run.a][ci];
             const int m = static_cast<int>(g.boundaries[c.b].loops[c.loopB].vertices.size());
             for (int k : {c.segmentB, (c.segmentB + 1) % m}) {
@@ -495,19 +496,10 @@ SeamGraph buildSeams(const Model& model, const SeamOptions& options, RunContext*
             const int ci = run.contacts[q];
             const Contact& c = contacts[run.a][ci];
             const BoundaryVertex& v = g.boundaries[run.a].loops[c.vertexLoop].vertices[c.vertex];
-            Spring sp;
-            sp.a = run.a;
-            sp.b = c.b;
-            sp.loopA = c.vertexLoop;
-            sp.vertexA = c.vertex;
-            sp.loopB = c.loopB;
-            sp.segmentB = c.segmentB;
-            sp.uvA = v.uv;
-            sp.uvB = c.uvB;
+            Spring sp = springOf(run.a, c, v, sid);
             sp.length = runLength[q];
             sp.normalDot = v.normal.dot(c.normalB);      // sign fixed below, per seam
             sp.weight = v.tangent.dot(c.tangentB);       // temporarily: tangent agreement
-            sp.seam = sid;
             g.seams[sid].springs.push_back(static_cast<int>(g.springs.size()));
             g.springs.push_back(sp);
         }
@@ -549,16 +541,8 @@ SeamGraph buildSeams(const Model& model, const SeamOptions& options, RunContext*
         for (const Contact& c : contacts[p]) {
             if (c.b != p) continue;
             const BoundaryVertex& v = g.boundaries[p].loops[c.vertexLoop].vertices[c.vertex];
-            Spring sp;
-            sp.a = sp.b = p;
-            sp.loopA = c.vertexLoop;
-            sp.vertexA = c.vertex;
-            sp.loopB = c.loopB;
-            sp.segmentB = c.segmentB;
-            sp.uvA = v.uv;
-            sp.uvB = c.uvB;
+            Spring sp = springOf(p, c, v, sid);
             sp.weight = v.length;
-            sp.seam = sid;
             s.springs.push_back(static_cast<int>(g.springs.size()));
             s.length += 0.5 * v.length;
             g.springs.push_back(sp);
