@@ -10,7 +10,7 @@
 
 #include <Eigen/Sparse>
 
-#include "nurbs_atlas/nurbs.h"
+#include "nurbs_atlas/model.h"
 
 namespace nurbs_atlas::detail {
 
@@ -84,12 +84,7 @@ Eigen::SparseMatrix<double> differenceMatrix(const NurbsSurfaceT<Dim>& s) {
 /// Which domain edges of a surface collapse to a point in 3D (poles): u = min,
 /// u = max, v = min, v = max — the boundary rows of control points that coincide.
 inline std::array<bool, 4> collapsedEdges(const NurbsSurface& s) {
-    Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
-    for (const auto& p : s.points) {
-        lo = lo.cwiseMin(p);
-        hi = hi.cwiseMax(p);
-    }
-    const double tol = 1e-12 * std::max((hi - lo).norm(), 1e-300);
+    const double tol = 1e-12 * std::max(controlDiagonal(s), 1e-300);
     auto same = [&](int i0, int j0, int di, int dj, int n) {
         for (int k = 1; k < n; ++k)
             if ((s.point(i0 + k * di, j0 + k * dj) - s.point(i0, j0)).norm() > tol) return false;

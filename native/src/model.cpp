@@ -71,17 +71,22 @@ bool insideTrim(const std::vector<std::vector<Eigen::Vector2d>>& polygons, const
     return inside;
 }
 
+double controlDiagonal(const NurbsSurface& s) {
+    if (s.points.empty()) return 0.0;
+    Eigen::Vector3d lo = s.points[0], hi = s.points[0];
+    for (const auto& p : s.points) {
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+    }
+    return (hi - lo).norm();
+}
+
 std::vector<Problem> validatePatch(const Patch& patch, int index, const ValidateOptions& opt) {
     std::vector<Problem> problems;
     patch.surface.check("surface", problems);
     const NurbsSurface& s = patch.surface;
     if (problems.empty()) {
-        Eigen::Vector3d lo = s.points[0], hi = s.points[0];
-        for (const auto& p : s.points) {
-            lo = lo.cwiseMin(p);
-            hi = hi.cwiseMax(p);
-        }
-        const double diag = (hi - lo).norm();
+        const double diag = controlDiagonal(s);
         const double area = surfaceArea(s);
         if (!(area > opt.zeroAreaRelative * diag * diag) || diag == 0.0)
             problems.push_back(Problem{-1, {}, "surface",
@@ -196,12 +201,7 @@ std::pair<NurbsSurface, NurbsSurface> splitSurface(const NurbsSurface& in, bool 
 
 bool closedDirection(const NurbsSurface& s, bool alongU, double tolerance) {
     const auto du = s.domainU(), dv = s.domainV();
-    Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
-    for (const auto& x : s.points) {
-        lo = lo.cwiseMin(x);
-        hi = hi.cwiseMax(x);
-    }
-    const double tol = tolerance * std::max((hi - lo).norm(), 1e-300);
+    const double tol = tolerance * std::max(controlDiagonal(s), 1e-300);
     const int samples = 9;
     bool degenerate = true;  // a collapsed edge is not a closed direction
     for (int k = 0; k < samples; ++k) {

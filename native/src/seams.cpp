@@ -259,9 +259,7 @@ SeamGraph buildSeams(const Model& model, const SeamOptions& options, RunContext*
     g.chordTolerances.resize(n);
     double largest = 0.0;
     for (int p = 0; p < n; ++p) {
-        Model one;
-        one.patches.push_back(model.patches[p]);
-        g.patchSize[p] = std::max(modelDiagonal(one), 1e-300 * size);
+        g.patchSize[p] = std::max(controlDiagonal(model.patches[p].surface), 1e-300 * size);
         g.chordTolerances[p] = options.chordTolerance * g.patchSize[p];
         largest = std::max(largest, g.patchSize[p]);
     }

@@ -53,6 +53,10 @@ std::vector<Problem> validatePatch(const Patch& patch, int index, const Validate
 /// Throws InvalidInput listing every problem of validate().
 void validateOrThrow(const Model& model, const ValidateOptions& options = {});
 
+/// Diagonal of the bounding box of a surface's control points (its size; the
+/// surface lies inside that box).
+double controlDiagonal(const NurbsSurface& s);
+
 /// Approximate area of the untrimmed surface by Gauss–Legendre quadrature per knot span.
 double surfaceArea(const NurbsSurface& s, int pointsPerSpan = 4);
 
