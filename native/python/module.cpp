@@ -284,6 +284,18 @@ py::dict meshDict(const Tessellation& t, const std::vector<Eigen::Vector2d>& uvs
     return d;
 }
 
+/// The chart of each patch of a stored atlas, after checking there is one texture and
+/// one chart per patch of the model.
+std::vector<int> chartsPerPatch(const Model& model, const TextureSet& textures, const IArray& patchChart) {
+    const std::size_t n = model.patches.size();
+    if (textures.textures.size() != n)
+        throw InvalidInput({Problem{-1, {}, "textures", "one per patch (" + std::to_string(n) + ")",
+                                    std::to_string(textures.textures.size()) + " textures"}});
+    if (patchChart.ndim() != 1 || static_cast<std::size_t>(patchChart.shape(0)) != n)
+        shapeError("patch_chart", "(" + std::to_string(n) + ",)", patchChart);
+    return std::vector<int>(patchChart.data(), patchChart.data() + n);
+}
+
 Strictness strictnessFrom(const std::string& s) {
     if (s == "NONE" || s == "none") return Strictness::None;
     if (s == "WEAK" || s == "weak") return Strictness::Weak;
@@ -661,16 +673,12 @@ PYBIND11_MODULE(_native, m) {
 
     m.def("layout_png",
           [](const Model& model, const TextureSet& textures, const IArray& patchChart, int size) {
-              const std::size_t n = model.patches.size();
-              if (textures.textures.size() != n || patchChart.ndim() != 1 || static_cast<std::size_t>(patchChart.shape(0)) != n)
-                  throw InvalidInput({Problem{-1, {}, "textures/patch_chart", "one per patch (" + std::to_string(n) + ")",
-                                              std::to_string(textures.textures.size()) + " textures"}});
+              const std::vector<int> chart = chartsPerPatch(model, textures, patchChart);
               std::string png;
               {
                   py::gil_scoped_release release;
                   const SeamGraph g = buildSeams(model);
-                  png = layoutPng(g.boundaries, textures.textures,
-                                  std::vector<int>(patchChart.data(), patchChart.data() + n), size);
+                  png = layoutPng(g.boundaries, textures.textures, chart, size);
               }
               return py::bytes(png);
           },
@@ -679,10 +687,7 @@ PYBIND11_MODULE(_native, m) {
     m.def("sewing_pattern_svg",
           [](const Model& model, const TextureSet& textures, const IArray& patchChart, const std::vector<int>& seamStates,
              double atlasScale) {
-              const std::size_t n = model.patches.size();
-              if (textures.textures.size() != n || patchChart.ndim() != 1 || static_cast<std::size_t>(patchChart.shape(0)) != n)
-                  throw InvalidInput({Problem{-1, {}, "textures/patch_chart", "one per patch (" + std::to_string(n) + ")",
-                                              std::to_string(textures.textures.size()) + " textures"}});
+              const std::vector<int> chart = chartsPerPatch(model, textures, patchChart);
               std::string svg;
               {
                   py::gil_scoped_release release;
@@ -692,8 +697,7 @@ PYBIND11_MODULE(_native, m) {
                                                   " states (the model's seams)", std::to_string(seamStates.size())}});
                   std::vector<SeamState> states;
                   for (int v : seamStates) states.push_back(static_cast<SeamState>(std::clamp(v, 0, 5)));
-                  svg = sewingPatternSvg(model, g, states, textures.textures,
-                                         std::vector<int>(patchChart.data(), patchChart.data() + n), atlasScale);
+                  svg = sewingPatternSvg(model, g, states, textures.textures, chart, atlasScale);
               }
               return svg;
           },

@@ -123,6 +123,12 @@ class Binding(unittest.TestCase):
         with self.assertRaises(ValueError) as e:
             textures.evaluate(np.array([99], dtype=np.int32), np.zeros((1, 2)))
         self.assertIn("patch[0]", str(e.exception))
+        # The stored-atlas drawings check their per-patch inputs.
+        png = nat.layout_png(model, textures, atlas.patch_chart, 64)
+        self.assertEqual(png[:4], b"\x89PNG")
+        with self.assertRaises(ValueError) as e:
+            nat.layout_png(model, textures, np.zeros(3, dtype=np.int32), 64)
+        self.assertIn("patch_chart", str(e.exception))
 
     def test_build_atlas_bad_options_and_cancel(self):
         model = nat.demo_model()
