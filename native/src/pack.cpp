@@ -228,17 +228,63 @@ Eigen::Vector2d packedPoint(const PackResult& r, int chart, const Eigen::Vector2
     return r.scale * (turn(p, c.quarterTurns) + c.offset);
 }
 
+/// The box of a chart turned by q quarter turns.
+detail::Box2 turnedBox(const ChartOutline& chart, int q) {
+    detail::Box2 b;
+    for (const auto& loop : chart.loops)
+        for (const auto& p : loop) b.add(turn(p, q));
+    return b;
+}
+
+/// The best raster packing so far: a placement is offered with the raster's margin in
+/// cells; it is kept when its square side (half a margin around) is the smallest yet
+/// and that margin is still the requested fraction of the side.
+struct RasterBest {
+    double side = 1e300;
+    std::vector<PackedChart> charts;
+
+    void offer(const std::vector<ChartOutline>& outlines, const std::vector<PackedChart>& placed, int margin,
+               double cell, double marginFraction, bool wantMargin) {
+        detail::Box2 used;
+        for (std::size_t k = 0; k < outlines.size(); ++k) {
+            const detail::Box2 b = turnedBox(outlines[k], placed[k].quarterTurns);
+            used.add(b.lo + placed[k].offset);
+            used.add(b.hi + placed[k].offset);
+        }
+        const double pad = 0.5 * margin * cell;
+        const double s = std::max(used.hi.x() - used.lo.x(), used.hi.y() - used.lo.y()) + 2 * pad;
+        // The margin is a fixed number of cells: it must still be the margin of the final
+        // (square) side, or this candidate is too tall for it.
+        if (wantMargin && margin * cell < marginFraction * s * (1 - 1e-12)) return;
+        if (s < side) {
+            side = s;
+            charts = placed;
+            for (auto& c : charts) c.offset += Eigen::Vector2d::Constant(pad) - used.lo;
+        }
+    }
+};
+
+/// Scales placed charts of square side `side` into the unit square.
+PackResult finishPacking(const std::vector<ChartOutline>& outlines, std::vector<PackedChart> placed, double side,
+                         double total) {
+    PackResult r;
+    r.charts = std::move(placed);
+    r.scale = 1.0 / std::max(side, 1e-300);
+    for (std::size_t k = 0; k < outlines.size(); ++k) {
+        const detail::Box2 b = turnedBox(outlines[k], r.charts[k].quarterTurns);
+        r.charts[k].lo = r.scale * (b.lo + r.charts[k].offset);
+        r.charts[k].hi = r.scale * (b.hi + r.charts[k].offset);
+    }
+    r.efficiency = total * r.scale * r.scale;
+    return r;
+}
+
 /// Bottom-left placement anywhere in the free cells of a raster (charts largest first):
 /// a chart may sit in the hole under another's overhang, which the horizon cannot reach.
 PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& options,
                     const std::vector<double>& area, double total) {
     const int n = static_cast<int>(charts.size());
-    auto boxOf = [&](int k, int q) {
-        detail::Box2 b;
-        for (const auto& loop : charts[k].loops)
-            for (const auto& p : loop) b.add(turn(p, q));
-        return b;
-    };
+    auto boxOf = [&](int k, int q) { return turnedBox(charts[k], q); };
     const double marginFraction = static_cast<double>(options.marginPixels) / std::max(1, options.textureSize);
     const int res = std::max(64, options.resolution);
     const int margin = options.marginPixels > 0 ? std::max(1, static_cast<int>(std::ceil(marginFraction * res * 1.2))) : 0;
@@ -247,8 +293,7 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
     std::iota(order.begin(), order.end(), 0);
     std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return area[a] > area[b]; });
     const double side0 = std::sqrt(total / 0.65);
-    PackResult best;
-    double bestSide = 1e300;
+    RasterBest best;
     for (double widthFactor : {0.8, 0.9, 1.0, 1.1, 1.25}) {
         const double cell = side0 * widthFactor / res;
         Canvas canvas;
@@ -289,32 +334,10 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
             placed[k].offset = Eigen::Vector2d((bx + margin) * cell, (by + margin) * cell) - b.lo;
         }
         if (failed) continue;
-        detail::Box2 used;
-        for (int k = 0; k < n; ++k) {
-            const detail::Box2 b = boxOf(k, placed[k].quarterTurns);
-            used.add(b.lo + placed[k].offset);
-            used.add(b.hi + placed[k].offset);
-        }
-        const double pad = 0.5 * margin * cell;
-        const double side = std::max(used.hi.x() - used.lo.x(), used.hi.y() - used.lo.y()) + 2 * pad;
-        // The raster's margin is a fixed number of cells: it must still be the margin of
-        // the final (square) side, or this candidate is too tall for it.
-        if (options.marginPixels > 0 && margin * cell < marginFraction * side * (1 - 1e-12)) continue;
-        if (side < bestSide) {
-            bestSide = side;
-            best.charts = placed;
-            for (auto& c : best.charts) c.offset += Eigen::Vector2d::Constant(pad) - used.lo;
-        }
+        best.offer(charts, placed, margin, cell, marginFraction, options.marginPixels > 0);
     }
-    if (best.charts.empty()) return best;  // efficiency 0: never chosen
-    best.scale = 1.0 / std::max(bestSide, 1e-300);
-    for (int k = 0; k < n; ++k) {
-        const detail::Box2 b = boxOf(k, best.charts[k].quarterTurns);
-        best.charts[k].lo = best.scale * (b.lo + best.charts[k].offset);
-        best.charts[k].hi = best.scale * (b.hi + best.charts[k].offset);
-    }
-    best.efficiency = total * best.scale * best.scale;
-    return best;
+    if (best.charts.empty()) return PackResult{};  // efficiency 0: never chosen
+    return finishPacking(charts, best.charts, best.side, total);
 }
 
 PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions& options) {
@@ -335,12 +358,7 @@ PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions
         o.method = PackMethod::Boxes;
         return packCharts(charts, o);
     }
-    auto boxOf = [&](int k, int q) {
-        detail::Box2 b;
-        for (const auto& loop : charts[k].loops)
-            for (const auto& p : loop) b.add(turn(p, q));
-        return b;
-    };
+    auto boxOf = [&](int k, int q) { return turnedBox(charts[k], q); };
     const double marginFraction = static_cast<double>(options.marginPixels) / std::max(1, options.textureSize);
     double boxArea = 0.0;
     std::vector<detail::Box2> box0(n);
@@ -348,8 +366,6 @@ PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions
         box0[k] = boxOf(k, 0);
         boxArea += (box0[k].hi - box0[k].lo).prod();
     }
-    double usedW = 0.0, usedH = 0.0;
-
     if (options.method == PackMethod::Boxes) {
         std::vector<Eigen::Vector2d> size(n);
         double widest = 0.0;
@@ -377,18 +393,14 @@ PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions
             if (gap >= marginFraction * bestSide) break;
             gap = std::max(marginFraction * bestSide, gap * 1.0001);
         }
-        for (int k = 0; k < n; ++k) {
-            out.charts[k].offset = best.at[k] - box0[k].lo;
-            usedW = std::max(usedW, best.at[k].x() + size[k].x());
-            usedH = std::max(usedH, best.at[k].y() + size[k].y());
-        }
-        usedW = usedH = bestSide;
+        std::vector<PackedChart> placed(n);
+        for (int k = 0; k < n; ++k) placed[k].offset = best.at[k] - box0[k].lo;
+        out = finishPacking(charts, std::move(placed), bestSide, total);
     } else {
         // Horizon packing on a raster whose cell is about one margin (or 1/resolution).
         const double side0 = std::sqrt(total / 0.6);
         const int res = std::max(64, options.resolution);
-        double bestSide = 1e300;
-        std::vector<PackedChart> bestCharts;
+        RasterBest best;
         std::vector<int> order(n);
         std::iota(order.begin(), order.end(), 0);
         std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return area[a] > area[b]; });
@@ -442,37 +454,15 @@ PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions
                 height = std::max(height, bestY);
             }
             if (failed) continue;
-            // The used box in chart units, with half a margin around.
-            detail::Box2 used;
-            for (int k = 0; k < n; ++k) {
-                const detail::Box2 b = boxOf(k, placed[k].quarterTurns);
-                used.add(b.lo + placed[k].offset);
-                used.add(b.hi + placed[k].offset);
-            }
-            const double pad = 0.5 * margin * cell;
-            const double side = std::max(used.hi.x() - used.lo.x(), used.hi.y() - used.lo.y()) + 2 * pad;
-            if (options.marginPixels > 0 && margin * cell < marginFraction * side * (1 - 1e-12)) continue;
-            if (side < bestSide) {
-                bestSide = side;
-                bestCharts = placed;
-                for (auto& c : bestCharts) c.offset += Eigen::Vector2d::Constant(pad) - used.lo;
-            }
+            best.offer(charts, placed, margin, cell, marginFraction, options.marginPixels > 0);
         }
-        if (bestCharts.empty()) {  // cannot happen for finite charts; fall back to boxes
+        if (best.charts.empty()) {  // cannot happen for finite charts; fall back to boxes
             PackOptions o = options;
             o.method = PackMethod::Boxes;
             return packCharts(charts, o);
         }
-        out.charts = bestCharts;
-        usedW = usedH = bestSide;
+        out = finishPacking(charts, best.charts, best.side, total);
     }
-    out.scale = 1.0 / std::max(std::max(usedW, usedH), 1e-300);
-    for (int k = 0; k < n; ++k) {
-        const detail::Box2 b = boxOf(k, out.charts[k].quarterTurns);
-        out.charts[k].lo = out.scale * (b.lo + out.charts[k].offset);
-        out.charts[k].hi = out.scale * (b.hi + out.charts[k].offset);
-    }
-    out.efficiency = total * out.scale * out.scale;
     if (options.method == PackMethod::Horizon) {
         // Charts dropped anywhere in the free space (holes under overhangs included),
         // and shelves for a few large charts of awkward shape: keep the tightest.
