@@ -75,6 +75,19 @@ class NURBS_ATLAS_OT_check(bpy.types.Operator):
         return {'FINISHED'}
 
 
+def _remove_blocks(made):
+    """Removes the datablocks a failed operator created, newest first: (collection name, block)."""
+    for kind, block in reversed(made):
+        getattr(bpy.data, kind).remove(block)
+
+
+def _select_only(context, ob):
+    for other in context.selected_objects:
+        other.select_set(False)
+    ob.select_set(True)
+    context.view_layer.objects.active = ob
+
+
 def _problem_messages(problems, sources):
     out = []
     for p in problems:
@@ -182,13 +195,9 @@ class NURBS_ATLAS_OT_generate(bpy.types.Operator):
                          "packing_efficiency": summary["packing_efficiency"]})
             context.collection.objects.link(ob)
         except Exception:
-            for kind, block in reversed(made):
-                getattr(bpy.data, kind).remove(block)
+            _remove_blocks(made)
             raise
-        for other in context.selected_objects:
-            other.select_set(False)
-        ob.select_set(True)
-        context.view_layer.objects.active = ob
+        _select_only(context, ob)
         s = context.scene.nurbs_atlas
         s.last_patches = summary["patches"]
         s.last_skipped = len(ex.skipped)
@@ -415,13 +424,9 @@ class IMPORT_SCENE_OT_nurbs_atlas_cad(bpy.types.Operator):
             ob["nurbs_atlas_source"] = path
             context.collection.objects.link(ob)
         except Exception:
-            for kind, block in reversed(made):
-                getattr(bpy.data, kind).remove(block)
+            _remove_blocks(made)
             raise
-        for other in context.selected_objects:
-            other.select_set(False)
-        ob.select_set(True)
-        context.view_layer.objects.active = ob
+        _select_only(context, ob)
         self.report({'INFO'}, f"{name}: {cad.faces} faces ({cad.trimmed_faces} trimmed), "
                               f"{len(cad.skipped)} skipped, {len(mesh.polygons)} triangles")
         return {'FINISHED'}
