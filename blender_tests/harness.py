@@ -27,6 +27,27 @@ def setup():
     return args
 
 
+def atlas_uv_check(ob):
+    """The native independent UV check on an atlas object as Blender holds it: every
+    face corner its own vertex (UVs are per corner), charts from the stored atlas."""
+    import json
+
+    import numpy as np
+    from nurbs_atlas.blender_io.mesh_out import read_corners
+    from nurbs_atlas.core import model_store
+    from nurbs_atlas.core.native import native
+
+    mesh = ob.data
+    patch_of, _, uv = read_corners(mesh)
+    co = np.empty(3 * len(mesh.vertices), dtype=np.float32)
+    mesh.vertices.foreach_get("co", co)
+    vi = np.empty(len(mesh.loops), dtype=np.int32)
+    mesh.loops.foreach_get("vertex_index", vi)
+    chart = model_store.patch_charts(json.loads(ob["nurbs_atlas"]))
+    return native().uv_check(co.reshape(-1, 3).astype(np.float64)[vi], uv.astype(np.float64),
+                             np.arange(len(vi), dtype=np.int32).reshape(-1, 3), patch_of[::3].astype(np.int32), chart)
+
+
 class Checks:
     """Collects failures so one run reports all of them; exit code 1 when any failed."""
 

@@ -13,7 +13,7 @@ sys.path.insert(0, os.path.dirname(__file__))
 import harness  # noqa: E402
 
 args = harness.setup()
-from nurbs_atlas.blender_io.mesh_out import PARAM_ATTRIBUTE, PATCH_ATTRIBUTE, read_corners  # noqa: E402
+from nurbs_atlas.blender_io.mesh_out import PARAM_ATTRIBUTE, PATCH_ATTRIBUTE  # noqa: E402
 from nurbs_atlas.core.native import native  # noqa: E402
 
 nat = native()
@@ -50,17 +50,7 @@ def test_import_and_generate(c):
     c.check(atlas is not None and atlas.data.uv_layers.active is not None, "an atlas with UVs")
     if atlas is None:
         return
-    patch_of, uv_param, uv = read_corners(atlas.data)
-    adata = json.loads(atlas["nurbs_atlas"])
-    chart = np.zeros(len(adata["textures"]), dtype=np.int32)
-    for k, members in enumerate(adata["charts"]):
-        chart[members] = k
-    vi = np.empty(len(atlas.data.loops), dtype=np.int32)
-    atlas.data.loops.foreach_get("vertex_index", vi)
-    pos = np.empty(3 * len(atlas.data.vertices), dtype=np.float32)
-    atlas.data.vertices.foreach_get("co", pos)
-    chk = nat.uv_check(pos.reshape(-1, 3).astype(np.float64)[vi], uv.astype(np.float64),
-                       np.arange(len(vi), dtype=np.int32).reshape(-1, 3), patch_of[::3].astype(np.int32), chart)
+    chk = harness.atlas_uv_check(atlas)
     c.check(chk["overlaps_within_charts"] == 0 and chk["overlaps_between_charts"] == 0 and chk["flipped"] == 0,
             f"clean UVs: {chk}")
 

@@ -46,15 +46,6 @@ def counts():
     return (len(bpy.data.objects), len(bpy.data.meshes), len(bpy.data.images), len(bpy.data.materials))
 
 
-def mesh_arrays(mesh):
-    nv, nl = len(mesh.vertices), len(mesh.loops)
-    co = np.empty(3 * nv, dtype=np.float32)
-    mesh.vertices.foreach_get("co", co)
-    vi = np.empty(nl, dtype=np.int32)
-    mesh.loops.foreach_get("vertex_index", vi)
-    return co.reshape(-1, 3).astype(np.float64), vi
-
-
 def test_generate(c):
     cyl, patch, torus = scene_with_surfaces()
     result = bpy.ops.nurbs_atlas.generate(threshold=0.1, texture_size=512, margin=4, resolution=6)
@@ -90,15 +81,7 @@ def test_generate(c):
     again = textures.evaluate(patch_of.astype(np.int32), uv_param.astype(np.float64))
     c.check(np.abs(again - uv).max() < 1e-6, f"stored textures reproduce the UVs: {np.abs(again - uv).max()}")
     # Independent check on the Blender mesh itself: no overlaps, no flips.
-    co, vi = mesh_arrays(mesh)
-    tris = vi.reshape(-1, 3)
-    # UVs are per corner: give each corner its own vertex for the check.
-    pos = co[vi]
-    patch_chart = np.zeros(len(data["textures"]), dtype=np.int32)
-    for k, chart in enumerate(data["charts"]):
-        patch_chart[chart] = k
-    chk = nat.uv_check(pos, uv.astype(np.float64), np.arange(len(vi), dtype=np.int32).reshape(-1, 3),
-                       patch_of[::3].astype(np.int32), patch_chart)
+    chk = harness.atlas_uv_check(ob)
     c.check(chk["overlaps_between_charts"] == 0 and chk["overlaps_within_charts"] == 0,
             f"no overlapping UV triangles: {chk}")
     c.check(chk["flipped"] == 0, f"no flipped UV triangles: {chk}")
@@ -205,13 +188,7 @@ def test_primitives(c):
         if ob is None:
             continue
         patch_of, uv_param, uv = read_corners(ob.data)
-        data = json.loads(ob["nurbs_atlas"])
-        chart = np.zeros(len(data["textures"]), dtype=np.int32)
-        for k, members in enumerate(data["charts"]):
-            chart[members] = k
-        co, vi = mesh_arrays(ob.data)
-        chk = nat.uv_check(co[vi], uv.astype(np.float64), np.arange(len(vi), dtype=np.int32).reshape(-1, 3),
-                           patch_of[::3].astype(np.int32), chart)
+        chk = harness.atlas_uv_check(ob)
         c.check(uv.min() >= 0 and uv.max() <= 1, f"{kind}: UVs in [0,1]²")
         c.check(chk["overlaps_within_charts"] == 0 and chk["overlaps_between_charts"] == 0 and chk["flipped"] == 0,
                 f"{kind}: clean UVs {chk}")

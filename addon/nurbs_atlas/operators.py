@@ -355,10 +355,7 @@ class NURBS_ATLAS_OT_export_pattern(bpy.types.Operator):
             model, textures, data = model_store.load(ob[STORE_KEY])
             if "seam_states" not in data:
                 raise ValueError("stored atlas data: expected seam states (generate the atlas again)")
-            n = model.patch_count
-            chart = np.zeros(n, dtype=np.int32)
-            for k, members in enumerate(data["charts"]):
-                chart[members] = k
+            chart = model_store.patch_charts(data)
             svg = native().sewing_pattern_svg(model, textures, chart, data["seam_states"], data["atlas_scale"])
             path = bpy.path.abspath(self.filepath)
             with open(path, "w", encoding="utf-8") as f:

@@ -58,6 +58,14 @@ def textures_from_data(data):
     return nat.TextureSet(items)
 
 
+def patch_charts(data):
+    """The chart of every patch of a stored atlas (int32), from its "charts" lists."""
+    chart = np.zeros(len(data["textures"]), dtype=np.int32)
+    for k, members in enumerate(data["charts"]):
+        chart[members] = k
+    return chart
+
+
 def store(model, texture_set, **extra):
     """One JSON string holding the model, its texture NURBS and any extra fields."""
     return json.dumps({"format": FORMAT, "model": model_to_data(model), "textures": textures_to_data(texture_set),
