@@ -16,6 +16,7 @@
 
 #include "basis_row.h"
 #include "polygon.h"
+#include "union_find.h"
 
 namespace nurbs_atlas {
 
@@ -432,16 +433,7 @@ std::vector<Eigen::Vector2d> outlineLocal(const PatchBoundary& b, int loop, cons
     return out;
 }
 
-struct UnionFind {
-    std::vector<int> parent;
-    explicit UnionFind(int n) : parent(n) {
-        for (int i = 0; i < n; ++i) parent[i] = i;
-    }
-    int find(int x) {
-        while (parent[x] != x) x = parent[x] = parent[parent[x]];
-        return x;
-    }
-};
+using detail::UnionFind;
 
 // A trial adjustment (to see whether a chart can be closed without folds or
 // overlaps) needs the shape of the deformation, not its last digits.
@@ -914,7 +906,7 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     auto components = [&]() {
         UnionFind comp(n);
         for (int k = 0; k < ns; ++k)
-            if (seamActive(k)) comp.parent[comp.find(g.seams[k].a)] = comp.find(g.seams[k].b);
+            if (seamActive(k)) comp.unite(g.seams[k].a, g.seams[k].b);
         std::vector<std::vector<int>> groups;
         std::map<int, int> index;
         for (int p = 0; p < n; ++p) {
@@ -990,7 +982,7 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     auto t2 = Clock::now();
     UnionFind comp(n);
     for (int k = 0; k < ns; ++k)
-        if (seamActive(k)) comp.parent[comp.find(g.seams[k].a)] = comp.find(g.seams[k].b);
+        if (seamActive(k)) comp.unite(g.seams[k].a, g.seams[k].b);
     std::vector<std::vector<int>> overlapsOf(n);
     if (opt.removeOverlaps) {
         std::vector<detail::Region2> region(n);
@@ -1097,7 +1089,7 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     auto makeCharts = [&]() {
         UnionFind uf(n);
         for (int k = 0; k < ns; ++k)
-            if (seamActive(k)) uf.parent[uf.find(g.seams[k].a)] = uf.find(g.seams[k].b);
+            if (seamActive(k)) uf.unite(g.seams[k].a, g.seams[k].b);
         out.charts.clear();
         std::map<int, int> index;
         for (int p = 0; p < n; ++p) {

@@ -6,6 +6,7 @@
 #include <unordered_map>
 
 #include "polygon.h"
+#include "union_find.h"
 
 namespace nurbs_atlas {
 
@@ -232,19 +233,7 @@ Spring springOf(int a, const Contact& c, const BoundaryVertex& v, int seam) {
     return sp;
 }
 
-struct UnionFind {
-    std::vector<int> parent;
-    explicit UnionFind(int n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-    int find(int x) {
-        while (parent[x] != x) x = parent[x] = parent[parent[x]];
-        return x;
-    }
-    void unite(int a, int b) {
-        a = find(a);
-        b = find(b);
-        if (a != b) parent[std::max(a, b)] = std::min(a, b);
-    }
-};
+using detail::UnionFind;
 
 }  // namespace
 
