@@ -980,9 +980,6 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     // spring centres; we test the outlines after the trial adjustment instead, which are
     // what the chart would really look like, so touching seams do not count as overlaps.
     auto t2 = Clock::now();
-    UnionFind comp(n);
-    for (int k = 0; k < ns; ++k)
-        if (seamActive(k)) comp.unite(g.seams[k].a, g.seams[k].b);
     std::vector<std::vector<int>> overlapsOf(n);
     if (opt.removeOverlaps) {
         std::vector<detail::Region2> region(n);
@@ -1019,7 +1016,7 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         members[p] = {p};
     }
     for (int s = 0; s < ns; ++s)
-        if (seamActive(s) && comp.find(g.seams[s].a) == comp.find(g.seams[s].b)) {
+        if (seamActive(s)) {
             between[g.seams[s].a][g.seams[s].b] += g.seams[s].weight;
             between[g.seams[s].b][g.seams[s].a] += g.seams[s].weight;
         }
@@ -1087,20 +1084,9 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         }
     // Charts are the components of the sewn seams (clustering merged along them only).
     auto makeCharts = [&]() {
-        UnionFind uf(n);
-        for (int k = 0; k < ns; ++k)
-            if (seamActive(k)) uf.unite(g.seams[k].a, g.seams[k].b);
-        out.charts.clear();
-        std::map<int, int> index;
-        for (int p = 0; p < n; ++p) {
-            auto it = index.find(uf.find(p));
-            if (it == index.end()) {
-                it = index.emplace(uf.find(p), static_cast<int>(out.charts.size())).first;
-                out.charts.emplace_back();
-            }
-            out.charts[it->second].push_back(p);
-            out.placements[p].chart = it->second;
-        }
+        out.charts = components();
+        for (std::size_t k = 0; k < out.charts.size(); ++k)
+            for (int p : out.charts[k]) out.placements[p].chart = static_cast<int>(k);
     };
     makeCharts();
     out.stats.secondsOverlap = since(t2);
