@@ -4,10 +4,13 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <map>
 
 #include "fixtures.h"
 #include "nurbs_atlas/atlas.h"
 #include "nurbs_atlas/cad.h"
+#include "nurbs_atlas/seams.h"
 
 using namespace nurbs_atlas;
 
@@ -52,23 +55,216 @@ TEST_CASE("the embedded CAD part: every face a trimmed NURBS patch, a clean atla
     std::filesystem::remove(path);
 }
 
-TEST_CASE("a file Open CASCADE cannot read gives a clear error naming it", "[cad]") {
-    const std::string path = tempPath("broken.step");
-    {
-        std::ofstream f(path);
-        f << "this is not STEP\n";
-    }
+namespace {
+
+/// readCad's error message for `path` (FAIL when it reads).
+std::string readError(const std::string& path) {
     try {
         readCad(path);
-        FAIL("expected InvalidInput");
     } catch (const InvalidInput& e) {
-        const std::string msg = e.what();
-        CHECK(msg.find(path) != std::string::npos);
-        CHECK(msg.find("STEP") != std::string::npos);
+        return e.what();
     }
-    CHECK_THROWS_AS(readCad(tempPath("missing.iges")), InvalidInput);
+    FAIL("expected InvalidInput for " << path);
+    return {};
+}
+
+void writeText(const std::string& path, const std::string& text) {
+    std::ofstream f(path, std::ios::binary);
+    f << text;
+}
+
+/// Area of each patch's triangles in a tessellation.
+std::vector<double> meshAreas(const Tessellation& t, int patches) {
+    std::vector<double> area(patches, 0.0);
+    for (std::size_t k = 0; k < t.triangles.size(); ++k) {
+        const auto& tri = t.triangles[k];
+        area[t.trianglePatch[k]] +=
+            0.5 * (t.positions[tri[1]] - t.positions[tri[0]]).cross(t.positions[tri[2]] - t.positions[tri[0]]).norm();
+    }
+    return area;
+}
+
+}  // namespace
+
+TEST_CASE("bad CAD files give a clear error naming the file and what was wrong", "[cad]") {
+    // The embedded part as STEP, read back whole, then broken in the usual ways.
+    const std::string step = tempPath("part.step");
+    writeCadDemoPart(step);
+    const CadImport whole = readCad(step);
+    CHECK(whole.format == "STEP");
+    CHECK(whole.faces == 11);
+    CHECK(whole.skipped.empty());
+    std::string text;
+    {
+        std::ifstream f(step, std::ios::binary);
+        text.assign(std::istreambuf_iterator<char>(f), {});
+    }
+    REQUIRE(text.size() > 1000);
+
+    const std::string truncated = tempPath("truncated.step");
+    writeText(truncated, text.substr(0, text.size() / 2));
+    std::string msg = readError(truncated);
+    CHECK(msg.find(truncated) != std::string::npos);
+    CHECK(msg.find("STEP") != std::string::npos);
+    CHECK(msg.find("read error (") != std::string::npos);  // Open CASCADE's reason, e.g. the line
+
+    const std::string noise = tempPath("noise.step");
+    std::string bytes(4096, '\0');
+    unsigned x = 12345u;
+    for (char& c : bytes) c = static_cast<char>((x = x * 1103515245u + 12345u) >> 24);
+    writeText(noise, bytes);
+    msg = readError(noise);
+    CHECK(msg.find(noise) != std::string::npos);
+    CHECK(msg.find("STEP") != std::string::npos);
+
+    const std::string empty = tempPath("empty.step");
+    writeText(empty, "");
+    CHECK(readError(empty).find("an empty file") != std::string::npos);
+
+    const std::string noFaces = tempPath("nofaces.step");
+    writeText(noFaces,
+              "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION((''),'2;1');\nFILE_NAME('x','2026-01-01',(''),(''),'','','');\n"
+              "FILE_SCHEMA(('AUTOMOTIVE_DESIGN { 1 0 10303 214 1 1 1 1 }'));\nENDSEC;\nDATA;\n"
+              "#1=CARTESIAN_POINT('',(0.,0.,0.));\nENDSEC;\nEND-ISO-10303-21;\n");
+    msg = readError(noFaces);
+    CHECK(msg.find(noFaces) != std::string::npos);
+    CHECK(msg.find("a STEP file with faces") != std::string::npos);
+
+    const std::string broken = tempPath("broken.iges");
+    writeText(broken, "this is not IGES\n");
+    msg = readError(broken);
+    CHECK(msg.find("IGES") != std::string::npos);
+    CHECK(readError(tempPath("missing.iges")).find("no such file") != std::string::npos);
     CHECK_FALSE(isCadFile("model.bpt"));
     CHECK(isCadFile("PART.STP"));
+    for (const auto& p : {step, truncated, noise, empty, noFaces, broken}) std::filesystem::remove(p);
+}
+
+TEST_CASE("the embedded part as IGES reads like the BRep", "[cad]") {
+    const std::string iges = tempPath("part.igs");
+    writeCadDemoPart(iges);
+    const CadImport cad = readCad(iges);
+    CHECK(cad.format == "IGES");
+    CHECK(cad.faces == 11);
+    CHECK(cad.skipped.empty());
+    std::filesystem::remove(iges);
+}
+
+TEST_CASE("the revolved part: periodic faces, cut-outs, trims that span their domain, a clean atlas", "[cad]") {
+    const std::string path = tempPath("knob.brep");
+    writeCadRevolvedPart(path);
+    const CadImport cad = readCad(path);
+    INFO(cad.faces << " faces, " << cad.skipped.size() << " skipped, " << cad.trimmedFaces << " trimmed");
+    CHECK(cad.faces >= 12);
+    CHECK(cad.skipped.empty());
+    REQUIRE(static_cast<int>(cad.model.patches.size()) == cad.faces);
+    // Regression: a planar face whose outline spans its domain (four edges, slanted or
+    // curved) was taken for untrimmed, and gained area it does not have (here 3 % and
+    // 23 %). Every patch's trimmed area (our quadrature, accurate to about 0.6 % on cut
+    // planes) must be the area of Open CASCADE's own fine mesh of the face.
+    AtlasResult atlas = buildAtlas(cad.model);
+    const Tessellation t = tessellateCad(cad, 1e-4);
+    const std::vector<double> meshArea = meshAreas(t, static_cast<int>(cad.model.patches.size()));
+    for (std::size_t p = 0; p < cad.model.patches.size(); ++p) {
+        INFO("patch " << p << " (" << cad.model.patches[p].name << "): ours " << atlas.patches[p].metrics.area3D
+                      << ", Open CASCADE's mesh " << meshArea[p]);
+        CHECK(atlas.patches[p].metrics.area3D == Approx(meshArea[p]).epsilon(1e-2));
+    }
+    // Watertight: the faces on one edge share its nodes at one exact point (each face
+    // evaluates its own surface; the edge's tolerance apart, they would not weld).
+    {
+        std::map<std::array<double, 3>, int> id;
+        std::map<std::pair<int, int>, int> edgeUse;
+        auto idOf = [&](const Eigen::Vector3d& p) {
+            return id.emplace(std::array<double, 3>{p.x(), p.y(), p.z()}, static_cast<int>(id.size())).first->second;
+        };
+        for (const auto& tri : t.triangles)
+            for (int k = 0; k < 3; ++k) {
+                const int a = idOf(t.positions[tri[k]]), b = idOf(t.positions[tri[(k + 1) % 3]]);
+                if (a != b) ++edgeUse[{std::min(a, b), std::max(a, b)}];
+            }
+        int open = 0;
+        for (const auto& [e, n] : edgeUse) open += n == 1;
+        CHECK(open == 0);
+    }
+    // Topology: faces share edges; a full turn's seam edge makes a face its own neighbour.
+    CHECK(cad.model.topologyKnown);
+    int selfPairs = 0;
+    for (const auto& [a, b] : cad.model.adjacency) selfPairs += a == b;
+    CHECK(selfPairs >= 1);
+    for (const Seam& s : atlas.seams.seams) {
+        INFO("seam " << s.a << "-" << s.b);
+        CHECK(cad.model.adjacent(s.a, s.b));
+    }
+    const UvCheck c = checkAtlasMesh(atlas, atlasMeshOf(tessellateCad(cad, 1e-3), atlas));
+    INFO("charts " << atlas.charts.size() << ", L2 " << atlas.overall.l2Stretch << ", overlaps "
+                   << c.overlapsWithinCharts << "/" << c.overlapsBetweenCharts << ", flipped " << c.flipped
+                   << ", seam gap " << c.maxSeamGap);
+    CHECK(atlas.charts.size() < cad.model.patches.size());
+    CHECK(atlas.overall.l2Stretch < 1.01);
+    CHECK(c.overlapsWithinCharts == 0);
+    CHECK(c.overlapsBetweenCharts == 0);
+    CHECK(c.flipped == 0);
+    CHECK(c.seamPairs > 0);
+    CHECK(c.maxSeamGap <= 1e-3);
+    std::filesystem::remove(path);
+}
+
+TEST_CASE("sewing follows the B-rep: faces the topology keeps apart are not sewn", "[cad]") {
+    const std::string path = tempPath("part_topology.brep");
+    writeCadDemoPart(path);
+    CadImport cad = readCad(path);
+    REQUIRE(cad.model.topologyKnown);
+    const SeamGraph all = buildSeams(cad.model);
+    REQUIRE(!all.seams.empty());
+    // Take the first seam's pair out of the topology: that seam must go, the rest stay.
+    const int a = all.seams[0].a, b = all.seams[0].b;
+    Model cut = cad.model;
+    cut.adjacency.clear();
+    cut.adjacencyTolerance.clear();
+    for (std::size_t k = 0; k < cad.model.adjacency.size(); ++k)
+        if (cad.model.adjacency[k] != std::make_pair(std::min(a, b), std::max(a, b)))
+            cut.addAdjacency(cad.model.adjacency[k].first, cad.model.adjacency[k].second,
+                             cad.model.adjacencyTolerance[k]);
+    const SeamGraph fewer = buildSeams(cut);
+    int between = 0;
+    for (const Seam& s : fewer.seams) between += (s.a == a && s.b == b) || (s.a == b && s.b == a);
+    CHECK(between == 0);
+    CHECK(fewer.seams.size() < all.seams.size());
+    // Without topology, distance alone finds the same seams on this clean part.
+    // Regression: a vertex in the middle of a long straight edge found its own edge
+    // "a quarter of the domain away" (the segment's start was compared), and every
+    // fillet and side got a spurious self seam (33 seams instead of 27).
+    Model unknown = cad.model;
+    unknown.topologyKnown = false;
+    const SeamGraph byDistance = buildSeams(unknown);
+    CHECK(byDistance.seams.size() == all.seams.size());
+    for (const Seam& s : byDistance.seams)
+        if (s.self)  // only the hole, whose seam edge the B-rep lists
+            CHECK(std::binary_search(cad.model.adjacency.begin(), cad.model.adjacency.end(), std::make_pair(s.a, s.a)));
+    std::filesystem::remove(path);
+}
+
+TEST_CASE("the atlas does not depend on the model's scale (power-of-two scales are exact)", "[cad]") {
+    // Regression: Newton's damping mixed rotation and translation rows, whose sizes scale
+    // differently with the model, so a part at ×1024 was cut into other charts.
+    const std::string path = tempPath("part_scale.brep");
+    writeCadDemoPart(path);
+    const CadImport cad = readCad(path);
+    AtlasOptions o;
+    o.charts.strictness = Strictness::Weak;
+    const AtlasResult base = buildAtlas(cad.model, o);
+    for (double f : {1.0 / 1024.0, 1024.0}) {
+        Model m = cad.model;
+        for (Patch& p : m.patches)
+            for (auto& x : p.surface.points) x *= f;
+        for (double& t : m.adjacencyTolerance) t *= f;
+        const AtlasResult scaled = buildAtlas(m, o);
+        INFO("scale " << f);
+        CHECK(scaled.seamStates == base.seamStates);
+        CHECK(scaled.charts.size() == base.charts.size());
+        CHECK(scaled.overall.l2Stretch == Approx(base.overall.l2Stretch).epsilon(1e-9));
+    }
     std::filesystem::remove(path);
 }
 

@@ -289,10 +289,13 @@ int runAtlas(const Args& a) {
     if (a.positional.empty()) throw std::invalid_argument("atlas: expected a model file");
     std::string path = a.positional[0];
 #ifdef NURBS_ATLAS_HAS_CAD
-    if (path == "part") {  // the embedded CAD part, built with Open CASCADE
-        fs::create_directories(a.options.count("out") ? fs::path(a.options.at("out")) : fs::path("out/atlas"));
-        path = ((a.options.count("out") ? fs::path(a.options.at("out")) : fs::path("out/atlas")) / "part.brep").string();
-        writeCadDemoPart(path);
+    if (path == "part" || path == "knob") {  // the embedded CAD parts, built with Open CASCADE
+        const fs::path dir = a.options.count("out") ? fs::path(a.options.at("out")) : fs::path("out/atlas");
+        fs::create_directories(dir);
+        const std::string name = path;
+        path = (dir / (name + ".brep")).string();
+        if (name == "part") writeCadDemoPart(path);
+        else writeCadRevolvedPart(path);
     }
 #endif
     Model model;
@@ -304,6 +307,10 @@ int runAtlas(const Args& a) {
         std::printf("%s: %d faces (%d trimmed) read in %.3f s, %zu skipped\n", cad->format.c_str(), cad->faces,
                     cad->trimmedFaces, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
                     cad->skipped.size());
+        int coloured = 0;
+        for (const Patch& p : cad->model.patches) coloured += p.hasColour;
+        std::printf("  topology: %zu pairs of faces share an edge; %d faces coloured\n", cad->model.adjacency.size(),
+                    coloured);
         for (const auto& sk : cad->skipped) std::printf("  face %d skipped: %s\n", sk.face, sk.reason.c_str());
         model = cad->model;
     } else

@@ -424,12 +424,19 @@ PYBIND11_MODULE(_native, m) {
         .def_readwrite("metres_per_unit", &Model::metresPerUnit)
         .def("add_patch",
              [](Model& model, const NurbsSurface& s, const std::string& name, int sourceId, const py::list& trims,
-                bool reversed) {
+                bool reversed, bool freeEdges, const py::object& colour) {
                  Patch p;
                  p.surface = s;
                  p.name = name;
                  p.sourceId = sourceId;
                  p.reversed = reversed;
+                 p.freeEdges = freeEdges;
+                 if (!colour.is_none()) {
+                     const auto c = colour.cast<std::vector<float>>();
+                     if (c.size() != 3) throw py::value_error("colour: expected 3 components (r, g, b), found " + std::to_string(c.size()));
+                     p.hasColour = true;
+                     p.colour = Eigen::Vector3f(c[0], c[1], c[2]);
+                 }
                  for (const auto& item : trims) {
                      auto pair = item.cast<py::tuple>();
                      TrimLoop loop;
@@ -441,8 +448,32 @@ PYBIND11_MODULE(_native, m) {
                  return static_cast<int>(model.patches.size()) - 1;
              },
              py::arg("surface"), py::arg("name") = "", py::arg("source_id") = -1, py::arg("trims") = py::list(),
-             py::arg("reversed") = false,
-             "Appends a patch; trims is a list of (outer: bool, [Curve2, ...]). Returns its index.")
+             py::arg("reversed") = false, py::arg("free_edges") = false, py::arg("colour") = py::none(),
+             "Appends a patch; trims is a list of (outer: bool, [Curve2, ...]); colour (r, g, b) linear. Returns its index.")
+        .def_readonly("topology_known", &Model::topologyKnown)
+        .def_property_readonly("adjacency", [](const Model& model) { return model.adjacency; },
+                               "Pairs (a <= b) of patches that share an edge, when the topology is known.")
+        .def("set_adjacency",
+             [](Model& model, const py::list& pairs) {
+                 model.adjacency.clear();
+                 model.adjacencyTolerance.clear();
+                 model.topologyKnown = true;
+                 for (const auto& item : pairs) {
+                     const auto v = item.cast<std::vector<double>>();
+                     if (v.size() != 2 && v.size() != 3)
+                         throw py::value_error("adjacency: expected (a, b) or (a, b, tolerance), found " +
+                                               std::to_string(v.size()) + " numbers");
+                     model.addAdjacency(static_cast<int>(v[0]), static_cast<int>(v[1]), v.size() == 3 ? v[2] : 0.0);
+                 }
+             },
+             py::arg("pairs"),
+             "Makes the topology known: only these pairs (a, b[, tolerance]) and patches with free edges are sewn.")
+        .def("patch_colour", [](const Model& model, int i) -> py::object {
+            if (i < 0 || i >= static_cast<int>(model.patches.size())) throw py::index_error("patch index out of range");
+            const Patch& p = model.patches[i];
+            if (!p.hasColour) return py::none();
+            return py::make_tuple(p.colour[0], p.colour[1], p.colour[2]);
+        })
         .def_property_readonly("patch_count", [](const Model& model) { return model.patches.size(); })
         .def("surface", [](const Model& model, int i) {
             if (i < 0 || i >= static_cast<int>(model.patches.size())) throw py::index_error("patch index out of range");
@@ -478,7 +509,21 @@ PYBIND11_MODULE(_native, m) {
                  return meshDict(t, {});
              },
              py::arg("relative_deflection") = 1e-3,
-             "Open CASCADE's trimmed, watertight mesh with the (u,v) of each node (dict as tessellate()).");
+             "Open CASCADE's trimmed, watertight mesh with the (u,v) of each node (dict as tessellate()).")
+        .def("brep", [](const CadImport& c) { return py::bytes(cadShapeBrep(c)); },
+             "The converted faces as BRep text (bytes), to keep the shape and mesh it again (tessellate_brep).");
+    m.def("tessellate_brep",
+          [](const py::bytes& brep, const Model& model, double relativeDeflection) {
+              const std::string text = brep;
+              Tessellation t;
+              {
+                  py::gil_scoped_release release;
+                  t = tessellateBrep(text, model, relativeDeflection);
+              }
+              return meshDict(t, {});
+          },
+          py::arg("brep"), py::arg("model"), py::arg("relative_deflection") = 1e-3,
+          "Open CASCADE's mesh of a shape kept as CadImport.brep(), positions from `model` (scaled as it is).");
     m.def("read_cad", [](const std::string& path) {
               CadImport c;
               {
@@ -489,7 +534,9 @@ PYBIND11_MODULE(_native, m) {
           },
           py::arg("path"), "Reads .step/.stp/.iges/.igs/.brep (ValueError naming the file when unreadable).");
     m.def("write_cad_demo_part", &writeCadDemoPart, py::arg("path"),
-          "Writes the embedded CAD test part (a filleted, drilled block built with Open CASCADE) as .brep.");
+          "Writes the embedded CAD test part (a filleted, drilled block built with Open CASCADE) as .brep, .step or .iges.");
+    m.def("write_cad_revolved_part", &writeCadRevolvedPart, py::arg("path"),
+          "Writes the second embedded part (a turned knob with a slot and cross holes) by the path's extension.");
 #endif
     m.def("split_closed_patches",
           [](const Model& model, int pieces) {

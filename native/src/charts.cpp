@@ -64,11 +64,25 @@ TextureSurface transformed(const TextureSurface& t, bool mirror, double angle, c
     return out;
 }
 
+/// Seam weights as keys for the spanning trees: in units of 1e-9 of the heaviest,
+/// so that symmetric seams (equal up to rounding) tie exactly and go by index,
+/// whatever the model's scale.
+std::vector<double> seamWeightKeys(const SeamGraph& g) {
+    double heaviest = 0.0;
+    for (const Seam& s : g.seams) heaviest = std::max(heaviest, s.weight);
+    std::vector<double> key(g.seams.size(), 0.0);
+    if (!(heaviest > 0.0)) return key;
+    for (std::size_t k = 0; k < g.seams.size(); ++k) key[k] = std::round(g.seams[k].weight / (1e-9 * heaviest));
+    return key;
+}
+
 /// Working state of the chart solver.
 struct Solver {
-    Solver(const SeamGraph& graph, const ChartOptions& options) : g(graph), opt(options) {}
+    Solver(const SeamGraph& graph, const ChartOptions& options)
+        : g(graph), opt(options), weightKey(seamWeightKeys(graph)) {}
     const SeamGraph& g;
     const ChartOptions& opt;
+    const std::vector<double> weightKey;  // per seam: seamWeightKeys()
     int n = 0;
     std::vector<TextureSurface> local;      // mirrored textures, before the rigid motion
     std::vector<Eigen::Vector2d> tA, tB;    // per spring: local texture coordinates of both ends
@@ -154,7 +168,7 @@ struct Solver {
             auto [k, p] = *queue.begin();
             queue.erase(queue.begin());
             key[p] = 0.0;
-            if (-k < opt.relaxTolerance * size[p] && -k < 1e300) continue;
+            if (-k < 1.0) continue;  // disturbed by less than the tolerance
             const double moved = relax(p);
             ++steps;
             if (!(moved > opt.relaxTolerance * size[p])) continue;
@@ -164,7 +178,9 @@ struct Solver {
                 const int q = g.springs[s].a == p ? g.springs[s].b : g.springs[s].a;
                 if (stamp[q] == stampNow) continue;  // each neighbour once
                 stamp[q] = stampNow;
-                if (key[q] < 1e300) bump(q, moved);
+                // In whole units of the tolerance, so that the symmetric patches of a
+                // symmetric model tie exactly (then go by index) instead of by rounding.
+                if (key[q] < 1e300) bump(q, std::round(moved / (opt.relaxTolerance * size[p])));
             }
         }
         return queue.empty();
@@ -266,7 +282,7 @@ struct Solver {
         if (aligned) setTheta(root, clampRotation(root, theta0[root]));
         std::priority_queue<std::pair<double, int>> frontier;  // (weight, -seam)
         for (int k : patchSeams[root])
-            if (seamOn(k)) frontier.push({g.seams[k].weight, -k});
+            if (seamOn(k)) frontier.push({weightKey[k], -k});
         while (!frontier.empty()) {
             const int k = -frontier.top().second;
             frontier.pop();
@@ -277,7 +293,7 @@ struct Solver {
             setTheta(q, clampRotation(q, aDone ? theta[sm.a] - phi[k] : theta[sm.b] + phi[k]));
             done[q] = 1;
             for (int k2 : patchSeams[q])
-                if (seamOn(k2)) frontier.push({g.seams[k2].weight, -k2});
+                if (seamOn(k2)) frontier.push({weightKey[k2], -k2});
         }
         // Translations: minimise Σ w |R_a t_a + c_a − R_b t_b − c_b|² over the component.
         const int m = static_cast<int>(comp.size());
@@ -381,20 +397,24 @@ struct Solver {
                 }
             std::vector<Eigen::Triplet<double>> trip;
             trip.reserve(36 * touched.size() + 3 * m);
-            double maxDiag = 0.0;
+            double maxDiag[2] = {0.0, 0.0};  // rotation, translation
             for (std::size_t k = 0; k < touched.size(); ++k) {
                 const auto& B = blocks[k];
                 const int idx[6] = {blockPatches[k][0],     blockPatches[k][0] + 1, blockPatches[k][0] + 2,
                                     blockPatches[k][1],     blockPatches[k][1] + 1, blockPatches[k][1] + 2};
                 for (int x = 0; x < 6; ++x) {
-                    maxDiag = std::max(maxDiag, B(x, x));
+                    maxDiag[x % 3 == 0 ? 0 : 1] = std::max(maxDiag[x % 3 == 0 ? 0 : 1], B(x, x));
                     for (int y = 0; y < 6; ++y)
                         if (B(x, y) != 0.0) trip.emplace_back(idx[x], idx[y], B(x, y));
                 }
                 blockOf[touched[k]] = -1;
             }
-            // A tiny diagonal fixes the free motion of the whole component.
-            for (int k = 0; k < 3 * m; ++k) trip.emplace_back(k, k, 1e-10 * std::max(maxDiag, 1e-300));
+            // A tiny diagonal fixes the free motion of the whole component. Rotation and
+            // translation rows scale differently with the model's size (length² and 1 per
+            // spring weight), so each is damped relative to its own kind: the same steps
+            // at any scale.
+            for (int k = 0; k < 3 * m; ++k)
+                trip.emplace_back(k, k, 1e-10 * std::max(maxDiag[k % 3 == 0 ? 0 : 1], 1e-300));
             Eigen::SparseMatrix<double> H(3 * m, 3 * m);
             H.setFromTriplets(trip.begin(), trip.end());
             Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(H);
@@ -438,6 +458,8 @@ using detail::UnionFind;
 // A trial adjustment (to see whether a chart can be closed without folds or
 // overlaps) needs the shape of the deformation, not its last digits.
 constexpr double kTrialTolerance = 1e-4;
+/// Relative difference of two cut ranks below which they count as equal (see nextCut).
+constexpr double kRankTie = 1e-5;
 constexpr int kTrialRounds = 5;
 
 // The least-squares system of one patch's adjustment: rows at its sewn points and
@@ -486,7 +508,6 @@ Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active
     const SeamGraph& g = ac.g;
     const ChartOptions& opt = ac.opt;
     const int n = static_cast<int>(start.size());
-    const int nsp = static_cast<int>(g.springs.size());
     Adjusted out;
     std::vector<char> member(n, 0);  // only the patches of `groups` move
     std::vector<int> members;
@@ -703,6 +724,7 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         if (g.seams[s].self) out.seamStates[s] = SeamState::CutSelf;
 
     // 1. Orientation: a Prim walk over the heaviest seams; each patch's flip follows its parent's.
+    const std::vector<double> weightKey = seamWeightKeys(g);
     std::vector<int> flip(n, 0);  // 0 unknown, ±1
     std::vector<std::vector<int>> patchSeams(n);
     for (int s = 0; s < ns; ++s)
@@ -718,7 +740,7 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         component[root] = root;
         order.push_back(root);
         std::priority_queue<std::pair<double, int>> frontier;  // (weight, -seam): heaviest, then lowest index
-        for (int s : patchSeams[root]) frontier.push({g.seams[s].weight, -s});
+        for (int s : patchSeams[root]) frontier.push({weightKey[s], -s});
         while (!frontier.empty()) {
             const int s = -frontier.top().second;
             frontier.pop();
@@ -730,7 +752,7 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
             component[q] = root;
             treeParentSeam[q] = s;
             order.push_back(q);
-            for (int s2 : patchSeams[q]) frontier.push({g.seams[s2].weight, -s2});
+            for (int s2 : patchSeams[q]) frontier.push({weightKey[s2], -s2});
         }
     }
     // Keep the majority (by area) of each component unflipped: the file's orientation wins.
@@ -863,9 +885,14 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         for (int k = 0; k < nsp; ++k) {
             if (!S.active[k] || (only && !(*only)[g.springs[k].a])) continue;
             maxRatio = std::max(maxRatio, ratioOf(k));
+            // Ranks within kRankTie of each other are equal, and the lower seam goes
+            // first: symmetric seams (a mirrored part) differ only by rounding and by
+            // the relaxation's tolerance, and must be cut in the same order at any
+            // scale or position of the model.
             const double r = rankOf(k);
-            if (r > best) {
-                best = r;
+            const bool tie = which >= 0 && std::abs(r - best) <= kRankTie * std::max(r, best);
+            if (tie ? g.springs[k].seam < g.springs[which].seam : r > best) {
+                best = tie ? std::max(r, best) : r;
                 which = k;
             }
         }

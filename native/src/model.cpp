@@ -40,15 +40,39 @@ double surfaceArea(const NurbsSurface& s, int n) {
 }
 
 std::vector<std::vector<Eigen::Vector2d>> trimPolygons(const Patch& patch, int samplesPerSpan) {
+    // Chordal tolerance in the domain: 2e-4 of its diagonal. A trim circle sampled only
+    // per span (a rational circle has three or four) loses about 1 % of the disc's area.
+    const auto du = patch.surface.domainU(), dv = patch.surface.domainV();
+    const double tol = 2e-4 * std::hypot(du[1] - du[0], dv[1] - dv[0]);
     std::vector<std::vector<Eigen::Vector2d>> polys;
     for (const TrimLoop& loop : patch.trims) {
         std::vector<Eigen::Vector2d> poly;
         for (const NurbsCurve2& c : loop.curves) {
             const auto ks = distinctKnots(c.knots, c.order, c.count());
             const int per = c.order == 2 ? 1 : std::max(samplesPerSpan, 1);
+            // Each piece [t0, t1] is split until its midpoint lies within tol of the chord.
+            auto refine = [&](auto&& self, double t0, const Eigen::Vector2d& p0, double t1, const Eigen::Vector2d& p1,
+                              int depth) -> void {
+                const double tm = 0.5 * (t0 + t1);
+                const Eigen::Vector2d pm = c.evaluatePoint(tm);
+                const Eigen::Vector2d chord = p1 - p0;
+                const double len = chord.norm();
+                const double off = len > 0.0 ? std::abs(chord.x() * (pm - p0).y() - chord.y() * (pm - p0).x()) / len
+                                             : (pm - p0).norm();
+                if (depth < 8 && off > tol) {
+                    self(self, t0, p0, tm, pm, depth + 1);
+                    self(self, tm, pm, t1, p1, depth + 1);
+                } else {
+                    poly.push_back(p0);
+                }
+            };
             for (std::size_t a = 0; a + 1 < ks.size(); ++a)
-                for (int i = 0; i < per; ++i)
-                    poly.push_back(c.evaluatePoint(ks[a] + (ks[a + 1] - ks[a]) * i / per));
+                for (int i = 0; i < per; ++i) {
+                    const double t0 = ks[a] + (ks[a + 1] - ks[a]) * i / per;
+                    const double t1 = ks[a] + (ks[a + 1] - ks[a]) * (i + 1) / per;
+                    if (c.order == 2) poly.push_back(c.evaluatePoint(t0));
+                    else refine(refine, t0, c.evaluatePoint(t0), t1, c.evaluatePoint(t1), 0);
+                }
         }
         polys.push_back(std::move(poly));
     }
@@ -153,7 +177,42 @@ std::vector<Problem> validate(const Model& model, const ValidateOptions& options
         auto p = validatePatch(model.patches[i], static_cast<int>(i), options);
         all.insert(all.end(), p.begin(), p.end());
     }
+    const int n = static_cast<int>(model.patches.size());
+    for (std::size_t k = 0; k < model.adjacency.size(); ++k) {
+        const auto [a, b] = model.adjacency[k];
+        if (a < 0 || b < 0 || a >= n || b >= n)
+            all.push_back(Problem{-1, {}, "model.adjacency[" + std::to_string(k) + "]",
+                                  "two patch indices in [0, " + std::to_string(n) + ")",
+                                  "(" + std::to_string(a) + ", " + std::to_string(b) + ")"});
+    }
     return all;
+}
+
+bool Model::adjacent(int a, int b) const {
+    if (!topologyKnown || (patches[a].freeEdges && patches[b].freeEdges)) return true;
+    return std::binary_search(adjacency.begin(), adjacency.end(), std::make_pair(std::min(a, b), std::max(a, b)));
+}
+
+void Model::addAdjacency(int a, int b, double tolerance) {
+    topologyKnown = true;
+    adjacencyTolerance.resize(adjacency.size(), 0.0);
+    const std::pair<int, int> e(std::min(a, b), std::max(a, b));
+    auto it = std::lower_bound(adjacency.begin(), adjacency.end(), e);
+    const auto k = it - adjacency.begin();
+    if (it == adjacency.end() || *it != e) {
+        adjacency.insert(it, e);
+        adjacencyTolerance.insert(adjacencyTolerance.begin() + k, tolerance);
+    } else {
+        adjacencyTolerance[k] = std::max(adjacencyTolerance[k], tolerance);
+    }
+}
+
+double Model::adjacencyToleranceOf(int a, int b) const {
+    const std::pair<int, int> e(std::min(a, b), std::max(a, b));
+    auto it = std::lower_bound(adjacency.begin(), adjacency.end(), e);
+    if (it == adjacency.end() || *it != e) return 0.0;
+    const auto k = static_cast<std::size_t>(it - adjacency.begin());
+    return k < adjacencyTolerance.size() ? adjacencyTolerance[k] : 0.0;
 }
 
 void validateOrThrow(const Model& model, const ValidateOptions& options) {
@@ -218,6 +277,7 @@ bool closedDirection(const NurbsSurface& s, bool alongU, double tolerance) {
 Model splitClosedPatches(const Model& model, int pieces, std::vector<int>* origin) {
     Model out;
     out.metresPerUnit = model.metresPerUnit;
+    std::vector<std::vector<int>> piecesOf(model.patches.size());  // new indices of each old patch
     if (origin) origin->clear();
     pieces = std::max(pieces, 2);
     for (std::size_t i = 0; i < model.patches.size(); ++i) {
@@ -242,9 +302,24 @@ Model splitClosedPatches(const Model& model, int pieces, std::vector<int>* origi
             Patch q = p;
             q.surface = std::move(parts[k]);
             if (parts.size() > 1) q.name = p.name + " [" + std::to_string(k + 1) + "/" + std::to_string(parts.size()) + "]";
+            piecesOf[i].push_back(static_cast<int>(out.patches.size()));
             out.patches.push_back(std::move(q));
             if (origin) origin->push_back(static_cast<int>(i));
         }
+    }
+    // Topology: a piece touches what its patch touched (the split itself tells not
+    // which piece touches which neighbour: distance decides among them), and its siblings.
+    if (model.topologyKnown) {
+        out.topologyKnown = true;
+        for (std::size_t k = 0; k < model.adjacency.size(); ++k) {
+            const auto [a, b] = model.adjacency[k];
+            for (int pa : piecesOf[a])
+                for (int pb : piecesOf[b]) out.addAdjacency(pa, pb, model.adjacencyToleranceOf(a, b));
+        }
+        for (const auto& pieces : piecesOf)
+            for (int pa : pieces)
+                for (int pb : pieces)
+                    if (pa < pb) out.addAdjacency(pa, pb);
     }
     return out;
 }

@@ -26,6 +26,12 @@ std::string modelToJson(const Model& model) {
     for (const Patch& p : model.patches) {
         const NurbsSurface& s = p.surface;
         w.beginObject().field("name", p.name).field("source_id", p.sourceId).field("reversed", p.reversed);
+        if (model.topologyKnown) w.field("free_edges", p.freeEdges);
+        if (p.hasColour) {
+            w.key("colour").beginArray();
+            for (int k = 0; k < 3; ++k) w.value(static_cast<double>(p.colour[k]));
+            w.endArray();
+        }
         w.field("order_u", s.orderU).field("order_v", s.orderV).field("count_u", s.countU).field("count_v", s.countV);
         w.key("knots_u").array(s.knotsU).key("knots_v").array(s.knotsV);
         w.key("points");
@@ -43,7 +49,14 @@ std::string modelToJson(const Model& model) {
         }
         w.endArray().endObject();
     }
-    w.endArray().endObject();
+    w.endArray();
+    if (model.topologyKnown) {
+        w.key("adjacency").beginArray();
+        for (const auto& [a, b] : model.adjacency)
+            w.beginArray().value(a).value(b).value(model.adjacencyToleranceOf(a, b)).endArray();
+        w.endArray();
+    }
+    w.endObject();
     return w.str();
 }
 

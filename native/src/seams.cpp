@@ -289,7 +289,6 @@ SeamGraph buildSeams(const Model& model, const SeamOptions& options, RunContext*
     parallelFor(n, threads, context, [&](int a) {
         const auto& ba = g.boundaries[a];
         const auto du = model.patches[a].surface.domainU(), dv = model.patches[a].surface.domainV();
-        const double domainSize = std::min(du[1] - du[0], dv[1] - dv[0]);
         std::vector<int> bestSeg;
         std::vector<double> bestDist;
         for (int L = 0; L < static_cast<int>(ba.loops.size()); ++L)
@@ -303,18 +302,31 @@ SeamGraph buildSeams(const Model& model, const SeamOptions& options, RunContext*
                 std::vector<double> bestD;
                 for (int id : *cands) {
                     const SegmentRef& r = segments[id];
+                    if (!model.adjacent(a, r.patch)) continue;  // the topology says they do not meet
                     const auto& lb = g.boundaries[r.patch].loops[r.loop];
                     const int m = static_cast<int>(lb.vertices.size());
                     double s;
                     const double d = pointSegment(v.point, lb.vertices[r.segment].point,
                                                   lb.vertices[(r.segment + 1) % m].point, s);
                     // Sewn within sewTolerance of the larger patch, plus b's chordal error here.
-                    const double tolAB = options.sewTolerance * std::max(g.patchSize[a], g.patchSize[r.patch]);
+                    // The B-rep's own edge tolerance where it says the two share an edge.
+                    const double tolAB = std::max(options.sewTolerance * std::max(g.patchSize[a], g.patchSize[r.patch]),
+                                                  model.adjacencyToleranceOf(a, r.patch));
                     if (d > tolAB + g.chordTolerances[r.patch]) continue;
                     if (r.patch == a) {
-                        // A patch meets itself only away from this vertex in the domain.
-                        const Eigen::Vector2d uvs = lb.vertices[r.segment].uv;
-                        if ((uvs - v.uv).norm() < 0.25 * domainSize) continue;
+                        // A patch meets itself only away from this vertex in the domain:
+                        // not on the segments at the vertex, and at the closest point of
+                        // the segment at least a quarter of the domain away in u or in v
+                        // (a closed surface's seam is a whole period away). Regression: the
+                        // segment's start was compared, so a vertex in the middle of a long
+                        // straight edge found itself there.
+                        const int mk = static_cast<int>(ba.loops[L].vertices.size());
+                        if (r.loop == L && (r.segment == k || r.segment == (k + mk - 1) % mk)) continue;
+                        const Eigen::Vector2d uvs =
+                            (1.0 - s) * lb.vertices[r.segment].uv + s * lb.vertices[(r.segment + 1) % m].uv;
+                        if (std::abs(uvs.x() - v.uv.x()) < 0.25 * (du[1] - du[0]) &&
+                            std::abs(uvs.y() - v.uv.y()) < 0.25 * (dv[1] - dv[0]))
+                            continue;
                     }
                     auto it = std::find_if(best.begin(), best.end(), [&](auto& x) { return x.first == r.patch; });
                     if (it == best.end()) {

@@ -136,7 +136,7 @@ UvCheck checkUvLayout(const std::vector<Eigen::Vector3d>& positions, const std::
     std::sort(r.overlappingPatches.begin(), r.overlappingPatches.end());
     r.overlappingPatches.erase(std::unique(r.overlappingPatches.begin(), r.overlappingPatches.end()),
                                r.overlappingPatches.end());
-    // Seams: vertices of different patches of one chart at one 3D point.
+    // Seams: vertices of different patches of one chart at one 3D point, on an edge both share.
     {
         Eigen::Vector3d plo = Eigen::Vector3d::Constant(1e300), phi = -plo;
         for (const auto& p : positions) {
@@ -174,11 +174,43 @@ UvCheck checkUvLayout(const std::vector<Eigen::Vector3d>& positions, const std::
                 near(v, [&](int w) {
                     if (vertexPatch[w] == vertexPatch[v]) singular[v] = 1;
                 });
+        // One 3D point, one id (the lowest vertex there), so that mesh edges of two
+        // patches can be matched: two patches are sewn at a point only where they also
+        // share an edge through it — a face touching another at a corner only (a vertex
+        // of the B-rep where several faces meet) is not a seam.
+        const int nv = static_cast<int>(positions.size());
+        std::vector<int> pointId(nv);
+        for (int v = 0; v < nv; ++v) {
+            pointId[v] = v;
+            if (vertexPatch[v] >= 0)
+                near(v, [&](int w) { pointId[v] = std::min(pointId[v], w); });
+        }
+        std::vector<std::vector<std::pair<int, int>>> edgesAt(nv);  // point -> (other point, patch)
+        for (long t = 0; t < nt; ++t)
+            for (int k = 0; k < 3; ++k) {
+                const int a = pointId[triangles[t][k]], b = pointId[triangles[t][(k + 1) % 3]];
+                if (a == b) continue;
+                edgesAt[a].emplace_back(b, trianglePatch[t]);
+                edgesAt[b].emplace_back(a, trianglePatch[t]);
+            }
+        for (auto& e : edgesAt) {
+            std::sort(e.begin(), e.end());
+            e.erase(std::unique(e.begin(), e.end()), e.end());
+        }
+        auto shareEdge = [&](int point, int p, int q) {
+            const auto& e = edgesAt[point];
+            for (const auto& [other, patch] : e)
+                if (patch == p &&
+                    std::binary_search(e.begin(), e.end(), std::make_pair(other, q)))
+                    return true;
+            return false;
+        };
         for (int v = 0; v < static_cast<int>(positions.size()); ++v) {
             if (vertexPatch[v] < 0 || singular[v]) continue;
             near(v, [&](int w) {
                 if (w <= v || singular[w] || vertexPatch[w] == vertexPatch[v]) return;
                 if (patchChart[vertexPatch[w]] != patchChart[vertexPatch[v]]) return;
+                if (!shareEdge(pointId[v], vertexPatch[v], vertexPatch[w])) return;
                 const int p = std::min(vertexPatch[v], vertexPatch[w]), q = std::max(vertexPatch[v], vertexPatch[w]);
                 if (options.measurePair && !options.measurePair(p, q)) return;
                 ++r.seamPairs;

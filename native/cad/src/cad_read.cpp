@@ -22,6 +22,8 @@
 #include <Geom_BezierSurface.hxx>
 #include <Geom_RectangularTrimmedSurface.hxx>
 #include <IGESControl_Reader.hxx>
+#include <IGESControl_Writer.hxx>
+#include <STEPControl_Writer.hxx>
 #include <Interface_Static.hxx>
 #include <Message.hxx>
 #include <Message_Messenger.hxx>
@@ -41,14 +43,110 @@
 #include <TopoDS_Vertex.hxx>
 #include <TopoDS_Shape.hxx>
 #include <TopoDS_Wire.hxx>
+#include <TopoDS_Compound.hxx>
+#include <TopTools_IndexedDataMapOfShapeListOfShape.hxx>
+#include <TopTools_ListOfShape.hxx>
+#include <BRepPrimAPI_MakeRevol.hxx>
+#include <BRepBuilderAPI_MakePolygon.hxx>
+#include <BRepBuilderAPI_MakeFace.hxx>
+#include <gp_Ax1.hxx>
+#include <IGESCAFControl_Reader.hxx>
+#include <STEPCAFControl_Reader.hxx>
+#include <TDF_LabelSequence.hxx>
+#include <TDataStd_Name.hxx>
+#include <TDocStd_Document.hxx>
+#include <XCAFApp_Application.hxx>
+#include <XCAFDoc_DocumentTool.hxx>
+#include <XCAFDoc_ShapeTool.hxx>
+#include <XCAFPrs.hxx>
+#include <XCAFPrs_IndexedDataMapOfShapeStyle.hxx>
+#include <XCAFPrs_Style.hxx>
+#include <Message_PrinterToReport.hxx>
+#include <Message_Report.hxx>
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <sstream>
 
 namespace nurbs_atlas {
 
 namespace {
+
+/// What CadImport::shape holds: the converted shape and its faces in file order
+/// (face index fi is faces[fi - 1]), so that the mesher's faces map to patches.
+struct CadShape {
+    TopoDS_Shape shape;
+    std::vector<TopoDS_Face> faces;
+};
+
+/// A face's colour and name from the file's document (XCAF), when it has them.
+struct FaceStyle {
+    bool hasColour = false;
+    Eigen::Vector3f colour{0.8f, 0.8f, 0.8f};
+    std::string name;
+};
+
+std::string labelName(const TDF_Label& label) {
+    Handle(TDataStd_Name) n;
+    if (label.IsNull() || !label.FindAttribute(TDataStd_Name::GetID(), n)) return {};
+    TCollection_AsciiString a(n->Get());
+    return a.ToCString();
+}
+
+/// The shape of a document and every face's style: colours as Open CASCADE's
+/// viewer would show them (a face's own colour over its solid's), names from the
+/// face's label or else its solid's.
+TopoDS_Shape documentShape(const Handle(TDocStd_Document) & doc, TopTools_IndexedMapOfShape& styledFaces,
+                           std::vector<FaceStyle>& styles) {
+    Handle(XCAFDoc_ShapeTool) tool = XCAFDoc_DocumentTool::ShapeTool(doc->Main());
+    TDF_LabelSequence roots;
+    tool->GetFreeShapes(roots);
+    TopoDS_Shape shape;
+    if (roots.Length() == 1) {
+        shape = tool->GetShape(roots.Value(1));
+    } else {
+        TopoDS_Compound c;
+        BRep_Builder b;
+        b.MakeCompound(c);
+        for (int i = 1; i <= roots.Length(); ++i) b.Add(c, tool->GetShape(roots.Value(i)));
+        shape = c;
+    }
+    TopExp::MapShapes(shape, TopAbs_FACE, styledFaces);
+    styles.assign(styledFaces.Extent() + 1, FaceStyle{});
+    for (int i = 1; i <= roots.Length(); ++i) {
+        XCAFPrs_IndexedDataMapOfShapeStyle settings;
+        XCAFPrs::CollectStyleSettings(roots.Value(i), TopLoc_Location(), settings);
+        // Solids and shells first, faces last: a face's own colour wins.
+        for (int pass = 0; pass < 2; ++pass)
+            for (int k = 1; k <= settings.Extent(); ++k) {
+                const TopoDS_Shape& key = settings.FindKey(k);
+                const XCAFPrs_Style& style = settings.FindFromIndex(k);
+                if ((key.ShapeType() == TopAbs_FACE) != (pass == 1) || !style.IsSetColorSurf()) continue;
+                const Quantity_Color& c = style.GetColorSurf();
+                for (TopExp_Explorer f(key, TopAbs_FACE); f.More(); f.Next()) {
+                    const int fi = styledFaces.FindIndex(f.Current());
+                    if (fi <= 0) continue;
+                    styles[fi].hasColour = true;
+                    styles[fi].colour = Eigen::Vector3f(static_cast<float>(c.Red()), static_cast<float>(c.Green()),
+                                                        static_cast<float>(c.Blue()));
+                }
+            }
+    }
+    // Names: the face's own label, else the solid's, else the root product's.
+    for (TopExp_Explorer sol(shape, TopAbs_SOLID); sol.More(); sol.Next()) {
+        TDF_Label sl;
+        const std::string solidName = tool->Search(sol.Current(), sl, true, true, true) ? labelName(sl) : std::string();
+        for (TopExp_Explorer f(sol.Current(), TopAbs_FACE); f.More(); f.Next()) {
+            const int fi = styledFaces.FindIndex(f.Current());
+            if (fi <= 0) continue;
+            TDF_Label fl;
+            std::string name = tool->Search(f.Current(), fl, false, false, true) ? labelName(fl) : std::string();
+            styles[fi].name = name.empty() ? solidName : name;
+        }
+    }
+    return shape;
+}
 
 std::string lower(std::string s) {
     std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
@@ -202,31 +300,88 @@ bool isCadFile(const std::string& path) {
     return e == ".step" || e == ".stp" || e == ".iges" || e == ".igs" || e == ".brep";
 }
 
+namespace {
+
+/// Collects Open CASCADE's failure messages (a parse error's line and reason) for
+/// our error, instead of printing them; the messenger's printers are restored after.
+class CapturePrinter : public Message_Printer {
+public:
+    std::string text;
+
+protected:
+    void send(const TCollection_AsciiString& s, const Message_Gravity g) const override {
+        if (g < Message_Fail) return;
+        std::string line = s.ToCString();
+        const auto b = line.find_first_not_of(" *"), e = line.find_last_not_of(" *\n");
+        if (b == std::string::npos) return;
+        line = line.substr(b, e - b + 1);
+        auto& t = const_cast<std::string&>(text);
+        if (t.size() < 400) t += (t.empty() ? "" : "; ") + line;
+    }
+};
+
+class CaptureMessages {
+public:
+    CaptureMessages() : printer_(new CapturePrinter) {
+        auto& printers = Message::DefaultMessenger()->ChangePrinters();
+        saved_ = printers;
+        printers.Clear();
+        printers.Append(printer_);
+    }
+    ~CaptureMessages() { Message::DefaultMessenger()->ChangePrinters() = saved_; }
+    std::string text() const { return printer_->text; }
+
+private:
+    Handle(CapturePrinter) printer_;
+    Message_SequenceOfPrinters saved_;
+};
+
+std::string readError(const CaptureMessages& m) {
+    const std::string t = m.text();
+    return t.empty() ? std::string("a read error") : "a read error (" + t + ")";
+}
+
+}  // namespace
+
 CadImport readCad(const std::string& path) {
     CadImport out;
     if (!std::filesystem::exists(path)) fail(path, "an existing CAD file", "no such file");
+    if (std::filesystem::is_directory(path)) fail(path, "a CAD file", "a directory");
+    if (std::filesystem::file_size(path) == 0) fail(path, "a CAD file", "an empty file (0 bytes)");
     const std::string e = lower(std::filesystem::path(path).extension().string());
-    // Open CASCADE's own progress output would go to stdout: silence it.
-    for (auto& printer : Message::DefaultMessenger()->ChangePrinters()) printer->SetTraceLevel(Message_Fail);
+    CaptureMessages messages;
     TopoDS_Shape shape;
+    TopTools_IndexedMapOfShape styledFaces;  // faces of the document's shape, with their styles
+    std::vector<FaceStyle> styles;
     double metresPerUnit = 0.001;  // the readers convert to millimetres
     try {
-        if (e == ".step" || e == ".stp") {
-            out.format = "STEP";
-            STEPControl_Reader reader;
-            if (reader.ReadFile(path.c_str()) != IFSelect_RetDone) fail(path, "a STEP file Open CASCADE can read", "a read error");
-            reader.TransferRoots();
-            shape = reader.OneShape();
-        } else if (e == ".iges" || e == ".igs") {
-            out.format = "IGES";
-            IGESControl_Reader reader;
-            if (reader.ReadFile(path.c_str()) != IFSelect_RetDone) fail(path, "an IGES file Open CASCADE can read", "a read error");
-            reader.TransferRoots();
-            shape = reader.OneShape();
+        if (e == ".step" || e == ".stp" || e == ".iges" || e == ".igs") {
+            const bool step = e == ".step" || e == ".stp";
+            out.format = step ? "STEP" : "IGES";
+            const std::string what = step ? "a STEP file Open CASCADE can read" : "an IGES file Open CASCADE can read";
+            Handle(TDocStd_Document) doc;
+            XCAFApp_Application::GetApplication()->NewDocument("MDTV-XCAF", doc);
+            bool done = false;
+            if (step) {
+                STEPCAFControl_Reader reader;
+                reader.SetColorMode(true);
+                reader.SetNameMode(true);
+                if (reader.ReadFile(path.c_str()) != IFSelect_RetDone) fail(path, what, readError(messages));
+                done = reader.Transfer(doc);
+            } else {
+                IGESCAFControl_Reader reader;
+                reader.SetColorMode(true);
+                reader.SetNameMode(true);
+                if (reader.ReadFile(path.c_str()) != IFSelect_RetDone) fail(path, what, readError(messages));
+                done = reader.Transfer(doc);
+            }
+            if (done) shape = documentShape(doc, styledFaces, styles);
+            XCAFApp_Application::GetApplication()->Close(doc);
         } else if (e == ".brep") {
             out.format = "BRep";
             BRep_Builder builder;
-            if (!BRepTools::Read(shape, path.c_str(), builder)) fail(path, "a BRep file Open CASCADE can read", "a read error");
+            if (!BRepTools::Read(shape, path.c_str(), builder))
+                fail(path, "a BRep file Open CASCADE can read", readError(messages));
             metresPerUnit = 0.001;  // BRep has no unit; taken as millimetres like the others
         } else {
             fail(path, "a .step, .stp, .iges, .igs or .brep file", "extension '" + e + "'");
@@ -234,22 +389,39 @@ CadImport readCad(const std::string& path) {
     } catch (const Standard_Failure& f) {
         fail(path, "a CAD file Open CASCADE can read", std::string("Open CASCADE failed: ") + f.GetMessageString());
     }
-    if (shape.IsNull()) fail(path, "a shape with faces", "nothing transferred (e.g. a tessellated-only file)");
+    if (shape.IsNull()) fail(path, "a " + out.format + " file with faces", "nothing transferred (e.g. a tessellated-only file)");
     // Every face as NURBS (analytic faces converted; pcurves become B-splines too).
     TopoDS_Shape nurbs = shape;
+    std::unique_ptr<BRepBuilderAPI_NurbsConvert> conv;
     try {
-        BRepBuilderAPI_NurbsConvert conv(shape, Standard_True);
-        if (conv.IsDone()) nurbs = conv.Shape();
+        conv = std::make_unique<BRepBuilderAPI_NurbsConvert>(shape, Standard_True);
+        if (conv->IsDone()) nurbs = conv->Shape();
+        else conv.reset();
     } catch (const Standard_Failure&) {
-        // keep the original shape: faces are converted one by one below
+        conv.reset();  // keep the original shape: faces are converted one by one below
     }
     TopTools_IndexedMapOfShape faces;
-    TopExp::MapShapes(nurbs, TopAbs_FACE, faces);
+    TopExp::MapShapes(shape, TopAbs_FACE, faces);
     out.faces = faces.Extent();
-    if (out.faces == 0) fail(path, "a shape with faces", "no face");
-    out.model.metresPerUnit = metresPerUnit;
+    if (out.faces == 0) fail(path, "a " + out.format + " file with faces", "no face");
+    auto cadShape = std::make_shared<CadShape>();
+    cadShape->shape = nurbs;
+    TopTools_IndexedMapOfShape converted;  // converted face -> face index fi
     for (int fi = 1; fi <= faces.Extent(); ++fi) {
-        const TopoDS_Face face = TopoDS::Face(faces(fi));
+        TopoDS_Shape f = faces(fi);
+        try {
+            // The converted face, oriented as the file's face in its shell (ModifiedShape
+            // gives it forward): the pcurves' directions and the kept side follow from it.
+            if (conv) f = conv->ModifiedShape(f).Oriented(faces(fi).Orientation());
+        } catch (const Standard_Failure&) {
+        }
+        cadShape->faces.push_back(TopoDS::Face(f));
+        converted.Add(f);
+    }
+    out.model.metresPerUnit = metresPerUnit;
+    std::vector<int> patchOfFace(faces.Extent() + 1, -1);
+    for (int fi = 1; fi <= faces.Extent(); ++fi) {
+        const TopoDS_Face& face = cadShape->faces[fi - 1];
         std::string why;
         try {
             Handle(Geom_BSplineSurface) bs = faceSurface(face, why);
@@ -263,6 +435,12 @@ CadImport readCad(const std::string& path) {
             const bool closedU = bs->IsUClosed() || closedDirection(patch.surface, true, 1e-6);
             const bool closedV = bs->IsVClosed() || closedDirection(patch.surface, false, 1e-6);
             patch.name = "face " + std::to_string(fi);
+            const int si = styledFaces.IsEmpty() ? 0 : styledFaces.FindIndex(faces(fi));
+            if (si > 0) {
+                if (!styles[si].name.empty()) patch.name = styles[si].name + " / " + patch.name;
+                patch.hasColour = styles[si].hasColour;
+                patch.colour = styles[si].colour;
+            }
             patch.sourceId = fi;
             patch.reversed = face.Orientation() == TopAbs_REVERSED;
             double u0, u1, v0, v1;
@@ -300,10 +478,20 @@ CadImport readCad(const std::string& path) {
                             lo = lo.cwiseMin(p);
                             hi = hi.cwiseMax(p);
                         }
-                // A face whose trim is its whole domain is untrimmed.
+                // A face whose trim is its whole domain is untrimmed: one loop spanning the
+                // domain, every curve of it lying on one edge of the domain (a trapezoid
+                // spans the domain too, with slanted sides).
                 const double du = 1e-7 * (u1 - u0), dv = 1e-7 * (v1 - v0);
+                auto onDomainEdge = [&](const NurbsCurve2& c) {
+                    auto all = [&](auto pred) { return std::all_of(c.points.begin(), c.points.end(), pred); };
+                    return all([&](const Eigen::Vector2d& q) { return std::abs(q.x() - u0) < du; }) ||
+                           all([&](const Eigen::Vector2d& q) { return std::abs(q.x() - u1) < du; }) ||
+                           all([&](const Eigen::Vector2d& q) { return std::abs(q.y() - v0) < dv; }) ||
+                           all([&](const Eigen::Vector2d& q) { return std::abs(q.y() - v1) < dv; });
+                };
                 if (patch.trims.size() == 1 && std::abs(lo.x() - u0) < du && std::abs(hi.x() - u1) < du &&
-                    std::abs(lo.y() - v0) < dv && std::abs(hi.y() - v1) < dv && patch.trims[0].curves.size() <= 4)
+                    std::abs(lo.y() - v0) < dv && std::abs(hi.y() - v1) < dv &&
+                    std::all_of(patch.trims[0].curves.begin(), patch.trims[0].curves.end(), onDomainEdge))
                     patch.trims.clear();
             }
             const auto problems = validatePatch(patch, static_cast<int>(out.model.patches.size()));
@@ -312,14 +500,65 @@ CadImport readCad(const std::string& path) {
                 continue;
             }
             if (patch.isTrimmed()) ++out.trimmedFaces;
+            patchOfFace[fi] = static_cast<int>(out.model.patches.size());
             out.model.patches.push_back(std::move(patch));
         } catch (const Standard_Failure& f) {
             out.skipped.push_back({fi, std::string("Open CASCADE failed: ") + f.GetMessageString()});
         }
     }
-    out.shape = std::shared_ptr<void>(new TopoDS_Shape(nurbs), [](void* p) { delete static_cast<TopoDS_Shape*>(p); });
+    // Topology: faces that share an edge (an edge met twice by one face is its seam).
+    TopTools_IndexedDataMapOfShapeListOfShape edgeFaces;
+    TopExp::MapShapesAndAncestors(nurbs, TopAbs_EDGE, TopAbs_FACE, edgeFaces);
+    out.model.topologyKnown = true;
+    for (int k = 1; k <= edgeFaces.Extent(); ++k) {
+        if (BRep_Tool::Degenerated(TopoDS::Edge(edgeFaces.FindKey(k)))) continue;
+        std::vector<int> ps;
+        for (const TopoDS_Shape& f : edgeFaces(k)) {
+            const int fi = converted.FindIndex(f);
+            if (fi > 0 && patchOfFace[fi] >= 0) ps.push_back(patchOfFace[fi]);
+        }
+        // One face on the edge: a free edge (or its neighbour was skipped). A seam edge
+        // lists its face twice: (p, p).
+        if (ps.size() == 1) out.model.patches[ps[0]].freeEdges = true;
+        std::sort(ps.begin(), ps.end());
+        // How far the faces' boundaries may lie apart along the edge: its tolerance, and
+        // that of its end vertices (files often put the slack there).
+        const TopoDS_Edge& edge = TopoDS::Edge(edgeFaces.FindKey(k));
+        double tol = BRep_Tool::Tolerance(edge);
+        TopoDS_Vertex v0, v1;
+        TopExp::Vertices(edge, v0, v1);
+        if (!v0.IsNull()) tol = std::max(tol, BRep_Tool::Tolerance(v0));
+        if (!v1.IsNull()) tol = std::max(tol, BRep_Tool::Tolerance(v1));
+        for (std::size_t a = 0; a < ps.size(); ++a)
+            for (std::size_t b = a + 1; b < ps.size(); ++b) out.model.addAdjacency(ps[a], ps[b], 2.0 * tol);
+    }
+    out.shape = cadShape;
     return out;
 }
+
+namespace {
+
+/// Writes a shape by the path's extension: .brep, .step/.stp or .iges/.igs.
+void writeShape(const TopoDS_Shape& shape, const std::string& path) {
+    const std::string e = lower(std::filesystem::path(path).extension().string());
+    bool ok = false;
+    if (e == ".brep") {
+        ok = BRepTools::Write(shape, path.c_str());
+    } else if (e == ".step" || e == ".stp") {
+        CaptureMessages quiet;
+        STEPControl_Writer w;
+        ok = w.Transfer(shape, STEPControl_AsIs) == IFSelect_RetDone && w.Write(path.c_str()) == IFSelect_RetDone;
+    } else if (e == ".iges" || e == ".igs") {
+        CaptureMessages quiet;
+        IGESControl_Writer w("MM", 1);  // faces as trimmed B-spline surfaces (BRep mode)
+        ok = w.AddShape(shape) && w.Write(path.c_str());
+    } else {
+        fail(path, "a .brep, .step, .stp, .iges or .igs path", "extension '" + e + "'");
+    }
+    if (!ok) fail(path, "a writable CAD file path", "a write error");
+}
+
+}  // namespace
 
 void writeCadDemoPart(const std::string& path) {
     try {
@@ -334,34 +573,42 @@ void writeCadDemoPart(const std::string& path) {
         }
         TopoDS_Shape rounded = fillet.Shape();
         TopoDS_Shape hole = BRepPrimAPI_MakeCylinder(gp_Ax2(gp_Pnt(30.0, 20.0, -1.0), gp_Dir(0, 0, 1)), 8.0, 22.0).Shape();
-        TopoDS_Shape part = BRepAlgoAPI_Cut(rounded, hole).Shape();
-        if (!BRepTools::Write(part, path.c_str())) fail(path, "a writable .brep path", "a write error");
+        writeShape(BRepAlgoAPI_Cut(rounded, hole).Shape(), path);
     } catch (const Standard_Failure& f) {
         fail(path, "the embedded part built", std::string("Open CASCADE failed: ") + f.GetMessageString());
     }
 }
 
-Tessellation tessellateCad(const CadImport& cad, double relativeDeflection) {
+namespace {
+
+Tessellation meshFaces(const CadShape& cs, const Model& model, double relativeDeflection) {
     Tessellation t;
-    if (!cad.shape) return t;
-    const TopoDS_Shape& shape = *static_cast<const TopoDS_Shape*>(cad.shape.get());
+    const TopoDS_Shape& shape = cs.shape;
     Bnd_Box box;
     BRepBndLib::Add(shape, box);
     const double diag = box.IsVoid() ? 1.0 : std::sqrt(box.SquareExtent());
     BRepMesh_IncrementalMesh mesher(shape, relativeDeflection * diag, Standard_False, 0.5, Standard_True);
-    TopTools_IndexedMapOfShape faces;
-    TopExp::MapShapes(shape, TopAbs_FACE, faces);
-    std::vector<int> patchOfFace(faces.Extent() + 1, -1);
-    for (std::size_t p = 0; p < cad.model.patches.size(); ++p) patchOfFace[cad.model.patches[p].sourceId] = static_cast<int>(p);
-    for (int fi = 1; fi <= faces.Extent(); ++fi) {
+    const int nFaces = static_cast<int>(cs.faces.size());
+    std::vector<int> patchOfFace(nFaces + 1, -1);
+    for (std::size_t p = 0; p < model.patches.size(); ++p) {
+        const int fi = model.patches[p].sourceId;
+        if (fi < 1 || fi > nFaces)
+            throw InvalidInput({Problem{static_cast<int>(p), model.patches[p].name, "sourceId",
+                                        "a face index in [1, " + std::to_string(nFaces) + "] of the shape",
+                                        std::to_string(fi)}});
+        patchOfFace[fi] = static_cast<int>(p);
+    }
+    std::vector<int> faceBase(nFaces + 1, -1);  // first vertex of each meshed face
+    for (int fi = 1; fi <= nFaces; ++fi) {
         const int patch = patchOfFace[fi];
         if (patch < 0) continue;
-        const TopoDS_Face face = TopoDS::Face(faces(fi));
+        const TopoDS_Face& face = cs.faces[fi - 1];
         TopLoc_Location loc;
         Handle(Poly_Triangulation) tri = BRep_Tool::Triangulation(face, loc);
         if (tri.IsNull() || !tri->HasUVNodes()) continue;
         const int base = static_cast<int>(t.positions.size());
-        const NurbsSurface& s = cad.model.patches[patch].surface;
+        faceBase[fi] = base;
+        const NurbsSurface& s = model.patches[patch].surface;
         for (int i = 1; i <= tri->NbNodes(); ++i) {
             const gp_Pnt2d uv = tri->UVNode(i);
             t.parameters.emplace_back(uv.X(), uv.Y());
@@ -380,7 +627,118 @@ Tessellation tessellateCad(const CadImport& cad, double relativeDeflection) {
             t.trianglePatch.push_back(patch);
         }
     }
+    // Watertight: the faces on one edge share its mesh nodes (Open CASCADE's polygons on
+    // the triangulations, in the edge's order). Each face evaluated its own surface there,
+    // which differs by up to the edge's tolerance; all take the first face's point, so
+    // the mesh welds exactly. Both sides of a seam edge (a closed face) are joined too.
+    TopTools_IndexedMapOfShape faceIndex;
+    for (const TopoDS_Face& f : cs.faces) faceIndex.Add(f);
+    TopTools_IndexedDataMapOfShapeListOfShape edgeFaces;
+    TopExp::MapShapesAndAncestors(shape, TopAbs_EDGE, TopAbs_FACE, edgeFaces);
+    const double joinDistance = 1e-3 * diag;  // a mismatch beyond this is not the same node
+    for (int k = 1; k <= edgeFaces.Extent(); ++k) {
+        const TopoDS_Edge& edge = TopoDS::Edge(edgeFaces.FindKey(k));
+        if (BRep_Tool::Degenerated(edge)) continue;
+        std::vector<std::vector<int>> sides;
+        std::vector<int> seen;
+        for (const TopoDS_Shape& fs : edgeFaces(k)) {
+            const int fi = faceIndex.FindIndex(fs);
+            if (fi <= 0 || faceBase[fi] < 0 || std::find(seen.begin(), seen.end(), fi) != seen.end()) continue;
+            seen.push_back(fi);
+            const TopoDS_Face& face = cs.faces[fi - 1];
+            TopLoc_Location loc;
+            Handle(Poly_Triangulation) tri = BRep_Tool::Triangulation(face, loc);
+            const bool closed = BRep_Tool::IsClosed(edge, face);
+            for (const TopoDS_Edge& e : {edge, TopoDS::Edge(edge.Reversed())}) {
+                Handle(Poly_PolygonOnTriangulation) poly = BRep_Tool::PolygonOnTriangulation(e, tri, loc);
+                if (poly.IsNull()) continue;
+                std::vector<int> nodes;
+                for (int i = 1; i <= poly->NbNodes(); ++i) nodes.push_back(faceBase[fi] + poly->Node(i) - 1);
+                if (sides.empty() || nodes != sides.back()) sides.push_back(std::move(nodes));
+                if (!closed) break;
+            }
+        }
+        for (std::size_t j = 1; j < sides.size(); ++j) {
+            if (sides[j].size() != sides[0].size()) continue;
+            for (std::size_t i = 0; i < sides[0].size(); ++i) {
+                Eigen::Vector3d& q = t.positions[sides[j][i]];
+                const Eigen::Vector3d& p0 = t.positions[sides[0][i]];
+                if ((q - p0).norm() <= joinDistance) q = p0;
+            }
+        }
+    }
     return t;
+}
+
+}  // namespace
+
+void writeCadRevolvedPart(const std::string& path) {
+    try {
+        // Profile in the xz plane (x = radius), closed along the axis.
+        BRepBuilderAPI_MakePolygon profile;
+        for (const auto& [r, z] : std::vector<std::pair<double, double>>{
+                 {0, 0}, {30, 0}, {30, 6}, {22, 12}, {22, 26}, {14, 32}, {0, 32}})
+            profile.Add(gp_Pnt(r, 0.0, z));
+        profile.Close();
+        const TopoDS_Face face = BRepBuilderAPI_MakeFace(profile.Wire(), Standard_True).Face();
+        TopoDS_Shape knob = BRepPrimAPI_MakeRevol(face, gp_Ax1(gp_Pnt(0, 0, 0), gp_Dir(0, 0, 1)), 2.0 * M_PI).Shape();
+        // A fillet on the lower rim (the edge where the first cone meets the z = 6 circle... any
+        // circular edge at radius 30 and z = 6).
+        BRepFilletAPI_MakeFillet fillet(knob);
+        for (TopExp_Explorer ex(knob, TopAbs_EDGE); ex.More(); ex.Next()) {
+            const TopoDS_Edge& e = TopoDS::Edge(ex.Current());
+            Bnd_Box b;
+            BRepBndLib::Add(e, b);
+            double x0, y0, z0, x1, y1, z1;
+            b.Get(x0, y0, z0, x1, y1, z1);
+            if (std::abs(z0 - 6.0) < 1e-6 && std::abs(z1 - 6.0) < 1e-6 && x1 - x0 > 50.0) fillet.Add(2.0, e);
+        }
+        if (fillet.NbContours() > 0) knob = fillet.Shape();
+        // A slot across the top, and two cross holes through the shaft.
+        const TopoDS_Shape slot = BRepPrimAPI_MakeBox(gp_Pnt(-40.0, -4.0, 26.0), 80.0, 8.0, 10.0).Shape();
+        const TopoDS_Shape holeX = BRepPrimAPI_MakeCylinder(gp_Ax2(gp_Pnt(-40.0, 0.0, 18.0), gp_Dir(1, 0, 0)), 4.0, 80.0).Shape();
+        const TopoDS_Shape holeY = BRepPrimAPI_MakeCylinder(gp_Ax2(gp_Pnt(0.0, -40.0, 18.0), gp_Dir(0, 1, 0)), 3.0, 80.0).Shape();
+        TopoDS_Shape part = BRepAlgoAPI_Cut(knob, slot).Shape();
+        part = BRepAlgoAPI_Cut(part, holeX).Shape();
+        writeShape(BRepAlgoAPI_Cut(part, holeY).Shape(), path);
+    } catch (const Standard_Failure& f) {
+        fail(path, "the embedded revolved part built", std::string("Open CASCADE failed: ") + f.GetMessageString());
+    }
+}
+
+Tessellation tessellateCad(const CadImport& cad, double relativeDeflection) {
+    if (!cad.shape) return {};
+    return meshFaces(*static_cast<const CadShape*>(cad.shape.get()), cad.model, relativeDeflection);
+}
+
+std::string cadShapeBrep(const CadImport& cad) {
+    if (!cad.shape) return {};
+    const CadShape& cs = *static_cast<const CadShape*>(cad.shape.get());
+    TopoDS_Compound c;
+    BRep_Builder b;
+    b.MakeCompound(c);
+    for (const TopoDS_Face& f : cs.faces) b.Add(c, f);
+    std::ostringstream out;
+    BRepTools::Write(c, out);
+    return out.str();
+}
+
+Tessellation tessellateBrep(const std::string& brep, const Model& model, double relativeDeflection) {
+    CaptureMessages messages;
+    CadShape cs;
+    try {
+        std::istringstream in(brep);
+        BRep_Builder b;
+        BRepTools::Read(cs.shape, in, b);
+    } catch (const Standard_Failure& f) {
+        cs.shape.Nullify();
+    }
+    if (cs.shape.IsNull())
+        throw InvalidInput({Problem{-1, {}, "brep", "a shape written by cadShapeBrep()", readError(messages)}});
+    TopTools_IndexedMapOfShape faces;
+    TopExp::MapShapes(cs.shape, TopAbs_FACE, faces);
+    for (int fi = 1; fi <= faces.Extent(); ++fi) cs.faces.push_back(TopoDS::Face(faces(fi)));
+    return meshFaces(cs, model, relativeDeflection);
 }
 
 }  // namespace nurbs_atlas

@@ -25,6 +25,9 @@ struct Patch {
     std::string name;
     int sourceId = -1;            ///< e.g. Blender spline index or B-rep face index; -1 unknown
     bool reversed = false;        ///< the kept side's normal is -(S_u × S_v) (a reversed B-rep face)
+    bool freeEdges = false;       ///< with the model's topology: an edge of this patch is shared by no other
+    bool hasColour = false;       ///< the file gave this face a colour
+    Eigen::Vector3f colour{0.8f, 0.8f, 0.8f};  ///< linear RGB in [0, 1] when hasColour
 
     bool isTrimmed() const { return !trims.empty(); }
 };
@@ -32,6 +35,25 @@ struct Patch {
 struct Model {
     std::vector<Patch> patches;
     double metresPerUnit = 1.0;  ///< length of one model unit in metres (Blender's unit scale)
+    /// Topology, when the source has it (a B-rep's shared edges, a mesh's adjacency):
+    /// the pairs (a <= b) of patches that share an edge; (a, a) for a patch whose
+    /// boundary meets itself (the seam edge of a closed face). With topologyKnown the
+    /// seam step sews these pairs, and by distance only between patches that both have
+    /// free edges (an unsewn B-rep, loose faces); without it, every pair within the sewing tolerance.
+    bool topologyKnown = false;
+    std::vector<std::pair<int, int>> adjacency;
+    /// Per adjacency pair: how far apart the two patches' boundaries may be along
+    /// their shared edges (a B-rep edge's tolerance), in model units; 0 when not given.
+    std::vector<double> adjacencyTolerance;
+
+    /// Whether patches a and b may be sewn: they share an edge, both have free edges,
+    /// or the topology is unknown.
+    bool adjacent(int a, int b) const;
+    /// Adds the pair (min, max) once (adjacency kept sorted, the larger tolerance
+    /// kept) and marks the topology known.
+    void addAdjacency(int a, int b, double tolerance = 0.0);
+    /// The tolerance of the pair (a, b) by the topology; 0 when none is given.
+    double adjacencyToleranceOf(int a, int b) const;
 };
 
 /// Tolerances of validate(), relative to the patch's size.
@@ -60,8 +82,10 @@ double controlDiagonal(const NurbsSurface& s);
 /// Approximate area of the untrimmed surface by Gauss–Legendre quadrature per knot span.
 double surfaceArea(const NurbsSurface& s, int pointsPerSpan = 4);
 
-/// The trim loops as closed polygons in (u,v), each curve sampled with
-/// `samplesPerCurve` segments per knot span (at least one). No repeated closing point.
+/// The trim loops as closed polygons in (u,v): each curve sampled with at least
+/// `samplesPerSpan` segments per knot span (one for linear pieces), each split
+/// further until it lies within 2e-4 of the domain's diagonal of the curve.
+/// No repeated closing point.
 std::vector<std::vector<Eigen::Vector2d>> trimPolygons(const Patch& patch, int samplesPerSpan = 8);
 
 /// The two pieces of a surface cut at parameter t of one direction (t strictly

@@ -18,8 +18,9 @@ struct UvCheck {
     long overlapsBetweenCharts = 0;  ///< pairs of different charts
     long flipped = 0;                ///< UV orientation against the expected sign (triangles with surface area)
     long zeroArea = 0;               ///< UV area zero while the surface area is not
-    /// Vertex pairs of different patches in one chart at one 3D point, leaving out
-    /// points where one patch has several vertices (a pole or collapsed edge).
+    /// Vertex pairs of different patches in one chart at one 3D point on a mesh edge
+    /// both patches have (they meet along an edge there, not only at a corner),
+    /// leaving out points where one patch has several vertices (a pole or collapsed edge).
     long seamPairs = 0;
     double maxSeamGap = 0.0;         ///< largest UV distance of those pairs
     double uvArea = 0.0;             ///< Σ UV triangle area

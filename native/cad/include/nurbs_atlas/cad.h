@@ -38,13 +38,31 @@ bool isCadFile(const std::string& path);
 
 /// Builds the embedded CAD test part with Open CASCADE — a 60 × 40 × 20 mm block
 /// with its vertical edges filleted (r 6) and a through hole (r 8) — and writes it
-/// as a .brep file, so tests and the README need no downloaded file.
+/// by the path's extension as .brep, .step/.stp or .iges/.igs, so tests and the
+/// README need no downloaded file.
 void writeCadDemoPart(const std::string& path);
+
+/// The second embedded part: a turned knob — a profile with cones and a fillet
+/// revolved a full turn about z (periodic surfaces, seam edges), with a slot milled
+/// across its top and two cross holes drilled through it (trimmed cones, planes
+/// whose outlines span their domain without being it) — written as writeCadDemoPart does.
+void writeCadRevolvedPart(const std::string& path);
 
 /// Open CASCADE's mesher on the imported shape (watertight across shared edges)
 /// at a deflection relative to the model's size; every vertex keeps the (u,v) of
 /// its face, so any texture NURBS can be evaluated there. Triangles are counter-
 /// clockwise along S_u × S_v of their patch (as tessellateGrid's).
 Tessellation tessellateCad(const CadImport& cad, double relativeDeflection = 1e-3);
+
+/// The imported faces (after conversion to NURBS, skipped ones included, in face
+/// order) as BRep text, so that a host can keep the shape — e.g. in a .blend — and
+/// mesh it again later without the file.
+std::string cadShapeBrep(const CadImport& cad);
+
+/// tessellateCad() on a shape kept as cadShapeBrep() text: face sourceId of `model`
+/// is face sourceId of the text, and positions are `model`'s patches at each node's
+/// (u,v) (so a model scaled to the host's units gives positions in those units).
+/// Throws InvalidInput when the text is not such a shape.
+Tessellation tessellateBrep(const std::string& brep, const Model& model, double relativeDeflection = 1e-3);
 
 }  // namespace nurbs_atlas
