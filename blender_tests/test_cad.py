@@ -1,6 +1,8 @@
-"""CAD files into Blender: File › Import › CAD model (NURBS Atlas) on the embedded part
-(built with Open CASCADE), the exact model kept on the object (it survives save and
-reopen), Generate Atlas on it, and an unreadable file that changes nothing."""
+"""CAD files into Blender: File › Import › CAD model (NURBS Atlas) on the embedded parts
+(built with Open CASCADE), the exact model and shape kept on the object (they survive
+save and reopen), Generate Atlas on it with Open CASCADE's watertight mesh,
+Retessellate at another deflection keeping the UVs, and broken files (truncated,
+random bytes, empty, no faces) that each change nothing."""
 
 import json
 import os
@@ -13,7 +15,8 @@ sys.path.insert(0, os.path.dirname(__file__))
 import harness  # noqa: E402
 
 args = harness.setup()
-from nurbs_atlas.blender_io.mesh_out import PARAM_ATTRIBUTE, PATCH_ATTRIBUTE  # noqa: E402
+from nurbs_atlas.blender_io.mesh_out import PARAM_ATTRIBUTE, PATCH_ATTRIBUTE, read_corners  # noqa: E402
+from nurbs_atlas.core import model_store  # noqa: E402
 from nurbs_atlas.core.native import native  # noqa: E402
 
 nat = native()
@@ -53,23 +56,103 @@ def test_import_and_generate(c):
     chk = harness.atlas_uv_check(atlas)
     c.check(chk["overlaps_within_charts"] == 0 and chk["overlaps_between_charts"] == 0 and chk["flipped"] == 0,
             f"clean UVs: {chk}")
+    c.check(chk["seam_pairs"] > 0 and chk["max_seam_gap"] <= 1e-3, f"sewn faces meet in UV: {chk}")
+    c.check(_open_edges(atlas.data) == 0, f"Open CASCADE's mesh is watertight: {_open_edges(atlas.data)} open edges")
+    c.check(_uv_error(atlas) < 1e-5, f"every UV is its patch's texture NURBS at its (u,v): {_uv_error(atlas)}")
+    # Retessellate at a finer deflection: more triangles, the same texture at every (u,v).
+    before = len(atlas.data.polygons)
+    bpy.ops.object.select_all(action='DESELECT')
+    atlas.select_set(True)
+    bpy.context.view_layer.objects.active = atlas
+    c.check(bpy.ops.nurbs_atlas.retessellate(deflection=2e-4) == {"FINISHED"}, "retessellate at deflection 2e-4")
+    after = len(atlas.data.polygons)
+    c.check(after > before, f"a finer mesh: {after} > {before} triangles")
+    c.check(_open_edges(atlas.data) == 0, "still watertight")
+    c.check(_uv_error(atlas) < 1e-5, f"the same UVs at the same (u,v): {_uv_error(atlas)}")
+    chk = harness.atlas_uv_check(atlas)
+    c.check(chk["overlaps_within_charts"] == 0 and chk["overlaps_between_charts"] == 0 and chk["flipped"] == 0,
+            f"clean UVs after retessellation: {chk}")
 
 
-def test_unreadable_file(c):
+def _open_edges(mesh):
+    """Edges with one face: 0 for a watertight mesh of a closed solid."""
+    vi = np.empty(len(mesh.loops), dtype=np.int32)
+    mesh.loops.foreach_get("vertex_index", vi)
+    tri = vi.reshape(-1, 3)
+    e = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
+    _, counts = np.unique(e, axis=0, return_counts=True)
+    return int((counts == 1).sum())
+
+
+def _uv_error(ob):
+    """Largest distance between a corner's UV and its patch's stored texture NURBS at its (u,v)."""
+    _, textures, _ = model_store.load(ob["nurbs_atlas"])
+    patch, param, uv = read_corners(ob.data)
+    want = textures.evaluate(patch.astype(np.int32), param.astype(np.float64))
+    return float(np.abs(np.asarray(want) - uv).max())
+
+
+def test_revolved_part(c):
+    """The knob: periodic faces (seam edges), cut-outs; its atlas through Blender."""
     bpy.ops.wm.read_homefile(use_empty=True)
-    path = os.path.join(args.out, "broken.step")
-    with open(path, "w") as f:
-        f.write("not a step file\n")
-    before = len(bpy.data.objects), len(bpy.data.meshes)
+    path = os.path.join(args.out, "knob.brep")
+    nat.write_cad_revolved_part(path)
+    c.check(bpy.ops.import_scene.nurbs_atlas_cad(filepath=path) == {'FINISHED'}, "knob imported")
+    ob = bpy.data.objects.get("knob")
+    if ob is None:
+        c.check(False, "a knob object")
+        return
+    faces = nat.read_cad(path).faces
+    c.check(len(json.loads(ob["nurbs_atlas_model"])["patches"]) == faces, f"every one of the {faces} faces a patch")
+    ob.select_set(True)
+    bpy.context.view_layer.objects.active = ob
+    c.check(bpy.ops.nurbs_atlas.generate(texture_size=256) == {'FINISHED'}, "generate on the knob")
+    atlas = bpy.data.objects.get("knob Atlas")
+    if atlas is None:
+        c.check(False, "a knob atlas")
+        return
+    chk = harness.atlas_uv_check(atlas)
+    c.check(chk["overlaps_within_charts"] == 0 and chk["overlaps_between_charts"] == 0 and chk["flipped"] == 0
+            and chk["max_seam_gap"] <= 1e-3, f"clean UVs: {chk}")
+    c.check(_open_edges(atlas.data) == 0, "watertight")
+
+
+def _refused(c, path, what):
+    """Import of a broken file: CANCELLED with a report naming it, nothing added."""
+    bpy.ops.wm.read_homefile(use_empty=True)
+    before = len(bpy.data.objects), len(bpy.data.meshes), len(bpy.data.materials)
     try:
         result = bpy.ops.import_scene.nurbs_atlas_cad(filepath=path)
-    except RuntimeError as exc:
+    except RuntimeError as exc:  # Blender raises the operator's error report in background mode
         result = str(exc)
-    c.check(result == {'CANCELLED'} or "broken.step" in str(result), f"refused naming the file: {result}")
-    c.check((len(bpy.data.objects), len(bpy.data.meshes)) == before, "nothing added")
+    c.check(result == {'CANCELLED'} or os.path.basename(path) in str(result), f"{what}: refused naming the file: {result}")
+    c.check((len(bpy.data.objects), len(bpy.data.meshes), len(bpy.data.materials)) == before, f"{what}: nothing added")
+
+
+def test_bad_files(c):
+    step = os.path.join(args.out, "part.step")
+    nat.write_cad_demo_part(step)
+    with open(step, "rb") as f:
+        text = f.read()
+    cases = {
+        "truncated.step": text[:len(text) // 2],
+        "noise.step": np.random.default_rng(7).integers(0, 256, 4096, dtype=np.uint8).tobytes(),
+        "empty.step": b"",
+        "nofaces.step": b"ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION((''),'2;1');\n"
+                        b"FILE_NAME('x','2026-01-01',(''),(''),'','','');\n"
+                        b"FILE_SCHEMA(('AUTOMOTIVE_DESIGN { 1 0 10303 214 1 1 1 1 }'));\nENDSEC;\nDATA;\n"
+                        b"#1=CARTESIAN_POINT('',(0.,0.,0.));\nENDSEC;\nEND-ISO-10303-21;\n",
+        "not_a_step.step": b"not a step file\n",
+    }
+    for name, data in cases.items():
+        path = os.path.join(args.out, name)
+        with open(path, "wb") as f:
+            f.write(data)
+        _refused(c, path, name)
+    _refused(c, os.path.join(args.out, "missing.iges"), "a missing file")
 
 
 c = harness.Checks()
-for t in (test_import_and_generate, test_unreadable_file):
+for t in (test_import_and_generate, test_revolved_part, test_bad_files):
     c.run(t)
 c.finish()

@@ -8,10 +8,10 @@ import numpy as np
 from . import preferences
 from .blender_io.extract import extract_surfaces
 from .blender_io.material import make_image, make_material
-from .blender_io.mesh_out import build_mesh, wound_triangles
-from .core import model_store
+from .blender_io.mesh_out import PATCH_ATTRIBUTE, build_mesh, wound_triangles
+from .core import groups, model_store
 from .core.native import NativeUnavailable, native
-from .core.options import DEFAULTS, RANGES, STRICTNESS_ITEMS
+from .properties import option_property
 
 STORE_KEY = "nurbs_atlas"  # custom property on the atlas object: model + texture NURBS (JSON)
 CAD_KEY = "nurbs_atlas_model"  # custom property on an imported CAD object: its exact trimmed NURBS (JSON)
@@ -21,15 +21,15 @@ def _is_cad_object(ob):
     return ob.type == 'MESH' and CAD_KEY in ob
 
 
-def _sources_model(context):
-    """SURFACE objects and imported CAD objects among the selection as one model
-    (world transforms applied), with per patch (object name, spline or face)."""
-    ex = extract_surfaces(context.selected_objects)
-    cad_objects = [ob for ob in context.selected_objects if _is_cad_object(ob)]
-    if not cad_objects:
-        return ex
-    data = model_store.model_to_data(ex.model)
-    for ob in cad_objects:
+BREP_KEY = "nurbs_atlas_brep"  # custom property on an imported CAD object: its faces as BRep text
+
+
+def _cad_parts(context):
+    """(object name, model data in world space, BRep text or None) per selected CAD object."""
+    parts = []
+    for ob in context.selected_objects:
+        if not _is_cad_object(ob):
+            continue
         stored = json.loads(ob[CAD_KEY])
         m = np.array(ob.matrix_world, dtype=np.float64)
         for p in stored["patches"]:
@@ -38,9 +38,30 @@ def _sources_model(context):
             # A mirroring transform turns the kept side.
             if np.linalg.det(m[:3, :3]) < 0:
                 p["reversed"] = not p["reversed"]
-            data["patches"].append(p)
-            ex.sources.append((ob.name, p["source_id"]))
-    ex.model = model_store.model_from_data(data)
+        stretch = float(np.linalg.norm(m[:3, :3], axis=0).max())  # edge tolerances: the largest scale
+        for pair in stored.get("adjacency", []):
+            pair[2:] = [t * stretch for t in pair[2:]]
+        parts.append((ob.name, stored, ob.get(BREP_KEY)))
+    return parts
+
+
+def _sources_model(context, split=False):
+    """SURFACE objects and imported CAD objects among the selection as one model
+    (world transforms applied), with per patch (object name, spline or face) and the
+    groups of core.groups. With `split`, closed splines are first cut into 4 pieces per
+    closed direction (CAD faces are not: Open CASCADE meshes them whole)."""
+    ex = extract_surfaces(context.selected_objects)
+    if split and ex.model.patch_count and not ex.model.validate():
+        model, origin = native().split_closed_patches(ex.model, 4)
+        ex.model = model
+        ex.sources = [ex.sources[i] for i in origin]
+    parts = _cad_parts(context)
+    data, ex.groups = groups.merge(model_store.model_to_data(ex.model), parts)
+    for name, part, _ in parts:
+        ex.sources.extend((name, p["source_id"]) for p in part["patches"])
+    if parts:
+        ex.model = model_store.model_from_data(data)
+    ex.data = data
     return ex
 
 
@@ -96,6 +117,15 @@ def _problem_messages(problems, sources):
     return out
 
 
+def _atlas_mesh(name, model_data, grps, textures, resolution, deflection):
+    """A new atlas Mesh: each group tessellated its way (core.groups), every vertex's UV
+    its patch's texture NURBS at its (u,v), triangles wound counter-clockwise in UV."""
+    t = groups.tessellate(model_data, grps, resolution, deflection)
+    tris = wound_triangles(t["triangles"], t["triangle_patch"], textures.orientation())
+    uvs = textures.evaluate(t["vertex_patch"].astype(np.int32), t["parameters"])
+    return build_mesh(bpy, name, t["positions"], t["parameters"], uvs, tris, t["triangle_patch"])
+
+
 class NURBS_ATLAS_OT_generate(bpy.types.Operator):
     """Build a texture atlas of the selected NURBS surfaces: a mesh with "NURBS Atlas" UVs, an image and a material ready for Texture Paint"""
 
@@ -103,21 +133,14 @@ class NURBS_ATLAS_OT_generate(bpy.types.Operator):
     bl_label = "Generate Atlas"
     bl_options = {'REGISTER', 'UNDO'}
 
-    strictness: bpy.props.EnumProperty(name="Alignment Strictness", items=STRICTNESS_ITEMS,
-                                       default=DEFAULTS["strictness"])
-    direction: bpy.props.FloatVectorProperty(name="Main Texture Direction", size=3, default=DEFAULTS["direction"],
-                                             subtype="DIRECTION")
-    threshold: bpy.props.FloatProperty(name="Deformation Threshold", default=DEFAULTS["threshold"],
-                                       min=RANGES["threshold"][0], max=RANGES["threshold"][1], subtype="FACTOR")
-    grid_cells: bpy.props.IntProperty(name="Grid Cells", default=DEFAULTS["grid_cells"],
-                                      min=RANGES["grid_cells"][0], max=RANGES["grid_cells"][1])
-    texture_size: bpy.props.IntProperty(name="Texture Size", default=DEFAULTS["texture_size"],
-                                        min=RANGES["texture_size"][0], max=RANGES["texture_size"][1], subtype="PIXEL")
-    margin: bpy.props.IntProperty(name="Margin", default=DEFAULTS["margin"], min=RANGES["margin"][0],
-                                  max=RANGES["margin"][1], subtype="PIXEL")
-    resolution: bpy.props.IntProperty(name="Resolution", default=DEFAULTS["resolution"],
-                                      min=RANGES["resolution"][0], max=RANGES["resolution"][1],
-                                      description="Tessellation samples per knot span")
+    strictness: option_property("strictness")
+    direction: option_property("direction")
+    threshold: option_property("threshold")
+    grid_cells: option_property("grid_cells")
+    texture_size: option_property("texture_size")
+    margin: option_property("margin")
+    resolution: option_property("resolution")
+    deflection: option_property("deflection")
 
     @classmethod
     def poll(cls, context):
@@ -131,7 +154,7 @@ class NURBS_ATLAS_OT_generate(bpy.types.Operator):
         scene = context.scene.nurbs_atlas
         for name, source in (("strictness", prefs), ("threshold", prefs), ("grid_cells", prefs),
                              ("direction", scene), ("texture_size", scene), ("margin", scene),
-                             ("resolution", scene)):
+                             ("resolution", scene), ("deflection", scene)):
             if source is not None and not self.properties.is_property_set(name):
                 setattr(self, name, getattr(source, name))
 
@@ -142,8 +165,9 @@ class NURBS_ATLAS_OT_generate(bpy.types.Operator):
     # -- stages ------------------------------------------------------------------------------------
     def _prepare(self, context):
         """The model of the selected surfaces, or None after reporting why not."""
-        ex = _sources_model(context)
+        ex = _sources_model(context, split=True)
         ex.model.metres_per_unit = context.scene.unit_settings.scale_length  # for the true-size pattern
+        ex.data["metres_per_unit"] = ex.model.metres_per_unit
         for s in ex.skipped:
             self.report({'WARNING'}, s.message())
         if ex.model.patch_count == 0:
@@ -155,12 +179,6 @@ class NURBS_ATLAS_OT_generate(bpy.types.Operator):
             for msg in _problem_messages(problems, ex.sources):
                 self.report({'ERROR'}, msg)
             return None
-        # A spline closed on itself (Blender's cylinder, sphere, torus) is cut into pieces
-        # that flatten well; "nurbs_patch" numbers the pieces, each keeps its (u,v).
-        model, origin = native().split_closed_patches(ex.model, 4)
-        model.metres_per_unit = ex.model.metres_per_unit
-        ex.model = model
-        ex.sources = [ex.sources[i] for i in origin]
         return ex
 
     def _finish(self, context, ex, atlas):
@@ -173,9 +191,8 @@ class NURBS_ATLAS_OT_generate(bpy.types.Operator):
                     else next(ob.name for ob in context.selected_objects
                               if ob.type == 'SURFACE' or _is_cad_object(ob)))
             name = f"{base} Atlas"
-            m = atlas.mesh(ex.model, self.resolution)
-            mesh = build_mesh(bpy, name, m["positions"], m["parameters"], m["uvs"], m["triangles"],
-                              m["triangle_patch"])
+            textures = atlas.texture_set()
+            mesh = _atlas_mesh(name, ex.data, ex.groups, textures, self.resolution, self.deflection)
             made.append(("meshes", mesh))
             image = make_image(bpy, name, self.texture_size)
             made.append(("images", image))
@@ -186,7 +203,8 @@ class NURBS_ATLAS_OT_generate(bpy.types.Operator):
             made.append(("objects", ob))
             summary = atlas.summary
             ob[STORE_KEY] = model_store.store(
-                ex.model, atlas.texture_set(), resolution=self.resolution, options=self._options(),
+                ex.model, textures, resolution=self.resolution, deflection=self.deflection, groups=ex.groups,
+                options=self._options(),
                 sources=[list(s) for s in ex.sources], charts=atlas.charts, seam_states=atlas.seam_states,
                 atlas_scale=atlas.atlas_scale,
                 figures={"patches": summary["patches"], "charts": summary["charts"],
@@ -291,15 +309,14 @@ class NURBS_ATLAS_OT_generate(bpy.types.Operator):
 
 
 class NURBS_ATLAS_OT_retessellate(bpy.types.Operator):
-    """Tessellate an atlas mesh again at another resolution: the same UVs at the same (u,v), no new atlas"""
+    """Tessellate an atlas mesh again at another resolution (NURBS splines) or deflection (CAD models): the same UVs at the same (u,v), no new atlas"""
 
     bl_idname = "nurbs_atlas.retessellate"
     bl_label = "Retessellate Atlas"
     bl_options = {'REGISTER', 'UNDO'}
 
-    resolution: bpy.props.IntProperty(name="Resolution", default=DEFAULTS["resolution"],
-                                      min=RANGES["resolution"][0], max=RANGES["resolution"][1],
-                                      description="Tessellation samples per knot span")
+    resolution: option_property("resolution")
+    deflection: option_property("deflection")
 
     @classmethod
     def poll(cls, context):
@@ -308,24 +325,26 @@ class NURBS_ATLAS_OT_retessellate(bpy.types.Operator):
 
     def execute(self, context):
         ob = context.active_object
+        old = ob.data
         try:
             model, textures, data = model_store.load(ob[STORE_KEY])
-            t = native().tessellate(model, self.resolution)
-            tris = wound_triangles(t["triangles"], t["triangle_patch"], textures.orientation())
-            uvs = textures.evaluate(t["vertex_patch"], t["parameters"])
+            # Atlases stored before groups were kept: every patch tessellated per knot span.
+            grps = data.get("groups") or [{"kind": "surface", "patches": list(range(model.patch_count))}]
+            mesh = _atlas_mesh(old.name, data["model"], grps, textures, self.resolution, self.deflection)
         except (ValueError, NativeUnavailable) as exc:
             self.report({'ERROR'}, f"{ob.name!r}: {exc}")
             return {'CANCELLED'}
-        old = ob.data
-        mesh = build_mesh(bpy, old.name, t["positions"], t["parameters"], uvs, tris, t["triangle_patch"])
         for mat in old.materials:
             mesh.materials.append(mat)
         ob.data = mesh
         if old.users == 0:
             bpy.data.meshes.remove(old)
         data["resolution"] = self.resolution
+        data["deflection"] = self.deflection
         ob[STORE_KEY] = json.dumps(data)
-        self.report({'INFO'}, f"{ob.name}: {len(mesh.polygons)} triangles at resolution {self.resolution}")
+        self.report({'INFO'}, f"{ob.name}: {len(mesh.polygons)} triangles at resolution {self.resolution}"
+                              + (f", CAD deflection {self.deflection:g}" if any(g["kind"] == "cad" for g in grps)
+                                 else ""))
         return {'FINISHED'}
 
 
@@ -408,6 +427,8 @@ class IMPORT_SCENE_OT_nurbs_atlas_cad(bpy.types.Operator):
         data = model_store.model_to_data(cad.model)
         for p in data["patches"]:
             p["points"] = (np.asarray(p["points"], dtype=np.float64) * factor).tolist()
+        for pair in data.get("adjacency", []):
+            pair[2:] = [t * factor for t in pair[2:]]  # edge tolerances are lengths too
         data["metres_per_unit"] = context.scene.unit_settings.scale_length
         name = os.path.splitext(os.path.basename(path))[0]
         made = []
@@ -418,7 +439,10 @@ class IMPORT_SCENE_OT_nurbs_atlas_cad(bpy.types.Operator):
             ob = bpy.data.objects.new(name, mesh)
             made.append(("objects", ob))
             ob[CAD_KEY] = json.dumps(data)
+            ob[BREP_KEY] = cad.brep().decode("ascii")
             ob["nurbs_atlas_source"] = path
+            for mat in _face_colour_materials(mesh, name, cad.model):
+                made.append(("materials", mat))
             context.collection.objects.link(ob)
         except Exception:
             _remove_blocks(made)
@@ -427,6 +451,36 @@ class IMPORT_SCENE_OT_nurbs_atlas_cad(bpy.types.Operator):
         self.report({'INFO'}, f"{name}: {cad.faces} faces ({cad.trimmed_faces} trimmed), "
                               f"{len(cad.skipped)} skipped, {len(mesh.polygons)} triangles")
         return {'FINISHED'}
+
+
+def _face_colour_materials(mesh, name, model):
+    """The file's face colours as materials: one per distinct colour, assigned per
+    triangle (faces without a colour keep the first slot's default). Returns the new ones."""
+    colours = [model.patch_colour(i) for i in range(model.patch_count)]
+    distinct = sorted({c for c in colours if c is not None})
+    if not distinct:
+        return []
+    made = []
+    slot = {}
+    if any(c is None for c in colours):
+        mat = bpy.data.materials.new(f"{name} (no colour)")
+        made.append(mat)
+        mesh.materials.append(mat)
+    for c in distinct:
+        mat = bpy.data.materials.new(f"{name} #{''.join(f'{round(255 * x):02x}' for x in c)}")
+        mat.diffuse_color = (*c, 1.0)
+        mat.use_nodes = True
+        bsdf = mat.node_tree.nodes.get("Principled BSDF")
+        if bsdf is not None:
+            bsdf.inputs["Base Color"].default_value = (*c, 1.0)
+        made.append(mat)
+        slot[c] = len(mesh.materials)
+        mesh.materials.append(mat)
+    patch_slot = np.array([slot.get(c, 0) for c in colours], dtype=np.int32)
+    face_patch = np.empty(len(mesh.polygons), dtype=np.int32)
+    mesh.attributes[PATCH_ATTRIBUTE].data.foreach_get("value", face_patch)
+    mesh.polygons.foreach_set("material_index", patch_slot[face_patch])
+    return made
 
 
 def menu_import(self, context):

@@ -1,6 +1,6 @@
 import bpy
 
-from .core.options import DEFAULTS, RANGES, STRICTNESS_ITEMS
+from .properties import option_property
 
 
 class NurbsAtlasPreferences(bpy.types.AddonPreferences):
@@ -8,16 +8,9 @@ class NurbsAtlasPreferences(bpy.types.AddonPreferences):
 
     bl_idname = __package__
 
-    strictness: bpy.props.EnumProperty(
-        name="Alignment Strictness", items=STRICTNESS_ITEMS, default=DEFAULTS["strictness"],
-        description="How strictly patches keep the main texture direction")
-    threshold: bpy.props.FloatProperty(
-        name="Deformation Threshold", default=DEFAULTS["threshold"], min=RANGES["threshold"][0],
-        max=RANGES["threshold"][1], subtype="FACTOR",
-        description="Springs longer than this fraction of the adjacent patches' average size are cut")
-    grid_cells: bpy.props.IntProperty(
-        name="Grid Cells", default=DEFAULTS["grid_cells"], min=RANGES["grid_cells"][0], max=RANGES["grid_cells"][1],
-        description="Cells per direction of the grid each patch is flattened on")
+    strictness: option_property("strictness")
+    threshold: option_property("threshold")
+    grid_cells: option_property("grid_cells")
 
     def draw(self, context):
         col = self.layout.column()

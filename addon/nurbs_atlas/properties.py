@@ -1,26 +1,36 @@
 import bpy
 
-from .core.options import DEFAULTS, RANGES, STRICTNESS_ITEMS
+from .core.options import DEFAULTS, RANGES, SPECS, STRICTNESS_ITEMS
+
+
+def option_property(name):
+    """The bpy property of one atlas option, from core.options' one table: the scene
+    settings, the preferences and the operators all declare their options with it."""
+    label, description, kind = SPECS[name]
+    common = dict(name=label, description=description, default=DEFAULTS[name])
+    if kind == "enum":
+        return bpy.props.EnumProperty(items=STRICTNESS_ITEMS, **common)
+    if kind == "direction":
+        return bpy.props.FloatVectorProperty(size=3, subtype="DIRECTION", **common)
+    lo, hi = RANGES[name]
+    if kind == "factor":
+        return bpy.props.FloatProperty(min=lo, max=hi, subtype="FACTOR", **common)
+    if kind == "float":
+        return bpy.props.FloatProperty(min=lo, max=hi, precision=5, **common)
+    return bpy.props.IntProperty(min=lo, max=hi, subtype="PIXEL" if kind == "pixel" else "NONE", **common)
 
 
 class NurbsAtlasSettings(bpy.types.PropertyGroup):
     """Per-scene atlas options (the sidebar) and the last run's figures."""
 
-    strictness: bpy.props.EnumProperty(name="Alignment Strictness", items=STRICTNESS_ITEMS,
-                                       default=DEFAULTS["strictness"])
-    direction: bpy.props.FloatVectorProperty(name="Main Texture Direction", size=3, default=DEFAULTS["direction"],
-                                             subtype="DIRECTION")
-    threshold: bpy.props.FloatProperty(name="Deformation Threshold", default=DEFAULTS["threshold"],
-                                       min=RANGES["threshold"][0], max=RANGES["threshold"][1], subtype="FACTOR")
-    grid_cells: bpy.props.IntProperty(name="Grid Cells", default=DEFAULTS["grid_cells"],
-                                      min=RANGES["grid_cells"][0], max=RANGES["grid_cells"][1])
-    texture_size: bpy.props.IntProperty(name="Texture Size", default=DEFAULTS["texture_size"],
-                                        min=RANGES["texture_size"][0], max=RANGES["texture_size"][1], subtype="PIXEL")
-    margin: bpy.props.IntProperty(name="Margin", default=DEFAULTS["margin"], min=RANGES["margin"][0],
-                                  max=RANGES["margin"][1], subtype="PIXEL")
-    resolution: bpy.props.IntProperty(name="Resolution", default=DEFAULTS["resolution"],
-                                      min=RANGES["resolution"][0], max=RANGES["resolution"][1],
-                                      description="Tessellation samples per knot span")
+    strictness: option_property("strictness")
+    direction: option_property("direction")
+    threshold: option_property("threshold")
+    grid_cells: option_property("grid_cells")
+    texture_size: option_property("texture_size")
+    margin: option_property("margin")
+    resolution: option_property("resolution")
+    deflection: option_property("deflection")
     # Last run
     last_patches: bpy.props.IntProperty(name="Patches", default=0)
     last_skipped: bpy.props.IntProperty(name="Skipped Splines", default=0)

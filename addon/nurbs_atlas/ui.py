@@ -11,12 +11,15 @@ def draw_settings(layout, context):
     col.prop(s, "texture_size")
     col.prop(s, "margin")
     col.prop(s, "resolution")
+    col.prop(s, "deflection")
     row = col.row(align=True)
     op = row.operator("nurbs_atlas.generate")
-    for name in ("strictness", "direction", "threshold", "grid_cells", "texture_size", "margin", "resolution"):
+    for name in ("strictness", "direction", "threshold", "grid_cells", "texture_size", "margin", "resolution",
+                 "deflection"):
         setattr(op, name, getattr(s, name))
     row.operator("nurbs_atlas.check", text="", icon='CHECKMARK')
-    col.operator("nurbs_atlas.retessellate").resolution = s.resolution
+    op = col.operator("nurbs_atlas.retessellate")
+    op.resolution, op.deflection = s.resolution, s.deflection
     col.operator("nurbs_atlas.export_pattern", icon='EXPORT')
     if s.last_charts:
         box = col.box()

@@ -15,6 +15,7 @@ DEFAULTS = {
     "texture_size": 2048,  # px
     "margin": 4,  # px between charts
     "resolution": 8,  # tessellation samples per knot span
+    "deflection": 1e-3,  # Open CASCADE's mesh deflection for CAD models, fraction of the model size
 }
 
 RANGES = {
@@ -23,4 +24,18 @@ RANGES = {
     "texture_size": (64, 16384),
     "margin": (0, 64),
     "resolution": (1, 64),
+    "deflection": (1e-5, 0.1),
+}
+
+# Name, description and kind of every option, for the one property factory (option_property).
+SPECS = {
+    "strictness": ("Alignment Strictness", "How strictly patches keep the main texture direction", "enum"),
+    "direction": ("Main Texture Direction", "The direction the texture's v axis follows on the model", "direction"),
+    "threshold": ("Deformation Threshold",
+                  "Springs longer than this fraction of the adjacent patches' average size are cut", "factor"),
+    "grid_cells": ("Grid Cells", "Cells per direction of the grid each patch is flattened on", "int"),
+    "texture_size": ("Texture Size", "Width and height of the atlas image", "pixel"),
+    "margin": ("Margin", "Space between charts in the atlas", "pixel"),
+    "resolution": ("Resolution", "Tessellation samples per knot span (NURBS splines)", "int"),
+    "deflection": ("CAD Deflection", "Mesh deflection of imported CAD models, fraction of the model size", "float"),
 }
