@@ -227,7 +227,7 @@ Handle(Geom_BSplineSurface) faceSurface(const TopoDS_Face& face, std::string& wh
 /// (1e-3 of the domain) are closed by moving end control points — clamped B-splines
 /// end at their end control points, so this closes them exactly — and control points
 /// up to 2 % outside the domain are pulled onto it.
-void tidyTrims(Patch& patch, bool closedU, bool closedV, double u0, double u1, double v0, double v1) {
+void tidyTrims(Patch& patch, bool closedU, bool closedV, double u0, double u1, double v0, double v1, double faceTolerance) {
     const double pu = u1 - u0, pv = v1 - v0, tol = 1e-3 * std::hypot(pu, pv);
     // Pcurves reach past the surface's domain by up to about 1 % in real files.
     const double overshoot = 2e-2 * std::hypot(pu, pv);
@@ -278,10 +278,18 @@ void tidyTrims(Patch& patch, bool closedU, bool closedV, double u0, double u1, d
         if (d.norm() > 0.0)
             for (auto& c : loop.curves) shiftCurve(c, d);
         // Close small gaps (the next curve's start wins) and pull slight overshoots in.
+        // A gap wider in (u,v) is closed too where it is one point in 3D: within the
+        // B-rep's own tolerance at the face's vertices (sloppy files put it there, and
+        // Open CASCADE accepts the face), or 1e-5 of the patch's size (a surface
+        // compressed near a pole, whose pcurves disagree in parameters only).
+        const double tol3 = std::max(1e-5 * controlDiagonal(patch.surface), 2.0 * faceTolerance);
         for (std::size_t k = 0; k < loop.curves.size(); ++k) {
             NurbsCurve2& c = loop.curves[k];
             const NurbsCurve2& next = loop.curves[(k + 1) % loop.curves.size()];
-            if ((c.points.back() - next.points.front()).norm() <= tol) c.points.back() = next.points.front();
+            const Eigen::Vector2d a = c.points.back(), b = next.points.front();
+            if ((a - b).norm() <= tol ||
+                (patch.surface.evaluatePoint(a.x(), a.y()) - patch.surface.evaluatePoint(b.x(), b.y())).norm() <= tol3)
+                c.points.back() = b;
         }
         for (auto& c : loop.curves)
             for (auto& p : c.points) {
@@ -470,7 +478,10 @@ CadImport readCad(const std::string& path) {
             }
             // Pcurves of a closed face may lie a period away from the (now open) domain.
             if (!patch.trims.empty()) {
-                tidyTrims(patch, closedU, closedV, u0, u1, v0, v1);
+                double faceTolerance = 0.0;  // the largest tolerance of the face's vertices
+                for (TopExp_Explorer vx(face, TopAbs_VERTEX); vx.More(); vx.Next())
+                    faceTolerance = std::max(faceTolerance, BRep_Tool::Tolerance(TopoDS::Vertex(vx.Current())));
+                tidyTrims(patch, closedU, closedV, u0, u1, v0, v1, faceTolerance);
                 Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e300), hi = -lo;
                 for (const auto& l : patch.trims)
                     for (const auto& c : l.curves)

@@ -1,0 +1,109 @@
+"""Every CAD model in ../shared/data/models through Blender, as a user would: File ›
+Import › CAD model, then Generate Atlas. Skipped (and said so) where ../shared is absent;
+the embedded parts of test_cad.py cover the same paths everywhere.
+
+Per model it checks that the face count is Open CASCADE's (patches + skipped faces),
+that an atlas is written, that every chart is a union of whole faces, and — on the UV
+triangles Blender holds, checked independently — overlaps within and between charts,
+flipped triangles and the UV gap where two sewn faces meet (at most 1e-3 of the atlas).
+Models with a known shortfall are reported with their figures and must not get worse;
+the others must be clean. A table of the figures is printed and written as JSON."""
+
+import json
+import os
+import sys
+import time
+
+import bpy
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(__file__))
+import harness  # noqa: E402
+
+args = harness.setup()
+from nurbs_atlas.blender_io.mesh_out import read_corners  # noqa: E402
+from nurbs_atlas.core import model_store  # noqa: E402
+from nurbs_atlas.core.native import native  # noqa: E402
+
+nat = native()
+MODELS = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", "..", "shared", "data", "models"))
+
+# Known shortfalls (issue 6), as measured on 2026-12-12 with the add-on's defaults (weak
+# strictness along +Z): overlapping triangle pairs within charts, flipped triangles and
+# faces skipped. These may not get worse; a model not listed must be clean.
+KNOWN = {
+    "Ventilator.stp": {"overlaps": 78, "flipped": 0, "skipped": 0},
+    "bug28366_fuselage.stp": {"overlaps": 48, "flipped": 12, "skipped": 1},
+    "bug32596_abc_0_13.step": {"overlaps": 6, "flipped": 0, "skipped": 1},
+    "ec_turbine-A.stp": {"overlaps": 0, "flipped": 0, "skipped": 3},
+    "nist_ctc_02_asme1_ap242-e2.stp": {"overlaps": 15, "flipped": 0, "skipped": 10},
+    "trj3_s1-id-203.stp": {"overlaps": 16, "flipped": 4, "skipped": 20},
+    "trj4_k1_geo-ac-214.stp": {"overlaps": 3, "flipped": 0, "skipped": 0},
+}
+
+
+def run_model(c, name, table):
+    path = os.path.join(MODELS, name)
+    bpy.ops.wm.read_homefile(use_empty=True)
+    cad = nat.read_cad(path)
+    t0 = time.perf_counter()
+    c.check(bpy.ops.import_scene.nurbs_atlas_cad(filepath=path) == {'FINISHED'}, f"{name}: imported")
+    t_import = time.perf_counter() - t0
+    ob = next((o for o in bpy.data.objects if o.type == 'MESH'), None)
+    if ob is None:
+        c.check(False, f"{name}: an imported object")
+        return
+    patches = len(json.loads(ob["nurbs_atlas_model"])["patches"])
+    c.check(patches + len(cad.skipped) == cad.faces,
+            f"{name}: {patches} patches + {len(cad.skipped)} skipped = {cad.faces} faces")
+    ob.select_set(True)
+    bpy.context.view_layer.objects.active = ob
+    t0 = time.perf_counter()
+    c.check(bpy.ops.nurbs_atlas.generate(texture_size=1024) == {'FINISHED'}, f"{name}: atlas generated")
+    t_generate = time.perf_counter() - t0
+    atlas = bpy.data.objects.get(ob.name + " Atlas")
+    if atlas is None:
+        c.check(False, f"{name}: an atlas object")
+        return
+    data = json.loads(atlas["nurbs_atlas"])
+    chart = model_store.patch_charts(data)
+    # Whole faces: every face's triangles carry its patch, every patch is in one chart.
+    patch_of, _, _ = read_corners(atlas.data)
+    c.check(sorted(p for m in data["charts"] for p in m) == list(range(patches)),
+            f"{name}: every patch in exactly one chart")
+    c.check(set(np.unique(patch_of).tolist()) <= set(range(patches)), f"{name}: triangles name their patch")
+    chk = harness.atlas_uv_check(atlas)
+    fig = data["figures"]
+    row = {"model": name, "faces": cad.faces, "trimmed": cad.trimmed_faces, "skipped": len(cad.skipped),
+           "charts": fig["charts"], "l2": round(fig["l2_stretch"], 4), "linf": round(fig["linf_stretch"], 2),
+           "packing": round(fig["packing_efficiency"], 3), "overlaps_within": chk["overlaps_within_charts"],
+           "overlaps_between": chk["overlaps_between_charts"], "flipped": chk["flipped"],
+           "seam_gap": chk["max_seam_gap"], "import_s": round(t_import, 2), "generate_s": round(t_generate, 2),
+           "triangles": chk["triangles"]}
+    table.append(row)
+    known = KNOWN.get(name)
+    c.check(chk["overlaps_between_charts"] == 0, f"{name}: no overlap between charts: {row}")
+    c.check(chk["max_seam_gap"] <= 1e-3, f"{name}: sewn faces meet in UV: {row}")
+    if known is None:
+        c.check(chk["overlaps_within_charts"] == 0 and chk["flipped"] == 0 and not cad.skipped,
+                f"{name}: clean: {row}")
+    else:
+        print(f"KNOWN SHORTFALL {name}: {chk['overlaps_within_charts']} overlapping triangle pairs within charts, "
+              f"{chk['flipped']} flipped, {len(cad.skipped)} faces skipped")
+        c.check(chk["overlaps_within_charts"] <= known["overlaps"] and chk["flipped"] <= known["flipped"]
+                and len(cad.skipped) <= known["skipped"], f"{name}: no worse than known ({known}): {row}")
+
+
+c = harness.Checks()
+table = []
+names = sorted(n for n in os.listdir(MODELS) if os.path.splitext(n)[1].lower() in (".stp", ".step", ".igs", ".iges")) \
+    if os.path.isdir(MODELS) else []
+if not names:
+    print(f"SKIPPED: {MODELS} not found (the embedded parts of test_cad.py cover these paths)")
+for name in names:
+    c.run(run_model, name, table)
+for row in table:
+    print(json.dumps(row))
+with open(os.path.join(args.out, "cad_models.json"), "w") as f:
+    json.dump(table, f, indent=1)
+c.finish()
