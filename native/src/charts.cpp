@@ -210,12 +210,44 @@ struct Solver {
         return out;
     }
 
-    double energyOf(const std::vector<int>& patches) const {
+    /// Energy of the active springs touching `patches`, each once; `inside[q]` says
+    /// whether q is one of them (a spring to a patch outside counts with it).
+    double energyOf(const std::vector<int>& patches, const std::vector<int>& inside) const {
         double e = 0.0;
         for (int p : patches)
-            for (int s : incident[p])
-                if (active[s] && g.springs[s].a == p) e += g.springs[s].weight * (end(s, true) - end(s, false)).squaredNorm();
+            for (int s : incident[p]) {
+                const Spring& sp = g.springs[s];
+                if (active[s] && (sp.a == p || (sp.b == p && inside[sp.a] < 0)))
+                    e += sp.weight * (end(s, true) - end(s, false)).squaredNorm();
+            }
         return e;
+    }
+
+    /// The patches of `comp` within `hops` sewn seams of `seeds` (all of it when small).
+    std::vector<int> window(const std::vector<int>& seeds, const std::vector<int>& comp, int hops) const {
+        if (comp.size() <= 64) return comp;
+        std::vector<int> dist(n, -1), out, frontier;
+        for (int p : seeds)
+            if (dist[p] < 0) {
+                dist[p] = 0;
+                frontier.push_back(p);
+            }
+        out = frontier;
+        for (int h = 0; h < hops && !frontier.empty(); ++h) {
+            std::vector<int> next;
+            for (int p : frontier)
+                for (int k : patchSeams[p]) {
+                    if (!seamOn(k)) continue;
+                    const int q = g.seams[k].a == p ? g.seams[k].b : g.seams[k].a;
+                    if (dist[q] >= 0) continue;
+                    dist[q] = h + 1;
+                    next.push_back(q);
+                    out.push_back(q);
+                }
+            frontier = std::move(next);
+        }
+        std::sort(out.begin(), out.end());
+        return out;
     }
 
     std::vector<std::vector<int>> patchSeams;  // per patch: its seams (not self seams)
@@ -342,8 +374,16 @@ struct Solver {
             if (done[p]) continue;
             const auto comp = componentOf({p});
             for (int q : comp) done[q] = 1;
-            // Newton only where the queue did not settle within its budget (a frustrated chart).
-            if (!relaxQueue({p}, 10 * static_cast<int>(comp.size()) + 50)) newtonRelax(comp, 10);
+            // Newton only where the queue did not settle within its budget (a frustrated
+            // chart), on the patches within three seams of the cut: a cut disturbs its
+            // neighbourhood, and Newton on a whole large component per cut made the
+            // segmentation of a few hundred patches take tens of seconds.
+            if (!relaxQueue({p}, 10 * static_cast<int>(comp.size()) + 50)) {
+                std::vector<int> seeds;
+                for (int q : patches)
+                    if (std::binary_search(comp.begin(), comp.end(), q)) seeds.push_back(q);
+                newtonRelax(window(seeds, comp, 3), 10);
+            }
             if (folded(comp)) {  // a fresh start unfolds the chain; Newton finishes it
                 start(comp, false);
                 newtonRelax(comp, 20);
@@ -367,15 +407,17 @@ struct Solver {
         for (int k = 0; k < m; ++k) local[patches[k]] = k;
         double minSize = 1e300;
         for (int p : patches) minSize = std::min(minSize, size[p]);
+        Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
         for (int it = 0; it < maxIterations; ++it) {
             // H summed per seam (one 6×6 block per patch pair), then assembled.
             std::vector<int> touched;
             Eigen::VectorXd grad = Eigen::VectorXd::Zero(3 * m);
+            // Springs to patches outside `patches` hold those fixed (index -1).
             for (int p : patches)
                 for (int s : incident[p]) {
                     const Spring& sp = g.springs[s];
-                    if (!active[s] || sp.a != p) continue;
-                    const int ia = 3 * local[sp.a], ib = 3 * local[sp.b];
+                    if (!active[s] || !(sp.a == p || (sp.b == p && local[sp.a] < 0))) continue;
+                    const int ia = local[sp.a] >= 0 ? 3 * local[sp.a] : -1, ib = local[sp.b] >= 0 ? 3 * local[sp.b] : -1;
                     const Eigen::Vector2d ra = R[sp.a] * tA[s], rb = R[sp.b] * tB[s];
                     const Eigen::Vector2d r = ra + c[sp.a] - rb - c[sp.b];
                     // Jacobian columns: θa, ca (2), θb, cb (2).
@@ -392,20 +434,22 @@ struct Solver {
                     }
                     blocks[blockOf[sp.seam]] += w * J.transpose() * J;
                     const Eigen::Matrix<double, 6, 1> gr = w * J.transpose() * r;
-                    grad.segment<3>(ia) += gr.head<3>();
-                    grad.segment<3>(ib) += gr.tail<3>();
+                    if (ia >= 0) grad.segment<3>(ia) += gr.head<3>();
+                    if (ib >= 0) grad.segment<3>(ib) += gr.tail<3>();
                 }
             std::vector<Eigen::Triplet<double>> trip;
             trip.reserve(36 * touched.size() + 3 * m);
             double maxDiag[2] = {0.0, 0.0};  // rotation, translation
             for (std::size_t k = 0; k < touched.size(); ++k) {
                 const auto& B = blocks[k];
-                const int idx[6] = {blockPatches[k][0],     blockPatches[k][0] + 1, blockPatches[k][0] + 2,
-                                    blockPatches[k][1],     blockPatches[k][1] + 1, blockPatches[k][1] + 2};
+                auto at = [](int base, int k) { return base < 0 ? -1 : base + k; };
+                const int idx[6] = {at(blockPatches[k][0], 0), at(blockPatches[k][0], 1), at(blockPatches[k][0], 2),
+                                    at(blockPatches[k][1], 0), at(blockPatches[k][1], 1), at(blockPatches[k][1], 2)};
                 for (int x = 0; x < 6; ++x) {
+                    if (idx[x] < 0) continue;  // a fixed patch's rows
                     maxDiag[x % 3 == 0 ? 0 : 1] = std::max(maxDiag[x % 3 == 0 ? 0 : 1], B(x, x));
-                    for (int y = 0; y < 6; ++y)
-                        if (B(x, y) != 0.0) trip.emplace_back(idx[x], idx[y], B(x, y));
+                    for (int y = 0; y < 6; ++y)  // zeros too: the same pattern every iteration
+                        if (idx[y] >= 0) trip.emplace_back(idx[x], idx[y], B(x, y));
                 }
                 blockOf[touched[k]] = -1;
             }
@@ -417,12 +461,14 @@ struct Solver {
                 trip.emplace_back(k, k, 1e-10 * std::max(maxDiag[k % 3 == 0 ? 0 : 1], 1e-300));
             Eigen::SparseMatrix<double> H(3 * m, 3 * m);
             H.setFromTriplets(trip.begin(), trip.end());
-            Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(H);
+            // The pattern is the same in every iteration: order it once.
+            if (it == 0) ldlt.analyzePattern(H);
+            ldlt.factorize(H);
             if (ldlt.info() != Eigen::Success) return;
             const Eigen::VectorXd step = -ldlt.solve(grad);
             const std::vector<double> theta0(theta);
             const std::vector<Eigen::Vector2d> c0(c);
-            const double e0 = energyOf(patches);
+            const double e0 = energyOf(patches, local);
             double scale = 1.0, moved = 0.0;
             for (int tries = 0; tries < 8; ++tries, scale *= 0.5) {
                 for (int k = 0; k < m; ++k) {
@@ -430,9 +476,9 @@ struct Solver {
                     setTheta(p, clampRotation(p, theta0[p] + scale * step[3 * k]));
                     c[p] = c0[p] + scale * Eigen::Vector2d(step[3 * k + 1], step[3 * k + 2]);
                 }
-                if (energyOf(patches) <= e0) break;
+                if (energyOf(patches, local) <= e0) break;
             }
-            if (energyOf(patches) > e0) {  // no descent: keep what we had
+            if (energyOf(patches, local) > e0) {  // no descent: keep what we had
                 for (int p : patches) setTheta(p, theta0[p]);
                 c = c0;
                 return;
@@ -913,6 +959,8 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         cutSeam(g.springs[worstSpring].seam);
         if (context) context->throwIfCancelled();
     }
+    const int thresholdCuts = cuts;
+    const double thresholdSeconds = since(t1);
     std::vector<AdjustRows> adjustCache(n);
     std::vector<std::vector<int>> selfSprings(n);
     for (int k = 0; k < nsp; ++k)
@@ -993,6 +1041,8 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
             for (int p : grp) broken[p] = again[p];
         if (context) context->throwIfCancelled();
     }
+    out.stats.thresholdCuts = thresholdCuts;
+    out.stats.secondsThreshold = thresholdSeconds;
     groups = components();
     for (int k = 0; k < nsp; ++k)
         if (S.active[k]) {

@@ -76,6 +76,7 @@ struct PatchPlacement {
 
 struct ChartStats {
     int cuts = 0;                     ///< seams cut by segmentation
+    int thresholdCuts = 0;            ///< of them, by the threshold phase (the rest: continuation in failing components)
     int overlapCuts = 0;              ///< seams cut by overlap removal
     int orientationCuts = 0;
     int adjustmentCuts = 0;           ///< seams cut because closing them would fold or overstretch a patch
@@ -87,6 +88,7 @@ struct ChartStats {
     double maxGapAfter = 0.0;         ///< and after
     int overlapsWithinCharts = 0;     ///< patch pairs in one chart that still overlap after adjustment (target 0)
     double secondsPlacement = 0.0, secondsSegmentation = 0.0, secondsOverlap = 0.0, secondsAdjust = 0.0;
+    double secondsThreshold = 0.0;    ///< of secondsSegmentation, the threshold phase
 };
 
 struct ChartResult {
