@@ -43,9 +43,17 @@ def atlas_uv_check(ob):
     mesh.vertices.foreach_get("co", co)
     vi = np.empty(len(mesh.loops), dtype=np.int32)
     mesh.loops.foreach_get("vertex_index", vi)
-    chart = model_store.patch_charts(json.loads(ob["nurbs_atlas"]))
+    data = json.loads(ob["nurbs_atlas"])
+    chart = model_store.patch_charts(data)
+    # Seam gaps only between patches sewn along a seam (and cut along none), as the atlas says.
+    measure = None
+    if "seam_pairs" in data:
+        sewn = {tuple(sorted(p)) for p, st in zip(data["seam_pairs"], data["seam_states"]) if st == 0}
+        cut = {tuple(sorted(p)) for p, st in zip(data["seam_pairs"], data["seam_states"]) if st != 0}
+        measure = np.array(sorted(sewn - cut), dtype=np.int32).reshape(-1, 2)
     return native().uv_check(co.reshape(-1, 3).astype(np.float64)[vi], uv.astype(np.float64),
-                             np.arange(len(vi), dtype=np.int32).reshape(-1, 3), patch_of[::3].astype(np.int32), chart)
+                             np.arange(len(vi), dtype=np.int32).reshape(-1, 3), patch_of[::3].astype(np.int32), chart,
+                             measure)
 
 
 class Checks:

@@ -27,6 +27,16 @@ if(NURBS_ATLAS_CAD)
     PASS_REGULAR_EXPRESSION "overlaps within charts 0, between charts 0, flipped 0,")
 endif()
 
+if(NURBS_ATLAS_SUBD)
+  add_executable(nurbs_atlas_subd_tests main_test.cpp subd_test.cpp)
+  target_link_libraries(nurbs_atlas_subd_tests PRIVATE nurbs_atlas_subd Catch2::Catch2)
+  target_compile_options(nurbs_atlas_subd_tests PRIVATE ${NURBS_ATLAS_WARNINGS})
+  catch_discover_tests(nurbs_atlas_subd_tests)
+  add_test(NAME cli_atlas_subd_cube COMMAND nurbs-atlas atlas subd-cube --out ${CMAKE_BINARY_DIR}/test_out/atlas_subd_cube)
+  set_tests_properties(cli_atlas_subd_cube PROPERTIES
+    PASS_REGULAR_EXPRESSION "overlaps within charts 0, between charts 0, flipped 0,")
+endif()
+
 add_test(NAME cli_demo COMMAND nurbs-atlas demo --out ${CMAKE_BINARY_DIR}/test_out/demo)
 add_test(NAME cli_flatten_demo COMMAND nurbs-atlas flatten demo --out ${CMAKE_BINARY_DIR}/test_out/flatten_demo)
 set_tests_properties(cli_flatten_demo PROPERTIES PASS_REGULAR_EXPRESSION "grid fold-overs 0")

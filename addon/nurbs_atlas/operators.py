@@ -6,6 +6,7 @@ import bpy
 import numpy as np
 
 from . import preferences
+from .blender_io import subd_in
 from .blender_io.extract import extract_surfaces
 from .blender_io.material import make_image, make_material
 from .blender_io.mesh_out import PATCH_ATTRIBUTE, build_mesh, wound_triangles
@@ -24,41 +25,62 @@ def _is_cad_object(ob):
 BREP_KEY = "nurbs_atlas_brep"  # custom property on an imported CAD object: its faces as BRep text
 
 
-def _cad_parts(context):
-    """(object name, model data in world space, BRep text or None) per selected CAD object."""
-    parts = []
-    for ob in context.selected_objects:
-        if not _is_cad_object(ob):
-            continue
-        stored = json.loads(ob[CAD_KEY])
-        m = np.array(ob.matrix_world, dtype=np.float64)
-        for p in stored["patches"]:
-            pts = np.asarray(p["points"], dtype=np.float64)
-            p["points"] = (pts @ m[:3, :3].T + m[:3, 3]).tolist()
-            # A mirroring transform turns the kept side.
-            if np.linalg.det(m[:3, :3]) < 0:
-                p["reversed"] = not p["reversed"]
-        stretch = float(np.linalg.norm(m[:3, :3], axis=0).max())  # edge tolerances: the largest scale
-        for pair in stored.get("adjacency", []):
-            pair[2:] = [t * stretch for t in pair[2:]]
-        parts.append((ob.name, stored, ob.get(BREP_KEY)))
-    return parts
+def _is_subd_object(ob):
+    """A plain mesh (not an imported CAD model, not an atlas we wrote): its subdivision limit."""
+    return ob.type == 'MESH' and CAD_KEY not in ob and STORE_KEY not in ob
 
 
-def _sources_model(context, split=False):
-    """SURFACE objects and imported CAD objects among the selection as one model
-    (world transforms applied), with per patch (object name, spline or face) and the
-    groups of core.groups. With `split`, closed splines are first cut into 4 pieces per
-    closed direction (CAD faces are not: Open CASCADE meshes them whole)."""
+def _is_source(ob):
+    return ob.type == 'SURFACE' or _is_cad_object(ob) or _is_subd_object(ob)
+
+
+def _cad_part(ob):
+    """A selected CAD object as a part of core.groups.merge(), in world space."""
+    stored = json.loads(ob[CAD_KEY])
+    m = np.array(ob.matrix_world, dtype=np.float64)
+    for p in stored["patches"]:
+        pts = np.asarray(p["points"], dtype=np.float64)
+        p["points"] = (pts @ m[:3, :3].T + m[:3, 3]).tolist()
+        # A mirroring transform turns the kept side.
+        if np.linalg.det(m[:3, :3]) < 0:
+            p["reversed"] = not p["reversed"]
+    stretch = float(np.linalg.norm(m[:3, :3], axis=0).max())  # edge tolerances: the largest scale
+    for pair in stored.get("adjacency", []):
+        pair[2:] = [t * stretch for t in pair[2:]]
+    return {"kind": "cad", "object": ob.name, "data": stored, "brep": ob.get(BREP_KEY)}
+
+
+def _subd_part(ob, level):
+    """A selected mesh as a part: its limit surface (world space), shown at `level`, or
+    at its Subdivision Surface modifier's viewport level when `level` is None."""
+    data, info = subd_in.subd_part(ob)
+    mod = subd_in.subd_modifier(ob)
+    own = mod.levels if mod is not None else 2
+    corners = [i for i, k in enumerate(info["corner"]) if k >= 0]  # patches of non-quad faces
+    return {"kind": "subd", "object": ob.name, "data": data, "level": own if level is None else level,
+            "corners": corners, "fit_error": info["max_fit_error"]}
+
+
+def _sources_model(context, split=False, subd_level=None):
+    """SURFACE objects, imported CAD objects and plain meshes (their subdivision limit
+    surface) among the selection as one model (world transforms applied), with per patch
+    (object name, spline, face or base face) and the groups of core.groups. With `split`,
+    closed splines are first cut into 4 pieces per closed direction (CAD faces are not:
+    Open CASCADE meshes them whole)."""
     ex = extract_surfaces(context.selected_objects)
     if split and ex.model.patch_count and not ex.model.validate():
         model, origin = native().split_closed_patches(ex.model, 4)
         ex.model = model
         ex.sources = [ex.sources[i] for i in origin]
-    parts = _cad_parts(context)
+    parts = []
+    for ob in context.selected_objects:
+        if _is_cad_object(ob):
+            parts.append(_cad_part(ob))
+        elif _is_subd_object(ob):
+            parts.append(_subd_part(ob, subd_level))
     data, ex.groups = groups.merge(model_store.model_to_data(ex.model), parts)
-    for name, part, _ in parts:
-        ex.sources.extend((name, p["source_id"]) for p in part["patches"])
+    for part in parts:
+        ex.sources.extend((part["object"], p["source_id"]) for p in part["data"]["patches"])
     if parts:
         ex.model = model_store.model_from_data(data)
     ex.data = data
@@ -127,7 +149,7 @@ def _atlas_mesh(name, model_data, grps, textures, resolution, deflection):
 
 
 class NURBS_ATLAS_OT_generate(bpy.types.Operator):
-    """Build a texture atlas of the selected NURBS surfaces: a mesh with "NURBS Atlas" UVs, an image and a material ready for Texture Paint"""
+    """Build a texture atlas of the selected NURBS surfaces, imported CAD models and meshes (their subdivision limit surface): a mesh with "NURBS Atlas" UVs, an image and a material ready for Texture Paint"""
 
     bl_idname = "nurbs_atlas.generate"
     bl_label = "Generate Atlas"
@@ -141,10 +163,11 @@ class NURBS_ATLAS_OT_generate(bpy.types.Operator):
     margin: option_property("margin")
     resolution: option_property("resolution")
     deflection: option_property("deflection")
+    subd_level: option_property("subd_level")
 
     @classmethod
     def poll(cls, context):
-        return any(ob.type == 'SURFACE' or _is_cad_object(ob) for ob in context.selected_objects)
+        return any(_is_source(ob) for ob in context.selected_objects)
 
     # -- options ---------------------------------------------------------------------------------
     def _take_defaults(self, context):
@@ -154,7 +177,7 @@ class NURBS_ATLAS_OT_generate(bpy.types.Operator):
         scene = context.scene.nurbs_atlas
         for name, source in (("strictness", prefs), ("threshold", prefs), ("grid_cells", prefs),
                              ("direction", scene), ("texture_size", scene), ("margin", scene),
-                             ("resolution", scene), ("deflection", scene)):
+                             ("resolution", scene), ("deflection", scene), ("subd_level", scene)):
             if source is not None and not self.properties.is_property_set(name):
                 setattr(self, name, getattr(source, name))
 
@@ -165,7 +188,7 @@ class NURBS_ATLAS_OT_generate(bpy.types.Operator):
     # -- stages ------------------------------------------------------------------------------------
     def _prepare(self, context):
         """The model of the selected surfaces, or None after reporting why not."""
-        ex = _sources_model(context, split=True)
+        ex = _sources_model(context, split=True, subd_level=self.subd_level if self.subd_level >= 0 else None)
         ex.model.metres_per_unit = context.scene.unit_settings.scale_length  # for the true-size pattern
         ex.data["metres_per_unit"] = ex.model.metres_per_unit
         for s in ex.skipped:
@@ -187,9 +210,8 @@ class NURBS_ATLAS_OT_generate(bpy.types.Operator):
         try:
             nat = native()
             active = context.view_layer.objects.active
-            base = (active.name if active is not None and (active.type == 'SURFACE' or _is_cad_object(active))
-                    else next(ob.name for ob in context.selected_objects
-                              if ob.type == 'SURFACE' or _is_cad_object(ob)))
+            base = (active.name if active is not None and active.select_get() and _is_source(active)
+                    else next(ob.name for ob in context.selected_objects if _is_source(ob)))
             name = f"{base} Atlas"
             textures = atlas.texture_set()
             mesh = _atlas_mesh(name, ex.data, ex.groups, textures, self.resolution, self.deflection)
@@ -206,6 +228,7 @@ class NURBS_ATLAS_OT_generate(bpy.types.Operator):
                 ex.model, textures, resolution=self.resolution, deflection=self.deflection, groups=ex.groups,
                 options=self._options(),
                 sources=[list(s) for s in ex.sources], charts=atlas.charts, seam_states=atlas.seam_states,
+                seam_pairs=[[s["a"], s["b"]] for s in atlas.seams],
                 atlas_scale=atlas.atlas_scale,
                 figures={"patches": summary["patches"], "charts": summary["charts"],
                          "l2_stretch": summary["metrics"]["l2_stretch"],
@@ -256,7 +279,7 @@ class NURBS_ATLAS_OT_generate(bpy.types.Operator):
         self._take_defaults(context)
         try:
             self._ex = self._prepare(context)
-        except NativeUnavailable as exc:
+        except (NativeUnavailable, ValueError) as exc:
             self.report({'ERROR'}, str(exc))
             return {'CANCELLED'}
         if self._ex is None:
@@ -317,6 +340,7 @@ class NURBS_ATLAS_OT_retessellate(bpy.types.Operator):
 
     resolution: option_property("resolution")
     deflection: option_property("deflection")
+    subd_level: option_property("subd_level")
 
     @classmethod
     def poll(cls, context):
@@ -330,6 +354,11 @@ class NURBS_ATLAS_OT_retessellate(bpy.types.Operator):
             model, textures, data = model_store.load(ob[STORE_KEY])
             # Atlases stored before groups were kept: every patch tessellated per knot span.
             grps = data.get("groups") or [{"kind": "surface", "patches": list(range(model.patch_count))}]
+            level = self.subd_level if self.subd_level >= 0 else None
+            if level is not None:
+                for g in grps:
+                    if g["kind"] == "subd":
+                        g["level"] = level
             mesh = _atlas_mesh(old.name, data["model"], grps, textures, self.resolution, self.deflection)
         except (ValueError, NativeUnavailable) as exc:
             self.report({'ERROR'}, f"{ob.name!r}: {exc}")
@@ -341,10 +370,13 @@ class NURBS_ATLAS_OT_retessellate(bpy.types.Operator):
             bpy.data.meshes.remove(old)
         data["resolution"] = self.resolution
         data["deflection"] = self.deflection
+        data["groups"] = grps
         ob[STORE_KEY] = json.dumps(data)
         self.report({'INFO'}, f"{ob.name}: {len(mesh.polygons)} triangles at resolution {self.resolution}"
                               + (f", CAD deflection {self.deflection:g}" if any(g["kind"] == "cad" for g in grps)
-                                 else ""))
+                                 else "")
+                              + (f", subdivision level {', '.join(sorted({str(g['level']) for g in grps if g['kind'] == 'subd'}))}"
+                                 if any(g["kind"] == "subd" for g in grps) else ""))
         return {'FINISHED'}
 
 

@@ -31,6 +31,7 @@ class NurbsAtlasSettings(bpy.types.PropertyGroup):
     margin: option_property("margin")
     resolution: option_property("resolution")
     deflection: option_property("deflection")
+    subd_level: option_property("subd_level")
     # Last run
     last_patches: bpy.props.IntProperty(name="Patches", default=0)
     last_skipped: bpy.props.IntProperty(name="Skipped Splines", default=0)

@@ -12,14 +12,15 @@ def draw_settings(layout, context):
     col.prop(s, "margin")
     col.prop(s, "resolution")
     col.prop(s, "deflection")
+    col.prop(s, "subd_level")
     row = col.row(align=True)
     op = row.operator("nurbs_atlas.generate")
     for name in ("strictness", "direction", "threshold", "grid_cells", "texture_size", "margin", "resolution",
-                 "deflection"):
+                 "deflection", "subd_level"):
         setattr(op, name, getattr(s, name))
     row.operator("nurbs_atlas.check", text="", icon='CHECKMARK')
     op = col.operator("nurbs_atlas.retessellate")
-    op.resolution, op.deflection = s.resolution, s.deflection
+    op.resolution, op.deflection, op.subd_level = s.resolution, s.deflection, s.subd_level
     col.operator("nurbs_atlas.export_pattern", icon='EXPORT')
     if s.last_charts:
         box = col.box()

@@ -17,6 +17,9 @@
 #ifdef NURBS_ATLAS_HAS_CAD
 #include "nurbs_atlas/cad.h"
 #endif
+#ifdef NURBS_ATLAS_HAS_SUBD
+#include "nurbs_atlas/subd.h"
+#endif
 #include "nurbs_atlas/io_bpt.h"
 #include "nurbs_atlas/pattern.h"
 #include "nurbs_atlas/json.h"
@@ -41,11 +44,14 @@ const char* kUsage =
     "        [--grid N] [--solver newton|paper] [--diagonals 0|1|2] [--threads N]\n"
     "                                    flatten.json (per patch and overall metrics) and\n"
     "                                    flattened.obj (patches side by side, vt = texture NURBS)\n"
-    "  atlas MODEL.bpt|.step|.iges|.brep|demo|box|cylinder|part --out DIR\n"
+    "  atlas MODEL.bpt|.step|.iges|.brep|demo|box|cylinder|part|knob --out DIR\n"
+    "  atlas MESH.obj --subd [--level L] [--isolation K] --out DIR   (or subd-cube)\n"
     "                                    the texture atlas: flatten, fit, sew into charts, pack;\n"
     "        [--threshold X] [--strictness none|weak|strong] [--direction X,Y,Z]\n"
     "        [--grid N] [--threads N] [--resolution N] [--texture-size N] [--margin PX]\n"
     "        [--pack horizon|boxes] [--no-split]\n"
+    "                                    --subd: the mesh's Catmull-Clark limit surface through\n"
+    "                                    OpenSubdiv, atlas.obj at subdivision level L (default 3)\n"
     "                                    writes atlas.json, atlas.obj (vt = texture NURBS), atlas.svg\n"
     "                                    and atlas.png (the layout), pattern.svg (the sewing pattern\n"
     "                                    at true size) and checks the UVs independently\n"
@@ -71,7 +77,8 @@ Args parse(int argc, char** argv) {
         std::string s = argv[i];
         if (s.rfind("--", 0) == 0) {
             std::string value;
-            if (i + 1 < argc && std::strncmp(argv[i + 1], "--", 2) != 0) value = argv[++i];
+            const bool flag = s == "--subd" || s == "--no-split";  // options without a value
+            if (!flag && i + 1 < argc && std::strncmp(argv[i + 1], "--", 2) != 0) value = argv[++i];
             a.options[s.substr(2)] = value;
         } else if (a.command.empty()) {
             a.command = s;
@@ -299,6 +306,7 @@ int runAtlas(const Args& a) {
     }
 #endif
     Model model;
+    std::vector<int> subdSegments;  // a subdivision surface: segments per patch at its level
 #ifdef NURBS_ATLAS_HAS_CAD
     std::unique_ptr<CadImport> cad;
     if (isCadFile(path)) {
@@ -313,6 +321,22 @@ int runAtlas(const Args& a) {
                     coloured);
         for (const auto& sk : cad->skipped) std::printf("  face %d skipped: %s\n", sk.face, sk.reason.c_str());
         model = cad->model;
+    } else
+#endif
+#ifdef NURBS_ATLAS_HAS_SUBD
+    if (a.options.count("subd") || path == "subd-cube") {
+        // A polygon mesh's Catmull–Clark limit surface, one NURBS patch per ptex face.
+        const auto t0 = std::chrono::steady_clock::now();
+        SubdOptions so;
+        so.isolationLevel = intOption(a, "isolation", 2, 1, 6);
+        const SubdMesh mesh = path == "subd-cube" ? subdCube() : readObjMesh(path);
+        const SubdModel sm = subdivisionModel(mesh, so);
+        std::printf("subdivision: %zu vertices, %zu faces -> %zu patches (%d refined around irregular vertices) in "
+                    "%.3f s, fit to OpenSubdiv's limit within %.1e of the size\n",
+                    mesh.vertices.size(), mesh.faceSizes.size(), sm.model.patches.size(), sm.irregularFaces,
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), sm.maxFitError);
+        model = sm.model;
+        subdSegments = subdivisionSegments(sm, intOption(a, "level", 3, 0, 8));
     } else
 #endif
     {
@@ -331,7 +355,8 @@ int runAtlas(const Args& a) {
         mesh = atlasMeshOf(tessellateCad(*cad, 1e-3), atlas);
     } else
 #endif
-        mesh = atlasMesh(model, atlas, intOption(a, "resolution", 8, 1, 256));
+        mesh = !subdSegments.empty() ? atlasMeshOf(tessellateUniform(model, subdSegments), atlas)
+                              : atlasMesh(model, atlas, intOption(a, "resolution", 8, 1, 256));
     const UvCheck check = checkAtlasMesh(atlas, mesh);
     writeFile(out / "atlas.json", atlasJson(model, atlas));
     writeFile(out / "atlas.obj", toObj(mesh.mesh, model, &mesh.uvs));

@@ -11,6 +11,9 @@
 #ifdef NURBS_ATLAS_HAS_CAD
 #include "nurbs_atlas/cad.h"
 #endif
+#ifdef NURBS_ATLAS_HAS_SUBD
+#include "nurbs_atlas/subd.h"
+#endif
 #include "nurbs_atlas/pattern.h"
 #include "nurbs_atlas/metrics.h"
 #include "nurbs_atlas/model_io.h"
@@ -333,6 +336,31 @@ py::dict atlasSummary(const AtlasResult& a) {
 }
 
 }  // namespace
+
+#ifdef NURBS_ATLAS_HAS_SUBD
+SubdMesh subdMeshFrom(const DArray& vertices, const IArray& faceSizes, const IArray& faceVertices,
+                      const py::object& creaseEdges, const py::object& creaseSharpness) {
+    requireShape(vertices, "vertices", -1, 3);
+    if (faceSizes.ndim() != 1) shapeError("face_sizes", "(faces,)", faceSizes);
+    if (faceVertices.ndim() != 1) shapeError("face_vertices", "(sum of face_sizes,)", faceVertices);
+    SubdMesh m;
+    for (py::ssize_t i = 0; i < vertices.shape(0); ++i)
+        m.vertices.emplace_back(vertices.at(i, 0), vertices.at(i, 1), vertices.at(i, 2));
+    m.faceSizes.assign(faceSizes.data(), faceSizes.data() + faceSizes.shape(0));
+    m.faceVertices.assign(faceVertices.data(), faceVertices.data() + faceVertices.shape(0));
+    if (!creaseEdges.is_none()) {
+        const IArray e = creaseEdges.cast<IArray>();
+        if (e.ndim() != 2 || e.shape(1) != 2) shapeError("crease_edges", "(k, 2)", e);
+        const DArray w = creaseSharpness.cast<DArray>();
+        if (w.ndim() != 1 || w.shape(0) != e.shape(0)) shapeError("crease_sharpness", "(k,) like crease_edges", w);
+        for (py::ssize_t i = 0; i < e.shape(0); ++i) {
+            m.creaseEdges.push_back({e.at(i, 0), e.at(i, 1)});
+            m.creaseSharpness.push_back(w.at(i));
+        }
+    }
+    return m;
+}
+#endif
 
 PYBIND11_MODULE(_native, m) {
     m.doc() = "NURBS Atlas native core: NURBS evaluation, models, validation, tessellation.";
@@ -753,7 +781,7 @@ PYBIND11_MODULE(_native, m) {
 
     m.def("uv_check",
           [](const DArray& positions, const DArray& uvs, const IArray& triangles, const IArray& trianglePatch,
-             const IArray& patchChart) {
+             const IArray& patchChart, const py::object& measurePairs) {
               const py::ssize_t n = requireShape(positions, "positions", -1, 3);
               requireShape(uvs, "uvs", n, 2);
               if (triangles.ndim() != 2 || triangles.shape(1) != 3) shapeError("triangles", "(m, 3)", triangles);
@@ -784,10 +812,22 @@ PYBIND11_MODULE(_native, m) {
                                                   std::to_string(tp[k])}});
               }
               std::vector<int> chart(patchChart.data(), patchChart.data() + patches), sign(patches, 1);
+              UvCheckOptions o;
+              std::vector<std::pair<int, int>> pairs;
+              if (!measurePairs.is_none()) {
+                  const IArray mp = measurePairs.cast<IArray>();
+                  if (mp.ndim() != 2 || mp.shape(1) != 2) shapeError("measure_pairs", "(k, 2)", mp);
+                  for (py::ssize_t k = 0; k < mp.shape(0); ++k)
+                      pairs.emplace_back(std::min(mp.at(k, 0), mp.at(k, 1)), std::max(mp.at(k, 0), mp.at(k, 1)));
+                  std::sort(pairs.begin(), pairs.end());
+                  o.measurePair = [&pairs](int a, int b) {
+                      return std::binary_search(pairs.begin(), pairs.end(), std::make_pair(a, b));
+                  };
+              }
               UvCheck c;
               {
                   py::gil_scoped_release release;
-                  c = checkUvLayout(p, q, tri, tp, chart, sign);
+                  c = checkUvLayout(p, q, tri, tp, chart, sign, o);
               }
               py::dict d;
               d["triangles"] = c.triangles;
@@ -800,8 +840,10 @@ PYBIND11_MODULE(_native, m) {
               return d;
           },
           py::arg("positions"), py::arg("uvs"), py::arg("triangles"), py::arg("triangle_patch"), py::arg("patch_chart"),
+          py::arg("measure_pairs") = py::none(),
           "The independent UV check of any triangle mesh: overlapping triangle pairs within and between charts, flipped "
-          "triangles (counter-clockwise expected), UV gaps where two patches of one chart meet in 3D.");
+          "triangles (counter-clockwise expected), UV gaps where two patches of one chart meet in 3D along an edge "
+          "(only between the patch pairs of measure_pairs (k, 2) when given: the sewn ones).");
     m.def("build_atlas",
           [](const Model& model, const std::string& strictness, const std::array<double, 3>& direction, double threshold,
              int gridCells, int textureSize, int margin, int threads, RunContext* context) {
@@ -836,6 +878,75 @@ PYBIND11_MODULE(_native, m) {
     m.def("demo_model", &demoModel, "The embedded demo model: a vase, a trimmed plate and a filleted, drilled box (20 patches).");
     m.def("filleted_box", &filletedBox, py::arg("width") = 2.0, py::arg("depth") = 1.4, py::arg("height") = 0.8,
           py::arg("radius") = 0.25, py::arg("hole_radius") = 0.25, "A CAD-like test solid of 14 NURBS patches.");
+#ifdef NURBS_ATLAS_HAS_SUBD
+    m.def("subdivision_model",
+          [](const DArray& vertices, const IArray& faceSizes, const IArray& faceVertices, const py::object& creaseEdges,
+             const py::object& creaseSharpness, int isolation, bool sharpCorners) {
+              const SubdMesh mesh = subdMeshFrom(vertices, faceSizes, faceVertices, creaseEdges, creaseSharpness);
+              SubdOptions o;
+              o.isolationLevel = isolation;
+              o.sharpBoundaryCorners = sharpCorners;
+              SubdModel sm;
+              {
+                  py::gil_scoped_release release;
+                  sm = subdivisionModel(mesh, o);
+              }
+              py::dict info;
+              info["base_face"] = sm.baseFace;
+              info["corner"] = sm.corner;
+              info["max_fit_error"] = sm.maxFitError;
+              info["irregular_faces"] = sm.irregularFaces;
+              return py::make_tuple(sm.model, info);
+          },
+          py::arg("vertices"), py::arg("face_sizes"), py::arg("face_vertices"), py::arg("crease_edges") = py::none(),
+          py::arg("crease_sharpness") = py::none(), py::arg("isolation") = 2, py::arg("sharp_corners") = false,
+          "The Catmull-Clark limit surface of a polygon mesh through OpenSubdiv: (Model, info) with one bicubic NURBS "
+          "patch per ptex face (a quad, or each corner of another polygon). Sharpness as OpenSubdiv's (Blender's "
+          "crease c is 10 c^2). ValueError naming the face or field when the mesh is broken.");
+    m.def("subdivision_limit",
+          [](const DArray& vertices, const IArray& faceSizes, const IArray& faceVertices, const IArray& ptexFace,
+             const DArray& uv, const py::object& creaseEdges, const py::object& creaseSharpness, int isolation,
+             bool sharpCorners) {
+              const SubdMesh mesh = subdMeshFrom(vertices, faceSizes, faceVertices, creaseEdges, creaseSharpness);
+              requireShape(uv, "uv", -1, 2);
+              const py::ssize_t n = uv.shape(0);
+              if (ptexFace.ndim() != 1 || ptexFace.shape(0) != n) shapeError("ptex_face", "(n,) like uv", ptexFace);
+              std::vector<int> faces(ptexFace.data(), ptexFace.data() + n);
+              std::vector<Eigen::Vector2d> params(n);
+              for (py::ssize_t i = 0; i < n; ++i) params[i] = Eigen::Vector2d(uv.at(i, 0), uv.at(i, 1));
+              SubdOptions o;
+              o.isolationLevel = isolation;
+              o.sharpBoundaryCorners = sharpCorners;
+              const auto pts = subdivisionLimit(mesh, faces, params, o);
+              DArray out = matrix(n, 3);
+              for (py::ssize_t i = 0; i < n; ++i)
+                  for (int k = 0; k < 3; ++k) out.mutable_at(i, k) = pts[i][k];
+              return out;
+          },
+          py::arg("vertices"), py::arg("face_sizes"), py::arg("face_vertices"), py::arg("ptex_face"), py::arg("uv"),
+          py::arg("crease_edges") = py::none(), py::arg("crease_sharpness") = py::none(), py::arg("isolation") = 2,
+          py::arg("sharp_corners") = false,
+          "OpenSubdiv's own limit points at (u,v) of ptex faces (the reference the NURBS patches are fitted to).");
+#endif
+    m.def("tessellate_uniform", [](const Model& model, const py::object& segments) {
+              std::vector<int> per;
+              if (py::isinstance<py::int_>(segments)) {
+                  per.assign(model.patches.size(), segments.cast<int>());
+              } else {
+                  const IArray a = segments.cast<IArray>();
+                  if (a.ndim() != 1) shapeError("segments", "an int or (patches,)", a);
+                  per.assign(a.data(), a.data() + a.shape(0));
+              }
+              Tessellation t;
+              {
+                  py::gil_scoped_release release;
+                  t = tessellateUniform(model, per);
+              }
+              return meshDict(t, {});
+          },
+          py::arg("model"), py::arg("segments"),
+          "segments x segments equal steps over each patch's domain (an int, or one per patch; a subdivision surface "
+          "at level L: 2^L per quad, 2^(L-1) per corner patch of another polygon); dict as tessellate().");
     m.def("tessellate", [](const Model& model, int samplesPerSpan) {
               Tessellation t;
               {

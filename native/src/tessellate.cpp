@@ -70,13 +70,17 @@ void snapToTrim(const Patch& patch, const std::vector<std::vector<Eigen::Vector2
 
 }  // namespace
 
-Tessellation tessellateGrid(const Model& model, int samplesPerSpan) {
+namespace {
+
+/// The grid tessellation with each patch's parameters per direction from `params`.
+template <class Params>
+Tessellation gridTessellation(const Model& model, const Params& params) {
     Tessellation out;
     for (std::size_t pi = 0; pi < model.patches.size(); ++pi) {
         const Patch& patch = model.patches[pi];
         const NurbsSurface& s = patch.surface;
-        const auto us = gridParameters(s.knotsU, s.orderU, s.countU, samplesPerSpan);
-        const auto vs = gridParameters(s.knotsV, s.orderV, s.countV, samplesPerSpan);
+        const auto us = params(static_cast<int>(pi), s, true);
+        const auto vs = params(static_cast<int>(pi), s, false);
         const auto polys = trimPolygons(patch, 32);
         const int nu = static_cast<int>(us.size()), nv = static_cast<int>(vs.size());
         const int base = static_cast<int>(out.positions.size());
@@ -122,6 +126,32 @@ Tessellation tessellateGrid(const Model& model, int samplesPerSpan) {
     }
     kept.trianglePatch = std::move(out.trianglePatch);
     return kept;
+}
+
+}  // namespace
+
+Tessellation tessellateGrid(const Model& model, int samplesPerSpan) {
+    return gridTessellation(model, [&](int, const NurbsSurface& s, bool u) {
+        return u ? gridParameters(s.knotsU, s.orderU, s.countU, samplesPerSpan)
+                 : gridParameters(s.knotsV, s.orderV, s.countV, samplesPerSpan);
+    });
+}
+
+Tessellation tessellateUniform(const Model& model, int segments) {
+    return tessellateUniform(model, std::vector<int>(model.patches.size(), segments));
+}
+
+Tessellation tessellateUniform(const Model& model, const std::vector<int>& segments) {
+    if (segments.size() != model.patches.size())
+        throw InvalidInput({Problem{-1, {}, "segments", "one count per patch (" + std::to_string(model.patches.size()) + ")",
+                                    std::to_string(segments.size())}});
+    return gridTessellation(model, [&](int patch, const NurbsSurface& s, bool u) {
+        const int n = std::max(segments[patch], 1);
+        const auto d = u ? s.domainU() : s.domainV();
+        std::vector<double> t(n + 1);
+        for (int i = 0; i <= n; ++i) t[i] = i == n ? d[1] : d[0] + (d[1] - d[0]) * i / n;
+        return t;
+    });
 }
 
 std::string toObj(const Tessellation& t, const Model& model, const std::vector<Eigen::Vector2d>* uvs) {

@@ -6,7 +6,10 @@ A *group* is the patches one source contributed, in model order:
   number of samples per knot span;
 - ``{"kind": "cad", "object": name, "patches": [...], "brep": text}``: an imported CAD
   model, meshed again by Open CASCADE from its kept shape at a relative deflection
-  (watertight across the faces' shared edges).
+  (watertight across the faces' shared edges);
+- ``{"kind": "subd", "object": name, "patches": [...], "level": L}``: a Blender mesh's
+  subdivision limit surface, one patch per ptex face, tessellated 2^L × 2^L per patch
+  (the mesh at subdivision level L; L is the mesh's own unless the caller gives one).
 
 Every vertex of either keeps its patch and (u,v), so the UVs are each patch's texture
 NURBS there, whatever the tessellation. No bpy here: plain data and the native module.
@@ -18,13 +21,14 @@ from . import model_store
 from .native import native
 
 
-def merge(surface_data, cad_parts):
-    """(model data, groups): the surface patches first, then each CAD part's patches.
+def merge(surface_data, parts):
+    """(model data, groups): the surface patches first, then each part's patches.
 
-    `surface_data` is model_store.model_to_data() of the splines; `cad_parts` a list of
-    (object name, model data in world space, brep text or None). A CAD part's topology
-    is kept (indices moved by its offset); when any part has topology, the splines, which
-    have none, are marked as having free edges so that they are still sewn by distance."""
+    `surface_data` is model_store.model_to_data() of the splines; `parts` a list of dicts
+    {"kind": "cad" | "subd", "object": name, "data": model data in world space, and
+    "brep" (cad) or "level" (subd)}. A part's topology is kept (indices moved by its
+    offset); when any part has topology, the splines, which have none, are marked as
+    having free edges so that they are still sewn by distance."""
     data = {k: v for k, v in surface_data.items() if k != "adjacency"}
     patches = list(surface_data["patches"])
     groups = []
@@ -32,17 +36,18 @@ def merge(surface_data, cad_parts):
         groups.append({"kind": "surface", "patches": list(range(len(patches)))})
     adjacency = []
     topology = False
-    for name, part, brep in cad_parts:
+    for part in parts:
         offset = len(patches)
-        patches.extend(part["patches"])
-        group = {"kind": "cad", "object": name, "patches": list(range(offset, len(patches)))}
-        if brep:
-            group["brep"] = brep
+        patches.extend(part["data"]["patches"])
+        group = {"kind": part["kind"], "object": part["object"], "patches": list(range(offset, len(patches)))}
+        for key in ("brep", "level", "corners"):
+            if part.get(key) is not None:
+                group[key] = part[key]
         groups.append(group)
-        if "adjacency" in part:
+        if "adjacency" in part["data"]:
             topology = True
             # (a, b, edge tolerance): the tolerance is in the part's units, as its points.
-            adjacency.extend([pair[0] + offset, pair[1] + offset, *pair[2:]] for pair in part["adjacency"])
+            adjacency.extend([pair[0] + offset, pair[1] + offset, *pair[2:]] for pair in part["data"]["adjacency"])
     if topology:
         for p in patches[:len(surface_data["patches"])]:
             p["free_edges"] = True
@@ -56,9 +61,10 @@ def _sub_model(model_data, indices):
                                         "patches": [model_data["patches"][i] for i in indices]})
 
 
-def tessellate(model_data, groups, resolution, deflection):
+def tessellate(model_data, groups, resolution, deflection, subd_level=None):
     """The whole model's tessellation as one dict of arrays (positions, parameters,
-    triangles, triangle_patch, vertex_patch; patch indices of the whole model)."""
+    triangles, triangle_patch, vertex_patch; patch indices of the whole model).
+    `subd_level`, when given, overrides every subdivision group's own level."""
     nat = native()
     parts = []
     for g in groups:
@@ -68,6 +74,13 @@ def tessellate(model_data, groups, resolution, deflection):
         sub = _sub_model(model_data, g["patches"])
         if g["kind"] == "cad" and g.get("brep"):
             t = nat.tessellate_brep(g["brep"].encode("ascii"), sub, deflection)
+        elif g["kind"] == "subd":
+            # 2^L per quad's patch; the corner patches of other polygons take half, as
+            # Blender's first level splits an n-gon into quads (no T-junctions).
+            level = int(g.get("level", 2) if subd_level is None else subd_level)
+            segments = np.full(len(indices), 2 ** level, dtype=np.int32)
+            segments[np.asarray(g.get("corners", []), dtype=np.int64)] = max(1, 2 ** (level - 1))
+            t = nat.tessellate_uniform(sub, segments)
         else:
             t = nat.tessellate(sub, resolution)
         parts.append((t, indices))

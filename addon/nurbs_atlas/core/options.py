@@ -16,6 +16,7 @@ DEFAULTS = {
     "margin": 4,  # px between charts
     "resolution": 8,  # tessellation samples per knot span
     "deflection": 1e-3,  # Open CASCADE's mesh deflection for CAD models, fraction of the model size
+    "subd_level": -1,  # subdivision level of a mesh's atlas; -1: its Subdivision Surface modifier's (2 without)
 }
 
 RANGES = {
@@ -25,6 +26,7 @@ RANGES = {
     "margin": (0, 64),
     "resolution": (1, 64),
     "deflection": (1e-5, 0.1),
+    "subd_level": (-1, 6),
 }
 
 # Name, description and kind of every option, for the one property factory (option_property).
@@ -38,4 +40,6 @@ SPECS = {
     "margin": ("Margin", "Space between charts in the atlas", "pixel"),
     "resolution": ("Resolution", "Tessellation samples per knot span (NURBS splines)", "int"),
     "deflection": ("CAD Deflection", "Mesh deflection of imported CAD models, fraction of the model size", "float"),
+    "subd_level": ("Subdivision Level", "Level of a mesh's atlas (its limit surface at 2^L x 2^L per face); "
+                   "-1: the Subdivision Surface modifier's viewport level, 2 without one", "int"),
 }

@@ -25,6 +25,15 @@ struct Tessellation {
 /// CASCADE's mesher).
 Tessellation tessellateGrid(const Model& model, int samplesPerSpan);
 
+/// A grid of `segments` × `segments` equal steps over each patch's whole domain,
+/// whatever its knots (a subdivision surface at level L: 2^L per base face), with
+/// trims handled as tessellateGrid's. Doubling `segments` nests the grid.
+Tessellation tessellateUniform(const Model& model, int segments);
+
+/// The same with a count per patch (a subdivision surface's corner patches of an
+/// n-gon take half as many as its quads, so their grids meet without T-junctions).
+Tessellation tessellateUniform(const Model& model, const std::vector<int>& segments);
+
 /// The grid parameters of one direction: every distinct knot in the domain and
 /// `samplesPerSpan - 1` equally spaced values inside each span.
 std::vector<double> gridParameters(const std::vector<double>& knots, int order, int count, int samplesPerSpan);

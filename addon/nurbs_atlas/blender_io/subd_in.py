@@ -1,0 +1,65 @@
+"""Blender MESH objects → the polygon mesh OpenSubdiv refines: vertices in world space,
+faces, and creases (Blender's crease c is OpenSubdiv's sharpness 10 c², as Blender's own
+Subdivision Surface modifier converts it), read with foreach_get, never per element."""
+
+import numpy as np
+
+from ..core import model_store
+from ..core.native import native
+
+
+def subd_modifier(ob):
+    """The object's first Subdivision Surface modifier, or None."""
+    return next((m for m in ob.modifiers if m.type == 'SUBSURF'), None)
+
+
+def mesh_arrays(ob):
+    """dict of numpy arrays for native().subdivision_model(): vertices (world), face_sizes,
+    face_vertices, crease_edges, crease_sharpness; and sharp_corners from the modifier."""
+    me = ob.data
+    nv, nl, npoly, ne = len(me.vertices), len(me.loops), len(me.polygons), len(me.edges)
+    co = np.empty(3 * nv, dtype=np.float32)
+    me.vertices.foreach_get("co", co)
+    m = np.array(ob.matrix_world, dtype=np.float64)
+    verts = co.reshape(-1, 3).astype(np.float64) @ m[:3, :3].T + m[:3, 3]
+    sizes = np.empty(npoly, dtype=np.int32)
+    me.polygons.foreach_get("loop_total", sizes)
+    starts = np.empty(npoly, dtype=np.int32)
+    me.polygons.foreach_get("loop_start", starts)
+    loops = np.empty(nl, dtype=np.int32)
+    me.loops.foreach_get("vertex_index", loops)
+    # Face after face (loop_start is normally increasing already; make sure), by index
+    # arithmetic: the k-th corner of face f is loops[start_f + k].
+    order = np.argsort(starts, kind="stable")
+    sizes, starts = sizes[order], starts[order]
+    first = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+    local = np.arange(int(sizes.sum()), dtype=np.int64) - np.repeat(first, sizes)
+    m3 = m[:3, :3]
+    if np.linalg.det(m3) < 0:  # a mirroring transform: keep the faces counter-clockwise
+        local = np.repeat(sizes.astype(np.int64), sizes) - 1 - local
+    face_vertices = loops[np.repeat(starts.astype(np.int64), sizes) + local]
+    mod = subd_modifier(ob)
+    edges = np.empty(2 * ne, dtype=np.int32)
+    me.edges.foreach_get("vertices", edges)
+    crease = np.empty(ne, dtype=np.float32)
+    me.edges.foreach_get("crease", crease)
+    use = crease > 0 if (mod is None or mod.use_creases) else np.zeros(ne, dtype=bool)
+    return {"vertices": verts, "face_sizes": sizes.astype(np.int32), "face_vertices": face_vertices.astype(np.int32),
+            "crease_edges": edges.reshape(-1, 2)[use].astype(np.int32),
+            "crease_sharpness": np.minimum(10.0 * crease[use].astype(np.float64) ** 2, 10.0),
+            "sharp_corners": mod is not None and mod.boundary_smooth == 'PRESERVE_CORNERS'}
+
+
+def subd_part(ob):
+    """(model data, info) of a MESH object's limit surface (ValueError naming the object)."""
+    if len(ob.data.polygons) == 0:
+        raise ValueError(f"{ob.name!r}: expected a mesh with faces, found none "
+                         f"({len(ob.data.vertices)} vertices, {len(ob.data.edges)} edges)")
+    arrays = mesh_arrays(ob)
+    try:
+        model, info = native().subdivision_model(
+            arrays["vertices"], arrays["face_sizes"], arrays["face_vertices"], arrays["crease_edges"],
+            arrays["crease_sharpness"], sharp_corners=arrays["sharp_corners"])
+    except ValueError as exc:
+        raise ValueError(f"{ob.name!r}: {exc}") from exc
+    return model_store.model_to_data(model), info

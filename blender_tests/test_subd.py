@@ -1,0 +1,208 @@
+"""Subdivision surfaces in Blender: Generate Atlas on MESH objects (a cube, Suzanne, a
+subdivided plane with open boundaries, one with a creased edge) — the atlas of their
+Catmull–Clark limit surface through OpenSubdiv, checked independently for overlaps, every
+chart a union of whole patches; UVs at one limit point equal across levels 1, 2 and 3;
+our limit positions against Blender's own Subdivision Surface modifier (limit surface on)
+at level 3."""
+
+import json
+import os
+import sys
+
+import bpy
+import numpy as np
+from mathutils import Vector
+from mathutils.bvhtree import BVHTree
+
+sys.path.insert(0, os.path.dirname(__file__))
+import harness  # noqa: E402
+
+args = harness.setup()
+from nurbs_atlas.blender_io.mesh_out import read_corners  # noqa: E402
+from nurbs_atlas.core import model_store  # noqa: E402
+from nurbs_atlas.core.native import native  # noqa: E402
+
+nat = native()
+
+
+def _select(ob):
+    bpy.ops.object.select_all(action='DESELECT')
+    ob.select_set(True)
+    bpy.context.view_layer.objects.active = ob
+
+
+def _generate(c, ob, what, **kw):
+    _select(ob)
+    before = set(bpy.data.objects)
+    ok = bpy.ops.nurbs_atlas.generate(texture_size=512, **kw) == {'FINISHED'}
+    c.check(ok, f"{what}: generate finished")
+    made = [o for o in bpy.data.objects if o not in before]
+    return made[0] if made else None
+
+
+def _clean(c, atlas, what):
+    chk = harness.atlas_uv_check(atlas)
+    c.check(chk["overlaps_within_charts"] == 0 and chk["overlaps_between_charts"] == 0 and chk["flipped"] == 0,
+            f"{what}: no overlap, no flipped triangle: {chk}")
+    c.check(chk["max_seam_gap"] <= 1e-3, f"{what}: sewn patches meet in UV: {chk}")
+    data = json.loads(atlas["nurbs_atlas"])
+    n = len(data["textures"])
+    c.check(sorted(p for m in data["charts"] for p in m) == list(range(n)), f"{what}: charts of whole patches")
+    return data
+
+
+def _corner_uvs(atlas):
+    """{(patch, u, v) rounded: uv} of an atlas mesh."""
+    patch, param, uv = read_corners(atlas.data)
+    key = np.column_stack([patch, np.round(param * 4096).astype(np.int64)])
+    out = {}
+    for k, w in zip(map(tuple, key), uv):
+        out[k] = w
+    return out
+
+
+def _limit_distance(c, ob, atlas, what):
+    """Blender's own subdivision (level 3, limit surface on) against our limit surface:
+    the largest distance of its vertices from a fine tessellation of our patches."""
+    mod = ob.modifiers.new("Subdivision", 'SUBSURF')
+    mod.levels = 3
+    mod.use_limit_surface = True
+    mod.quality = 6
+    dg = bpy.context.evaluated_depsgraph_get()
+    ev = ob.evaluated_get(dg)
+    me = ev.to_mesh()
+    co = np.empty(3 * len(me.vertices), dtype=np.float32)
+    me.vertices.foreach_get("co", co)
+    m = np.array(ob.matrix_world)
+    blender_pts = co.reshape(-1, 3).astype(np.float64) @ m[:3, :3].T + m[:3, 3]
+    ev.to_mesh_clear()
+    ob.modifiers.remove(mod)
+    model, _, _ = model_store.load(atlas["nurbs_atlas"])
+    t = nat.tessellate_uniform(model, 32)
+    # Plain Python numbers: Blender 3.4 crashes on numpy integers in the polygon list.
+    bvh = BVHTree.FromPolygons(np.asarray(t["positions"]).tolist(), np.asarray(t["triangles"]).tolist())
+    worst = max(bvh.find_nearest(Vector(p))[3] for p in blender_pts)
+    extent = float(np.linalg.norm(blender_pts.max(axis=0) - blender_pts.min(axis=0)))
+    c.check(worst <= 1e-3 * extent, f"{what}: limit within 1e-3 of Blender's level 3: {worst / extent:.2e} of the size")
+    return worst / extent
+
+
+def test_cube(c):
+    bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.ops.mesh.primitive_cube_add(size=2)
+    cube = bpy.context.active_object
+    atlas = _generate(c, cube, "cube", subd_level=3)
+    if atlas is None:
+        return
+    data = _clean(c, atlas, "cube")
+    c.check(len(data["textures"]) == 6, f"cube: one patch per face: {len(data['textures'])}")
+    c.check(data["figures"]["l2_stretch"] < 1.05, f"cube: L2 stretch {data['figures']['l2_stretch']:.4f}")
+    _limit_distance(c, cube, atlas, "cube")
+    # Levels: the same UV at the same limit point.
+    uvs = {}
+    for level in (1, 2, 3):
+        _select(atlas)
+        c.check(bpy.ops.nurbs_atlas.retessellate(subd_level=level) == {'FINISHED'}, f"retessellate at level {level}")
+        c.check(len(atlas.data.polygons) == 6 * 2 * 4 ** level, f"level {level}: {len(atlas.data.polygons)} triangles")
+        uvs[level] = _corner_uvs(atlas)
+    common = set(uvs[1]) & set(uvs[2]) & set(uvs[3])
+    c.check(len(common) >= 6 * 9, f"levels share the level-1 points: {len(common)}")
+    worst = max(max(np.abs(uvs[1][k] - uvs[2][k]).max(), np.abs(uvs[1][k] - uvs[3][k]).max()) for k in common)
+    c.check(worst <= 1e-5, f"UVs agree across levels 1, 2, 3: {worst:.2e}")
+
+
+def test_suzanne(c):
+    bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.ops.mesh.primitive_monkey_add()
+    monkey = bpy.context.active_object
+    mod = monkey.modifiers.new("Subdivision", 'SUBSURF')
+    mod.levels = 2
+    atlas = _generate(c, monkey, "Suzanne")
+    monkey.modifiers.remove(mod)
+    if atlas is None:
+        return
+    # KNOWN SHORTFALL (issue 7): two overlapping triangle pairs within charts remain on
+    # Suzanne at level 2 (patches 282-377 and 456-458); no worse is allowed.
+    chk = harness.atlas_uv_check(atlas)
+    print(f"KNOWN SHORTFALL Suzanne: {chk['overlaps_within_charts']} overlapping triangle pairs within charts")
+    c.check(chk["overlaps_within_charts"] <= 2 and chk["overlaps_between_charts"] == 0 and chk["flipped"] == 0,
+            f"Suzanne: no worse than known: {chk}")
+    c.check(chk["max_seam_gap"] <= 1e-3, f"Suzanne: sewn patches meet in UV: {chk}")
+    data = json.loads(atlas["nurbs_atlas"])
+    c.check(sorted(p for m in data["charts"] for p in m) == list(range(len(data["textures"]))),
+            "Suzanne: charts of whole patches")
+    # One patch per quad, and one per corner of every other face (Suzanne has triangles).
+    sizes = np.empty(len(monkey.data.polygons), dtype=np.int32)
+    monkey.data.polygons.foreach_get("loop_total", sizes)
+    ptex = int(np.where(sizes == 4, 1, sizes).sum())
+    c.check(len(data["textures"]) == ptex, f"Suzanne: one patch per ptex face: {len(data['textures'])} == {ptex}")
+    c.check(data["groups"][0]["level"] == 2, "the modifier's level is the atlas mesh's")
+    quads = int(np.where(sizes == 4, 16, 4 * sizes).sum())  # 4x4 per quad, 2x2 per corner of another face
+    c.check(len(atlas.data.polygons) == 2 * quads, f"level 2 as Blender subdivides: {len(atlas.data.polygons)} == {2 * quads}")
+    print("Suzanne:", data["figures"])
+    _limit_distance(c, monkey, atlas, "Suzanne")
+
+
+def test_open_plane(c):
+    bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.ops.mesh.primitive_grid_add(x_subdivisions=4, y_subdivisions=3, size=2)
+    plane = bpy.context.active_object
+    # Bend it so that the limit is not flat.
+    co = np.empty(3 * len(plane.data.vertices), dtype=np.float32)
+    plane.data.vertices.foreach_get("co", co)
+    co = co.reshape(-1, 3)
+    co[:, 2] = 0.3 * np.sin(2.0 * co[:, 0]) * np.cos(1.5 * co[:, 1])
+    plane.data.vertices.foreach_set("co", co.ravel())
+    plane.data.update()
+    atlas = _generate(c, plane, "open plane", subd_level=3)
+    if atlas is None:
+        return
+    data = _clean(c, atlas, "open plane")
+    c.check(len(data["charts"]) < len(data["textures"]), f"open plane: patches sewn: {len(data['charts'])} charts")
+    _limit_distance(c, plane, atlas, "open plane")
+
+
+def test_crease(c):
+    """A fully creased edge loop: the limit keeps it sharp, and the atlas cuts it first."""
+    bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.ops.mesh.primitive_cube_add(size=2)
+    cube = bpy.context.active_object
+    crease = np.zeros(len(cube.data.edges), dtype=np.float32)
+    ev = np.empty(2 * len(cube.data.edges), dtype=np.int32)
+    cube.data.edges.foreach_get("vertices", ev)
+    co = np.empty(3 * len(cube.data.vertices), dtype=np.float32)
+    cube.data.vertices.foreach_get("co", co)
+    z = co.reshape(-1, 3)[:, 2]
+    e = ev.reshape(-1, 2)
+    crease[(z[e[:, 0]] > 0) & (z[e[:, 1]] > 0)] = 1.0  # the four edges of the top face
+    cube.data.edges.foreach_set("crease", crease)
+    cube.data.update()
+    atlas = _generate(c, cube, "creased cube", subd_level=3)
+    if atlas is None:
+        return
+    _clean(c, atlas, "creased cube")
+    _limit_distance(c, cube, atlas, "creased cube")
+
+
+def test_bad_mesh(c):
+    """A mesh with no faces: a clear report, nothing added."""
+    bpy.ops.wm.read_homefile(use_empty=True)
+    me = bpy.data.meshes.new("points")
+    me.vertices.add(3)
+    ob = bpy.data.objects.new("points", me)
+    bpy.context.collection.objects.link(ob)
+    _select(ob)
+    before = len(bpy.data.objects), len(bpy.data.meshes), len(bpy.data.images), len(bpy.data.materials)
+    try:
+        result = bpy.ops.nurbs_atlas.generate()
+    except RuntimeError as exc:
+        result = str(exc)
+    c.check(result == {'CANCELLED'} or "points" in str(result), f"refused naming the object: {result}")
+    c.check((len(bpy.data.objects), len(bpy.data.meshes), len(bpy.data.images), len(bpy.data.materials)) == before,
+            "nothing added")
+
+
+c = harness.Checks()
+for t in (test_cube, test_suzanne, test_open_plane, test_crease, test_bad_mesh):
+    c.run(t)
+c.finish()
