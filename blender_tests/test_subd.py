@@ -83,6 +83,7 @@ def _limit_distance(c, ob, atlas, what):
     bvh = BVHTree.FromPolygons(np.asarray(t["positions"]).tolist(), np.asarray(t["triangles"]).tolist())
     worst = max(bvh.find_nearest(Vector(p))[3] for p in blender_pts)
     extent = float(np.linalg.norm(blender_pts.max(axis=0) - blender_pts.min(axis=0)))
+    print(f"{what}: Blender's level-3 limit vertices lie within {worst / extent:.2e} of the size of ours")
     c.check(worst <= 1e-3 * extent, f"{what}: limit within 1e-3 of Blender's level 3: {worst / extent:.2e} of the size")
     return worst / extent
 
