@@ -11,6 +11,7 @@ PACKAGES=(
   libocct-foundation-dev libocct-modeling-data-dev libocct-modeling-algorithms-dev
   libocct-data-exchange-dev libocct-visualization-dev libocct-ocaf-dev libtbb-dev
   blender
+  clang libclang-rt-14-dev
 )
 
 missing=()

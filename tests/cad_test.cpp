@@ -288,3 +288,38 @@ TEST_CASE("KNOWN SHORTFALL: small shared CAD models give clean atlases", "[cad][
         CHECK(c.flipped == 0);
     }
 }
+
+TEST_CASE("a CAD model reads and its atlas builds bit-identically, with one thread and with two", "[cad]") {
+    const std::string path = tempPath("knob_determinism.brep");
+    writeCadRevolvedPart(path);
+    const CadImport a = readCad(path), b = readCad(path);
+    REQUIRE(a.model.patches.size() == b.model.patches.size());
+    CHECK(a.model.adjacency == b.model.adjacency);
+    for (std::size_t p = 0; p < a.model.patches.size(); ++p) {
+        CHECK(a.model.patches[p].surface.points == b.model.patches[p].surface.points);
+        CHECK(a.model.patches[p].trims.size() == b.model.patches[p].trims.size());
+    }
+    RunContext one(1), two(2);
+    AtlasOptions o;
+    o.charts.strictness = Strictness::Weak;
+    const AtlasResult x = buildAtlas(a.model, o, &one), y = buildAtlas(a.model, o, &two);
+    CHECK(x.seamStates == y.seamStates);
+    for (std::size_t p = 0; p < x.patches.size(); ++p) CHECK(x.patches[p].texture.points == y.patches[p].texture.points);
+    // The kept shape (BRep text) meshes like the file: every patch, a similar mesh (the
+    // text rounds coordinates, so the mesher may place a node differently), and the
+    // same mesh each time.
+    const std::string brep = cadShapeBrep(a);
+    const Tessellation t1 = tessellateCad(a, 1e-3), t2 = tessellateBrep(brep, a.model, 1e-3),
+                       t3 = tessellateBrep(brep, a.model, 1e-3);
+    CHECK(t2.triangles == t3.triangles);
+    CHECK(t2.parameters == t3.parameters);
+    std::vector<int> n1(a.model.patches.size(), 0), n2(a.model.patches.size(), 0);
+    for (int p : t1.trianglePatch) ++n1[p];
+    for (int p : t2.trianglePatch) ++n2[p];
+    for (std::size_t p = 0; p < n1.size(); ++p) {
+        INFO("patch " << p);
+        CHECK(n2[p] > 0);
+        CHECK(std::abs(n2[p] - n1[p]) <= 0.2 * n1[p] + 4);
+    }
+    std::filesystem::remove(path);
+}

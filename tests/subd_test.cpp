@@ -199,3 +199,20 @@ TEST_CASE("bad meshes give a clear error naming the face or field", "[subd]") {
     CHECK_THROWS_WITH(readObjMesh(path), Catch::Contains(":3"));
     std::filesystem::remove(path);
 }
+
+TEST_CASE("subdivision models and their atlases are identical run to run and for any thread count", "[subd]") {
+    const SubdMesh torus = quadTorus(6, 4);
+    SubdMesh mesh = subdCube();
+    const SubdModel a = subdivisionModel(mesh), b = subdivisionModel(mesh);
+    for (std::size_t p = 0; p < a.model.patches.size(); ++p)
+        CHECK(a.model.patches[p].surface.points == b.model.patches[p].surface.points);
+    RunContext one(1), two(2);
+    AtlasOptions o;
+    o.charts.strictness = Strictness::Weak;
+    const AtlasResult x = buildAtlas(a.model, o, &one), y = buildAtlas(a.model, o, &two);
+    CHECK(x.seamStates == y.seamStates);
+    for (std::size_t p = 0; p < x.patches.size(); ++p) CHECK(x.patches[p].texture.points == y.patches[p].texture.points);
+    const SubdModel t = subdivisionModel(torus);
+    const AtlasResult u = buildAtlas(t.model, {}, &one), v = buildAtlas(t.model, {}, &two);
+    for (std::size_t p = 0; p < u.patches.size(); ++p) CHECK(u.patches[p].texture.points == v.patches[p].texture.points);
+}

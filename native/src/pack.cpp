@@ -61,18 +61,36 @@ Profile profileOf(const ChartOutline& outline, int q, const Eigen::Vector2d& lo,
     double maxX = 0.0;
     for (const auto& loop : outline.loops)
         for (const auto& p : loop) maxX = std::max(maxX, turn(p, q).x() - lo.x());
-    const int cols = std::max(1, static_cast<int>(std::ceil(maxX / cell)) + 1);
+    // A chart wider than any raster (or not finite) is only measured: it cannot be placed.
+    const double colsReal = std::ceil(maxX / cell) + 1.0;
+    if (!(colsReal < 1e7)) {
+        pr.x0 = -margin;
+        pr.width = 1 << 30;
+        return pr;
+    }
+    const int cols = std::max(1, static_cast<int>(colsReal));
     std::vector<double> bot(cols, 1e300), top(cols, -1e300);
+    auto mark = [&](int c, double y) {
+        c = std::clamp(c, 0, cols - 1);
+        bot[c] = std::min(bot[c], y);
+        top[c] = std::max(top[c], y);
+    };
     for (const auto& loop : outline.loops) {
         const std::size_t n = loop.size();
         for (std::size_t i = 0; i < n; ++i) {
-            const Eigen::Vector2d a = turn(loop[i], q) - lo, b = turn(loop[(i + 1) % n], q) - lo;
-            const int steps = std::max(1, static_cast<int>(std::ceil((b - a).norm() / (0.5 * cell))));
-            for (int k = 0; k <= steps; ++k) {
-                const Eigen::Vector2d p = a + (b - a) * (static_cast<double>(k) / steps);
-                const int c = std::clamp(static_cast<int>(std::floor(p.x() / cell)), 0, cols - 1);
-                bot[c] = std::min(bot[c], p.y());
-                top[c] = std::max(top[c], p.y());
+            Eigen::Vector2d a = turn(loop[i], q) - lo, b = turn(loop[(i + 1) % n], q) - lo;
+            if (a.x() > b.x()) std::swap(a, b);
+            // A segment's extremes in a column lie where it enters and leaves it: one
+            // step per column crossed (regression: stepping by length hung on a tall
+            // chart — a fuzzed model — for minutes).
+            const int c0 = static_cast<int>(std::floor(a.x() / cell)), c1 = static_cast<int>(std::floor(b.x() / cell));
+            mark(c0, a.y());
+            mark(c1, b.y());
+            for (int c = std::max(c0, -1) + 1; c <= std::min(c1, cols); ++c) {
+                const double x = c * cell;
+                const double y = b.x() > a.x() ? a.y() + (b.y() - a.y()) * (x - a.x()) / (b.x() - a.x()) : a.y();
+                mark(c - 1, y);
+                mark(c, y);
             }
         }
     }
