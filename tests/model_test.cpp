@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 
+#include "fixtures.h"
 #include "nurbs_atlas/shapes.h"
 #include "nurbs_atlas/tessellate.h"
 
@@ -205,4 +206,19 @@ TEST_CASE("closed patches split into exact pieces at the same (u,v)", "[model][s
     // Open patches and collapsed edges are not closed directions; trimmed patches are kept.
     CHECK_FALSE(closedDirection(demoModel().patches[0].surface, true));
     CHECK(splitClosedPatches(cylinderPatches(0.5, 1.0, 4), 4).patches.size() == 4);
+}
+
+TEST_CASE("bad input: a patch collapsed to a line (float32 noise and all)", "[model][bad-input]") {
+    // Regression (the Blender bad-input catalogue): 16 collinear control points as Blender
+    // stores them, in float32, passed the zero-area test and flattened to flipped cells.
+    NurbsSurface s = fixtures::bicubic([](double u, double v) {
+        const double t = (u + 4.0 * v) / 5.0;
+        return Eigen::Vector3d(static_cast<float>(t), static_cast<float>(2.0 * t), static_cast<float>(3.0 * t + 1e-3));
+    });
+    const auto problems = problemsOf(fixtures::patchOf(s, "broken"));
+    expectOne(problems, "surface.points", "spanning a surface");
+    CHECK_THAT(problems.front().found, Contains("collapsed"));
+    // A thin but real strip (1e-4 of its length wide) stays valid.
+    NurbsSurface strip = fixtures::bicubic([](double u, double v) { return Eigen::Vector3d(u, 1e-4 * v, 0.0); });
+    CHECK(problemsOf(fixtures::patchOf(strip, "strip")).empty());
 }

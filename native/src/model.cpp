@@ -1,5 +1,7 @@
 #include "nurbs_atlas/model.h"
 
+#include <Eigen/Eigenvalues>
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -112,11 +114,31 @@ std::vector<Problem> validatePatch(const Patch& patch, int index, const Validate
     if (problems.empty()) {
         const double diag = controlDiagonal(s);
         const double area = surfaceArea(s);
-        if (!(area > opt.zeroAreaRelative * diag * diag) || diag == 0.0)
+        if (!(area > opt.zeroAreaRelative * diag * diag) || diag == 0.0) {
             problems.push_back(Problem{-1, {}, "surface",
                                        "a patch of non-zero area (> " + num(opt.zeroAreaRelative) +
                                            " x bbox diagonal^2)",
                                        "area " + num(area) + " with control-point bbox diagonal " + num(diag)});
+        } else {
+            // Collapsed to a line: every control point within collinearRelative × the
+            // diagonal of one line (float32 input from Blender keeps such a patch's area
+            // above any zero test; it flattens to flipped cells). Regression: a spline of
+            // 16 collinear points passed, and its atlas had 51 flipped triangles.
+            Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+            for (const auto& x : s.points) mean += x;
+            mean /= static_cast<double>(s.points.size());
+            Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+            for (const auto& x : s.points) cov += (x - mean) * (x - mean).transpose();
+            const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+            const Eigen::Vector3d axis = eig.eigenvectors().col(2);
+            double off = 0.0;
+            for (const auto& x : s.points) off = std::max(off, ((x - mean) - (x - mean).dot(axis) * axis).norm());
+            if (off <= opt.collinearRelative * diag)
+                problems.push_back(Problem{-1, {}, "surface.points",
+                                           "control points spanning a surface (off one line by > " +
+                                               num(opt.collinearRelative) + " x bbox diagonal)",
+                                           "all within " + num(off) + " of one line: the patch is collapsed to a curve"});
+        }
     }
     const bool surfaceOk = problems.empty();
     for (std::size_t l = 0; l < patch.trims.size(); ++l) {

@@ -59,6 +59,7 @@ struct Model {
 /// Tolerances of validate(), relative to the patch's size.
 struct ValidateOptions {
     double zeroAreaRelative = 1e-12;  ///< area / (control-point bbox diagonal)^2 below this is "zero area"
+    double collinearRelative = 1e-6;  ///< all control points this close (× diagonal) to one line: collapsed
     double trimGapRelative = 1e-6;    ///< gap between consecutive trim curves / domain diagonal
     double trimOutsideRelative = 1e-6;///< how far a trim may leave the domain / domain diagonal
 };
