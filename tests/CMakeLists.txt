@@ -30,6 +30,7 @@ endif()
 
 if(NURBS_ATLAS_SUBD)
   add_executable(nurbs_atlas_subd_tests main_test.cpp subd_test.cpp)
+  target_compile_definitions(nurbs_atlas_subd_tests PRIVATE NURBS_ATLAS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_link_libraries(nurbs_atlas_subd_tests PRIVATE nurbs_atlas_subd Catch2::Catch2)
   target_compile_options(nurbs_atlas_subd_tests PRIVATE ${NURBS_ATLAS_WARNINGS})
   catch_discover_tests(nurbs_atlas_subd_tests)

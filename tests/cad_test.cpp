@@ -26,6 +26,20 @@ UvCheck cadAtlasCheck(const CadImport& cad, AtlasResult& atlas) {
     return checkAtlasMesh(atlas, atlasMeshOf(tessellateCad(cad, 1e-3), atlas));
 }
 
+/// What the atlas of an embedded part must be: patches sewn into fewer charts, L2 below
+/// 1.01, no overlapping or flipped UV triangle, sewn faces meeting within 1e-3 of the atlas.
+void checkCleanAtlas(const AtlasResult& atlas, const UvCheck& c, std::size_t patches) {
+    INFO("charts " << atlas.charts.size() << ", L2 " << atlas.overall.l2Stretch << ", overlaps " << c.overlapsWithinCharts
+                   << "/" << c.overlapsBetweenCharts << ", flipped " << c.flipped << ", seam gap " << c.maxSeamGap);
+    CHECK(atlas.charts.size() < patches);
+    CHECK(atlas.overall.l2Stretch < 1.01);
+    CHECK(c.overlapsWithinCharts == 0);
+    CHECK(c.overlapsBetweenCharts == 0);
+    CHECK(c.flipped == 0);
+    CHECK(c.seamPairs > 0);
+    CHECK(c.maxSeamGap <= 1e-3);  // of the atlas
+}
+
 }  // namespace
 
 TEST_CASE("the embedded CAD part: every face a trimmed NURBS patch, a clean atlas", "[cad]") {
@@ -43,15 +57,7 @@ TEST_CASE("the embedded CAD part: every face a trimmed NURBS patch, a clean atla
     CHECK(reversed > 0);  // Open CASCADE's solids have reversed faces
     AtlasResult atlas;
     const UvCheck c = cadAtlasCheck(cad, atlas);
-    INFO("charts " << atlas.charts.size() << ", L2 " << atlas.overall.l2Stretch << ", overlaps " << c.overlapsWithinCharts
-                   << "/" << c.overlapsBetweenCharts << ", flipped " << c.flipped << ", seam gap " << c.maxSeamGap);
-    CHECK(atlas.charts.size() < cad.model.patches.size());
-    CHECK(atlas.overall.l2Stretch < 1.01);
-    CHECK(c.overlapsWithinCharts == 0);
-    CHECK(c.overlapsBetweenCharts == 0);
-    CHECK(c.flipped == 0);
-    CHECK(c.seamPairs > 0);
-    CHECK(c.maxSeamGap <= 1e-3);  // of the atlas
+    checkCleanAtlas(atlas, c, cad.model.patches.size());
     std::filesystem::remove(path);
 }
 
@@ -197,16 +203,7 @@ TEST_CASE("the revolved part: periodic faces, cut-outs, trims that span their do
         CHECK(cad.model.adjacent(s.a, s.b));
     }
     const UvCheck c = checkAtlasMesh(atlas, atlasMeshOf(tessellateCad(cad, 1e-3), atlas));
-    INFO("charts " << atlas.charts.size() << ", L2 " << atlas.overall.l2Stretch << ", overlaps "
-                   << c.overlapsWithinCharts << "/" << c.overlapsBetweenCharts << ", flipped " << c.flipped
-                   << ", seam gap " << c.maxSeamGap);
-    CHECK(atlas.charts.size() < cad.model.patches.size());
-    CHECK(atlas.overall.l2Stretch < 1.01);
-    CHECK(c.overlapsWithinCharts == 0);
-    CHECK(c.overlapsBetweenCharts == 0);
-    CHECK(c.flipped == 0);
-    CHECK(c.seamPairs > 0);
-    CHECK(c.maxSeamGap <= 1e-3);
+    checkCleanAtlas(atlas, c, cad.model.patches.size());
     std::filesystem::remove(path);
 }
 
@@ -299,12 +296,9 @@ TEST_CASE("a CAD model reads and its atlas builds bit-identically, with one thre
         CHECK(a.model.patches[p].surface.points == b.model.patches[p].surface.points);
         CHECK(a.model.patches[p].trims.size() == b.model.patches[p].trims.size());
     }
-    RunContext one(1), two(2);
     AtlasOptions o;
     o.charts.strictness = Strictness::Weak;
-    const AtlasResult x = buildAtlas(a.model, o, &one), y = buildAtlas(a.model, o, &two);
-    CHECK(x.seamStates == y.seamStates);
-    for (std::size_t p = 0; p < x.patches.size(); ++p) CHECK(x.patches[p].texture.points == y.patches[p].texture.points);
+    CHECK(fixtures::sameAtlasWithOneAndTwoThreads(a.model, o));
     // The kept shape (BRep text) meshes like the file: every patch, a similar mesh (the
     // text rounds coordinates, so the mesher may place a node differently), and the
     // same mesh each time.

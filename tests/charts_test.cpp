@@ -323,13 +323,7 @@ TEST_CASE("regression: the atlas's progress ends at exactly 1", "[charts][atlas]
 }
 
 TEST_CASE("the atlas is identical with one and with two threads", "[charts][atlas]") {
-    for (const Model& m : {boxModel(), demoModel()}) {
-        RunContext one(1), two(2);
-        const AtlasResult a = buildAtlas(m, {}, &one), b = buildAtlas(m, {}, &two);
-        REQUIRE(a.charts.size() == b.charts.size());
-        CHECK(a.seamStates == b.seamStates);
-        for (std::size_t p = 0; p < a.patches.size(); ++p) CHECK(a.patches[p].texture.points == b.patches[p].texture.points);
-    }
+    for (const Model& m : {boxModel(), demoModel()}) CHECK(fixtures::sameAtlasWithOneAndTwoThreads(m));
 }
 
 namespace {

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <string>
 
+#include "nurbs_atlas/atlas.h"
 #include "nurbs_atlas/shapes.h"
 
 namespace fixtures {
@@ -99,6 +100,17 @@ inline NurbsSurface blenderStyleSphere() {
 inline std::string sharedModel(const std::string& name) {
     const std::filesystem::path p = std::filesystem::path(NURBS_ATLAS_SOURCE_DIR) / ".." / "shared" / "data" / "models" / name;
     return std::filesystem::exists(p) ? p.string() : std::string();
+}
+
+/// Whether the atlas of `model` is the same bit for bit with one and with two threads:
+/// every seam state and every texture control point.
+inline bool sameAtlasWithOneAndTwoThreads(const Model& model, const AtlasOptions& options = {}) {
+    RunContext one(1), two(2);
+    const AtlasResult a = buildAtlas(model, options, &one), b = buildAtlas(model, options, &two);
+    if (a.seamStates != b.seamStates || a.patches.size() != b.patches.size()) return false;
+    for (std::size_t p = 0; p < a.patches.size(); ++p)
+        if (a.patches[p].texture.points != b.patches[p].texture.points) return false;
+    return true;
 }
 
 }  // namespace fixtures

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <map>
 
+#include "fixtures.h"
 #include "nurbs_atlas/atlas.h"
 #include "nurbs_atlas/subd.h"
 #include "nurbs_atlas/tessellate.h"
@@ -206,13 +207,8 @@ TEST_CASE("subdivision models and their atlases are identical run to run and for
     const SubdModel a = subdivisionModel(mesh), b = subdivisionModel(mesh);
     for (std::size_t p = 0; p < a.model.patches.size(); ++p)
         CHECK(a.model.patches[p].surface.points == b.model.patches[p].surface.points);
-    RunContext one(1), two(2);
     AtlasOptions o;
     o.charts.strictness = Strictness::Weak;
-    const AtlasResult x = buildAtlas(a.model, o, &one), y = buildAtlas(a.model, o, &two);
-    CHECK(x.seamStates == y.seamStates);
-    for (std::size_t p = 0; p < x.patches.size(); ++p) CHECK(x.patches[p].texture.points == y.patches[p].texture.points);
-    const SubdModel t = subdivisionModel(torus);
-    const AtlasResult u = buildAtlas(t.model, {}, &one), v = buildAtlas(t.model, {}, &two);
-    for (std::size_t p = 0; p < u.patches.size(); ++p) CHECK(u.patches[p].texture.points == v.patches[p].texture.points);
+    CHECK(fixtures::sameAtlasWithOneAndTwoThreads(a.model, o));
+    CHECK(fixtures::sameAtlasWithOneAndTwoThreads(subdivisionModel(torus).model));
 }

@@ -12,7 +12,8 @@ from .blender_io.material import make_image, make_material
 from .blender_io.mesh_out import PATCH_ATTRIBUTE, build_mesh, wound_triangles
 from .core import groups, model_store
 from .core.native import NativeUnavailable, native
-from .properties import option_property
+from .preferences import PREFERENCE_OPTIONS
+from .properties import ATLAS_OPTIONS, AtlasOptions, TessellationOptions, option_property
 
 STORE_KEY = "nurbs_atlas"  # custom property on the atlas object: model + texture NURBS (JSON)
 CAD_KEY = "nurbs_atlas_model"  # custom property on an imported CAD object: its exact trimmed NURBS (JSON)
@@ -148,22 +149,12 @@ def _atlas_mesh(name, model_data, grps, textures, resolution, deflection):
     return build_mesh(bpy, name, t["positions"], t["parameters"], uvs, tris, t["triangle_patch"])
 
 
-class NURBS_ATLAS_OT_generate(bpy.types.Operator):
+class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
     """Build a texture atlas of the selected NURBS surfaces, imported CAD models and meshes (their subdivision limit surface): a mesh with "NURBS Atlas" UVs, an image and a material ready for Texture Paint"""
 
     bl_idname = "nurbs_atlas.generate"
     bl_label = "Generate Atlas"
     bl_options = {'REGISTER', 'UNDO'}
-
-    strictness: option_property("strictness")
-    direction: option_property("direction")
-    threshold: option_property("threshold")
-    grid_cells: option_property("grid_cells")
-    texture_size: option_property("texture_size")
-    margin: option_property("margin")
-    resolution: option_property("resolution")
-    deflection: option_property("deflection")
-    subd_level: option_property("subd_level")
 
     @classmethod
     def poll(cls, context):
@@ -175,9 +166,8 @@ class NURBS_ATLAS_OT_generate(bpy.types.Operator):
         threshold, grid cells) and from the scene's sidebar settings (the rest)."""
         prefs = preferences.get(context)
         scene = context.scene.nurbs_atlas
-        for name, source in (("strictness", prefs), ("threshold", prefs), ("grid_cells", prefs),
-                             ("direction", scene), ("texture_size", scene), ("margin", scene),
-                             ("resolution", scene), ("deflection", scene), ("subd_level", scene)):
+        for name in ATLAS_OPTIONS:
+            source = prefs if name in PREFERENCE_OPTIONS else scene
             if source is not None and not self.properties.is_property_set(name):
                 setattr(self, name, getattr(source, name))
 
@@ -331,16 +321,12 @@ class NURBS_ATLAS_OT_generate(bpy.types.Operator):
         return {'FINISHED'}
 
 
-class NURBS_ATLAS_OT_retessellate(bpy.types.Operator):
+class NURBS_ATLAS_OT_retessellate(TessellationOptions, bpy.types.Operator):
     """Tessellate an atlas mesh again at another resolution (NURBS splines) or deflection (CAD models): the same UVs at the same (u,v), no new atlas"""
 
     bl_idname = "nurbs_atlas.retessellate"
     bl_label = "Retessellate Atlas"
     bl_options = {'REGISTER', 'UNDO'}
-
-    resolution: option_property("resolution")
-    deflection: option_property("deflection")
-    subd_level: option_property("subd_level")
 
     @classmethod
     def poll(cls, context):
@@ -431,8 +417,7 @@ class IMPORT_SCENE_OT_nurbs_atlas_cad(bpy.types.Operator):
 
     filepath: bpy.props.StringProperty(subtype='FILE_PATH')
     filter_glob: bpy.props.StringProperty(default="*.step;*.stp;*.iges;*.igs;*.brep", options={'HIDDEN'})
-    deflection: bpy.props.FloatProperty(name="Deflection", default=1e-3, min=1e-5, max=0.1,
-                                        description="Mesh deflection, fraction of the model size")
+    deflection: option_property("deflection")
 
     def invoke(self, context, event):
         context.window_manager.fileselect_add(self)

@@ -3,6 +3,10 @@ import bpy
 from .properties import option_property
 
 
+# The options whose defaults the preferences hold (the rest come from the sidebar).
+PREFERENCE_OPTIONS = ("strictness", "threshold", "grid_cells")
+
+
 class NurbsAtlasPreferences(bpy.types.AddonPreferences):
     """Defaults the atlas uses for new scenes and for scripted runs that give no option."""
 
@@ -14,9 +18,8 @@ class NurbsAtlasPreferences(bpy.types.AddonPreferences):
 
     def draw(self, context):
         col = self.layout.column()
-        col.prop(self, "strictness")
-        col.prop(self, "threshold")
-        col.prop(self, "grid_cells")
+        for name in PREFERENCE_OPTIONS:
+            col.prop(self, name)
 
 
 def get(context=None):

@@ -20,8 +20,22 @@ def option_property(name):
     return bpy.props.IntProperty(min=lo, max=hi, subtype="PIXEL" if kind == "pixel" else "NONE", **common)
 
 
-class NurbsAtlasSettings(bpy.types.PropertyGroup):
-    """Per-scene atlas options (the sidebar) and the last run's figures."""
+# The options of a tessellation, and of a whole atlas, in the sidebar's order.
+TESSELLATION_OPTIONS = ("resolution", "deflection", "subd_level")
+ATLAS_OPTIONS = ("strictness", "direction", "threshold", "grid_cells", "texture_size", "margin") + TESSELLATION_OPTIONS
+
+
+class TessellationOptions:
+    """Mix-in declaring the tessellation options (Blender registers a base class's
+    annotations too): the scene settings, Generate Atlas and Retessellate share it."""
+
+    resolution: option_property("resolution")
+    deflection: option_property("deflection")
+    subd_level: option_property("subd_level")
+
+
+class AtlasOptions(TessellationOptions):
+    """Mix-in declaring every atlas option (ATLAS_OPTIONS)."""
 
     strictness: option_property("strictness")
     direction: option_property("direction")
@@ -29,9 +43,11 @@ class NurbsAtlasSettings(bpy.types.PropertyGroup):
     grid_cells: option_property("grid_cells")
     texture_size: option_property("texture_size")
     margin: option_property("margin")
-    resolution: option_property("resolution")
-    deflection: option_property("deflection")
-    subd_level: option_property("subd_level")
+
+
+class NurbsAtlasSettings(AtlasOptions, bpy.types.PropertyGroup):
+    """Per-scene atlas options (the sidebar) and the last run's figures."""
+
     # Last run
     last_patches: bpy.props.IntProperty(name="Patches", default=0)
     last_skipped: bpy.props.IntProperty(name="Skipped Splines", default=0)

@@ -1,26 +1,21 @@
 import bpy
 
+from .properties import ATLAS_OPTIONS, TESSELLATION_OPTIONS
+
 
 def draw_settings(layout, context):
     s = context.scene.nurbs_atlas
     col = layout.column()
-    col.prop(s, "strictness")
-    col.prop(s, "direction")
-    col.prop(s, "threshold")
-    col.prop(s, "grid_cells")
-    col.prop(s, "texture_size")
-    col.prop(s, "margin")
-    col.prop(s, "resolution")
-    col.prop(s, "deflection")
-    col.prop(s, "subd_level")
+    for name in ATLAS_OPTIONS:
+        col.prop(s, name)
     row = col.row(align=True)
     op = row.operator("nurbs_atlas.generate")
-    for name in ("strictness", "direction", "threshold", "grid_cells", "texture_size", "margin", "resolution",
-                 "deflection", "subd_level"):
+    for name in ATLAS_OPTIONS:
         setattr(op, name, getattr(s, name))
     row.operator("nurbs_atlas.check", text="", icon='CHECKMARK')
     op = col.operator("nurbs_atlas.retessellate")
-    op.resolution, op.deflection, op.subd_level = s.resolution, s.deflection, s.subd_level
+    for name in TESSELLATION_OPTIONS:
+        setattr(op, name, getattr(s, name))
     col.operator("nurbs_atlas.export_pattern", icon='EXPORT')
     if s.last_charts:
         box = col.box()

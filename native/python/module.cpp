@@ -337,6 +337,19 @@ py::dict atlasSummary(const AtlasResult& a) {
 
 }  // namespace
 
+/// The independent UV check's figures as a dict (Atlas.check() and uv_check()).
+py::dict uvCheckDict(const UvCheck& c) {
+    py::dict d;
+    d["triangles"] = c.triangles;
+    d["overlaps_within_charts"] = c.overlapsWithinCharts;
+    d["overlaps_between_charts"] = c.overlapsBetweenCharts;
+    d["flipped"] = c.flipped;
+    d["zero_area"] = c.zeroArea;
+    d["seam_pairs"] = c.seamPairs;
+    d["max_seam_gap"] = c.maxSeamGap;
+    return d;
+}
+
 #ifdef NURBS_ATLAS_HAS_SUBD
 SubdMesh subdMeshFrom(const DArray& vertices, const IArray& faceSizes, const IArray& faceVertices,
                       const py::object& creaseEdges, const py::object& creaseSharpness) {
@@ -725,13 +738,7 @@ PYBIND11_MODULE(_native, m) {
                      py::gil_scoped_release release;
                      c = checkAtlasMesh(a, atlasMesh(model, a, samplesPerSpan));
                  }
-                 py::dict d;
-                 d["triangles"] = c.triangles;
-                 d["overlaps_within_charts"] = c.overlapsWithinCharts;
-                 d["overlaps_between_charts"] = c.overlapsBetweenCharts;
-                 d["flipped"] = c.flipped;
-                 d["max_seam_gap"] = c.maxSeamGap;
-                 return d;
+                 return uvCheckDict(c);
              },
              py::arg("model"), py::arg("samples_per_span") = 8, "The independent UV check on a tessellation.")
         .def("to_json", [](const AtlasResult& a, const Model& model) { return atlasJson(model, a); })
@@ -829,15 +836,7 @@ PYBIND11_MODULE(_native, m) {
                   py::gil_scoped_release release;
                   c = checkUvLayout(p, q, tri, tp, chart, sign, o);
               }
-              py::dict d;
-              d["triangles"] = c.triangles;
-              d["overlaps_within_charts"] = c.overlapsWithinCharts;
-              d["overlaps_between_charts"] = c.overlapsBetweenCharts;
-              d["flipped"] = c.flipped;
-              d["zero_area"] = c.zeroArea;
-              d["seam_pairs"] = c.seamPairs;
-              d["max_seam_gap"] = c.maxSeamGap;
-              return d;
+              return uvCheckDict(c);
           },
           py::arg("positions"), py::arg("uvs"), py::arg("triangles"), py::arg("triangle_patch"), py::arg("patch_chart"),
           py::arg("measure_pairs") = py::none(),
