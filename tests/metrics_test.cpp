@@ -99,3 +99,41 @@ TEST_CASE("histograms hold the area fractions", "[metrics]") {
     CHECK(b == Approx(1.0).epsilon(1e-12));
     CHECK(m.areaHistogram.edges.front() == 1.0);
 }
+
+TEST_CASE("the model-wide summary agrees with merging every sample", "[metrics]") {
+    // Three "patches" of affine maps at different scales and stretches, one of them
+    // mirrored against its expected orientation: the summary must give the exact
+    // stretch, angle, maxima and counts, and the area mean and histogram to within
+    // its 1/256-octave bins.
+    std::vector<DistortionAccumulator> parts(3);
+    DistortionAccumulator all;
+    const double scales[3][2] = {{1.0, 1.0}, {2.0, 0.7}, {0.4, 0.45}};
+    for (int p = 0; p < 3; ++p)
+        for (int k = 0; k < 50; ++k) {
+            Eigen::Matrix<double, 3, 2> JS;
+            JS << 1, 0.1 * k / 50.0, 0, 1, 0.05, 0;
+            Eigen::Matrix2d JT;
+            JT << scales[p][0] * (1.0 + 0.01 * k), 0.0, 0.0, scales[p][1];
+            const double orientation = p == 2 && k % 10 == 0 ? -1.0 : 1.0;
+            parts[p].add(JS, JT, 1.0 + k, orientation);
+            all.add(JS, JT, 1.0 + k, orientation);
+        }
+    DistortionSummary summary;
+    for (const auto& a : parts) summary.merge(DistortionSummary(a));
+    const DistortionMetrics exact = all.finish(), s = summary.finish();
+    CHECK(s.l2Stretch == Approx(exact.l2Stretch).epsilon(1e-12));
+    CHECK(s.lInfStretch == Approx(exact.lInfStretch).epsilon(1e-12));
+    CHECK(s.angleMean == Approx(exact.angleMean).epsilon(1e-12));
+    CHECK(s.angleMax == Approx(exact.angleMax).epsilon(1e-12));
+    CHECK(s.areaMax == Approx(exact.areaMax).epsilon(1e-12));
+    CHECK(s.areaMean == Approx(exact.areaMean).epsilon(3e-3));
+    CHECK(s.foldovers == exact.foldovers);
+    CHECK(s.samples == exact.samples);
+    CHECK(s.area3D == Approx(exact.area3D).epsilon(1e-12));
+    for (std::size_t b = 0; b < s.angleHistogram.fraction.size(); ++b)
+        CHECK(s.angleHistogram.fraction[b] == Approx(exact.angleHistogram.fraction[b]).margin(1e-12));
+    double moved = 0.0;  // area put in another histogram bin than the exact one
+    for (std::size_t b = 0; b < s.areaHistogram.fraction.size(); ++b)
+        moved += std::abs(s.areaHistogram.fraction[b] - exact.areaHistogram.fraction[b]);
+    CHECK(moved < 0.05);
+}

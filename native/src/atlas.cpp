@@ -137,14 +137,18 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
     out.seconds.pack = since(t);
 
     t = Clock::now();
-    std::vector<DistortionAccumulator> acc(n);
+    // Each patch's samples live only while it is measured; the model-wide figures come
+    // from compact summaries (a 10,000-patch model would otherwise hold ~3 GB of samples).
+    std::vector<DistortionSummary> summary(n);
     parallelFor(n, threads, context, [&](int p) {
-        accumulateContinuous(model.patches[p], out.patches[p].texture, acc[p], 4, out.patches[p].orientation);
-        out.patches[p].metrics = acc[p].finish();
+        DistortionAccumulator acc;
+        accumulateContinuous(model.patches[p], out.patches[p].texture, acc, 4, out.patches[p].orientation);
+        out.patches[p].metrics = acc.finish();
+        summary[p] = DistortionSummary(acc);
     });
     if (context) context->throwIfCancelled();
-    DistortionAccumulator all;
-    for (const auto& a : acc) all.merge(a);
+    DistortionSummary all;
+    for (const auto& a : summary) all.merge(a);  // in patch order: deterministic
     out.overall = all.finish();
     out.seconds.metrics = since(t);
     out.seconds.total = since(start);

@@ -92,6 +92,113 @@ DistortionMetrics DistortionAccumulator::finish() const {
     return m;
 }
 
+DistortionSummary::DistortionSummary(const DistortionAccumulator& acc) {
+    samples_ = static_cast<long>(acc.samples_.size());
+    foldovers_ = acc.foldovers_;
+    degenerate_ = acc.degenerate_;
+    angleWeights_.assign(makeHistogram().fraction.size(), 0.0);
+    Histogram angles = makeHistogram();
+    std::vector<Bin> raw;
+    raw.reserve(acc.samples_.size());
+    for (const auto& s : acc.samples_) {
+        area3D_ += s.area3D;
+        area2D_ += s.area2D;
+        const double sigma = s.big * s.small;
+        if (!(std::isfinite(sigma) && sigma > 0.0)) {
+            infinite_ = true;
+            continue;
+        }
+        const double angle = s.big / s.small;
+        stretch_ += 0.5 * (s.big * s.big + s.small * s.small) * s.area3D;
+        angle_ += angle * s.area3D;
+        bigMax_ = std::max(bigMax_, s.big);
+        angleMax_ = std::max(angleMax_, angle);
+        addTo(angles, angle, s.area3D);
+        sigmaMin_ = std::min(sigmaMin_, sigma);
+        sigmaMax_ = std::max(sigmaMax_, sigma);
+        raw.push_back({static_cast<long>(std::floor(256.0 * std::log2(sigma))), s.area3D, sigma * s.area3D,
+                       s.area3D / sigma});
+    }
+    angleWeights_ = angles.fraction;
+    std::stable_sort(raw.begin(), raw.end(), [](const Bin& a, const Bin& b) { return a.key < b.key; });
+    for (const Bin& b : raw) {
+        if (!bins_.empty() && bins_.back().key == b.key) {
+            bins_.back().area3D += b.area3D;
+            bins_.back().sigmaArea += b.sigmaArea;
+            bins_.back().areaOverSigma += b.areaOverSigma;
+        } else {
+            bins_.push_back(b);
+        }
+    }
+}
+
+void DistortionSummary::merge(const DistortionSummary& o) {
+    std::vector<Bin> out;
+    out.reserve(bins_.size() + o.bins_.size());
+    std::size_t i = 0, j = 0;
+    while (i < bins_.size() || j < o.bins_.size()) {
+        if (j == o.bins_.size() || (i < bins_.size() && bins_[i].key < o.bins_[j].key)) {
+            out.push_back(bins_[i++]);
+        } else if (i == bins_.size() || o.bins_[j].key < bins_[i].key) {
+            out.push_back(o.bins_[j++]);
+        } else {
+            Bin b = bins_[i++];
+            b.area3D += o.bins_[j].area3D;
+            b.sigmaArea += o.bins_[j].sigmaArea;
+            b.areaOverSigma += o.bins_[j++].areaOverSigma;
+            out.push_back(b);
+        }
+    }
+    bins_ = std::move(out);
+    if (angleWeights_.empty()) angleWeights_.assign(o.angleWeights_.size(), 0.0);
+    for (std::size_t k = 0; k < o.angleWeights_.size(); ++k) angleWeights_[k] += o.angleWeights_[k];
+    area3D_ += o.area3D_;
+    area2D_ += o.area2D_;
+    stretch_ += o.stretch_;
+    angle_ += o.angle_;
+    bigMax_ = std::max(bigMax_, o.bigMax_);
+    angleMax_ = std::max(angleMax_, o.angleMax_);
+    sigmaMin_ = std::min(sigmaMin_, o.sigmaMin_);
+    sigmaMax_ = std::max(sigmaMax_, o.sigmaMax_);
+    samples_ += o.samples_;
+    foldovers_ += o.foldovers_;
+    degenerate_ += o.degenerate_;
+    infinite_ = infinite_ || o.infinite_;
+}
+
+DistortionMetrics DistortionSummary::finish() const {
+    DistortionMetrics m;
+    m.samples = samples_;
+    m.foldovers = foldovers_;
+    m.degenerate = degenerate_;
+    m.areaHistogram = makeHistogram();
+    m.angleHistogram = makeHistogram();
+    m.area3D = area3D_;
+    m.area2D = area2D_;
+    if (samples_ == 0) return m;
+    if (!(area2D_ > 0.0) || infinite_) {
+        m.l2Stretch = m.lInfStretch = m.areaMax = m.angleMax = m.areaMean = m.angleMean = INFINITY;
+        return m;
+    }
+    const double k2 = area2D_ / area3D_;  // σ_normalised = σ · k², Γ_normalised = Γ · k
+    m.l2Stretch = std::sqrt(stretch_ * k2 / area3D_);
+    m.lInfStretch = bigMax_ * std::sqrt(k2);
+    m.angleMean = angle_ / area3D_;
+    m.angleMax = angleMax_;
+    for (std::size_t b = 0; b < angleWeights_.size(); ++b) m.angleHistogram.fraction[b] = angleWeights_[b] / area3D_;
+    m.areaMax = std::max(sigmaMax_ * k2, 1.0 / (sigmaMin_ * k2));
+    double sumArea = 0.0;
+    for (const Bin& b : bins_) {
+        const double above = b.sigmaArea * k2, below = b.areaOverSigma / k2;  // Σ σ' dA, Σ dA / σ'
+        const double lo = std::exp2(b.key / 256.0) * k2, hi = std::exp2((b.key + 1) / 256.0) * k2;
+        const double value = lo >= 1.0 ? above : hi <= 1.0 ? below : std::max(above, below);
+        sumArea += value;
+        addTo(m.areaHistogram, value / b.area3D, b.area3D / area3D_);
+    }
+    m.areaMean = sumArea / area3D_;
+    return m;
+}
+
 void accumulateContinuous(const Patch& patch, const NurbsSurfaceT<2>& texture, DistortionAccumulator& acc,
                           int cellsPerSpan, double orientation) {
     const NurbsSurface& s = patch.surface;

@@ -158,16 +158,18 @@ ModelTexture textureModel(const Model& model, const FlattenOptions& flatten, con
     std::vector<FlattenResult> flats = flattenModel(model, flatten, context);
     ModelTexture out;
     out.patches.resize(flats.size());
-    std::vector<DistortionAccumulator> acc(flats.size());
+    std::vector<DistortionSummary> summary(flats.size());
     parallelFor(static_cast<int>(flats.size()), context ? context->threads() : 0, context, [&](int i) {
         PatchTexture& p = out.patches[i];
         p.flat = std::move(flats[i]);
         p.fit = fitTextureSurface(model.patches[i], p.flat, fit);
-        accumulateContinuous(model.patches[i], p.fit.texture, acc[i], 4, p.flat.orientation);
-        p.metrics = acc[i].finish();
+        DistortionAccumulator acc;
+        accumulateContinuous(model.patches[i], p.fit.texture, acc, 4, p.flat.orientation);
+        p.metrics = acc.finish();
+        summary[i] = DistortionSummary(acc);
     });
-    DistortionAccumulator all;
-    for (const auto& a : acc) all.merge(a);  // in patch order: deterministic
+    DistortionSummary all;
+    for (const auto& a : summary) all.merge(a);  // in patch order: deterministic
     out.overall = all.finish();
     return out;
 }

@@ -14,6 +14,7 @@
 /// dA the surface area element, and fold-overs where det J_T has the wrong sign.
 
 #include <array>
+#include <cmath>
 #include <vector>
 
 #include "nurbs_atlas/model.h"
@@ -52,6 +53,7 @@ public:
     bool empty() const { return samples_.empty(); }
 
 private:
+    friend class DistortionSummary;
     struct Sample {
         double big, small, area3D, area2D;
     };
@@ -69,6 +71,34 @@ void accumulateContinuous(const Patch& patch, const NurbsSurfaceT<2>& texture, D
 /// triangles counter-clockwise seen from the front). Zero-area 3D triangles are skipped.
 void accumulateMesh(const std::vector<Eigen::Vector3d>& positions, const std::vector<Eigen::Vector2d>& uvs,
                     const std::vector<std::array<int, 3>>& triangles, DistortionAccumulator& acc, double orientation = 1.0);
+
+/// What the metrics of many accumulators need, without their samples: the
+/// model-wide figures of an atlas of any size in little memory. Stretch, angle
+/// distortion (scale-free), maxima, counts and totals are exact; the mean and the
+/// histogram of the area distortion, which depend on the model-wide normalisation,
+/// are summed per bin of 1/256 octave of σ, so that only the bin holding σ = 1
+/// after normalisation is approximated (by the larger of its two sides' sums: an
+/// error below 0.3 % of that bin's share). Merging in order gives the same result
+/// however work was split.
+class DistortionSummary {
+public:
+    DistortionSummary() = default;
+    explicit DistortionSummary(const DistortionAccumulator& acc);
+    void merge(const DistortionSummary& other);
+    DistortionMetrics finish() const;
+
+private:
+    struct Bin {
+        long key;              ///< floor(256 · log2 σ)
+        double area3D, sigmaArea, areaOverSigma;  ///< Σ dA, Σ σ dA, Σ dA / σ
+    };
+    std::vector<Bin> bins_;    ///< sorted by key
+    std::vector<double> angleWeights_;  ///< Σ dA per bin of the angle histogram
+    double area3D_ = 0, area2D_ = 0, stretch_ = 0, angle_ = 0, bigMax_ = 0, angleMax_ = 0;
+    double sigmaMin_ = INFINITY, sigmaMax_ = 0;
+    long samples_ = 0, foldovers_ = 0, degenerate_ = 0;
+    bool infinite_ = false;    ///< a sample without texture area (σ infinite)
+};
 
 class JsonWriter;
 /// The metrics as one JSON object (the same field names in every report).
