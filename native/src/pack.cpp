@@ -1,6 +1,7 @@
 #include "nurbs_atlas/pack.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numeric>
 
@@ -117,6 +118,7 @@ Profile profileOf(const ChartOutline& outline, int q, const Eigen::Vector2d& lo,
 struct Mask {
     int width = 0, height = 0;
     std::vector<std::vector<std::pair<int, int>>> rows;
+    std::vector<int> widest;  ///< per row, the longest span
 };
 
 Mask maskOf(const ChartOutline& outline, int q, const Eigen::Vector2d& lo, double cell, int margin) {
@@ -133,11 +135,21 @@ Mask maskOf(const ChartOutline& outline, int q, const Eigen::Vector2d& lo, doubl
     // scanlines below this is conservative — a part of the chart that no scanline
     // crosses lies between two of them, and its own edges then cover it.
     std::vector<std::vector<std::pair<int, int>>> edgeSpans(h);
+    // Crossings of the scanlines at three heights in each cell row (so thin parts are
+    // kept), gathered per edge over the rows it spans: linear in edges plus crossings.
+    const double heights[3] = {0.05, 0.5, 0.95};
+    std::vector<std::array<std::vector<double>, 3>> crossings(h);
     for (const auto& loop : outline.loops)
         for (std::size_t i = 0, j = loop.size() - 1; i < loop.size(); j = i++) {
             const Eigen::Vector2d a = turn(loop[j], q) - lo, b = turn(loop[i], q) - lo;
             const int r0 = std::clamp(static_cast<int>(std::floor(std::min(a.y(), b.y()) / cell)), 0, h - 1);
             const int r1 = std::clamp(static_cast<int>(std::floor(std::max(a.y(), b.y()) / cell)), 0, h - 1);
+            for (int r = r0; r <= r1; ++r)
+                for (int f = 0; f < 3; ++f) {
+                    const double y = (r + heights[f]) * cell;
+                    if ((b.y() > y) != (a.y() > y))
+                        crossings[r][f].push_back(b.x() + (y - b.y()) / (a.y() - b.y()) * (a.x() - b.x()));
+                }
             for (int r = r0; r <= r1; ++r) {
                 const double y0 = r * cell, y1 = (r + 1) * cell;
                 double xa = a.x(), xb = b.x();
@@ -154,14 +166,7 @@ Mask maskOf(const ChartOutline& outline, int q, const Eigen::Vector2d& lo, doubl
     for (int r = 0; r < h; ++r) {
         // Crossings of the cell row's band at three heights, so thin parts are kept.
         std::vector<std::pair<int, int>> spans;
-        for (double f : {0.05, 0.5, 0.95}) {
-            const double y = (r + f) * cell;
-            std::vector<double> xs;
-            for (const auto& loop : outline.loops)
-                for (std::size_t i = 0, j = loop.size() - 1; i < loop.size(); j = i++) {
-                    const Eigen::Vector2d a = turn(loop[i], q) - lo, b = turn(loop[j], q) - lo;
-                    if ((a.y() > y) != (b.y() > y)) xs.push_back(a.x() + (y - a.y()) / (b.y() - a.y()) * (b.x() - a.x()));
-                }
+        for (auto& xs : crossings[r]) {
             std::sort(xs.begin(), xs.end());
             for (std::size_t k = 0; k + 1 < xs.size(); k += 2)
                 spans.emplace_back(static_cast<int>(std::floor(xs[k] / cell)), static_cast<int>(std::ceil(xs[k + 1] / cell)));
@@ -192,15 +197,33 @@ Mask maskOf(const ChartOutline& outline, int q, const Eigen::Vector2d& lo, doubl
             else m.rows[r].push_back(sp);
         }
     }
+    m.widest.assign(m.height, 0);
+    for (int r = 0; r < m.height; ++r)
+        for (const auto& sp : m.rows[r]) m.widest[r] = std::max(m.widest[r], sp.second - sp.first);
     return m;
 }
 
 /// Occupied cells per canvas row, as sorted disjoint spans.
 struct Canvas {
+    explicit Canvas(int w) : width(w) {}
+    int width;
     std::vector<std::vector<std::pair<int, int>>> rows;
+    std::vector<int> freeRun;  ///< per row, the longest free run of cells (rows past the end: all free)
     const std::vector<std::pair<int, int>>& row(int y) {
-        if (y >= static_cast<int>(rows.size())) rows.resize(y + 1);
+        if (y >= static_cast<int>(rows.size())) {
+            rows.resize(y + 1);
+            freeRun.resize(y + 1, width);
+        }
         return rows[y];
+    }
+    /// A necessary condition for the mask at row y, cheap to test: every row of it has a
+    /// free run as long as its longest span. Skips the rows a filling canvas has closed.
+    bool mayFit(const Mask& m, int y) const {
+        for (int r = 0; r < m.height; ++r) {
+            const int yr = y + r;
+            if (yr < static_cast<int>(freeRun.size()) && freeRun[yr] < m.widest[r]) return false;
+        }
+        return true;
     }
     /// The smallest x' >= x where the mask fits at row y, or -1 if none below `width`.
     int fitFrom(const Mask& m, int x, int y, int width) {
@@ -235,6 +258,12 @@ struct Canvas {
                 else merged.push_back(o);
             }
             occ = std::move(merged);
+            int run = 0, x0 = 0;
+            for (const auto& o : occ) {
+                run = std::max(run, o.first - x0);
+                x0 = std::max(x0, o.second);
+            }
+            freeRun[y + r] = std::max(run, width - x0);
         }
     }
 };
@@ -314,7 +343,7 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
     RasterBest best;
     for (double widthFactor : {0.8, 0.9, 1.0, 1.1, 1.25}) {
         const double cell = side0 * widthFactor / res;
-        Canvas canvas;
+        Canvas canvas(res);
         std::vector<PackedChart> placed(n);
         bool failed = false;
         for (int k : order) {
@@ -328,6 +357,7 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
                 for (int y = 0;; ++y) {
                     // Stop once no placement at this y can beat the best found.
                     if (bestKey >= 0 && static_cast<long>(y + m.height) * (res + 1) > bestKey) break;
+                    if (!canvas.mayFit(m, y)) continue;
                     const int x = canvas.fitFrom(m, 0, y, res);
                     if (x >= 0) {
                         const long key = static_cast<long>(y + m.height) * (res + 1) + x;
@@ -359,6 +389,7 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
 }
 
 PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions& options) {
+    constexpr int kFreePackingCharts = 400;
     PackResult out;
     const int n = static_cast<int>(charts.size());
     out.charts.resize(n);
@@ -483,9 +514,13 @@ PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions
     }
     if (options.method == PackMethod::Horizon) {
         // Charts dropped anywhere in the free space (holes under overhangs included),
-        // and shelves for a few large charts of awkward shape: keep the tightest.
-        PackResult free = packFree(charts, options, area, total);
-        if (free.efficiency > out.efficiency) out = std::move(free);
+        // and shelves for a few large charts of awkward shape: keep the tightest. The free
+        // placement searches every raster row for each chart, quadratic in their number:
+        // past kFreePackingCharts the horizon alone, where many small charts interlock anyway.
+        if (n <= kFreePackingCharts) {
+            PackResult free = packFree(charts, options, area, total);
+            if (free.efficiency > out.efficiency) out = std::move(free);
+        }
         PackOptions o = options;
         o.method = PackMethod::Boxes;
         PackResult boxes = packCharts(charts, o);
