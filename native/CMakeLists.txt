@@ -33,6 +33,7 @@ endif()
 
 add_executable(nurbs-atlas cli/main.cpp)
 target_link_libraries(nurbs-atlas PRIVATE nurbs_atlas_core)
+target_compile_definitions(nurbs-atlas PRIVATE NURBS_ATLAS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 if(NURBS_ATLAS_CAD)
   target_link_libraries(nurbs-atlas PRIVATE nurbs_atlas_cad)
   target_compile_definitions(nurbs-atlas PRIVATE NURBS_ATLAS_HAS_CAD=1)

@@ -12,6 +12,7 @@ PACKAGES=(
   libocct-data-exchange-dev libocct-visualization-dev libocct-ocaf-dev libtbb-dev
   blender
   clang libclang-rt-14-dev
+  python3-matplotlib
 )
 
 missing=()

@@ -13,6 +13,12 @@
 #include <algorithm>
 #include <chrono>
 
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdlib>
+
 #include "nurbs_atlas/atlas.h"
 #ifdef NURBS_ATLAS_HAS_CAD
 #include "nurbs_atlas/cad.h"
@@ -55,6 +61,11 @@ const char* kUsage =
     "                                    writes atlas.json, atlas.obj (vt = texture NURBS), atlas.svg\n"
     "                                    and atlas.png (the layout), pattern.svg (the sewing pattern\n"
     "                                    at true size) and checks the UVs independently\n"
+    "  bench [--out DIR] [--models DIR] [--paper] [--quick] [--no-render] [--scaling 10,100,1000,10000]\n"
+    "                                    the benchmark in headless Blender: every model (embedded, the teaset,\n"
+    "                                    the CAD files of --models) ours against Blender's unwraps on the same\n"
+    "                                    mesh, stage times, distortion, overlaps, pictures, scaling; writes\n"
+    "                                    bench.md, bench.json and pictures/ into DIR (default out/bench)\n"
     "  bench-charts MODEL... [--copies N] chart generation time per stage on one thread for the models\n"
     "                                    side by side (N copies each), a benchmark, not a test\n"
     "  bench-flatten MODEL.bpt [--grid N] per-patch flatten time and energy, paper solver against\n"
@@ -129,10 +140,21 @@ Model readModel(const std::string& path) {
     if (path == "demo") return demoModel();
     if (path == "box") return filletedBox(2.0, 1.4, 0.8, 0.25, 0.25);
     if (path == "cylinder") return cylinderPatches(0.5, 1.0, 4);
+    if (path.rfind("sheet:", 0) == 0) {
+        std::size_t used = 0;
+        int n = 0;
+        try {
+            n = std::stoi(path.substr(6), &used);
+        } catch (const std::exception&) {
+        }
+        if (n < 1 || n > 1000000 || used != path.size() - 6)
+            throw std::invalid_argument("'" + path + "': expected sheet:N with N patches from 1 to 1000000");
+        return wavySheet(n);
+    }
 #ifdef NURBS_ATLAS_HAS_CAD
     if (isCadFile(path)) return readCad(path).model;
 #endif
-    throw std::invalid_argument("cannot read '" + path + "': expected a .bpt, .step, .iges or .brep file (or an embedded model: demo, box, cylinder)");
+    throw std::invalid_argument("cannot read '" + path + "': expected a .bpt, .step, .iges or .brep file (or an embedded model: demo, box, cylinder, sheet:N)");
 }
 
 FlattenOptions flattenOptions(const Args& a) {
@@ -423,6 +445,66 @@ int runBenchCharts(const Args& a) {
     return 0;
 }
 
+// This process's own peak resident memory: VmHWM belongs to its address space, while
+// getrusage's ru_maxrss survives exec and would report the parent's (Blender's) peak.
+long peakRssBytes() {
+    std::ifstream status("/proc/self/status");
+    std::string line;
+    while (std::getline(status, line))
+        if (line.rfind("VmHWM:", 0) == 0) return std::atol(line.c_str() + 6) * 1024;  // kB
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return static_cast<long>(u.ru_maxrss) * 1024;
+}
+
+// One pipeline run on a generated model, its figures as one JSON line on stdout: the
+// scaling part of the benchmark runs it once per size in its own process, so that the
+// peak memory is this run's alone.
+int runBenchScale(const Args& a) {
+    if (a.positional.empty()) throw std::invalid_argument("bench-scale: expected a model (e.g. sheet:1000)");
+    const Model model = readModel(a.positional[0]);
+    RunContext ctx(intOption(a, "threads", 0, 0, 256));
+    const auto t0 = std::chrono::steady_clock::now();
+    const AtlasResult atlas = buildAtlas(model, atlasOptions(a), &ctx);
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const auto& t = atlas.seconds;
+    JsonWriter w;
+    w.beginObject().field("model", a.positional[0]).field("patches", model.patches.size())
+        .field("seams", atlas.seams.seams.size()).field("charts", atlas.charts.size()).field("threads", ctx.threads())
+        .field("wall_seconds", wall).field("peak_rss_bytes", peakRssBytes())
+        .field("l2_stretch", atlas.overall.l2Stretch).field("linf_stretch", atlas.overall.lInfStretch)
+        .field("packing_efficiency", atlas.packingEfficiency);
+    w.key("seconds").beginObject().field("flatten", t.flatten).field("fit", t.fit).field("seams", t.seams)
+        .field("placement", t.placement).field("segmentation", t.segmentation).field("overlap", t.overlap)
+        .field("adjust", t.adjust).field("pack", t.pack).field("metrics", t.metrics).field("total", t.total).endObject();
+    w.endObject();
+    std::cout << w.str() << std::endl;
+    return 0;
+}
+
+// The benchmark runs inside headless Blender (its Unwrap, Smart UV Project and Lightmap
+// Pack are measured beside ours on the same mesh): this command only starts it with
+// bench/run.py from the source tree and passes the options on.
+int runBench(int argc, char** argv) {
+    const fs::path source = NURBS_ATLAS_SOURCE_DIR;
+    const fs::path script = source / "bench" / "run.py";
+    if (!fs::exists(script)) throw std::runtime_error("bench: expected the benchmark script at " + script.string());
+    const char* blender = std::getenv("BLENDER");
+    std::vector<std::string> cmd = {blender && *blender ? blender : "blender", "-b", "--factory-startup",
+                                    "--python-exit-code", "1", "--python", script.string(), "--",
+                                    "--addon-dir", (source / "addon").string()};
+    for (int i = 2; i < argc; ++i) cmd.emplace_back(argv[i]);
+    std::vector<char*> args;
+    for (auto& c : cmd) args.push_back(c.data());
+    args.push_back(nullptr);
+    std::error_code ec;
+    const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+    if (!ec) setenv("NURBS_ATLAS_CLI", self.c_str(), 0);
+    execvp(args[0], args.data());
+    throw std::runtime_error(std::string("bench: cannot start Blender ('") + args[0] + "'): " + std::strerror(errno) +
+                             "; set BLENDER to its path");
+}
+
 int runDemo(const Args& a) {
     auto out = a.options.count("out") ? fs::path(a.options.at("out")) : fs::path("out/demo");
     const int resolution = intOption(a, "resolution", 8, 1, 256);
@@ -453,6 +535,8 @@ int main(int argc, char** argv) {
         if (args.command == "atlas") return runAtlas(args);
         if (args.command == "bench-charts") return runBenchCharts(args);
         if (args.command == "bench-flatten") return runBenchFlatten(args);
+        if (args.command == "bench-scale") return runBenchScale(args);
+        if (args.command == "bench") return runBench(argc, argv);
         if (args.command.empty() || args.command == "help" || args.options.count("help")) {
             std::cout << kUsage;
             return args.command.empty() ? 2 : 0;

@@ -165,6 +165,7 @@ py::dict metricsDict(const DistortionMetrics& m) {
     d["degenerate"] = m.degenerate;
     d["area_histogram"] = m.areaHistogram.fraction;
     d["angle_histogram"] = m.angleHistogram.fraction;
+    d["histogram_edges"] = std::vector<double>(m.areaHistogram.edges.begin(), m.areaHistogram.edges.end() - 1);
     return d;
 }
 
@@ -520,6 +521,11 @@ PYBIND11_MODULE(_native, m) {
             if (i < 0 || i >= static_cast<int>(model.patches.size())) throw py::index_error("patch index out of range");
             return model.patches[i].surface;
         })
+        .def("is_trimmed", [](const Model& model, int i) {
+                 if (i < 0 || i >= static_cast<int>(model.patches.size())) throw py::index_error("patch index out of range");
+                 return model.patches[i].isTrimmed();
+             },
+             py::arg("index"), "Whether patch `index` has trim loops.")
         .def("patch_name", [](const Model& model, int i) {
             if (i < 0 || i >= static_cast<int>(model.patches.size())) throw py::index_error("patch index out of range");
             return model.patches[i].name;
@@ -845,9 +851,13 @@ PYBIND11_MODULE(_native, m) {
           "(only between the patch pairs of measure_pairs (k, 2) when given: the sewn ones).");
     m.def("build_atlas",
           [](const Model& model, const std::string& strictness, const std::array<double, 3>& direction, double threshold,
-             int gridCells, int textureSize, int margin, int threads, RunContext* context) {
+             int gridCells, int textureSize, int margin, int threads, RunContext* context, const std::string& solver,
+             int diagonals, const std::string& pack) {
               AtlasOptions o;
-              o.flatten.gridCells = gridCells;
+              o.flatten = flattenOptionsFrom(gridCells, solver, diagonals, true);
+              if (pack == "boxes") o.pack.method = PackMethod::Boxes;
+              else if (pack != "horizon")
+                  throw InvalidInput({Problem{-1, {}, "pack", "horizon or boxes", "'" + pack + "'"}});
               o.charts.strictness = strictnessFrom(strictness);
               o.charts.direction = Eigen::Vector3d(direction[0], direction[1], direction[2]);
               if (!o.charts.direction.allFinite())
@@ -871,9 +881,11 @@ PYBIND11_MODULE(_native, m) {
           },
           py::arg("model"), py::arg("strictness") = "NONE", py::arg("direction") = std::array<double, 3>{0, 0, 1},
           py::arg("threshold") = 0.1, py::arg("grid_cells") = 16, py::arg("texture_size") = 2048, py::arg("margin") = 4,
-          py::arg("threads") = 0, py::arg("context") = nullptr,
+          py::arg("threads") = 0, py::arg("context") = nullptr, py::arg("solver") = "newton", py::arg("diagonals") = 2,
+          py::arg("pack") = "horizon",
           "The whole pipeline (flatten, fit, seams, charts, pack), GIL released; ValueError for bad input naming the "
-          "patch and field, Cancelled when the context was cancelled.");
+          "patch and field, Cancelled when the context was cancelled. solver='paper', diagonals=1 and pack='boxes' "
+          "give the published algorithm's choices.");
     m.def("demo_model", &demoModel, "The embedded demo model: a vase, a trimmed plate and a filleted, drilled box (20 patches).");
     m.def("filleted_box", &filletedBox, py::arg("width") = 2.0, py::arg("depth") = 1.4, py::arg("height") = 0.8,
           py::arg("radius") = 0.25, py::arg("hole_radius") = 0.25, "A CAD-like test solid of 14 NURBS patches.");

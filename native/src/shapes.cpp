@@ -1,6 +1,8 @@
 #include "nurbs_atlas/shapes.h"
 
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace nurbs_atlas {
 
@@ -207,6 +209,43 @@ Model filletedBox(double W, double D, double H, double r, double rh) {
     for (int k = 0; k < 4; ++k)
         add(revolve(lineProfile(rh, 0.0, rh, H), k * M_PI / 2, (k + 1) * M_PI / 2), "hole " + std::to_string(k + 1),
             true);
+    return m;
+}
+
+Model wavySheet(int patches) {
+    if (patches < 1) throw std::invalid_argument("wavySheet: expected at least one patch, found " + std::to_string(patches));
+    int a = 1;
+    for (int d = 1; static_cast<long>(d) * d <= patches; ++d)
+        if (patches % d == 0) a = d;
+    const int b = patches / a;
+    const auto height = [](double x, double y) { return 0.2 * std::sin(x) * std::cos(0.8 * y); };
+    Model m;
+    m.patches.reserve(static_cast<std::size_t>(patches));
+    for (int j = 0; j < a; ++j)
+        for (int i = 0; i < b; ++i) {
+            Patch p;
+            NurbsSurface& s = p.surface;
+            s.orderU = s.orderV = 4;
+            s.countU = s.countV = 4;
+            s.knotsU = s.knotsV = {0, 0, 0, 0, 1, 1, 1, 1};
+            for (int r = 0; r < 4; ++r)
+                for (int c = 0; c < 4; ++c) {
+                    const double x = i + c / 3.0, y = j + r / 3.0;
+                    s.points.emplace_back(x, y, height(x, y));
+                }
+            const int index = static_cast<int>(m.patches.size());
+            if (index % 7 == 3) {
+                TrimLoop outer;
+                outer.curves.push_back(NurbsCurve2::polyline({{0, 0}, {1, 0}, {1, 1}, {0, 1}, {0, 0}}));
+                TrimLoop hole;
+                hole.outer = false;
+                hole.curves.push_back(circleArc({0.5, 0.5}, 0.2, 2 * M_PI, 0.0));
+                p.trims = {outer, hole};
+            }
+            p.name = "sheet " + std::to_string(i) + "," + std::to_string(j);
+            p.sourceId = index;
+            m.patches.push_back(std::move(p));
+        }
     return m;
 }
 

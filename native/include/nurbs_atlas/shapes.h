@@ -52,4 +52,11 @@ Model filletedBox(double width, double depth, double height, double radius, doub
 /// with smooth and sharp seams, holes and poles.
 Model demoModel();
 
+/// A generated model of exactly `patches` patches for scaling benchmarks: a wavy
+/// sheet z = 0.2·sin(x)·cos(0.8·y) over an a × b grid of unit cells (a·b = patches,
+/// a the largest divisor <= sqrt(patches)), one bicubic Bezier patch per cell with
+/// control points on the height field, so neighbours share their boundary curves
+/// exactly; every seventh patch has a round hole (a trimmed patch). Deterministic.
+Model wavySheet(int patches);
+
 }  // namespace nurbs_atlas

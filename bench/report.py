@@ -1,0 +1,273 @@
+"""The benchmark's outputs: the Markdown tables, the pictures (distortion histograms,
+ours against LSCM and ABF on the same charts; the scaling plot) and the textured
+render of each atlas (Cycles, a colour grid on the "NURBS Atlas" UVs)."""
+
+import contextlib
+import math
+import os
+import sys
+
+import numpy as np
+
+import scaling
+
+PAPER_SECONDS = 1000.0   # the paper's published total for its 116-patch model
+PAPER_PATCHES = 116
+BLENDER_METHODS = ("blender_abf", "blender_lscm", "blender_smart", "blender_lightmap")
+SHORT = {"blender_abf": "ABF", "blender_lscm": "LSCM", "blender_smart": "Smart UV", "blender_lightmap": "Lightmap"}
+
+
+def cpu_name():
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return "unknown"
+
+
+@contextlib.contextmanager
+def _quiet():
+    sys.stdout.flush()
+    saved = os.dup(1)
+    with open(os.devnull, "w") as null:
+        os.dup2(null.fileno(), 1)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 1)
+            os.close(saved)
+
+
+def render(bpy, ob, path, size=(480, 360)):
+    """Cycles (CPU, 16 samples) of `ob` with a colour grid through its active UV layer."""
+    from mathutils import Vector
+
+    scene = bpy.context.scene
+    image = bpy.data.images.get("bench grid") or bpy.data.images.new("bench grid", 1024, 1024)
+    image.generated_type = 'COLOR_GRID'
+    mat = bpy.data.materials.get("bench grid") or bpy.data.materials.new("bench grid")
+    mat.use_nodes = True
+    nodes = mat.node_tree.nodes
+    tex = nodes.get("Image Texture") or nodes.new("ShaderNodeTexImage")
+    tex.image = image
+    bsdf = nodes["Principled BSDF"]
+    mat.node_tree.links.new(tex.outputs["Color"], bsdf.inputs["Base Color"])
+    ob.data.materials.clear()
+    ob.data.materials.append(mat)
+    cam_data = bpy.data.cameras.new("bench camera")
+    cam = bpy.data.objects.new("bench camera", cam_data)
+    scene.collection.objects.link(cam)
+    sun_data = bpy.data.lights.new("bench sun", 'SUN')
+    sun_data.energy = 3.0
+    sun = bpy.data.objects.new("bench sun", sun_data)
+    scene.collection.objects.link(sun)
+    try:
+        direction = Vector((1.0, -1.3, 0.9)).normalized()
+        cam.rotation_euler = (-direction).to_track_quat('-Z', 'Y').to_euler()
+        sun.rotation_euler = (-Vector((0.5, -0.8, 1.0)).normalized()).to_track_quat('-Z', 'Y').to_euler()
+        corners = [ob.matrix_world @ Vector(c) for c in ob.bound_box]
+        scene.camera = cam
+        scene.render.resolution_x, scene.render.resolution_y = size
+        scene.render.resolution_percentage = 100
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        location, _ = cam.camera_fit_coords(depsgraph, [x for c in corners for x in c])
+        cam.location = Vector(location) + direction * 0.05 * (corners[6] - corners[0]).length
+        cam_data.clip_end = 1e3 * max((corners[6] - corners[0]).length, 1e-3)
+        cam_data.clip_start = cam_data.clip_end * 1e-6
+        scene.render.engine = 'CYCLES'
+        scene.cycles.device = 'CPU'
+        scene.cycles.samples = 16
+        scene.cycles.use_denoising = False
+        if scene.world is None:
+            scene.world = bpy.data.worlds.new("bench world")
+        scene.world.color = (0.4, 0.4, 0.45)
+        scene.render.filepath = path
+        scene.render.image_settings.file_format = 'PNG'
+        with _quiet():  # Cycles prints a line per step to the process's stdout
+            bpy.ops.render.render(write_still=True)
+    finally:
+        bpy.data.objects.remove(cam)
+        bpy.data.cameras.remove(cam_data)
+        bpy.data.objects.remove(sun)
+        bpy.data.lights.remove(sun_data)
+
+
+def _pyplot():
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        return plt
+    except ImportError:
+        return None
+
+
+def pictures(bench, folder):
+    """Histograms per model and the scaling plot (matplotlib from Debian; skipped, and
+    said so in the report, when it is missing)."""
+    plt = _pyplot()
+    bench["pictures"] = plt is not None
+    if plt is None:
+        return
+    for m in bench["models"]:
+        series = [("ours", m["ours"])] + [(SHORT[k], m[k]) for k in ("blender_lscm", "blender_abf")
+                                          if k in m and "error" not in m[k]]
+        edges = m["ours"]["histogram_edges"]
+        labels = [f"{e:.2f}" for e in edges[:-1]] + [f">{edges[-1]:.2f}"]
+        fig, axes = plt.subplots(1, 2, figsize=(11, 3.6))
+        width = 0.8 / len(series)
+        x = np.arange(len(labels))
+        for ax, key, title in ((axes[0], "area_histogram", "area distortion max(σ, 1/σ)"),
+                               (axes[1], "angle_histogram", "angle distortion Γ/γ")):
+            for i, (name, row) in enumerate(series):
+                ax.bar(x + (i - (len(series) - 1) / 2) * width, row[key], width, label=name)
+            ax.set_xticks(x[::4])
+            ax.set_xticklabels(labels[::4])
+            ax.set_ylabel("share of surface area")
+            ax.set_title(f"{m['name']}: {title}")
+            ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(os.path.join(folder, f"{m['name']}_histograms.png"), dpi=90)
+        plt.close(fig)
+    if bench.get("scaling"):
+        scaling.plot(plt, bench["scaling"], os.path.join(folder, "scaling.png"))
+
+
+def _f(v, digits=3):
+    if v is None:
+        return "–"
+    if isinstance(v, float) and (math.isinf(v) or math.isnan(v)):
+        return "inf" if math.isinf(v) else "nan"
+    return f"{v:.{digits}f}"
+
+
+def _overlaps(row):
+    return f"{row['overlaps_within']}/{row['overlaps_between']}"
+
+
+def markdown(bench):
+    mach = bench["machine"]
+    lines = [
+        "# NURBS Atlas benchmark",
+        "",
+        f"{bench['date']}, {mach['cpus']} cores ({mach['processor']}), Blender {mach['blender']}, "
+        f"Python {mach['python']}; whole run {bench['seconds']:.0f} s. Written by `nurbs-atlas bench`.",
+        "",
+        "Every layout is measured by the same native code on the same triangles (`bench/measure.py`): stretch "
+        "(L2, L∞; 1 is ideal), area distortion max(σ, 1/σ) and angle distortion Γ/γ (mean / max), charts "
+        "(ours) or UV islands (Blender's), overlapping triangle pairs within/between charts, flipped triangles, "
+        "and coverage (UV area over its square). Our time is the whole pipeline (flatten to packing, and the "
+        "continuous metrics) plus the UVs of this mesh; Blender's is the operator and Pack Islands.",
+        "",
+        "## Our atlas, per model (paper Table 1 and more)",
+        "",
+        "| model | patches | trimmed | seams | triangles | charts | L2 | L∞ | area mean/max | angle mean/max | "
+        "packing | overlaps | flipped | seam gap | flatten | fit | seams | placement | segmentation | overlap | "
+        "adjust | pack | metrics | total (s) |",
+        "|" + "---|" * 24,
+    ]
+    for m in bench["models"]:
+        o, s = m["ours"], m["ours"]["seconds"]
+        lines.append(
+            f"| {m['name']} | {m['patches']} | {m['trimmed']} | {o['seams']} | {m['triangles']} | {o['charts']} | "
+            f"{_f(o['l2_stretch'], 4)} | {_f(o['linf_stretch'], 2)} | {_f(o['area_mean'])}/{_f(o['area_max'], 1)} | "
+            f"{_f(o['angle_mean'])}/{_f(o['angle_max'], 1)} | {_f(o['packing_efficiency'], 2)} | {_overlaps(o)} | "
+            f"{o['flipped']} | {o['max_seam_gap']:.1e} | " +
+            " | ".join(_f(s[k], 2) for k in ("flatten", "fit", "seams", "placement", "segmentation", "overlap",
+                                               "adjust", "pack", "metrics", "total")) + " |")
+    lines += ["", "Continuous metrics (quadrature of the texture NURBS over the trimmed domains; tessellation-free):", "",
+              "| model | L2 | L∞ | area mean/max | angle mean/max | fold-over samples |", "|---|---|---|---|---|---|"]
+    for m in bench["models"]:
+        c = m["ours"]["continuous"]
+        lines.append(f"| {m['name']} | {_f(c['l2_stretch'], 4)} | {_f(c['linf_stretch'], 2)} | "
+                     f"{_f(c['area_mean'])}/{_f(c['area_max'], 1)} | {_f(c['angle_mean'])}/{_f(c['angle_max'], 1)} | "
+                     f"{c['foldovers']} |")
+    if any(k in m for m in bench["models"] for k in BLENDER_METHODS):
+        lines += ["", "## Against Blender on the same mesh", "",
+                  "Ratios are Blender's over ours: time > 1 means we are faster; L2 > 1 means Blender's stretch is "
+                  "higher. ABF and LSCM get seams at our chart boundaries (paper Fig. 8); Smart UV Project "
+                  "and Lightmap Pack cut their own.", "",
+                  "| model | method | islands | L2 | L∞ | area mean | angle mean | coverage | overlaps | flipped | "
+                  "time (s) | time ratio | L2 ratio |", "|" + "---|" * 13]
+        for m in bench["models"]:
+            o = m["ours"]
+            ours_time = o["seconds"]["total"] + o["seconds_uv"]
+            lines.append(f"| {m['name']} | **ours** | {o['charts']} | {_f(o['l2_stretch'], 4)} | "
+                         f"{_f(o['linf_stretch'], 2)} | {_f(o['area_mean'])} | {_f(o['angle_mean'])} | "
+                         f"{_f(o['coverage'], 2)} | {_overlaps(o)} | {o['flipped']} | {_f(ours_time, 2)} | 1 | 1 |")
+            for k in BLENDER_METHODS:
+                if k not in m:
+                    continue
+                b = m[k]
+                if "error" in b:
+                    lines.append(f"| {m['name']} | {SHORT[k]} | failed: {b['error']} |" + " |" * 10)
+                    continue
+                t = b["seconds"]["total"]
+                lines.append(f"| {m['name']} | {SHORT[k]} | {b['charts']} | {_f(b['l2_stretch'], 4)} | "
+                             f"{_f(b['linf_stretch'], 2)} | {_f(b['area_mean'])} | {_f(b['angle_mean'])} | "
+                             f"{_f(b['coverage'], 2)} | {_overlaps(b)} | {b['flipped']} | {_f(t, 2)} | "
+                             f"{_f(t / max(ours_time, 1e-9), 2)} | {_f(b['l2_stretch'] / o['l2_stretch'], 4)} |")
+    paper_rows = [m for m in bench["models"] if "paper_d1" in m]
+    if paper_rows:
+        lines += ["", "## The published algorithm (--paper): paper solver, bounding-box packing", "",
+                  "| model | variant | charts | L2 | L∞ | area mean | angle mean | packing | overlaps | flipped | "
+                  "flatten (s) | total (s) | ours total (s) |", "|" + "---|" * 13]
+        for m in paper_rows:
+            for d in (1, 2):
+                p = m[f"paper_d{d}"]
+                c = p["continuous"]
+                lines.append(f"| {m['name']} | {d} diagonal{'s' if d > 1 else ''} | {p['charts']} | "
+                             f"{_f(c['l2_stretch'], 4)} | {_f(c['linf_stretch'], 2)} | {_f(c['area_mean'])} | "
+                             f"{_f(c['angle_mean'])} | {_f(p['packing_efficiency'], 2)} | {_overlaps(p)} | "
+                             f"{p['flipped']} | {_f(p['seconds']['flatten'], 2)} | {_f(p['seconds']['total'], 2)} | "
+                             f"{_f(m['ours']['seconds']['total'], 2)} |")
+    tea = next((m for m in bench["models"] if m["name"] == "teaset"), None)
+    lines += ["", "## Targets", ""]
+    if tea:
+        t = tea["ours"]["seconds"]["total"]
+        lines.append(f"- Whole pipeline on the teaset ({tea['patches']} patches): {t:.2f} s; the paper's published "
+                     f"total is about {PAPER_SECONDS:.0f} s for {PAPER_PATCHES} patches: "
+                     f"{PAPER_SECONDS / t:.0f}× faster (target ≥ 1000×).")
+    sc = bench.get("scaling")
+    if sc:
+        rows = sc["rows"]
+        last = rows[-1]
+        lines.append(f"- Scaling exponent of the total time over {rows[0]['patches']}–{last['patches']} patches: "
+                     f"{sc['exponent_total']:.2f}" + (f" ({sc['exponent_total_from_100']:.2f} from 100 patches)"
+                                                      if "exponent_total_from_100" in sc else "") +
+                     " (target ≤ 1.2); peak memory at "
+                     f"{last['patches']} patches: {last['peak_rss_bytes'] / 2**20:.0f} MB (target ≤ 2 GB).")
+    for k in ("blender_abf", "blender_smart"):
+        wins = [m for m in bench["models"] if k in m and "error" not in m[k]]
+        if not wins:
+            continue
+        faster = sum(1 for m in wins if m[k]["seconds"]["total"] > m["ours"]["seconds"]["total"] + m["ours"]["seconds_uv"])
+        lower = sum(1 for m in wins if m["ours"]["l2_stretch"] <= m[k]["l2_stretch"])
+        fewer = sum(1 for m in wins if m["ours"]["charts"] <= m[k]["charts"])
+        lines.append(f"- Against {SHORT[k]}: faster on {faster}/{len(wins)} models, L2 no worse on {lower}/{len(wins)}, "
+                     f"no more charts on {fewer}/{len(wins)}.")
+    if sc:
+        lines += ["", "## Scaling (generated wavy sheets, `sheet:N`)", "",
+                  "| patches | seams | charts | flatten | placement | segmentation | adjust | pack | metrics | total (s) | "
+                  "peak memory (MB) | L2 |", "|" + "---|" * 12]
+        for r in sc["rows"]:
+            s = r["seconds"]
+            lines.append(f"| {r['patches']} | {r['seams']} | {r['charts']} | " +
+                         " | ".join(_f(s[k], 2) for k in ("flatten", "placement", "segmentation", "adjust", "pack",
+                                                          "metrics", "total")) +
+                         f" | {r['peak_rss_bytes'] / 2**20:.0f} | {_f(r['l2_stretch'], 4)} |")
+        lines.append("")
+        lines.append("Fitted exponents per stage: " + ", ".join(f"{k} {v:.2f}" for k, v in sc["exponent_stage"].items()))
+    if bench.get("failures"):
+        lines += ["", "## Failures", ""] + [f"- {f['name']}: {f['error']}" for f in bench["failures"]]
+    lines += ["", "## Pictures", ""]
+    if bench.get("pictures"):
+        lines.append("`pictures/NAME_histograms.png` (area and angle distortion, ours against LSCM and ABF on the same "
+                     "charts), `pictures/NAME_layout.png` (our atlas), `pictures/NAME_render.png` (a colour grid "
+                     "through our UVs, Cycles), `pictures/scaling.png`.")
+    else:
+        lines.append("matplotlib is missing (Debian: python3-matplotlib): no histograms or scaling plot.")
+    return "\n".join(lines) + "\n"
