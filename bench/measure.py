@@ -80,6 +80,17 @@ def measure(nat, positions, triangles, corner_uv, triangle_chart=None, triangle_
     positions = np.asarray(positions, dtype=np.float64)
     triangles = np.asarray(triangles, dtype=np.int64)
     corner_uv = np.asarray(corner_uv, dtype=np.float64).reshape(-1, 3, 2)
+    # Slivers of the mesher (3D area below 1e-6 of the mean), whose UVs collapse in
+    # Blender's float32 UV layers, would make any layout's stretch infinite: they are
+    # left out by their 3D area alone, so of every layout alike, and counted.
+    p = positions[triangles]
+    area3 = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+    sliver = area3 < 1e-6 * max(float(area3.mean()) if len(area3) else 0.0, 1e-300)
+    if sliver.any():
+        keep = ~sliver
+        triangles, corner_uv = triangles[keep], corner_uv[keep]
+        if triangle_chart is not None:
+            triangle_chart, triangle_patch = np.asarray(triangle_chart)[keep], np.asarray(triangle_patch)[keep]
     m = len(triangles)
     corner_pos = positions[triangles].reshape(-1, 3)
     uv = corner_uv.reshape(-1, 2)
@@ -98,6 +109,7 @@ def measure(nat, positions, triangles, corner_uv, triangle_chart=None, triangle_
     side = float(max(np.ptp(uv[:, 0]), np.ptp(uv[:, 1]))) if m else 0.0
     return {
         "triangles": m,
+        "slivers_left_out": int(sliver.sum()),
         "charts": int(len(np.unique(chart))) if m else 0,
         "l2_stretch": distortion["l2_stretch"],
         "linf_stretch": distortion["linf_stretch"],

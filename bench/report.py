@@ -261,6 +261,17 @@ def markdown(bench):
                          f" | {r['peak_rss_bytes'] / 2**20:.0f} | {_f(r['l2_stretch'], 4)} |")
         lines.append("")
         lines.append("Fitted exponents per stage: " + ", ".join(f"{k} {v:.2f}" for k, v in sc["exponent_stage"].items()))
+    cn = bench.get("cancel")
+    if cn and cn["rows"]:
+        lines += ["", f"## Cancellation (`sheet:{cn['patches']}`, cancelled at several moments, one run each)", "",
+                  "| cancelled at (s) | stage | returned after (ms) | raised Cancelled |", "|---|---|---|---|"]
+        for r in cn["rows"]:
+            if "latency" in r:
+                lines.append(f"| {r['at']:.2f} | {r['stage']} | {r['latency'] * 1e3:.0f} | {r['cancelled']} |")
+            else:
+                lines.append(f"| {r['at']:.2f} | finished in {r['seconds']:.2f} s, before the cancel | – | – |")
+        if cn.get("max_latency") is not None:
+            lines.append(f"\nLongest: {cn['max_latency'] * 1e3:.0f} ms (target ≤ 500 ms).")
     if bench.get("failures"):
         lines += ["", "## Failures", ""] + [f"- {f['name']}: {f['error']}" for f in bench["failures"]]
     lines += ["", "## Pictures", ""]

@@ -26,6 +26,7 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 
+import cancel  # noqa: E402
 import measure  # noqa: E402
 import models as bench_models  # noqa: E402
 import report  # noqa: E402
@@ -34,6 +35,7 @@ import scaling  # noqa: E402
 STAGES = ("flatten", "fit", "seams", "placement", "segmentation", "overlap", "adjust", "pack", "metrics", "total")
 MARGIN = 4 / 2048  # our default margin (4 px of 2048), given to Blender's packers too
 PAPER_PATCH_LIMIT = 200  # the paper solver takes ~0.2 s a patch: --paper runs up to this size
+LIGHTMAP_TRIANGLE_LIMIT = 12000  # Lightmap Pack is a Python operator, quadratic in faces (1.3 s at 4,280)
 
 
 def parse():
@@ -45,9 +47,11 @@ def parse():
     ap.add_argument("--paper", action="store_true", help="also the published algorithm, 1 and 2 diagonals")
     ap.add_argument("--paper-limit", type=int, default=PAPER_PATCH_LIMIT)
     ap.add_argument("--quick", action="store_true", help="embedded models only, scaling to 100 patches")
+    ap.add_argument("--lightmap-limit", type=int, default=LIGHTMAP_TRIANGLE_LIMIT,
+                    help="Lightmap Pack only on meshes of at most this many triangles")
     ap.add_argument("--no-render", action="store_true")
     ap.add_argument("--no-blender-uv", action="store_true")
-    ap.add_argument("--scaling", default="10,100,1000,10000")
+    ap.add_argument("--scaling", default=None, help="patch counts (default 10,100,1000,10000; --quick 10,100)")
     ap.add_argument("--only", default="", help="comma-separated model names")
     return ap.parse_args(argv)
 
@@ -129,6 +133,10 @@ def run_model(bpy, nat, entry, args, pictures):
     if not args.no_blender_uv:
         out["seams_marked"] = blender_uv.mark_chart_seams(ob_mesh, chart[face_patch], 1e-5)
         for method in blender_uv.METHODS:
+            if method == "blender_lightmap" and out["triangles"] > args.lightmap_limit:
+                out[method] = {"error": f"skipped: {out['triangles']} triangles > --lightmap-limit "
+                                        f"{args.lightmap_limit} (a quadratic Python operator)"}
+                continue
             try:
                 seconds, uv = blender_uv.run(bpy, ob, method, MARGIN)
                 row = measure.measure(nat, positions, welded, uv)
@@ -186,14 +194,20 @@ def main():
         except Exception as exc:
             traceback.print_exc()
             failures.append({"name": entry.name, "error": f"{type(exc).__name__}: {exc}"})
-    sizes = [int(s) for s in args.scaling.split(",") if s] if not args.quick else [10, 100]
+    print("cancellation latency", flush=True)
+    cancelled = (cancel.measure(nat, 300, (0.05, 0.2, 0.5)) if args.quick else cancel.measure(nat))
+    for r in cancelled["rows"]:
+        if "latency" in r:
+            print(f"  cancelled at {r['at']:.2f} s ({r['stage']}): returned in {r['latency'] * 1e3:.0f} ms", flush=True)
+    spec = args.scaling if args.scaling is not None else ("10,100" if args.quick else "10,100,1000,10000")
+    sizes = [int(s) for s in spec.split(",") if s]
     print("scaling:", sizes, flush=True)
     scale = scaling.summary(scaling.run(scaling.cli_path(args.addon_dir), sizes)) if sizes else None
     bench = {
         "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "processor": report.cpu_name(),
                     "blender": bpy.app.version_string, "python": platform.python_version()},
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
-        "models": results, "failures": failures, "scaling": scale,
+        "models": results, "failures": failures, "scaling": scale, "cancel": cancelled,
         "seconds": time.perf_counter() - started,
     }
     report.pictures(bench, pictures)

@@ -78,3 +78,16 @@ if(NURBS_ATLAS_BLENDER_TESTS)
     set_tests_properties(blender_${name} PROPERTIES LABELS blender TIMEOUT 600)
   endforeach()
 endif()
+
+if(NURBS_ATLAS_BLENDER_TESTS AND NURBS_ATLAS_PYTHON)
+  # The benchmark end to end on the embedded models (no timing asserted): it runs, every
+  # method gives a measured layout, cancellation is honoured mid-run, the reports exist.
+  add_test(NAME bench_quick
+           COMMAND nurbs-atlas bench --quick --no-render --scaling 10,30 --out ${CMAKE_BINARY_DIR}/test_out/bench)
+  set_tests_properties(bench_quick PROPERTIES FIXTURES_SETUP bench TIMEOUT 600 LABELS blender)
+  add_test(NAME bench_check
+           COMMAND ${Python_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/python/check_bench.py
+                   ${CMAKE_BINARY_DIR}/test_out/bench)
+  set_tests_properties(bench_check PROPERTIES FIXTURES_REQUIRED bench
+                       ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/addon")
+endif()

@@ -477,3 +477,46 @@ TEST_CASE("the sewing pattern: true size, cut seams labelled on both sides, inne
     CHECK(png.substr(1, 3) == "PNG");
     CHECK(png.substr(12, 4) == "IHDR");
 }
+
+TEST_CASE("packing past the free placement's limit: many charts, each apart by the margin", "[pack]") {
+    // 600 charts take the horizon and shelves alone (the free placement is quadratic in
+    // the number of charts; 2,600 charts of a 10,000-patch model hung in it).
+    const auto charts = lShapes(600);
+    PackOptions o;
+    o.textureSize = 4096;
+    o.marginPixels = 4;
+    const PackResult r = packCharts(charts, o);
+    const double margin = 4.0 / 4096;
+    std::vector<Eigen::Vector2d> lo(charts.size()), hi(charts.size());
+    for (std::size_t i = 0; i < charts.size(); ++i) {
+        lo[i] = Eigen::Vector2d::Constant(1e300);
+        hi[i] = -lo[i];
+        for (const auto& l : charts[i].loops)
+            for (const auto& p : l) {
+                const Eigen::Vector2d q = packedPoint(r, static_cast<int>(i), p);
+                lo[i] = lo[i].cwiseMin(q);
+                hi[i] = hi[i].cwiseMax(q);
+            }
+        CHECK(lo[i].minCoeff() >= margin * 0.5 - 1e-9);
+        CHECK(hi[i].maxCoeff() <= 1.0 - margin * 0.5 + 1e-9);
+    }
+    int near = 0;
+    for (std::size_t i = 0; i < charts.size(); ++i)
+        for (std::size_t j = i + 1; j < charts.size(); ++j)
+            if ((lo[i].array() <= hi[j].array() + margin).all() && (lo[j].array() <= hi[i].array() + margin).all()) {
+                ++near;
+                CHECK(gapBetween(charts[i], charts[j], r, static_cast<int>(i), static_cast<int>(j)) >= 0.999 * margin);
+            }
+    CHECK(near > 0);
+    CHECK(r.efficiency > 0.3);
+}
+
+TEST_CASE("packing honours cancellation", "[pack]") {
+    RunContext ctx(1);
+    ctx.cancel();
+    for (PackMethod method : {PackMethod::Boxes, PackMethod::Horizon, PackMethod::Free}) {
+        PackOptions o;
+        o.method = method;
+        CHECK_THROWS_AS(packCharts(lShapes(5), o, &ctx), Cancelled);
+    }
+}

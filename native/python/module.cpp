@@ -886,6 +886,9 @@ PYBIND11_MODULE(_native, m) {
           "The whole pipeline (flatten, fit, seams, charts, pack), GIL released; ValueError for bad input naming the "
           "patch and field, Cancelled when the context was cancelled. solver='paper', diagonals=1 and pack='boxes' "
           "give the published algorithm's choices.");
+    m.def("wavy_sheet", &wavySheet, py::arg("patches"),
+          "A generated model of exactly `patches` bicubic patches (a wavy sheet, every seventh with a hole): the "
+          "benchmark's scaling model, also the CLI's sheet:N.");
     m.def("demo_model", &demoModel, "The embedded demo model: a vase, a trimmed plate and a filleted, drilled box (20 patches).");
     m.def("filleted_box", &filletedBox, py::arg("width") = 2.0, py::arg("depth") = 1.4, py::arg("height") = 0.8,
           py::arg("radius") = 0.25, py::arg("hole_radius") = 0.25, "A CAD-like test solid of 14 NURBS patches.");

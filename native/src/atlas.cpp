@@ -77,7 +77,7 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
     po.marginPixels = options.marginPixels;
     po.allowRotation = po.allowRotation && options.charts.strictness == Strictness::None;
     std::vector<double> preTurn(nc, 0.0);
-    PackResult packed = packCharts(outlines, po);
+    PackResult packed = packCharts(outlines, po, context);
     if (po.allowRotation) {
         std::vector<ChartOutline> turned = outlines;
         std::vector<double> angle(nc, 0.0);
@@ -99,7 +99,7 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
             for (auto& l : turned[k].loops)
                 for (auto& x : l) x = Eigen::Vector2d(c * x.x() - s * x.y(), s * x.x() + c * x.y());
         });
-        PackResult other = packCharts(turned, po);
+        PackResult other = packCharts(turned, po, context);
         if (other.efficiency > packed.efficiency) {
             packed = std::move(other);
             preTurn = angle;
@@ -135,6 +135,7 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
     out.cutOrder = std::move(charts.cutOrder);
     out.chartStats = charts.stats;
     out.seconds.pack = since(t);
+    if (context) context->advance();
 
     t = Clock::now();
     // Each patch's samples live only while it is measured; the model-wide figures come
@@ -152,7 +153,7 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
     out.overall = all.finish();
     out.seconds.metrics = since(t);
     out.seconds.total = since(start);
-    if (context) context->advance(2);
+    if (context) context->advance();
     return out;
 }
 

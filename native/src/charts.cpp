@@ -92,6 +92,7 @@ struct Solver {
     std::vector<Eigen::Matrix2d> R;         // rot(theta), kept with it (rotations are evaluated per spring)
     std::vector<Eigen::Vector2d> c;
     int relaxations = 0;
+    const RunContext* context = nullptr;  // cancellation, checked per relaxation step and Newton iteration
 
     void setTheta(int p, double t) {
         theta[p] = t;
@@ -169,6 +170,7 @@ struct Solver {
             queue.erase(queue.begin());
             key[p] = 0.0;
             if (-k < 1.0) continue;  // disturbed by less than the tolerance
+            if (context && (steps & 255) == 0) context->throwIfCancelled();
             const double moved = relax(p);
             ++steps;
             if (!(moved > opt.relaxTolerance * size[p])) continue;
@@ -409,6 +411,7 @@ struct Solver {
         for (int p : patches) minSize = std::min(minSize, size[p]);
         Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
         for (int it = 0; it < maxIterations; ++it) {
+            if (context) context->throwIfCancelled();
             // H summed per seam (one 6×6 block per patch pair), then assembled.
             std::vector<int> touched;
             Eigen::VectorXd grad = Eigen::VectorXd::Zero(3 * m);
@@ -829,6 +832,7 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     }
 
     Solver S(g, opt);
+    S.context = context;
     S.n = n;
     S.local.resize(n);
     S.theta.assign(n, 0.0);

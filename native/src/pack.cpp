@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "nurbs_atlas/run_context.h"
 #include "polygon.h"
 
 namespace nurbs_atlas {
@@ -329,7 +330,7 @@ PackResult finishPacking(const std::vector<ChartOutline>& outlines, std::vector<
 /// Bottom-left placement anywhere in the free cells of a raster (charts largest first):
 /// a chart may sit in the hole under another's overhang, which the horizon cannot reach.
 PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& options,
-                    const std::vector<double>& area, double total) {
+                    const std::vector<double>& area, double total, const RunContext* context) {
     const int n = static_cast<int>(charts.size());
     auto boxOf = [&](int k, int q) { return turnedBox(charts[k], q); };
     const double marginFraction = static_cast<double>(options.marginPixels) / std::max(1, options.textureSize);
@@ -347,6 +348,7 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
         std::vector<PackedChart> placed(n);
         bool failed = false;
         for (int k : order) {
+            if (context) context->throwIfCancelled();
             long bestKey = -1;
             int bx = 0, by = 0, bq = 0;
             Mask bm;
@@ -388,8 +390,9 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
     return finishPacking(charts, best.charts, best.side, total);
 }
 
-PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions& options) {
+PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions& options, const RunContext* context) {
     constexpr int kFreePackingCharts = 400;
+    if (context) context->throwIfCancelled();
     PackResult out;
     const int n = static_cast<int>(charts.size());
     out.charts.resize(n);
@@ -401,11 +404,11 @@ PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions
         total += area[k];
     }
     if (options.method == PackMethod::Free) {
-        PackResult free = packFree(charts, options, area, total);
+        PackResult free = packFree(charts, options, area, total, context);
         if (!free.charts.empty()) return free;
         PackOptions o = options;  // nothing fitted the raster: shelves
         o.method = PackMethod::Boxes;
-        return packCharts(charts, o);
+        return packCharts(charts, o, context);
     }
     auto boxOf = [&](int k, int q) { return turnedBox(charts[k], q); };
     const double marginFraction = static_cast<double>(options.marginPixels) / std::max(1, options.textureSize);
@@ -465,6 +468,7 @@ PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions
             int height = 0;
             bool failed = false;
             for (int k : order) {
+                if (context) context->throwIfCancelled();
                 int bestY = 1 << 30, bestX = 0, bestQ = 0;
                 Profile bestP;
                 for (int q = 0; q < turns; ++q) {
@@ -508,7 +512,7 @@ PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions
         if (best.charts.empty()) {  // cannot happen for finite charts; fall back to boxes
             PackOptions o = options;
             o.method = PackMethod::Boxes;
-            return packCharts(charts, o);
+            return packCharts(charts, o, context);
         }
         out = finishPacking(charts, best.charts, best.side, total);
     }
@@ -518,12 +522,12 @@ PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions
         // placement searches every raster row for each chart, quadratic in their number:
         // past kFreePackingCharts the horizon alone, where many small charts interlock anyway.
         if (n <= kFreePackingCharts) {
-            PackResult free = packFree(charts, options, area, total);
+            PackResult free = packFree(charts, options, area, total, context);
             if (free.efficiency > out.efficiency) out = std::move(free);
         }
         PackOptions o = options;
         o.method = PackMethod::Boxes;
-        PackResult boxes = packCharts(charts, o);
+        PackResult boxes = packCharts(charts, o, context);
         if (boxes.efficiency > out.efficiency) return boxes;
     }
     return out;

@@ -16,6 +16,8 @@
 
 namespace nurbs_atlas {
 
+class RunContext;
+
 /// Horizon (the default) runs free placement (up to 400 charts: its search is quadratic
 /// in their number), the horizon and shelves and keeps the tightest; Free and Boxes run
 /// one alone.
@@ -52,6 +54,8 @@ struct PackResult {
 /// The atlas position of chart-space point p of chart k: scale · (rot(k) p + offset).
 Eigen::Vector2d packedPoint(const PackResult& r, int chart, const Eigen::Vector2d& p);
 
-PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions& options = {});
+/// `context`, when given, is checked for cancellation per chart placed (RunContext's Cancelled).
+PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions& options = {},
+                      const RunContext* context = nullptr);
 
 }  // namespace nurbs_atlas
