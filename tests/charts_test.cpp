@@ -292,13 +292,18 @@ TEST_CASE("strictness strong keeps every patch within its alpha; none ignores th
     for (std::size_t p = 0; p < x.patches.size(); ++p) CHECK(x.patches[p].texture.points == y.patches[p].texture.points);
 }
 
-TEST_CASE("a smaller deformation threshold never gives fewer charts nor a longer remaining spring", "[charts][atlas]") {
+// What a smaller threshold guarantees: every seam the threshold phase cut stays cut
+// (the cut sets are nested) and the longest remaining spring is no longer. The chart
+// count is not monotone: at a larger threshold the overlap removal may cut seams that
+// a smaller one cut by deformation instead (the demo: 31 deformation + 2 overlap cuts,
+// 9 charts, at 0.2; 32 deformation cuts, 8 charts, at 0.1).
+TEST_CASE("a smaller deformation threshold keeps every threshold cut and no longer a remaining spring", "[charts][atlas]") {
     std::vector<std::pair<std::string, Model>> models = {{"box", boxModel()}, {"demo", demoModel()}};
     const std::string teapot = sharedModel("teapot.bpt");
     if (!teapot.empty()) models.emplace_back("teapot", readBpt(teapot));
     else WARN("../shared/data/models/teapot.bpt not found: teapot skipped");
     for (const auto& [name, model] : models) {
-        std::size_t charts = 0;
+        std::vector<char> cutBefore;
         double longest = 1e300;
         for (double t : {0.4, 0.2, 0.1, 0.05, 0.025, 0.01}) {
             AtlasOptions o;
@@ -306,10 +311,16 @@ TEST_CASE("a smaller deformation threshold never gives fewer charts nor a longer
             const AtlasResult a = buildAtlas(model, o);
             INFO(name << " threshold " << t << ": " << a.charts.size() << " charts, longest remaining spring "
                       << a.chartStats.longestRemaining);
-            CHECK(a.charts.size() >= charts);
+            std::vector<char> cut(a.seamStates.size(), 0);
+            for (std::size_t k = 0; k < cut.size(); ++k)
+                cut[k] = a.cutOrder[k] >= 0 && a.cutOrder[k] < a.chartStats.thresholdCuts;
+            for (std::size_t k = 0; k < cutBefore.size(); ++k) {
+                INFO("seam " << k);
+                CHECK((!cutBefore[k] || cut[k]));
+            }
             CHECK(a.chartStats.longestRemaining <= longest * (1 + 1e-9));
             CHECK(a.chartStats.longestRemainingRatio <= t);
-            charts = a.charts.size();
+            cutBefore = cut;
             longest = a.chartStats.longestRemaining;
         }
     }

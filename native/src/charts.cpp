@@ -111,29 +111,45 @@ struct Solver {
     }
 
     /// Best rigid motion of patch p against fixed neighbours; returns how far its sewn points moved.
+    /// Seam k seen from patch p: (its centroid on p's side, on the other's, Σ w x'y'ᵀ from p to the other).
+    void sideOf(int k, int p, Eigen::Vector2d& own, Eigen::Vector2d& other, Eigen::Matrix2d& M) const {
+        const SeamMoments& mo = moments[k];
+        const bool aSide = g.seams[k].a == p;
+        own = aSide ? mo.xbar : mo.ybar;
+        other = aSide ? mo.ybar : mo.xbar;
+        M = aSide ? mo.M : Eigen::Matrix2d(mo.M.transpose());
+    }
+
     double relax(int p) {
+        // Weighted Procrustes of p's sewn points onto their partners, from the seams'
+        // moments: Σ w a bᵀ = W e_p e_qᵀ + R_p M R_qᵀ per seam (the centred parts).
         double W = 0.0;
         Eigen::Vector2d bp = Eigen::Vector2d::Zero(), bn = Eigen::Vector2d::Zero();
-        for (int s : incident[p]) {
-            if (!active[s]) continue;
-            const bool aSide = g.springs[s].a == p;
-            const double w = g.springs[s].weight;
-            bp += w * end(s, aSide);
-            bn += w * end(s, !aSide);
+        for (int k : patchSeams[p]) {
+            if (!seamOn(k)) continue;
+            const int q = g.seams[k].a == p ? g.seams[k].b : g.seams[k].a;
+            Eigen::Vector2d own, other;
+            Eigen::Matrix2d M;
+            sideOf(k, p, own, other, M);
+            const double w = moments[k].W;
+            bp += w * (R[p] * own + c[p]);
+            bn += w * (R[q] * other + c[q]);
             W += w;
         }
         if (!(W > 0.0)) return 0.0;
         bp /= W;
         bn /= W;
-        double sx = 0.0, sd = 0.0;
-        for (int s : incident[p]) {
-            if (!active[s]) continue;
-            const bool aSide = g.springs[s].a == p;
-            const double w = g.springs[s].weight;
-            const Eigen::Vector2d a = end(s, aSide) - bp, b = end(s, !aSide) - bn;
-            sx += w * cross2(a, b);
-            sd += w * a.dot(b);
+        Eigen::Matrix2d AB = Eigen::Matrix2d::Zero();
+        for (int k : patchSeams[p]) {
+            if (!seamOn(k)) continue;
+            const int q = g.seams[k].a == p ? g.seams[k].b : g.seams[k].a;
+            Eigen::Vector2d own, other;
+            Eigen::Matrix2d M;
+            sideOf(k, p, own, other, M);
+            const Eigen::Vector2d ep = R[p] * own + c[p] - bp, eq = R[q] * other + c[q] - bn;
+            AB += moments[k].W * ep * eq.transpose() + R[p] * M * R[q].transpose();
         }
+        const double sx = AB(0, 1) - AB(1, 0), sd = AB.trace();
         const double gamma = (sx == 0.0 && sd == 0.0) ? 0.0 : std::atan2(sx, sd);
         const double tn = clampRotation(p, theta[p] + gamma);
         const double g2 = tn - theta[p];
@@ -214,6 +230,10 @@ struct Solver {
 
     /// Energy of the active springs touching `patches`, each once; `inside[q]` says
     /// whether q is one of them (a spring to a patch outside counts with it).
+    /// Σ w |gap|² over the springs touching `patches`, each once. Summed per spring, not
+    /// from the seams' moments: near convergence the line search compares energies
+    /// whose difference is below the moments' cancellation error (a seam's energy there
+    /// is the difference of two sums of order W·size²), and would stop Newton early.
     double energyOf(const std::vector<int>& patches, const std::vector<int>& inside) const {
         double e = 0.0;
         for (int p : patches)
@@ -254,6 +274,16 @@ struct Solver {
 
     std::vector<std::vector<int>> patchSeams;  // per patch: its seams (not self seams)
     std::vector<double> phi;                   // per seam a–b: the best θ_a − θ_b for its springs alone
+    /// Per seam a–b, the weighted moments of its springs' local coordinates (x on a's
+    /// side, y on b's): relaxation, Newton and the energy sum a seam in O(1) instead of
+    /// over its springs. Centred (x' = x − x̄), so that an aligned seam's energy is not
+    /// the difference of two large sums.
+    struct SeamMoments {
+        double W = 0.0, sxx = 0.0, syy = 0.0;  // Σ w, Σ w |x'|², Σ w |y'|²
+        Eigen::Vector2d xbar = Eigen::Vector2d::Zero(), ybar = Eigen::Vector2d::Zero();
+        Eigen::Matrix2d M = Eigen::Matrix2d::Zero();  // Σ w x' y'ᵀ
+    };
+    std::vector<SeamMoments> moments;
 
     bool seamOn(int k) const { return !g.seams[k].springs.empty() && active[g.seams[k].springs[0]]; }
 
@@ -261,6 +291,7 @@ struct Solver {
     /// (weighted Procrustes on the springs' local coordinates).
     void computeSeamRotations() {
         phi.assign(g.seams.size(), 0.0);
+        moments.assign(g.seams.size(), SeamMoments{});
         for (std::size_t k = 0; k < g.seams.size(); ++k) {
             const Seam& sm = g.seams[k];
             if (sm.self || sm.springs.empty()) continue;
@@ -281,11 +312,19 @@ struct Solver {
             ma /= W;
             mb /= W;
             double sx = 0.0, sd = 0.0;
+            SeamMoments& mo = moments[k];
+            mo.W = W;
+            mo.xbar = ma;
+            mo.ybar = mb;
             for (int id : sm.springs) {
                 Eigen::Vector2d xa, xb;
                 sides(id, xa, xb);
-                sx += g.springs[id].weight * cross2(xa - ma, xb - mb);
-                sd += g.springs[id].weight * (xa - ma).dot(xb - mb);
+                const double w = g.springs[id].weight;
+                sx += w * cross2(xa - ma, xb - mb);
+                sd += w * (xa - ma).dot(xb - mb);
+                mo.sxx += w * (xa - ma).squaredNorm();
+                mo.syy += w * (xb - mb).squaredNorm();
+                mo.M += w * (xa - ma) * (xb - mb).transpose();
             }
             // R(θa) xa ≈ R(θb) xb + c  ⇔  R(θa − θb) lays xb onto xa... so θa − θb is the
             // angle ψ with R(ψ)(xa − ma) ≈ xb − mb (then R(θb)R(ψ) xa ≈ R(θb) xb).
@@ -393,6 +432,7 @@ struct Solver {
         }
     }
 
+    std::vector<int> localIndex;  // newtonRelax's scratch: per patch its index in the window, or -1
     std::vector<int> blockOf;  // per seam: its block in newtonRelax, or -1
     std::vector<Eigen::Matrix<double, 6, 6>> blocks;
     std::vector<std::array<int, 2>> blockPatches;
@@ -405,38 +445,68 @@ struct Solver {
         const int m = static_cast<int>(patches.size());
         if (m < 2) return;
         if (blockOf.size() != g.seams.size()) blockOf.assign(g.seams.size(), -1);
-        std::vector<int> local(n, -1);
+        // Index of each patch in `patches` (-1 outside), kept as a member so that a small
+        // window costs O(its size), not O(n), per call: segmentation calls this per cut.
+        if (localIndex.size() != static_cast<std::size_t>(n)) localIndex.assign(n, -1);
+        std::vector<int>& local = localIndex;
         for (int k = 0; k < m; ++k) local[patches[k]] = k;
+        struct Reset {
+            std::vector<int>& local;
+            const std::vector<int>& patches;
+            ~Reset() {
+                for (int p : patches) local[p] = -1;
+            }
+        } reset{local, patches};
         double minSize = 1e300;
         for (int p : patches) minSize = std::min(minSize, size[p]);
         Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
+        std::vector<double> thetaStart(m);
+        std::vector<Eigen::Vector2d> cStart(m);
         for (int it = 0; it < maxIterations; ++it) {
             if (context) context->throwIfCancelled();
             // H summed per seam (one 6×6 block per patch pair), then assembled.
             std::vector<int> touched;
             Eigen::VectorXd grad = Eigen::VectorXd::Zero(3 * m);
-            // Springs to patches outside `patches` hold those fixed (index -1).
+            // Seams to patches outside `patches` hold those fixed (index -1). Per seam
+            // a–b, with u = R_a x, v = R_b y, r = u − v + c_a − c_b and the Jacobian
+            // columns θa, ca (2), θb, cb (2) = [u⊥, I, −v⊥, −I], Σ w JᵀJ and Σ w Jᵀr
+            // follow from the seam's moments (exactly the sums over its springs).
             for (int p : patches)
-                for (int s : incident[p]) {
-                    const Spring& sp = g.springs[s];
-                    if (!active[s] || !(sp.a == p || (sp.b == p && local[sp.a] < 0))) continue;
-                    const int ia = local[sp.a] >= 0 ? 3 * local[sp.a] : -1, ib = local[sp.b] >= 0 ? 3 * local[sp.b] : -1;
-                    const Eigen::Vector2d ra = R[sp.a] * tA[s], rb = R[sp.b] * tB[s];
-                    const Eigen::Vector2d r = ra + c[sp.a] - rb - c[sp.b];
-                    // Jacobian columns: θa, ca (2), θb, cb (2).
-                    Eigen::Matrix<double, 2, 6> J;
-                    J << -ra.y(), 1, 0, rb.y(), -1, 0, ra.x(), 0, 1, -rb.x(), 0, -1;
-                    const double w = sp.weight;
-                    if (blockOf[sp.seam] < 0) {
-                        blockOf[sp.seam] = static_cast<int>(touched.size());
-                        touched.push_back(sp.seam);
-                        blocks.resize(touched.size());
-                        blocks.back().setZero();
-                        blockPatches.resize(touched.size());
-                        blockPatches.back() = {ia, ib};
-                    }
-                    blocks[blockOf[sp.seam]] += w * J.transpose() * J;
-                    const Eigen::Matrix<double, 6, 1> gr = w * J.transpose() * r;
+                for (int k : patchSeams[p]) {
+                    const Seam& sm = g.seams[k];
+                    if (!seamOn(k) || !(sm.a == p || (sm.b == p && local[sm.a] < 0))) continue;
+                    const int a = sm.a, b = sm.b;
+                    const int ia = local[a] >= 0 ? 3 * local[a] : -1, ib = local[b] >= 0 ? 3 * local[b] : -1;
+                    const SeamMoments& mo = moments[k];
+                    const Eigen::Vector2d ua = R[a] * mo.xbar, vb = R[b] * mo.ybar;  // centroids, turned
+                    const Eigen::Matrix2d N = R[a] * mo.M * R[b].transpose();
+                    const double W = mo.W;
+                    const double D = W * ua.dot(vb) + N.trace();                    // Σ w u·v
+                    const double C = W * cross2(ua, vb) + (N(0, 1) - N(1, 0));      // Σ w u×v
+                    const Eigen::Vector2d pu = W * Eigen::Vector2d(-ua.y(), ua.x());  // Σ w u⊥
+                    const Eigen::Vector2d pv = W * Eigen::Vector2d(-vb.y(), vb.x());  // Σ w v⊥
+                    const Eigen::Vector2d d = c[a] - c[b];
+                    Eigen::Matrix<double, 6, 6> B = Eigen::Matrix<double, 6, 6>::Zero();
+                    B(0, 0) = W * ua.squaredNorm() + mo.sxx;
+                    B(3, 3) = W * vb.squaredNorm() + mo.syy;
+                    B(0, 3) = B(3, 0) = -D;
+                    B.block<1, 2>(0, 1) = pu.transpose();
+                    B.block<1, 2>(0, 4) = -pu.transpose();
+                    B.block<2, 1>(1, 3) = -pv;
+                    B.block<1, 2>(3, 4) = pv.transpose();
+                    B.block<2, 2>(1, 1) = W * Eigen::Matrix2d::Identity();
+                    B.block<2, 2>(4, 4) = W * Eigen::Matrix2d::Identity();
+                    B.block<2, 2>(1, 4) = -W * Eigen::Matrix2d::Identity();
+                    const Eigen::Matrix<double, 6, 6> Bs = B.selfadjointView<Eigen::Upper>();
+                    Eigen::Matrix<double, 6, 1> gr;
+                    const Eigen::Vector2d gc = W * (ua - vb + d);
+                    gr << -C + pu.dot(d), gc, C - pv.dot(d), -gc;
+                    blockOf[k] = static_cast<int>(touched.size());
+                    touched.push_back(k);
+                    blocks.resize(touched.size());
+                    blocks.back() = Bs;
+                    blockPatches.resize(touched.size());
+                    blockPatches.back() = {ia, ib};
                     if (ia >= 0) grad.segment<3>(ia) += gr.head<3>();
                     if (ib >= 0) grad.segment<3>(ib) += gr.tail<3>();
                 }
@@ -469,26 +539,31 @@ struct Solver {
             ldlt.factorize(H);
             if (ldlt.info() != Eigen::Success) return;
             const Eigen::VectorXd step = -ldlt.solve(grad);
-            const std::vector<double> theta0(theta);
-            const std::vector<Eigen::Vector2d> c0(c);
+            for (int k = 0; k < m; ++k) {
+                thetaStart[k] = theta[patches[k]];
+                cStart[k] = c[patches[k]];
+            }
             const double e0 = energyOf(patches, local);
-            double scale = 1.0, moved = 0.0;
+            double scale = 1.0, moved = 0.0, e = e0;
             for (int tries = 0; tries < 8; ++tries, scale *= 0.5) {
                 for (int k = 0; k < m; ++k) {
                     const int p = patches[k];
-                    setTheta(p, clampRotation(p, theta0[p] + scale * step[3 * k]));
-                    c[p] = c0[p] + scale * Eigen::Vector2d(step[3 * k + 1], step[3 * k + 2]);
+                    setTheta(p, clampRotation(p, thetaStart[k] + scale * step[3 * k]));
+                    c[p] = cStart[k] + scale * Eigen::Vector2d(step[3 * k + 1], step[3 * k + 2]);
                 }
-                if (energyOf(patches, local) <= e0) break;
+                e = energyOf(patches, local);
+                if (e <= e0) break;
             }
-            if (energyOf(patches, local) > e0) {  // no descent: keep what we had
-                for (int p : patches) setTheta(p, theta0[p]);
-                c = c0;
+            if (e > e0) {  // no descent: keep what we had
+                for (int k = 0; k < m; ++k) {
+                    setTheta(patches[k], thetaStart[k]);
+                    c[patches[k]] = cStart[k];
+                }
                 return;
             }
             for (int k = 0; k < m; ++k) {
                 const int p = patches[k];
-                moved = std::max(moved, (std::abs(theta[p] - theta0[p]) * size[p] + (c[p] - c0[p]).norm()));
+                moved = std::max(moved, (std::abs(theta[p] - thetaStart[k]) * size[p] + (c[p] - cStart[k]).norm()));
             }
             ++relaxations;
             if (moved < opt.relaxTolerance * minSize) return;
