@@ -650,21 +650,33 @@ Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active
         const double size = b.empty() ? 1.0 : std::max((b.hi - b.lo).norm(), 1e-300);
         for (int p : grp) groupSize[p] = size;
     }
-    std::vector<int> sewn;  // the active springs among the members
-    for (int p : members)
-        for (int s : (*ac.incidentOf)[p])
-            if (active[s] && g.springs[s].a == p) sewn.push_back(s);
-    auto maxGap = [&]() {
-        double worst = 0.0;
-        for (int s : sewn) {
-            const Spring& sp = g.springs[s];
-            const Eigen::Vector2d a = textures[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y());
-            const Eigen::Vector2d b = textures[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y());
-            worst = std::max(worst, (a - b).norm() / groupSize[sp.a]);
-        }
-        return worst;
+    // Per group: its active springs. Groups share no sewn spring (a chart is a component of
+    // the sewn seams), so each iterates until its own gap is within the tolerance: one
+    // slow chart does not keep thousands of converged ones iterating.
+    const int ng = static_cast<int>(groups.size());
+    std::vector<std::vector<int>> sewn(ng);
+    for (int k = 0; k < ng; ++k)
+        for (int p : groups[k])
+            for (int s : (*ac.incidentOf)[p])
+                if (active[s] && g.springs[s].a == p) sewn[k].push_back(s);
+    std::vector<double> groupGap(ng, 0.0);
+    auto measureGaps = [&](const std::vector<int>& which) {
+        parallelFor(static_cast<int>(which.size()), ac.threads, ac.context, [&](int i) {
+            const int k = which[i];
+            double worst = 0.0;
+            for (int s : sewn[k]) {
+                const Spring& sp = g.springs[s];
+                const Eigen::Vector2d a = textures[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y());
+                const Eigen::Vector2d b = textures[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y());
+                worst = std::max(worst, (a - b).norm() / groupSize[sp.a]);
+            }
+            groupGap[k] = worst;
+        });
     };
-    out.gapBefore = maxGap();
+    std::vector<int> all(ng);
+    for (int k = 0; k < ng; ++k) all[k] = k;
+    measureGaps(all);
+    out.gapBefore = ng ? *std::max_element(groupGap.begin(), groupGap.end()) : 0.0;
     // Per patch: rows at its sewn points only (METHOD.md §5.7); the rest of the net follows
     // through the smoothness rows. Pinning the free boundary instead makes the displacement
     // jump at the corners where a sewn edge meets a free one, and the control net overshoots
@@ -721,12 +733,18 @@ Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active
         R.ldlt = std::make_unique<Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>>>(A);
         R.ok = R.ldlt->info() == Eigen::Success;
     });
-    double gap = out.gapBefore;
     std::vector<Eigen::MatrixXd> change(n);
-    while (out.rounds < maxRounds && gap > tolerance) {
+    for (;;) {
+        std::vector<int> open, moving;  // groups still above the tolerance, and their patches
+        for (int k = 0; k < ng; ++k)
+            if (groupGap[k] > tolerance) {
+                open.push_back(k);
+                moving.insert(moving.end(), groups[k].begin(), groups[k].end());
+            }
+        if (open.empty() || out.rounds >= maxRounds) break;
         // Jacobi: every patch's change from the same current textures, then applied.
-        parallelFor(static_cast<int>(members.size()), ac.threads, ac.context, [&](int i) {
-            const int p = members[i];
+        parallelFor(static_cast<int>(moving.size()), ac.threads, ac.context, [&](int i) {
+            const int p = moving[i];
             AdjustRows& R = rows[p];
             change[p].resize(0, 0);
             if (!R.ok) return;
@@ -741,12 +759,12 @@ Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active
             change[p] = R.ldlt->solve(Eigen::MatrixXd(R.B.transpose() * delta));
         });
         if (ac.context) ac.context->throwIfCancelled();
-        for (int p : members)
+        for (int p : moving)
             for (int k = 0; k < static_cast<int>(change[p].rows()); ++k) textures[p].points[k] += change[p].row(k).transpose();
         ++out.rounds;
-        gap = maxGap();
+        measureGaps(open);
     }
-    out.gapAfter = gap;
+    out.gapAfter = ng ? *std::max_element(groupGap.begin(), groupGap.end()) : 0.0;
     return out;
 }
 
@@ -1296,10 +1314,17 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     };
     Adjusted fin;
     std::vector<std::pair<int, int>> overlapping;
+    // Every chart is adjusted once; after a pass's cuts only the charts those cuts
+    // split are adjusted and checked again (the others keep their textures: their
+    // springs and start did not change). A 10,000-patch model needs several passes.
+    out.textures.resize(n);
+    std::vector<std::vector<int>> todo = out.charts;
+    int passes = 0;
     for (;;) {
-        out.textures.resize(n);
-        fin = adjustTextures(actx, S.active, placed, out.charts, opt.adjustTolerance, opt.adjustRounds, out.textures);
-        const std::vector<char> broken = brokenBy(out.textures, out.charts);
+        const Adjusted pass = adjustTextures(actx, S.active, placed, todo, opt.adjustTolerance, opt.adjustRounds, out.textures);
+        if (passes++ == 0) fin = pass;
+        fin.rounds = std::max(fin.rounds, pass.rounds);
+        const std::vector<char> broken = brokenBy(out.textures, todo);
         overlapping = opt.removeOverlaps ? overlapsAfter(out.textures) : std::vector<std::pair<int, int>>{};
         // Closing the gaps can still fold a patch, or overlap two (a fan of patches
         // around a curved pole cannot close): cut the widest sewn seam there.
@@ -1316,15 +1341,38 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
             if (it == perChart.end() || rigidGap[k] > rigidGap[it->second]) perChart[c] = k;
         }
         bool cut = false;
+        std::vector<char> touched(n, 0);
         for (const auto& [c, k] : perChart) {
             (void)c;
             out.seamStates[k] = SeamState::CutAdjustment;
             ++out.stats.adjustmentCuts;
             for (int id : g.seams[k].springs) S.active[id] = 0;
+            touched[g.seams[k].a] = touched[g.seams[k].b] = 1;
             cut = true;
         }
         if (!cut) break;
         makeCharts();
+        todo.clear();
+        for (const auto& ch : out.charts)
+            if (std::any_of(ch.begin(), ch.end(), [&](int p) { return touched[p] != 0; })) todo.push_back(ch);
+    }
+    if (passes > 1) {  // the largest sewn gap over every chart as it ended
+        double worst = 0.0;
+        for (const auto& ch : out.charts) {
+            detail::Box2 b;
+            for (int p : ch)
+                for (const auto& x : placed[p].points) b.add(x);
+            const double size = b.empty() ? 1.0 : std::max((b.hi - b.lo).norm(), 1e-300);
+            for (int p : ch)
+                for (int sp : S.incident[p]) {
+                    const Spring& s2 = g.springs[sp];
+                    if (!S.active[sp] || s2.a != p) continue;
+                    const Eigen::Vector2d x = out.textures[s2.a].evaluatePoint(s2.uvA.x(), s2.uvA.y());
+                    const Eigen::Vector2d y = out.textures[s2.b].evaluatePoint(s2.uvB.x(), s2.uvB.y());
+                    worst = std::max(worst, (x - y).norm() / size);
+                }
+        }
+        fin.gapAfter = worst;
     }
     out.stats.adjustRounds = fin.rounds;
     out.stats.maxGapBefore = fin.gapBefore;
