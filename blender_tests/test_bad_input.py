@@ -17,7 +17,8 @@ sys.path.insert(0, os.path.dirname(__file__))
 import harness  # noqa: E402
 
 CASES = ["nan", "inf", "weight_zero", "weight_negative", "all_invalid", "point", "line", "scale_tiny",
-         "scale_huge", "duplicate", "cad_rejected", "empty_mesh", "mesh_nan"]
+         "scale_huge", "duplicate", "cad_rejected", "empty_mesh", "mesh_nan", "trim_open", "trim_self_intersecting",
+         "trim_crossing_hole", "patches_10000"]
 
 
 def _case_arg():
@@ -77,6 +78,59 @@ def _run_generate(c, what):
         c.check(_counts() == before, f"{what}: refused and the scene unchanged ({before} -> {_counts()})")
         c.check(bool(report), f"{what}: a report says why")
         print(f"{what}: refused: {report.strip()[:300]}")
+
+
+def _cad_knob_with_trims(edit):
+    """The embedded knob through the CAD importer, then `edit(trimmed patches)` applied to
+    the exact model it keeps on the object (as a damaged file or .blend would carry it)."""
+    import json
+
+    from nurbs_atlas.core.native import native
+    from nurbs_atlas.operators import CAD_KEY
+
+    path = os.path.join(args.out, "knob.brep")
+    native().write_cad_revolved_part(path)
+    bpy.ops.import_scene.nurbs_atlas_cad(filepath=path)
+    ob = bpy.context.active_object
+    data = json.loads(ob[CAD_KEY])
+    trimmed = [p for p in data["patches"] if p["trims"]]
+    edit(trimmed)
+    ob[CAD_KEY] = json.dumps(data)
+    ob.select_set(True)
+
+
+def _domain(p):
+    ku, kv = p["knots_u"], p["knots_v"]
+    return (ku[p["order_u"] - 1], ku[-p["order_u"]]), (kv[p["order_v"] - 1], kv[-p["order_v"]])
+
+
+def _polyline(points):
+    """A trim curve of order 2 through `points` (domain coordinates)."""
+    n = len(points)
+    return {"order": 2, "knots": [0.0] + [float(i) for i in range(n)] + [float(n - 1)],
+            "points": [list(map(float, q)) for q in points], "weights": []}
+
+
+def _sheet_objects(count):
+    """`count` SURFACE objects, one bicubic spline each, tiling a wavy sheet (a model of
+    `count` patches, as Blender users build them: many objects)."""
+    bpy.ops.surface.primitive_nurbs_surface_surface_add()
+    base = bpy.context.active_object
+    grid = _grid()
+    side = int(np.ceil(np.sqrt(count)))
+    for k in range(count):
+        i, j = k % side, k // side
+        ob = base if k == 0 else base.copy()
+        if k:
+            ob.data = base.data.copy()
+            bpy.context.collection.objects.link(ob)
+        p = grid.copy()
+        p[:, 0] += 2.0 * i
+        p[:, 1] += 2.0 * j
+        p[:, 2] = 0.2 * np.sin(p[:, 0]) * np.cos(0.8 * p[:, 1])
+        ob.data.splines[0].points.foreach_set("co", p.astype(np.float32).ravel())
+        ob.select_set(True)
+    bpy.context.view_layer.objects.active = base
 
 
 def run_case(c, name):
@@ -139,6 +193,46 @@ def run_case(c, name):
         ob.data.vertices.foreach_get("co", co)
         co[4] = np.nan
         ob.data.vertices.foreach_set("co", co)
+    elif name == "trim_open":
+        def drop_last_curve(trimmed):  # a loop of several curves no longer closes
+            loop = next(lp for p in trimmed for lp in p["trims"] if len(lp["curves"]) > 1)
+            loop["curves"].pop()
+        _cad_knob_with_trims(drop_last_curve)
+    elif name == "trim_self_intersecting":
+        def bow_tie(trimmed):
+            p = trimmed[0]
+            (u0, u1), (v0, v1) = _domain(p)
+            p["trims"] = [{"outer": True, "curves": [_polyline([(u0, v0), (u1, v1), (u1, v0), (u0, v1), (u0, v0)])]}]
+        _cad_knob_with_trims(bow_tie)
+    elif name == "trim_crossing_hole":
+        def crossing_hole(trimmed):  # a hole sticking out through the outer loop
+            p = trimmed[0]
+            (u0, u1), (v0, v1) = _domain(p)
+            du, dv = u1 - u0, v1 - v0
+            at = lambda a, b: (u0 + a * du, v0 + b * dv)  # noqa: E731
+            outer = [at(0.1, 0.1), at(0.6, 0.1), at(0.6, 0.9), at(0.1, 0.9), at(0.1, 0.1)]
+            hole = [at(0.5, 0.3), at(0.5, 0.7), at(0.8, 0.7), at(0.8, 0.3), at(0.5, 0.3)]  # clockwise
+            p["trims"] = [{"outer": True, "curves": [_polyline(outer)]}, {"outer": False, "curves": [_polyline(hole)]}]
+        _cad_knob_with_trims(crossing_hole)
+    elif name == "patches_10000":
+        import resource
+        import time
+
+        t0 = time.perf_counter()
+        _sheet_objects(10000)
+        t1 = time.perf_counter()
+        before = _counts()
+        result = bpy.ops.nurbs_atlas.generate(texture_size=2048, resolution=2)
+        t2 = time.perf_counter()
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+        c.check(result == {'FINISHED'}, f"10,000 patches: an atlas ({result})")
+        atlas = bpy.context.view_layer.objects.active
+        chk = harness.atlas_uv_check(atlas)
+        c.check(chk["overlaps_between_charts"] == 0 and chk["flipped"] == 0, f"10,000 patches: a valid atlas: {chk}")
+        c.check(len(bpy.data.objects) == before[0] + 1, "10,000 patches: one atlas object added")
+        print(f"{name}: atlas written: 10,000 objects built in {t1 - t0:.1f} s, generate {t2 - t1:.1f} s, "
+              f"Blender's peak memory {peak:.0f} MB, {chk}")
+        return
     _run_generate(c, name)
 
 

@@ -110,6 +110,35 @@ TEST_CASE("bad input: trim loop not closed", "[model][bad-input]") {
     expectOne(problemsOf(p), "trims[0].curves[1]", "closed loop");
 }
 
+TEST_CASE("bad input: self-intersecting trims are refused, naming the loop and the crossing", "[model][bad-input]") {
+    // A bow-tie: one loop whose edges cross at (0.5, 0.5).
+    Patch bow = square("broken");
+    TrimLoop loop;
+    loop.curves.push_back(NurbsCurve2::polyline({{0.1, 0.1}, {0.9, 0.9}, {0.9, 0.1}, {0.1, 0.9}, {0.1, 0.1}}));
+    bow.trims.push_back(loop);
+    const auto p1 = problemsOf(bow);
+    expectOne(p1, "trims[0]", "a simple loop");
+    CHECK(p1[0].found.find("(0.5, 0.5)") != std::string::npos);
+    // A hole reaching out through the outer loop.
+    Patch hole = square("broken");
+    TrimLoop outer, inner;
+    outer.curves.push_back(NurbsCurve2::polyline({{0.1, 0.1}, {0.6, 0.1}, {0.6, 0.9}, {0.1, 0.9}, {0.1, 0.1}}));
+    inner.outer = false;
+    inner.curves.push_back(NurbsCurve2::polyline({{0.5, 0.3}, {0.5, 0.7}, {0.8, 0.7}, {0.8, 0.3}, {0.5, 0.3}}));
+    hole.trims = {outer, inner};
+    const auto p2 = problemsOf(hole);
+    expectOne(p2, "trims[0]", "a simple loop");
+    CHECK(p2[0].found.find("crosses trims[1]") != std::string::npos);
+    // A loop that only touches the domain border, and a circle hole inside it, are fine.
+    Patch ok = square("fine");
+    TrimLoop o2, h2;
+    o2.curves.push_back(NurbsCurve2::polyline({{0, 0}, {1, 0}, {1, 1}, {0, 1}, {0, 0}}));
+    h2.outer = false;
+    h2.curves.push_back(circleArc({0.5, 0.5}, 0.25, 2 * M_PI, 0.0));
+    ok.trims = {o2, h2};
+    CHECK(problemsOf(ok).empty());
+}
+
 TEST_CASE("bad input: trim loop leaves the domain", "[model][bad-input]") {
     Patch p = square("broken");
     TrimLoop loop;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <sstream>
 
 #include "format.h"
@@ -18,6 +19,106 @@ using detail::distinctKnots;
 using detail::gaussLegendre;
 
 namespace {
+
+/// Two edges of a patch's trim polygons that cross (of one loop, not neighbours, or of
+/// two loops): a bow-tie or a hole crossing the outline has no well-defined inside, so
+/// the patch is refused (a CAD import skips the face with this reason). Twists within
+/// `twist` of the crossing — a pcurve overshooting a corner by its tolerance, a tiny ear,
+/// or two loops crossing in and out again at one spot — are the file's tolerance, not a
+/// defect, and pass. Edges are bucketed on a grid, so the test is near linear.
+std::optional<Problem> trimCrossing(const Patch& patch, double twist) {
+    struct Seg {
+        Eigen::Vector2d a, b;
+        int loop, index, count;
+    };
+    std::vector<Seg> segs;
+    std::vector<std::vector<Eigen::Vector2d>> polys = trimPolygons(patch);
+    Eigen::Vector2d lo = Eigen::Vector2d::Constant(INFINITY), hi = -lo;
+    for (std::size_t l = 0; l < polys.size(); ++l) {
+        std::vector<Eigen::Vector2d>& poly = polys[l];
+        if (poly.size() > 1 && (poly.front() - poly.back()).norm() == 0.0) poly.pop_back();
+        const int m = static_cast<int>(poly.size());
+        if (m < 3) continue;
+        for (int i = 0; i < m; ++i) {
+            segs.push_back({poly[i], poly[(i + 1) % m], static_cast<int>(l), i, m});
+            lo = lo.cwiseMin(poly[i]);
+            hi = hi.cwiseMax(poly[i]);
+        }
+    }
+    if (segs.size() < 4) return std::nullopt;
+    const int cells = std::max(1, static_cast<int>(std::sqrt(static_cast<double>(segs.size()))));
+    const Eigen::Vector2d size = (hi - lo).cwiseMax(Eigen::Vector2d::Constant(1e-300));
+    auto cellOf = [&](double x, double lo0, double size0) {
+        return std::clamp(static_cast<int>((x - lo0) / size0 * cells), 0, cells - 1);
+    };
+    std::vector<std::vector<int>> grid(static_cast<std::size_t>(cells) * cells);
+    for (int k = 0; k < static_cast<int>(segs.size()); ++k) {
+        const Seg& e = segs[k];
+        const int x0 = cellOf(std::min(e.a.x(), e.b.x()), lo.x(), size.x()), x1 = cellOf(std::max(e.a.x(), e.b.x()), lo.x(), size.x());
+        const int y0 = cellOf(std::min(e.a.y(), e.b.y()), lo.y(), size.y()), y1 = cellOf(std::max(e.a.y(), e.b.y()), lo.y(), size.y());
+        for (int y = y0; y <= y1; ++y)
+            for (int x = x0; x <= x1; ++x) grid[static_cast<std::size_t>(y) * cells + x].push_back(k);
+    }
+    struct Crossing {
+        int e, f;
+        Eigen::Vector2d at;
+    };
+    std::vector<Crossing> found;
+    auto cross = [](const Eigen::Vector2d& u, const Eigen::Vector2d& v) { return u.x() * v.y() - u.y() * v.x(); };
+    for (const auto& cell : grid)
+        for (std::size_t i = 0; i < cell.size(); ++i)
+            for (std::size_t j = i + 1; j < cell.size(); ++j) {
+                const int ie = std::min(cell[i], cell[j]), jf = std::max(cell[i], cell[j]);
+                const Seg& e = segs[ie];
+                const Seg& f = segs[jf];
+                if (e.loop == f.loop) {
+                    const int d = std::abs(e.index - f.index);
+                    if (d <= 1 || d == e.count - 1) continue;  // neighbours share a vertex
+                }
+                const Eigen::Vector2d d1 = e.b - e.a, d2 = f.b - f.a, w = f.a - e.a;
+                const double den = cross(d1, d2);
+                if (den == 0.0) continue;
+                const double t = cross(w, d2) / den, u = cross(w, d1) / den;
+                constexpr double kInside = 1e-9;  // a proper crossing, not a touch at an end
+                if (t > kInside && t < 1 - kInside && u > kInside && u < 1 - kInside) {
+                    const Eigen::Vector2d at = e.a + t * d1;
+                    // A pair of edges in several cells is found once: in the cell of the crossing.
+                    const auto here = static_cast<std::size_t>(cellOf(at.y(), lo.y(), size.y())) * cells +
+                                      cellOf(at.x(), lo.x(), size.x());
+                    if (&grid[here] == &cell) found.push_back({ie, jf, at});
+                }
+            }
+    for (const Crossing& c : found) {
+        const Seg& e = segs[c.e];
+        const Seg& f = segs[c.f];
+        if (e.loop == f.loop) {
+            // The loop splits at the crossing into the vertices e.index+1 .. f.index and the
+            // rest: a part that stays within `twist` of the crossing is a tolerance ear.
+            const auto& poly = polys[e.loop];
+            double inner = 0.0, outer = 0.0;
+            for (int k = 0; k < e.count; ++k) {
+                const double d = (poly[k] - c.at).norm();
+                if (k > e.index && k <= f.index) inner = std::max(inner, d);
+                else outer = std::max(outer, d);
+            }
+            if (std::min(inner, outer) <= twist) continue;
+        } else {
+            // Two loops crossing out and in again within `twist`: the tolerance of a shared spot.
+            bool paired = false;
+            for (const Crossing& o : found)
+                if (&o != &c && segs[o.e].loop == e.loop && segs[o.f].loop == f.loop && (o.at - c.at).norm() <= twist)
+                    paired = true;
+            if (paired) continue;
+        }
+        std::ostringstream where;
+        where << "(" << num(c.at.x()) << ", " << num(c.at.y()) << ")";
+        return Problem{-1, {}, "trims[" + std::to_string(e.loop) + "]",
+                       "a simple loop (no two of its edges cross, nor another loop's)",
+                       (e.loop == f.loop ? "its edges cross at " : "it crosses trims[" + std::to_string(f.loop) + "] at ") +
+                           where.str()};
+    }
+    return std::nullopt;
+}
 
 std::string pt(const Eigen::Vector2d& p) { return "(" + num(p.x()) + ", " + num(p.y()) + ")"; }
 
@@ -183,6 +284,10 @@ std::vector<Problem> validatePatch(const Patch& patch, int index, const Validate
                 }
             }
         }
+    }
+    if (problems.empty() && !patch.trims.empty()) {
+        const double ddiag = std::hypot(s.domainU()[1] - s.domainU()[0], s.domainV()[1] - s.domainV()[0]);
+        if (auto crossing = trimCrossing(patch, opt.trimTwistRelative * ddiag)) problems.push_back(*crossing);
     }
     for (Problem& p : problems) {
         p.patch = index;

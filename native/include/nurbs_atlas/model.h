@@ -62,6 +62,7 @@ struct ValidateOptions {
     double collinearRelative = 1e-6;  ///< all control points this close (× diagonal) to one line: collapsed
     double trimGapRelative = 1e-6;    ///< gap between consecutive trim curves / domain diagonal
     double trimOutsideRelative = 1e-6;///< how far a trim may leave the domain / domain diagonal
+    double trimTwistRelative = 1e-3;  ///< crossings of trim edges within this of the domain diagonal are tolerance
 };
 
 /// Every problem in the model, each naming the patch (index and name), the
