@@ -78,6 +78,8 @@ def _run_generate(c, what):
         c.check(_counts() == before, f"{what}: refused and the scene unchanged ({before} -> {_counts()})")
         c.check(bool(report), f"{what}: a report says why")
         print(f"{what}: refused: {report.strip()[:300]}")
+        if what.startswith("trim_"):
+            c.check("face" in report and "trims[" in report, f"{what}: the report names the face and the loop: {report}")
 
 
 def _cad_knob_with_trims(edit):

@@ -80,8 +80,8 @@ def _sources_model(context, split=False, subd_level=None):
         elif _is_subd_object(ob):
             parts.append(_subd_part(ob, subd_level))
     data, ex.groups = groups.merge(model_store.model_to_data(ex.model), parts)
-    for part in parts:
-        ex.sources.extend((part["object"], p["source_id"]) for p in part["data"]["patches"])
+    for part in parts:  # (object, index, kind): named by the patch's own name in messages
+        ex.sources.extend((part["object"], p["source_id"], part["kind"]) for p in part["data"]["patches"])
     if parts:
         ex.model = model_store.model_from_data(data)
     ex.data = data
@@ -133,10 +133,14 @@ def _select_only(context, ob):
 
 
 def _problem_messages(problems, sources):
+    """One line per problem naming the object and the spline, or (a CAD face, a mesh's
+    patch) the patch's own name, then field, expected and found."""
     out = []
     for p in problems:
-        o, i = sources[p["patch"]] if 0 <= p["patch"] < len(sources) else ("?", -1)
-        out.append(f"{o!r} spline {i}: {p['field']}: expected {p['expected']}, found {p['found']}")
+        source = sources[p["patch"]] if 0 <= p["patch"] < len(sources) else ("?", -1)
+        o, i = source[0], source[1]
+        where = f"spline {i}" if len(source) < 3 else (p.get("patch_name") or f"patch {i}")
+        out.append(f"{o!r} {where}: {p['field']}: expected {p['expected']}, found {p['found']}")
     return out
 
 
