@@ -36,9 +36,7 @@ KNOWN = {
     # rounding, a different cut sequence), each chart's adjustment stops at its own
     # tolerance, and trims whose edges cross are refused (loops retracing a seam line:
     # fuselage faces 2 and 4, abc 4 and 66, NIST 424 and 439): Ventilator 78 -> 66,
-    # cornetta 0 -> 8, NIST 15 -> 0, fuselage 48 -> 20 (12 -> 6 flipped); fans of faces
-    # whose corner angles add up to more than a full turn are cut: trj4 7 -> 2 (its last
-    # two are slivers along seams of its unsewn shell, whose faces' meshes do not share nodes).
+    # cornetta 0 -> 8, trj4 3 -> 7, NIST 15 -> 0, fuselage 48 -> 20 (12 -> 6 flipped).
     "Ventilator.stp": {"overlaps": 66, "flipped": 0, "skipped": 0},
     "bug27693_cornetta-step.stp": {"overlaps": 8, "flipped": 0, "skipped": 0},
     "bug28366_fuselage.stp": {"overlaps": 20, "flipped": 6, "skipped": 3},
@@ -46,7 +44,7 @@ KNOWN = {
     "ec_turbine-A.stp": {"overlaps": 0, "flipped": 0, "skipped": 3},
     "nist_ctc_02_asme1_ap242-e2.stp": {"overlaps": 0, "flipped": 0, "skipped": 12},
     "trj3_s1-id-203.stp": {"overlaps": 16, "flipped": 4, "skipped": 20},
-    "trj4_k1_geo-ac-214.stp": {"overlaps": 2, "flipped": 0, "skipped": 0},
+    "trj4_k1_geo-ac-214.stp": {"overlaps": 7, "flipped": 0, "skipped": 0},
 }
 
 

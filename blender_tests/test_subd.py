@@ -124,10 +124,10 @@ def test_suzanne(c):
         return
     # KNOWN SHORTFALL (issue 7): overlapping triangle pairs within charts remain on
     # Suzanne at level 2 (2 before the chart solver summed seams from their moments, 3
-    # after, 4 since overfull fans are cut: each changes the cut sequence); no worse is allowed.
+    # since: a different cut sequence from other rounding); no worse is allowed.
     chk = harness.atlas_uv_check(atlas)
     print(f"KNOWN SHORTFALL Suzanne: {chk['overlaps_within_charts']} overlapping triangle pairs within charts")
-    c.check(chk["overlaps_within_charts"] <= 4 and chk["overlaps_between_charts"] == 0 and chk["flipped"] == 0,
+    c.check(chk["overlaps_within_charts"] <= 3 and chk["overlaps_between_charts"] == 0 and chk["flipped"] == 0,
             f"Suzanne: no worse than known: {chk}")
     c.check(chk["max_seam_gap"] <= 1e-3, f"Suzanne: sewn patches meet in UV: {chk}")
     data = json.loads(atlas["nurbs_atlas"])

@@ -1,7 +1,5 @@
 #include "nurbs_atlas/charts.h"
 
-#include <Eigen/Geometry>
-
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
 
@@ -587,9 +585,6 @@ constexpr double kTrialTolerance = 1e-4;
 /// Relative difference of two cut ranks below which they count as equal (see nextCut).
 constexpr double kRankTie = 1e-5;
 constexpr int kTrialRounds = 5;
-/// How far (radians) the angles of a fan of patches around a corner may exceed a full
-/// turn before the fan counts as overlapping: the polylines' corner angles are that exact.
-constexpr double kFanExcess = 0.02;
 
 // The least-squares system of one patch's adjustment: rows at its sewn points and
 // across its self seam, factorised once. It depends on the patch's basis and on
@@ -1317,120 +1312,6 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
                 if (seamActive(k) && (worst < 0 || rigidGap[k] > rigidGap[worst])) worst = k;
         return worst;
     };
-    // Fans of one chart's patches around a shared corner whose flattened angles add up
-    // to more than a full turn: they overlap in a thin wedge at the corner, narrower
-    // than the band in which the outline test above takes two outlines for one seam
-    // (the overlaps left in CAD and subdivision atlases). Per chart: the corners of its
-    // patches' outlines (where one boundary curve ends and the next begins), grouped by
-    // their 3D point and their place in the atlas; a group's interior angles summed.
-    auto overfullFans = [&](const std::vector<TextureSurface>& tex, const std::vector<std::vector<int>>& charts) {
-        struct Corner {
-            int patch;
-            Eigen::Vector3d point;
-            Eigen::Vector2d at;
-            double angle;
-        };
-        std::vector<std::vector<int>> fans;
-        for (const auto& ch : charts) {
-            if (ch.size() < 2) continue;
-            std::vector<Corner> corners;
-            detail::Box2 box;
-            for (int p : ch) {
-                const PatchBoundary& b = g.boundaries[p];
-                for (const auto& loop : b.loops) {
-                    const int m = static_cast<int>(loop.vertices.size());
-                    if (m < 3) continue;
-                    std::vector<Eigen::Vector2d> t(m);
-                    double areaUv = 0.0, areaTex = 0.0;
-                    for (int k = 0; k < m; ++k) t[k] = tex[p].evaluatePoint(loop.vertices[k].uv.x(), loop.vertices[k].uv.y());
-                    for (int k = 0; k < m; ++k) {
-                        const int j = (k + 1) % m;
-                        areaUv += cross2(loop.vertices[k].uv, loop.vertices[j].uv);
-                        areaTex += cross2(t[k], t[j]);
-                        box.add(t[k]);
-                    }
-                    const bool left = (areaUv > 0.0) == (areaTex > 0.0);  // the region stays on the left in the atlas too
-                    for (int k = 0; k < m; ++k) {
-                        const BoundaryVertex& v = loop.vertices[k];
-                        const BoundaryVertex& prev = loop.vertices[(k + m - 1) % m];
-                        if (v.degenerate || v.curve == prev.curve) continue;  // not where two curves meet
-                        const Eigen::Vector2d a = t[(k + m - 1) % m] - t[k], n = t[(k + 1) % m] - t[k];
-                        double angle = std::atan2(cross2(n, a), n.dot(a));  // counter-clockwise from next to previous
-                        if (angle < 0.0) angle += 2 * kPi;
-                        corners.push_back({p, v.point, t[k], left ? angle : 2 * kPi - angle});
-                    }
-                }
-            }
-            const double near3 = std::max(4.0 * g.tolerance, 1e-9 * g.modelSize);
-            const double near2 = 1e-4 * std::max((box.hi - box.lo).norm(), 1e-300);
-            // 3D boxes of the patches' boundaries, for the patches whose edge passes through
-            // another's corner (a T-junction: they add a straight angle).
-            std::vector<Eigen::AlignedBox3d> box3(ch.size());
-            for (std::size_t i = 0; i < ch.size(); ++i)
-                for (const auto& loop : g.boundaries[ch[i]].loops)
-                    for (const auto& v : loop.vertices) box3[i].extend(v.point);
-            auto throughEdge = [&](std::size_t i, const Eigen::Vector3d& x) {
-                Eigen::AlignedBox3d b = box3[i];
-                b.min().array() -= near3;
-                b.max().array() += near3;
-                if (!b.contains(x)) return false;
-                for (const auto& loop : g.boundaries[ch[i]].loops) {
-                    const int m = static_cast<int>(loop.vertices.size());
-                    for (int k = 0; k < m; ++k) {
-                        const Eigen::Vector3d a = loop.vertices[k].point, d = loop.vertices[(k + 1) % m].point - a;
-                        const double t = std::clamp(d.squaredNorm() > 0.0 ? (x - a).dot(d) / d.squaredNorm() : 0.0, 0.0, 1.0);
-                        if ((a + t * d - x).norm() <= near3) return true;
-                    }
-                }
-                return false;
-            };
-            std::vector<char> used(corners.size(), 0);
-            for (std::size_t i = 0; i < corners.size(); ++i) {
-                if (used[i]) continue;
-                double sum = corners[i].angle;
-                std::vector<int> fan = {corners[i].patch};
-                for (std::size_t j = i + 1; j < corners.size(); ++j)
-                    if (!used[j] && std::find(fan.begin(), fan.end(), corners[j].patch) == fan.end() &&
-                        (corners[j].point - corners[i].point).norm() <= near3 && (corners[j].at - corners[i].at).norm() <= near2) {
-                        used[j] = 1;
-                        sum += corners[j].angle;
-                        fan.push_back(corners[j].patch);
-                    }
-                // A patch of the chart whose edge runs through the corner (no corner of its own
-                // there) and lies at the same place in the atlas adds half a turn.
-                for (std::size_t q = 0; q < ch.size(); ++q) {
-                    const int p = ch[q];
-                    if (std::find(fan.begin(), fan.end(), p) != fan.end() || !throughEdge(q, corners[i].point)) continue;
-                    // Its place in the atlas there: the outline vertex nearest in 3D.
-                    double best = 1e300;
-                    Eigen::Vector2d at = Eigen::Vector2d::Zero();
-                    for (const auto& loop : g.boundaries[p].loops)
-                        for (const auto& v : loop.vertices)
-                            if ((v.point - corners[i].point).norm() < best) {
-                                best = (v.point - corners[i].point).norm();
-                                at = tex[p].evaluatePoint(v.uv.x(), v.uv.y());
-                            }
-                    if ((at - corners[i].at).norm() > 50.0 * near2) continue;  // elsewhere in the chart (a cut)
-                    sum += kPi;
-                    fan.push_back(p);
-                }
-                if (fan.size() >= 2 && sum > 2 * kPi + kFanExcess) fans.push_back(fan);
-            }
-        }
-        return fans;
-    };
-    // The sewn seam between two patches of a fan with the widest rigid gap (else of any of them).
-    auto fanSeam = [&](const std::vector<int>& fan) {
-        int worst = -1;
-        for (int p : fan)
-            for (int k : patchSeams[p]) {
-                const int q = g.seams[k].a == p ? g.seams[k].b : g.seams[k].a;
-                if (seamActive(k) && std::find(fan.begin(), fan.end(), q) != fan.end() &&
-                    (worst < 0 || rigidGap[k] > rigidGap[worst]))
-                    worst = k;
-            }
-        return worst;
-    };
     Adjusted fin;
     std::vector<std::pair<int, int>> overlapping;
     // Every chart is adjusted once; after a pass's cuts only the charts those cuts
@@ -1451,8 +1332,6 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         for (int p = 0; p < n; ++p)
             if (broken[p]) toCut.push_back(widestSeam({p}));
         for (const auto& [p, q] : overlapping) toCut.push_back(widestSeam({p, q}));
-        if (opt.removeOverlaps)
-            for (const auto& fan : overfullFans(out.textures, todo)) toCut.push_back(fanSeam(fan));
         // One cut per chart and pass (the widest), since one cut may resolve several.
         std::map<int, int> perChart;
         for (int k : toCut) {
