@@ -120,11 +120,21 @@ struct Solver {
         M = aSide ? mo.M : Eigen::Matrix2d(mo.M.transpose());
     }
 
+    /// One sewn seam of the patch being relaxed: its weight, its two centroids placed
+    /// (this patch's side, the other's) and R_p M R_qᵀ.
+    struct SeamEnds {
+        double W;
+        Eigen::Vector2d mine, theirs;
+        Eigen::Matrix2d turned;
+    };
+    std::vector<SeamEnds> relaxEnds;  // relax's scratch, kept to spare an allocation per call
+
     double relax(int p) {
         // Weighted Procrustes of p's sewn points onto their partners, from the seams'
         // moments: Σ w a bᵀ = W e_p e_qᵀ + R_p M R_qᵀ per seam (the centred parts).
         double W = 0.0;
         Eigen::Vector2d bp = Eigen::Vector2d::Zero(), bn = Eigen::Vector2d::Zero();
+        relaxEnds.clear();
         for (int k : patchSeams[p]) {
             if (!seamOn(k)) continue;
             const int q = g.seams[k].a == p ? g.seams[k].b : g.seams[k].a;
@@ -132,23 +142,18 @@ struct Solver {
             Eigen::Matrix2d M;
             sideOf(k, p, own, other, M);
             const double w = moments[k].W;
-            bp += w * (R[p] * own + c[p]);
-            bn += w * (R[q] * other + c[q]);
+            const SeamEnds e{w, R[p] * own + c[p], R[q] * other + c[q], R[p] * M * R[q].transpose()};
+            bp += w * e.mine;
+            bn += w * e.theirs;
             W += w;
+            relaxEnds.push_back(e);
         }
         if (!(W > 0.0)) return 0.0;
         bp /= W;
         bn /= W;
         Eigen::Matrix2d AB = Eigen::Matrix2d::Zero();
-        for (int k : patchSeams[p]) {
-            if (!seamOn(k)) continue;
-            const int q = g.seams[k].a == p ? g.seams[k].b : g.seams[k].a;
-            Eigen::Vector2d own, other;
-            Eigen::Matrix2d M;
-            sideOf(k, p, own, other, M);
-            const Eigen::Vector2d ep = R[p] * own + c[p] - bp, eq = R[q] * other + c[q] - bn;
-            AB += moments[k].W * ep * eq.transpose() + R[p] * M * R[q].transpose();
-        }
+        for (const SeamEnds& e : relaxEnds)
+            AB += e.W * (e.mine - bp) * (e.theirs - bn).transpose() + e.turned;
         const double sx = AB(0, 1) - AB(1, 0), sd = AB.trace();
         const double gamma = (sx == 0.0 && sd == 0.0) ? 0.0 : std::atan2(sx, sd);
         const double tn = clampRotation(p, theta[p] + gamma);
@@ -433,8 +438,7 @@ struct Solver {
     }
 
     std::vector<int> localIndex;  // newtonRelax's scratch: per patch its index in the window, or -1
-    std::vector<int> blockOf;  // per seam: its block in newtonRelax, or -1
-    std::vector<Eigen::Matrix<double, 6, 6>> blocks;
+    std::vector<Eigen::Matrix<double, 6, 6>> blocks;  // newtonRelax: one per seam of the window
     std::vector<std::array<int, 2>> blockPatches;
 
     /// Gauss–Newton on the rigid motions (θ, c) of the patches of one component,
@@ -444,7 +448,6 @@ struct Solver {
     void newtonRelax(const std::vector<int>& patches, int maxIterations) {
         const int m = static_cast<int>(patches.size());
         if (m < 2) return;
-        if (blockOf.size() != g.seams.size()) blockOf.assign(g.seams.size(), -1);
         // Index of each patch in `patches` (-1 outside), kept as a member so that a small
         // window costs O(its size), not O(n), per call: segmentation calls this per cut.
         if (localIndex.size() != static_cast<std::size_t>(n)) localIndex.assign(n, -1);
@@ -501,7 +504,6 @@ struct Solver {
                     Eigen::Matrix<double, 6, 1> gr;
                     const Eigen::Vector2d gc = W * (ua - vb + d);
                     gr << -C + pu.dot(d), gc, C - pv.dot(d), -gc;
-                    blockOf[k] = static_cast<int>(touched.size());
                     touched.push_back(k);
                     blocks.resize(touched.size());
                     blocks.back() = Bs;
@@ -524,7 +526,6 @@ struct Solver {
                     for (int y = 0; y < 6; ++y)  // zeros too: the same pattern every iteration
                         if (idx[y] >= 0) trip.emplace_back(idx[x], idx[y], B(x, y));
                 }
-                blockOf[touched[k]] = -1;
             }
             // A tiny diagonal fixes the free motion of the whole component. Rotation and
             // translation rows scale differently with the model's size (length² and 1 per

@@ -96,7 +96,6 @@ DistortionSummary::DistortionSummary(const DistortionAccumulator& acc) {
     samples_ = static_cast<long>(acc.samples_.size());
     foldovers_ = acc.foldovers_;
     degenerate_ = acc.degenerate_;
-    angleWeights_.assign(makeHistogram().fraction.size(), 0.0);
     Histogram angles = makeHistogram();
     std::vector<Bin> raw;
     raw.reserve(acc.samples_.size());
