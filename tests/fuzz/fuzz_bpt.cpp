@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <string>
 
+#include "fuzz_atlas.h"
 #include "nurbs_atlas/atlas.h"
 #include "nurbs_atlas/io_bpt.h"
 
@@ -24,12 +25,6 @@ extern "C" int NURBS_ATLAS_FUZZ_ENTRY(const uint8_t* data, size_t size) {
         return 0;
     }
     if (model.patches.size() > 8) return 0;  // keep each run short: the atlas of a few patches
-    try {
-        AtlasOptions o;
-        o.flatten.gridCells = 4;
-        RunContext one(1);
-        buildAtlas(model, o, &one);
-    } catch (const InvalidInput&) {
-    }
+    fuzz::smallAtlas(model);
     return 0;
 }

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <cstring>
 
+#include "fuzz_atlas.h"
 #include "nurbs_atlas/atlas.h"
 
 using namespace nurbs_atlas;
@@ -77,13 +78,7 @@ extern "C" int NURBS_ATLAS_FUZZ_ENTRY(const uint8_t* data, size_t size) {
         model.patches.push_back(std::move(patch));
     }
     if (validate(model).empty()) {
-        try {
-            AtlasOptions o;
-            o.flatten.gridCells = 4;
-            RunContext one(1);
-            buildAtlas(model, o, &one);
-        } catch (const InvalidInput&) {
-        }
+        fuzz::smallAtlas(model);
     } else {
         try {
             validateOrThrow(model);
