@@ -622,11 +622,32 @@ detail::Region2 outlineRegion(const PatchBoundary& b, const TextureSurface& t) {
     return r;
 }
 
+/// The diagonal of the control points' box of a group's textures (the textures lie inside it).
+double groupSizeOf(const std::vector<TextureSurface>& textures, const std::vector<int>& group) {
+    detail::Box2 b;
+    for (int p : group)
+        for (const auto& x : textures[p].points) b.add(x);
+    return b.empty() ? 1.0 : std::max((b.hi - b.lo).norm(), 1e-300);
+}
+
+/// The widest gap between the two ends of the given springs in `textures`, over `size`.
+double sewnGap(const SeamGraph& g, const std::vector<TextureSurface>& textures, const std::vector<int>& springs,
+               double size) {
+    double worst = 0.0;
+    for (int s : springs) {
+        const Spring& sp = g.springs[s];
+        const Eigen::Vector2d a = textures[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y());
+        const Eigen::Vector2d b = textures[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y());
+        worst = std::max(worst, (a - b).norm() / size);
+    }
+    return worst;
+}
+
 /// §5.7: moves the control points of the patches in `groups` by least squares so
 /// that both ends of every active spring meet at their centre, repeated until the
 /// gaps are below the tolerance. `groups` are whole components of the active
-/// springs (or charts); the other patches keep `start`. Gaps are measured
-/// relative to the size of a patch's group.
+/// springs (or charts); they restart from `start`, the other patches' textures are
+/// left as they are. Gaps are measured relative to the size of a patch's group.
 Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active,
                         const std::vector<TextureSurface>& start, const std::vector<std::vector<int>>& groups,
                         double tolerance, int maxRounds, std::vector<TextureSurface>& textures) {
@@ -634,23 +655,12 @@ Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active
     const ChartOptions& opt = ac.opt;
     const int n = static_cast<int>(start.size());
     Adjusted out;
-    std::vector<char> member(n, 0);  // only the patches of `groups` move
-    std::vector<int> members;
+    std::vector<int> members;  // only the patches of `groups` move
     for (const auto& grp : groups)
         for (int p : grp) {
-            member[p] = 1;
             members.push_back(p);
             textures[p] = start[p];
         }
-    // Group size from the control points' box (the texture lies inside it).
-    std::vector<double> groupSize(n, 1.0);
-    for (const auto& grp : groups) {
-        detail::Box2 b;
-        for (int p : grp)
-            for (const auto& x : start[p].points) b.add(x);
-        const double size = b.empty() ? 1.0 : std::max((b.hi - b.lo).norm(), 1e-300);
-        for (int p : grp) groupSize[p] = size;
-    }
     // Per group: its active springs. Groups share no sewn spring (a chart is a component of
     // the sewn seams), so each iterates until its own gap is within the tolerance: one
     // slow chart does not keep thousands of converged ones iterating.
@@ -660,18 +670,12 @@ Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active
         for (int p : groups[k])
             for (int s : (*ac.incidentOf)[p])
                 if (active[s] && g.springs[s].a == p) sewn[k].push_back(s);
-    std::vector<double> groupGap(ng, 0.0);
+    std::vector<double> groupSize(ng), groupGap(ng, 0.0);
+    for (int k = 0; k < ng; ++k) groupSize[k] = groupSizeOf(start, groups[k]);
     auto measureGaps = [&](const std::vector<int>& which) {
         parallelFor(static_cast<int>(which.size()), ac.threads, ac.context, [&](int i) {
             const int k = which[i];
-            double worst = 0.0;
-            for (int s : sewn[k]) {
-                const Spring& sp = g.springs[s];
-                const Eigen::Vector2d a = textures[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y());
-                const Eigen::Vector2d b = textures[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y());
-                worst = std::max(worst, (a - b).norm() / groupSize[sp.a]);
-            }
-            groupGap[k] = worst;
+            groupGap[k] = sewnGap(g, textures, sewn[k], groupSize[k]);
         });
     };
     std::vector<int> all(ng);
@@ -1360,18 +1364,11 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     if (passes > 1) {  // the largest sewn gap over every chart as it ended
         double worst = 0.0;
         for (const auto& ch : out.charts) {
-            detail::Box2 b;
+            std::vector<int> springs;
             for (int p : ch)
-                for (const auto& x : placed[p].points) b.add(x);
-            const double size = b.empty() ? 1.0 : std::max((b.hi - b.lo).norm(), 1e-300);
-            for (int p : ch)
-                for (int sp : S.incident[p]) {
-                    const Spring& s2 = g.springs[sp];
-                    if (!S.active[sp] || s2.a != p) continue;
-                    const Eigen::Vector2d x = out.textures[s2.a].evaluatePoint(s2.uvA.x(), s2.uvA.y());
-                    const Eigen::Vector2d y = out.textures[s2.b].evaluatePoint(s2.uvB.x(), s2.uvB.y());
-                    worst = std::max(worst, (x - y).norm() / size);
-                }
+                for (int sp : S.incident[p])
+                    if (S.active[sp] && g.springs[sp].a == p) springs.push_back(sp);
+            worst = std::max(worst, sewnGap(g, out.textures, springs, groupSizeOf(placed, ch)));
         }
         fin.gapAfter = worst;
     }
