@@ -29,9 +29,9 @@ def corner_arrays(mesh):
     return co.reshape(-1, 3).astype(np.float64), vi.reshape(-1, 3).astype(np.int64), uv.reshape(-1, 3, 2).astype(np.float64)
 
 
-def mark_chart_seams(mesh, triangle_chart, tolerance):
-    """Seams on the edges between two charts, and where our UVs part within a chart."""
-    _, tri, corner_uv = corner_arrays(mesh)
+def mark_chart_seams(mesh, tri, corner_uv, triangle_chart, tolerance):
+    """Seams on the edges between two charts, and where our UVs part within a chart
+    (`tri`, `corner_uv`: corner_arrays() of the mesh with our UVs active)."""
     key, left, right, sa, sb = shared_edges(tri)
     cut = (triangle_chart[left] != triangle_chart[right]) | ~uv_continuous(corner_uv, (sa, sb), tolerance)
     ne = len(mesh.edges)

@@ -131,7 +131,7 @@ def run_model(bpy, nat, entry, args, pictures):
     with open(os.path.join(pictures, f"{entry.name}_layout.png"), "wb") as f:
         f.write(atlas.layout_png(768))
     if not args.no_blender_uv:
-        out["seams_marked"] = blender_uv.mark_chart_seams(ob_mesh, chart[face_patch], 1e-5)
+        out["seams_marked"] = blender_uv.mark_chart_seams(ob_mesh, welded, corner_uv, chart[face_patch], 1e-5)
         for method in blender_uv.METHODS:
             if method == "blender_lightmap" and out["triangles"] > args.lightmap_limit:
                 out[method] = {"error": f"skipped: {out['triangles']} triangles > --lightmap-limit "
