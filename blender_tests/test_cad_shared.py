@@ -32,19 +32,14 @@ MODELS = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", "..", "s
 # strictness along +Z): overlapping triangle pairs within charts, flipped triangles and
 # faces skipped. These may not get worse; a model not listed must be clean.
 KNOWN = {
-    # Since the chart solver sums seams from their moments (same equations, other
-    # rounding, a different cut sequence), each chart's adjustment stops at its own
-    # tolerance, and trims whose edges cross are refused (loops retracing a seam line:
-    # fuselage faces 2 and 4, abc 4 and 66, NIST 424 and 439): Ventilator 78 -> 66,
-    # cornetta 0 -> 8, trj4 3 -> 7, NIST 15 -> 0, fuselage 48 -> 20 (12 -> 6 flipped).
-    "Ventilator.stp": {"overlaps": 66, "flipped": 0, "skipped": 0},
-    "bug27693_cornetta-step.stp": {"overlaps": 8, "flipped": 0, "skipped": 0},
+    # Ventilator (66), cornetta (8) and trj4 (7) lost their overlaps when the outline test
+    # got a vertex at every spring point and a band of the sewn gap (was 4x the chordal
+    # tolerance, wider than the wedges at overfull fans); they must stay clean.
     "bug28366_fuselage.stp": {"overlaps": 20, "flipped": 6, "skipped": 3},
     "bug32596_abc_0_13.step": {"overlaps": 0, "flipped": 0, "skipped": 3},
     "ec_turbine-A.stp": {"overlaps": 0, "flipped": 0, "skipped": 3},
     "nist_ctc_02_asme1_ap242-e2.stp": {"overlaps": 0, "flipped": 0, "skipped": 12},
     "trj3_s1-id-203.stp": {"overlaps": 16, "flipped": 4, "skipped": 20},
-    "trj4_k1_geo-ac-214.stp": {"overlaps": 7, "flipped": 0, "skipped": 0},
 }
 
 

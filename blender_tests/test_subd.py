@@ -122,13 +122,12 @@ def test_suzanne(c):
     monkey.modifiers.remove(mod)
     if atlas is None:
         return
-    # KNOWN SHORTFALL (issue 7): overlapping triangle pairs within charts remain on
-    # Suzanne at level 2 (2 before the chart solver summed seams from their moments, 3
-    # since: a different cut sequence from other rounding); no worse is allowed.
+    # Regression (issue 7): Suzanne kept 2-3 overlapping triangle pairs within charts, thin
+    # wedges where a fan of sewn patches around a vertex adds up to more than a full turn;
+    # the outline test now has a vertex at every spring point and a band of the sewn gap.
     chk = harness.atlas_uv_check(atlas)
-    print(f"KNOWN SHORTFALL Suzanne: {chk['overlaps_within_charts']} overlapping triangle pairs within charts")
-    c.check(chk["overlaps_within_charts"] <= 3 and chk["overlaps_between_charts"] == 0 and chk["flipped"] == 0,
-            f"Suzanne: no worse than known: {chk}")
+    c.check(chk["overlaps_within_charts"] == 0 and chk["overlaps_between_charts"] == 0 and chk["flipped"] == 0,
+            f"Suzanne: no overlap, no flip: {chk}")
     c.check(chk["max_seam_gap"] <= 1e-3, f"Suzanne: sewn patches meet in UV: {chk}")
     data = json.loads(atlas["nurbs_atlas"])
     c.check(sorted(p for m in data["charts"] for p in m) == list(range(len(data["textures"]))),

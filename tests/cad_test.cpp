@@ -265,25 +265,37 @@ TEST_CASE("the atlas does not depend on the model's scale (power-of-two scales a
     std::filesystem::remove(path);
 }
 
-TEST_CASE("KNOWN SHORTFALL: small shared CAD models give clean atlases", "[cad][shared][!mayfail]") {
-    for (const char* name : {"occ22470.igs", "bug28366_fuselage.stp", "trj4_k1_geo-ac-214.stp"}) {
-        const std::string path = fixtures::sharedModel(name);
-        if (path.empty()) {
-            WARN(std::string("../shared/data/models/") + name + " not found: skipped");
-            continue;
-        }
-        const CadImport cad = readCad(path);
-        CHECK(static_cast<int>(cad.model.patches.size()) + static_cast<int>(cad.skipped.size()) == cad.faces);
-        AtlasResult atlas;
-        const UvCheck c = cadAtlasCheck(cad, atlas);
-        INFO(name << ": " << cad.faces << " faces, " << cad.skipped.size() << " skipped, " << atlas.charts.size()
-                  << " charts, L2 " << atlas.overall.l2Stretch << ", overlaps " << c.overlapsWithinCharts << "/"
-                  << c.overlapsBetweenCharts << ", flipped " << c.flipped << ", seam gap " << c.maxSeamGap);
-        CHECK(cad.skipped.empty());
-        CHECK(c.overlapsWithinCharts == 0);
-        CHECK(c.overlapsBetweenCharts == 0);
-        CHECK(c.flipped == 0);
+namespace {
+
+void checkSharedCadClean(const char* name) {
+    const std::string path = fixtures::sharedModel(name);
+    if (path.empty()) {
+        WARN(std::string("../shared/data/models/") + name + " not found: skipped");
+        return;
     }
+    const CadImport cad = readCad(path);
+    CHECK(static_cast<int>(cad.model.patches.size()) + static_cast<int>(cad.skipped.size()) == cad.faces);
+    AtlasResult atlas;
+    const UvCheck c = cadAtlasCheck(cad, atlas);
+    INFO(name << ": " << cad.faces << " faces, " << cad.skipped.size() << " skipped, " << atlas.charts.size()
+              << " charts, L2 " << atlas.overall.l2Stretch << ", overlaps " << c.overlapsWithinCharts << "/"
+              << c.overlapsBetweenCharts << ", flipped " << c.flipped << ", seam gap " << c.maxSeamGap);
+    CHECK(cad.skipped.empty());
+    CHECK(c.overlapsWithinCharts == 0);
+    CHECK(c.overlapsBetweenCharts == 0);
+    CHECK(c.flipped == 0);
+}
+
+}  // namespace
+
+// trj4 kept 3-7 overlapping triangle pairs within charts (thin wedges at fans of sewn
+// faces adding up to more than a full turn, inside the outline test's old band).
+TEST_CASE("small shared CAD models give clean atlases", "[cad][shared]") {
+    for (const char* name : {"occ22470.igs", "trj4_k1_geo-ac-214.stp"}) checkSharedCadClean(name);
+}
+
+TEST_CASE("KNOWN SHORTFALL: the shared fuselage gives a clean atlas", "[cad][shared][!mayfail]") {
+    checkSharedCadClean("bug28366_fuselage.stp");
 }
 
 TEST_CASE("a CAD model reads and its atlas builds bit-identically, with one thread and with two", "[cad]") {

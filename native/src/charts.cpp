@@ -616,9 +616,58 @@ struct Adjusted {
     double gapBefore = 0.0, gapAfter = 0.0;  ///< largest sewn gap / size of its group
 };
 
-detail::Region2 outlineRegion(const PatchBoundary& b, const TextureSurface& t) {
+/// Per patch, loop and segment: the (u,v) of the other sides' spring ends that lie on
+/// it, in order along it. With them in, the outlines of two sewn patches have a vertex at
+/// every spring point of their seam on both sides, so once the springs meet the two
+/// polylines coincide there up to the sewn gap, not merely up to their chordal error.
+using SpringPoints = std::vector<std::vector<std::vector<std::vector<Eigen::Vector2d>>>>;
+
+SpringPoints springPointsOf(const SeamGraph& g) {
+    const int n = static_cast<int>(g.boundaries.size());
+    SpringPoints out(n);
+    for (int p = 0; p < n; ++p) {
+        out[p].resize(g.boundaries[p].loops.size());
+        for (std::size_t L = 0; L < out[p].size(); ++L) out[p][L].resize(g.boundaries[p].loops[L].vertices.size());
+    }
+    for (const Spring& sp : g.springs) out[sp.b][sp.loopB][sp.segmentB].push_back(sp.uvB);
+    for (int p = 0; p < n; ++p)
+        for (std::size_t L = 0; L < out[p].size(); ++L) {
+            const auto& vs = g.boundaries[p].loops[L].vertices;
+            for (std::size_t k = 0; k < vs.size(); ++k) {
+                auto& pts = out[p][L][k];
+                if (pts.empty()) continue;
+                const Eigen::Vector2d a = vs[k].uv, d = vs[(k + 1) % vs.size()].uv - a;
+                const double dd = d.squaredNorm();
+                std::vector<std::pair<double, Eigen::Vector2d>> keyed;
+                for (const auto& x : pts) {
+                    const double t = dd > 0.0 ? (x - a).dot(d) / dd : 0.0;
+                    if (t > 1e-9 && t < 1.0 - 1e-9) keyed.emplace_back(t, x);  // a point at a vertex is there already
+                }
+                std::sort(keyed.begin(), keyed.end(), [](const auto& x, const auto& y) {
+                    return x.first < y.first || (x.first == y.first && (x.second.x() < y.second.x() ||
+                                                                        (x.second.x() == y.second.x() && x.second.y() < y.second.y())));
+                });
+                pts.clear();
+                for (const auto& [t, x] : keyed) pts.push_back(x);
+            }
+        }
+    return out;
+}
+
+/// The patch's trimmed outline in the space of texture `t`: its boundary vertices and the
+/// spring points of the other sides (see SpringPoints).
+detail::Region2 outlineRegion(const PatchBoundary& b, const TextureSurface& t,
+                              const std::vector<std::vector<std::vector<Eigen::Vector2d>>>& extra) {
     detail::Region2 r;
-    for (std::size_t L = 0; L < b.loops.size(); ++L) r.push_back(outlineLocal(b, static_cast<int>(L), t));
+    for (std::size_t L = 0; L < b.loops.size(); ++L) {
+        detail::Loop2 loop;
+        const auto& vs = b.loops[L].vertices;
+        for (std::size_t k = 0; k < vs.size(); ++k) {
+            loop.push_back(t.evaluatePoint(vs[k].uv.x(), vs[k].uv.y()));
+            for (const auto& x : extra[L][k]) loop.push_back(t.evaluatePoint(x.x(), x.y()));
+        }
+        r.push_back(std::move(loop));
+    }
     return r;
 }
 
@@ -1068,9 +1117,24 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     for (int k = 0; k < nsp; ++k)
         if (g.springs[k].a == g.springs[k].b) selfSprings[g.springs[k].a].push_back(k);
     const AdjustContext actx{model, g, opt, threads, context, &adjustCache, &S.incident, &selfSprings};
-    // Outlines of two patches along one seam follow the same curve with different
-    // vertices: they may stray apart by the polylines' chordal error, on both sides.
-    auto epsOf = [&](int p, int q) { return 4.0 * std::max(g.chordTolerances[p], g.chordTolerances[q]); };
+    // Outlines of two sewn patches have a vertex at every spring point of their seam on
+    // both sides (SpringPoints), so along it they stray apart only by the gaps that are
+    // left: the band within which two outlines count as one seam is twice the widest
+    // sewn gap of the pair in the textures tested, and at least 1e-7 of the patches'
+    // size (rounding). A band of the polylines' chordal error (4× the tolerance, as
+    // before) hid the thin wedges where a fan of sewn patches around a corner adds up to
+    // more than a full turn.
+    const SpringPoints springPoints = springPointsOf(g);
+    auto epsOf = [&](const std::vector<TextureSurface>& tex, int p, int q) {
+        double gap = 0.0;
+        for (int k : S.incident[p]) {
+            const Spring& sp = g.springs[k];
+            if (!S.active[k] || sp.a == sp.b || (sp.a != q && sp.b != q)) continue;
+            gap = std::max(gap, (tex[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y()) -
+                                 tex[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y())).norm());
+        }
+        return std::max(2.0 * gap, 1e-7 * std::max(g.patchSize[p], g.patchSize[q]));
+    };
     // The rigid placement as texture NURBS in chart space.
     std::vector<TextureSurface> placed(n);
     auto place = [&](const std::vector<int>& patches) {
@@ -1165,7 +1229,7 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         std::vector<double> regionA(n, 0.0);
         std::vector<detail::Box2> box(n);
         parallelFor(n, threads, context, [&](int p) {
-            region[p] = outlineRegion(g.boundaries[p], trialTextures[p]);
+            region[p] = outlineRegion(g.boundaries[p], trialTextures[p], springPoints[p]);
             regionA[p] = std::abs(detail::regionArea(region[p]));
             box[p] = detail::regionBox(region[p]);
         });
@@ -1177,7 +1241,7 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         std::vector<char> overlapping(candidates.size(), 0);
         parallelFor(static_cast<int>(candidates.size()), threads, context, [&](int k) {
             const auto [p, q] = candidates[k];
-            const double inter = detail::intersectionArea(region[p], region[q], epsOf(p, q));
+            const double inter = detail::intersectionArea(region[p], region[q], epsOf(trialTextures, p, q));
             overlapping[k] = inter > opt.overlapTolerance * std::min(regionA[p], regionA[q]);
         });
         for (std::size_t k = 0; k < candidates.size(); ++k)
@@ -1290,7 +1354,7 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         std::vector<double> area(n);
         std::vector<detail::Box2> box(n);
         parallelFor(n, threads, context, [&](int p) {
-            region[p] = outlineRegion(g.boundaries[p], tex[p]);
+            region[p] = outlineRegion(g.boundaries[p], tex[p], springPoints[p]);
             area[p] = std::abs(detail::regionArea(region[p]));
             box[p] = detail::regionBox(region[p]);
         });
@@ -1302,7 +1366,7 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         std::vector<char> bad(pairs.size(), 0);
         parallelFor(static_cast<int>(pairs.size()), threads, context, [&](int k) {
             const auto [p, q] = pairs[k];
-            bad[k] = detail::intersectionArea(region[p], region[q], epsOf(p, q)) > opt.overlapTolerance * std::min(area[p], area[q]);
+            bad[k] = detail::intersectionArea(region[p], region[q], epsOf(tex, p, q)) > opt.overlapTolerance * std::min(area[p], area[q]);
         });
         std::vector<std::pair<int, int>> out;
         for (std::size_t k = 0; k < pairs.size(); ++k)
