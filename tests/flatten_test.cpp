@@ -131,6 +131,33 @@ TEST_CASE("regression: a pole patch flattens the same at any coordinate offset",
     }
 }
 
+TEST_CASE("regression: a pole of a quarter turn is one point of the flattening, a full turn's is left apart",
+          "[flatten]") {
+    // The teapot's bottom: a quarter disc whose first row is the centre. Its pole row
+    // apart, fold-free Newton stopped at energy 14.4 (the paper solver: 2.9 with two
+    // folds at the pole); welded, both reach 3.45 on the teapot without a fold.
+    const NurbsSurface disc = bicubic([](double u, double v) {
+        const double a = 0.5 * M_PI * u, r = 1.5 * v;
+        return Eigen::Vector3d(r * std::cos(a), r * std::sin(a), 0.4 * v * v);
+    });
+    FlattenOptions paper;
+    paper.solver = FlattenSolver::Paper;
+    const FlattenResult r = flattenPatch(patchOf(disc, "disc")), slow = flattenPatch(patchOf(disc, "disc"), paper);
+    for (int i = 0; i <= r.cellsU; ++i) {
+        CHECK(r.weld[i] == 0);  // row j = 0: the pole
+        CHECK(r.flat[i] == r.flat[0]);
+        CHECK(r.weld[(r.cellsU + 1) + i] == (r.cellsU + 1) + i);  // the next row is its own
+    }
+    CHECK(r.foldovers == 0);
+    CHECK(slow.foldovers == 0);
+    CHECK(r.energy <= slow.energy * (1 + 1e-9));
+    const FitResult fit = fitTextureSurface(patchOf(disc, "disc"), r);
+    CHECK(continuousDistortion(patchOf(disc, "disc"), fit.texture, 4, r.orientation).foldovers == 0);
+    // Blender's sphere turns a full turn around each pole: its pole rows stay apart.
+    const FlattenResult sphere = flattenPatch(patchOf(blenderStyleSphere(), "sphere"));
+    for (std::size_t v = 0; v < sphere.weld.size(); ++v) CHECK(sphere.weld[v] == static_cast<int>(v));
+}
+
 TEST_CASE("KNOWN SHORTFALL: the Newton solver reaches the paper solver's energy or lower", "[flatten][!mayfail]") {
     std::vector<Patch> patches = {patchOf(sphereOctant(), "octant"), patchOf(torusPatch(), "torus"),
                                   patchOf(saddle(), "saddle"), patchOf(blenderStyleSphere(), "sphere")};

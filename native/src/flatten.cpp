@@ -7,6 +7,8 @@
 #include <chrono>
 #include <cmath>
 
+#include "union_find.h"
+
 namespace nurbs_atlas {
 
 namespace {
@@ -34,6 +36,8 @@ std::vector<Spring> buildSprings(const FlattenResult& r, Diagonals diagonals, do
     std::vector<Spring> springs;
     int drop = 0;
     auto add = [&](int a, int b) {
+        a = r.weld[a];
+        b = r.weld[b];
         const double L = (r.points[a] - r.points[b]).norm();
         if (!(L > minRest)) {
             ++drop;
@@ -65,6 +69,9 @@ double energyOf(const std::vector<Spring>& springs, const std::vector<Eigen::Vec
     }
     return e;
 }
+
+/// The widest turn around a pole (radians) at which its grid row is welded to one point.
+constexpr double kWeldPoleAngle = 2.0 * M_PI / 3.0;
 
 /// Grid over the domain, or over the outer trim loop's bounding box; active cells.
 void sampleGrid(const Patch& patch, const FlattenOptions& opt, FlattenResult& r) {
@@ -121,6 +128,56 @@ void sampleGrid(const Patch& patch, const FlattenOptions& opt, FlattenResult& r)
         for (int i = 0; i < r.cellsU; ++i)
             if (r.activeCell[j * r.cellsU + i])
                 for (int c = 0; c < 4; ++c) r.active[vid(r, i + (c & 1), j + (c >> 1))] = 1;
+    // A grid border whose active vertices are one 3D point (within the springs' zero
+    // length) is welded to one vertex: the pole is one point of the flattening, as of the
+    // texture NURBS, whose pole control points the fit ties. Left apart, the teapot's
+    // bottom patches stopped fold-free at energy 14.4 (2.9 with two folds at the pole);
+    // welded, 3.45 without a fold, for Newton and the paper solver alike.
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = -lo;
+    for (std::size_t k = 0; k < r.points.size(); ++k)
+        if (r.active[k]) {
+            lo = lo.cwiseMin(r.points[k]);
+            hi = hi.cwiseMax(r.points[k]);
+        }
+    const double minRest = opt.zeroLength * std::max((hi - lo).norm(), 1e-300);
+    detail::UnionFind weld(static_cast<int>(r.params.size()));
+    // Only where the patch turns around the pole by at most kWeldPoleAngle (the
+    // teapot's bottom: a quarter turn). Around a wider pole (Blender's sphere, a dome of
+    // revolution: a full turn; trj3's half-sphere faces) the welded pole is the centre
+    // of a wide fan whose rim the patch's own spline space cannot follow, and the fit
+    // folds (8 samples on the sphere fixture); left apart, the pole opens into a short
+    // edge instead, and the fit ties it back to one point.
+    auto turnAround = [&](int i0, int j0, int di, int dj, int count) {
+        // Σ of the 3D angles at the pole between consecutive grid neighbours one row in.
+        const int oi = di ? 0 : (i0 == 0 ? 1 : -1), oj = dj ? 0 : (j0 == 0 ? 1 : -1);
+        const Eigen::Vector3d P = r.points[vid(r, i0, j0)];
+        double sum = 0.0;
+        for (int k = 0; k + 1 < count; ++k) {
+            const int a = vid(r, i0 + k * di + oi, j0 + k * dj + oj), b = vid(r, i0 + (k + 1) * di + oi, j0 + (k + 1) * dj + oj);
+            if (!r.active[a] || !r.active[b]) continue;
+            const Eigen::Vector3d x = r.points[a] - P, y = r.points[b] - P;
+            sum += std::atan2(x.cross(y).norm(), x.dot(y));
+        }
+        return sum;
+    };
+    auto border = [&](int i0, int j0, int di, int dj, int count) {
+        std::vector<int> ids;
+        for (int k = 0; k < count; ++k) {
+            const int v = vid(r, i0 + k * di, j0 + k * dj);
+            if (r.active[v]) ids.push_back(v);
+        }
+        if (ids.size() < 2) return;
+        for (int v : ids)
+            if (!((r.points[v] - r.points[ids[0]]).norm() <= minRest)) return;
+        if (turnAround(i0, j0, di, dj, count) > kWeldPoleAngle) return;
+        for (int v : ids) weld.unite(ids[0], v);
+    };
+    border(0, 0, 1, 0, r.cellsU + 1);
+    border(0, r.cellsV, 1, 0, r.cellsU + 1);
+    border(0, 0, 0, 1, r.cellsV + 1);
+    border(r.cellsU, 0, 0, 1, r.cellsV + 1);
+    r.weld.resize(r.params.size());
+    for (std::size_t v = 0; v < r.weld.size(); ++v) r.weld[v] = weld.find(static_cast<int>(v));
 }
 
 /// Paper Fig. 3: from the grid centre, the centre row and column keep their 3D
@@ -234,7 +291,8 @@ std::vector<Eigen::Vector2d> conformalStart(const FlattenResult& r, const std::v
     for (int j = 0; j < r.cellsV; ++j)
         for (int i = 0; i < r.cellsU; ++i) {
             if (!r.activeCell[j * r.cellsU + i]) continue;
-            const int v00 = vid(r, i, j), v10 = vid(r, i + 1, j), v11 = vid(r, i + 1, j + 1), v01 = vid(r, i, j + 1);
+            const int v00 = r.weld[vid(r, i, j)], v10 = r.weld[vid(r, i + 1, j)];
+            const int v11 = r.weld[vid(r, i + 1, j + 1)], v01 = r.weld[vid(r, i, j + 1)];
             if (index[v00] < 0 || index[v10] < 0 || index[v11] < 0 || index[v01] < 0) continue;
             triangle(v00, v10, v11);
             triangle(v00, v11, v01);
@@ -444,8 +502,8 @@ int countFlipped(const FlattenResult& r, const std::vector<Eigen::Vector2d>& t, 
     for (int j = 0; j < r.cellsV; ++j)
         for (int i = 0; i < r.cellsU; ++i) {
             if (!r.activeCell[j * r.cellsU + i]) continue;
-            const Eigen::Vector2d q[4] = {t[vid(r, i, j)], t[vid(r, i + 1, j)], t[vid(r, i + 1, j + 1)],
-                                          t[vid(r, i, j + 1)]};
+            const Eigen::Vector2d q[4] = {t[r.weld[vid(r, i, j)]], t[r.weld[vid(r, i + 1, j)]],
+                                          t[r.weld[vid(r, i + 1, j + 1)]], t[r.weld[vid(r, i, j + 1)]]};
             double area = 0.0, perimeter2 = 0.0;
             for (int k = 0; k < 4; ++k) {
                 const Eigen::Vector2d &a = q[k], &b = q[(k + 1) % 4];
@@ -483,6 +541,7 @@ FlattenResult flattenPatch(const Patch& patch, const FlattenOptions& opt) {
         solvePaper(springs, t, opt, r);
     else
         solveNewton(springs, t, opt, r, r.orientation);
+    for (std::size_t v = 0; v < t.size(); ++v) t[v] = t[r.weld[v]];  // welded vertices take their point's place
     r.flat = std::move(t);
     r.foldovers = countFlipped(r, r.flat, r.orientation);
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -43,6 +43,10 @@ struct FlattenResult {
     std::vector<Eigen::Vector2d> flat;      ///< the flattened position t of each vertex (model units)
     std::vector<char> active;               ///< vertex belongs to a kept cell (inside or touching the trim)
     std::vector<char> activeCell;           ///< per cell (i, j) at j * cellsU + i
+    /// Per vertex: the vertex whose flattened position it shares. A grid border that
+    /// the surface collapses to one point (a pole, a collapsed edge) is one point of
+    /// the flattening too; every other vertex is its own.
+    std::vector<int> weld;
     int springs = 0;                        ///< springs in the network
     int droppedSprings = 0;                 ///< of (near) zero rest length
     double startEnergy = 0.0;               ///< energy of the start parameterisation
