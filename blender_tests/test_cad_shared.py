@@ -35,10 +35,13 @@ KNOWN = {
     # Ventilator (66), cornetta (8) and trj4 (7) lost their overlaps when the outline test
     # got a vertex at every spring point and a band of the sewn gap (was 4x the chordal
     # tolerance, wider than the wedges at overfull fans); they must stay clean.
-    "bug28366_fuselage.stp": {"overlaps": 20, "flipped": 6, "skipped": 3},
+    # fuselage: 20 overlapping / 6 flipped triangles in face 1 until a trim gap along its
+    # nose (a pole) was joined by a line instead of bending the last curve; one more face
+    # (and one of NIST's) reads since.
+    "bug28366_fuselage.stp": {"overlaps": 0, "flipped": 0, "skipped": 2},
     "bug32596_abc_0_13.step": {"overlaps": 0, "flipped": 0, "skipped": 3},
     "ec_turbine-A.stp": {"overlaps": 0, "flipped": 0, "skipped": 3},
-    "nist_ctc_02_asme1_ap242-e2.stp": {"overlaps": 0, "flipped": 0, "skipped": 12},
+    "nist_ctc_02_asme1_ap242-e2.stp": {"overlaps": 0, "flipped": 0, "skipped": 11},
     "trj3_s1-id-203.stp": {"overlaps": 16, "flipped": 4, "skipped": 20},
 }
 

@@ -329,3 +329,46 @@ TEST_CASE("a CAD model reads and its atlas builds bit-identically, with one thre
     }
     std::filesystem::remove(path);
 }
+
+TEST_CASE("regression: a trim gap along a pole is joined by a line along the pole, the curves keep their shape",
+          "[cad]") {
+    // The shared fuselage's nose: the loop's last curve ends at (0,1), the next starts at
+    // (0,0), both on the edge u = 0 that the surface collapses to one point. Moving the
+    // end control point there bent the last span across the domain, so the mesher's nodes
+    // (which follow the file) lay outside the trim, where the texture folded: 20
+    // overlapping and 6 flipped triangles through Blender.
+    Patch p = fixtures::patchOf(fixtures::bicubic([](double u, double v) {
+        const double a = 0.5 * M_PI * v;
+        return Eigen::Vector3d(u * std::cos(a), u * std::sin(a), 0.3 * u);
+    }), "nose");
+    auto line = [](Eigen::Vector2d a, Eigen::Vector2d b) {
+        NurbsCurve2 c;
+        c.order = 2;
+        c.knots = {0, 0, 1, 1};
+        c.points = {a, b};
+        return c;
+    };
+    NurbsCurve2 top;  // (1,1) to (0,1) along v = 1, quadratic
+    top.order = 3;
+    top.knots = {0, 0, 0, 1, 1, 1};
+    top.points = {{1, 1}, {0.5, 1}, {0, 1}};
+    TrimLoop loop;
+    loop.outer = true;
+    loop.curves = {line({0, 0}, {1, 0}), line({1, 0}, {1, 1}), top};
+    p.trims = {loop};
+    detail::tidyTrims(p, false, false, 0, 1, 0, 1, 0.0);
+    const auto& c = p.trims[0].curves;
+    REQUIRE(c.size() == 4);
+    CHECK(c[2].points == top.points);  // not bent towards (0,0)
+    CHECK(c[3].order == 2);
+    CHECK(c[3].points.front() == Eigen::Vector2d(0, 1));
+    CHECK(c[3].points.back() == Eigen::Vector2d(0, 0));
+    CHECK(validatePatch(p, 0).empty());
+    // A small gap away from a pole is still closed by moving the end point.
+    Patch q = p;
+    q.trims[0].curves = {line({0.2, 0}, {1, 0}), line({1, 0}, {1, 1}), line({1, 1}, {0.2, 1}),
+                         line({0.2, 1}, {0.2, 1e-5})};
+    detail::tidyTrims(q, false, false, 0, 1, 0, 1, 0.0);
+    REQUIRE(q.trims[0].curves.size() == 4);
+    CHECK(q.trims[0].curves[3].points.back() == Eigen::Vector2d(0.2, 0));
+}

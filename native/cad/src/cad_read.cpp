@@ -221,6 +221,10 @@ Handle(Geom_BSplineSurface) faceSurface(const TopoDS_Face& face, std::string& wh
     return bs;
 }
 
+}  // namespace
+
+namespace detail {
+
 /// Puts the trims of a face on a closed surface together: each curve of a loop is
 /// moved by whole periods to start where the previous one ended (pcurves on either
 /// side of a seam), the loop into the domain; then gaps within the file's tolerance
@@ -282,15 +286,39 @@ void tidyTrims(Patch& patch, bool closedU, bool closedV, double u0, double u1, d
         // B-rep's own tolerance at the face's vertices (sloppy files put it there, and
         // Open CASCADE accepts the face), or 1e-5 of the patch's size (a surface
         // compressed near a pole, whose pcurves disagree in parameters only).
+        // Where the gap runs along an edge the surface collapses (a pole), the two ends are
+        // joined by a line along it instead: moving the end there would bend the curve's
+        // last span across the domain (the fuselage's nose: a quadratic from (1,1) bent to
+        // (0,0) instead of (0,1)), and the mesher, which follows the file, would put nodes
+        // where the trim says there is no surface.
         const double tol3 = std::max(1e-5 * controlDiagonal(patch.surface), 2.0 * faceTolerance);
+        auto onePoint = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+            for (int k = 0; k <= 8; ++k) {  // the whole segment, not only its ends
+                const Eigen::Vector2d m = a + (b - a) * (k / 8.0);
+                if ((patch.surface.evaluatePoint(m.x(), m.y()) - patch.surface.evaluatePoint(a.x(), a.y())).norm() > tol3)
+                    return false;
+            }
+            return true;
+        };
+        std::vector<NurbsCurve2> joined;
         for (std::size_t k = 0; k < loop.curves.size(); ++k) {
-            NurbsCurve2& c = loop.curves[k];
+            NurbsCurve2 c = loop.curves[k];
             const NurbsCurve2& next = loop.curves[(k + 1) % loop.curves.size()];
             const Eigen::Vector2d a = c.points.back(), b = next.points.front();
-            if ((a - b).norm() <= tol ||
-                (patch.surface.evaluatePoint(a.x(), a.y()) - patch.surface.evaluatePoint(b.x(), b.y())).norm() <= tol3)
-                c.points.back() = b;
+            const bool small = (a - b).norm() <= tol;
+            const bool samePoint =
+                !small && (patch.surface.evaluatePoint(a.x(), a.y()) - patch.surface.evaluatePoint(b.x(), b.y())).norm() <= tol3;
+            if (small || (samePoint && !onePoint(a, b))) c.points.back() = b;
+            joined.push_back(std::move(c));
+            if (samePoint && onePoint(a, b)) {
+                NurbsCurve2 line;
+                line.order = 2;
+                line.knots = {0.0, 0.0, 1.0, 1.0};
+                line.points = {a, b};
+                joined.push_back(std::move(line));
+            }
         }
+        loop.curves = std::move(joined);
         for (auto& c : loop.curves)
             for (auto& p : c.points) {
                 if (p.x() < u0 && p.x() > u0 - overshoot) p.x() = u0;
@@ -301,7 +329,7 @@ void tidyTrims(Patch& patch, bool closedU, bool closedV, double u0, double u1, d
     }
 }
 
-}  // namespace
+}  // namespace detail
 
 bool isCadFile(const std::string& path) {
     const std::string e = lower(std::filesystem::path(path).extension().string());
@@ -481,7 +509,7 @@ CadImport readCad(const std::string& path) {
                 double faceTolerance = 0.0;  // the largest tolerance of the face's vertices
                 for (TopExp_Explorer vx(face, TopAbs_VERTEX); vx.More(); vx.Next())
                     faceTolerance = std::max(faceTolerance, BRep_Tool::Tolerance(TopoDS::Vertex(vx.Current())));
-                tidyTrims(patch, closedU, closedV, u0, u1, v0, v1, faceTolerance);
+                detail::tidyTrims(patch, closedU, closedV, u0, u1, v0, v1, faceTolerance);
                 Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e300), hi = -lo;
                 for (const auto& l : patch.trims)
                     for (const auto& c : l.curves)

@@ -65,4 +65,13 @@ std::string cadShapeBrep(const CadImport& cad);
 /// Throws InvalidInput when the text is not such a shape.
 Tessellation tessellateBrep(const std::string& brep, const Model& model, double relativeDeflection = 1e-3);
 
+namespace detail {
+/// How readCad mends a face's trim loops read from its pcurves (exposed for tests):
+/// curves moved by whole periods of a closed direction to chain, small gaps closed,
+/// a gap along an edge the surface collapses (a pole) joined by a line along it,
+/// slight overshoots of the domain [u0,u1]×[v0,v1] pulled in.
+void tidyTrims(Patch& patch, bool closedU, bool closedV, double u0, double u1, double v0, double v1,
+               double faceTolerance);
+}  // namespace detail
+
 }  // namespace nurbs_atlas
