@@ -32,17 +32,14 @@ MODELS = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", "..", "s
 # strictness along +Z): overlapping triangle pairs within charts, flipped triangles and
 # faces skipped. These may not get worse; a model not listed must be clean.
 KNOWN = {
-    # Ventilator (66), cornetta (8) and trj4 (7) lost their overlaps when the outline test
-    # got a vertex at every spring point and a band of the sewn gap (was 4x the chordal
-    # tolerance, wider than the wedges at overfull fans); they must stay clean.
-    # fuselage: 20 overlapping / 6 flipped triangles in face 1 until a trim gap along its
-    # nose (a pole) was joined by a line instead of bending the last curve; one more face
-    # (and one of NIST's) reads since.
-    "bug28366_fuselage.stp": {"overlaps": 0, "flipped": 0, "skipped": 2},
+    # Every shared model's UVs are clean since the outline test's band became the sewn gap
+    # (Ventilator 66, cornetta 8, trj4 7 overlapping triangle pairs before), trim gaps along
+    # poles are joined by a line (fuselage 20), poles of a quarter turn are welded in the
+    # flattening, and pcurves the NURBS conversion broke are rebuilt (trj3 16, and 20 -> 2
+    # skipped faces). Faces still skipped, each with its reason:
     "bug32596_abc_0_13.step": {"overlaps": 0, "flipped": 0, "skipped": 3},
-    "ec_turbine-A.stp": {"overlaps": 0, "flipped": 0, "skipped": 3},
-    "nist_ctc_02_asme1_ap242-e2.stp": {"overlaps": 0, "flipped": 0, "skipped": 11},
-    "trj3_s1-id-203.stp": {"overlaps": 16, "flipped": 4, "skipped": 20},
+    "nist_ctc_02_asme1_ap242-e2.stp": {"overlaps": 0, "flipped": 0, "skipped": 1},
+    "trj3_s1-id-203.stp": {"overlaps": 0, "flipped": 0, "skipped": 2},
 }
 
 

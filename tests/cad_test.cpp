@@ -289,13 +289,12 @@ void checkSharedCadClean(const char* name) {
 }  // namespace
 
 // trj4 kept 3-7 overlapping triangle pairs within charts (thin wedges at fans of sewn
-// faces adding up to more than a full turn, inside the outline test's old band).
+// faces adding up to more than a full turn, inside the outline test's old band); the
+// fuselage skipped 3 faces (pcurves broken by the conversion, a trim gap along its nose)
+// and folded face 1 next to the nose.
 TEST_CASE("small shared CAD models give clean atlases", "[cad][shared]") {
-    for (const char* name : {"occ22470.igs", "trj4_k1_geo-ac-214.stp"}) checkSharedCadClean(name);
-}
-
-TEST_CASE("KNOWN SHORTFALL: the shared fuselage gives a clean atlas", "[cad][shared][!mayfail]") {
-    checkSharedCadClean("bug28366_fuselage.stp");
+    for (const char* name : {"occ22470.igs", "trj4_k1_geo-ac-214.stp", "bug28366_fuselage.stp"})
+        checkSharedCadClean(name);
 }
 
 TEST_CASE("a CAD model reads and its atlas builds bit-identically, with one thread and with two", "[cad]") {
@@ -371,4 +370,28 @@ TEST_CASE("regression: a trim gap along a pole is joined by a line along the pol
     detail::tidyTrims(q, false, false, 0, 1, 0, 1, 0.0);
     REQUIRE(q.trims[0].curves.size() == 4);
     CHECK(q.trims[0].curves[3].points.back() == Eigen::Vector2d(0.2, 0));
+}
+
+TEST_CASE("regression: seam pcurves broken by the NURBS conversion are rebuilt, every face reads", "[cad]") {
+    // trj3's periodic B-spline faces came out of Open CASCADE's conversion with the
+    // second pcurve of their seam a line across the domain: 13 of its 134 faces were
+    // skipped ("expected a closed loop ... gap 1"). The knob with its seams broken the
+    // same way must read like the knob, and give a clean atlas.
+    const std::string good = tempPath("knob_seams_good.brep"), bad = tempPath("knob_seams_broken.brep");
+    writeCadRevolvedPart(good);
+    detail::writeCadPartWithBrokenSeams(bad);
+    const CadImport a = readCad(good), b = readCad(bad);
+    INFO("broken: " << b.skipped.size() << " skipped, " << b.repairedPcurves << " pcurves rebuilt");
+    CHECK(b.faces == a.faces);
+    CHECK(b.skipped.empty());
+    CHECK(b.repairedPcurves > 0);
+    CHECK(b.model.patches.size() == a.model.patches.size());
+    CHECK(b.trimmedFaces == a.trimmedFaces);
+    AtlasResult atlas;
+    const UvCheck c = cadAtlasCheck(b, atlas);
+    CHECK(c.overlapsWithinCharts == 0);
+    CHECK(c.overlapsBetweenCharts == 0);
+    CHECK(c.flipped == 0);
+    std::filesystem::remove(good);
+    std::filesystem::remove(bad);
 }

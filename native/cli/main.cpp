@@ -339,8 +339,8 @@ int runAtlas(const Args& a) {
                     cad->skipped.size());
         int coloured = 0;
         for (const Patch& p : cad->model.patches) coloured += p.hasColour;
-        std::printf("  topology: %zu pairs of faces share an edge; %d faces coloured\n", cad->model.adjacency.size(),
-                    coloured);
+        std::printf("  topology: %zu pairs of faces share an edge; %d faces coloured; %d pcurves rebuilt\n",
+                    cad->model.adjacency.size(), coloured, cad->repairedPcurves);
         for (const auto& sk : cad->skipped) std::printf("  face %d skipped: %s\n", sk.face, sk.reason.c_str());
         model = cad->model;
     } else

@@ -2,6 +2,14 @@
 
 #include <BRepAlgoAPI_Cut.hxx>
 #include <BRepBuilderAPI_NurbsConvert.hxx>
+#include <BRepAdaptor_Curve.hxx>
+#include <BRepAdaptor_Surface.hxx>
+#include <GeomProjLib.hxx>
+#include <Geom_Surface.hxx>
+#include <Geom2d_Curve.hxx>
+#include <TopTools_MapOfShape.hxx>
+#include <TopoDS_Iterator.hxx>
+#include <TopTools_DataMapOfShapeShape.hxx>
 #include <BRepFilletAPI_MakeFillet.hxx>
 #include <BRepPrimAPI_MakeBox.hxx>
 #include <BRepPrimAPI_MakeCylinder.hxx>
@@ -13,10 +21,12 @@
 #include <BRep_Builder.hxx>
 #include <BRep_Tool.hxx>
 #include <Bnd_Box.hxx>
+#include <Bnd_Box2d.hxx>
 #include <BRepBndLib.hxx>
 #include <Geom2dConvert.hxx>
 #include <Geom2d_BSplineCurve.hxx>
 #include <Geom2d_TrimmedCurve.hxx>
+#include <Geom2d_Line.hxx>
 #include <GeomConvert.hxx>
 #include <Geom_BSplineSurface.hxx>
 #include <Geom_BezierSurface.hxx>
@@ -190,6 +200,127 @@ NurbsCurve2 toCurve(const Handle(Geom2d_BSplineCurve) & bc) {
         if (bc->IsRational()) c.weights.push_back(bc->Weight(i));
     }
     return c;
+}
+
+/// Whether pcurve `pc` on [f, l] lies on the edge: the face's surface at the pcurve
+/// meets the edge's 3D curve at five parameters, within `tol`.
+bool pcurveFits(const Handle(Geom2d_Curve)& pc, double f, double l, const BRepAdaptor_Curve& c3,
+                const BRepAdaptor_Surface& surf, double tol) {
+    if (pc.IsNull()) return false;
+    // In a direction that does not close, the pcurve spans no more than the surface's
+    // domain (2 % slack, as tidyTrims allows; where it lies is left to tidyTrims, which
+    // moves pcurves a period away back): near a cone's apex, where every u is one point
+    // in 3D, the conversion's pcurves swing across the whole domain — a degree-9 one on
+    // a half cone (NIST face 133) has poles from u = 0.09 to 6.2 and evaluates nearly
+    // inside, but not quite.
+    const double u0 = surf.FirstUParameter(), u1 = surf.LastUParameter(), v0 = surf.FirstVParameter(),
+                 v1 = surf.LastVParameter();
+    const double slack = 2e-2 * std::hypot(u1 - u0, v1 - v0);
+    const bool openU = !surf.IsUClosed() && !surf.IsUPeriodic(), openV = !surf.IsVClosed() && !surf.IsVPeriodic();
+    Bnd_Box2d span;
+    if (auto bs = Handle(Geom2d_BSplineCurve)::DownCast(pc))
+        for (int i = 1; i <= bs->NbPoles(); ++i) span.Add(bs->Pole(i));
+    for (int k = 0; k <= 16; ++k) {
+        const double t = f + (l - f) * k / 16.0;
+        const gp_Pnt2d q = pc->Value(t);
+        span.Add(q);
+        if (surf.Value(q.X(), q.Y()).Distance(c3.Value(t)) > tol) return false;
+    }
+    double xa, ya, xb, yb;
+    span.Get(xa, ya, xb, yb);
+    return !(openU && xb - xa > u1 - u0 + slack) && !(openV && yb - ya > v1 - v0 + slack);
+}
+
+/// Open CASCADE's NURBS conversion (7.6) breaks some pcurves: on faces of periodic
+/// B-spline surfaces the second pcurve of a seam edge comes out as a line across the
+/// domain (trj3's body: (0,0) → (1,0) for (0,1) → (0,0)), and on converted cones, spheres
+/// and tori pcurves stop short of their vertex, so the wire no longer closes in (u,v).
+/// Every pcurve of the face is checked against its edge in 3D; a broken one is rebuilt
+/// — a seam's from its other pcurve, moved by the period, else by projecting the edge
+/// onto the surface — in the shape itself, so the mesher sees the same trims as we do.
+/// Returns the number of edges rebuilt.
+int repairPcurves(const TopoDS_Face& face, const TopoDS_Face& original, const TopTools_DataMapOfShapeShape& originalEdge,
+                  double modelSize) {
+    int repaired = 0;
+    BRepAdaptor_Surface surf(face, Standard_False);
+    Handle(Geom_Surface) S = BRep_Tool::Surface(face);  // with the face's location applied
+    if (S.IsNull()) return 0;
+    double su0, su1, sv0, sv1;
+    S->Bounds(su0, su1, sv0, sv1);
+    const bool closedU = S->IsUClosed() || S->IsUPeriodic(), closedV = S->IsVClosed() || S->IsVPeriodic();
+    BRep_Builder builder;
+    TopTools_MapOfShape seen;
+    for (TopExp_Explorer ex(face, TopAbs_EDGE); ex.More(); ex.Next()) {
+        const TopoDS_Edge edge = TopoDS::Edge(ex.Current());
+        if (!seen.Add(edge) || BRep_Tool::Degenerated(edge)) continue;
+        double f3, l3;
+        Handle(Geom_Curve) C = BRep_Tool::Curve(edge, f3, l3);  // located
+        if (C.IsNull()) continue;
+        const BRepAdaptor_Curve c3(edge);
+        const double tol = std::max(10.0 * BRep_Tool::Tolerance(edge), 1e-6 * modelSize);
+        // A new pcurve: the file's own, where it fits the converted surface too (a cone's
+        // generator u = π is u = π on its rational B-spline), else the edge projected.
+        auto project = [&]() -> Handle(Geom2d_Curve) {
+            if (originalEdge.IsBound(edge) && !original.IsNull()) {
+                double a, b;
+                const TopoDS_Edge e0 = TopoDS::Edge(originalEdge.Find(edge).Oriented(edge.Orientation()));
+                Handle(Geom2d_Curve) pc = BRep_Tool::CurveOnSurface(e0, original, a, b);
+                if (!pc.IsNull() && std::abs(a - f3) < 1e-9 * (1.0 + std::abs(f3)) && std::abs(b - l3) < 1e-9 * (1.0 + std::abs(l3)) &&
+                    pcurveFits(pc, f3, l3, c3, surf, tol))
+                    return pc;
+            }
+            try {
+                return GeomProjLib::Curve2d(C, f3, l3, S);
+            } catch (const Standard_Failure&) {
+                return nullptr;
+            }
+        };
+        if (BRep_Tool::IsClosed(edge, face)) {
+            const TopoDS_Edge fwd = TopoDS::Edge(edge.Oriented(TopAbs_FORWARD));
+            const TopoDS_Edge rev = TopoDS::Edge(edge.Oriented(TopAbs_REVERSED));
+            double a1, b1, a2, b2;
+            Handle(Geom2d_Curve) p1 = BRep_Tool::CurveOnSurface(fwd, face, a1, b1);
+            Handle(Geom2d_Curve) p2 = BRep_Tool::CurveOnSurface(rev, face, a2, b2);
+            const bool ok1 = pcurveFits(p1, a1, b1, c3, surf, tol);
+            bool ok2 = pcurveFits(p2, a2, b2, c3, surf, tol);
+            // Both on the same side of the seam (turbine's cone: both at u = 0) fit in 3D
+            // but leave the wire open in (u,v): the second is rebuilt.
+            if (ok1 && ok2 && p1->Value(0.5 * (a1 + b1)).Distance(p2->Value(0.5 * (a2 + b2))) <=
+                                  1e-9 * std::hypot(su1 - su0, sv1 - sv0))
+                ok2 = false;
+            if (ok1 && ok2) continue;
+            Handle(Geom2d_Curve) good = ok1 ? p1 : ok2 ? p2 : project();
+            const double ga = ok1 ? a1 : ok2 ? a2 : f3, gb = ok1 ? b1 : ok2 ? b2 : l3;
+            if (!pcurveFits(good, ga, gb, c3, surf, tol)) continue;
+            // The other side of the seam: the good pcurve a period over, towards the domain.
+            const gp_Pnt2d m = good->Value(0.5 * (ga + gb));
+            gp_Vec2d shift(0.0, 0.0);
+            if (closedU && std::abs(m.X() - su0) < 1e-6 * (su1 - su0) + 1e-12) shift.SetX(su1 - su0);
+            else if (closedU && std::abs(m.X() - su1) < 1e-6 * (su1 - su0) + 1e-12) shift.SetX(su0 - su1);
+            else if (closedV && std::abs(m.Y() - sv0) < 1e-6 * (sv1 - sv0) + 1e-12) shift.SetY(sv1 - sv0);
+            else if (closedV && std::abs(m.Y() - sv1) < 1e-6 * (sv1 - sv0) + 1e-12) shift.SetY(sv0 - sv1);
+            else continue;  // not on a domain edge: leave it to the trims' own checks
+            Handle(Geom2d_Curve) other = Handle(Geom2d_Curve)::DownCast(good->Translated(shift));
+            if (!pcurveFits(other, ga, gb, c3, surf, tol)) continue;
+            // Which is whose: the forward pcurve is the one that was good, or the one
+            // nearer the broken forward curve's start.
+            Handle(Geom2d_Curve) forward = ok1 ? good : ok2 ? other : good, reversed = ok1 ? other : ok2 ? good : other;
+            if (!ok1 && !ok2 && !p1.IsNull() && p1->Value(a1).Distance(other->Value(ga)) < p1->Value(a1).Distance(good->Value(ga)))
+                std::swap(forward, reversed);
+            builder.UpdateEdge(fwd, forward, reversed, face, BRep_Tool::Tolerance(edge));
+            ++repaired;
+        } else {
+            double a, b;
+            Handle(Geom2d_Curve) pc = BRep_Tool::CurveOnSurface(edge, face, a, b);
+            if (pcurveFits(pc, a, b, c3, surf, tol)) continue;
+            Handle(Geom2d_Curve) proj = project();
+            if (!pcurveFits(proj, f3, l3, c3, surf, tol)) continue;
+            builder.UpdateEdge(edge, proj, face, BRep_Tool::Tolerance(edge));
+            builder.Range(edge, face, f3, l3);
+            ++repaired;
+        }
+    }
+    return repaired;
 }
 
 /// The face's surface as a non-periodic B-spline, or null with a reason.
@@ -454,6 +585,24 @@ CadImport readCad(const std::string& path) {
         cadShape->faces.push_back(TopoDS::Face(f));
         converted.Add(f);
     }
+    // For repairPcurves: the model's size, and which of the file's edges each converted one is.
+    Bnd_Box box;
+    BRepBndLib::Add(nurbs, box);
+    const double modelSize = box.IsVoid() ? 1.0 : std::sqrt(box.SquareExtent());
+    TopTools_DataMapOfShapeShape originalEdge;
+    {
+        if (conv) {
+            TopTools_IndexedMapOfShape edges;
+            TopExp::MapShapes(shape, TopAbs_EDGE, edges);
+            for (int k = 1; k <= edges.Extent(); ++k) {
+                try {
+                    const TopoDS_Shape e = conv->ModifiedShape(edges(k));
+                    if (!e.IsNull() && !originalEdge.IsBound(e)) originalEdge.Bind(e, edges(k));
+                } catch (const Standard_Failure&) {
+                }
+            }
+        }
+    }
     out.model.metresPerUnit = metresPerUnit;
     std::vector<int> patchOfFace(faces.Extent() + 1, -1);
     for (int fi = 1; fi <= faces.Extent(); ++fi) {
@@ -465,75 +614,130 @@ CadImport readCad(const std::string& path) {
                 out.skipped.push_back({fi, why});
                 continue;
             }
+            // A face that does not validate gets its pcurves checked against its edges and
+            // rebuilt where broken (repairPcurves), and is read once more.
             Patch patch;
-            patch.surface = toSurface(bs);
-            // Closed as Open CASCADE says, or as the converted surface evaluates (to 1e-6).
-            const bool closedU = bs->IsUClosed() || closedDirection(patch.surface, true, 1e-6);
-            const bool closedV = bs->IsVClosed() || closedDirection(patch.surface, false, 1e-6);
-            patch.name = "face " + std::to_string(fi);
-            const int si = styledFaces.IsEmpty() ? 0 : styledFaces.FindIndex(faces(fi));
-            if (si > 0) {
-                if (!styles[si].name.empty()) patch.name = styles[si].name + " / " + patch.name;
-                patch.hasColour = styles[si].hasColour;
-                patch.colour = styles[si].colour;
-            }
-            patch.sourceId = fi;
-            patch.reversed = face.Orientation() == TopAbs_REVERSED;
-            double u0, u1, v0, v1;
-            bs->Bounds(u0, u1, v0, v1);
-            const TopoDS_Wire outer = BRepTools::OuterWire(face);
-            for (TopExp_Explorer w(face, TopAbs_WIRE); w.More(); w.Next()) {
-                const TopoDS_Wire wire = TopoDS::Wire(w.Current());
-                TrimLoop loop;
-                loop.outer = wire.IsSame(outer);
-                for (BRepTools_WireExplorer ex(wire, face); ex.More(); ex.Next()) {
-                    const TopoDS_Edge& edge = ex.Current();
-                    double a, b;
-                    Handle(Geom2d_Curve) pc = BRep_Tool::CurveOnSurface(edge, face, a, b);
-                    if (pc.IsNull()) continue;
-                    if (BRep_Tool::Degenerated(edge) && std::abs(b - a) < 1e-12) continue;
-                    if (!pc->IsPeriodic()) {  // parameters a hair outside the curve's range occur
-                        a = std::max(a, pc->FirstParameter());
-                        b = std::min(b, pc->LastParameter());
-                    }
-                    if (!(b > a)) continue;
-                    Handle(Geom2d_BSplineCurve) bc =
-                        Geom2dConvert::CurveToBSplineCurve(new Geom2d_TrimmedCurve(pc, a, b));
-                    if (ex.Orientation() == TopAbs_REVERSED) bc->Reverse();
-                    loop.curves.push_back(toCurve(bc));
+            std::vector<Problem> problems;
+            for (int attempt = 0;; ++attempt) {
+                patch = Patch();
+                patch.surface = toSurface(bs);
+                // Closed as Open CASCADE says, or as the converted surface evaluates (to 1e-6).
+                const bool closedU = bs->IsUClosed() || closedDirection(patch.surface, true, 1e-6);
+                const bool closedV = bs->IsVClosed() || closedDirection(patch.surface, false, 1e-6);
+                patch.name = "face " + std::to_string(fi);
+                const int si = styledFaces.IsEmpty() ? 0 : styledFaces.FindIndex(faces(fi));
+                if (si > 0) {
+                    if (!styles[si].name.empty()) patch.name = styles[si].name + " / " + patch.name;
+                    patch.hasColour = styles[si].hasColour;
+                    patch.colour = styles[si].colour;
                 }
-                if (!loop.curves.empty()) patch.trims.push_back(std::move(loop));
-            }
-            // Pcurves of a closed face may lie a period away from the (now open) domain.
-            if (!patch.trims.empty()) {
-                double faceTolerance = 0.0;  // the largest tolerance of the face's vertices
-                for (TopExp_Explorer vx(face, TopAbs_VERTEX); vx.More(); vx.Next())
-                    faceTolerance = std::max(faceTolerance, BRep_Tool::Tolerance(TopoDS::Vertex(vx.Current())));
-                detail::tidyTrims(patch, closedU, closedV, u0, u1, v0, v1, faceTolerance);
-                Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e300), hi = -lo;
-                for (const auto& l : patch.trims)
-                    for (const auto& c : l.curves)
-                        for (const auto& p : c.points) {
-                            lo = lo.cwiseMin(p);
-                            hi = hi.cwiseMax(p);
+                patch.sourceId = fi;
+                patch.reversed = face.Orientation() == TopAbs_REVERSED;
+                double u0, u1, v0, v1;
+                bs->Bounds(u0, u1, v0, v1);
+                const TopoDS_Wire outer = BRepTools::OuterWire(face);
+                for (TopExp_Explorer w(face, TopAbs_WIRE); w.More(); w.Next()) {
+                    const TopoDS_Wire wire = TopoDS::Wire(w.Current());
+                    TrimLoop loop;
+                    loop.outer = wire.IsSame(outer);
+                    // An edge collapsed to a point (a pole) is kept where it runs in (u,v), so
+                    // it keeps the loop from jumping a period there; `poles = false` leaves
+                    // them out (tidyTrims then joins the ends along the pole).
+                    auto curveOf = [&](const TopoDS_Edge& edge, TopAbs_Orientation orientation, NurbsCurve2& out, bool poles) {
+                        if (!poles && BRep_Tool::Degenerated(edge)) return false;
+                        double a, b;
+                        Handle(Geom2d_Curve) pc = BRep_Tool::CurveOnSurface(edge, face, a, b);
+                        if (pc.IsNull()) return false;
+                        if (BRep_Tool::Degenerated(edge) && std::abs(b - a) < 1e-12) return false;
+                        if (!pc->IsPeriodic()) {  // parameters a hair outside the curve's range occur
+                            a = std::max(a, pc->FirstParameter());
+                            b = std::min(b, pc->LastParameter());
                         }
-                // A face whose trim is its whole domain is untrimmed: one loop spanning the
-                // domain, every curve of it lying on one edge of the domain (a trapezoid
-                // spans the domain too, with slanted sides).
-                const double du = 1e-7 * (u1 - u0), dv = 1e-7 * (v1 - v0);
-                auto onDomainEdge = [&](const NurbsCurve2& c) {
-                    auto all = [&](auto pred) { return std::all_of(c.points.begin(), c.points.end(), pred); };
-                    return all([&](const Eigen::Vector2d& q) { return std::abs(q.x() - u0) < du; }) ||
-                           all([&](const Eigen::Vector2d& q) { return std::abs(q.x() - u1) < du; }) ||
-                           all([&](const Eigen::Vector2d& q) { return std::abs(q.y() - v0) < dv; }) ||
-                           all([&](const Eigen::Vector2d& q) { return std::abs(q.y() - v1) < dv; });
-                };
-                if (patch.trims.size() == 1 && std::abs(lo.x() - u0) < du && std::abs(hi.x() - u1) < du &&
-                    std::abs(lo.y() - v0) < dv && std::abs(hi.y() - v1) < dv &&
-                    std::all_of(patch.trims[0].curves.begin(), patch.trims[0].curves.end(), onDomainEdge))
-                    patch.trims.clear();
+                        if (!(b > a)) return false;
+                        Handle(Geom2d_BSplineCurve) bc =
+                            Geom2dConvert::CurveToBSplineCurve(new Geom2d_TrimmedCurve(pc, a, b));
+                        if (orientation == TopAbs_REVERSED) bc->Reverse();
+                        out = toCurve(bc);
+                        return true;
+                    };
+                    int edges = 0, explored = 0;
+                    for (TopoDS_Iterator it(wire); it.More(); it.Next()) ++edges;
+                    for (BRepTools_WireExplorer ex(wire, face); ex.More(); ex.Next()) {
+                        NurbsCurve2 c;
+                        ++explored;
+                        if (curveOf(ex.Current(), ex.Orientation(), c, true)) loop.curves.push_back(std::move(c));
+                    }
+                    if (explored < edges) {
+                        // The explorer stops where a wire does not connect in (u,v) (a pcurve
+                        // ending short of its vertex at a pole): chain the wire's edges by where
+                        // their ends are in 3D instead (in (u,v) among those at one point), poles
+                        // left out (at a pole every end is at one point).
+                        std::vector<NurbsCurve2> rest;
+                        for (TopoDS_Iterator it(wire); it.More(); it.Next()) {
+                            NurbsCurve2 c;
+                            if (curveOf(TopoDS::Edge(it.Value()), it.Value().Orientation(), c, false)) rest.push_back(std::move(c));
+                        }
+                        const double same = 1e-7 * controlDiagonal(patch.surface);
+                        loop.curves.clear();
+                        if (!rest.empty()) {
+                            loop.curves.push_back(std::move(rest.front()));
+                            rest.erase(rest.begin());
+                        }
+                        while (!rest.empty()) {
+                            const Eigen::Vector2d end = loop.curves.back().points.back();
+                            const Eigen::Vector3d at = patch.surface.evaluatePoint(end.x(), end.y());
+                            std::size_t best = 0;
+                            double best3 = 1e300, best2 = 1e300;
+                            for (std::size_t k = 0; k < rest.size(); ++k) {
+                                const Eigen::Vector2d st = rest[k].points.front();
+                                const double d3 = (patch.surface.evaluatePoint(st.x(), st.y()) - at).norm(), d2 = (st - end).norm();
+                                if (d3 < best3 - same || (d3 <= best3 + same && d2 < best2)) {
+                                    best = k;
+                                    best3 = std::min(d3, best3);
+                                    best2 = d2;
+                                }
+                            }
+                            loop.curves.push_back(std::move(rest[best]));
+                            rest.erase(rest.begin() + static_cast<long>(best));
+                        }
+                    }
+                    if (!loop.curves.empty()) patch.trims.push_back(std::move(loop));
+                }
+                // Pcurves of a closed face may lie a period away from the (now open) domain.
+                if (!patch.trims.empty()) {
+                    double faceTolerance = 0.0;  // the largest tolerance of the face's vertices
+                    for (TopExp_Explorer vx(face, TopAbs_VERTEX); vx.More(); vx.Next())
+                        faceTolerance = std::max(faceTolerance, BRep_Tool::Tolerance(TopoDS::Vertex(vx.Current())));
+                    detail::tidyTrims(patch, closedU, closedV, u0, u1, v0, v1, faceTolerance);
+                    Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e300), hi = -lo;
+                    for (const auto& l : patch.trims)
+                        for (const auto& c : l.curves)
+                            for (const auto& p : c.points) {
+                                lo = lo.cwiseMin(p);
+                                hi = hi.cwiseMax(p);
+                            }
+                    // A face whose trim is its whole domain is untrimmed: one loop spanning the
+                    // domain, every curve of it lying on one edge of the domain (a trapezoid
+                    // spans the domain too, with slanted sides).
+                    const double du = 1e-7 * (u1 - u0), dv = 1e-7 * (v1 - v0);
+                    auto onDomainEdge = [&](const NurbsCurve2& c) {
+                        auto all = [&](auto pred) { return std::all_of(c.points.begin(), c.points.end(), pred); };
+                        return all([&](const Eigen::Vector2d& q) { return std::abs(q.x() - u0) < du; }) ||
+                               all([&](const Eigen::Vector2d& q) { return std::abs(q.x() - u1) < du; }) ||
+                               all([&](const Eigen::Vector2d& q) { return std::abs(q.y() - v0) < dv; }) ||
+                               all([&](const Eigen::Vector2d& q) { return std::abs(q.y() - v1) < dv; });
+                    };
+                    if (patch.trims.size() == 1 && std::abs(lo.x() - u0) < du && std::abs(hi.x() - u1) < du &&
+                        std::abs(lo.y() - v0) < dv && std::abs(hi.y() - v1) < dv &&
+                        std::all_of(patch.trims[0].curves.begin(), patch.trims[0].curves.end(), onDomainEdge))
+                        patch.trims.clear();
+                }
+                problems = validatePatch(patch, static_cast<int>(out.model.patches.size()));
+                if (problems.empty() || attempt > 0) break;
+                const int rebuilt = repairPcurves(face, TopoDS::Face(faces(fi)), originalEdge, modelSize);
+                if (rebuilt == 0) break;
+                out.repairedPcurves += rebuilt;
             }
-            const auto problems = validatePatch(patch, static_cast<int>(out.model.patches.size()));
             if (!problems.empty()) {
                 out.skipped.push_back({fi, problems.front().message()});
                 continue;
@@ -742,6 +946,39 @@ void writeCadRevolvedPart(const std::string& path) {
         writeShape(BRepAlgoAPI_Cut(part, holeY).Shape(), path);
     } catch (const Standard_Failure& f) {
         fail(path, "the embedded revolved part built", std::string("Open CASCADE failed: ") + f.GetMessageString());
+    }
+}
+
+void detail::writeCadPartWithBrokenSeams(const std::string& path) {
+    const std::string knob = path + ".knob.brep";
+    writeCadRevolvedPart(knob);
+    try {
+        TopoDS_Shape shape;
+        BRep_Builder builder;
+        BRepTools::Read(shape, knob.c_str(), builder);
+        std::filesystem::remove(knob);
+        shape = BRepBuilderAPI_NurbsConvert(shape, Standard_True).Shape();
+        // What Open CASCADE 7.6's NURBS conversion did to trj3's periodic B-spline faces:
+        // the second pcurve of each seam a line across the domain, not along the seam.
+        // Each seam once: pieces of one cut cylinder share its surface, and so its pcurves.
+        TopTools_MapOfShape done;
+        for (TopExp_Explorer fx(shape, TopAbs_FACE); fx.More(); fx.Next()) {
+            const TopoDS_Face face = TopoDS::Face(fx.Current());
+            for (TopExp_Explorer ex(face, TopAbs_EDGE); ex.More(); ex.Next()) {
+                const TopoDS_Edge edge = TopoDS::Edge(ex.Current());
+                if (!BRep_Tool::IsClosed(edge, face) || BRep_Tool::Degenerated(edge) || !done.Add(edge)) continue;
+                double a, b;
+                const TopoDS_Edge fwd = TopoDS::Edge(edge.Oriented(TopAbs_FORWARD));
+                Handle(Geom2d_Curve) good = BRep_Tool::CurveOnSurface(fwd, face, a, b);
+                const gp_Pnt2d p0 = good->Value(a);
+                Handle(Geom2d_Curve) broken = new Geom2d_TrimmedCurve(
+                    new Geom2d_Line(p0, gp_Dir2d(1.0, 0.0)), a, b);
+                builder.UpdateEdge(fwd, good, broken, face, BRep_Tool::Tolerance(edge));
+            }
+        }
+        writeShape(shape, path);
+    } catch (const Standard_Failure& f) {
+        fail(path, "the embedded part with broken seams built", std::string("Open CASCADE failed: ") + f.GetMessageString());
     }
 }
 

@@ -26,6 +26,7 @@ struct CadImport {
     int faces = 0;                    ///< faces in the file (Open CASCADE's count)
     int trimmedFaces = 0;             ///< of the patches, those with trims other than their domain
     std::string format;               ///< "STEP", "IGES" or "BRep"
+    int repairedPcurves = 0;          ///< edges whose pcurve the NURBS conversion broke, rebuilt
     std::shared_ptr<void> shape;      ///< the Open CASCADE shape (for meshing); opaque here
 };
 
@@ -72,6 +73,11 @@ namespace detail {
 /// slight overshoots of the domain [u0,u1]×[v0,v1] pulled in.
 void tidyTrims(Patch& patch, bool closedU, bool closedV, double u0, double u1, double v0, double v1,
                double faceTolerance);
+
+/// The embedded knob (writeCadRevolvedPart) converted to NURBS, with every seam's
+/// second pcurve broken as Open CASCADE 7.6's conversion breaks some in real files (a
+/// line across the domain instead of along the seam): for the test of repairPcurves.
+void writeCadPartWithBrokenSeams(const std::string& path);
 }  // namespace detail
 
 }  // namespace nurbs_atlas
