@@ -356,12 +356,58 @@ void solveNewton(const std::vector<Spring>& springs, std::vector<Eigen::Vector2d
         return;
     }
     const int maxIt = opt.maxIterations > 0 ? opt.maxIterations : 100;
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
-    bool analysed = false;
-    std::vector<Eigen::Triplet<double>> trip;
-    trip.reserve(springs.size() * 16 + 2 * n);
-    Eigen::VectorXd g(2 * n), step(2 * n);
+    // The Hessian's pattern is the springs' and never changes: its lower triangle is laid
+    // out once, each spring's entries get fixed slots in it, and every iteration only
+    // overwrites the values (no triplets, sorting or allocation per iteration; the
+    // symbolic factorisation is done once).
     Eigen::SparseMatrix<double> H(2 * n, 2 * n);
+    {
+        std::vector<Eigen::Triplet<double>> pattern;
+        pattern.reserve(springs.size() * 10 + 2 * n);
+        auto lower = [&](int r0, int c0) {  // a 2×2 block at (r0, c0), lower part only
+            for (int x = 0; x < 2; ++x)
+                for (int y = 0; y < 2; ++y)
+                    if (r0 + x >= c0 + y) pattern.emplace_back(r0 + x, c0 + y, 0.0);
+        };
+        for (const Spring& sp : springs) {
+            const int ia = 2 * index[sp.a], ib = 2 * index[sp.b];
+            lower(ia, ia);
+            lower(ib, ib);
+            if (ia > ib) lower(ia, ib);
+            else lower(ib, ia);
+        }
+        for (int k = 0; k < 2 * n; ++k) pattern.emplace_back(k, k, 0.0);
+        H.setFromTriplets(pattern.begin(), pattern.end());
+        H.makeCompressed();
+    }
+    auto slot = [&](int row, int col) {  // position of (row, col), row >= col, in H's values
+        const int* begin = H.innerIndexPtr() + H.outerIndexPtr()[col];
+        const int* end = H.innerIndexPtr() + H.outerIndexPtr()[col + 1];
+        return static_cast<int>(std::lower_bound(begin, end, row) - H.innerIndexPtr());
+    };
+    // Per spring: slots of its a-a block (00, 10, 11), b-b block, and the a-b block (4, as
+    // stored: row block first), with whether that block is stored transposed.
+    struct Slots {
+        int aa[3], bb[3], ab[4];
+        bool transposed;
+    };
+    std::vector<Slots> slots(springs.size());
+    for (std::size_t k = 0; k < springs.size(); ++k) {
+        const int ia = 2 * index[springs[k].a], ib = 2 * index[springs[k].b];
+        Slots& q = slots[k];
+        q.aa[0] = slot(ia, ia), q.aa[1] = slot(ia + 1, ia), q.aa[2] = slot(ia + 1, ia + 1);
+        q.bb[0] = slot(ib, ib), q.bb[1] = slot(ib + 1, ib), q.bb[2] = slot(ib + 1, ib + 1);
+        q.transposed = ia < ib;
+        const int r0 = q.transposed ? ib : ia, c0 = q.transposed ? ia : ib;
+        for (int x = 0; x < 2; ++x)
+            for (int y = 0; y < 2; ++y) q.ab[2 * x + y] = slot(r0 + x, c0 + y);
+    }
+    std::vector<int> diagonal(2 * n);
+    for (int k = 0; k < 2 * n; ++k) diagonal[k] = slot(k, k);
+    std::vector<double> assembled(H.nonZeros());
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
+    ldlt.analyzePattern(H);
+    Eigen::VectorXd g(2 * n), step(2 * n);
     double E = energyOf(springs, t);
     double lambdaScale = 1e-9;
     const double floorE = 1e-26 * static_cast<double>(springs.size());
@@ -374,10 +420,11 @@ void solveNewton(const std::vector<Spring>& springs, std::vector<Eigen::Vector2d
             r.converged = true;
             break;
         }
-        trip.clear();
+        std::fill(assembled.begin(), assembled.end(), 0.0);
         g.setZero();
         double diagSum = 0.0;
-        for (const Spring& s : springs) {
+        for (std::size_t k = 0; k < springs.size(); ++k) {
+            const Spring& s = springs[k];
             const Eigen::Vector2d d = t[s.a] - t[s.b];
             const double len = d.norm();
             const double res = len / s.rest - 1.0;
@@ -393,26 +440,20 @@ void solveNewton(const std::vector<Spring>& springs, std::vector<Eigen::Vector2d
                 B = 2.0 / (s.rest * s.rest) * Eigen::Matrix2d::Identity();
             }
             diagSum += 2.0 * B.trace();
-            const int ia = 2 * index[s.a], ib = 2 * index[s.b];
+            const Slots& q = slots[k];
+            const double lowerB[3] = {B(0, 0), B(1, 0), B(1, 1)};
+            for (int e = 0; e < 3; ++e) {
+                assembled[q.aa[e]] += lowerB[e];
+                assembled[q.bb[e]] += lowerB[e];
+            }
             for (int x = 0; x < 2; ++x)
-                for (int y = 0; y < 2; ++y) {
-                    trip.emplace_back(ia + x, ia + y, B(x, y));
-                    trip.emplace_back(ib + x, ib + y, B(x, y));
-                    trip.emplace_back(ia + x, ib + y, -B(x, y));
-                    trip.emplace_back(ib + x, ia + y, -B(x, y));
-                }
+                for (int y = 0; y < 2; ++y) assembled[q.ab[2 * x + y]] -= q.transposed ? B(y, x) : B(x, y);
         }
-        const std::size_t base = trip.size();
         bool accepted = false;
         for (int attempt = 0; attempt < 8 && !accepted; ++attempt) {
-            trip.resize(base);
             const double lambda = lambdaScale * diagSum / (2.0 * n);
-            for (int k = 0; k < 2 * n; ++k) trip.emplace_back(k, k, lambda);
-            H.setFromTriplets(trip.begin(), trip.end());
-            if (!analysed) {
-                ldlt.analyzePattern(H);
-                analysed = true;
-            }
+            std::copy(assembled.begin(), assembled.end(), H.valuePtr());
+            for (int k = 0; k < 2 * n; ++k) H.valuePtr()[diagonal[k]] += lambda;
             ldlt.factorize(H);
             if (ldlt.info() != Eigen::Success) {
                 lambdaScale *= 100.0;
