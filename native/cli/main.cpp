@@ -1,5 +1,8 @@
 // nurbs-atlas: the command line of NURBS Atlas.
 #include <cstdio>
+#ifdef __GLIBC__  // (defined by the C library headers above)
+#include <malloc.h>
+#endif
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -528,6 +531,16 @@ int runDemo(const Args& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
+#ifdef __GLIBC__
+    // Per patch the solvers allocate and free a few hundred kB (sparse factors, triplets);
+    // with glibc's defaults every patch mapped them afresh and returned them to the
+    // system, and page faults took half of a 16×16 flattening (teapot: 4.0 -> 2.1 ms for
+    // a 5-iteration patch). A batch process keeps its heap instead. (Blender links
+    // jemalloc, which keeps it anyway.)
+    mallopt(M_MMAP_THRESHOLD, 64 << 20);
+    mallopt(M_TRIM_THRESHOLD, 256 << 20);
+    mallopt(M_TOP_PAD, 16 << 20);
+#endif
     const Args args = parse(argc, argv);
     try {
         if (args.command == "demo") return runDemo(args);
