@@ -831,18 +831,44 @@ struct PatchHealth {
 /// reported metric).
 PatchHealth patchHealth(const Patch& patch, const TextureSurface& texture, int orientation) {
     const NurbsSurface& s = patch.surface;
-    const auto du = s.domainU(), dv = s.domainV();
+    auto du = s.domainU(), dv = s.domainV();
     const auto polys = patch.isTrimmed() ? trimPolygons(patch, 8) : std::vector<std::vector<Eigen::Vector2d>>{};
-    // 12 cell centres per direction, and two lines just inside the border, where the
-    // adjustment moves the net most (a fold often sits in a corner).
-    std::vector<double> ts = {0.002, 0.02};
-    for (int k = 0; k < 12; ++k) ts.push_back((k + 0.5) / 12);
-    ts.push_back(0.98);
-    ts.push_back(0.998);
+    // Over the trim's box (a trimmed face may keep a small part of its domain).
+    if (!polys.empty()) {
+        detail::Box2 box;
+        for (std::size_t l = 0; l < polys.size(); ++l)
+            if (patch.trims[l].outer)
+                for (const auto& q : polys[l]) box.add(q);
+        if (!box.empty() && box.lo.x() < box.hi.x() && box.lo.y() < box.hi.y()) {
+            du = {std::max(du[0], box.lo.x()), std::min(du[1], box.hi.x())};
+            dv = {std::max(dv[0], box.lo.y()), std::min(dv[1], box.hi.y())};
+        }
+    }
+    // 12 cell centres per direction, two lines just inside the border, where the
+    // adjustment moves the net most (a fold often sits in a corner), and two points in
+    // every knot span of the texture (a long strip of many spans folded between the
+    // 12: cornetta face 104, three fold-over samples in 9 spans), at most 48 in all.
+    auto params = [&](const std::array<double, 2>& d, const std::vector<double>& knots) {
+        std::vector<double> ts = {0.002, 0.02, 0.98, 0.998};
+        for (int k = 0; k < 12; ++k) ts.push_back((k + 0.5) / 12);
+        for (auto& t : ts) t = d[0] + (d[1] - d[0]) * t;
+        std::vector<double> inSpans;
+        for (std::size_t k = 0; k + 1 < knots.size(); ++k) {
+            const double a = std::max(knots[k], d[0]), b = std::min(knots[k + 1], d[1]);
+            if (!(b > a)) continue;
+            inSpans.push_back(a + (b - a) / 3);
+            inSpans.push_back(a + 2 * (b - a) / 3);
+        }
+        const std::size_t room = 32;
+        for (std::size_t k = 0; k < std::min(room, inSpans.size()); ++k)
+            ts.push_back(inSpans[inSpans.size() <= room ? k : k * inSpans.size() / room]);
+        std::sort(ts.begin(), ts.end());
+        return ts;
+    };
+    const std::vector<double> us = params(du, texture.knotsU), vs = params(dv, texture.knotsV);
     DistortionAccumulator acc;
-    for (double tv : ts)
-        for (double tu : ts) {
-            const double u = du[0] + (du[1] - du[0]) * tu, v = dv[0] + (dv[1] - dv[0]) * tv;
+    for (double v : vs)
+        for (double u : us) {
             if (patch.isTrimmed() && !insideTrim(polys, {u, v})) continue;
             const SurfacePoint p = s.evaluate(u, v, 1);
             const auto t = texture.evaluate(u, v, 1);
@@ -1349,17 +1375,22 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         rigidGap[sp.seam] = std::max(rigidGap[sp.seam], d);
     }
     // Pairs of one chart whose final outlines overlap (exact, as in overlap removal).
-    auto overlapsAfter = [&](const std::vector<TextureSurface>& tex) {
+    // Only the given charts are measured (a chart the pass did not adjust kept its textures).
+    auto overlapsAfter = [&](const std::vector<TextureSurface>& tex, const std::vector<std::vector<int>>& charts) {
+        std::vector<int> members;
+        for (const auto& ch : charts)
+            if (ch.size() > 1) members.insert(members.end(), ch.begin(), ch.end());
         std::vector<detail::Region2> region(n);
         std::vector<double> area(n);
         std::vector<detail::Box2> box(n);
-        parallelFor(n, threads, context, [&](int p) {
+        parallelFor(static_cast<int>(members.size()), threads, context, [&](int i) {
+            const int p = members[i];
             region[p] = outlineRegion(g.boundaries[p], tex[p], springPoints[p]);
             area[p] = std::abs(detail::regionArea(region[p]));
             box[p] = detail::regionBox(region[p]);
         });
         std::vector<std::pair<int, int>> pairs;
-        for (const auto& ch : out.charts)
+        for (const auto& ch : charts)
             for (std::size_t i = 0; i < ch.size(); ++i)
                 for (std::size_t j = i + 1; j < ch.size(); ++j)
                     if (box[ch[i]].overlaps(box[ch[j]])) pairs.emplace_back(ch[i], ch[j]);
@@ -1394,29 +1425,39 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         if (passes++ == 0) fin = pass;
         fin.rounds = std::max(fin.rounds, pass.rounds);
         const std::vector<char> broken = brokenBy(out.textures, todo);
-        overlapping = opt.removeOverlaps ? overlapsAfter(out.textures) : std::vector<std::pair<int, int>>{};
+        overlapping = opt.removeOverlaps ? overlapsAfter(out.textures, todo) : std::vector<std::pair<int, int>>{};
         // Closing the gaps can still fold a patch, or overlap two (a fan of patches
         // around a curved pole cannot close): cut the widest sewn seam there.
-        std::vector<int> toCut;
+        struct Candidate {
+            int seam, p, q;  // the seam to cut, and the patches of the problem (q = p: a fold)
+        };
+        std::vector<Candidate> toCut;
         for (int p = 0; p < n; ++p)
-            if (broken[p]) toCut.push_back(widestSeam({p}));
-        for (const auto& [p, q] : overlapping) toCut.push_back(widestSeam({p, q}));
-        // One cut per chart and pass (the widest), since one cut may resolve several.
-        std::map<int, int> perChart;
-        for (int k : toCut) {
-            if (k < 0) continue;
-            const int c = out.placements[g.seams[k].a].chart;
-            auto it = perChart.find(c);
-            if (it == perChart.end() || rigidGap[k] > rigidGap[it->second]) perChart[c] = k;
-        }
+            if (broken[p]) toCut.push_back({widestSeam({p}), p, p});
+        for (const auto& [p, q] : overlapping) toCut.push_back({widestSeam({p, q}), p, q});
+        // Widest first. One cut may resolve several problems, but only near it: a problem
+        // whose patches are next to a cut of this pass waits for the next pass; one
+        // elsewhere in the same chart is cut now (a 645-patch chart of the wavy sheet was
+        // cut one seam per pass, each pass adjusting the whole chart again).
+        std::sort(toCut.begin(), toCut.end(), [&](const Candidate& x, const Candidate& y) {
+            if (x.seam < 0 || y.seam < 0) return x.seam > y.seam;
+            if (rigidGap[x.seam] != rigidGap[y.seam]) return rigidGap[x.seam] > rigidGap[y.seam];
+            return x.seam < y.seam;
+        });
         bool cut = false;
-        std::vector<char> touched(n, 0);
-        for (const auto& [c, k] : perChart) {
-            (void)c;
+        std::vector<char> touched(n, 0), near(n, 0);
+        for (const Candidate& c : toCut) {
+            const int k = c.seam;
+            if (k < 0 || out.seamStates[k] != SeamState::Sewn || near[c.p] || near[c.q]) continue;
             out.seamStates[k] = SeamState::CutAdjustment;
             ++out.stats.adjustmentCuts;
             for (int id : g.seams[k].springs) S.active[id] = 0;
             touched[g.seams[k].a] = touched[g.seams[k].b] = 1;
+            for (int x : {g.seams[k].a, g.seams[k].b}) {
+                near[x] = 1;
+                for (int j : patchSeams[x])
+                    if (seamActive(j)) near[g.seams[j].a] = near[g.seams[j].b] = 1;
+            }
             cut = true;
         }
         if (!cut) break;
@@ -1439,6 +1480,8 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     out.stats.adjustRounds = fin.rounds;
     out.stats.maxGapBefore = fin.gapBefore;
     out.stats.maxGapAfter = fin.gapAfter;
+    // Passes after the first checked only the charts they split; the figure is every chart's.
+    if (passes > 1 && opt.removeOverlaps) overlapping = overlapsAfter(out.textures, out.charts);
     out.stats.overlapsWithinCharts = static_cast<int>(overlapping.size());
     out.stats.secondsAdjust = since(t3);
     return out;
