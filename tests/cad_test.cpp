@@ -291,9 +291,10 @@ void checkSharedCadClean(const char* name) {
 // trj4 kept 3-7 overlapping triangle pairs within charts (thin wedges at fans of sewn
 // faces adding up to more than a full turn, inside the outline test's old band); the
 // fuselage skipped 3 faces (pcurves broken by the conversion, a trim gap along its nose)
-// and folded face 1 next to the nose.
+// and folded face 1 next to the nose; cornetta folded face 104, a long strip, where the
+// adjustment's health check had no sample (2 overlapping pairs with strictness none).
 TEST_CASE("small shared CAD models give clean atlases", "[cad][shared]") {
-    for (const char* name : {"occ22470.igs", "trj4_k1_geo-ac-214.stp", "bug28366_fuselage.stp"})
+    for (const char* name : {"occ22470.igs", "trj4_k1_geo-ac-214.stp", "bug28366_fuselage.stp", "bug27693_cornetta-step.stp"})
         checkSharedCadClean(name);
 }
 

@@ -109,6 +109,15 @@ TEST_CASE("the UV check finds overlaps and flips, and not touching triangles", "
     CHECK(c.flipped == 0);
     c = checkUvLayout(pos, uv, {{0, 2, 1}}, {0}, {0}, {1});
     CHECK(c.flipped == 1);
+    // Regression: a mesher sliver (7e-8 of the mean 3D area on cornetta, UV area -1e-14)
+    // has no orientation; a small triangle that is flipped still counts.
+    std::vector<Eigen::Vector3d> p2 = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {2, 0, 0}, {3, 0, 0}, {2.5, 1e-7, 0},
+                                       {5, 0, 0}, {5.01, 0, 0}, {5, 0.01, 0}};
+    std::vector<Eigen::Vector2d> uv2;
+    for (const auto& q : p2) uv2.emplace_back(q.x(), q.y());
+    const std::vector<std::array<int, 3>> t2 = {{0, 1, 2}, {3, 5, 4}, {6, 8, 7}};  // the 2nd and 3rd wound backwards
+    c = checkUvLayout(p2, uv2, t2, {0, 1, 2}, {0, 1, 2}, {1, 1, 1});
+    CHECK(c.flipped == 1);  // 3e-4 of the mean area: counted; 3e-7 of it: a sliver
 }
 
 TEST_CASE("seams: a cylinder of four patches has four smooth seams, a closed patch a self seam", "[charts][seams]") {

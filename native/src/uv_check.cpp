@@ -69,7 +69,9 @@ UvCheck checkUvLayout(const std::vector<Eigen::Vector3d>& positions, const std::
         }
     }
     // Orientation, on triangles with surface area (a pole's triangles have none and no orientation).
-    const double degenerate3 = nt > 0 ? 1e-10 * total3 / static_cast<double>(nt) : 0.0;
+    // Slivers (cornetta: a triangle of 7e-8 of the mean area along a trim, its nodes 5e-6
+    // outside the domain, UV area -1e-14) and a pole's triangles have no orientation.
+    const double degenerate3 = nt > 0 ? options.sliverFraction * total3 / static_cast<double>(nt) : 0.0;
     for (long t = 0; t < nt; ++t) {
         if (!(area3[t] > degenerate3)) continue;
         const auto& T = triangles[t];

@@ -30,6 +30,10 @@ struct UvCheck {
 struct UvCheckOptions {
     double overlapFraction = 0.05;   ///< intersection / smaller triangle's area that counts as overlap
     double weldDistance = 1e-7;      ///< 3D distance, × mesh bounding-box diagonal, for "one 3D point"
+    /// Triangles whose 3D area is below this × the mean are mesher slivers (or a pole's
+    /// triangles): they have no orientation and cover nothing, so they are not counted
+    /// as flipped or overlapping (the benchmark leaves the same ones out of every layout).
+    double sliverFraction = 1e-6;
     /// Which patch pairs (p < q) to measure seam gaps on; empty = every pair in one chart.
     std::function<bool(int, int)> measurePair;
 };
