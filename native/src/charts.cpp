@@ -845,9 +845,9 @@ PatchHealth patchHealth(const Patch& patch, const TextureSurface& texture, int o
         }
     }
     // 12 cell centres per direction, two lines just inside the border, where the
-    // adjustment moves the net most (a fold often sits in a corner), and two points in
+    // adjustment moves the net most (a fold often sits in a corner), and the middle of
     // every knot span of the texture (a long strip of many spans folded between the
-    // 12: cornetta face 104, three fold-over samples in 9 spans), at most 48 in all.
+    // 12: cornetta face 104, three fold-over samples in 9 spans), at most 24 of those.
     auto params = [&](const std::array<double, 2>& d, const std::vector<double>& knots) {
         std::vector<double> ts = {0.002, 0.02, 0.98, 0.998};
         for (int k = 0; k < 12; ++k) ts.push_back((k + 0.5) / 12);
@@ -856,10 +856,9 @@ PatchHealth patchHealth(const Patch& patch, const TextureSurface& texture, int o
         for (std::size_t k = 0; k + 1 < knots.size(); ++k) {
             const double a = std::max(knots[k], d[0]), b = std::min(knots[k + 1], d[1]);
             if (!(b > a)) continue;
-            inSpans.push_back(a + (b - a) / 3);
-            inSpans.push_back(a + 2 * (b - a) / 3);
+            inSpans.push_back(0.5 * (a + b));
         }
-        const std::size_t room = 32;
+        const std::size_t room = 24;
         for (std::size_t k = 0; k < std::min(room, inSpans.size()); ++k)
             ts.push_back(inSpans[inSpans.size() <= room ? k : k * inSpans.size() / room]);
         std::sort(ts.begin(), ts.end());
