@@ -590,16 +590,14 @@ CadImport readCad(const std::string& path) {
     BRepBndLib::Add(nurbs, box);
     const double modelSize = box.IsVoid() ? 1.0 : std::sqrt(box.SquareExtent());
     TopTools_DataMapOfShapeShape originalEdge;
-    {
-        if (conv) {
-            TopTools_IndexedMapOfShape edges;
-            TopExp::MapShapes(shape, TopAbs_EDGE, edges);
-            for (int k = 1; k <= edges.Extent(); ++k) {
-                try {
-                    const TopoDS_Shape e = conv->ModifiedShape(edges(k));
-                    if (!e.IsNull() && !originalEdge.IsBound(e)) originalEdge.Bind(e, edges(k));
-                } catch (const Standard_Failure&) {
-                }
+    if (conv) {
+        TopTools_IndexedMapOfShape edges;
+        TopExp::MapShapes(shape, TopAbs_EDGE, edges);
+        for (int k = 1; k <= edges.Extent(); ++k) {
+            try {
+                const TopoDS_Shape e = conv->ModifiedShape(edges(k));
+                if (!e.IsNull() && !originalEdge.IsBound(e)) originalEdge.Bind(e, edges(k));
+            } catch (const Standard_Failure&) {
             }
         }
     }
