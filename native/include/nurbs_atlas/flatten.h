@@ -44,8 +44,9 @@ struct FlattenResult {
     std::vector<char> active;               ///< vertex belongs to a kept cell (inside or touching the trim)
     std::vector<char> activeCell;           ///< per cell (i, j) at j * cellsU + i
     /// Per vertex: the vertex whose flattened position it shares. A grid border that
-    /// the surface collapses to one point (a pole, a collapsed edge) is one point of
-    /// the flattening too; every other vertex is its own.
+    /// the surface collapses to one point (a pole, a collapsed edge) around which the
+    /// patch turns by at most 120° is one point of the flattening too; a wider pole (a
+    /// dome's full turn) is left apart, and every other vertex is its own.
     std::vector<int> weld;
     int springs = 0;                        ///< springs in the network
     int droppedSprings = 0;                 ///< of (near) zero rest length
