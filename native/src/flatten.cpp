@@ -20,19 +20,25 @@ struct Spring {
 
 int vid(const FlattenResult& r, int i, int j) { return j * (r.cellsU + 1) + i; }
 
-/// Springs of the active cells: grid edges (each once) and diagonals. Springs of
-/// (near) zero rest length are dropped: they would divide by zero and carry no
-/// information about the shape.
-std::vector<Spring> buildSprings(const FlattenResult& r, Diagonals diagonals, double zeroLength, int* dropped) {
-    const int cu = r.cellsU, cv = r.cellsV;
-    auto cellActive = [&](int i, int j) { return i >= 0 && j >= 0 && i < cu && j < cv && r.activeCell[j * cu + i]; };
+/// The rest length below which a spring counts as zero (a pole, a collapsed edge):
+/// `zeroLength` × the diagonal of the active vertices' box.
+double zeroRestLength(const FlattenResult& r, double zeroLength) {
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = -lo;
     for (std::size_t k = 0; k < r.points.size(); ++k)
         if (r.active[k]) {
             lo = lo.cwiseMin(r.points[k]);
             hi = hi.cwiseMax(r.points[k]);
         }
-    const double minRest = zeroLength * std::max((hi - lo).norm(), 1e-300);
+    return zeroLength * std::max((hi - lo).norm(), 1e-300);
+}
+
+/// Springs of the active cells: grid edges (each once) and diagonals. Springs of
+/// (near) zero rest length are dropped: they would divide by zero and carry no
+/// information about the shape.
+std::vector<Spring> buildSprings(const FlattenResult& r, Diagonals diagonals, double zeroLength, int* dropped) {
+    const int cu = r.cellsU, cv = r.cellsV;
+    auto cellActive = [&](int i, int j) { return i >= 0 && j >= 0 && i < cu && j < cv && r.activeCell[j * cu + i]; };
+    const double minRest = zeroRestLength(r, zeroLength);
     std::vector<Spring> springs;
     int drop = 0;
     auto add = [&](int a, int b) {
@@ -133,13 +139,7 @@ void sampleGrid(const Patch& patch, const FlattenOptions& opt, FlattenResult& r)
     // texture NURBS, whose pole control points the fit ties. Left apart, the teapot's
     // bottom patches stopped fold-free at energy 14.4 (2.9 with two folds at the pole);
     // welded, 3.45 without a fold, for Newton and the paper solver alike.
-    Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = -lo;
-    for (std::size_t k = 0; k < r.points.size(); ++k)
-        if (r.active[k]) {
-            lo = lo.cwiseMin(r.points[k]);
-            hi = hi.cwiseMax(r.points[k]);
-        }
-    const double minRest = opt.zeroLength * std::max((hi - lo).norm(), 1e-300);
+    const double minRest = zeroRestLength(r, opt.zeroLength);
     detail::UnionFind weld(static_cast<int>(r.params.size()));
     // Only where the patch turns around the pole by at most kWeldPoleAngle (the
     // teapot's bottom: a quarter turn). Around a wider pole (Blender's sphere, a dome of
