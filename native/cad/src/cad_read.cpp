@@ -913,49 +913,53 @@ Tessellation meshFaces(const CadShape& cs, const Model& model, double relativeDe
 
 }  // namespace
 
+namespace {
+
+/// The embedded knob's shape (throws Standard_Failure).
+TopoDS_Shape revolvedPartShape() {
+    // Profile in the xz plane (x = radius), closed along the axis.
+    BRepBuilderAPI_MakePolygon profile;
+    for (const auto& [r, z] : std::vector<std::pair<double, double>>{
+             {0, 0}, {30, 0}, {30, 6}, {22, 12}, {22, 26}, {14, 32}, {0, 32}})
+        profile.Add(gp_Pnt(r, 0.0, z));
+    profile.Close();
+    const TopoDS_Face face = BRepBuilderAPI_MakeFace(profile.Wire(), Standard_True).Face();
+    TopoDS_Shape knob = BRepPrimAPI_MakeRevol(face, gp_Ax1(gp_Pnt(0, 0, 0), gp_Dir(0, 0, 1)), 2.0 * M_PI).Shape();
+    // A fillet on the lower rim (the edge where the first cone meets the z = 6 circle... any
+    // circular edge at radius 30 and z = 6).
+    BRepFilletAPI_MakeFillet fillet(knob);
+    for (TopExp_Explorer ex(knob, TopAbs_EDGE); ex.More(); ex.Next()) {
+        const TopoDS_Edge& e = TopoDS::Edge(ex.Current());
+        Bnd_Box b;
+        BRepBndLib::Add(e, b);
+        double x0, y0, z0, x1, y1, z1;
+        b.Get(x0, y0, z0, x1, y1, z1);
+        if (std::abs(z0 - 6.0) < 1e-6 && std::abs(z1 - 6.0) < 1e-6 && x1 - x0 > 50.0) fillet.Add(2.0, e);
+    }
+    if (fillet.NbContours() > 0) knob = fillet.Shape();
+    // A slot across the top, and two cross holes through the shaft.
+    const TopoDS_Shape slot = BRepPrimAPI_MakeBox(gp_Pnt(-40.0, -4.0, 26.0), 80.0, 8.0, 10.0).Shape();
+    const TopoDS_Shape holeX = BRepPrimAPI_MakeCylinder(gp_Ax2(gp_Pnt(-40.0, 0.0, 18.0), gp_Dir(1, 0, 0)), 4.0, 80.0).Shape();
+    const TopoDS_Shape holeY = BRepPrimAPI_MakeCylinder(gp_Ax2(gp_Pnt(0.0, -40.0, 18.0), gp_Dir(0, 1, 0)), 3.0, 80.0).Shape();
+    TopoDS_Shape part = BRepAlgoAPI_Cut(knob, slot).Shape();
+    part = BRepAlgoAPI_Cut(part, holeX).Shape();
+    return BRepAlgoAPI_Cut(part, holeY).Shape();
+}
+
+}  // namespace
+
 void writeCadRevolvedPart(const std::string& path) {
     try {
-        // Profile in the xz plane (x = radius), closed along the axis.
-        BRepBuilderAPI_MakePolygon profile;
-        for (const auto& [r, z] : std::vector<std::pair<double, double>>{
-                 {0, 0}, {30, 0}, {30, 6}, {22, 12}, {22, 26}, {14, 32}, {0, 32}})
-            profile.Add(gp_Pnt(r, 0.0, z));
-        profile.Close();
-        const TopoDS_Face face = BRepBuilderAPI_MakeFace(profile.Wire(), Standard_True).Face();
-        TopoDS_Shape knob = BRepPrimAPI_MakeRevol(face, gp_Ax1(gp_Pnt(0, 0, 0), gp_Dir(0, 0, 1)), 2.0 * M_PI).Shape();
-        // A fillet on the lower rim (the edge where the first cone meets the z = 6 circle... any
-        // circular edge at radius 30 and z = 6).
-        BRepFilletAPI_MakeFillet fillet(knob);
-        for (TopExp_Explorer ex(knob, TopAbs_EDGE); ex.More(); ex.Next()) {
-            const TopoDS_Edge& e = TopoDS::Edge(ex.Current());
-            Bnd_Box b;
-            BRepBndLib::Add(e, b);
-            double x0, y0, z0, x1, y1, z1;
-            b.Get(x0, y0, z0, x1, y1, z1);
-            if (std::abs(z0 - 6.0) < 1e-6 && std::abs(z1 - 6.0) < 1e-6 && x1 - x0 > 50.0) fillet.Add(2.0, e);
-        }
-        if (fillet.NbContours() > 0) knob = fillet.Shape();
-        // A slot across the top, and two cross holes through the shaft.
-        const TopoDS_Shape slot = BRepPrimAPI_MakeBox(gp_Pnt(-40.0, -4.0, 26.0), 80.0, 8.0, 10.0).Shape();
-        const TopoDS_Shape holeX = BRepPrimAPI_MakeCylinder(gp_Ax2(gp_Pnt(-40.0, 0.0, 18.0), gp_Dir(1, 0, 0)), 4.0, 80.0).Shape();
-        const TopoDS_Shape holeY = BRepPrimAPI_MakeCylinder(gp_Ax2(gp_Pnt(0.0, -40.0, 18.0), gp_Dir(0, 1, 0)), 3.0, 80.0).Shape();
-        TopoDS_Shape part = BRepAlgoAPI_Cut(knob, slot).Shape();
-        part = BRepAlgoAPI_Cut(part, holeX).Shape();
-        writeShape(BRepAlgoAPI_Cut(part, holeY).Shape(), path);
+        writeShape(revolvedPartShape(), path);
     } catch (const Standard_Failure& f) {
         fail(path, "the embedded revolved part built", std::string("Open CASCADE failed: ") + f.GetMessageString());
     }
 }
 
 void detail::writeCadPartWithBrokenSeams(const std::string& path) {
-    const std::string knob = path + ".knob.brep";
-    writeCadRevolvedPart(knob);
     try {
-        TopoDS_Shape shape;
         BRep_Builder builder;
-        BRepTools::Read(shape, knob.c_str(), builder);
-        std::filesystem::remove(knob);
-        shape = BRepBuilderAPI_NurbsConvert(shape, Standard_True).Shape();
+        TopoDS_Shape shape = BRepBuilderAPI_NurbsConvert(revolvedPartShape(), Standard_True).Shape();
         // What Open CASCADE 7.6's NURBS conversion did to trj3's periodic B-spline faces:
         // the second pcurve of each seam a line across the domain, not along the seam.
         // Each seam once: pieces of one cut cylinder share its surface, and so its pcurves.
