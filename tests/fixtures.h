@@ -72,6 +72,18 @@ inline NurbsSurface torusPatch() { return revolve(arcProfile({2.0, 0.0}, 0.7, -M
 inline NurbsSurface saddle() {
     return bicubic([](double x, double y) { return Eigen::Vector3d(x, y, 0.8 * ((x - 0.5) * (x - 0.5) - (y - 0.5) * (y - 0.5))); });
 }
+/// The hyperbolic paraboloid z = c·(x − ½)(y − ½): a saddle whose straight lines
+/// run along the grid's u and v lines (saddle()'s run along its cell diagonals).
+inline NurbsSurface hyperbolicParaboloid() {
+    return bicubic([](double x, double y) { return Eigen::Vector3d(x, y, 1.6 * (x - 0.5) * (y - 0.5)); });
+}
+/// The monkey saddle z = c·(a³ − 3ab²) on [−1, 1]²: three valleys, no straight lines on the grid.
+inline NurbsSurface monkeySaddle() {
+    return bicubic([](double x, double y) {
+        const double a = 2 * x - 1, b = 2 * y - 1;
+        return Eigen::Vector3d(a, b, 0.3 * (a * a * a - 3 * a * b * b));
+    });
+}
 
 /// A sphere as Blender's NURBS primitive builds it: cyclic in u (8 points,
 /// order 3), endpoint in v with collapsed pole rows (5 rows, order 3).

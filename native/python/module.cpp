@@ -854,7 +854,9 @@ PYBIND11_MODULE(_native, m) {
              int gridCells, int textureSize, int margin, int threads, RunContext* context, const std::string& solver,
              int diagonals, const std::string& pack) {
               AtlasOptions o;
-              o.flatten = flattenOptionsFrom(gridCells, solver, diagonals, true);
+              // The paper solver as published (no fold prevention): solver='paper' is the
+              // published algorithm's choice.
+              o.flatten = flattenOptionsFrom(gridCells, solver, diagonals, solver != "paper");
               if (pack == "boxes") o.pack.method = PackMethod::Boxes;
               else if (pack != "horizon")
                   throw InvalidInput({Problem{-1, {}, "pack", "horizon or boxes", "'" + pack + "'"}});
@@ -884,8 +886,8 @@ PYBIND11_MODULE(_native, m) {
           py::arg("threads") = 0, py::arg("context") = nullptr, py::arg("solver") = "newton", py::arg("diagonals") = 2,
           py::arg("pack") = "horizon",
           "The whole pipeline (flatten, fit, seams, charts, pack), GIL released; ValueError for bad input naming the "
-          "patch and field, Cancelled when the context was cancelled. solver='paper', diagonals=1 and pack='boxes' "
-          "give the published algorithm's choices.");
+          "patch and field, Cancelled when the context was cancelled. solver='paper' (the paper solver as published, "
+          "without fold prevention), diagonals=1 and pack='boxes' give the published algorithm's choices.");
     m.def("wavy_sheet", &wavySheet, py::arg("patches"),
           "A generated model of exactly `patches` bicubic patches (a wavy sheet, every seventh with a hole): the "
           "benchmark's scaling model, also the CLI's sheet:N.");

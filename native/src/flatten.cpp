@@ -4,6 +4,7 @@
 #include <Eigen/SparseCholesky>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 
@@ -20,17 +21,20 @@ struct Spring {
 
 int vid(const FlattenResult& r, int i, int j) { return j * (r.cellsU + 1) + i; }
 
-/// The rest length below which a spring counts as zero (a pole, a collapsed edge):
-/// `zeroLength` × the diagonal of the active vertices' box.
-double zeroRestLength(const FlattenResult& r, double zeroLength) {
+/// The diagonal of the active vertices' 3D box.
+double activeDiagonal(const FlattenResult& r) {
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = -lo;
     for (std::size_t k = 0; k < r.points.size(); ++k)
         if (r.active[k]) {
             lo = lo.cwiseMin(r.points[k]);
             hi = hi.cwiseMax(r.points[k]);
         }
-    return zeroLength * std::max((hi - lo).norm(), 1e-300);
+    return std::max((hi - lo).norm(), 1e-300);
 }
+
+/// The rest length below which a spring counts as zero (a pole, a collapsed edge):
+/// `zeroLength` × the diagonal of the active vertices' box.
+double zeroRestLength(const FlattenResult& r, double zeroLength) { return zeroLength * activeDiagonal(r); }
 
 /// Springs of the active cells: grid edges (each once) and diagonals. Springs of
 /// (near) zero rest length are dropped: they would divide by zero and carry no
@@ -220,24 +224,173 @@ std::vector<Eigen::Vector2d> startParameterisation(const FlattenResult& r) {
     return t;
 }
 
-int countFlipped(const FlattenResult& r, const std::vector<Eigen::Vector2d>& t, double orientation);
+/// A grid cell and the triangles at its corners (a corner with its two neighbours):
+/// a cell keeps its orientation and stays convex exactly while all four keep a
+/// positive area. (The quad's own area, half the cross product of its diagonals,
+/// stays positive through a bow-tie or a zig-zag of folded triangles: on Blender's
+/// sphere the solver crumpled the equator that way, and the texture fit folded.)
+struct Cell {
+    int v[4];        ///< corners (welded), counter-clockwise in (u,v)
+    double area[4];  ///< 3D area of the triangle at each corner; 0 where it collapses (a pole)
+};
+
+/// The fold barrier (IPC's, Li et al. 2020) on a corner triangle's relative area a:
+/// zero for a ≥ kBarrierArea, growing without bound as a → 0, twice continuously
+/// differentiable. Returns b(a), b'(a), b''(a); b = ∞ for a ≤ 0.
+///
+/// It acts from half the 3D area down, so it is a guard of the texture's quality
+/// as much as of its orientation: a triangle squeezed far below that is a spot the
+/// texture NURBS (the patch's own spline space) cannot follow. With the barrier
+/// acting only near collapse (from 5 %), fold-free Newton reached lower spring
+/// energies, but the fitted textures of teapot spout patches and of Blender's
+/// sphere folded (L∞ in the thousands); from 0.4 to 0.7 all are fold-free, and 0.5
+/// cut the spout's L∞ from 31 to 1.4 against a result stopped at the flip.
+constexpr double kBarrierArea = 0.5;
+/// Its weight against the spring energy, whose terms are squared relative strains.
+constexpr double kBarrierWeight = 1.0;
+/// After a try of the true Hessian that neither was positive definite nor gave a
+/// winning curvature step, the next try waits 1, then 2 steps (at most kMaxBackoff).
+constexpr int kMaxBackoff = 2;
+Eigen::Vector3d barrierOf(double a) {
+    if (a >= kBarrierArea) return Eigen::Vector3d::Zero();
+    if (!(a > 0.0)) return Eigen::Vector3d(INFINITY, 0.0, 0.0);
+    const double d = a - kBarrierArea, l = std::log(a / kBarrierArea);
+    return kBarrierWeight * Eigen::Vector3d(-d * d * l, -2.0 * d * l - d * d / a, -2.0 * l - 4.0 * d / a + d * d / (a * a));
+}
+
+/// AMD (Eigen's) on the vertex graph, each vertex's two unknowns kept together:
+/// half the graph the scalar ordering sees, and the same kind of fill.
+struct VertexAmdOrdering {
+    using PermutationType = Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int>;
+    template <typename MatrixType>
+    void operator()(const MatrixType& mat, PermutationType& perm) {
+        const int n = static_cast<int>(mat.rows()) / 2;
+        std::vector<Eigen::Triplet<double>> entries;
+        entries.reserve(mat.nonZeros() / 4 + n);
+        for (int c = 0; c < mat.outerSize(); c += 2)
+            for (typename MatrixType::InnerIterator it(mat, c); it; ++it)
+                if (it.index() % 2 == 0) entries.emplace_back(static_cast<int>(it.index()) / 2, c / 2, 1.0);
+        Eigen::SparseMatrix<double> graph(n, n);
+        graph.setFromTriplets(entries.begin(), entries.end());
+        PermutationType blocks;
+        Eigen::AMDOrdering<int>()(graph, blocks);
+        perm.resize(2 * n);
+        for (int v = 0; v < n; ++v)
+            for (int x = 0; x < 2; ++x) perm.indices()(2 * v + x) = 2 * blocks.indices()(v) + x;
+    }
+};
+
+using Ldlt = Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, VertexAmdOrdering>;
+
+/// The unknowns of a patch's spring network and the fixed sparsity pattern of its
+/// systems (the springs' vertex pairs and every cell's corner pairs), shared by the
+/// conformal start and Newton: one symbolic factorisation per patch. A system is
+/// assembled by adding into value slots laid out once, with no triplets, sorting or
+/// allocation per solve.
+struct Network {
+    std::vector<int> index;  ///< grid vertex → unknown vertex (−1: in no spring)
+    std::vector<int> verts;  ///< unknown vertex → grid vertex
+    int n = 0;
+    std::vector<Cell> cells;  ///< active cells whose corners are all unknowns
+    /// Per cell: (p·8 + q, slot) for each entry of its local 8×8 Hessian (corner
+    /// unknowns in the order of Cell::v) that lands in the lower triangle.
+    std::vector<std::vector<std::pair<int, int>>> cellScatter;
+    std::vector<std::array<int, 8>> cellDofs;
+    Eigen::SparseMatrix<double> H;  ///< lower triangle
+    std::vector<int> diagonal;      ///< slot of (k, k)
+    Ldlt ldlt;                      ///< symbolic factorisation of H's pattern
+
+    /// Position of (row, col) in H's values; the entry must be in the pattern.
+    int slot(int row, int col) const {
+        if (row < col) std::swap(row, col);
+        const int* begin = H.innerIndexPtr() + H.outerIndexPtr()[col];
+        const int* end = H.innerIndexPtr() + H.outerIndexPtr()[col + 1];
+        return static_cast<int>(std::lower_bound(begin, end, row) - H.innerIndexPtr());
+    }
+};
+
+/// The signed area of corner triangle k in the flattening relative to its 3D area
+/// (positive: the orientation of (u,v), or its mirror for a reversed patch).
+double cornerArea(const Cell& c, int k, const std::vector<Eigen::Vector2d>& t, double orientation) {
+    const Eigen::Vector2d p = t[c.v[k]], d1 = t[c.v[(k + 1) % 4]] - p, d2 = t[c.v[(k + 3) % 4]] - p;
+    return orientation * 0.5 * (d1.x() * d2.y() - d1.y() * d2.x()) / c.area[k];
+}
+
+/// The active cells whose corners are all in the network (index ≥ 0), with the 3D
+/// areas of their corner triangles; a corner collapsed at a pole gets area 0.
+std::vector<Cell> networkCells(const FlattenResult& r, const std::vector<int>& index) {
+    // Below 1e-12 of the box's diagonal squared a corner is a pole's: its area is
+    // rounding (1e-16 of it at the teapot's bottom), not a shape to keep.
+    const double minArea = 1e-12 * activeDiagonal(r) * activeDiagonal(r);
+    std::vector<Cell> cells;
+    for (int j = 0; j < r.cellsV; ++j)
+        for (int i = 0; i < r.cellsU; ++i) {
+            if (!r.activeCell[j * r.cellsU + i]) continue;
+            Cell c{{r.weld[vid(r, i, j)], r.weld[vid(r, i + 1, j)], r.weld[vid(r, i + 1, j + 1)], r.weld[vid(r, i, j + 1)]}, {}};
+            if (std::any_of(std::begin(c.v), std::end(c.v), [&](int v) { return index[v] < 0; })) continue;
+            for (int k = 0; k < 4; ++k) {
+                const Eigen::Vector3d p = r.points[c.v[k]];
+                c.area[k] = 0.5 * (r.points[c.v[(k + 1) % 4]] - p).cross(r.points[c.v[(k + 3) % 4]] - p).norm();
+                if (!(c.area[k] > minArea)) c.area[k] = 0.0;
+            }
+            cells.push_back(c);
+        }
+    return cells;
+}
+
+void buildNetwork(const FlattenResult& r, const std::vector<Spring>& springs, Network& net) {
+    net.index.assign(r.points.size(), -1);
+    for (const Spring& s : springs)
+        for (int v : {s.a, s.b})
+            if (net.index[v] < 0) {
+                net.index[v] = static_cast<int>(net.verts.size());
+                net.verts.push_back(v);
+            }
+    const int n = net.n = static_cast<int>(net.verts.size());
+    if (n == 0) return;
+    net.cells = networkCells(r, net.index);
+    std::vector<Eigen::Triplet<double>> pattern;
+    pattern.reserve(4 * springs.size() + 24 * net.cells.size() + 3 * n);
+    auto pair = [&](int a, int b) {  // the lower entries of the 2×2 block (a, b)
+        if (a < b) std::swap(a, b);
+        for (int x = 0; x < 2; ++x)
+            for (int y = 0; y < 2; ++y)
+                if (2 * a + x >= 2 * b + y) pattern.emplace_back(2 * a + x, 2 * b + y, 0.0);
+    };
+    for (int k = 0; k < n; ++k) pair(k, k);
+    for (const Spring& s : springs) pair(net.index[s.a], net.index[s.b]);
+    for (const Cell& c : net.cells)
+        for (int k = 0; k < 4; ++k)
+            for (int l = 0; l < k; ++l) pair(net.index[c.v[k]], net.index[c.v[l]]);
+    net.H.resize(2 * n, 2 * n);
+    net.H.setFromTriplets(pattern.begin(), pattern.end());
+    net.H.makeCompressed();
+    net.diagonal.resize(2 * n);
+    for (int k = 0; k < 2 * n; ++k) net.diagonal[k] = net.slot(k, k);
+    net.cellScatter.resize(net.cells.size());
+    net.cellDofs.resize(net.cells.size());
+    for (std::size_t k = 0; k < net.cells.size(); ++k) {
+        auto& dofs = net.cellDofs[k];
+        for (int c = 0; c < 4; ++c)
+            for (int x = 0; x < 2; ++x) dofs[2 * c + x] = 2 * net.index[net.cells[k].v[c]] + x;
+        for (int p = 0; p < 8; ++p)
+            for (int q = 0; q < 8; ++q)
+                if (dofs[p] >= dofs[q]) net.cellScatter[k].push_back({p * 8 + q, net.slot(dofs[p], dofs[q])});
+    }
+    net.ldlt.analyzePattern(net.H);
+}
 
 /// Least-squares conformal map of the grid triangles (Lévy et al. 2002), two
 /// far-apart vertices pinned, then scaled to the spring rest lengths: a start
 /// without the error build-up of Fig. 3's growth on strongly non-uniform grids.
 /// Counter-clockwise in (u,v) order, like the surface seen along S_u × S_v.
-std::vector<Eigen::Vector2d> conformalStart(const FlattenResult& r, const std::vector<Spring>& springs,
+/// Its normal matrix MᵀM is assembled straight into the network's pattern (each
+/// cell's two triangles (0,1,2) and (0,2,3) as one local 8×8 block).
+std::vector<Eigen::Vector2d> conformalStart(const FlattenResult& r, const std::vector<Spring>& springs, Network& net,
                                             const std::vector<Eigen::Vector2d>& fallback) {
-    std::vector<int> index(r.points.size(), -1);
-    std::vector<int> verts;
-    for (const Spring& s : springs)
-        for (int v : {s.a, s.b})
-            if (index[v] < 0) {
-                index[v] = static_cast<int>(verts.size());
-                verts.push_back(v);
-            }
-    const int n = static_cast<int>(verts.size());
+    const int n = net.n;
     if (n < 3) return fallback;
+    const std::vector<int>& verts = net.verts;
     // Pins: the two active vertices farthest apart among the corners of the active set.
     int a = verts.front(), b = verts.back();
     {
@@ -255,9 +408,6 @@ std::vector<Eigen::Vector2d> conformalStart(const FlattenResult& r, const std::v
     }
     const double pinDist = (r.points[a] - r.points[b]).norm();
     if (!(pinDist > 0.0)) return fallback;
-    std::vector<Eigen::Triplet<double>> rows;
-    int row = 0;
-    Eigen::VectorXd pinned = Eigen::VectorXd::Zero(2 * n);
     // Edges shorter than the springs' zero length are collapsed (a pole), whatever
     // rounding left of them: a pole row evaluated at a large coordinate offset is
     // 1e-15 long, not 0, and must not enter the system with weight 1/sqrt(area).
@@ -267,64 +417,67 @@ std::vector<Eigen::Vector2d> conformalStart(const FlattenResult& r, const std::v
         hi = hi.cwiseMax(p);
     }
     const double minEdge = 1e-9 * (hi - lo).norm();
-    auto triangle = [&](int v0, int v1, int v2) {
-        const Eigen::Vector3d e1 = r.points[v1] - r.points[v0], e2 = r.points[v2] - r.points[v0];
-        if (e1.norm() <= minEdge || e2.norm() <= minEdge || (e2 - e1).norm() <= minEdge) return;  // a pole
-        const Eigen::Vector3d nrm = e1.cross(e2);
-        const double area2 = nrm.norm();
-        if (!(area2 > 1e-14 * (e1.squaredNorm() + e2.squaredNorm()))) return;  // degenerate
-        const double l1 = e1.norm();
-        const Eigen::Vector2d q[3] = {{0.0, 0.0}, {l1, 0.0}, {e2.dot(e1) / l1, area2 / l1}};
-        const int id[3] = {v0, v1, v2};
-        const double scale = 1.0 / std::sqrt(area2);
-        for (int j = 0; j < 3; ++j) {
-            const Eigen::Vector2d w = q[(j + 2) % 3] - q[(j + 1) % 3];  // W_j = (x_{j+2}-x_{j+1}) + i (y_{j+2}-y_{j+1})
-            const int c = index[id[j]];
-            // Re: a u - b v ; Im: b u + a v
-            rows.emplace_back(row, 2 * c, scale * w.x());
-            rows.emplace_back(row, 2 * c + 1, -scale * w.y());
-            rows.emplace_back(row + 1, 2 * c, scale * w.y());
-            rows.emplace_back(row + 1, 2 * c + 1, scale * w.x());
+    double* values = net.H.valuePtr();
+    std::fill(values, values + net.H.nonZeros(), 0.0);
+    bool any = false;
+    for (std::size_t k = 0; k < net.cells.size(); ++k) {
+        const Cell& c = net.cells[k];
+        Eigen::Matrix<double, 8, 8> local = Eigen::Matrix<double, 8, 8>::Zero();
+        bool used = false;
+        for (const std::array<int, 3>& tri : {std::array<int, 3>{0, 1, 2}, std::array<int, 3>{0, 2, 3}}) {
+            const int id[3] = {c.v[tri[0]], c.v[tri[1]], c.v[tri[2]]};
+            const Eigen::Vector3d e1 = r.points[id[1]] - r.points[id[0]], e2 = r.points[id[2]] - r.points[id[0]];
+            if (e1.norm() <= minEdge || e2.norm() <= minEdge || (e2 - e1).norm() <= minEdge) continue;  // a pole
+            const double area2 = e1.cross(e2).norm();
+            if (!(area2 > 1e-14 * (e1.squaredNorm() + e2.squaredNorm()))) continue;  // degenerate
+            const double l1 = e1.norm();
+            const Eigen::Vector2d q[3] = {{0.0, 0.0}, {l1, 0.0}, {e2.dot(e1) / l1, area2 / l1}};
+            const double scale = 1.0 / std::sqrt(area2);
+            // Two rows (real and imaginary part) over the triangle's six local dofs:
+            // W_j = (x_{j+2} − x_{j+1}) + i (y_{j+2} − y_{j+1}); Re: a u − b v, Im: b u + a v.
+            Eigen::Matrix<double, 2, 8> rows = Eigen::Matrix<double, 2, 8>::Zero();
+            for (int j = 0; j < 3; ++j) {
+                const Eigen::Vector2d w = scale * (q[(j + 2) % 3] - q[(j + 1) % 3]);
+                const int col = 2 * tri[j];
+                rows(0, col) += w.x();
+                rows(0, col + 1) -= w.y();
+                rows(1, col) += w.y();
+                rows(1, col + 1) += w.x();
+            }
+            local.noalias() += rows.transpose() * rows;
+            used = true;
         }
-        row += 2;
-    };
-    for (int j = 0; j < r.cellsV; ++j)
-        for (int i = 0; i < r.cellsU; ++i) {
-            if (!r.activeCell[j * r.cellsU + i]) continue;
-            const int v00 = r.weld[vid(r, i, j)], v10 = r.weld[vid(r, i + 1, j)];
-            const int v11 = r.weld[vid(r, i + 1, j + 1)], v01 = r.weld[vid(r, i, j + 1)];
-            if (index[v00] < 0 || index[v10] < 0 || index[v11] < 0 || index[v01] < 0) continue;
-            triangle(v00, v10, v11);
-            triangle(v00, v11, v01);
-        }
-    if (row == 0) return fallback;
-    Eigen::SparseMatrix<double> M(row, 2 * n);
-    M.setFromTriplets(rows.begin(), rows.end());
-    // Pins as heavy soft constraints keep the system one sparse Cholesky solve.
-    Eigen::SparseMatrix<double> A = M.transpose() * M;
+        if (!used) continue;
+        any = true;
+        for (const auto& [entry, slot] : net.cellScatter[k]) values[slot] += local(entry / 8, entry % 8);
+    }
+    if (!any) return fallback;
     double meanDiag = 0.0;
-    for (int k = 0; k < 2 * n; ++k) meanDiag += A.coeff(k, k);
-    const double big = 1e8 * meanDiag / (2 * n);
+    for (int k = 0; k < 2 * n; ++k) meanDiag += values[net.diagonal[k]];
+    meanDiag /= 2 * n;
+    // Pins as heavy soft constraints keep the system one sparse Cholesky solve.
+    const double big = 1e8 * meanDiag;
     Eigen::VectorXd rhs = Eigen::VectorXd::Zero(2 * n);
     // Vertices only in degenerate triangles (the far end of a pole row) have no row:
     // a faint pull towards the fallback start keeps the system definite.
-    const double faint = 1e-9 * meanDiag / (2 * n);
+    const double faint = 1e-9 * meanDiag;
     for (int k = 0; k < n; ++k)
         for (int c = 0; c < 2; ++c) {
-            A.coeffRef(2 * k + c, 2 * k + c) += faint;
+            values[net.diagonal[2 * k + c]] += faint;
             rhs(2 * k + c) = faint * fallback[verts[k]][c];
         }
-    for (int k : {2 * index[a], 2 * index[a] + 1, 2 * index[b], 2 * index[b] + 1}) A.coeffRef(k, k) += big;
-    rhs(2 * index[a]) += big * fallback[a].x();
-    rhs(2 * index[a] + 1) += big * fallback[a].y();
+    const int ia = net.index[a], ib = net.index[b];
+    for (int k : {2 * ia, 2 * ia + 1, 2 * ib, 2 * ib + 1}) values[net.diagonal[k]] += big;
+    rhs(2 * ia) += big * fallback[a].x();
+    rhs(2 * ia + 1) += big * fallback[a].y();
     const Eigen::Vector2d toB = fallback[b] - fallback[a];
     const Eigen::Vector2d pinB = fallback[a] + (toB.norm() > 0.0 ? Eigen::Vector2d(toB / toB.norm() * pinDist)
                                                                  : Eigen::Vector2d(pinDist, 0.0));
-    rhs(2 * index[b]) += big * pinB.x();
-    rhs(2 * index[b] + 1) += big * pinB.y();
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(A);
-    if (ldlt.info() != Eigen::Success) return fallback;
-    const Eigen::VectorXd x = ldlt.solve(rhs);
+    rhs(2 * ib) += big * pinB.x();
+    rhs(2 * ib + 1) += big * pinB.y();
+    net.ldlt.factorize(net.H);
+    if (net.ldlt.info() != Eigen::Success) return fallback;
+    const Eigen::VectorXd x = net.ldlt.solve(rhs);
     std::vector<Eigen::Vector2d> t = fallback;
     for (int k = 0; k < n; ++k) t[verts[k]] = Eigen::Vector2d(x(2 * k), x(2 * k + 1));
     // The scale that minimises Σ (s·l/L − 1)².
@@ -341,52 +494,46 @@ std::vector<Eigen::Vector2d> conformalStart(const FlattenResult& r, const std::v
     return t;
 }
 
-/// Projected Newton: per spring the Hessian of r² with its negative-curvature
-/// part (compressed springs) dropped, so the system is positive semi-definite;
-/// a tiny Levenberg term fixes the rigid-motion gauge.
-void solveNewton(const std::vector<Spring>& springs, std::vector<Eigen::Vector2d>& t, const FlattenOptions& opt,
-                 FlattenResult& r, double orientation) {
-    std::vector<int> index(t.size(), -1);
-    int n = 0;
-    for (const Spring& s : springs)
-        for (int v : {s.a, s.b})
-            if (index[v] < 0) index[v] = n++;
+/// Newton's method on E = Σ (‖t_a − t_b‖ / L − 1)², plus with fold prevention the
+/// fold barrier on every cell corner triangle that starts positively oriented.
+///
+/// From the second step on, a step first factorises the true Hessian and takes it
+/// where it is positive definite: near a minimum this converges quadratically
+/// (the teapot's rim: 7 steps instead of 21). Elsewhere it takes the projected
+/// Hessian, with the curvature across compressed springs (negative) and the
+/// barrier's indefinite part dropped, so the system is positive semi-definite,
+/// plus a small Levenberg term for the rigid-motion gauge. Where the true Hessian
+/// is indefinite, its LDLᵀ also gives a direction of negative curvature
+/// (Lᵀ P x = e_k for the most negative pivot D_k): near a saddle, where the
+/// projected step barely moves (a plateau of 20 steps on the teapot's spout), the
+/// better of the two steps is taken. A try of the true Hessian that helps neither
+/// way is not repeated for the next 1–2 steps (kMaxBackoff).
+///
+/// With the barrier the solver sees a collapsing cell coming and slides along
+/// instead of stopping against it; a step can never flip a guarded triangle, whose
+/// barrier is infinite there. The energy reported is the springs' alone.
+void solveNewton(const std::vector<Spring>& springs, Network& net, std::vector<Eigen::Vector2d>& t,
+                 const FlattenOptions& opt, FlattenResult& r, double orientation) {
+    const int n = net.n;
     if (n == 0) {
         r.converged = true;
         return;
     }
+    const std::vector<int>& index = net.index;
     const int maxIt = opt.maxIterations > 0 ? opt.maxIterations : 100;
-    // The Hessian's pattern is the springs' and never changes: its lower triangle is laid
-    // out once, each spring's entries get fixed slots in it, and every iteration only
-    // overwrites the values (no triplets, sorting or allocation per iteration; the
-    // symbolic factorisation is done once).
-    Eigen::SparseMatrix<double> H(2 * n, 2 * n);
-    {
-        std::vector<Eigen::Triplet<double>> pattern;
-        pattern.reserve(springs.size() * 10 + 2 * n);
-        auto lower = [&](int r0, int c0) {  // a 2×2 block at (r0, c0), lower part only
-            for (int x = 0; x < 2; ++x)
-                for (int y = 0; y < 2; ++y)
-                    if (r0 + x >= c0 + y) pattern.emplace_back(r0 + x, c0 + y, 0.0);
-        };
-        for (const Spring& sp : springs) {
-            const int ia = 2 * index[sp.a], ib = 2 * index[sp.b];
-            lower(ia, ia);
-            lower(ib, ib);
-            if (ia > ib) lower(ia, ib);
-            else lower(ib, ia);
-        }
-        for (int k = 0; k < 2 * n; ++k) pattern.emplace_back(k, k, 0.0);
-        H.setFromTriplets(pattern.begin(), pattern.end());
-        H.makeCompressed();
-    }
-    auto slot = [&](int row, int col) {  // position of (row, col), row >= col, in H's values
-        const int* begin = H.innerIndexPtr() + H.outerIndexPtr()[col];
-        const int* end = H.innerIndexPtr() + H.outerIndexPtr()[col + 1];
-        return static_cast<int>(std::lower_bound(begin, end, row) - H.innerIndexPtr());
+    std::vector<std::pair<int, int>> guarded;  // (cell, corner) under the barrier
+    if (opt.preventFoldovers)
+        for (std::size_t k = 0; k < net.cells.size(); ++k)
+            for (int c = 0; c < 4; ++c)
+                if (net.cells[k].area[c] > 0.0 && cornerArea(net.cells[k], c, t, orientation) > 0.0)
+                    guarded.push_back({static_cast<int>(k), c});
+    auto energy = [&](const std::vector<Eigen::Vector2d>& x) {
+        double e = energyOf(springs, x);
+        for (const auto& [k, c] : guarded) e += barrierOf(cornerArea(net.cells[k], c, x, orientation)).x();
+        return e;
     };
-    // Per spring: slots of its a-a block (00, 10, 11), b-b block, and the a-b block (4, as
-    // stored: row block first), with whether that block is stored transposed.
+    // Per spring: the slots of its a-a block (00, 10, 11), b-b block, and the a-b block
+    // (4, as stored: row block first), with whether that block is stored transposed.
     struct Slots {
         int aa[3], bb[3], ab[4];
         bool transposed;
@@ -395,32 +542,36 @@ void solveNewton(const std::vector<Spring>& springs, std::vector<Eigen::Vector2d
     for (std::size_t k = 0; k < springs.size(); ++k) {
         const int ia = 2 * index[springs[k].a], ib = 2 * index[springs[k].b];
         Slots& q = slots[k];
-        q.aa[0] = slot(ia, ia), q.aa[1] = slot(ia + 1, ia), q.aa[2] = slot(ia + 1, ia + 1);
-        q.bb[0] = slot(ib, ib), q.bb[1] = slot(ib + 1, ib), q.bb[2] = slot(ib + 1, ib + 1);
+        q.aa[0] = net.slot(ia, ia), q.aa[1] = net.slot(ia + 1, ia), q.aa[2] = net.slot(ia + 1, ia + 1);
+        q.bb[0] = net.slot(ib, ib), q.bb[1] = net.slot(ib + 1, ib), q.bb[2] = net.slot(ib + 1, ib + 1);
         q.transposed = ia < ib;
         const int r0 = q.transposed ? ib : ia, c0 = q.transposed ? ia : ib;
         for (int x = 0; x < 2; ++x)
-            for (int y = 0; y < 2; ++y) q.ab[2 * x + y] = slot(r0 + x, c0 + y);
+            for (int y = 0; y < 2; ++y) q.ab[2 * x + y] = net.slot(r0 + x, c0 + y);
     }
-    std::vector<int> diagonal(2 * n);
-    for (int k = 0; k < 2 * n; ++k) diagonal[k] = slot(k, k);
-    std::vector<double> assembled(H.nonZeros());
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
-    ldlt.analyzePattern(H);
-    Eigen::VectorXd g(2 * n), step(2 * n);
-    double E = energyOf(springs, t);
+    Eigen::SparseMatrix<double>& H = net.H;
+    Ldlt& ldlt = net.ldlt;
+    std::vector<double> projected(H.nonZeros()), negative(H.nonZeros());
+    Eigen::VectorXd g(2 * n), step(2 * n), curvature(2 * n);
+    double E = energy(t);
     double lambdaScale = 1e-9;
     const double floorE = 1e-26 * static_cast<double>(springs.size());
-    std::vector<Eigen::Vector2d> trial(t.size());
-    // Injectivity-preserving line search: a step may not add flipped cells, so a
-    // fold-free start stays fold-free (the edge-length energy alone does not see flips).
-    int flipped = opt.preventFoldovers ? countFlipped(r, t, orientation) : 0;
+    double meanRest = 0.0;
+    for (const Spring& s : springs) meanRest += s.rest / static_cast<double>(springs.size());
+    std::vector<Eigen::Vector2d> trial(t.size()), before;
+    auto moved = [&](const std::vector<Eigen::Vector2d>& from, const Eigen::VectorXd& dir, double alpha) {
+        for (std::size_t v = 0; v < t.size(); ++v)
+            trial[v] = index[v] >= 0 ? Eigen::Vector2d(from[v] + alpha * dir.segment<2>(2 * index[v])) : from[v];
+        return energy(trial);
+    };
+    int waitFull = 0, backoff = 1;
     for (int it = 0; it < maxIt; ++it) {
         if (E <= floorE) {
             r.converged = true;
             break;
         }
-        std::fill(assembled.begin(), assembled.end(), 0.0);
+        std::fill(projected.begin(), projected.end(), 0.0);
+        std::fill(negative.begin(), negative.end(), 0.0);
         g.setZero();
         double diagSum = 0.0;
         for (std::size_t k = 0; k < springs.size(); ++k) {
@@ -428,36 +579,102 @@ void solveNewton(const std::vector<Spring>& springs, std::vector<Eigen::Vector2d
             const Eigen::Vector2d d = t[s.a] - t[s.b];
             const double len = d.norm();
             const double res = len / s.rest - 1.0;
-            Eigen::Matrix2d B;
+            Eigen::Matrix2d B, across = Eigen::Matrix2d::Zero();
             if (len > 1e-14 * s.rest) {
                 const Eigen::Vector2d dh = d / len;
                 const Eigen::Vector2d grad = 2.0 * res * dh / s.rest;
                 g.segment<2>(2 * index[s.a]) += grad;
                 g.segment<2>(2 * index[s.b]) -= grad;
                 const Eigen::Matrix2d P = dh * dh.transpose();
-                B = 2.0 * (P / (s.rest * s.rest) + std::max(res, 0.0) / (s.rest * len) * (Eigen::Matrix2d::Identity() - P));
+                B = 2.0 / (s.rest * s.rest) * P;
+                across = 2.0 * res / (s.rest * len) * (Eigen::Matrix2d::Identity() - P);
+                if (res > 0.0) B += across;
             } else {
                 B = 2.0 / (s.rest * s.rest) * Eigen::Matrix2d::Identity();
             }
             diagSum += 2.0 * B.trace();
             const Slots& q = slots[k];
-            const double lowerB[3] = {B(0, 0), B(1, 0), B(1, 1)};
-            for (int e = 0; e < 3; ++e) {
-                assembled[q.aa[e]] += lowerB[e];
-                assembled[q.bb[e]] += lowerB[e];
-            }
-            for (int x = 0; x < 2; ++x)
-                for (int y = 0; y < 2; ++y) assembled[q.ab[2 * x + y]] -= q.transposed ? B(y, x) : B(x, y);
+            auto add = [&q](std::vector<double>& to, const Eigen::Matrix2d& M) {
+                const double lower[3] = {M(0, 0), M(1, 0), M(1, 1)};
+                for (int e = 0; e < 3; ++e) {
+                    to[q.aa[e]] += lower[e];
+                    to[q.bb[e]] += lower[e];
+                }
+                for (int x = 0; x < 2; ++x)
+                    for (int y = 0; y < 2; ++y) to[q.ab[2 * x + y]] -= q.transposed ? M(y, x) : M(x, y);
+            };
+            add(projected, B);
+            if (res < 0.0) add(negative, across);
         }
-        bool accepted = false;
-        for (int attempt = 0; attempt < 8 && !accepted; ++attempt) {
-            const double lambda = lambdaScale * diagSum / (2.0 * n);
-            std::copy(assembled.begin(), assembled.end(), H.valuePtr());
-            for (int k = 0; k < 2 * n; ++k) H.valuePtr()[diagonal[k]] += lambda;
+        // The barrier of the guarded corner triangles close to collapse: b'(a) ∇a into the
+        // gradient, b''(a) ∇a ∇aᵀ (positive semi-definite) into the projected Hessian, and
+        // b'(a) ∇²a (indefinite; a is bilinear in the edges d1 = q_{k+1} − q_k and
+        // d2 = q_{k−1} − q_k) into the true one only.
+        for (const auto& [k, corner] : guarded) {
+            const Cell& c = net.cells[k];
+            const double a = cornerArea(c, corner, t, orientation);
+            if (a >= kBarrierArea) continue;
+            const Eigen::Vector3d b = barrierOf(a);
+            const int next = (corner + 1) % 4, prev = (corner + 3) % 4;
+            const Eigen::Vector2d d1 = t[c.v[next]] - t[c.v[corner]], d2 = t[c.v[prev]] - t[c.v[corner]];
+            const double s = orientation * 0.5 / c.area[corner];
+            const Eigen::Vector2d g1 = s * Eigen::Vector2d(d2.y(), -d2.x()), g2 = s * Eigen::Vector2d(-d1.y(), d1.x());
+            int in1[4] = {0, 0, 0, 0}, in2[4] = {0, 0, 0, 0};  // each cell corner's sign in d1, d2
+            in1[corner] = in2[corner] = -1;
+            in1[next] = in2[prev] = 1;
+            Eigen::Matrix<double, 8, 1> grad;
+            for (int p = 0; p < 4; ++p) grad.segment<2>(2 * p) = in1[p] * g1 + in2[p] * g2;
+            const auto& dofs = net.cellDofs[k];
+            for (int e = 0; e < 8; ++e) g(dofs[e]) += b.y() * grad(e);
+            Eigen::Matrix<double, 8, 8> second = Eigen::Matrix<double, 8, 8>::Zero();
+            Eigen::Matrix2d M;  // ∂²a / ∂d1 ∂d2
+            M << 0.0, s, -s, 0.0;
+            for (int p = 0; p < 4; ++p)
+                for (int q = 0; q < 4; ++q)
+                    if (in1[p] * in2[q] != 0) {
+                        second.block<2, 2>(2 * p, 2 * q) += in1[p] * in2[q] * M;
+                        second.block<2, 2>(2 * q, 2 * p) += in1[p] * in2[q] * M.transpose();
+                    }
+            const Eigen::Matrix<double, 8, 8> outer = b.z() * grad * grad.transpose();
+            for (const auto& [entry, slot] : net.cellScatter[k]) {
+                projected[slot] += outer(entry / 8, entry % 8);
+                negative[slot] += b.y() * second(entry / 8, entry % 8);
+            }
+            diagSum += outer.trace();
+        }
+        bool accepted = false, full = false, haveCurvature = false;
+        const bool tryFull = it > 0 && waitFull == 0;
+        if (waitFull > 0) --waitFull;
+        if (tryFull) {
+            std::copy(projected.begin(), projected.end(), H.valuePtr());
+            for (std::size_t k = 0; k < negative.size(); ++k) H.valuePtr()[k] += negative[k];
+            for (int k = 0; k < 2 * n; ++k) H.valuePtr()[net.diagonal[k]] += 1e-12 * diagSum / (2.0 * n);
             ldlt.factorize(H);
-            if (ldlt.info() != Eigen::Success) {
-                lambdaScale *= 100.0;
-                continue;
+            if (ldlt.info() == Eigen::Success) {
+                Eigen::Index k;
+                const double dmin = ldlt.vectorD().minCoeff(&k);
+                full = dmin > 0.0;
+                if (dmin < -1e-9 * ldlt.vectorD().maxCoeff()) {
+                    Eigen::VectorXd y = Eigen::VectorXd::Unit(2 * n, k);
+                    ldlt.matrixU().solveInPlace(y);
+                    curvature = ldlt.permutationPinv() * y;
+                    if (g.dot(curvature) > 0.0) curvature = -curvature;
+                    haveCurvature = curvature.allFinite();
+                    if (haveCurvature) before = t;
+                }
+            }
+        }
+        const double Ebefore = E;
+        bool curvatureWon = false;
+        for (int attempt = 0; attempt < 8 && !accepted; ++attempt) {
+            if (!full || attempt > 0) {
+                std::copy(projected.begin(), projected.end(), H.valuePtr());
+                for (int k = 0; k < 2 * n; ++k) H.valuePtr()[net.diagonal[k]] += lambdaScale * diagSum / (2.0 * n);
+                ldlt.factorize(H);
+                if (ldlt.info() != Eigen::Success) {
+                    lambdaScale *= 100.0;
+                    continue;
+                }
             }
             step = -ldlt.solve(g);
             const double slope = g.dot(step);
@@ -466,42 +683,74 @@ void solveNewton(const std::vector<Spring>& springs, std::vector<Eigen::Vector2d
                 continue;
             }
             double alpha = 1.0;
-            for (int ls = 0; ls < 30; ++ls) {
-                for (std::size_t v = 0; v < t.size(); ++v)
-                    trial[v] = index[v] >= 0 ? Eigen::Vector2d(t[v] + alpha * step.segment<2>(2 * index[v])) : t[v];
-                const double Et = energyOf(springs, trial);
-                if (!(Et <= E + 1e-4 * alpha * slope)) {
-                    alpha *= 0.5;
-                    continue;
-                }
-                const int trialFlipped = opt.preventFoldovers ? countFlipped(r, trial, orientation) : 0;
-                if (trialFlipped <= flipped) {
-                    const double decrease = E - Et;
-                    t.swap(trial);
-                    flipped = trialFlipped;
-                    accepted = true;
-                    r.iterations = it + 1;
-                    if (decrease <= opt.tolerance * E) r.converged = true;
-                    E = Et;
-                    break;
-                }
-                alpha *= 0.5;
+            for (int ls = 0; ls < 30; ++ls, alpha *= 0.5) {
+                const double Et = moved(t, step, alpha);
+                if (!(Et <= E + 1e-4 * alpha * slope)) continue;
+                t.swap(trial);
+                accepted = true;
+                E = Et;
+                break;
             }
             if (!accepted) lambdaScale *= 100.0;
+        }
+        if (haveCurvature) {
+            // Along the curvature direction from where this step began: from a tenth of the
+            // mean spring length at the farthest-moving vertex, doubled while the energy
+            // falls (or halved until it falls).
+            double maxMove = 0.0;
+            for (int v = 0; v < n; ++v) maxMove = std::max(maxMove, curvature.segment<2>(2 * v).norm());
+            double alpha = 0.1 * meanRest / maxMove, bestE = moved(before, curvature, alpha), bestAlpha = alpha;
+            if (bestE < Ebefore) {
+                for (int m = 0; m < 12; ++m) {
+                    const double e = moved(before, curvature, 2.0 * bestAlpha);
+                    if (!(e < bestE)) break;
+                    bestE = e;
+                    bestAlpha *= 2.0;
+                }
+            } else {
+                for (int m = 0; m < 12 && !(bestE < Ebefore); ++m) {
+                    bestAlpha *= 0.5;
+                    bestE = moved(before, curvature, bestAlpha);
+                }
+            }
+            curvatureWon = bestE < E;
+            if (curvatureWon) {
+                moved(before, curvature, bestAlpha);
+                t.swap(trial);
+                E = bestE;
+                accepted = true;
+            }
+        }
+        if (tryFull) {
+            if (full || curvatureWon) {
+                backoff = 1;
+            } else {
+                waitFull = backoff;
+                backoff = std::min(2 * backoff, kMaxBackoff);
+            }
         }
         if (!accepted) {
             r.converged = true;  // no descent direction left: a stationary point to working precision
             break;
         }
+        r.iterations = it + 1;
         lambdaScale = std::max(lambdaScale * 0.1, 1e-12);
-        if (r.converged) break;
+        if (Ebefore - E <= opt.tolerance * E) {
+            r.converged = true;
+            break;
+        }
     }
-    r.energy = E;
+    r.energy = energyOf(springs, t);
 }
 
 /// The published solver: Gauss–Seidel over the vertices, each moved to the
 /// minimiser of the majorised 1-ring energy Σ_j (‖t_i − t_j‖ − L_j)² / L_j²
 /// (monotone, converges to a local minimum, slowly).
+///
+/// With fold prevention a move that would flip one of the vertex's corner triangles
+/// (Cell) that started positively oriented is halved until it does not (up to 12
+/// times, else the vertex stays): the 1-ring energy is convex along the move, so this keeps
+/// the solver monotone. Without it this is the paper's solver exactly.
 void solvePaper(const std::vector<Spring>& springs, std::vector<Eigen::Vector2d>& t, const FlattenOptions& opt,
                 FlattenResult& r) {
     std::vector<std::vector<std::pair<int, double>>> ring(t.size());
@@ -509,6 +758,27 @@ void solvePaper(const std::vector<Spring>& springs, std::vector<Eigen::Vector2d>
         ring[s.a].push_back({s.b, s.rest});
         ring[s.b].push_back({s.a, s.rest});
     }
+    std::vector<Cell> cells;
+    std::vector<std::pair<int, int>> guarded;                // (cell, corner) that start positive
+    std::vector<std::vector<int>> guardsOf(t.size());  // per vertex: its entries in guarded
+    if (opt.preventFoldovers) {
+        std::vector<int> inNetwork(t.size(), -1);
+        for (std::size_t v = 0; v < t.size(); ++v)
+            if (!ring[v].empty()) inNetwork[v] = 0;
+        cells = networkCells(r, inNetwork);
+        for (std::size_t k = 0; k < cells.size(); ++k)
+            for (int c = 0; c < 4; ++c)
+                if (cells[k].area[c] > 0.0 && cornerArea(cells[k], c, t, r.orientation) > 0.0) {
+                    for (int v : {cells[k].v[c], cells[k].v[(c + 1) % 4], cells[k].v[(c + 3) % 4]})
+                        guardsOf[v].push_back(static_cast<int>(guarded.size()));
+                    guarded.push_back({static_cast<int>(k), c});
+                }
+    }
+    auto keepsOrientation = [&](int v) {
+        for (int g : guardsOf[v])
+            if (!(cornerArea(cells[guarded[g].first], guarded[g].second, t, r.orientation) > 0.0)) return false;
+        return true;
+    };
     const int maxSweeps = opt.maxIterations > 0 ? opt.maxIterations : 20000;
     double E = energyOf(springs, t);
     const double floorE = 1e-26 * static_cast<double>(springs.size());
@@ -524,7 +794,15 @@ void solvePaper(const std::vector<Spring>& springs, std::vector<Eigen::Vector2d>
                 sum += w * (len > 0.0 ? Eigen::Vector2d(t[j] + L * d / len) : t[j]);
                 wsum += w;
             }
-            t[i] = sum / wsum;
+            const Eigen::Vector2d from = t[i], to = sum / wsum;
+            t[i] = to;
+            if (guardsOf[i].empty()) continue;
+            double theta = 1.0;
+            for (int k = 0; k < 12 && !keepsOrientation(static_cast<int>(i)); ++k) {
+                theta *= 0.5;
+                t[i] = from + theta * (to - from);
+            }
+            if (!keepsOrientation(static_cast<int>(i))) t[i] = from;
         }
         const double En = energyOf(springs, t);
         r.iterations = sweep + 1;
@@ -572,7 +850,11 @@ FlattenResult flattenPatch(const Patch& patch, const FlattenOptions& opt) {
     const std::vector<Spring> springs = buildSprings(r, opt.diagonals, opt.zeroLength, &r.droppedSprings);
     r.springs = static_cast<int>(springs.size());
     std::vector<Eigen::Vector2d> t = startParameterisation(r);
-    if (opt.solver == FlattenSolver::Newton) t = conformalStart(r, springs, t);
+    Network net;
+    if (opt.solver == FlattenSolver::Newton) {
+        buildNetwork(r, springs, net);
+        t = conformalStart(r, springs, net, t);
+    }
     // A reversed patch is seen from the other side: mirror, so the chart is counter-clockwise from there.
     r.orientation = patch.reversed ? -1.0 : 1.0;
     if (patch.reversed)
@@ -581,7 +863,7 @@ FlattenResult flattenPatch(const Patch& patch, const FlattenOptions& opt) {
     if (opt.solver == FlattenSolver::Paper)
         solvePaper(springs, t, opt, r);
     else
-        solveNewton(springs, t, opt, r, r.orientation);
+        solveNewton(springs, net, t, opt, r, r.orientation);
     for (std::size_t v = 0; v < t.size(); ++v) t[v] = t[r.weld[v]];  // welded vertices take their point's place
     r.flat = std::move(t);
     r.foldovers = countFlipped(r, r.flat, r.orientation);

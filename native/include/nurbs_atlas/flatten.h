@@ -14,8 +14,12 @@ namespace nurbs_atlas {
 enum class Diagonals { None = 0, One = 1, Two = 2 };
 
 enum class FlattenSolver {
-    Newton,  ///< default: projected Newton with Eigen's sparse Cholesky (LDLT) and a backtracking line search
-    Paper,   ///< the published one: each vertex relaxed against its 1-ring in turn (nonlinear Gauss–Seidel)
+    /// Default: Newton with Eigen's sparse LDLᵀ (one symbolic factorisation per patch,
+    /// shared with the conformal start) and a backtracking line search; the true
+    /// Hessian where it is positive definite, else the projected one and a step along
+    /// negative curvature, whichever gains more.
+    Newton,
+    Paper,  ///< the published one: each vertex relaxed against its 1-ring in turn (nonlinear Gauss–Seidel)
 };
 
 struct FlattenOptions {
@@ -25,9 +29,14 @@ struct FlattenOptions {
     int maxIterations = 0;                 ///< Newton steps or Gauss–Seidel sweeps; 0 = solver default (100 / 20000)
     double tolerance = 1e-13;              ///< stop when the relative energy decrease of a step is below this
     double zeroLength = 1e-9;              ///< springs shorter than this × grid diagonal are dropped (poles, collapsed edges)
-    /// Newton only: no step may add flipped cells, so a fold-free start stays fold-free.
-    /// On patches whose edge-length minimum folds (poles, closed surfaces) this trades
-    /// energy for a usable texture; false minimises the paper's energy alone.
+    /// No cell of the (fold-free) start may fold or turn non-convex: each corner
+    /// triangle (a cell corner and its two neighbours) that starts positive stays so.
+    /// Newton adds a barrier on each corner triangle's area, acting from half its 3D
+    /// area down, which also keeps spots the texture NURBS cannot follow out of the
+    /// flattening; the paper solver halves any vertex move that would flip one. On
+    /// patches whose edge-length minimum folds (the teapot's spout, Blender's sphere)
+    /// this trades spring energy for a usable texture. false: the paper's energy
+    /// alone, and the paper solver exactly as published.
     bool preventFoldovers = true;
 };
 
@@ -51,8 +60,8 @@ struct FlattenResult {
     int springs = 0;                        ///< springs in the network
     int droppedSprings = 0;                 ///< of (near) zero rest length
     double startEnergy = 0.0;               ///< energy of the start parameterisation
-    double energy = 0.0;                    ///< final energy
-    int iterations = 0;
+    double energy = 0.0;                    ///< final spring energy (the paper's, without Newton's barrier)
+    int iterations = 0;                     ///< Newton steps or Gauss–Seidel sweeps
     bool converged = false;
     int foldovers = 0;                      ///< active cells whose orientation flipped (target: 0)
     double orientation = 1.0;               ///< +1: t keeps the orientation of (u,v); -1: mirrored (reversed patch)
