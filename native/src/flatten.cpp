@@ -251,6 +251,10 @@ constexpr double kBarrierWeight = 1.0;
 /// After a try of the true Hessian that neither was positive definite nor gave a
 /// winning curvature step, the next try waits 1, then 2 steps (at most kMaxBackoff).
 constexpr int kMaxBackoff = 2;
+/// After a full step with a positive definite true Hessian that gained less than
+/// this fraction of the energy, the next steps reuse its factorisation for as long
+/// as their full step passes the line search.
+constexpr double kChordDecrease = 1e-6;
 Eigen::Vector3d barrierOf(double a) {
     if (a >= kBarrierArea) return Eigen::Vector3d::Zero();
     if (!(a > 0.0)) return Eigen::Vector3d(INFINITY, 0.0, 0.0);
@@ -258,29 +262,11 @@ Eigen::Vector3d barrierOf(double a) {
     return kBarrierWeight * Eigen::Vector3d(-d * d * l, -2.0 * d * l - d * d / a, -2.0 * l - 4.0 * d / a + d * d / (a * a));
 }
 
-/// AMD (Eigen's) on the vertex graph, each vertex's two unknowns kept together:
-/// half the graph the scalar ordering sees, and the same kind of fill.
-struct VertexAmdOrdering {
-    using PermutationType = Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int>;
-    template <typename MatrixType>
-    void operator()(const MatrixType& mat, PermutationType& perm) {
-        const int n = static_cast<int>(mat.rows()) / 2;
-        std::vector<Eigen::Triplet<double>> entries;
-        entries.reserve(mat.nonZeros() / 4 + n);
-        for (int c = 0; c < mat.outerSize(); c += 2)
-            for (typename MatrixType::InnerIterator it(mat, c); it; ++it)
-                if (it.index() % 2 == 0) entries.emplace_back(static_cast<int>(it.index()) / 2, c / 2, 1.0);
-        Eigen::SparseMatrix<double> graph(n, n);
-        graph.setFromTriplets(entries.begin(), entries.end());
-        PermutationType blocks;
-        Eigen::AMDOrdering<int>()(graph, blocks);
-        perm.resize(2 * n);
-        for (int v = 0; v < n; ++v)
-            for (int x = 0; x < 2; ++x) perm.indices()(2 * v + x) = 2 * blocks.indices()(v) + x;
-    }
-};
-
-using Ldlt = Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, VertexAmdOrdering>;
+/// The patch's systems are factorised in this order, fixed by Eigen's AMD on the
+/// vertex graph once per patch (each vertex's two unknowns kept together: half the
+/// graph a scalar ordering sees, the same kind of fill), and assembled already in
+/// it, so no factorisation has to permute its matrix again.
+using Ldlt = Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Upper, Eigen::NaturalOrdering<int>>;
 
 /// The unknowns of a patch's spring network and the fixed sparsity pattern of its
 /// systems (the springs' vertex pairs and every cell's corner pairs), shared by the
@@ -288,21 +274,22 @@ using Ldlt = Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Ve
 /// assembled by adding into value slots laid out once, with no triplets, sorting or
 /// allocation per solve.
 struct Network {
-    std::vector<int> index;  ///< grid vertex → unknown vertex (−1: in no spring)
-    std::vector<int> verts;  ///< unknown vertex → grid vertex
+    std::vector<int> index;        ///< grid vertex → unknown vertex, in elimination order (−1: in no spring)
+    std::vector<int> verts;        ///< unknown vertex → grid vertex
+    std::vector<int> springOrder;  ///< the unknown vertices in the order the springs first name them
     int n = 0;
     std::vector<Cell> cells;  ///< active cells whose corners are all unknowns
     /// Per cell: (p·8 + q, slot) for each entry of its local 8×8 Hessian (corner
-    /// unknowns in the order of Cell::v) that lands in the lower triangle.
+    /// unknowns in the order of Cell::v) that lands in the stored triangle.
     std::vector<std::vector<std::pair<int, int>>> cellScatter;
     std::vector<std::array<int, 8>> cellDofs;
-    Eigen::SparseMatrix<double> H;  ///< lower triangle
+    Eigen::SparseMatrix<double> H;  ///< upper triangle
     std::vector<int> diagonal;      ///< slot of (k, k)
     Ldlt ldlt;                      ///< symbolic factorisation of H's pattern
 
-    /// Position of (row, col) in H's values; the entry must be in the pattern.
+    /// Position of (row, col) or (col, row) in H's values; the entry must be in the pattern.
     int slot(int row, int col) const {
-        if (row < col) std::swap(row, col);
+        if (row > col) std::swap(row, col);
         const int* begin = H.innerIndexPtr() + H.outerIndexPtr()[col];
         const int* end = H.innerIndexPtr() + H.outerIndexPtr()[col + 1];
         return static_cast<int>(std::lower_bound(begin, end, row) - H.innerIndexPtr());
@@ -339,29 +326,52 @@ std::vector<Cell> networkCells(const FlattenResult& r, const std::vector<int>& i
 }
 
 void buildNetwork(const FlattenResult& r, const std::vector<Spring>& springs, Network& net) {
-    net.index.assign(r.points.size(), -1);
+    std::vector<int> first(r.points.size(), -1);
     for (const Spring& s : springs)
         for (int v : {s.a, s.b})
-            if (net.index[v] < 0) {
-                net.index[v] = static_cast<int>(net.verts.size());
-                net.verts.push_back(v);
+            if (first[v] < 0) {
+                first[v] = static_cast<int>(net.springOrder.size());
+                net.springOrder.push_back(v);
             }
-    const int n = net.n = static_cast<int>(net.verts.size());
+    const int n = net.n = static_cast<int>(net.springOrder.size());
     if (n == 0) return;
-    net.cells = networkCells(r, net.index);
-    std::vector<Eigen::Triplet<double>> pattern;
-    pattern.reserve(4 * springs.size() + 24 * net.cells.size() + 3 * n);
-    auto pair = [&](int a, int b) {  // the lower entries of the 2×2 block (a, b)
-        if (a < b) std::swap(a, b);
-        for (int x = 0; x < 2; ++x)
-            for (int y = 0; y < 2; ++y)
-                if (2 * a + x >= 2 * b + y) pattern.emplace_back(2 * a + x, 2 * b + y, 0.0);
-    };
-    for (int k = 0; k < n; ++k) pair(k, k);
-    for (const Spring& s : springs) pair(net.index[s.a], net.index[s.b]);
+    net.cells = networkCells(r, first);
+    // The vertex pairs the systems couple: springs, and all corners of a cell.
+    std::vector<std::pair<int, int>> pairs;
+    pairs.reserve(springs.size() + 6 * net.cells.size());
+    for (const Spring& s : springs) pairs.push_back({s.a, s.b});
     for (const Cell& c : net.cells)
         for (int k = 0; k < 4; ++k)
-            for (int l = 0; l < k; ++l) pair(net.index[c.v[k]], net.index[c.v[l]]);
+            for (int l = 0; l < k; ++l) pairs.push_back({c.v[k], c.v[l]});
+    {
+        std::vector<Eigen::Triplet<double>> graph;
+        graph.reserve(2 * pairs.size() + n);
+        for (int k = 0; k < n; ++k) graph.emplace_back(k, k, 1.0);
+        for (auto [a, b] : pairs) {
+            graph.emplace_back(first[a], first[b], 1.0);
+            graph.emplace_back(first[b], first[a], 1.0);
+        }
+        Eigen::SparseMatrix<double> G(n, n);
+        G.setFromTriplets(graph.begin(), graph.end());
+        Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> order;  // position k eliminates order(k)
+        Eigen::AMDOrdering<int>()(G, order);
+        net.index.assign(r.points.size(), -1);
+        net.verts.resize(n);
+        for (int k = 0; k < n; ++k) {
+            net.verts[k] = net.springOrder[order.indices()(k)];
+            net.index[net.verts[k]] = k;
+        }
+    }
+    std::vector<Eigen::Triplet<double>> pattern;
+    pattern.reserve(4 * pairs.size() + 3 * n);
+    auto pair = [&](int a, int b) {  // the upper entries of the 2×2 block (a, b)
+        if (a > b) std::swap(a, b);
+        for (int x = 0; x < 2; ++x)
+            for (int y = 0; y < 2; ++y)
+                if (2 * a + x <= 2 * b + y) pattern.emplace_back(2 * a + x, 2 * b + y, 0.0);
+    };
+    for (int k = 0; k < n; ++k) pair(k, k);
+    for (auto [a, b] : pairs) pair(net.index[a], net.index[b]);
     net.H.resize(2 * n, 2 * n);
     net.H.setFromTriplets(pattern.begin(), pattern.end());
     net.H.makeCompressed();
@@ -375,7 +385,7 @@ void buildNetwork(const FlattenResult& r, const std::vector<Spring>& springs, Ne
             for (int x = 0; x < 2; ++x) dofs[2 * c + x] = 2 * net.index[net.cells[k].v[c]] + x;
         for (int p = 0; p < 8; ++p)
             for (int q = 0; q < 8; ++q)
-                if (dofs[p] >= dofs[q]) net.cellScatter[k].push_back({p * 8 + q, net.slot(dofs[p], dofs[q])});
+                if (dofs[p] <= dofs[q]) net.cellScatter[k].push_back({p * 8 + q, net.slot(dofs[p], dofs[q])});
     }
     net.ldlt.analyzePattern(net.H);
 }
@@ -391,11 +401,13 @@ std::vector<Eigen::Vector2d> conformalStart(const FlattenResult& r, const std::v
     const int n = net.n;
     if (n < 3) return fallback;
     const std::vector<int>& verts = net.verts;
-    // Pins: the two active vertices farthest apart among the corners of the active set.
-    int a = verts.front(), b = verts.back();
+    // Pins: the two active vertices farthest apart among the corners of the active set
+    // (the first and last vertex the springs name, and two between).
+    const std::vector<int>& named = net.springOrder;
+    int a = named.front(), b = named.back();
     {
         double best = -1.0;
-        const int cand[4] = {verts.front(), verts.back(), verts[n / 4], verts[3 * n / 4]};
+        const int cand[4] = {named.front(), named.back(), named[n / 4], named[3 * n / 4]};
         for (int x : cand)
             for (int y : cand) {
                 const double d = (r.points[x] - r.points[y]).squaredNorm();
@@ -504,7 +516,7 @@ std::vector<Eigen::Vector2d> conformalStart(const FlattenResult& r, const std::v
 /// barrier's indefinite part dropped, so the system is positive semi-definite,
 /// plus a small Levenberg term for the rigid-motion gauge. Where the true Hessian
 /// is indefinite, its LDLᵀ also gives a direction of negative curvature
-/// (Lᵀ P x = e_k for the most negative pivot D_k): near a saddle, where the
+/// (Lᵀ x = e_k for the most negative pivot D_k): near a saddle, where the
 /// projected step barely moves (a plateau of 20 steps on the teapot's spout), the
 /// better of the two steps is taken. A try of the true Hessian that helps neither
 /// way is not repeated for the next 1–2 steps (kMaxBackoff).
@@ -532,22 +544,20 @@ void solveNewton(const std::vector<Spring>& springs, Network& net, std::vector<E
         for (const auto& [k, c] : guarded) e += barrierOf(cornerArea(net.cells[k], c, x, orientation)).x();
         return e;
     };
-    // Per spring: the slots of its a-a block (00, 10, 11), b-b block, and the a-b block
-    // (4, as stored: row block first), with whether that block is stored transposed.
+    // Per spring: the slots of its a-a block (00, 01, 11), b-b block, and a-b block
+    // (00, 01, 10, 11). A spring's 2×2 blocks are symmetric, so which of (a, b) and
+    // (b, a) is stored does not matter.
     struct Slots {
         int aa[3], bb[3], ab[4];
-        bool transposed;
     };
     std::vector<Slots> slots(springs.size());
     for (std::size_t k = 0; k < springs.size(); ++k) {
         const int ia = 2 * index[springs[k].a], ib = 2 * index[springs[k].b];
         Slots& q = slots[k];
-        q.aa[0] = net.slot(ia, ia), q.aa[1] = net.slot(ia + 1, ia), q.aa[2] = net.slot(ia + 1, ia + 1);
-        q.bb[0] = net.slot(ib, ib), q.bb[1] = net.slot(ib + 1, ib), q.bb[2] = net.slot(ib + 1, ib + 1);
-        q.transposed = ia < ib;
-        const int r0 = q.transposed ? ib : ia, c0 = q.transposed ? ia : ib;
+        q.aa[0] = net.slot(ia, ia), q.aa[1] = net.slot(ia, ia + 1), q.aa[2] = net.slot(ia + 1, ia + 1);
+        q.bb[0] = net.slot(ib, ib), q.bb[1] = net.slot(ib, ib + 1), q.bb[2] = net.slot(ib + 1, ib + 1);
         for (int x = 0; x < 2; ++x)
-            for (int y = 0; y < 2; ++y) q.ab[2 * x + y] = net.slot(r0 + x, c0 + y);
+            for (int y = 0; y < 2; ++y) q.ab[2 * x + y] = net.slot(ia + x, ib + y);
     }
     Eigen::SparseMatrix<double>& H = net.H;
     Ldlt& ldlt = net.ldlt;
@@ -565,6 +575,7 @@ void solveNewton(const std::vector<Spring>& springs, Network& net, std::vector<E
         return energy(trial);
     };
     int waitFull = 0, backoff = 1;
+    bool chord = false;  // ldlt holds the true Hessian's factorisation from the last, full step
     for (int it = 0; it < maxIt; ++it) {
         if (E <= floorE) {
             r.converged = true;
@@ -595,13 +606,13 @@ void solveNewton(const std::vector<Spring>& springs, Network& net, std::vector<E
             diagSum += 2.0 * B.trace();
             const Slots& q = slots[k];
             auto add = [&q](std::vector<double>& to, const Eigen::Matrix2d& M) {
-                const double lower[3] = {M(0, 0), M(1, 0), M(1, 1)};
+                const double distinct[3] = {M(0, 0), M(0, 1), M(1, 1)};
                 for (int e = 0; e < 3; ++e) {
-                    to[q.aa[e]] += lower[e];
-                    to[q.bb[e]] += lower[e];
+                    to[q.aa[e]] += distinct[e];
+                    to[q.bb[e]] += distinct[e];
                 }
                 for (int x = 0; x < 2; ++x)
-                    for (int y = 0; y < 2; ++y) to[q.ab[2 * x + y]] -= q.transposed ? M(y, x) : M(x, y);
+                    for (int y = 0; y < 2; ++y) to[q.ab[2 * x + y]] -= M(x, y);
             };
             add(projected, B);
             if (res < 0.0) add(negative, across);
@@ -642,7 +653,27 @@ void solveNewton(const std::vector<Spring>& springs, Network& net, std::vector<E
             }
             diagSum += outer.trace();
         }
-        bool accepted = false, full = false, haveCurvature = false;
+        const double Ebefore = E;
+        if (chord) {
+            // Close to a minimum the last factorisation of the true Hessian still serves:
+            // a full step with it (simplified Newton) costs a solve, not a factorisation.
+            // On the teapot it is mostly the last step, which only confirms convergence.
+            step = -ldlt.solve(g);
+            const double slope = g.dot(step);
+            const double Et = slope < 0.0 ? moved(t, step, 1.0) : INFINITY;
+            if (Et <= E + 1e-4 * slope) {
+                t.swap(trial);
+                E = Et;
+                r.iterations = it + 1;
+                if (Ebefore - E <= opt.tolerance * E) {
+                    r.converged = true;
+                    break;
+                }
+                continue;
+            }
+            chord = false;
+        }
+        bool accepted = false, full = false, haveCurvature = false, fullStep = false;
         const bool tryFull = it > 0 && waitFull == 0;
         if (waitFull > 0) --waitFull;
         if (tryFull) {
@@ -656,15 +687,14 @@ void solveNewton(const std::vector<Spring>& springs, Network& net, std::vector<E
                 full = dmin > 0.0;
                 if (dmin < -1e-9 * ldlt.vectorD().maxCoeff()) {
                     Eigen::VectorXd y = Eigen::VectorXd::Unit(2 * n, k);
-                    ldlt.matrixU().solveInPlace(y);
-                    curvature = ldlt.permutationPinv() * y;
+                    ldlt.matrixU().solveInPlace(y);  // no permutation: H is assembled in elimination order
+                    curvature = y;
                     if (g.dot(curvature) > 0.0) curvature = -curvature;
                     haveCurvature = curvature.allFinite();
                     if (haveCurvature) before = t;
                 }
             }
         }
-        const double Ebefore = E;
         bool curvatureWon = false;
         for (int attempt = 0; attempt < 8 && !accepted; ++attempt) {
             if (!full || attempt > 0) {
@@ -688,6 +718,7 @@ void solveNewton(const std::vector<Spring>& springs, Network& net, std::vector<E
                 if (!(Et <= E + 1e-4 * alpha * slope)) continue;
                 t.swap(trial);
                 accepted = true;
+                fullStep = full && attempt == 0 && ls == 0;
                 E = Et;
                 break;
             }
@@ -719,6 +750,7 @@ void solveNewton(const std::vector<Spring>& springs, Network& net, std::vector<E
                 t.swap(trial);
                 E = bestE;
                 accepted = true;
+                fullStep = false;
             }
         }
         if (tryFull) {
@@ -739,6 +771,7 @@ void solveNewton(const std::vector<Spring>& springs, Network& net, std::vector<E
             r.converged = true;
             break;
         }
+        chord = fullStep && Ebefore - E <= kChordDecrease * E;
     }
     r.energy = energyOf(springs, t);
 }
