@@ -255,6 +255,8 @@ constexpr int kMaxBackoff = 2;
 /// this fraction of the energy, the next steps reuse its factorisation for as long
 /// as their full step passes the line search.
 constexpr double kChordDecrease = 1e-6;
+/// The Levenberg term of a true-Hessian step, relative to the mean diagonal.
+constexpr double kFullDamping = 1e-6;
 Eigen::Vector3d barrierOf(double a) {
     if (a >= kBarrierArea) return Eigen::Vector3d::Zero();
     if (!(a > 0.0)) return Eigen::Vector3d(INFINITY, 0.0, 0.0);
@@ -660,6 +662,12 @@ void solveNewton(const std::vector<Spring>& springs, Network& net, std::vector<E
             // On the teapot it is mostly the last step, which only confirms convergence.
             step = -ldlt.solve(g);
             const double slope = g.dot(step);
+            if (slope <= 0.0 && -0.5 * slope <= opt.tolerance * E) {
+                // Its predicted gain (half the Newton decrement) is below the tolerance:
+                // converged, where the energy's rounding would make any line search fail.
+                r.converged = true;
+                break;
+            }
             const double Et = slope < 0.0 ? moved(t, step, 1.0) : INFINITY;
             if (Et <= E + 1e-4 * slope) {
                 t.swap(trial);
@@ -679,7 +687,10 @@ void solveNewton(const std::vector<Spring>& springs, Network& net, std::vector<E
         if (tryFull) {
             std::copy(projected.begin(), projected.end(), H.valuePtr());
             for (std::size_t k = 0; k < negative.size(); ++k) H.valuePtr()[k] += negative[k];
-            for (int k = 0; k < 2 * n; ++k) H.valuePtr()[net.diagonal[k]] += 1e-12 * diagSum / (2.0 * n);
+            // A Levenberg term well above rounding: the rigid motions are exact null modes,
+            // and at 1e-12 their pivots came out slightly negative near convergence, so the
+            // true Hessian was refused there and the steps fell back to linear convergence.
+            for (int k = 0; k < 2 * n; ++k) H.valuePtr()[net.diagonal[k]] += kFullDamping * diagSum / (2.0 * n);
             ldlt.factorize(H);
             if (ldlt.info() == Eigen::Success) {
                 Eigen::Index k;
