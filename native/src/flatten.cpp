@@ -338,20 +338,26 @@ void buildNetwork(const FlattenResult& r, const std::vector<Spring>& springs, Ne
     const int n = net.n = static_cast<int>(net.springOrder.size());
     if (n == 0) return;
     net.cells = networkCells(r, first);
-    // The vertex pairs the systems couple: springs, and all corners of a cell.
+    // The vertex pairs the systems couple (springs, and all corners of a cell), each
+    // once, as (smaller, larger) first-named index.
     std::vector<std::pair<int, int>> pairs;
     pairs.reserve(springs.size() + 6 * net.cells.size());
-    for (const Spring& s : springs) pairs.push_back({s.a, s.b});
+    auto couple = [&](int a, int b) {
+        if (a != b) pairs.push_back(std::minmax(first[a], first[b]));
+    };
+    for (const Spring& s : springs) couple(s.a, s.b);
     for (const Cell& c : net.cells)
         for (int k = 0; k < 4; ++k)
-            for (int l = 0; l < k; ++l) pairs.push_back({c.v[k], c.v[l]});
+            for (int l = 0; l < k; ++l) couple(c.v[k], c.v[l]);
+    std::sort(pairs.begin(), pairs.end());
+    pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
     {
         std::vector<Eigen::Triplet<double>> graph;
         graph.reserve(2 * pairs.size() + n);
         for (int k = 0; k < n; ++k) graph.emplace_back(k, k, 1.0);
         for (auto [a, b] : pairs) {
-            graph.emplace_back(first[a], first[b], 1.0);
-            graph.emplace_back(first[b], first[a], 1.0);
+            graph.emplace_back(a, b, 1.0);
+            graph.emplace_back(b, a, 1.0);
         }
         Eigen::SparseMatrix<double> G(n, n);
         G.setFromTriplets(graph.begin(), graph.end());
@@ -373,7 +379,7 @@ void buildNetwork(const FlattenResult& r, const std::vector<Spring>& springs, Ne
                 if (2 * a + x <= 2 * b + y) pattern.emplace_back(2 * a + x, 2 * b + y, 0.0);
     };
     for (int k = 0; k < n; ++k) pair(k, k);
-    for (auto [a, b] : pairs) pair(net.index[a], net.index[b]);
+    for (auto [a, b] : pairs) pair(net.index[net.springOrder[a]], net.index[net.springOrder[b]]);
     net.H.resize(2 * n, 2 * n);
     net.H.setFromTriplets(pattern.begin(), pattern.end());
     net.H.makeCompressed();
@@ -383,6 +389,7 @@ void buildNetwork(const FlattenResult& r, const std::vector<Spring>& springs, Ne
     net.cellDofs.resize(net.cells.size());
     for (std::size_t k = 0; k < net.cells.size(); ++k) {
         auto& dofs = net.cellDofs[k];
+        net.cellScatter[k].reserve(36);
         for (int c = 0; c < 4; ++c)
             for (int x = 0; x < 2; ++x) dofs[2 * c + x] = 2 * net.index[net.cells[k].v[c]] + x;
         for (int p = 0; p < 8; ++p)
