@@ -147,7 +147,7 @@ TEST_CASE("poles: zero-length springs are dropped, never NaN", "[flatten]") {
 
 TEST_CASE("regression: a pole patch flattens the same at any coordinate offset", "[flatten]") {
     // A bicubic quarter disc whose first row collapses to the centre (as the
-    // teapot's bottom). At x offset 13.5758568 the pole row, evaluated, was 1e-15
+    // teapot's lid knob and bottom). At x offset 13.5758568 the pole row, evaluated, was 1e-15
     // long instead of 0 and entered the conformal start with weight 1e8: the
     // flattening stopped at energy 250 with a fold instead of 0.014.
     const NurbsSurface disc = bicubic([](double u, double v) {
@@ -167,7 +167,7 @@ TEST_CASE("regression: a pole patch flattens the same at any coordinate offset",
 
 TEST_CASE("regression: a pole of a quarter turn is one point of the flattening, a full turn's is left apart",
           "[flatten]") {
-    // The teapot's bottom: a quarter disc whose first row is the centre. Its pole row
+    // The teapot's lid knob (patches 20–23): a quarter disc whose first row is the centre. Its pole row
     // apart, fold-free Newton stopped at energy 14.4 (the paper solver: 2.9 with two
     // folds at the pole); welded, both reach 3.45 on the teapot without a fold.
     const NurbsSurface disc = bicubic([](double u, double v) {

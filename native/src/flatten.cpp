@@ -141,12 +141,12 @@ void sampleGrid(const Patch& patch, const FlattenOptions& opt, FlattenResult& r)
     // A grid border whose active vertices are one 3D point (within the springs' zero
     // length) is welded to one vertex: the pole is one point of the flattening, as of the
     // texture NURBS, whose pole control points the fit ties. Left apart, the teapot's
-    // bottom patches stopped fold-free at energy 14.4 (2.9 with two folds at the pole);
+    // lid-knob patches (20–23) stopped fold-free at energy 14.4 (2.9 with two folds at the pole);
     // welded, 3.45 without a fold, for Newton and the paper solver alike.
     const double minRest = zeroRestLength(r, opt.zeroLength);
     detail::UnionFind weld(static_cast<int>(r.params.size()));
     // Only where the patch turns around the pole by at most kWeldPoleAngle (the
-    // teapot's bottom: a quarter turn). Around a wider pole (Blender's sphere, a dome of
+    // teapot's lid knob and bottom: a quarter turn). Around a wider pole (Blender's sphere, a dome of
     // revolution: a full turn; trj3's half-sphere faces) the welded pole is the centre
     // of a wide fan whose rim the patch's own spline space cannot follow, and the fit
     // folds (8 samples on the sphere fixture); left apart, the pole opens into a short
@@ -309,7 +309,7 @@ double cornerArea(const Cell& c, int k, const std::vector<Eigen::Vector2d>& t, d
 /// areas of their corner triangles; a corner collapsed at a pole gets area 0.
 std::vector<Cell> networkCells(const FlattenResult& r, const std::vector<int>& index) {
     // Below 1e-12 of the box's diagonal squared a corner is a pole's: its area is
-    // rounding (1e-16 of it at the teapot's bottom), not a shape to keep.
+    // rounding (1e-16 of it at the teapot's lid knob), not a shape to keep.
     const double minArea = 1e-12 * activeDiagonal(r) * activeDiagonal(r);
     std::vector<Cell> cells;
     for (int j = 0; j < r.cellsV; ++j)
