@@ -515,6 +515,45 @@ std::vector<Eigen::Vector2d> conformalStart(const FlattenResult& r, const std::v
     return t;
 }
 
+/// Adds the barrier of corner triangle `corner` of cell k where it is close to
+/// collapse: b'(a) ∇a to the gradient, b''(a) ∇a ∇aᵀ (positive semi-definite) to the
+/// projected Hessian's values, and b'(a) ∇²a (indefinite; a is bilinear in the edges
+/// d1 = q_{k+1} − q_k and d2 = q_{k−1} − q_k) to the true Hessian's extra part only.
+/// Returns the trace it added to the projected Hessian.
+double addBarrier(const Network& net, int k, int corner, const std::vector<Eigen::Vector2d>& t, double orientation,
+                  Eigen::VectorXd& g, std::vector<double>& projected, std::vector<double>& negative) {
+    const Cell& c = net.cells[k];
+    const double a = cornerArea(c, corner, t, orientation);
+    if (a >= kBarrierArea) return 0.0;
+    const Eigen::Vector3d b = barrierOf(a);
+    const int next = (corner + 1) % 4, prev = (corner + 3) % 4;
+    const Eigen::Vector2d d1 = t[c.v[next]] - t[c.v[corner]], d2 = t[c.v[prev]] - t[c.v[corner]];
+    const double s = orientation * 0.5 / c.area[corner];
+    const Eigen::Vector2d g1 = s * Eigen::Vector2d(d2.y(), -d2.x()), g2 = s * Eigen::Vector2d(-d1.y(), d1.x());
+    int in1[4] = {0, 0, 0, 0}, in2[4] = {0, 0, 0, 0};  // each cell corner's sign in d1, d2
+    in1[corner] = in2[corner] = -1;
+    in1[next] = in2[prev] = 1;
+    Eigen::Matrix<double, 8, 1> grad;
+    for (int p = 0; p < 4; ++p) grad.segment<2>(2 * p) = in1[p] * g1 + in2[p] * g2;
+    const auto& dofs = net.cellDofs[k];
+    for (int e = 0; e < 8; ++e) g(dofs[e]) += b.y() * grad(e);
+    Eigen::Matrix<double, 8, 8> second = Eigen::Matrix<double, 8, 8>::Zero();
+    Eigen::Matrix2d M;  // ∂²a / ∂d1 ∂d2
+    M << 0.0, s, -s, 0.0;
+    for (int p = 0; p < 4; ++p)
+        for (int q = 0; q < 4; ++q)
+            if (in1[p] * in2[q] != 0) {
+                second.block<2, 2>(2 * p, 2 * q) += in1[p] * in2[q] * M;
+                second.block<2, 2>(2 * q, 2 * p) += in1[p] * in2[q] * M.transpose();
+            }
+    const Eigen::Matrix<double, 8, 8> outer = b.z() * grad * grad.transpose();
+    for (const auto& [entry, slot] : net.cellScatter[k]) {
+        projected[slot] += outer(entry / 8, entry % 8);
+        negative[slot] += b.y() * second(entry / 8, entry % 8);
+    }
+    return outer.trace();
+}
+
 /// Newton's method on E = Σ (‖t_a − t_b‖ / L − 1)², plus with fold prevention the
 /// fold barrier on every cell corner triangle that starts positively oriented.
 ///
@@ -626,42 +665,8 @@ void solveNewton(const std::vector<Spring>& springs, Network& net, std::vector<E
             add(projected, B);
             if (res < 0.0) add(negative, across);
         }
-        // The barrier of the guarded corner triangles close to collapse: b'(a) ∇a into the
-        // gradient, b''(a) ∇a ∇aᵀ (positive semi-definite) into the projected Hessian, and
-        // b'(a) ∇²a (indefinite; a is bilinear in the edges d1 = q_{k+1} − q_k and
-        // d2 = q_{k−1} − q_k) into the true one only.
-        for (const auto& [k, corner] : guarded) {
-            const Cell& c = net.cells[k];
-            const double a = cornerArea(c, corner, t, orientation);
-            if (a >= kBarrierArea) continue;
-            const Eigen::Vector3d b = barrierOf(a);
-            const int next = (corner + 1) % 4, prev = (corner + 3) % 4;
-            const Eigen::Vector2d d1 = t[c.v[next]] - t[c.v[corner]], d2 = t[c.v[prev]] - t[c.v[corner]];
-            const double s = orientation * 0.5 / c.area[corner];
-            const Eigen::Vector2d g1 = s * Eigen::Vector2d(d2.y(), -d2.x()), g2 = s * Eigen::Vector2d(-d1.y(), d1.x());
-            int in1[4] = {0, 0, 0, 0}, in2[4] = {0, 0, 0, 0};  // each cell corner's sign in d1, d2
-            in1[corner] = in2[corner] = -1;
-            in1[next] = in2[prev] = 1;
-            Eigen::Matrix<double, 8, 1> grad;
-            for (int p = 0; p < 4; ++p) grad.segment<2>(2 * p) = in1[p] * g1 + in2[p] * g2;
-            const auto& dofs = net.cellDofs[k];
-            for (int e = 0; e < 8; ++e) g(dofs[e]) += b.y() * grad(e);
-            Eigen::Matrix<double, 8, 8> second = Eigen::Matrix<double, 8, 8>::Zero();
-            Eigen::Matrix2d M;  // ∂²a / ∂d1 ∂d2
-            M << 0.0, s, -s, 0.0;
-            for (int p = 0; p < 4; ++p)
-                for (int q = 0; q < 4; ++q)
-                    if (in1[p] * in2[q] != 0) {
-                        second.block<2, 2>(2 * p, 2 * q) += in1[p] * in2[q] * M;
-                        second.block<2, 2>(2 * q, 2 * p) += in1[p] * in2[q] * M.transpose();
-                    }
-            const Eigen::Matrix<double, 8, 8> outer = b.z() * grad * grad.transpose();
-            for (const auto& [entry, slot] : net.cellScatter[k]) {
-                projected[slot] += outer(entry / 8, entry % 8);
-                negative[slot] += b.y() * second(entry / 8, entry % 8);
-            }
-            diagSum += outer.trace();
-        }
+        for (const auto& [k, corner] : guarded)
+            diagSum += addBarrier(net, k, corner, t, orientation, g, projected, negative);
         const double Ebefore = E;
         if (chord) {
             // Close to a minimum the last factorisation of the true Hessian still serves:
