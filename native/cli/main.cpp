@@ -251,6 +251,7 @@ int runBenchFlatten(const Args& a) {
     FlattenOptions newton = flattenOptions(a), paper = newton;
     newton.solver = FlattenSolver::Newton;
     paper.solver = FlattenSolver::Paper;
+    newton.preventFoldovers = paper.preventFoldovers = true;  // both modes run, whatever --allow-foldovers says
     FlattenOptions newtonFree = newton, paperFree = paper;
     newtonFree.preventFoldovers = paperFree.preventFoldovers = false;
     auto best = [](const Patch& p, const FlattenOptions& o) {
