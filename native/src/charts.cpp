@@ -831,19 +831,9 @@ struct PatchHealth {
 /// reported metric).
 PatchHealth patchHealth(const Patch& patch, const TextureSurface& texture, int orientation) {
     const NurbsSurface& s = patch.surface;
-    auto du = s.domainU(), dv = s.domainV();
     const auto polys = patch.isTrimmed() ? trimPolygons(patch, 8) : std::vector<std::vector<Eigen::Vector2d>>{};
     // Over the trim's box (a trimmed face may keep a small part of its domain).
-    if (!polys.empty()) {
-        detail::Box2 box;
-        for (std::size_t l = 0; l < polys.size(); ++l)
-            if (patch.trims[l].outer)
-                for (const auto& q : polys[l]) box.add(q);
-        if (!box.empty() && box.lo.x() < box.hi.x() && box.lo.y() < box.hi.y()) {
-            du = {std::max(du[0], box.lo.x()), std::min(du[1], box.hi.x())};
-            dv = {std::max(dv[0], box.lo.y()), std::min(dv[1], box.hi.y())};
-        }
-    }
+    const auto [du, dv] = keptDomain(patch, polys);
     // 12 cell centres per direction, two lines just inside the border, where the
     // adjustment moves the net most (a fold often sits in a corner), and the middle of
     // every knot span of the texture (a long strip of many spans folded between the

@@ -88,22 +88,8 @@ void sampleGrid(const Patch& patch, const FlattenOptions& opt, FlattenResult& r)
     const NurbsSurface& s = patch.surface;
     r.cellsU = autoGridCells(s, opt.gridCells, true);
     r.cellsV = autoGridCells(s, opt.gridCells, false);
-    auto du = s.domainU(), dv = s.domainV();
     const auto polys = trimPolygons(patch);
-    if (!polys.empty()) {
-        Eigen::Vector2d lo = Eigen::Vector2d::Constant(INFINITY), hi = -lo;
-        for (std::size_t l = 0; l < polys.size(); ++l) {
-            if (!patch.trims[l].outer) continue;
-            for (const auto& q : polys[l]) {
-                lo = lo.cwiseMin(q);
-                hi = hi.cwiseMax(q);
-            }
-        }
-        if (lo.x() < hi.x() && lo.y() < hi.y()) {
-            du = {std::max(du[0], lo.x()), std::min(du[1], hi.x())};
-            dv = {std::max(dv[0], lo.y()), std::min(dv[1], hi.y())};
-        }
-    }
+    const auto [du, dv] = keptDomain(patch, polys);
     const int nu = r.cellsU + 1, nv = r.cellsV + 1;
     r.params.resize(static_cast<std::size_t>(nu) * nv);
     r.points.resize(r.params.size());

@@ -182,6 +182,24 @@ std::vector<std::vector<Eigen::Vector2d>> trimPolygons(const Patch& patch, int s
     return polys;
 }
 
+std::array<std::array<double, 2>, 2> keptDomain(const Patch& patch,
+                                                 const std::vector<std::vector<Eigen::Vector2d>>& polygons) {
+    auto du = patch.surface.domainU(), dv = patch.surface.domainV();
+    Eigen::Vector2d lo = Eigen::Vector2d::Constant(INFINITY), hi = -lo;
+    for (std::size_t l = 0; l < polygons.size() && l < patch.trims.size(); ++l) {
+        if (!patch.trims[l].outer) continue;
+        for (const auto& q : polygons[l]) {
+            lo = lo.cwiseMin(q);
+            hi = hi.cwiseMax(q);
+        }
+    }
+    if (lo.x() < hi.x() && lo.y() < hi.y()) {
+        du = {std::max(du[0], lo.x()), std::min(du[1], hi.x())};
+        dv = {std::max(dv[0], lo.y()), std::min(dv[1], hi.y())};
+    }
+    return {du, dv};
+}
+
 bool insideTrim(const std::vector<std::vector<Eigen::Vector2d>>& polygons, const Eigen::Vector2d& q) {
     if (polygons.empty()) return true;
     bool inside = false;

@@ -5,6 +5,7 @@
 /// domain: one outer loop, any number of inner loops = holes) plus a name and
 /// the id of what it came from (Blender object/spline, B-rep face).
 
+#include <array>
 #include <string>
 #include <utility>
 #include <vector>
@@ -89,6 +90,12 @@ double surfaceArea(const NurbsSurface& s, int pointsPerSpan = 4);
 /// further until it lies within 2e-4 of the domain's diagonal of the curve.
 /// No repeated closing point.
 std::vector<std::vector<Eigen::Vector2d>> trimPolygons(const Patch& patch, int samplesPerSpan = 8);
+
+/// The part of the domain the trim keeps: the domain clipped to the bounding box of
+/// the outer loops of `polygons` (trimPolygons(patch)), as {u range, v range}. The
+/// whole domain for an untrimmed patch or a box without area.
+std::array<std::array<double, 2>, 2> keptDomain(const Patch& patch,
+                                                 const std::vector<std::vector<Eigen::Vector2d>>& polygons);
 
 /// The two pieces of a surface cut at parameter t of one direction (t strictly
 /// inside the domain): knot t inserted to full multiplicity (exact, Boehm), the
