@@ -296,7 +296,7 @@ double cornerArea(const Cell& c, int k, const std::vector<Eigen::Vector2d>& t, d
 std::vector<Cell> networkCells(const FlattenResult& r, const std::vector<int>& index) {
     // Below 1e-12 of the box's diagonal squared a corner is a pole's: its area is
     // rounding (1e-16 of it at the teapot's lid knob), not a shape to keep.
-    const double minArea = 1e-12 * activeDiagonal(r) * activeDiagonal(r);
+    const double diagonal = activeDiagonal(r), minArea = 1e-12 * diagonal * diagonal;
     std::vector<Cell> cells;
     for (int j = 0; j < r.cellsV; ++j)
         for (int i = 0; i < r.cellsU; ++i) {
@@ -311,6 +311,18 @@ std::vector<Cell> networkCells(const FlattenResult& r, const std::vector<int>& i
             cells.push_back(c);
         }
     return cells;
+}
+
+/// The (cell, corner) pairs that fold prevention keeps positive: every corner triangle
+/// with a 3D area that starts with positive area in `t`.
+std::vector<std::pair<int, int>> guardedCorners(const std::vector<Cell>& cells, const std::vector<Eigen::Vector2d>& t,
+                                                double orientation) {
+    std::vector<std::pair<int, int>> guarded;
+    for (std::size_t k = 0; k < cells.size(); ++k)
+        for (int c = 0; c < 4; ++c)
+            if (cells[k].area[c] > 0.0 && cornerArea(cells[k], c, t, orientation) > 0.0)
+                guarded.push_back({static_cast<int>(k), c});
+    return guarded;
 }
 
 void buildNetwork(const FlattenResult& r, const std::vector<Spring>& springs, Network& net) {
@@ -567,12 +579,9 @@ void solveNewton(const std::vector<Spring>& springs, Network& net, std::vector<E
     }
     const std::vector<int>& index = net.index;
     const int maxIt = opt.maxIterations > 0 ? opt.maxIterations : 100;
-    std::vector<std::pair<int, int>> guarded;  // (cell, corner) under the barrier
-    if (opt.preventFoldovers)
-        for (std::size_t k = 0; k < net.cells.size(); ++k)
-            for (int c = 0; c < 4; ++c)
-                if (net.cells[k].area[c] > 0.0 && cornerArea(net.cells[k], c, t, orientation) > 0.0)
-                    guarded.push_back({static_cast<int>(k), c});
+    // (cell, corner) under the barrier
+    const std::vector<std::pair<int, int>> guarded =
+        opt.preventFoldovers ? guardedCorners(net.cells, t, orientation) : std::vector<std::pair<int, int>>{};
     auto energy = [&](const std::vector<Eigen::Vector2d>& x) {
         double e = energyOf(springs, x);
         for (const auto& [k, c] : guarded) e += barrierOf(cornerArea(net.cells[k], c, x, orientation)).x();
@@ -801,20 +810,19 @@ void solvePaper(const std::vector<Spring>& springs, std::vector<Eigen::Vector2d>
         ring[s.b].push_back({s.a, s.rest});
     }
     std::vector<Cell> cells;
-    std::vector<std::pair<int, int>> guarded;                // (cell, corner) that start positive
+    std::vector<std::pair<int, int>> guarded;          // (cell, corner) that start positive
     std::vector<std::vector<int>> guardsOf(t.size());  // per vertex: its entries in guarded
     if (opt.preventFoldovers) {
         std::vector<int> inNetwork(t.size(), -1);
         for (std::size_t v = 0; v < t.size(); ++v)
             if (!ring[v].empty()) inNetwork[v] = 0;
         cells = networkCells(r, inNetwork);
-        for (std::size_t k = 0; k < cells.size(); ++k)
-            for (int c = 0; c < 4; ++c)
-                if (cells[k].area[c] > 0.0 && cornerArea(cells[k], c, t, r.orientation) > 0.0) {
-                    for (int v : {cells[k].v[c], cells[k].v[(c + 1) % 4], cells[k].v[(c + 3) % 4]})
-                        guardsOf[v].push_back(static_cast<int>(guarded.size()));
-                    guarded.push_back({static_cast<int>(k), c});
-                }
+        guarded = guardedCorners(cells, t, r.orientation);
+        for (std::size_t g = 0; g < guarded.size(); ++g) {
+            const Cell& c = cells[guarded[g].first];
+            const int k = guarded[g].second;
+            for (int v : {c.v[k], c.v[(k + 1) % 4], c.v[(k + 3) % 4]}) guardsOf[v].push_back(static_cast<int>(g));
+        }
     }
     auto keepsOrientation = [&](int v) {
         for (int g : guardsOf[v])
@@ -839,12 +847,12 @@ void solvePaper(const std::vector<Spring>& springs, std::vector<Eigen::Vector2d>
             const Eigen::Vector2d from = t[i], to = sum / wsum;
             t[i] = to;
             if (guardsOf[i].empty()) continue;
-            double theta = 1.0;
-            for (int k = 0; k < 12 && !keepsOrientation(static_cast<int>(i)); ++k) {
-                theta *= 0.5;
-                t[i] = from + theta * (to - from);
+            bool keeps = keepsOrientation(static_cast<int>(i));
+            for (int k = 0; k < 12 && !keeps; ++k) {
+                t[i] = from + std::ldexp(1.0, -(k + 1)) * (to - from);
+                keeps = keepsOrientation(static_cast<int>(i));
             }
-            if (!keepsOrientation(static_cast<int>(i))) t[i] = from;
+            if (!keeps) t[i] = from;
         }
         const double En = energyOf(springs, t);
         r.iterations = sweep + 1;
