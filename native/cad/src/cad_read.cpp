@@ -203,7 +203,7 @@ NurbsCurve2 toCurve(const Handle(Geom2d_BSplineCurve) & bc) {
 }
 
 /// Whether pcurve `pc` on [f, l] lies on the edge: the face's surface at the pcurve
-/// meets the edge's 3D curve at five parameters, within `tol`.
+/// meets the edge's 3D curve at 17 evenly spaced parameters, within `tol`.
 bool pcurveFits(const Handle(Geom2d_Curve)& pc, double f, double l, const BRepAdaptor_Curve& c3,
                 const BRepAdaptor_Surface& surf, double tol) {
     if (pc.IsNull()) return false;
