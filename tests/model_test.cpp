@@ -251,3 +251,22 @@ TEST_CASE("bad input: a patch collapsed to a line (float32 noise and all)", "[mo
     NurbsSurface strip = fixtures::bicubic([](double u, double v) { return Eigen::Vector3d(u, 1e-4 * v, 0.0); });
     CHECK(problemsOf(fixtures::patchOf(strip, "strip")).empty());
 }
+
+TEST_CASE("keptDomain: the domain clipped to the outer trim loops' box, holes ignored", "[model]") {
+    Patch p = square("kept");
+    const auto full = keptDomain(p, trimPolygons(p));
+    CHECK(full[0] == p.surface.domainU());
+    CHECK(full[1] == p.surface.domainV());
+    TrimLoop outer;
+    outer.curves.push_back(NurbsCurve2::polyline({{0.2, 0.1}, {0.6, 0.1}, {0.6, 0.7}, {0.2, 0.7}, {0.2, 0.1}}));
+    p.trims.push_back(outer);
+    TrimLoop hole;  // a hole reaching outside the outer loop's box does not widen it
+    hole.outer = false;
+    hole.curves.push_back(NurbsCurve2::polyline({{0.3, 0.2}, {0.3, 0.95}, {0.5, 0.95}, {0.5, 0.2}, {0.3, 0.2}}));
+    p.trims.push_back(hole);
+    const auto kept = keptDomain(p, trimPolygons(p));
+    CHECK(kept[0][0] == Approx(0.2));
+    CHECK(kept[0][1] == Approx(0.6));
+    CHECK(kept[1][0] == Approx(0.1));
+    CHECK(kept[1][1] == Approx(0.7));
+}
