@@ -42,6 +42,14 @@ endif()
 add_test(NAME cli_demo COMMAND nurbs-atlas demo --out ${CMAKE_BINARY_DIR}/test_out/demo)
 add_test(NAME cli_flatten_demo COMMAND nurbs-atlas flatten demo --out ${CMAKE_BINARY_DIR}/test_out/flatten_demo)
 set_tests_properties(cli_flatten_demo PROPERTIES PASS_REGULAR_EXPRESSION "grid fold-overs 0")
+# The paper solver on the demo: as published (--allow-foldovers) it folds cells, with
+# fold prevention (the default) it does not.
+add_test(NAME cli_flatten_paper_published
+         COMMAND nurbs-atlas flatten demo --solver paper --allow-foldovers --out ${CMAKE_BINARY_DIR}/test_out/flatten_paper_published)
+set_tests_properties(cli_flatten_paper_published PROPERTIES PASS_REGULAR_EXPRESSION "grid fold-overs [1-9]")
+add_test(NAME cli_flatten_paper_fold_free
+         COMMAND nurbs-atlas flatten demo --solver paper --out ${CMAKE_BINARY_DIR}/test_out/flatten_paper_fold_free)
+set_tests_properties(cli_flatten_paper_fold_free PROPERTIES PASS_REGULAR_EXPRESSION "grid fold-overs 0")
 # The atlas on the embedded models, checked by the independent UV check it prints.
 foreach(model demo box cylinder)
   add_test(NAME cli_atlas_${model} COMMAND nurbs-atlas atlas ${model} --out ${CMAKE_BINARY_DIR}/test_out/atlas_${model})
