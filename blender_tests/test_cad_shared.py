@@ -41,6 +41,20 @@ KNOWN = {
     "nist_ctc_02_asme1_ap242-e2.stp": {"overlaps": 0, "flipped": 0, "skipped": 1},
     "trj3_s1-id-203.stp": {"overlaps": 0, "flipped": 0, "skipped": 2},
 }
+# Edges of the imported mesh that two triangles run the same way (faces wound against each
+# other), as measured on 2026-12-18 with every face wound by its B-rep orientation; the others
+# must have none. The soapbox had 476 with Open CASCADE's (u,v) winding for every face.
+KNOWN_MISWOUND_EDGES = {"nist_ctc_02_asme1_ap242-e2.stp": 64, "trj3_s1-id-203.stp": 68}
+
+
+def miswound_edges(mesh):
+    """Edges that two triangles of `mesh` run in the same direction."""
+    vi = np.empty(len(mesh.loops), dtype=np.int64)
+    mesh.loops.foreach_get("vertex_index", vi)
+    tri = vi.reshape(-1, 3)
+    edges = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
+    _, counts = np.unique(edges, axis=0, return_counts=True)
+    return int((counts > 1).sum())
 
 
 def run_model(c, name, table):
@@ -55,6 +69,9 @@ def run_model(c, name, table):
         c.check(False, f"{name}: an imported object")
         return
     patches = len(json.loads(ob["nurbs_atlas_model"])["patches"])
+    miswound = miswound_edges(ob.data)
+    c.check(miswound <= KNOWN_MISWOUND_EDGES.get(name, 0),
+            f"{name}: imported mesh consistently wound: {miswound} edges run twice the same way")
     c.check(patches + len(cad.skipped) == cad.faces,
             f"{name}: {patches} patches + {len(cad.skipped)} skipped = {cad.faces} faces")
     ob.select_set(True)

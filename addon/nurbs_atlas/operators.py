@@ -454,7 +454,10 @@ class IMPORT_SCENE_OT_nurbs_atlas_cad(bpy.types.Operator):
         name = os.path.splitext(os.path.basename(path))[0]
         made = []
         try:
-            mesh = build_mesh(bpy, name, np.asarray(t["positions"]) * factor, t["parameters"], None, t["triangles"],
+            # Open CASCADE's triangles run counter-clockwise in (u,v); a reversed face's outside is the other side.
+            front = np.array([-1 if p["reversed"] else 1 for p in data["patches"]], dtype=np.int64)
+            tris = wound_triangles(np.asarray(t["triangles"]), np.asarray(t["triangle_patch"]), front)
+            mesh = build_mesh(bpy, name, np.asarray(t["positions"]) * factor, t["parameters"], None, tris,
                               t["triangle_patch"], uv_layer=False)
             made.append(("meshes", mesh))
             ob = bpy.data.objects.new(name, mesh)

@@ -47,6 +47,13 @@ def spline_surface(spline, matrix_world, name):
         bezier_u=spline.use_bezier_u, bezier_v=spline.use_bezier_v, name=name)
 
 
+def blender_front_is_reversed(matrix_world):
+    """Whether the side Blender shades as the front of a NURBS surface is -(S_u x S_v) in
+    world space. Blender's tessellation winds its faces clockwise in (u,v), so its normal is
+    S_v x S_u in the object's space; a mirroring transform turns it over."""
+    return bool(np.linalg.det(np.array(matrix_world, dtype=np.float64)[:3, :3]) > 0.0)
+
+
 def _blender_problem(spline):
     """Blender's own reason for drawing nothing, or None."""
     for direction in (0, 1):
@@ -91,6 +98,7 @@ def extract_surfaces(objects):
             except ValueError as exc:
                 result.skipped.append(Skipped(ob.name, index, "invalid", str(exc)))
                 continue
-            model.add_patch(surface, name=name, source_id=len(result.sources))
+            model.add_patch(surface, name=name, source_id=len(result.sources),
+                            reversed=blender_front_is_reversed(ob.matrix_world))
             result.sources.append((ob.name, index))
     return result

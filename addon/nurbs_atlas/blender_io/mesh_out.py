@@ -10,8 +10,10 @@ PARAM_ATTRIBUTE = "nurbs_uv"
 
 
 def wound_triangles(triangles, triangle_patch, orientation):
-    """Triangles of patches whose texture is mirrored (orientation -1) wound the other
-    way, so that every UV triangle is counter-clockwise and neighbours agree."""
+    """Triangles (counter-clockwise in (u,v)) of the patches with orientation -1 wound the
+    other way. With each texture's orientation, every UV triangle comes out counter-clockwise;
+    a texture is mirrored exactly where its patch's front is -(S_u x S_v), so the faces also
+    point where the source's do."""
     tris = np.array(triangles, dtype=np.int64, copy=True)
     flip = orientation[triangle_patch] < 0
     tris[flip, 1], tris[flip, 2] = triangles[flip, 2], triangles[flip, 1]
