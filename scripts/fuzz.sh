@@ -8,11 +8,11 @@ set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 seconds="${1:-60}"
 flags="-O1 -g -fsanitize=address,undefined,fuzzer-no-link -fno-omit-frame-pointer -fno-sanitize-recover=undefined"
-CXX=clang++ CC=clang cmake -S "$root" -B "$root/build-fuzz" -G Ninja -DCMAKE_BUILD_TYPE=Debug \
+CXX=clang++ CC=clang /usr/bin/cmake -S "$root" -B "$root/build-fuzz" -G Ninja -DCMAKE_BUILD_TYPE=Debug \
       -DNURBS_ATLAS_FUZZ=ON -DNURBS_ATLAS_TESTS=OFF -DNURBS_ATLAS_PYTHON=OFF -DNURBS_ATLAS_CAD=OFF -DNURBS_ATLAS_SUBD=OFF \
       "-DCMAKE_CXX_FLAGS=$flags" "-DCMAKE_EXE_LINKER_FLAGS=-fsanitize=address,undefined" >"$root/build-fuzz.log" 2>&1 \
   || { cat "$root/build-fuzz.log"; exit 1; }
-cmake --build "$root/build-fuzz" -j "$(nproc)" --target fuzz_bpt fuzz_model >>"$root/build-fuzz.log" 2>&1 \
+/usr/bin/cmake --build "$root/build-fuzz" -j "$(nproc)" --target fuzz_bpt fuzz_model >>"$root/build-fuzz.log" 2>&1 \
   || { tail -n 60 "$root/build-fuzz.log"; exit 1; }
 cd "$root/build-fuzz"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"

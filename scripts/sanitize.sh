@@ -6,13 +6,13 @@
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 flags="-O1 -g -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined"
-cmake -S "$root" -B "$root/build-san" -G Ninja -DCMAKE_BUILD_TYPE=Debug \
+/usr/bin/cmake -S "$root" -B "$root/build-san" -G Ninja -DCMAKE_BUILD_TYPE=Debug \
       -DNURBS_ATLAS_PYTHON=OFF -DNURBS_ATLAS_BLENDER_TESTS=OFF \
       "-DCMAKE_CXX_FLAGS=$flags" "-DCMAKE_EXE_LINKER_FLAGS=-fsanitize=address,undefined" \
       >"$root/build-san.log" 2>&1 || { cat "$root/build-san.log"; exit 1; }
-cmake --build "$root/build-san" -j "$(nproc)" >>"$root/build-san.log" 2>&1 || { tail -n 60 "$root/build-san.log"; exit 1; }
+/usr/bin/cmake --build "$root/build-san" -j "$(nproc)" >>"$root/build-san.log" 2>&1 || { tail -n 60 "$root/build-san.log"; exit 1; }
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1"
 export LSAN_OPTIONS="suppressions=$root/tests/sanitizers/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
 cd "$root/build-san"
-ctest -j "$(nproc)" --output-on-failure --no-tests=error "$@"
+/usr/bin/ctest -j "$(nproc)" --output-on-failure --no-tests=error "$@"
