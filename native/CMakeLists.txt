@@ -31,7 +31,7 @@ if(NURBS_ATLAS_SUBD)
   add_subdirectory(subd)
 endif()
 
-add_executable(nurbs-atlas cli/main.cpp)
+add_executable(nurbs-atlas cli/main.cpp cli/contain.cpp)
 target_link_libraries(nurbs-atlas PRIVATE nurbs_atlas_core)
 target_compile_definitions(nurbs-atlas PRIVATE NURBS_ATLAS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 if(NURBS_ATLAS_CAD)
@@ -59,4 +59,11 @@ if(NURBS_ATLAS_PYTHON)
   target_compile_options(_native PRIVATE ${NURBS_ATLAS_WARNINGS})
   set_target_properties(_native PROPERTIES
     LIBRARY_OUTPUT_DIRECTORY ${PROJECT_SOURCE_DIR}/addon/nurbs_atlas)
+endif()
+
+if(NURBS_ATLAS_PYTHON AND NURBS_ATLAS_CAD)
+  # The add-on reads CAD files through the command line in a child process (read-cad), so a
+  # copy of it travels inside the add-on package.
+  add_custom_command(TARGET nurbs-atlas POST_BUILD
+    COMMAND ${CMAKE_COMMAND} -E copy $<TARGET_FILE:nurbs-atlas> ${PROJECT_SOURCE_DIR}/addon/nurbs_atlas/nurbs-atlas)
 endif()

@@ -72,6 +72,13 @@ if(NURBS_ATLAS_PYTHON)
   add_test(NAME python_binding
            COMMAND ${Python_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/python/test_binding.py)
   set_tests_properties(python_binding PROPERTIES ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/addon")
+  if(NURBS_ATLAS_CAD)
+    # Damaged CAD files through the command line and the add-on's reader: never a signal.
+    add_test(NAME cad_damage
+             COMMAND ${Python_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/python/test_cad_damage.py)
+    set_tests_properties(cad_damage PROPERTIES TIMEOUT 900
+                         ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/addon;NURBS_ATLAS_CLI=$<TARGET_FILE:nurbs-atlas>")
+  endif()
 endif()
 
 if(NURBS_ATLAS_BLENDER_TESTS)

@@ -10,7 +10,7 @@ from .blender_io import subd_in
 from .blender_io.extract import extract_surfaces
 from .blender_io.material import make_image, make_material
 from .blender_io.mesh_out import PATCH_ATTRIBUTE, build_mesh, wound_triangles
-from .core import groups, model_store
+from .core import cad_process, groups, model_store
 from .core.native import NativeUnavailable, native
 from .preferences import PREFERENCE_OPTIONS
 from .properties import ATLAS_OPTIONS, AtlasOptions, TessellationOptions, option_property
@@ -428,24 +428,68 @@ class IMPORT_SCENE_OT_nurbs_atlas_cad(bpy.types.Operator):
         return {'RUNNING_MODAL'}
 
     def execute(self, context):
-        path = bpy.path.abspath(self.filepath)
-        try:
-            nat = native()
-            if not hasattr(nat, "read_cad"):
-                raise ValueError("this build has no Open CASCADE reader")
-            cad = nat.read_cad(path)
-            t = cad.tessellate(self.deflection)
-        except (ValueError, NativeUnavailable) as exc:
-            self.report({'ERROR'}, str(exc))
+        """Reads the file in a child process (core.cad_process): a file that crashes or
+        hangs Open CASCADE is reported and the scene stays as it was. With a window the
+        read runs in the background (Esc stops it); in background mode it is waited for."""
+        self._path = bpy.path.abspath(self.filepath)
+        if bpy.app.background or context.window is None:
+            try:
+                cad = cad_process.read_cad(self._path, self.deflection)
+            except (ValueError, NativeUnavailable) as exc:
+                self.report({'ERROR'}, str(exc))
+                return {'CANCELLED'}
+            return self._finish_import(context, cad)
+        self._result = {}
+        self._stop = threading.Event()
+
+        def work():
+            try:
+                self._result["cad"] = cad_process.read_cad(self._path, self.deflection, cancelled=self._stop.is_set)
+            except BaseException as exc:  # reported on the main thread
+                self._result["error"] = exc
+
+        self._thread = threading.Thread(target=work, daemon=True)
+        self._thread.start()
+        wm = context.window_manager
+        self._timer = wm.event_timer_add(0.1, window=context.window)
+        wm.progress_begin(0, 100)
+        context.workspace.status_text_set(f"NURBS Atlas: reading {os.path.basename(self._path)} (Esc to stop)")
+        wm.modal_handler_add(self)
+        return {'RUNNING_MODAL'}
+
+    def _end(self, context):
+        context.window_manager.event_timer_remove(self._timer)
+        context.window_manager.progress_end()
+        context.workspace.status_text_set(None)
+
+    def modal(self, context, event):
+        if event.type == 'ESC':
+            self._stop.set()
+            self._thread.join()
+            self._end(context)
+            self.report({'WARNING'}, f"{os.path.basename(self._path)}: import cancelled; nothing was changed")
             return {'CANCELLED'}
+        if event.type != 'TIMER' or self._thread.is_alive():
+            return {'PASS_THROUGH'} if event.type != 'TIMER' else {'RUNNING_MODAL'}
+        self._end(context)
+        error = self._result.get("error")
+        if error is not None:
+            self.report({'ERROR'}, str(error))
+            return {'CANCELLED'}
+        return self._finish_import(context, self._result["cad"])
+
+    def _finish_import(self, context, cad):
+        path = self._path
         for face, reason in cad.skipped:
             self.report({'WARNING'}, f"{os.path.basename(path)}: face {face} skipped: {reason}")
-        if cad.model.patch_count == 0:
+        data = cad.data
+        if not data["patches"]:
             self.report({'ERROR'}, f"{os.path.basename(path)}: no usable face")
             return {'CANCELLED'}
+        t = cad.mesh
         # The file is in millimetres; the scene in its own units.
         factor = 0.001 / context.scene.unit_settings.scale_length
-        data = model_store.model_to_data(cad.model)
+        colours = [tuple(p["colour"]) if p.get("colour") else None for p in data["patches"]]
         for p in data["patches"]:
             p["points"] = (np.asarray(p["points"], dtype=np.float64) * factor).tolist()
         for pair in data.get("adjacency", []):
@@ -456,16 +500,16 @@ class IMPORT_SCENE_OT_nurbs_atlas_cad(bpy.types.Operator):
         try:
             # Open CASCADE's triangles run counter-clockwise in (u,v); a reversed face's outside is the other side.
             front = np.array([-1 if p["reversed"] else 1 for p in data["patches"]], dtype=np.int64)
-            tris = wound_triangles(np.asarray(t["triangles"]), np.asarray(t["triangle_patch"]), front)
-            mesh = build_mesh(bpy, name, np.asarray(t["positions"]) * factor, t["parameters"], None, tris,
+            tris = wound_triangles(t["triangles"], t["triangle_patch"], front)
+            mesh = build_mesh(bpy, name, t["positions"] * factor, t["parameters"], None, tris,
                               t["triangle_patch"], uv_layer=False)
             made.append(("meshes", mesh))
             ob = bpy.data.objects.new(name, mesh)
             made.append(("objects", ob))
             ob[CAD_KEY] = json.dumps(data)
-            ob[BREP_KEY] = cad.brep().decode("ascii")
+            ob[BREP_KEY] = cad.brep.decode("ascii")
             ob["nurbs_atlas_source"] = path
-            for mat in _face_colour_materials(mesh, name, cad.model):
+            for mat in _face_colour_materials(mesh, name, colours):
                 made.append(("materials", mat))
             context.collection.objects.link(ob)
         except Exception:
@@ -477,10 +521,10 @@ class IMPORT_SCENE_OT_nurbs_atlas_cad(bpy.types.Operator):
         return {'FINISHED'}
 
 
-def _face_colour_materials(mesh, name, model):
-    """The file's face colours as materials: one per distinct colour, assigned per
-    triangle (faces without a colour keep the first slot's default). Returns the new ones."""
-    colours = [model.patch_colour(i) for i in range(model.patch_count)]
+def _face_colour_materials(mesh, name, colours):
+    """The file's face colours (per patch (r, g, b) or None) as materials: one per distinct
+    colour, assigned per triangle (faces without a colour keep the first slot's default).
+    Returns the new ones."""
     distinct = sorted({c for c in colours if c is not None})
     if not distinct:
         return []

@@ -22,6 +22,7 @@
 #include <cerrno>
 #include <cstdlib>
 
+#include "contain.h"
 #include "nurbs_atlas/atlas.h"
 #ifdef NURBS_ATLAS_HAS_CAD
 #include "nurbs_atlas/cad.h"
@@ -75,11 +76,16 @@ const char* kUsage =
     "                                    side by side (N copies each), a benchmark, not a test\n"
     "  bench-flatten MODEL.bpt [--grid N] per-patch flatten time and energy, paper solver against\n"
     "                                    Newton, one thread, in one run (a benchmark, not a test)\n"
+    "  read-cad FILE --out DIR [--deflection D]\n"
+    "                                    read a CAD file as the add-on's import does: model.json,\n"
+    "                                    report.json, shape.brep and (with --deflection) mesh.bin\n"
     "  help                              this text\n"
     "\n"
     "options:\n"
     "  --out DIR         output folder (created if missing)\n"
-    "  --resolution N    tessellation samples per knot span (default 8)\n";
+    "  --resolution N    tessellation samples per knot span (default 8)\n"
+    "  --timeout S       a CAD file is read in a child process that may take S seconds (default 900)\n"
+    "  --memory-limit MB and allocate MB megabytes (default three quarters of the memory)\n";
 
 struct Args {
     std::string command;
@@ -157,7 +163,12 @@ Model readModel(const std::string& path) {
         return wavySheet(n);
     }
 #ifdef NURBS_ATLAS_HAS_CAD
-    if (isCadFile(path)) return readCad(path).model;
+    if (isCadFile(path)) {
+        cli::containedStage("reading it with Open CASCADE");
+        Model m = readCad(path).model;
+        cli::containedStage("working on the model read");
+        return m;
+    }
 #endif
     throw std::invalid_argument("cannot read '" + path + "': expected a .bpt, .step, .iges or .brep file (or an embedded model: demo, box, cylinder, sheet:N)");
 }
@@ -367,7 +378,9 @@ int runAtlas(const Args& a) {
     std::unique_ptr<CadImport> cad;
     if (isCadFile(path)) {
         const auto t0 = std::chrono::steady_clock::now();
+        cli::containedStage("reading it with Open CASCADE");
         cad = std::make_unique<CadImport>(readCad(path));
+        cli::containedStage("building the atlas");
         std::printf("%s: %d faces (%d trimmed) read in %.3f s, %zu skipped\n", cad->format.c_str(), cad->faces,
                     cad->trimmedFaces, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
                     cad->skipped.size());
@@ -516,6 +529,54 @@ int runBenchScale(const Args& a) {
     return 0;
 }
 
+#ifdef NURBS_ATLAS_HAS_CAD
+/// read-cad FILE --out DIR [--deflection D]: what the add-on's import needs of a CAD file,
+/// read in this process (the add-on runs it as a child, so Open CASCADE's faults stay out of
+/// Blender): model.json (the model, as Model.to_json), report.json (faces, trimmed faces,
+/// format, skipped faces and why, pcurves rebuilt), shape.brep (the converted faces) and,
+/// with --deflection, mesh.bin — Open CASCADE's mesh as arrays: the 8 bytes "NAMESH1\0",
+/// int64 vertices n and triangles m, then float64 positions n×3 and parameters n×2, int32
+/// vertex patches n, triangles m×3 and triangle patches m, little-endian.
+int runReadCad(const Args& a) {
+    if (a.positional.size() != 1) throw std::invalid_argument("read-cad: expected one CAD file");
+    if (!a.options.count("out")) throw std::invalid_argument("read-cad: expected --out DIR");
+    const std::string path = a.positional[0];
+    const fs::path out = a.options.at("out");
+    fs::create_directories(out);
+    cli::containedStage("reading it with Open CASCADE");
+    const CadImport cad = readCad(path);
+    cli::containedStage("writing what was read");
+    writeFile(out / "model.json", modelToJson(cad.model));
+    {
+        JsonWriter w;
+        w.beginObject().field("faces", cad.faces).field("trimmed_faces", cad.trimmedFaces).field("format", cad.format)
+            .field("repaired_pcurves", cad.repairedPcurves).key("skipped").beginArray();
+        for (const auto& sk : cad.skipped) w.beginArray().value(sk.face).value(sk.reason).endArray();
+        w.endArray().endObject();
+        writeFile(out / "report.json", w.str());
+    }
+    writeFile(out / "shape.brep", cadShapeBrep(cad));
+    if (a.options.count("deflection")) {
+        const double deflection = doubleOption(a, "deflection", 1e-3, 1e-6, 1.0);
+        cli::containedStage("meshing it with Open CASCADE");
+        const Tessellation t = tessellateCad(cad, deflection);
+        cli::containedStage("writing the mesh");
+        std::ofstream f(out / "mesh.bin", std::ios::binary);
+        const std::int64_t nv = static_cast<std::int64_t>(t.positions.size()), nt = static_cast<std::int64_t>(t.triangles.size());
+        f.write("NAMESH1", 8);
+        f.write(reinterpret_cast<const char*>(&nv), 8);
+        f.write(reinterpret_cast<const char*>(&nt), 8);
+        for (const auto& p : t.positions) f.write(reinterpret_cast<const char*>(p.data()), 24);
+        for (const auto& p : t.parameters) f.write(reinterpret_cast<const char*>(p.data()), 16);
+        for (int v : t.vertexPatch) f.write(reinterpret_cast<const char*>(&v), 4);
+        for (const auto& tri : t.triangles) f.write(reinterpret_cast<const char*>(tri.data()), 12);
+        for (int v : t.trianglePatch) f.write(reinterpret_cast<const char*>(&v), 4);
+        if (!f) throw std::runtime_error("read-cad: cannot write " + (out / "mesh.bin").string());
+    }
+    return 0;
+}
+#endif
+
 // The benchmark runs inside headless Blender (its Unwrap, Smart UV Project and Lightmap
 // Pack are measured beside ours on the same mesh): this command only starts it with
 // bench/run.py from the source tree and passes the options on.
@@ -561,6 +622,10 @@ int runDemo(const Args& a) {
 
 }  // namespace
 
+namespace {
+int dispatch(const Args& args, int argc, char** argv);
+}
+
 int main(int argc, char** argv) {
 #ifdef __GLIBC__
     // Per patch the solvers allocate and free a few hundred kB (sparse factors, triplets);
@@ -574,6 +639,38 @@ int main(int argc, char** argv) {
 #endif
     const Args args = parse(argc, argv);
     try {
+#ifdef NURBS_ATLAS_HAS_CAD
+        // A CAD file is read (and the job run) in a child process: a file that crashes or
+        // hangs Open CASCADE ends with a message and exit code 1, never by a signal.
+        if (args.command == "atlas" || args.command == "flatten" || args.command == "bench-charts" ||
+            args.command == "read-cad") {
+            for (const auto& file : args.positional)
+                if (isCadFile(file)) {
+                    cli::ContainLimits limits;
+                    limits.seconds = doubleOption(args, "timeout", 900.0, 0.0, 1e7);
+#if !defined(__SANITIZE_ADDRESS__)
+                    // Three quarters of the machine's memory unless told otherwise (not under
+                    // AddressSanitizer, whose shadow memory needs the address space).
+                    const double ram = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGESIZE));
+                    limits.memoryBytes = doubleOption(args, "memory-limit", 0.75 * ram / (1 << 20), 0.0, 1e9) * (1 << 20);
+#endif
+                    return cli::runContained(file, limits, [&] { return dispatch(args, argc, argv); });
+                }
+        }
+#endif
+        return dispatch(args, argc, argv);
+    } catch (const InvalidInput& e) {
+        std::cerr << "nurbs-atlas: invalid input:\n" << e.what() << "\n";
+        return 1;
+    } catch (const std::exception& e) {
+        std::cerr << "nurbs-atlas: " << e.what() << "\n";
+        return 1;
+    }
+}
+
+namespace {
+int dispatch(const Args& args, int argc, char** argv) {
+    try {
         if (args.command == "demo") return runDemo(args);
         if (args.command == "flatten") return runFlatten(args);
         if (args.command == "atlas") return runAtlas(args);
@@ -581,6 +678,9 @@ int main(int argc, char** argv) {
         if (args.command == "bench-flatten") return runBenchFlatten(args);
         if (args.command == "bench-scale") return runBenchScale(args);
         if (args.command == "bench") return runBench(argc, argv);
+#ifdef NURBS_ATLAS_HAS_CAD
+        if (args.command == "read-cad") return runReadCad(args);
+#endif
         if (args.command.empty() || args.command == "help" || args.options.count("help")) {
             std::cout << kUsage;
             return args.command.empty() ? 2 : 0;
@@ -595,3 +695,4 @@ int main(int argc, char** argv) {
         return 1;
     }
 }
+}  // namespace

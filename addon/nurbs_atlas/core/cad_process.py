@@ -1,0 +1,130 @@
+"""Reading a CAD file in a child process: the command line's ``read-cad`` (shipped inside the
+add-on package as ``nurbs-atlas``) reads and meshes the file with Open CASCADE and hands back
+the model, the report, the shape and the mesh as files; a child that crashes, hangs past the
+time limit or is cancelled becomes a CadReadError naming the file and what happened, and the
+calling process (Blender) is never touched by Open CASCADE's faults. No bpy here."""
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import tempfile
+import time
+
+import numpy as np
+
+DEFAULT_TIMEOUT = 900.0  # seconds: a large assembly reads in well under a minute here
+
+
+class CadReadError(ValueError):
+    """A CAD file that could not be read: the message names the file and the reason."""
+
+
+def reader_command():
+    """The command line program that reads CAD files: beside this package, or $NURBS_ATLAS_CLI."""
+    env = os.environ.get("NURBS_ATLAS_CLI")
+    if env:
+        return env
+    path = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "nurbs-atlas")
+    if not os.access(path, os.X_OK):
+        raise CadReadError(f"the CAD reader is missing: expected the program {path} (part of the add-on's build)")
+    return path
+
+
+class CadRead:
+    """What read-cad wrote: `data` (the model as model_store data), `faces`, `trimmed_faces`,
+    `format`, `skipped` [(face, reason)], `repaired_pcurves`, `brep` (bytes) and `mesh` (dict
+    of arrays as native tessellate(): positions, parameters, vertex_patch, triangles,
+    triangle_patch) when a deflection was given."""
+
+    def __init__(self, folder, with_mesh):
+        with open(os.path.join(folder, "model.json")) as f:
+            self.data = json.load(f)
+        with open(os.path.join(folder, "report.json")) as f:
+            report = json.load(f)
+        self.faces = int(report["faces"])
+        self.trimmed_faces = int(report["trimmed_faces"])
+        self.format = report["format"]
+        self.repaired_pcurves = int(report.get("repaired_pcurves", 0))
+        self.skipped = [(int(face), str(reason)) for face, reason in report["skipped"]]
+        with open(os.path.join(folder, "shape.brep"), "rb") as f:
+            self.brep = f.read()
+        self.mesh = read_mesh(os.path.join(folder, "mesh.bin")) if with_mesh else None
+        self._model = None
+
+    @property
+    def model(self):
+        """The native Model (built on first use)."""
+        if self._model is None:
+            from . import model_store
+            self._model = model_store.model_from_data(self.data)
+        return self._model
+
+
+def read_mesh(path):
+    """mesh.bin of read-cad as arrays (its layout is in the command line's read-cad)."""
+    raw = np.fromfile(path, dtype=np.uint8)
+    if raw.size < 24 or bytes(raw[:8]) != b"NAMESH1\0":
+        raise CadReadError(f"{path}: not a mesh written by read-cad")
+    nv, nt = (int(x) for x in raw[8:24].view(np.int64))
+    sizes = [nv * 24, nv * 16, nv * 4, nt * 12, nt * 4]
+    if raw.size != 24 + sum(sizes):
+        raise CadReadError(f"{path}: expected {24 + sum(sizes)} bytes for {nv} vertices and {nt} triangles, found {raw.size}")
+    out, at = {}, 24
+    for key, size, dtype, shape in (("positions", sizes[0], np.float64, (nv, 3)), ("parameters", sizes[1], np.float64, (nv, 2)),
+                                    ("vertex_patch", sizes[2], np.int32, (nv,)), ("triangles", sizes[3], np.int32, (nt, 3)),
+                                    ("triangle_patch", sizes[4], np.int32, (nt,))):
+        out[key] = raw[at:at + size].view(dtype).reshape(shape).copy()
+        at += size
+    return out
+
+
+def read_cad(path, deflection=None, timeout=DEFAULT_TIMEOUT, cancelled=None, command=None, poll=0.05):
+    """Reads `path` in a child process (and meshes it at the relative `deflection`, if given).
+
+    `cancelled()` is asked every `poll` seconds; when it says yes the child is killed and
+    CadReadError("... cancelled") raised. `command` replaces the reader program (tests).
+    Raises CadReadError when the child fails, crashes, takes longer than `timeout` seconds or
+    is cancelled; its message names the file."""
+    name = os.path.basename(path)
+    if not os.path.isfile(path):
+        raise CadReadError(f"{name}: expected an existing CAD file, found no such file ({path})")
+    folder = tempfile.mkdtemp(prefix="nurbs_atlas_cad_")
+    try:
+        argv = list(command) if command else [reader_command()]
+        argv += ["read-cad", path, "--out", folder, "--timeout", "0"]  # the time limit is kept here
+        if deflection is not None:
+            argv += ["--deflection", repr(float(deflection))]
+        with open(os.path.join(folder, "stderr.txt"), "w+b") as err:
+            child = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=err, stdin=subprocess.DEVNULL)
+            start = time.monotonic()
+            while True:
+                try:
+                    code = child.wait(timeout=poll)
+                    break
+                except subprocess.TimeoutExpired:
+                    pass
+                if cancelled is not None and cancelled():
+                    child.kill()
+                    child.wait()
+                    raise CadReadError(f"{name}: reading cancelled")
+                if timeout and time.monotonic() - start > timeout:
+                    child.kill()
+                    child.wait()
+                    raise CadReadError(f"{name}: the reader took longer than {timeout:g} s and was stopped")
+            err.seek(0)
+            message = err.read().decode("utf-8", "replace").strip()
+        if code < 0:
+            raise CadReadError(f"{name}: the reader crashed ({signal.Signals(-code).name}): the file is probably damaged")
+        if code != 0:
+            lines = [line.removeprefix("nurbs-atlas: ") for line in message.splitlines()]
+            lines = [line for line in lines if line.strip() and line.strip() != "invalid input:"]
+            raise CadReadError("; ".join(lines) if lines else f"{name}: the reader failed (exit code {code})")
+        try:
+            return CadRead(folder, deflection is not None)
+        except (OSError, ValueError, KeyError) as exc:
+            raise CadReadError(f"{name}: the reader's output is incomplete: {exc}") from exc
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+

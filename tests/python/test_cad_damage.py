@@ -1,0 +1,133 @@
+"""Damaged CAD files never end a process by a signal: seeded variants of the embedded parts
+(STEP and IGES) and of small shared models go through the command line (`atlas`, `read-cad`)
+and through the add-on's reader (core.cad_process); every failure is a message naming the
+file. Variants that crash Open CASCADE in-process are among them (counted). A reader that
+hangs is stopped by the time limit. Run with Debian's python3 and PYTHONPATH=addon."""
+
+import os
+import subprocess
+import sys
+import tempfile
+from concurrent.futures import ThreadPoolExecutor
+
+sys.path.insert(0, os.path.dirname(__file__))
+from cad_damage import damage  # noqa: E402
+from nurbs_atlas.core import cad_process  # noqa: E402
+from nurbs_atlas.core.native import native  # noqa: E402
+
+CLI = os.environ.get("NURBS_ATLAS_CLI") or cad_process.reader_command()
+MODELS = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", "..", "..", "shared", "data", "models"))
+failures = []
+
+
+def check(ok, what):
+    if not ok:
+        failures.append(what)
+        print("FAIL:", what)
+
+
+def run_cli(args):
+    return subprocess.run([CLI, *args], capture_output=True, text=True, timeout=600)
+
+
+def one_variant(path, command):
+    """(in-process crash?, checks) for one damaged file through the CLI and cad_process."""
+    name = os.path.basename(path)
+    out = path + ".out"
+    r = run_cli([command, path, "--out", out] + (["--deflection", "1e-3"] if command == "read-cad" else []))
+    problems = []
+    if r.returncode < 0:
+        problems.append(f"{name}: the command line ended by signal {-r.returncode}")
+    elif r.returncode != 0 and name not in r.stderr:
+        problems.append(f"{name}: the command line failed (exit {r.returncode}) without naming the file: {r.stderr!r}")
+    crashed = "crashed" in r.stderr
+    try:
+        cad = cad_process.read_cad(path, 1e-3)
+        if cad.mesh is None or len(cad.data["patches"]) + len(cad.skipped) != cad.faces:
+            problems.append(f"{name}: read, but patches + skipped != faces")
+    except cad_process.CadReadError as exc:
+        if name not in str(exc):
+            problems.append(f"{name}: the add-on's reader failed without naming the file: {exc}")
+    return crashed, problems
+
+
+def test_variants():
+    work = tempfile.mkdtemp(prefix="nurbs_atlas_damage_")
+    sources = []
+    for maker, stem in ((native().write_cad_demo_part, "part"), (native().write_cad_revolved_part, "knob")):
+        for ext, count in ((".step", 100 if stem == "part" else 25), (".igs", 60 if stem == "part" else 25)):
+            path = os.path.join(work, stem + ext)
+            maker(path)
+            sources.append((path, count, "atlas"))
+    for name in ("bug28366_fuselage.stp", "occ22470.igs", "trj4_k1_geo-ac-214.stp"):
+        path = os.path.join(MODELS, name)
+        check(os.path.isfile(path), f"shared model {path} present (CI has ../shared)")
+        if os.path.isfile(path):
+            sources.append((path, 10, "read-cad"))
+    jobs = []
+    for src, count, command in sources:
+        data = open(src, "rb").read()
+        base, ext = os.path.splitext(os.path.basename(src))
+        for seed in range(count):
+            path = os.path.join(work, f"{base}-{seed}{ext}")
+            with open(path, "wb") as f:
+                f.write(damage(data, seed))
+            jobs.append((path, command))
+    with ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as pool:
+        results = list(pool.map(lambda j: one_variant(*j), jobs))
+    crashed = sum(c for c, _ in results)
+    for _, problems in results:
+        for p in problems:
+            check(False, p)
+    print(f"{len(jobs)} damaged files; {crashed} crashed the reader in its child process, every one reported")
+    check(crashed > 0, "some damaged files crash Open CASCADE (so containment was exercised)")
+
+
+def test_time_limit():
+    with tempfile.TemporaryDirectory() as d:
+        path = os.path.join(d, "knob.step")
+        native().write_cad_revolved_part(path)
+        # A reader that hangs: a test double that sleeps in place of the reader program.
+        try:
+            cad_process.read_cad(path, 1e-3, timeout=1.0, command=[sys.executable, "-c", "import time; time.sleep(60)"])
+            check(False, "a hanging reader is stopped")
+        except cad_process.CadReadError as exc:
+            check("knob.step" in str(exc) and "longer than 1 s" in str(exc), f"hang reported: {exc}")
+        stopped = {"n": 0}
+
+        def cancel():
+            stopped["n"] += 1
+            return stopped["n"] > 3
+        try:
+            cad_process.read_cad(path, 1e-3, cancelled=cancel, command=[sys.executable, "-c", "import time; time.sleep(60)"])
+            check(False, "a cancelled read raises")
+        except cad_process.CadReadError as exc:
+            check("cancelled" in str(exc), f"cancel reported: {exc}")
+        r = run_cli(["read-cad", path, "--out", os.path.join(d, "o"), "--deflection", "1e-4", "--timeout", "0.01"])
+        check(r.returncode == 1 and "timed out after 0.01 s" in r.stderr and "knob.step" in r.stderr,
+              f"the command line's own time limit: {r.returncode} {r.stderr!r}")
+
+
+def test_clean_read_matches_in_process():
+    """The child's model and mesh are the in-process reader's, exactly."""
+    with tempfile.TemporaryDirectory() as d:
+        path = os.path.join(d, "part.step")
+        native().write_cad_demo_part(path)
+        mine = cad_process.read_cad(path, 1e-3)
+        ref = native().read_cad(path)
+        brep = ref.brep()  # before meshing: the shape without a triangulation, as the child writes it
+        mesh = ref.tessellate(1e-3)
+        import json
+
+        import numpy as np
+        check(mine.data == json.loads(ref.model.to_json()), "model as read in-process")
+        check(all(np.array_equal(mine.mesh[k], mesh[k]) for k in mesh), "mesh as meshed in-process")
+        check(mine.brep == brep and mine.faces == ref.faces and mine.skipped == list(ref.skipped),
+              "shape, face count and skipped faces as in-process")
+
+
+test_clean_read_matches_in_process()
+test_time_limit()
+test_variants()
+print(f"{len(failures)} failed")
+sys.exit(1 if failures else 0)
