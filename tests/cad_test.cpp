@@ -396,3 +396,27 @@ TEST_CASE("regression: seam pcurves broken by the NURBS conversion are rebuilt, 
     std::filesystem::remove(good);
     std::filesystem::remove(bad);
 }
+
+TEST_CASE("shared CAD models: the threshold decides the charts, each within its tolerance", "[cad][shared][tolerance]") {
+    for (const char* name : {"occ22470.igs", "ec_turbine-A.stp"}) {
+        const std::string path = fixtures::sharedModel(name);
+        if (path.empty()) {
+            FAIL("../shared/data/models/" << name << " not found (CI has ../shared)");
+            continue;
+        }
+        const CadImport cad = readCad(path);
+        const std::vector<FlattenResult> flats = flattenModel(cad.model);
+        std::vector<std::size_t> charts;
+        for (double t : {0.05, 0.1, 0.5}) {
+            AtlasOptions o;
+            o.charts.threshold = t;
+            const AtlasResult a = buildAtlas(cad.model, o);
+            INFO(name << " at t = " << t << ": " << a.charts.size() << " charts");
+            CHECK(a.overall.foldovers == 0);
+            fixtures::checkChartsWithinTolerance(cad.model, flats, a, t);
+            charts.push_back(a.charts.size());
+        }
+        INFO(name << ": " << charts[0] << ", " << charts[1] << ", " << charts[2] << " charts at t = 0.05, 0.1, 0.5");
+        CHECK(charts.back() < charts.front());  // (not monotone at every step: see the KNOWN SHORTFALL in charts_test)
+    }
+}

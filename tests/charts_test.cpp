@@ -540,3 +540,94 @@ TEST_CASE("packing honours cancellation", "[pack]") {
         CHECK_THROWS_AS(packCharts(lShapes(5), o, &ctx), Cancelled);
     }
 }
+
+namespace {
+
+Model revolvedPieces(const Profile& profile, int around, double a0 = 0.0) {
+    Model m;
+    const double pi = 3.14159265358979323846;
+    for (int k = 0; k < around; ++k) {
+        Patch p;
+        p.surface = revolve(profile, a0 + 2 * pi * k / around, a0 + 2 * pi * (k + 1) / around);
+        p.name = "piece " + std::to_string(k);
+        m.patches.push_back(std::move(p));
+    }
+    return m;
+}
+
+/// A sphere of radius 1 in 8 octants (quarter turns of two quarter arcs).
+Model sphereOctants() {
+    const double pi = 3.14159265358979323846;
+    Model m = revolvedPieces(arcProfile({0, 0}, 1.0, -pi / 2, 0.0), 4);
+    const Model top = revolvedPieces(arcProfile({0, 0}, 1.0, 0.0, pi / 2), 4);
+    m.patches.insert(m.patches.end(), top.patches.begin(), top.patches.end());
+    return m;
+}
+
+}  // namespace
+
+TEST_CASE("the threshold decides the charts: fewer at a large tolerance, each within it", "[charts][atlas][tolerance]") {
+    std::vector<std::pair<std::string, Model>> models = {{"demo", demoModel()}};
+    const std::string teapot = sharedModel("teapot.bpt");
+    if (!teapot.empty()) models.emplace_back("teapot", readBpt(teapot));
+    else WARN("../shared/data/models/teapot.bpt not found: teapot skipped");
+    for (const auto& [name, model] : models) {
+        std::vector<int> charts;
+        const std::vector<FlattenResult> flats = flattenModel(model);
+        for (double t : {0.05, 0.1, 0.2, 0.5}) {
+            AtlasOptions o;
+            o.charts.threshold = t;
+            const AtlasResult a = buildAtlas(model, o);
+            charts.push_back(static_cast<int>(a.charts.size()));
+            INFO(name << " at t = " << t << ": " << a.charts.size() << " charts");
+            CHECK(a.overall.foldovers == 0);
+            fixtures::checkChartsWithinTolerance(model, flats, a, t);
+        }
+        INFO(name << ": charts at t = 0.05, 0.1, 0.2, 0.5: " << charts[0] << " " << charts[1] << " " << charts[2] << " "
+                  << charts[3]);
+        if (name != "demo") CHECK(charts.back() < charts.front());  // the demo's 8 are its parts' minimum
+        else CHECK(charts.back() <= charts.front());
+    }
+}
+
+// Overlap removal's greedy merging can split a larger chart of a larger tolerance into more
+// charts than a smaller tolerance gives (teapot: 17 charts at 0.2, 19 at 0.5).
+TEST_CASE("KNOWN SHORTFALL: the chart count never rises with the threshold", "[charts][atlas][tolerance][!mayfail]") {
+    const std::string teapot = sharedModel("teapot.bpt");
+    if (teapot.empty()) FAIL("../shared/data/models/teapot.bpt not found (CI has ../shared)");
+    const Model model = readBpt(teapot);
+    std::vector<std::size_t> charts;
+    for (double t : {0.02, 0.05, 0.1, 0.2, 0.5}) {
+        AtlasOptions o;
+        o.charts.threshold = t;
+        charts.push_back(buildAtlas(model, o).charts.size());
+    }
+    INFO("teapot charts at t = 0.02 ... 0.5: " << charts[0] << " " << charts[1] << " " << charts[2] << " " << charts[3]
+                                               << " " << charts[4]);
+    CHECK(std::is_sorted(charts.rbegin(), charts.rend()));
+}
+
+TEST_CASE("developable rings are one chart at any threshold; a sphere's octants merge as it grows", "[charts][atlas][tolerance]") {
+    const Model cylinder = cylinderPatches(0.5, 1.0, 4);
+    const Model cone = revolvedPieces(lineProfile(0.2, 0.0, 0.8, 1.0), 3);
+    const Model sphere = sphereOctants();
+    std::vector<int> sphereCharts;
+    for (double t : {0.02, 0.05, 0.1, 0.2, 0.5}) {
+        AtlasOptions o;
+        o.charts.threshold = t;
+        for (const auto& [name, model] : {std::pair<std::string, const Model*>{"cylinder", &cylinder}, {"cone", &cone}}) {
+            const AtlasResult a = buildAtlas(*model, o);
+            INFO(name << " at t = " << t);
+            CHECK(a.charts.size() == 1);
+            CHECK(a.overall.l2Stretch < 1.001);
+        }
+        const AtlasResult s = buildAtlas(sphere, o);
+        INFO("sphere at t = " << t << ": " << s.charts.size() << " charts");
+        CHECK(s.overall.foldovers == 0);
+        checkMesh(sphere, s);
+        sphereCharts.push_back(static_cast<int>(s.charts.size()));
+    }
+    INFO("sphere charts from t = 0.02 to 0.5: " << sphereCharts[0] << " ... " << sphereCharts.back());
+    CHECK(std::is_sorted(sphereCharts.rbegin(), sphereCharts.rend()));
+    CHECK(sphereCharts.back() < sphereCharts.front());
+}

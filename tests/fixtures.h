@@ -2,6 +2,9 @@
 // Test fixtures shared by the test files: analytic patches and the optional
 // shared data folder (../shared next to the checkout).
 #include <cmath>
+
+#include <Eigen/SVD>
+#include <catch2/catch.hpp>
 #include <filesystem>
 #include <string>
 
@@ -11,6 +14,57 @@
 namespace fixtures {
 
 using namespace nurbs_atlas;
+
+/// Of a patch's surface (a 40 × 40 grid over its domain, inside the trim): the area where
+/// texture `t`, scaled by 1/scale, keeps the tolerance `tol` (area σ in [1/(1+tol), 1+tol],
+/// angle Γ/γ ≤ 1+tol), and the area measured. Independent of the chart code.
+inline std::pair<double, double> toleranceArea(const Patch& patch, const TextureSurface& t, double scale, double tol) {
+    const auto du = patch.surface.domainU(), dv = patch.surface.domainV();
+    const auto polys = patch.isTrimmed() ? trimPolygons(patch, 8) : std::vector<std::vector<Eigen::Vector2d>>{};
+    double all = 0.0, in = 0.0;
+    const int N = 40;
+    for (int j = 0; j < N; ++j)
+        for (int i = 0; i < N; ++i) {
+            const double u = du[0] + (du[1] - du[0]) * (i + 0.5) / N, v = dv[0] + (dv[1] - dv[0]) * (j + 0.5) / N;
+            if (patch.isTrimmed() && !insideTrim(polys, {u, v})) continue;
+            const SurfacePoint p = patch.surface.evaluate(u, v, 1);
+            const auto x = t.evaluate(u, v, 1);
+            const double dA = p.du.cross(p.dv).norm();
+            if (!(dA > 0.0)) continue;
+            Eigen::Matrix<double, 3, 2> JS;
+            JS << p.du, p.dv;
+            Eigen::Matrix2d JT;
+            JT << x.du / scale, x.dv / scale;
+            all += dA;
+            if (!(std::abs(JT.determinant()) > 0.0)) continue;
+            const Eigen::JacobiSVD<Eigen::Matrix<double, 3, 2>> svd(JS * JT.inverse());
+            const double G = svd.singularValues()[0], g = svd.singularValues()[1];
+            if (G * g <= 1 + tol && G * g >= 1 / (1 + tol) && G / g <= 1 + tol) in += dA;
+        }
+    return {in, all};
+}
+
+/// The threshold's promise (charts.h): every chart of several patches keeps at least 95 %
+/// of its surface within the tolerance t, besides what its patches' own flattenings
+/// (`flats`, as the atlas fitted them) already leave outside; 2 % slack for sampling
+/// differently from the chart code.
+inline void checkChartsWithinTolerance(const Model& model, const std::vector<FlattenResult>& flats,
+                                       const AtlasResult& a, double t) {
+    for (const AtlasChart& c : a.charts) {
+        if (c.patches.size() < 2) continue;
+        double in = 0.0, all = 0.0, ownOut = 0.0;
+        for (int p : c.patches) {
+            const auto [i, n] = toleranceArea(model.patches[p], a.patches[p].texture, a.atlasScale, t);
+            in += i;
+            all += n;
+            const auto [oi, on] = toleranceArea(model.patches[p], fitTextureSurface(model.patches[p], flats[p]).texture, 1.0, t);
+            ownOut += on - oi;
+        }
+        INFO("t = " << t << ", chart of " << c.patches.size() << " patches from " << c.patches.front() << ": "
+                    << in / all << " of its area within the tolerance, own flattenings " << 1 - ownOut / all);
+        CHECK(in / all >= 0.95 - ownOut / all - 0.02);
+    }
+}
 
 inline Patch patchOf(NurbsSurface s, const std::string& name) {
     Patch p;

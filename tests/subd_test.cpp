@@ -101,7 +101,11 @@ TEST_CASE("the cube: irregular vertices refined, the limit within the fit's boun
     std::vector<double> centre;
     for (const Patch& p : sm.model.patches) centre.push_back(p.surface.evaluatePoint(0.5, 0.5).norm());
     for (double d : centre) CHECK(d == Approx(centre[0]).epsilon(1e-9));
-    const AtlasResult atlas = buildAtlas(sm.model);
+    // The cube's limit is a closed, rounded surface: within a 10 % tolerance its six faces stay
+    // apart; within 30 % they sew into fewer charts.
+    AtlasOptions o;
+    o.charts.threshold = 0.3;
+    const AtlasResult atlas = buildAtlas(sm.model, o);
     const UvCheck c = checkAtlasMesh(atlas, atlasMeshOf(tessellateUniform(sm.model, subdivisionSegments(sm, 3)), atlas));
     INFO("charts " << atlas.charts.size() << ", L2 " << atlas.overall.l2Stretch << ", overlaps " << c.overlapsWithinCharts
                    << ", flipped " << c.flipped << ", gap " << c.maxSeamGap);

@@ -319,6 +319,7 @@ py::dict atlasSummary(const AtlasResult& a) {
     d["overlap_cuts"] = s.overlapCuts;
     d["orientation_cuts"] = s.orientationCuts;
     d["adjustment_cuts"] = s.adjustmentCuts;
+    d["patches_beyond_tolerance"] = s.patchesBeyondTolerance;
     d["max_gap"] = s.maxGapAfter;
     d["overlaps_within_charts"] = s.overlapsWithinCharts;
     py::dict t;

@@ -199,7 +199,8 @@ std::string atlasJson(const Model& model, const AtlasResult& a) {
         .field("packing_efficiency", a.packingEfficiency).field("atlas_scale", a.atlasScale);
     const ChartStats& s = a.chartStats;
     w.key("chart_stats").beginObject().field("segmentation_cuts", s.cuts).field("threshold_cuts", s.thresholdCuts).field("seconds_threshold_phase", s.secondsThreshold).field("overlap_cuts", s.overlapCuts)
-        .field("orientation_cuts", s.orientationCuts).field("adjustment_cuts", s.adjustmentCuts).field("relaxations", s.relaxations)
+        .field("orientation_cuts", s.orientationCuts).field("adjustment_cuts", s.adjustmentCuts)
+        .field("patches_beyond_tolerance", s.patchesBeyondTolerance).field("relaxations", s.relaxations)
         .field("longest_remaining", s.longestRemaining).field("longest_remaining_ratio", s.longestRemainingRatio)
         .field("adjust_rounds", s.adjustRounds).field("max_gap_before", s.maxGapBefore)
         .field("max_gap_after", s.maxGapAfter).field("overlaps_within_charts", s.overlapsWithinCharts).endObject();

@@ -38,6 +38,10 @@ using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 constexpr double kPi = 3.14159265358979323846;
+/// The weight of a patch's uniform strain against its sewn gaps in relaxAffine, per unit
+/// of |B − R|² and of size²: closing a gap of g by a strain of g / size costs this share
+/// of leaving it open, so the relaxation closes most of every gap it can share out.
+constexpr double kStrainWeight = 0.05;
 
 double wrapAngle(double a) {
     a = std::fmod(a + kPi, 2.0 * kPi);
@@ -437,6 +441,82 @@ struct Solver {
         }
     }
 
+    // Per patch: its placement B_p x + d_p after relaxAffine (the rigid R_p, c_p stay as they are).
+    std::vector<Eigen::Matrix2d> B;
+    std::vector<Eigen::Vector2d> d;
+
+    /// The sewn chart relaxed as one. Each patch of the component `comp` may, besides its
+    /// rigid motion, stretch and shear uniformly: its placement becomes B_p x + d_p, at a
+    /// cost of kStrainWeight · W_p · size_p² · |B_p − R_p|² (W_p the weight of its sewn
+    /// springs, R_p its rigid rotation, which keeps the alignment's bound), against the sewn
+    /// gaps Σ w |B_a x − B_b y + d_a − d_b|². The gaps the rigid placement leaves are so
+    /// shared out over the chart's patches as uniform strain, instead of being closed by
+    /// the adjustment next to each seam. The energy is quadratic, and the two rows of every
+    /// B_p with d_p form two systems with one matrix: one sparse solve.
+    void relaxAffine(const std::vector<int>& comp) {
+        const int m = static_cast<int>(comp.size());
+        for (int p : comp) {
+            B[p] = R[p];
+            d[p] = c[p];
+        }
+        if (m < 2) return;
+        if (localIndex.size() != static_cast<std::size_t>(n)) localIndex.assign(n, -1);
+        std::vector<int>& local = localIndex;
+        for (int k = 0; k < m; ++k) local[comp[k]] = k;
+        std::vector<Eigen::Triplet<double>> trip;
+        std::vector<double> W(m, 0.0);
+        for (int p : comp)
+            for (int s : incident[p]) {
+                const Spring& sp = g.springs[s];
+                if (!active[s] || sp.a != p || local[sp.b] < 0) continue;
+                const int ia = 3 * local[sp.a], ib = 3 * local[sp.b];
+                const double w = sp.weight;
+                const double ja[3] = {tA[s].x(), tA[s].y(), 1.0}, jb[3] = {-tB[s].x(), -tB[s].y(), -1.0};
+                for (int x = 0; x < 3; ++x)
+                    for (int y = 0; y < 3; ++y) {
+                        trip.emplace_back(ia + x, ia + y, w * ja[x] * ja[y]);
+                        trip.emplace_back(ib + x, ib + y, w * jb[x] * jb[y]);
+                        trip.emplace_back(ia + x, ib + y, w * ja[x] * jb[y]);
+                        trip.emplace_back(ib + x, ia + y, w * jb[x] * ja[y]);
+                    }
+                W[local[sp.a]] += w;
+                W[local[sp.b]] += w;
+            }
+        double Wmax = 0.0;
+        for (double w : W) Wmax = std::max(Wmax, w);
+        if (!(Wmax > 0.0)) {
+            for (int p : comp) local[p] = -1;
+            return;
+        }
+        Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(3 * m, 2);
+        for (int k = 0; k < m; ++k) {
+            const int p = comp[k];
+            const double strain = kStrainWeight * std::max(W[k], 1e-9 * Wmax) * size[p] * size[p];
+            // A tiny pull of d_p to the rigid c_p fixes the component's free translation.
+            const double pin = 1e-10 * std::max(W[k], 1e-9 * Wmax);
+            for (int x = 0; x < 2; ++x) trip.emplace_back(3 * k + x, 3 * k + x, strain);
+            trip.emplace_back(3 * k + 2, 3 * k + 2, pin);
+            for (int r = 0; r < 2; ++r) {
+                rhs(3 * k, r) = strain * R[p](r, 0);
+                rhs(3 * k + 1, r) = strain * R[p](r, 1);
+                rhs(3 * k + 2, r) = pin * c[p][r];
+            }
+        }
+        Eigen::SparseMatrix<double> A(3 * m, 3 * m);
+        A.setFromTriplets(trip.begin(), trip.end());
+        Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(A);
+        if (ldlt.info() == Eigen::Success) {
+            const Eigen::MatrixXd X = ldlt.solve(rhs);
+            if (X.allFinite())
+                for (int k = 0; k < m; ++k) {
+                    const int p = comp[k];
+                    B[p] << X(3 * k, 0), X(3 * k + 1, 0), X(3 * k, 1), X(3 * k + 1, 1);
+                    d[p] = Eigen::Vector2d(X(3 * k + 2, 0), X(3 * k + 2, 1));
+                }
+        }
+        for (int p : comp) local[p] = -1;
+    }
+
     std::vector<int> localIndex;  // newtonRelax's scratch: per patch its index in the window, or -1
     std::vector<Eigen::Matrix<double, 6, 6>> blocks;  // newtonRelax: one per seam of the window
     std::vector<std::array<int, 2>> blockPatches;
@@ -586,6 +666,10 @@ constexpr double kTrialTolerance = 1e-4;
 /// Relative difference of two cut ranks below which they count as equal (see nextCut).
 constexpr double kRankTie = 1e-5;
 constexpr int kTrialRounds = 5;
+/// The share of a patch's surface area that sewing may put outside the tolerance (paper
+/// Fig. 7: most of the atlas inside the threshold; here every patch keeps 95 % of its area
+/// inside, besides what its own flattening already leaves outside).
+constexpr double kOutsideShare = 0.05;
 
 // The least-squares system of one patch's adjustment: rows at its sewn points and
 // across its self seam, factorised once. It depends on the patch's basis and on
@@ -610,6 +694,21 @@ struct AdjustContext {
     const std::vector<std::vector<int>>* incidentOf;  // per patch: its springs (both sides)
     const std::vector<std::vector<int>>* selfOf;      // per patch: its self-seam springs
 };
+
+/// How wide a flattened patch is: twice its area over its perimeter (half the side of a
+/// square, the width of a long strip), from its outline loops in its own texture space.
+/// Closing a gap of g deforms a patch by about g / width (see localRank in buildCharts).
+double patchWidth(const std::vector<std::vector<Eigen::Vector2d>>& loops) {
+    double area = 0.0, perimeter = 0.0;
+    for (const auto& loop : loops)
+        for (std::size_t k = 0; k < loop.size(); ++k) {
+            const Eigen::Vector2d& a = loop[k];
+            const Eigen::Vector2d& b = loop[(k + 1) % loop.size()];
+            area += 0.5 * cross2(a, b);
+            perimeter += (b - a).norm();
+        }
+    return perimeter > 0.0 ? 2.0 * std::abs(area) / perimeter : 0.0;
+}
 
 struct Adjusted {
     int rounds = 0;
@@ -824,24 +923,40 @@ Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active
 
 struct PatchHealth {
     long foldovers = 0;
-    double l2 = 1.0;
+    double outside = 0.0;  ///< share of the patch's surface area outside the tolerance
 };
 
-/// Fold-overs and L2 stretch of a texture on a 16×16 grid (a quick check, not the
-/// reported metric).
-PatchHealth patchHealth(const Patch& patch, const TextureSurface& texture, int orientation) {
+/// Whether the map from texture to surface at one sample keeps the tolerance t: area
+/// σ = Γγ within [1/(1+t), 1+t] and angle Γ/γ within 1+t (Γ ≥ γ its singular values).
+bool withinTolerance(const Eigen::Matrix<double, 3, 2>& JS, const Eigen::Matrix2d& JT, double t) {
+    const double det = JT.determinant();
+    if (!(std::abs(det) > 0.0)) return false;
+    const Eigen::Matrix<double, 3, 2> J = JS * JT.inverse();
+    const Eigen::Matrix2d G = J.transpose() * J;  // eigenvalues Γ², γ²
+    const double tr = G.trace(), d = std::max(G.determinant(), 0.0);
+    const double disc = std::sqrt(std::max(0.25 * tr * tr - d, 0.0));
+    const double big2 = 0.5 * tr + disc, small2 = std::max(0.5 * tr - disc, 0.0);
+    if (!(small2 > 0.0)) return false;
+    const double sigma = std::sqrt(big2 * small2), angle = std::sqrt(big2 / small2);
+    return sigma <= 1.0 + t && sigma >= 1.0 / (1.0 + t) && angle <= 1.0 + t;
+}
+
+/// Fold-overs of a texture and the share of the patch's area outside the tolerance t
+/// (a quick check on a fixed set of samples, not the reported metric).
+PatchHealth patchHealth(const Patch& patch, const TextureSurface& texture, int orientation, double t) {
     const NurbsSurface& s = patch.surface;
     const auto polys = patch.isTrimmed() ? trimPolygons(patch, 8) : std::vector<std::vector<Eigen::Vector2d>>{};
     // Over the trim's box (a trimmed face may keep a small part of its domain).
     const auto [du, dv] = keptDomain(patch, polys);
-    // 12 cell centres per direction, two lines just inside the border, where the
+    // Fold-overs: 12 cell centres per direction, two lines just inside the border, where the
     // adjustment moves the net most (a fold often sits in a corner), and the middle of
-    // every knot span of the texture (a long strip of many spans folded between the
-    // 12: cornetta face 104, three fold-over samples in 9 spans), at most 24 of those.
+    // every knot span of the texture (a long strip of many spans can fold between the 12),
+    // at most 24 of those. The share outside the tolerance: the 12 × 12 cell centres,
+    // weighted by their surface area.
     auto params = [&](const std::array<double, 2>& d, const std::vector<double>& knots) {
-        std::vector<double> ts = {0.002, 0.02, 0.98, 0.998};
-        for (int k = 0; k < 12; ++k) ts.push_back((k + 0.5) / 12);
-        for (auto& t : ts) t = d[0] + (d[1] - d[0]) * t;
+        std::vector<std::pair<double, bool>> ts = {{0.002, false}, {0.02, false}, {0.98, false}, {0.998, false}};
+        for (int k = 0; k < 12; ++k) ts.push_back({(k + 0.5) / 12, true});
+        for (auto& x : ts) x.first = d[0] + (d[1] - d[0]) * x.first;
         std::vector<double> inSpans;
         for (std::size_t k = 0; k + 1 < knots.size(); ++k) {
             const double a = std::max(knots[k], d[0]), b = std::min(knots[k + 1], d[1]);
@@ -850,25 +965,32 @@ PatchHealth patchHealth(const Patch& patch, const TextureSurface& texture, int o
         }
         const std::size_t room = 24;
         for (std::size_t k = 0; k < std::min(room, inSpans.size()); ++k)
-            ts.push_back(inSpans[inSpans.size() <= room ? k : k * inSpans.size() / room]);
+            ts.push_back({inSpans[inSpans.size() <= room ? k : k * inSpans.size() / room], false});
         std::sort(ts.begin(), ts.end());
         return ts;
     };
-    const std::vector<double> us = params(du, texture.knotsU), vs = params(dv, texture.knotsV);
-    DistortionAccumulator acc;
-    for (double v : vs)
-        for (double u : us) {
+    const auto us = params(du, texture.knotsU), vs = params(dv, texture.knotsV);
+    PatchHealth out;
+    double all = 0.0, bad = 0.0;
+    for (const auto& [v, vCell] : vs)
+        for (const auto& [u, uCell] : us) {
             if (patch.isTrimmed() && !insideTrim(polys, {u, v})) continue;
             const SurfacePoint p = s.evaluate(u, v, 1);
-            const auto t = texture.evaluate(u, v, 1);
+            const auto tx = texture.evaluate(u, v, 1);
             Eigen::Matrix<double, 3, 2> JS;
             JS << p.du, p.dv;
             Eigen::Matrix2d JT;
-            JT << t.du, t.dv;
-            acc.add(JS, JT, 1.0, orientation);
+            JT << tx.du, tx.dv;
+            const double dA = p.du.cross(p.dv).norm();
+            if (!(dA > 0.0)) continue;
+            const double det = JT.determinant() * orientation;
+            if (!(det > 0.0)) ++out.foldovers;
+            if (!(uCell && vCell)) continue;
+            all += dA;
+            if (!(det > 0.0) || !withinTolerance(JS, JT, t)) bad += dA;
         }
-    const DistortionMetrics m = acc.finish();
-    return {m.foldovers, m.l2Stretch};
+    out.outside = all > 0.0 ? bad / all : 0.0;
+    return out;
 }
 
 }  // namespace
@@ -1003,6 +1125,8 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     S.alpha.assign(n, 1e300);
     S.size.assign(n, 1.0);
     S.c.assign(n, Eigen::Vector2d::Zero());
+    S.B.assign(n, Eigen::Matrix2d::Identity());
+    S.d.assign(n, Eigen::Vector2d::Zero());
     std::vector<std::vector<std::vector<Eigen::Vector2d>>> outlines(n);  // per patch, per loop, local
     parallelFor(n, threads, context, [&](int p) {
         S.local[p] = transformed(textures[p], flip[p] < 0, 0.0, Eigen::Vector2d::Zero());
@@ -1095,7 +1219,7 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         int which = -1;
         maxRatio = 0.0;
         for (int k = 0; k < nsp; ++k) {
-            if (!S.active[k] || (only && !(*only)[g.springs[k].a])) continue;
+            if (!S.active[k] || (only && !(*only)[g.springs[k].a] && !(*only)[g.springs[k].b])) continue;
             maxRatio = std::max(maxRatio, ratioOf(k));
             // Ranks within kRankTie of each other are equal, and the lower seam goes
             // first: symmetric seams (a mirrored part) differ only by rounding and by
@@ -1131,6 +1255,8 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     std::vector<std::vector<int>> selfSprings(n);
     for (int k = 0; k < nsp; ++k)
         if (g.springs[k].a == g.springs[k].b) selfSprings[g.springs[k].a].push_back(k);
+    std::vector<double> width(n, 0.0);
+    for (int p = 0; p < n; ++p) width[p] = patchWidth(outlines[p]);
     const AdjustContext actx{model, g, opt, threads, context, &adjustCache, &S.incident, &selfSprings};
     // Outlines of two sewn patches have a vertex at every spring point of their seam on
     // both sides (SpringPoints), so along it they stray apart only by the gaps that are
@@ -1150,13 +1276,19 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         }
         return std::max(2.0 * gap, 1e-7 * std::max(g.patchSize[p], g.patchSize[q]));
     };
-    // The rigid placement as texture NURBS in chart space.
+    // The placement as texture NURBS in chart space: each group (a component of the sewn
+    // seams) relaxed as one (Solver::relaxAffine) from its rigid placement.
     std::vector<TextureSurface> placed(n);
-    auto place = [&](const std::vector<int>& patches) {
-        for (int p : patches) {
-            out.placements[p].rotation = S.theta[p];
-            out.placements[p].translation = S.c[p];
-            placed[p] = transformed(S.local[p], false, S.theta[p], S.c[p]);
+    auto place = [&](const std::vector<std::vector<int>>& groups) {
+        for (const auto& grp : groups) {
+            S.relaxAffine(grp);
+            for (int p : grp) {
+                out.placements[p].rotation = S.theta[p];
+                out.placements[p].translation = S.c[p];
+                out.placements[p].linear = S.B[p];
+                placed[p] = S.local[p];
+                for (auto& x : placed[p].points) x = S.B[p] * x + S.d[p];
+            }
         }
     };
     auto components = [&]() {
@@ -1172,50 +1304,103 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         }
         return groups;
     };
-    // Fold-overs and stretch of every patch as flattened: what the adjustment may not worsen.
+    // Every patch as flattened: its fold-overs, which sewing may not add to, and its share
+    // outside the tolerance.
     std::vector<PatchHealth> healthy(n);
     parallelFor(n, threads, context, [&](int p) {
-        healthy[p] = patchHealth(model.patches[p], S.local[p], out.placements[p].orientation);
+        healthy[p] = patchHealth(model.patches[p], S.local[p], out.placements[p].orientation, opt.threshold);
     });
-    // Which patches of `groups` the textures fold or overstretch (the rest: 0).
-    auto brokenBy = [&](const std::vector<TextureSurface>& tex, const std::vector<std::vector<int>>& groups) {
+    // Which patches of `groups` the textures fold, or deform beyond the tolerance on more
+    // than kOutsideShare of their area besides what their own flattening leaves outside
+    // (the rest: 0).
+    // With `exact`, fold-overs are counted by the quadrature the atlas reports
+    // (accumulateContinuous), so that no fold-over sewing adds gets past the final check.
+    std::vector<long> ownFolds(n, -1);  // per patch: of its own flattening by that quadrature, once needed
+    auto exactFolds = [&](int p, const TextureSurface& t) {
+        DistortionAccumulator acc;
+        accumulateContinuous(model.patches[p], t, acc, 4, out.placements[p].orientation);
+        return acc.finish().foldovers;
+    };
+    auto brokenBy = [&](const std::vector<TextureSurface>& tex, const std::vector<std::vector<int>>& groups,
+                        bool exact = false) {
         std::vector<int> list;
         for (const auto& grp : groups)
             if (grp.size() > 1) list.insert(list.end(), grp.begin(), grp.end());
         std::vector<char> broken(n, 0);
         parallelFor(static_cast<int>(list.size()), threads, context, [&](int i) {
             const int p = list[i];
-            const PatchHealth h = patchHealth(model.patches[p], tex[p], out.placements[p].orientation);
-            broken[p] = h.foldovers > healthy[p].foldovers || h.l2 > healthy[p].l2 + opt.adjustStretchLimit;
+            const PatchHealth h = patchHealth(model.patches[p], tex[p], out.placements[p].orientation, opt.threshold);
+            broken[p] = h.foldovers > healthy[p].foldovers || h.outside > healthy[p].outside + kOutsideShare;
+            if (!broken[p] && exact) {
+                if (ownFolds[p] < 0) ownFolds[p] = exactFolds(p, S.local[p]);
+                broken[p] = exactFolds(p, tex[p]) > ownFolds[p];
+            }
         });
         return broken;
     };
-    // Segmentation goes on inside every component whose adjustment would fold a patch
-    // or stretch it by more than adjustStretchLimit: the gaps the threshold allowed
-    // there cannot be closed. Cuts there follow the same order as above.
-    place(all);
+    // A patch whose own flattening leaves more than kOutsideShare of its area outside the
+    // tolerance cannot keep it in any chart; it is reported, and sewing may not push it
+    // further outside than any other patch (see brokenBy).
+    for (int p = 0; p < n; ++p) {
+        out.placements[p].beyondTolerance = healthy[p].outside > kOutsideShare;
+        out.stats.patchesBeyondTolerance += out.placements[p].beyondTolerance;
+    }
+    // Segmentation goes on inside every component whose trial adjustment would fold a
+    // patch or leave more than kOutsideShare of its area outside the tolerance: the gaps
+    // the threshold allowed there cannot be closed within it. Cuts there follow the same
+    // order as above, among the springs of the patches that failed.
     std::vector<std::vector<int>> groups = components();
+    place(groups);
     std::vector<TextureSurface> trialTextures(n);
     adjustTextures(actx, S.active, placed, groups, kTrialTolerance, kTrialRounds, trialTextures);
     std::vector<char> broken = brokenBy(trialTextures, groups);
+    // Which seam of a failed patch to cut: the one whose widest gap in the placement is the
+    // largest share of the narrower side's width (closing a gap g deforms a patch by about
+    // g / width), times the feature term 10^(1 − n·n) of the threshold phase.
+    auto localRank = [&](int k) {
+        const Seam& sm = g.seams[k];
+        const double w = std::max(std::min(width[sm.a], width[sm.b]), 1e-12 * std::max(S.size[sm.a], S.size[sm.b]));
+        double r = 0.0;
+        for (int id : sm.springs) {
+            const Spring& sp = g.springs[id];
+            const double gap = (placed[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y()) -
+                                placed[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y())).norm();
+            r = std::max(r, gap / w * std::pow(10.0, 1.0 - sp.normalDot));
+        }
+        return r;
+    };
     for (;;) {
-        if (std::find(broken.begin(), broken.end(), 1) == broken.end()) break;
-        // The next spring in the same order within the components that failed, as if
-        // the threshold were lower there (a patch elsewhere keeps its seams).
-        std::vector<char> inBroken(n, 0);
-        for (int p = 0; p < n; ++p)
-            if (broken[p])
-                for (int q : S.componentOf({p})) inBroken[q] = 1;
-        double worst = 0.0;
-        const int worstSpring = nextCut(worst, &inBroken);
-        if (worstSpring < 0) break;
-        const int seam = g.springs[worstSpring].seam;
-        cutSeam(seam);
-        // Only the component(s) of the cut moved: adjust and check those again.
-        std::vector<std::vector<int>> changed = {S.componentOf({g.seams[seam].a})};
-        if (!std::binary_search(changed[0].begin(), changed[0].end(), g.seams[seam].b))
-            changed.push_back(S.componentOf({g.seams[seam].b}));
-        for (const auto& grp : changed) place(grp);
+        // One cut in every component holding a failed patch (components do not interact,
+        // so this is the same as cutting them one after the other).
+        std::vector<int> compId(n, -1);
+        std::map<int, std::pair<double, int>> best;  // component (its lowest patch) -> (rank, seam)
+        for (int p = 0; p < n; ++p) {
+            if (!broken[p]) continue;
+            if (compId[p] < 0) {
+                const auto comp = S.componentOf({p});
+                for (int q : comp) compId[q] = comp.front();
+            }
+            for (int k : patchSeams[p]) {
+                if (!seamActive(k)) continue;
+                const double r = localRank(k);
+                auto it = best.find(compId[p]);
+                if (it == best.end() || r > it->second.first * (1.0 + kRankTie) ||
+                    (r >= it->second.first * (1.0 - kRankTie) && k < it->second.second))
+                    best[compId[p]] = {it == best.end() ? r : std::max(r, it->second.first), k};
+            }
+        }
+        if (best.empty()) break;
+        std::vector<char> seen(n, 0);
+        std::vector<std::vector<int>> changed;
+        for (const auto& [comp, rs] : best) cutSeam(rs.second);
+        for (const auto& [comp, rs] : best)
+            for (int x : {g.seams[rs.second].a, g.seams[rs.second].b}) {
+                if (seen[x]) continue;
+                changed.push_back(S.componentOf({x}));
+                for (int q : changed.back()) seen[q] = 1;
+            }
+        // Only the components of the cuts moved: adjust and check those again.
+        place(changed);
         adjustTextures(actx, S.active, placed, changed, kTrialTolerance, kTrialRounds, trialTextures);
         const std::vector<char> again = brokenBy(trialTextures, changed);
         for (const auto& grp : changed)
@@ -1410,10 +1595,11 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     std::vector<std::vector<int>> todo = out.charts;
     int passes = 0;
     for (;;) {
+        place(todo);  // with the seams cut since, each chart relaxed as it now is
         const Adjusted pass = adjustTextures(actx, S.active, placed, todo, opt.adjustTolerance, opt.adjustRounds, out.textures);
         if (passes++ == 0) fin = pass;
         fin.rounds = std::max(fin.rounds, pass.rounds);
-        const std::vector<char> broken = brokenBy(out.textures, todo);
+        const std::vector<char> broken = brokenBy(out.textures, todo, true);
         overlapping = opt.removeOverlaps ? overlapsAfter(out.textures, todo) : std::vector<std::pair<int, int>>{};
         // Closing the gaps can still fold a patch, or overlap two (a fan of patches
         // around a curved pole cannot close): cut the widest sewn seam there.

@@ -17,9 +17,12 @@
 ///     threshold (× the mean size of its two patches), a seam is cut — the one
 ///     holding the spring of largest length ratio × 10^(1 − n·n), so sharp
 ///     features go before smooth seams — and only the component the cut
-///     disturbs is relaxed again, never a full re-solve. It goes on, in the same
-///     order, inside any component whose trial adjustment would fold a patch or
-///     stretch it by more than adjustStretchLimit. The unit cut is a whole seam:
+///     disturbs is relaxed again, never a full re-solve. Each component is then
+///     relaxed as one: its patches may also stretch and shear uniformly, so that
+///     all of them share its gaps. Segmentation goes on, in the same order, among
+///     the springs of any patch that the trial adjustment would fold or leave
+///     outside the threshold's tolerance on more than 5 % of its area (besides
+///     what its own flattening leaves outside). The unit cut is a whole seam:
 ///     a half-sewn seam is a slit that neither a painter nor a sewer wants;
 ///  6. overlap removal (§5.6): greedy clustering of single-patch charts along
 ///     the sewn seams, heaviest first, refusing a merge that would put two
@@ -29,8 +32,8 @@
 ///  7. adjustment (§5.7): the texture control points move by least squares
 ///     (with smoothness rows weighted as a Dirichlet energy in (u,v)) so that
 ///     both sides of every sewn spring meet at their common centre; repeated
-///     until they do. A seam whose closing would fold a patch or raise its
-///     stretch by more than adjustStretchLimit is cut instead.
+///     until they do. A seam whose closing would fold a patch or deform it beyond
+///     the tolerance is cut instead.
 #include <vector>
 
 #include "nurbs_atlas/seams.h"
@@ -42,14 +45,18 @@ enum class Strictness { None = 0, Weak = 1, Strong = 2 };
 struct ChartOptions {
     Strictness strictness = Strictness::None;
     Eigen::Vector3d direction = Eigen::Vector3d::UnitZ();  ///< main texture direction (mapped to the atlas' +V)
-    double threshold = 0.1;          ///< deformation threshold: spring length / mean size of its two patches
+    /// Deformation threshold t: the longest spring left sewn after segmentation, over the mean
+    /// size of its two patches, and the tolerance of the final charts: sewing leaves every
+    /// patch's area distortion within [1/(1+t), 1+t] and its angle distortion within 1+t on
+    /// at least 95 % of its surface (besides what its own flattening already leaves outside),
+    /// without fold-over.
+    double threshold = 0.1;
     bool removeOverlaps = true;
     double overlapTolerance = 1e-5;  ///< overlap area / smaller patch area above which two patches overlap
     int adjustRounds = 40;           ///< adjustment rounds at most
     double adjustTolerance = 1e-7;   ///< stop when every sewn gap is below this × chart size
     double adjustSmoothness = 1e-3;  ///< weight d of the smoothness rows relative to the data rows
     double relaxTolerance = 1e-6;    ///< a patch that moves less than this × its size is settled
-    double adjustStretchLimit = 0.02;///< a seam is cut if adjusting it raises a patch's L2 stretch by more
 };
 
 enum class SeamState {
@@ -58,13 +65,17 @@ enum class SeamState {
     CutOverlap = 2,       ///< its patches stayed in different charts to avoid an overlap
     CutOrientation = 3,   ///< it contradicted the orientation of the rest of its component
     CutSelf = 4,          ///< a patch meeting itself
-    CutAdjustment = 5,    ///< closing its gap would fold a patch, stretch it beyond adjustStretchLimit or overlap two
+    CutAdjustment = 5,    ///< closing its gap would fold a patch, deform it beyond the tolerance or overlap two
 };
 const char* seamStateName(SeamState s);
 
 struct PatchPlacement {
-    double rotation = 0.0;            ///< radians, applied after the mirror
+    double rotation = 0.0;            ///< radians, applied after the mirror (the rigid placement)
     Eigen::Vector2d translation = Eigen::Vector2d::Zero();
+    /// The linear part of the placement once its chart is relaxed as one (rot(rotation) plus
+    /// the patch's uniform strain), applied after the mirror.
+    Eigen::Matrix2d linear = Eigen::Matrix2d::Identity();
+    bool beyondTolerance = false;     ///< its own flattening leaves > 5 % of its area outside the tolerance
     bool mirrored = false;            ///< x → −x before rotating, to agree with its neighbours
     int orientation = 1;              ///< final sign of det J_T relative to (u,v)
     double alignedRotation = 0.0;     ///< rotation that points the patch's main direction along +V
@@ -79,7 +90,8 @@ struct ChartStats {
     int thresholdCuts = 0;            ///< of them, by the threshold phase (the rest: continuation in failing components)
     int overlapCuts = 0;              ///< seams cut by overlap removal
     int orientationCuts = 0;
-    int adjustmentCuts = 0;           ///< seams cut because closing them would fold or overstretch a patch
+    int adjustmentCuts = 0;           ///< seams cut because closing them would fold a patch or deform it beyond the tolerance
+    int patchesBeyondTolerance = 0;   ///< patches whose own flattening leaves > 5 % of their area outside the tolerance
     int relaxations = 0;              ///< single-patch relaxation steps in all
     double longestRemaining = 0.0;    ///< longest spring after segmentation (model units)
     double longestRemainingRatio = 0.0;  ///< its length / mean size of its two patches (≤ threshold)
