@@ -398,7 +398,7 @@ TEST_CASE("regression: seam pcurves broken by the NURBS conversion are rebuilt, 
 }
 
 TEST_CASE("shared CAD models: the threshold decides the charts, each within its tolerance", "[cad][shared][tolerance]") {
-    for (const char* name : {"occ22470.igs", "ec_turbine-A.stp"}) {
+    for (const char* name : {"occ22470.igs", "trj4_k1_geo-ac-214.stp"}) {
         const std::string path = fixtures::sharedModel(name);
         if (path.empty()) {
             FAIL("../shared/data/models/" << name << " not found (CI has ../shared)");
