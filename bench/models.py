@@ -17,8 +17,8 @@ class Entry:
     """A model of the benchmark: `load()` gives (native Model, mesh dict) where the mesh
     has positions, parameters, triangles, triangle_patch, vertex_patch (numpy)."""
 
-    def __init__(self, name, kind, load, source):
-        self.name, self.kind, self.load, self.source = name, kind, load, source
+    def __init__(self, name, kind, load, source, path=None):
+        self.name, self.kind, self.load, self.source, self.path = name, kind, load, source, path
 
 
 def _split(nat, model):
@@ -70,8 +70,8 @@ def entries(nat, models_dir, work_dir, quick=False):
     nat.write_cad_revolved_part(knob)
     out = [
         Entry("demo", "nurbs", _nurbs(nat, nat.demo_model), "embedded"),
-        Entry("part", "cad", _cad(nat, part), "embedded (Open CASCADE)"),
-        Entry("knob", "cad", _cad(nat, knob), "embedded (Open CASCADE)"),
+        Entry("part", "cad", _cad(nat, part), "embedded (Open CASCADE)", part),
+        Entry("knob", "cad", _cad(nat, knob), "embedded (Open CASCADE)", knob),
     ]
     if quick:
         return out
@@ -102,5 +102,6 @@ def entries(nat, models_dir, work_dir, quick=False):
             out.append(Entry("teaset", "nurbs", _nurbs(nat, teaset), "teapot + teacup + teaspoon"))
         for f in sorted(os.listdir(models_dir), key=str.lower):
             if f.lower().endswith(CAD_EXTENSIONS):
-                out.append(Entry(os.path.splitext(f)[0], "cad", _cad(nat, os.path.join(models_dir, f)), f))
+                path = os.path.join(models_dir, f)
+                out.append(Entry(os.path.splitext(f)[0], "cad", _cad(nat, path), f, path))
     return out

@@ -224,6 +224,14 @@ def markdown(bench):
                              f"{_f(c['angle_mean'])} | {_f(p['packing_efficiency'], 2)} | {_overlaps(p)} | "
                              f"{p['flipped']} | {_f(p['seconds']['flatten'], 2)} | {_f(p['seconds']['total'], 2)} | "
                              f"{_f(m['ours']['seconds']['total'], 2)} |")
+    if bench.get("cad_import"):
+        lines += ["", "## CAD import in a child process (best of three)", "",
+                  "The add-on reads a CAD file with `nurbs-atlas read-cad` in a child process, so that Open CASCADE's "
+                  "faults on a damaged file cannot take Blender down; against the same work in Blender's process:", "",
+                  "| model | in-process (s) | child process (s) | overhead |", "|---|---|---|---|"]
+        for r in bench["cad_import"]:
+            lines.append(f"| {r['model']} | {_f(r['in_process'], 3)} | {_f(r['child'], 3)} | "
+                         f"{100 * r['overhead']:+.0f} % |")
     tea = next((m for m in bench["models"] if m["name"] == "teaset"), None)
     lines += ["", "## Targets", ""]
     if tea:

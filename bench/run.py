@@ -26,6 +26,7 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 
+import cad_import  # noqa: E402
 import cancel  # noqa: E402
 import measure  # noqa: E402
 import models as bench_models  # noqa: E402
@@ -194,6 +195,8 @@ def main():
         except Exception as exc:
             traceback.print_exc()
             failures.append({"name": entry.name, "error": f"{type(exc).__name__}: {exc}"})
+    print("CAD import in a child process", flush=True)
+    imports = cad_import.measure(nat, entries)
     print("cancellation latency", flush=True)
     cancelled = (cancel.measure(nat, 300, (0.05, 0.2, 0.5)) if args.quick else cancel.measure(nat))
     for r in cancelled["rows"]:
@@ -207,7 +210,7 @@ def main():
         "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "processor": report.cpu_name(),
                     "blender": bpy.app.version_string, "python": platform.python_version()},
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
-        "models": results, "failures": failures, "scaling": scale, "cancel": cancelled,
+        "models": results, "failures": failures, "scaling": scale, "cancel": cancelled, "cad_import": imports,
         "seconds": time.perf_counter() - started,
     }
     report.pictures(bench, pictures)

@@ -10,6 +10,7 @@ PACKAGES=(
   libosd-dev
   libocct-foundation-dev libocct-modeling-data-dev libocct-modeling-algorithms-dev
   libocct-data-exchange-dev libocct-visualization-dev libocct-ocaf-dev libtbb-dev
+  nlohmann-json3-dev
   blender
   clang libclang-rt-14-dev
   python3-matplotlib

@@ -4,7 +4,9 @@
 #include <malloc.h>
 #endif
 #include <cstring>
+#include <cstdint>
 #include <filesystem>
+#include <iterator>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -23,6 +25,7 @@
 #include <cstdlib>
 
 #include "contain.h"
+#include "model_json.h"
 #include "nurbs_atlas/atlas.h"
 #ifdef NURBS_ATLAS_HAS_CAD
 #include "nurbs_atlas/cad.h"
@@ -79,6 +82,9 @@ const char* kUsage =
     "  read-cad FILE --out DIR [--deflection D]\n"
     "                                    read a CAD file as the add-on's import does: model.json,\n"
     "                                    report.json, shape.brep and (with --deflection) mesh.bin\n"
+    "  mesh-brep SHAPE.brep --model MODEL.json --out DIR [--deflection D]\n"
+    "                                    Open CASCADE's mesh of read-cad's shape.brep, positions from\n"
+    "                                    the model: mesh.bin\n"
     "  help                              this text\n"
     "\n"
     "options:\n"
@@ -530,13 +536,53 @@ int runBenchScale(const Args& a) {
 }
 
 #ifdef NURBS_ATLAS_HAS_CAD
+/// A mesh as arrays: the 8 bytes "NAMESH1\0", int64 vertices n and triangles m, then
+/// float64 positions n×3 and parameters n×2, int32 vertex patches n, triangles m×3 and
+/// triangle patches m, little-endian (core/cad_process.py reads it).
+void writeMeshBin(const fs::path& path, const Tessellation& t) {
+    std::ofstream f(path, std::ios::binary);
+    const std::int64_t nv = static_cast<std::int64_t>(t.positions.size()), nt = static_cast<std::int64_t>(t.triangles.size());
+    f.write("NAMESH1", 8);
+    f.write(reinterpret_cast<const char*>(&nv), 8);
+    f.write(reinterpret_cast<const char*>(&nt), 8);
+    for (const auto& p : t.positions) f.write(reinterpret_cast<const char*>(p.data()), 24);
+    for (const auto& p : t.parameters) f.write(reinterpret_cast<const char*>(p.data()), 16);
+    for (int v : t.vertexPatch) f.write(reinterpret_cast<const char*>(&v), 4);
+    for (const auto& tri : t.triangles) f.write(reinterpret_cast<const char*>(tri.data()), 12);
+    for (int v : t.trianglePatch) f.write(reinterpret_cast<const char*>(&v), 4);
+    if (!f) throw std::runtime_error("cannot write " + path.string());
+}
+
+std::string readText(const std::string& path, const char* what) {
+    std::ifstream f(path, std::ios::binary);
+    if (!f) throw std::invalid_argument(std::string(what) + ": cannot open " + path);
+    return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+}
+
+/// mesh-brep SHAPE.brep --model MODEL.json --out DIR [--deflection D]: Open CASCADE's mesh
+/// of a shape kept as read-cad's shape.brep, positions from the model (Model.to_json text,
+/// scaled as the host holds it), as mesh.bin: Generate and Retessellate in the add-on on an
+/// imported CAD object, run as a child process like the import.
+int runMeshBrep(const Args& a) {
+    if (a.positional.size() != 1) throw std::invalid_argument("mesh-brep: expected one .brep file");
+    if (!a.options.count("model") || !a.options.count("out"))
+        throw std::invalid_argument("mesh-brep: expected --model MODEL.json and --out DIR");
+    const Model model = cli::modelFromJson(readText(a.options.at("model"), "mesh-brep --model"));
+    const std::string brep = readText(a.positional[0], "mesh-brep");
+    const fs::path out = a.options.at("out");
+    fs::create_directories(out);
+    cli::containedStage("meshing it with Open CASCADE");
+    const Tessellation t = tessellateBrep(brep, model, doubleOption(a, "deflection", 1e-3, 1e-6, 1.0));
+    cli::containedStage("writing the mesh");
+    writeMeshBin(out / "mesh.bin", t);
+    return 0;
+}
+
 /// read-cad FILE --out DIR [--deflection D]: what the add-on's import needs of a CAD file,
 /// read in this process (the add-on runs it as a child, so Open CASCADE's faults stay out of
 /// Blender): model.json (the model, as Model.to_json), report.json (faces, trimmed faces,
 /// format, skipped faces and why, pcurves rebuilt), shape.brep (the converted faces) and,
-/// with --deflection, mesh.bin — Open CASCADE's mesh as arrays: the 8 bytes "NAMESH1\0",
-/// int64 vertices n and triangles m, then float64 positions n×3 and parameters n×2, int32
-/// vertex patches n, triangles m×3 and triangle patches m, little-endian.
+/// with --deflection, mesh.bin (Open CASCADE's mesh, writeMeshBin).
 int runReadCad(const Args& a) {
     if (a.positional.size() != 1) throw std::invalid_argument("read-cad: expected one CAD file");
     if (!a.options.count("out")) throw std::invalid_argument("read-cad: expected --out DIR");
@@ -561,17 +607,7 @@ int runReadCad(const Args& a) {
         cli::containedStage("meshing it with Open CASCADE");
         const Tessellation t = tessellateCad(cad, deflection);
         cli::containedStage("writing the mesh");
-        std::ofstream f(out / "mesh.bin", std::ios::binary);
-        const std::int64_t nv = static_cast<std::int64_t>(t.positions.size()), nt = static_cast<std::int64_t>(t.triangles.size());
-        f.write("NAMESH1", 8);
-        f.write(reinterpret_cast<const char*>(&nv), 8);
-        f.write(reinterpret_cast<const char*>(&nt), 8);
-        for (const auto& p : t.positions) f.write(reinterpret_cast<const char*>(p.data()), 24);
-        for (const auto& p : t.parameters) f.write(reinterpret_cast<const char*>(p.data()), 16);
-        for (int v : t.vertexPatch) f.write(reinterpret_cast<const char*>(&v), 4);
-        for (const auto& tri : t.triangles) f.write(reinterpret_cast<const char*>(tri.data()), 12);
-        for (int v : t.trianglePatch) f.write(reinterpret_cast<const char*>(&v), 4);
-        if (!f) throw std::runtime_error("read-cad: cannot write " + (out / "mesh.bin").string());
+        writeMeshBin(out / "mesh.bin", t);
     }
     return 0;
 }
@@ -643,7 +679,7 @@ int main(int argc, char** argv) {
         // A CAD file is read (and the job run) in a child process: a file that crashes or
         // hangs Open CASCADE ends with a message and exit code 1, never by a signal.
         if (args.command == "atlas" || args.command == "flatten" || args.command == "bench-charts" ||
-            args.command == "read-cad") {
+            args.command == "read-cad" || args.command == "mesh-brep") {
             for (const auto& file : args.positional)
                 if (isCadFile(file)) {
                     cli::ContainLimits limits;
@@ -680,6 +716,7 @@ int dispatch(const Args& args, int argc, char** argv) {
         if (args.command == "bench") return runBench(argc, argv);
 #ifdef NURBS_ATLAS_HAS_CAD
         if (args.command == "read-cad") return runReadCad(args);
+        if (args.command == "mesh-brep") return runMeshBrep(args);
 #endif
         if (args.command.empty() || args.command == "help" || args.options.count("help")) {
             std::cout << kUsage;

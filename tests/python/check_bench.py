@@ -20,6 +20,13 @@ class Bench(unittest.TestCase):
             cls.bench = json.load(f)
         cls.models = {m["name"]: m for m in cls.bench["models"]}
 
+    def test_cad_import_cost_is_measured(self):
+        rows = {r["model"]: r for r in self.bench["cad_import"]}
+        self.assertEqual(sorted(rows), ["knob", "part"])
+        for r in rows.values():
+            self.assertGreater(r["in_process"], 0.0)
+            self.assertGreater(r["child"], 0.0)
+
     def test_models_and_no_failure(self):
         self.assertEqual(self.bench["failures"], [])
         self.assertEqual(sorted(self.models), ["demo", "knob", "part"])

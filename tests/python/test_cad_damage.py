@@ -124,10 +124,24 @@ def test_clean_read_matches_in_process():
         check(all(np.array_equal(mine.mesh[k], mesh[k]) for k in mesh), "mesh as meshed in-process")
         check(mine.brep == brep and mine.faces == ref.faces and mine.skipped == list(ref.skipped),
               "shape, face count and skipped faces as in-process")
+        # Meshing the kept shape again (Generate at a new deflection, Retessellate), scaled
+        # as the add-on holds it, in a child process: Open CASCADE's own result exactly.
+        data = json.loads(ref.model.to_json())
+        for p in data["patches"]:
+            p["points"] = (np.asarray(p["points"]) * 0.001).tolist()
+        again = cad_process.mesh_brep(brep, data, 2e-4)
+        from nurbs_atlas.core import model_store
+        expected = native().tessellate_brep(brep, model_store.model_from_data(data), 2e-4)
+        check(all(np.array_equal(again[k], expected[k]) for k in expected), "mesh of the kept shape as in-process")
+        try:
+            cad_process.mesh_brep(brep[:len(brep) // 2], data, 2e-4, name="part")
+            check(False, "half a kept shape is refused")
+        except cad_process.CadReadError as exc:
+            check("part" in str(exc), f"a damaged kept shape is reported: {exc}")
 
 
-test_clean_read_matches_in_process()
-test_time_limit()
-test_variants()
-print(f"{len(failures)} failed")
-sys.exit(1 if failures else 0)
+if __name__ == "__main__":
+    for test in sys.argv[1:] or ("test_clean_read_matches_in_process", "test_time_limit", "test_variants"):
+        globals()[test]()
+    print(f"{len(failures)} failed")
+    sys.exit(1 if failures else 0)

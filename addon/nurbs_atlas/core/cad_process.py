@@ -80,6 +80,36 @@ def read_mesh(path):
     return out
 
 
+def _run(argv, name, timeout, cancelled, poll, folder):
+    """Runs the reader with `argv` (its output folder `folder`); CadReadError unless it ends well."""
+    with open(os.path.join(folder, "stderr.txt"), "w+b") as err:
+        child = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=err, stdin=subprocess.DEVNULL)
+        start = time.monotonic()
+        while True:
+            try:
+                code = child.wait(timeout=poll)
+                break
+            except subprocess.TimeoutExpired:
+                pass
+            if cancelled is not None and cancelled():
+                child.kill()
+                child.wait()
+                raise CadReadError(f"{name}: reading cancelled")
+            if timeout and time.monotonic() - start > timeout:
+                child.kill()
+                child.wait()
+                raise CadReadError(f"{name}: the reader took longer than {timeout:g} s and was stopped")
+        err.seek(0)
+        message = err.read().decode("utf-8", "replace").strip()
+    if code < 0:
+        raise CadReadError(f"{name}: the reader crashed ({signal.Signals(-code).name}): the file is probably damaged")
+    if code != 0:
+        lines = [line.removeprefix("nurbs-atlas: ") for line in message.splitlines()]
+        lines = [line for line in lines if line.strip() and line.strip() != "invalid input:"]
+        text = "; ".join(lines) if lines else f"the reader failed (exit code {code})"
+        raise CadReadError(text if name in text else f"{name}: {text}")
+
+
 def read_cad(path, deflection=None, timeout=DEFAULT_TIMEOUT, cancelled=None, command=None, poll=0.05):
     """Reads `path` in a child process (and meshes it at the relative `deflection`, if given).
 
@@ -96,31 +126,7 @@ def read_cad(path, deflection=None, timeout=DEFAULT_TIMEOUT, cancelled=None, com
         argv += ["read-cad", path, "--out", folder, "--timeout", "0"]  # the time limit is kept here
         if deflection is not None:
             argv += ["--deflection", repr(float(deflection))]
-        with open(os.path.join(folder, "stderr.txt"), "w+b") as err:
-            child = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=err, stdin=subprocess.DEVNULL)
-            start = time.monotonic()
-            while True:
-                try:
-                    code = child.wait(timeout=poll)
-                    break
-                except subprocess.TimeoutExpired:
-                    pass
-                if cancelled is not None and cancelled():
-                    child.kill()
-                    child.wait()
-                    raise CadReadError(f"{name}: reading cancelled")
-                if timeout and time.monotonic() - start > timeout:
-                    child.kill()
-                    child.wait()
-                    raise CadReadError(f"{name}: the reader took longer than {timeout:g} s and was stopped")
-            err.seek(0)
-            message = err.read().decode("utf-8", "replace").strip()
-        if code < 0:
-            raise CadReadError(f"{name}: the reader crashed ({signal.Signals(-code).name}): the file is probably damaged")
-        if code != 0:
-            lines = [line.removeprefix("nurbs-atlas: ") for line in message.splitlines()]
-            lines = [line for line in lines if line.strip() and line.strip() != "invalid input:"]
-            raise CadReadError("; ".join(lines) if lines else f"{name}: the reader failed (exit code {code})")
+        _run(argv, name, timeout, cancelled, poll, folder)
         try:
             return CadRead(folder, deflection is not None)
         except (OSError, ValueError, KeyError) as exc:
@@ -128,3 +134,21 @@ def read_cad(path, deflection=None, timeout=DEFAULT_TIMEOUT, cancelled=None, com
     finally:
         shutil.rmtree(folder, ignore_errors=True)
 
+
+def mesh_brep(brep, model_data, deflection, name="CAD object", timeout=DEFAULT_TIMEOUT, cancelled=None, poll=0.05):
+    """Open CASCADE's mesh of a shape kept as read_cad's `brep` (bytes), with positions from
+    `model_data` (model_store data of the patches whose source ids are the shape's faces,
+    scaled as the host holds them), in a child process: a dict of arrays as read_mesh's.
+    `name` names the object in errors."""
+    folder = tempfile.mkdtemp(prefix="nurbs_atlas_mesh_")
+    try:
+        shape, model = os.path.join(folder, "shape.brep"), os.path.join(folder, "model.json")
+        with open(shape, "wb") as f:
+            f.write(brep)
+        with open(model, "w") as f:
+            json.dump(model_data, f)
+        _run([reader_command(), "mesh-brep", shape, "--model", model, "--out", folder, "--timeout", "0",
+              "--deflection", repr(float(deflection))], name, timeout, cancelled, poll, folder)
+        return read_mesh(os.path.join(folder, "mesh.bin"))
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)

@@ -17,7 +17,7 @@ NURBS there, whatever the tessellation. No bpy here: plain data and the native m
 
 import numpy as np
 
-from . import model_store
+from . import cad_process, model_store
 from .native import native
 
 
@@ -56,9 +56,13 @@ def merge(surface_data, parts):
     return data, groups
 
 
+def _sub_data(model_data, indices):
+    return {"metres_per_unit": model_data.get("metres_per_unit", 1.0),
+            "patches": [model_data["patches"][i] for i in indices]}
+
+
 def _sub_model(model_data, indices):
-    return model_store.model_from_data({"metres_per_unit": model_data.get("metres_per_unit", 1.0),
-                                        "patches": [model_data["patches"][i] for i in indices]})
+    return model_store.model_from_data(_sub_data(model_data, indices))
 
 
 def tessellate(model_data, groups, resolution, deflection, subd_level=None):
@@ -71,10 +75,14 @@ def tessellate(model_data, groups, resolution, deflection, subd_level=None):
         indices = np.asarray(g["patches"], dtype=np.int64)
         if len(indices) == 0:
             continue
-        sub = _sub_model(model_data, g["patches"])
         if g["kind"] == "cad" and g.get("brep"):
-            t = nat.tessellate_brep(g["brep"].encode("ascii"), sub, deflection)
-        elif g["kind"] == "subd":
+            # Open CASCADE meshes it in a child process, as the import read it.
+            t = cad_process.mesh_brep(g["brep"].encode("ascii"), _sub_data(model_data, g["patches"]), deflection,
+                                      name=g.get("object", "CAD object"))
+            parts.append((t, indices))
+            continue
+        sub = _sub_model(model_data, g["patches"])
+        if g["kind"] == "subd":
             # 2^L per quad's patch; the corner patches of other polygons take half, as
             # Blender's first level splits an n-gon into quads (no T-junctions).
             level = int(g.get("level", 2) if subd_level is None else subd_level)
