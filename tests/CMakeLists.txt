@@ -92,6 +92,13 @@ if(NURBS_ATLAS_BLENDER_TESTS)
                      --out ${CMAKE_BINARY_DIR}/test_out/${name})
     set_tests_properties(blender_${name} PROPERTIES LABELS blender TIMEOUT 600)
   endforeach()
+  # In Blender's real window on a virtual screen (headless runs have no viewport to paint in).
+  find_program(XVFB_RUN xvfb-run REQUIRED)
+  add_test(NAME blender_window_paint
+           COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x900x24" ${BLENDER_EXECUTABLE} --factory-startup
+                   --python ${PROJECT_SOURCE_DIR}/blender_tests/window/test_paint.py -- --addon-dir ${PROJECT_SOURCE_DIR}/addon)
+  set_tests_properties(blender_window_paint PROPERTIES LABELS blender TIMEOUT 600
+                       ENVIRONMENT "BLENDER_USER_CONFIG=${CMAKE_BINARY_DIR}/test_out/window_config;BLENDER_USER_SCRIPTS=${CMAKE_BINARY_DIR}/test_out/window_scripts")
 endif()
 
 if(NURBS_ATLAS_BLENDER_TESTS AND NURBS_ATLAS_PYTHON)

@@ -1,0 +1,144 @@
+"""Texture Paint in Blender's real window (run on a virtual screen: Xvfb): a stroke on the
+side of the atlas the user sees lands in the texels of the faces under the brush, with
+Texture Paint's default settings (back faces culled), and leaves the far side's texels as
+they were. Run as: blender --factory-startup --python test_paint.py -- --addon-dir DIR
+(a window, not -b); exits with 0 when every check passed."""
+
+import os
+import sys
+import traceback
+
+import bpy
+import numpy as np
+from bpy_extras import view3d_utils
+from mathutils import Vector
+from mathutils.bvhtree import BVHTree
+
+argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
+ADDON = os.path.abspath(argv[argv.index("--addon-dir") + 1]) if "--addon-dir" in argv else \
+    os.path.join(os.path.dirname(__file__), "..", "..", "addon")
+sys.path.insert(0, ADDON)
+import addon_utils  # noqa: E402
+
+SIZE = 256
+results = {"passed": 0, "failed": []}
+
+
+def check(ok, what):
+    if ok:
+        results["passed"] += 1
+    else:
+        results["failed"].append(what)
+        print("FAIL:", what, flush=True)
+
+
+def view3d():
+    win = bpy.context.window_manager.windows[0]
+    area = next(a for a in win.screen.areas if a.type == 'VIEW_3D')
+    region = next(r for r in area.regions if r.type == 'WINDOW')
+    return win, area, region
+
+
+def texels_of(uv_tri, size):
+    """Texel indices (row-major) whose centres lie inside one UV triangle."""
+    lo = np.floor(uv_tri.min(axis=0) * size).astype(int)
+    hi = np.ceil(uv_tri.max(axis=0) * size).astype(int)
+    out = []
+    a, b, c = uv_tri
+    den = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1])
+    if abs(den) < 1e-14:
+        return out
+    for y in range(max(lo[1], 0), min(hi[1], size)):
+        for x in range(max(lo[0], 0), min(hi[0], size)):
+            p = ((x + 0.5) / size, (y + 0.5) / size)
+            l1 = ((b[0] - p[0]) * (c[1] - p[1]) - (c[0] - p[0]) * (b[1] - p[1])) / den
+            l2 = ((c[0] - p[0]) * (a[1] - p[1]) - (a[0] - p[0]) * (c[1] - p[1])) / den
+            if l1 >= 0 and l2 >= 0 and l1 + l2 <= 1:
+                out.append(y * size + x)
+    return out
+
+
+def paint_case(kind):
+    bpy.ops.wm.read_homefile(use_empty=True)
+    win, area, region = view3d()
+    with bpy.context.temp_override(window=win, area=area, region=region):
+        getattr(bpy.ops.surface, f"primitive_nurbs_surface_{kind}_add")()
+        src = bpy.context.active_object
+        assert bpy.ops.nurbs_atlas.generate('EXEC_DEFAULT', texture_size=SIZE, resolution=6) == {'FINISHED'}
+    atlas = bpy.data.objects[f"{src.name} Atlas"]
+    src.hide_set(True)
+    image = atlas.active_material.node_tree.nodes.active.image
+    before = np.empty(SIZE * SIZE * 4, dtype=np.float32)
+    image.pixels.foreach_get(before)
+    # Look at the object from a tilted front view.
+    r3d = area.spaces.active.region_3d
+    r3d.view_perspective = 'PERSP'
+    r3d.view_rotation = Vector((0.82, 0.42, 0.17, 0.35)).normalized()
+    r3d.view_location = atlas.location.copy()
+    r3d.view_distance = 7.0
+    bpy.context.view_layer.objects.active = atlas
+    atlas.select_set(True)
+    with bpy.context.temp_override(window=win, area=area, region=region):
+        bpy.ops.object.mode_set(mode='TEXTURE_PAINT')
+    bpy.context.view_layer.update()
+    settings = bpy.context.scene.tool_settings.image_paint
+    brush = settings.brush
+    brush.color = (1.0, 0.0, 0.0)
+    brush.strength = 1.0
+    bpy.context.scene.tool_settings.unified_paint_settings.size = 12
+    bpy.context.scene.tool_settings.unified_paint_settings.use_unified_size = True
+    check(settings.use_backface_culling, f"{kind}: Texture Paint culls back faces (its default)")
+    # What the user sees at the middle of the view: the first surface a ray from the eye
+    # hits (whichever way its faces are wound), and the far side: the next hit behind it.
+    me = atlas.data
+    tree = BVHTree.FromPolygons([v.co for v in me.vertices], [tuple(p.vertices) for p in me.polygons])
+    mouse = Vector((region.width * 0.5 + 17.0, region.height * 0.5 + 11.0))
+    origin = view3d_utils.region_2d_to_origin_3d(region, r3d, mouse)
+    ray = view3d_utils.region_2d_to_vector_3d(region, r3d, mouse).normalized()
+    hit, _, front_index, _ = tree.ray_cast(origin, ray)
+    check(hit is not None, f"{kind}: the view's centre shows the surface")
+    if hit is None:
+        return
+    hit2, _, back_index, _ = tree.ray_cast(hit + 1e-4 * ray, ray)
+    best = me.polygons[front_index]
+    behind = me.polygons[back_index] if hit2 is not None else None
+    stroke = []
+    for k in range(5):
+        m = (mouse.x + 2 * k, mouse.y)
+        stroke.append({"name": "", "location": (0, 0, 0), "mouse": m, "mouse_event": m, "pen_flip": False,
+                       "is_start": k == 0, "pressure": 1.0, "size": 12.0, "time": float(k), "x_tilt": 0.0,
+                       "y_tilt": 0.0})
+    with bpy.context.temp_override(window=win, area=area, region=region):
+        bpy.ops.paint.image_paint('EXEC_DEFAULT', stroke=stroke)
+    after = np.empty_like(before)
+    image.pixels.foreach_get(after)
+    changed = set(np.nonzero(np.abs(after - before).reshape(-1, 4).max(axis=1) > 0.05)[0].tolist())
+    uv = np.empty(2 * len(me.loops), dtype=np.float32)
+    me.uv_layers["NURBS Atlas"].data.foreach_get("uv", uv)
+    uv = uv.reshape(-1, 2).astype(np.float64)
+    front = set(texels_of(uv[list(best.loop_indices)], SIZE))
+    check(len(changed) > 0, f"{kind}: the stroke changed texels")
+    check(len(front & changed) > 0, f"{kind}: texels of the face under the brush painted "
+                                     f"({len(front & changed)} of {len(front)}; {len(changed)} changed)")
+    if behind is not None:
+        back = set(texels_of(uv[list(behind.loop_indices)], SIZE))
+        check(len(back & changed) == 0, f"{kind}: the far side's face unpainted ({len(back & changed)} of {len(back)})")
+    with bpy.context.temp_override(window=win, area=area, region=region):
+        bpy.ops.object.mode_set(mode='OBJECT')
+
+
+def run():
+    try:
+        addon_utils.enable("nurbs_atlas", default_set=True)
+        for kind in ("torus", "sphere", "cylinder"):
+            try:
+                paint_case(kind)
+            except Exception:
+                traceback.print_exc()
+                results["failed"].append(f"{kind}: {traceback.format_exc()}")
+    finally:
+        print(f"{results['passed']} passed, {len(results['failed'])} failed", flush=True)
+        os._exit(1 if results["failed"] else 0)
+
+
+bpy.app.timers.register(lambda: run() or None, first_interval=1.0, persistent=True)
