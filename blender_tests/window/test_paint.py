@@ -1,5 +1,6 @@
-"""Texture Paint in Blender's real window (run on a virtual screen: Xvfb): a stroke on the
-side of the atlas the user sees lands in the texels of the faces under the brush, with
+"""Texture Paint in Blender's real window (run on a virtual screen: Xvfb): on the atlases of
+the NURBS torus, sphere and cylinder, Suzanne (subdivision limit) and an imported STEP part, a
+stroke on the side the user sees lands in the texels of the face under the brush, with
 Texture Paint's default settings (back faces culled), and leaves the far side's texels as
 they were. Run as: blender --factory-startup --python test_paint.py -- --addon-dir DIR
 (a window, not -b); exits with 0 when every check passed."""
@@ -58,12 +59,34 @@ def texels_of(uv_tri, size):
     return out
 
 
-def paint_case(kind):
+def make_source(kind):
+    """A source object of `kind` in a new scene (generator: yields while the CAD import runs)."""
     bpy.ops.wm.read_homefile(use_empty=True)
     win, area, region = view3d()
     with bpy.context.temp_override(window=win, area=area, region=region):
-        getattr(bpy.ops.surface, f"primitive_nurbs_surface_{kind}_add")()
-        src = bpy.context.active_object
+        if kind in ("torus", "sphere", "cylinder"):
+            getattr(bpy.ops.surface, f"primitive_nurbs_surface_{kind}_add")()
+        elif kind == "suzanne":
+            bpy.ops.mesh.primitive_monkey_add()
+            bpy.context.active_object.modifiers.new("Subdivision", 'SUBSURF').levels = 2
+        else:  # an imported STEP part: the import runs in the background with a window
+            from nurbs_atlas.core.native import native
+            path = os.path.join(bpy.app.tempdir or "/tmp", "paint_part.step")
+            native().write_cad_demo_part(path)
+            bpy.ops.import_scene.nurbs_atlas_cad('EXEC_DEFAULT', filepath=path)
+    for _ in range(600):
+        ob = bpy.context.view_layer.objects.active
+        if ob is not None:
+            return ob
+        yield
+    raise RuntimeError(f"{kind}: no source object")
+
+
+def paint_case(kind, src):
+    win, area, region = view3d()
+    src.select_set(True)
+    bpy.context.view_layer.objects.active = src
+    with bpy.context.temp_override(window=win, area=area, region=region, active_object=src, selected_objects=[src]):
         assert bpy.ops.nurbs_atlas.generate('EXEC_DEFAULT', texture_size=SIZE, resolution=6) == {'FINISHED'}
     atlas = bpy.data.objects[f"{src.name} Atlas"]
     src.hide_set(True)
@@ -74,8 +97,11 @@ def paint_case(kind):
     r3d = area.spaces.active.region_3d
     r3d.view_perspective = 'PERSP'
     r3d.view_rotation = Vector((0.82, 0.42, 0.17, 0.35)).normalized()
-    r3d.view_location = atlas.location.copy()
-    r3d.view_distance = 7.0
+    corners = [atlas.matrix_world @ Vector(c) for c in atlas.bound_box]
+    centre = sum(corners, Vector()) / 8.0
+    r3d.view_location = centre
+    r3d.view_distance = 3.0 * max((c - centre).length for c in corners)
+    r3d.update()  # the view matrices, before the next redraw
     bpy.context.view_layer.objects.active = atlas
     atlas.select_set(True)
     with bpy.context.temp_override(window=win, area=area, region=region):
@@ -92,11 +118,15 @@ def paint_case(kind):
     # hits (whichever way its faces are wound), and the far side: the next hit behind it.
     me = atlas.data
     tree = BVHTree.FromPolygons([v.co for v in me.vertices], [tuple(p.vertices) for p in me.polygons])
-    mouse = Vector((region.width * 0.5 + 17.0, region.height * 0.5 + 11.0))
-    origin = view3d_utils.region_2d_to_origin_3d(region, r3d, mouse)
-    ray = view3d_utils.region_2d_to_vector_3d(region, r3d, mouse).normalized()
-    hit, _, front_index, _ = tree.ray_cast(origin, ray)
-    check(hit is not None, f"{kind}: the view's centre shows the surface")
+    hit = None
+    for dx, dy in ((17, 11), (-40, 25), (30, -45), (-60, -20), (70, 50)):  # off the centre (a part's hole)
+        mouse = Vector((region.width * 0.5 + dx, region.height * 0.5 + dy))
+        origin = view3d_utils.region_2d_to_origin_3d(region, r3d, mouse)
+        ray = view3d_utils.region_2d_to_vector_3d(region, r3d, mouse).normalized()
+        hit, _, front_index, _ = tree.ray_cast(origin, ray)
+        if hit is not None:
+            break
+    check(hit is not None, f"{kind}: the view's middle shows the surface")
     if hit is None:
         return
     hit2, _, back_index, _ = tree.ray_cast(hit + 1e-4 * ray, ray)
@@ -127,18 +157,39 @@ def paint_case(kind):
         bpy.ops.object.mode_set(mode='OBJECT')
 
 
-def run():
+def cases():
+    addon_utils.enable("nurbs_atlas", default_set=True)
+    for kind in ("torus", "sphere", "cylinder", "suzanne", "STEP part"):
+        try:
+            maker = make_source(kind)
+            while True:
+                try:
+                    next(maker)
+                    yield
+                except StopIteration as done:
+                    src = done.value
+                    break
+            paint_case(kind, src)
+        except Exception:
+            traceback.print_exc()
+            results["failed"].append(f"{kind}: {traceback.format_exc()}")
+        yield
+
+
+steps = cases()
+
+
+def tick():
     try:
-        addon_utils.enable("nurbs_atlas", default_set=True)
-        for kind in ("torus", "sphere", "cylinder"):
-            try:
-                paint_case(kind)
-            except Exception:
-                traceback.print_exc()
-                results["failed"].append(f"{kind}: {traceback.format_exc()}")
-    finally:
-        print(f"{results['passed']} passed, {len(results['failed'])} failed", flush=True)
-        os._exit(1 if results["failed"] else 0)
+        next(steps)
+        return 0.1
+    except StopIteration:
+        pass
+    except Exception:
+        traceback.print_exc()
+        results["failed"].append(traceback.format_exc())
+    print(f"{results['passed']} passed, {len(results['failed'])} failed", flush=True)
+    os._exit(1 if results["failed"] else 0)
 
 
-bpy.app.timers.register(lambda: run() or None, first_interval=1.0, persistent=True)
+bpy.app.timers.register(tick, first_interval=1.0, persistent=True)
