@@ -64,7 +64,28 @@ def test_crashing_files(c):
     c.check(bpy.ops.import_scene.nurbs_atlas_cad(filepath=sources[0]) == {'FINISHED'}, "a sound file imports afterwards")
 
 
+def test_time_limit_preference(c):
+    """The add-on preference bounds the reader: a large file cut off after 1 s, nothing added."""
+    path = os.path.join(os.path.dirname(__file__), "..", "..", "shared", "data", "models", "nist_ctc_02_asme1_ap242-e2.stp")
+    c.check(os.path.isfile(path), f"{path} present (CI has ../shared)")
+    if not os.path.isfile(path):
+        return
+    prefs = bpy.context.preferences.addons["nurbs_atlas"].preferences
+    bpy.ops.wm.read_homefile(use_empty=True)
+    before = scene_state()
+    prefs.cad_time_limit = 1.0
+    try:
+        bpy.ops.import_scene.nurbs_atlas_cad(filepath=path)
+        c.check(False, "a read longer than the time limit is stopped")
+    except RuntimeError as exc:
+        c.check("longer than 1 s" in str(exc) and "nist_ctc_02" in str(exc), f"stopped by the time limit: {exc}")
+    finally:
+        prefs.cad_time_limit = 900.0
+    c.check(scene_state() == before, "scene unchanged after the time limit")
+
+
 if __name__ == "__main__":
     checks = harness.Checks()
     checks.run(test_crashing_files)
+    checks.run(test_time_limit_preference)
     checks.finish()

@@ -147,7 +147,7 @@ def _problem_messages(problems, sources):
 def _atlas_mesh(name, model_data, grps, textures, resolution, deflection):
     """A new atlas Mesh: each group tessellated its way (core.groups), every vertex's UV
     its patch's texture NURBS at its (u,v), triangles wound counter-clockwise in UV."""
-    t = groups.tessellate(model_data, grps, resolution, deflection)
+    t = groups.tessellate(model_data, grps, resolution, deflection, cad_timeout=preferences.cad_time_limit())
     tris = wound_triangles(t["triangles"], t["triangle_patch"], textures.orientation())
     uvs = textures.evaluate(t["vertex_patch"].astype(np.int32), t["parameters"])
     return build_mesh(bpy, name, t["positions"], t["parameters"], uvs, tris, t["triangle_patch"])
@@ -434,17 +434,19 @@ class IMPORT_SCENE_OT_nurbs_atlas_cad(bpy.types.Operator):
         self._path = bpy.path.abspath(self.filepath)
         if bpy.app.background or context.window is None:
             try:
-                cad = cad_process.read_cad(self._path, self.deflection)
+                cad = cad_process.read_cad(self._path, self.deflection, timeout=preferences.cad_time_limit(context))
             except (ValueError, NativeUnavailable) as exc:
                 self.report({'ERROR'}, str(exc))
                 return {'CANCELLED'}
             return self._finish_import(context, cad)
         self._result = {}
         self._stop = threading.Event()
+        limit = preferences.cad_time_limit(context)
 
         def work():
             try:
-                self._result["cad"] = cad_process.read_cad(self._path, self.deflection, cancelled=self._stop.is_set)
+                self._result["cad"] = cad_process.read_cad(self._path, self.deflection, timeout=limit,
+                                                           cancelled=self._stop.is_set)
             except BaseException as exc:  # reported on the main thread
                 self._result["error"] = exc
 

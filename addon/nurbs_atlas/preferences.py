@@ -15,11 +15,15 @@ class NurbsAtlasPreferences(bpy.types.AddonPreferences):
     strictness: option_property("strictness")
     threshold: option_property("threshold")
     grid_cells: option_property("grid_cells")
+    cad_time_limit: bpy.props.FloatProperty(
+        name="CAD Time Limit", default=900.0, min=1.0, soft_max=3600.0, subtype='TIME_ABSOLUTE', unit='TIME_ABSOLUTE',
+        description="Seconds Open CASCADE may take to read or mesh a CAD file (in a child process) before it is stopped")
 
     def draw(self, context):
         col = self.layout.column()
         for name in PREFERENCE_OPTIONS:
             col.prop(self, name)
+        col.prop(self, "cad_time_limit")
 
 
 def get(context=None):
@@ -27,3 +31,9 @@ def get(context=None):
     context = context or bpy.context
     addon = context.preferences.addons.get(__package__)
     return addon.preferences if addon else None
+
+
+def cad_time_limit(context=None):
+    """Seconds a CAD read or mesh may take (the preference, or its default)."""
+    prefs = get(context)
+    return float(prefs.cad_time_limit) if prefs is not None else 900.0

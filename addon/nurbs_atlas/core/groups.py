@@ -65,10 +65,11 @@ def _sub_model(model_data, indices):
     return model_store.model_from_data(_sub_data(model_data, indices))
 
 
-def tessellate(model_data, groups, resolution, deflection, subd_level=None):
+def tessellate(model_data, groups, resolution, deflection, subd_level=None, cad_timeout=cad_process.DEFAULT_TIMEOUT):
     """The whole model's tessellation as one dict of arrays (positions, parameters,
     triangles, triangle_patch, vertex_patch; patch indices of the whole model).
-    `subd_level`, when given, overrides every subdivision group's own level."""
+    `subd_level`, when given, overrides every subdivision group's own level; CAD groups are
+    meshed in a child process stopped after `cad_timeout` seconds."""
     nat = native()
     parts = []
     for g in groups:
@@ -78,7 +79,7 @@ def tessellate(model_data, groups, resolution, deflection, subd_level=None):
         if g["kind"] == "cad" and g.get("brep"):
             # Open CASCADE meshes it in a child process, as the import read it.
             t = cad_process.mesh_brep(g["brep"].encode("ascii"), _sub_data(model_data, g["patches"]), deflection,
-                                      name=g.get("object", "CAD object"))
+                                      name=g.get("object", "CAD object"), timeout=cad_timeout)
             parts.append((t, indices))
             continue
         sub = _sub_model(model_data, g["patches"])
