@@ -132,6 +132,26 @@ def _select_only(context, ob):
     context.view_layer.objects.active = ob
 
 
+def _start_in_background(op, context, key, work):
+    """Runs `work()` in a worker thread for a modal operator `op`: its result lands in
+    op._result[key] (an exception in op._result["error"], reported on the main thread), a
+    timer wakes op.modal() every 0.1 s, and the progress indicator is started."""
+    op._result = {}
+
+    def run():
+        try:
+            op._result[key] = work()
+        except BaseException as exc:
+            op._result["error"] = exc
+
+    op._thread = threading.Thread(target=run, daemon=True)
+    op._thread.start()
+    wm = context.window_manager
+    op._timer = wm.event_timer_add(0.1, window=context.window)
+    wm.progress_begin(0, 100)
+    wm.modal_handler_add(op)
+
+
 def _problem_messages(problems, sources):
     """One line per problem naming the object and the spline, or (a CAD face, a mesh's
     patch) the patch's own name, then field, expected and found."""
@@ -279,20 +299,7 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
         if self._ex is None:
             return {'CANCELLED'}
         self._ctx = native().RunContext(0)
-        self._result = {}
-
-        def work():
-            try:
-                self._result["atlas"] = self._build(self._ex.model, self._ctx)
-            except BaseException as exc:  # reported on the main thread
-                self._result["error"] = exc
-
-        self._thread = threading.Thread(target=work, daemon=True)
-        self._thread.start()
-        wm = context.window_manager
-        self._timer = wm.event_timer_add(0.1, window=context.window)
-        wm.progress_begin(0, 100)
-        wm.modal_handler_add(self)
+        _start_in_background(self, context, "atlas", lambda: self._build(self._ex.model, self._ctx))
         return {'RUNNING_MODAL'}
 
     def _end(self, context):
@@ -439,24 +446,11 @@ class IMPORT_SCENE_OT_nurbs_atlas_cad(bpy.types.Operator):
                 self.report({'ERROR'}, str(exc))
                 return {'CANCELLED'}
             return self._finish_import(context, cad)
-        self._result = {}
         self._stop = threading.Event()
         limit = preferences.cad_time_limit(context)
-
-        def work():
-            try:
-                self._result["cad"] = cad_process.read_cad(self._path, self.deflection, timeout=limit,
-                                                           cancelled=self._stop.is_set)
-            except BaseException as exc:  # reported on the main thread
-                self._result["error"] = exc
-
-        self._thread = threading.Thread(target=work, daemon=True)
-        self._thread.start()
-        wm = context.window_manager
-        self._timer = wm.event_timer_add(0.1, window=context.window)
-        wm.progress_begin(0, 100)
+        _start_in_background(self, context, "cad", lambda: cad_process.read_cad(
+            self._path, self.deflection, timeout=limit, cancelled=self._stop.is_set))
         context.workspace.status_text_set(f"NURBS Atlas: reading {os.path.basename(self._path)} (Esc to stop)")
-        wm.modal_handler_add(self)
         return {'RUNNING_MODAL'}
 
     def _end(self, context):
