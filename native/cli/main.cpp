@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <iterator>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -659,6 +660,7 @@ int runDemo(const Args& a) {
 }  // namespace
 
 namespace {
+int reported(const std::function<int()>& f);
 int dispatch(const Args& args, int argc, char** argv);
 }
 
@@ -674,7 +676,7 @@ int main(int argc, char** argv) {
     mallopt(M_TOP_PAD, 16 << 20);
 #endif
     const Args args = parse(argc, argv);
-    try {
+    return reported([&] {
 #ifdef NURBS_ATLAS_HAS_CAD
         // A CAD file is read (and the job run) in a child process: a file that crashes or
         // hangs Open CASCADE ends with a message and exit code 1, never by a signal.
@@ -695,6 +697,14 @@ int main(int argc, char** argv) {
         }
 #endif
         return dispatch(args, argc, argv);
+    });
+}
+
+namespace {
+/// `f()`, or 1 after printing the error it threw.
+int reported(const std::function<int()>& f) {
+    try {
+        return f();
     } catch (const InvalidInput& e) {
         std::cerr << "nurbs-atlas: invalid input:\n" << e.what() << "\n";
         return 1;
@@ -704,9 +714,8 @@ int main(int argc, char** argv) {
     }
 }
 
-namespace {
 int dispatch(const Args& args, int argc, char** argv) {
-    try {
+    return reported([&] {
         if (args.command == "demo") return runDemo(args);
         if (args.command == "flatten") return runFlatten(args);
         if (args.command == "atlas") return runAtlas(args);
@@ -724,12 +733,6 @@ int dispatch(const Args& args, int argc, char** argv) {
         }
         std::cerr << "nurbs-atlas: unknown command '" << args.command << "'\n" << kUsage;
         return 2;
-    } catch (const InvalidInput& e) {
-        std::cerr << "nurbs-atlas: invalid input:\n" << e.what() << "\n";
-        return 1;
-    } catch (const std::exception& e) {
-        std::cerr << "nurbs-atlas: " << e.what() << "\n";
-        return 1;
-    }
+    });
 }
 }  // namespace
