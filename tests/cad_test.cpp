@@ -405,7 +405,7 @@ TEST_CASE("shared CAD models: the threshold decides the charts, each within its 
             continue;
         }
         const CadImport cad = readCad(path);
-        const std::vector<FlattenResult> flats = flattenModel(cad.model);
+        const std::vector<TextureSurface> own = fixtures::ownTextures(cad.model);
         std::vector<std::size_t> charts;
         for (double t : {0.05, 0.1, 0.5}) {
             AtlasOptions o;
@@ -413,7 +413,7 @@ TEST_CASE("shared CAD models: the threshold decides the charts, each within its 
             const AtlasResult a = buildAtlas(cad.model, o);
             INFO(name << " at t = " << t << ": " << a.charts.size() << " charts");
             CHECK(a.overall.foldovers == 0);
-            fixtures::checkChartsWithinTolerance(cad.model, flats, a, t);
+            fixtures::checkChartsWithinTolerance(cad.model, own, a, t);
             charts.push_back(a.charts.size());
         }
         INFO(name << ": " << charts[0] << ", " << charts[1] << ", " << charts[2] << " charts at t = 0.05, 0.1, 0.5");

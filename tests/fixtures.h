@@ -46,9 +46,9 @@ inline std::pair<double, double> toleranceArea(const Patch& patch, const Texture
 
 /// The threshold's promise (charts.h): every chart of several patches keeps at least 95 %
 /// of its surface within the tolerance t, besides what its patches' own flattenings
-/// (`flats`, as the atlas fitted them) already leave outside; 2 % slack for sampling
-/// differently from the chart code.
-inline void checkChartsWithinTolerance(const Model& model, const std::vector<FlattenResult>& flats,
+/// (`own`: each patch's texture as fitted to its flattening) already leave outside; 2 %
+/// slack for sampling differently from the chart code.
+inline void checkChartsWithinTolerance(const Model& model, const std::vector<TextureSurface>& own,
                                        const AtlasResult& a, double t) {
     for (const AtlasChart& c : a.charts) {
         if (c.patches.size() < 2) continue;
@@ -57,13 +57,21 @@ inline void checkChartsWithinTolerance(const Model& model, const std::vector<Fla
             const auto [i, n] = toleranceArea(model.patches[p], a.patches[p].texture, a.atlasScale, t);
             in += i;
             all += n;
-            const auto [oi, on] = toleranceArea(model.patches[p], fitTextureSurface(model.patches[p], flats[p]).texture, 1.0, t);
+            const auto [oi, on] = toleranceArea(model.patches[p], own[p], 1.0, t);
             ownOut += on - oi;
         }
         INFO("t = " << t << ", chart of " << c.patches.size() << " patches from " << c.patches.front() << ": "
                     << in / all << " of its area within the tolerance, own flattenings " << 1 - ownOut / all);
         CHECK(in / all >= 0.95 - ownOut / all - 0.02);
     }
+}
+
+/// Each patch's texture as the atlas fits it to its own flattening.
+inline std::vector<TextureSurface> ownTextures(const Model& model) {
+    const std::vector<FlattenResult> flats = flattenModel(model);
+    std::vector<TextureSurface> out;
+    for (std::size_t p = 0; p < flats.size(); ++p) out.push_back(fitTextureSurface(model.patches[p], flats[p]).texture);
+    return out;
 }
 
 inline Patch patchOf(NurbsSurface s, const std::string& name) {
