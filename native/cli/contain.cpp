@@ -9,6 +9,7 @@
 
 #include <fcntl.h>
 #include <poll.h>
+#include <sys/prctl.h>
 #include <sys/resource.h>
 #include <sys/time.h>
 #include <sys/wait.h>
@@ -41,6 +42,7 @@ int runContained(const std::string& file, const ContainLimits& limits, const std
     std::fflush(nullptr);
     std::cout.flush();
     std::cerr.flush();
+    const pid_t parent = getpid();
     const pid_t pid = fork();
     if (pid < 0) {
         close(fds[0]);
@@ -48,6 +50,10 @@ int runContained(const std::string& file, const ContainLimits& limits, const std
         throw std::runtime_error(std::string("cannot start a reader process: fork: ") + std::strerror(errno));
     }
     if (pid == 0) {
+        // Killed with its parent (the add-on kills the parent when Esc is pressed or the time
+        // limit passes): no reader outlives the process waiting for it.
+        prctl(PR_SET_PDEATHSIG, SIGKILL);
+        if (getppid() != parent) _exit(1);
         close(fds[0]);
         stageFd = fds[1];
         if (limits.memoryBytes > 0.0) {

@@ -670,6 +670,9 @@ constexpr int kTrialRounds = 5;
 /// Fig. 7: most of the atlas inside the threshold; here every patch keeps 95 % of its area
 /// inside, besides what its own flattening already leaves outside).
 constexpr double kOutsideShare = 0.05;
+/// Where the fold check's samples show a map this near a fold (2 det J_T / |J_T|², 1 for a
+/// conformal map), the final check counts fold-overs with the reported quadrature too.
+constexpr double kNearFold = 0.5;
 
 // The least-squares system of one patch's adjustment: rows at its sewn points and
 // across its self seam, factorised once. It depends on the patch's basis and on
@@ -924,6 +927,9 @@ Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active
 struct PatchHealth {
     long foldovers = 0;
     double outside = 0.0;  ///< share of the patch's surface area outside the tolerance
+    /// The least of 2 det J_T / |J_T|² over the samples (1 where the map is conformal, 0 at
+    /// a fold): how near the texture comes to folding between the samples.
+    double nearestFold = 1.0;
 };
 
 /// Whether the map from texture to surface at one sample keeps the tolerance t: area
@@ -985,6 +991,8 @@ PatchHealth patchHealth(const Patch& patch, const TextureSurface& texture, int o
             if (!(dA > 0.0)) continue;
             const double det = JT.determinant() * orientation;
             if (!(det > 0.0)) ++out.foldovers;
+            const double frob = JT.squaredNorm();
+            if (frob > 0.0) out.nearestFold = std::min(out.nearestFold, 2.0 * det / frob);
             if (!(uCell && vCell)) continue;
             all += dA;
             if (!(det > 0.0) || !withinTolerance(JS, JT, t)) bad += dA;
@@ -1331,7 +1339,11 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
             const int p = list[i];
             const PatchHealth h = patchHealth(model.patches[p], tex[p], out.placements[p].orientation, opt.threshold);
             broken[p] = h.foldovers > healthy[p].foldovers || h.outside > healthy[p].outside + kOutsideShare;
-            if (!broken[p] && exact) {
+            // The quadrature only where the samples come near a fold (2 det / |J|² below
+            // kNearFold) or show sewing pushing more of the patch outside the tolerance: a
+            // patch that keeps its own flattening's shape everywhere sampled does not fold
+            // between the samples.
+            if (!broken[p] && exact && (h.nearestFold < kNearFold || h.outside > healthy[p].outside)) {
                 if (ownFolds[p] < 0) ownFolds[p] = exactFolds(p, S.local[p]);
                 broken[p] = exactFolds(p, tex[p]) > ownFolds[p];
             }

@@ -8,6 +8,7 @@ import os
 import subprocess
 import sys
 import tempfile
+import time
 from concurrent.futures import ThreadPoolExecutor
 
 sys.path.insert(0, os.path.dirname(__file__))
@@ -103,6 +104,19 @@ def test_time_limit():
             check(False, "a cancelled read raises")
         except cad_process.CadReadError as exc:
             check("cancelled" in str(exc), f"cancel reported: {exc}")
+        # A real reader stopped half-way: the command line's own child dies with it (no orphan
+        # Open CASCADE process left running).
+        big = os.path.join(MODELS, "nist_ctc_02_asme1_ap242-e2.stp")
+        if os.path.isfile(big):
+            start = time.monotonic()
+            try:
+                cad_process.read_cad(big, 1e-3, cancelled=lambda: time.monotonic() - start > 0.5)
+                check(False, "a cancelled real read raises")
+            except cad_process.CadReadError as exc:
+                check("cancelled" in str(exc), f"real read cancelled: {exc}")
+            time.sleep(0.5)
+            left = subprocess.run(["pgrep", "-f", "read-cad " + big], capture_output=True, text=True).stdout.split()
+            check(not left, f"no reader left running after the cancel: {left}")
         r = run_cli(["read-cad", path, "--out", os.path.join(d, "o"), "--deflection", "1e-4", "--timeout", "0.01"])
         check(r.returncode == 1 and "timed out after 0.01 s" in r.stderr and "knob.step" in r.stderr,
               f"the command line's own time limit: {r.returncode} {r.stderr!r}")

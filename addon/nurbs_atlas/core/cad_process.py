@@ -6,6 +6,7 @@ calling process (Blender) is never touched by Open CASCADE's faults. No bpy here
 
 import json
 import os
+import select
 import shutil
 import signal
 import subprocess
@@ -80,27 +81,33 @@ def read_mesh(path):
     return out
 
 
-def _run(argv, name, timeout, cancelled, poll, folder):
-    """Runs the reader with `argv` (its output folder `folder`); CadReadError unless it ends well."""
-    with open(os.path.join(folder, "stderr.txt"), "w+b") as err:
-        child = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=err, stdin=subprocess.DEVNULL)
-        start = time.monotonic()
+def _run(argv, name, timeout, cancelled, poll):
+    """Runs the reader with `argv`; CadReadError unless it ends well. Waits on the child's
+    stderr pipe, which closes when it exits, so the end is seen at once."""
+    child = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL)
+    chunks = []
+    start = time.monotonic()
+    try:
         while True:
-            try:
-                code = child.wait(timeout=poll)
-                break
-            except subprocess.TimeoutExpired:
-                pass
+            ready, _, _ = select.select([child.stderr], [], [], poll)
+            if ready:
+                data = os.read(child.stderr.fileno(), 65536)
+                if not data:
+                    break  # the child has exited (or closed its stderr): wait for it below
+                chunks.append(data)
+                continue
             if cancelled is not None and cancelled():
-                child.kill()
-                child.wait()
                 raise CadReadError(f"{name}: reading cancelled")
             if timeout and time.monotonic() - start > timeout:
-                child.kill()
-                child.wait()
                 raise CadReadError(f"{name}: the reader took longer than {timeout:g} s and was stopped")
-        err.seek(0)
-        message = err.read().decode("utf-8", "replace").strip()
+        code = child.wait()
+    except BaseException:
+        child.kill()
+        child.wait()
+        raise
+    finally:
+        child.stderr.close()
+    message = b"".join(chunks).decode("utf-8", "replace").strip()
     if code < 0:
         raise CadReadError(f"{name}: the reader crashed ({signal.Signals(-code).name}): the file is probably damaged")
     if code != 0:
@@ -126,7 +133,7 @@ def read_cad(path, deflection=None, timeout=DEFAULT_TIMEOUT, cancelled=None, com
         argv += ["read-cad", path, "--out", folder, "--timeout", "0"]  # the time limit is kept here
         if deflection is not None:
             argv += ["--deflection", repr(float(deflection))]
-        _run(argv, name, timeout, cancelled, poll, folder)
+        _run(argv, name, timeout, cancelled, poll)
         try:
             return CadRead(folder, deflection is not None)
         except (OSError, ValueError, KeyError) as exc:
@@ -148,7 +155,7 @@ def mesh_brep(brep, model_data, deflection, name="CAD object", timeout=DEFAULT_T
         with open(model, "w") as f:
             json.dump(model_data, f)
         _run([reader_command(), "mesh-brep", shape, "--model", model, "--out", folder, "--timeout", "0",
-              "--deflection", repr(float(deflection))], name, timeout, cancelled, poll, folder)
+              "--deflection", repr(float(deflection))], name, timeout, cancelled, poll)
         return read_mesh(os.path.join(folder, "mesh.bin"))
     finally:
         shutil.rmtree(folder, ignore_errors=True)
