@@ -64,7 +64,7 @@ class CadRead:
 
 
 def read_mesh(path):
-    """mesh.bin of read-cad as arrays (its layout is in the command line's read-cad)."""
+    """A mesh.bin of read-cad or mesh-brep as arrays (its layout: writeMeshBin in native/cli/main.cpp)."""
     raw = np.fromfile(path, dtype=np.uint8)
     if raw.size < 24 or bytes(raw[:8]) != b"NAMESH1\0":
         raise CadReadError(f"{path}: not a mesh written by read-cad")
