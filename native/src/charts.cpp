@@ -1217,17 +1217,16 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     // Which spring goes first: its length ratio times the feature term 10^(1 − n·n)
     // (×1 smooth, ×10 a right angle, ×100 a fold-back), so that where a cut is due,
     // sharp features are cut before smooth seams. The order does not depend on the
-    // threshold, so the threshold phase's cut sets are nested across thresholds; the
-    // continuation below keeps the order but only within failing components, so for
-    // the whole run nesting is what the tests check, not a guarantee.
+    // threshold, so the threshold phase's cut sets are nested across thresholds (the
+    // continuation below cuts by its own, local rank).
     auto rankOf = [&](int s) { return ratioOf(s) * std::pow(10.0, 1.0 - g.springs[s].normalDot); };
     // The spring to cut next and whether any spring still exceeds the threshold.
-    auto nextCut = [&](double& maxRatio, const std::vector<char>* only) {
+    auto nextCut = [&](double& maxRatio) {
         double best = -1.0;
         int which = -1;
         maxRatio = 0.0;
         for (int k = 0; k < nsp; ++k) {
-            if (!S.active[k] || (only && !(*only)[g.springs[k].a] && !(*only)[g.springs[k].b])) continue;
+            if (!S.active[k]) continue;
             maxRatio = std::max(maxRatio, ratioOf(k));
             // Ranks within kRankTie of each other are equal, and the lower seam goes
             // first: symmetric seams (a mirrored part) differ only by rounding and by
@@ -1252,7 +1251,7 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     };
     for (;;) {
         double worst = 0.0;
-        const int worstSpring = nextCut(worst, nullptr);
+        const int worstSpring = nextCut(worst);
         if (worstSpring < 0 || worst <= opt.threshold) break;
         cutSeam(g.springs[worstSpring].seam);
         if (context) context->throwIfCancelled();
@@ -1293,7 +1292,6 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
             for (int p : grp) {
                 out.placements[p].rotation = S.theta[p];
                 out.placements[p].translation = S.c[p];
-                out.placements[p].linear = S.B[p];
                 placed[p] = S.local[p];
                 for (auto& x : placed[p].points) x = S.B[p] * x + S.d[p];
             }

@@ -72,9 +72,6 @@ const char* seamStateName(SeamState s);
 struct PatchPlacement {
     double rotation = 0.0;            ///< radians, applied after the mirror (the rigid placement)
     Eigen::Vector2d translation = Eigen::Vector2d::Zero();
-    /// The linear part of the placement once its chart is relaxed as one (rot(rotation) plus
-    /// the patch's uniform strain), applied after the mirror.
-    Eigen::Matrix2d linear = Eigen::Matrix2d::Identity();
     bool beyondTolerance = false;     ///< its own flattening leaves > 5 % of its area outside the tolerance
     bool mirrored = false;            ///< x → −x before rotating, to agree with its neighbours
     int orientation = 1;              ///< final sign of det J_T relative to (u,v)
