@@ -95,7 +95,6 @@ def _run(argv, name, timeout, cancelled, poll):
                 if not data:
                     break  # the child has exited (or closed its stderr): wait for it below
                 chunks.append(data)
-                continue
             if cancelled is not None and cancelled():
                 raise CadReadError(f"{name}: reading cancelled")
             if timeout and time.monotonic() - start > timeout:
