@@ -56,6 +56,19 @@ def atlas_uv_check(ob):
                              measure)
 
 
+def miswound_edges(mesh):
+    """Edges of a triangle mesh that two triangles run in the same direction (faces wound
+    against each other; 0 for a consistently wound mesh)."""
+    import numpy as np
+
+    vi = np.empty(len(mesh.loops), dtype=np.int64)
+    mesh.loops.foreach_get("vertex_index", vi)
+    tri = vi.reshape(-1, 3)
+    edges = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
+    _, counts = np.unique(edges, axis=0, return_counts=True)
+    return int((counts > 1).sum())
+
+
 class Checks:
     """Collects failures so one run reports all of them; exit code 1 when any failed."""
 

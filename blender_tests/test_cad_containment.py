@@ -73,6 +73,7 @@ def test_time_limit_preference(c):
     prefs = bpy.context.preferences.addons["nurbs_atlas"].preferences
     bpy.ops.wm.read_homefile(use_empty=True)
     before = scene_state()
+    limit = prefs.cad_time_limit
     prefs.cad_time_limit = 1.0
     try:
         bpy.ops.import_scene.nurbs_atlas_cad(filepath=path)
@@ -80,7 +81,7 @@ def test_time_limit_preference(c):
     except RuntimeError as exc:
         c.check("longer than 1 s" in str(exc) and "nist_ctc_02" in str(exc), f"stopped by the time limit: {exc}")
     finally:
-        prefs.cad_time_limit = 900.0
+        prefs.cad_time_limit = limit
     c.check(scene_state() == before, "scene unchanged after the time limit")
 
 

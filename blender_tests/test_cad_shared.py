@@ -47,16 +47,6 @@ KNOWN = {
 KNOWN_MISWOUND_EDGES = {"nist_ctc_02_asme1_ap242-e2.stp": 64, "trj3_s1-id-203.stp": 68}
 
 
-def miswound_edges(mesh):
-    """Edges that two triangles of `mesh` run in the same direction."""
-    vi = np.empty(len(mesh.loops), dtype=np.int64)
-    mesh.loops.foreach_get("vertex_index", vi)
-    tri = vi.reshape(-1, 3)
-    edges = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
-    _, counts = np.unique(edges, axis=0, return_counts=True)
-    return int((counts > 1).sum())
-
-
 def run_model(c, name, table):
     path = os.path.join(MODELS, name)
     bpy.ops.wm.read_homefile(use_empty=True)
@@ -69,7 +59,7 @@ def run_model(c, name, table):
         c.check(False, f"{name}: an imported object")
         return
     patches = len(json.loads(ob["nurbs_atlas_model"])["patches"])
-    miswound = miswound_edges(ob.data)
+    miswound = harness.miswound_edges(ob.data)
     c.check(miswound <= KNOWN_MISWOUND_EDGES.get(name, 0),
             f"{name}: imported mesh consistently wound: {miswound} edges run twice the same way")
     c.check(patches + len(cad.skipped) == cad.faces,

@@ -118,13 +118,6 @@ def test_suzanne(c):
     _check_against_source(c, ob, "Suzanne (subdivision limit)")
 
 
-def _directed_edges(mesh):
-    vi = np.empty(len(mesh.loops), dtype=np.int64)
-    mesh.loops.foreach_get("vertex_index", vi)
-    tri = vi.reshape(-1, 3)
-    return np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
-
-
 def _signed_volume(mesh):
     co = np.empty(3 * len(mesh.vertices), dtype=np.float64)
     mesh.vertices.foreach_get("co", co)
@@ -145,10 +138,8 @@ def test_cad_part(c):
         (native().write_cad_demo_part if kind == "part" else native().write_cad_revolved_part)(path)
         c.check(bpy.ops.import_scene.nurbs_atlas_cad(filepath=path) == {'FINISHED'}, f"{kind}: imported")
         ob = bpy.context.active_object
-        edges = _directed_edges(ob.data)
-        _, counts = np.unique(edges, axis=0, return_counts=True)
-        c.check(int((counts > 1).sum()) == 0,
-                f"{kind}: imported mesh consistently wound ({int((counts > 1).sum())} edges run twice the same way)")
+        miswound = harness.miswound_edges(ob.data)
+        c.check(miswound == 0, f"{kind}: imported mesh consistently wound ({miswound} edges run twice the same way)")
         c.check(_signed_volume(ob.data) > 0, f"{kind}: imported mesh faces outward (volume {_signed_volume(ob.data)})")
         _check_against_source(c, ob, f"{kind} atlas")
 

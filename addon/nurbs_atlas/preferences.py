@@ -1,5 +1,6 @@
 import bpy
 
+from .core import cad_process
 from .properties import option_property
 
 
@@ -16,7 +17,7 @@ class NurbsAtlasPreferences(bpy.types.AddonPreferences):
     threshold: option_property("threshold")
     grid_cells: option_property("grid_cells")
     cad_time_limit: bpy.props.FloatProperty(
-        name="CAD Time Limit", default=900.0, min=1.0, soft_max=3600.0, subtype='TIME_ABSOLUTE', unit='TIME_ABSOLUTE',
+        name="CAD Time Limit", default=cad_process.DEFAULT_TIMEOUT, min=1.0, soft_max=3600.0, subtype='TIME_ABSOLUTE', unit='TIME_ABSOLUTE',
         description="Seconds Open CASCADE may take to read or mesh a CAD file (in a child process) before it is stopped")
 
     def draw(self, context):
@@ -36,4 +37,4 @@ def get(context=None):
 def cad_time_limit(context=None):
     """Seconds a CAD read or mesh may take (the preference, or its default)."""
     prefs = get(context)
-    return float(prefs.cad_time_limit) if prefs is not None else 900.0
+    return float(prefs.cad_time_limit) if prefs is not None else cad_process.DEFAULT_TIMEOUT
