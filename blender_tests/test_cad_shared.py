@@ -42,8 +42,8 @@ KNOWN = {
     "trj3_s1-id-203.stp": {"overlaps": 0, "flipped": 0, "skipped": 2},
 }
 # Edges of the imported mesh that two triangles run the same way (faces wound against each
-# other), as measured on 2026-12-18 with every face wound by its B-rep orientation; the others
-# must have none. The soapbox had 476 with Open CASCADE's (u,v) winding for every face.
+# other) with every face wound by its B-rep orientation: these files keep some, which may not
+# grow; every other model must have none.
 KNOWN_MISWOUND_EDGES = {"nist_ctc_02_asme1_ap242-e2.stp": 64, "trj3_s1-id-203.stp": 68}
 
 

@@ -15,7 +15,7 @@ export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1"
 export LSAN_OPTIONS="suppressions=$root/tests/sanitizers/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
 cd "$root/build-san"
-# The threshold sweeps (several whole atlases per model, the code the atlas tests above already
-# run under the sanitizers) take 4 minutes here and are left to the release run.
+# The threshold sweeps build several whole atlases per model, code the other atlas tests already
+# run under the sanitizers; slowed down by them they cost minutes, so they run in the release build.
 /usr/bin/ctest -j "$(nproc)" --output-on-failure --no-tests=error \
       -E "threshold decides the charts|chart count never rises with the threshold" "$@"

@@ -94,8 +94,7 @@ def test_time_limit():
             check(False, "a hanging reader is stopped")
         except cad_process.CadReadError as exc:
             check("knob.step" in str(exc) and "longer than 1 s" in str(exc), f"hang reported: {exc}")
-        # Regression: a reader that keeps writing to stderr is stopped by the limit too (the
-        # wait only looked at the clock while the pipe was quiet).
+        # Regression: a reader that keeps writing to stderr is stopped by the limit too.
         chatty = "import sys\nwhile True:\n    print('working', file=sys.stderr, flush=True)"
         try:
             cad_process.read_cad(path, 1e-3, timeout=1.0, command=[sys.executable, "-c", chatty])
