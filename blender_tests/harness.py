@@ -56,6 +56,18 @@ def atlas_uv_check(ob):
                              measure)
 
 
+def signed_volume(mesh):
+    """Volume the mesh encloses, by the divergence theorem: > 0 when its faces point outward."""
+    import numpy as np
+
+    co = np.empty(3 * len(mesh.vertices), dtype=np.float64)
+    mesh.vertices.foreach_get("co", co)
+    vi = np.empty(len(mesh.loops), dtype=np.int64)
+    mesh.loops.foreach_get("vertex_index", vi)
+    t = co.reshape(-1, 3)[vi.reshape(-1, 3)]
+    return float(np.einsum("ij,ij->i", t[:, 0], np.cross(t[:, 1], t[:, 2])).sum() / 6.0)
+
+
 def miswound_edges(mesh):
     """Edges of a triangle mesh that two triangles run in the same direction (faces wound
     against each other; 0 for a consistently wound mesh)."""

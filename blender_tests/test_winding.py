@@ -118,16 +118,6 @@ def test_suzanne(c):
     _check_against_source(c, ob, "Suzanne (subdivision limit)")
 
 
-def _signed_volume(mesh):
-    co = np.empty(3 * len(mesh.vertices), dtype=np.float64)
-    mesh.vertices.foreach_get("co", co)
-    co = co.reshape(-1, 3)
-    vi = np.empty(len(mesh.loops), dtype=np.int64)
-    mesh.loops.foreach_get("vertex_index", vi)
-    t = co[vi.reshape(-1, 3)]
-    return float(np.einsum("ij,ij->i", t[:, 0], np.cross(t[:, 1], t[:, 2])).sum() / 6.0)
-
-
 def test_cad_part(c):
     """The embedded CAD part (a filleted, drilled block, closed): its imported mesh has no edge
     run twice the same way (consistent winding), encloses a positive volume (outward), and its
@@ -140,7 +130,7 @@ def test_cad_part(c):
         ob = bpy.context.active_object
         miswound = harness.miswound_edges(ob.data)
         c.check(miswound == 0, f"{kind}: imported mesh consistently wound ({miswound} edges run twice the same way)")
-        c.check(_signed_volume(ob.data) > 0, f"{kind}: imported mesh faces outward (volume {_signed_volume(ob.data)})")
+        c.check(harness.signed_volume(ob.data) > 0, f"{kind}: imported mesh faces outward (volume {harness.signed_volume(ob.data)})")
         _check_against_source(c, ob, f"{kind} atlas")
 
 

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <set>
 
 #include "fixtures.h"
 #include "nurbs_atlas/atlas.h"
@@ -15,6 +16,13 @@
 using namespace nurbs_atlas;
 
 namespace {
+
+/// How many of the file's faces the model holds (the pieces of a split face are one).
+int facesRead(const CadImport& cad) {
+    std::set<int> faces;
+    for (const Patch& p : cad.model.patches) faces.insert(p.sourceId);
+    return static_cast<int>(faces.size());
+}
 
 std::string tempPath(const std::string& name) {
     return (std::filesystem::temp_directory_path() / ("nurbs_atlas_test_" + name)).string();
@@ -49,7 +57,9 @@ TEST_CASE("the embedded CAD part: every face a trimmed NURBS patch, a clean atla
     CHECK(cad.format == "BRep");
     CHECK(cad.faces == 11);  // 4 sides, 4 fillets, top, bottom, hole (Open CASCADE's count)
     CHECK(cad.skipped.empty());
-    CHECK(static_cast<int>(cad.model.patches.size()) + static_cast<int>(cad.skipped.size()) == cad.faces);
+    CHECK(facesRead(cad) + static_cast<int>(cad.skipped.size()) == cad.faces);
+    CHECK(cad.splitFaces == 1);  // the hole, a full cylinder, in quarters
+    CHECK(cad.model.patches.size() == 14);
     CHECK(cad.trimmedFaces >= 2);  // top and bottom: rounded outline with a hole
     CHECK(cad.model.metresPerUnit == 0.001);
     int reversed = 0;
@@ -163,7 +173,8 @@ TEST_CASE("the revolved part: periodic faces, cut-outs, trims that span their do
     INFO(cad.faces << " faces, " << cad.skipped.size() << " skipped, " << cad.trimmedFaces << " trimmed");
     CHECK(cad.faces >= 12);
     CHECK(cad.skipped.empty());
-    REQUIRE(static_cast<int>(cad.model.patches.size()) == cad.faces);
+    CHECK(facesRead(cad) == cad.faces);
+    CHECK(cad.splitFaces >= 4);  // the faces that turn a full turn, cut into quarter turns
     // Regression: a planar face whose outline spans its domain (four edges, slanted or
     // curved) was taken for untrimmed, and gained area it does not have (here 3 % and
     // 23 %). Every patch's trimmed area (our quadrature, accurate to about 0.6 % on cut
@@ -193,11 +204,16 @@ TEST_CASE("the revolved part: periodic faces, cut-outs, trims that span their do
         for (const auto& [e, n] : edgeUse) open += n == 1;
         CHECK(open == 0);
     }
-    // Topology: faces share edges; a full turn's seam edge makes a face its own neighbour.
+    // Topology: faces share edges; the pieces of a full turn share the cuts (and the
+    // seam, which no longer makes a face its own neighbour).
     CHECK(cad.model.topologyKnown);
-    int selfPairs = 0;
-    for (const auto& [a, b] : cad.model.adjacency) selfPairs += a == b;
-    CHECK(selfPairs >= 1);
+    int selfPairs = 0, piecePairs = 0;
+    for (const auto& [a, b] : cad.model.adjacency) {
+        selfPairs += a == b;
+        piecePairs += a != b && cad.model.patches[a].sourceId == cad.model.patches[b].sourceId;
+    }
+    CHECK(selfPairs == 0);
+    CHECK(piecePairs >= 4 * cad.splitFaces);
     for (const Seam& s : atlas.seams.seams) {
         INFO("seam " << s.a << "-" << s.b);
         CHECK(cad.model.adjacent(s.a, s.b));
@@ -205,6 +221,98 @@ TEST_CASE("the revolved part: periodic faces, cut-outs, trims that span their do
     const UvCheck c = checkAtlasMesh(atlas, atlasMeshOf(tessellateCad(cad, 1e-3), atlas));
     checkCleanAtlas(atlas, c, cad.model.patches.size());
     std::filesystem::remove(path);
+}
+
+TEST_CASE("closed CAD faces (sphere, torus, cone, cut cylinder) are cut into quarter turns that flatten well", "[cad]") {
+    // Through the STEP reader, as a user's file comes in.
+    const std::string path = tempPath("closed.step");
+    writeCadClosedFaces(path);
+    const CadImport cad = readCad(path);
+    INFO(cad.faces << " faces, " << cad.skipped.size() << " skipped, " << cad.model.patches.size() << " patches, "
+                   << cad.splitFaces << " split");
+    // Only the thin box's 0.1 µm sides may be skipped (faces 9 to 12, after the sphere,
+    // torus, the cone's two faces and the cylinder's three and the box's bottom).
+    for (const CadSkipped& s : cad.skipped) {
+        INFO("face " << s.face << ": " << s.reason);
+        CHECK(s.face >= 8);
+    }
+    CHECK(cad.splitNotes.empty());
+    std::map<int, int> pieces;  // face -> pieces
+    for (const Patch& p : cad.model.patches) ++pieces[p.sourceId];
+    CHECK(pieces[1] == 8);   // sphere: 4 around the axis, 2 from pole to pole
+    CHECK(pieces[2] == 16);  // torus: 4 by 4
+    CHECK(pieces[3] == 4);   // cone's side
+    CHECK(pieces[5] == 4);   // cut cylinder's side
+    CHECK(cad.splitFaces == 4);
+    // The cuts are quarter turns about the cone's axis (through (80, 0)): every piece's
+    // base edge spans 90 degrees, to the sampling of the rule.
+    for (const Patch& p : cad.model.patches) {
+        if (p.sourceId != 3) continue;
+        const auto du = p.surface.domainU(), dv = p.surface.domainV();
+        const Eigen::Vector3d a = p.surface.evaluatePoint(du[0], dv[0]), b = p.surface.evaluatePoint(du[1], dv[0]);
+        const double turn = std::abs(std::remainder(std::atan2(b.y(), b.x() - 80.0) - std::atan2(a.y(), a.x() - 80.0), 2.0 * M_PI));
+        INFO(p.name << ": " << turn * 180.0 / M_PI << " degrees");
+        CHECK(turn == Approx(M_PI / 2.0).margin(0.01));
+    }
+    // Every piece flattens well; the atlas on Open CASCADE's mesh has no flipped or
+    // overlapping triangle, and sewn pieces meet.
+    AtlasResult atlas;
+    const UvCheck c = cadAtlasCheck(cad, atlas);
+    for (std::size_t p = 0; p < cad.model.patches.size(); ++p) {
+        INFO(cad.model.patches[p].name);
+        CHECK(atlas.patches[p].metrics.l2Stretch <= 1.05);
+    }
+    checkCleanAtlas(atlas, c, cad.model.patches.size());
+    // Next to the poles (the sphere's, the cone's apex) too: every triangle of the atlas
+    // mesh with an area in 3D has one in UV, counter-clockwise.
+    const AtlasMesh m = atlasMeshOf(tessellateCad(cad, 1e-3), atlas);
+    int flat = 0, clockwise = 0;
+    for (std::size_t k = 0; k < m.mesh.triangles.size(); ++k) {
+        const auto& t = m.mesh.triangles[k];
+        const double a3 = (m.mesh.positions[t[1]] - m.mesh.positions[t[0]]).cross(m.mesh.positions[t[2]] - m.mesh.positions[t[0]]).norm();
+        if (a3 < 1e-6) continue;  // mm²: a triangle with two corners at a pole
+        const Eigen::Vector2d e1 = m.uvs[t[1]] - m.uvs[t[0]], e2 = m.uvs[t[2]] - m.uvs[t[0]];
+        const double a2 = e1.x() * e2.y() - e1.y() * e2.x();
+        flat += a2 == 0.0;
+        clockwise += a2 < 0.0;
+    }
+    CHECK(flat == 0);
+    CHECK(clockwise == 0);
+    // The sphere's eight pieces sew back into fewer charts where the threshold allows.
+    AtlasOptions loose;
+    loose.charts.threshold = 0.3;
+    const AtlasResult sewn = buildAtlas(cad.model, loose);
+    std::set<int> sphereCharts;
+    for (std::size_t p = 0; p < cad.model.patches.size(); ++p)
+        if (cad.model.patches[p].sourceId == 1) sphereCharts.insert(sewn.patches[p].chart);
+    CHECK(sphereCharts.size() < 8);
+    std::filesystem::remove(path);
+}
+
+TEST_CASE("a closed face whose trim is written whole periods off reads as the same face", "[cad]") {
+    // Regression: a full torus was skipped ("expected a curve inside the domain ...,
+    // found point (-6.283, -6.283)"): both ends of each of its edges are one vertex, and
+    // the wire explorer's orientation, which is the vertex's, left the seams unturned.
+    const std::string home = tempPath("torus_0_0.brep");
+    detail::writeCadTorus(home, 0, 0);
+    const CadImport a = readCad(home);
+    REQUIRE(a.skipped.empty());
+    const double area = 4.0 * M_PI * M_PI * 12.0 * 4.0;  // 2πR · 2πr
+    for (const auto& [pu, pv] : std::vector<std::pair<int, int>>{{-1, -1}, {1, 0}, {0, 2}, {-3, 1}}) {
+        const std::string path = tempPath("torus_" + std::to_string(pu) + "_" + std::to_string(pv) + ".brep");
+        detail::writeCadTorus(path, pu, pv);
+        const CadImport b = readCad(path);
+        INFO("periods " << pu << ", " << pv << ": " << (b.skipped.empty() ? "" : b.skipped[0].reason));
+        CHECK(b.skipped.empty());
+        CHECK(b.model.patches.size() == a.model.patches.size());
+        const AtlasResult atlas = buildAtlas(b.model);
+        double total = 0.0;
+        for (const AtlasPatch& p : atlas.patches) total += p.metrics.area3D;
+        CHECK(total == Approx(area).epsilon(1e-3));
+        CHECK(atlas.overall.l2Stretch <= 1.05);
+        std::filesystem::remove(path);
+    }
+    std::filesystem::remove(home);
 }
 
 TEST_CASE("sewing follows the B-rep: faces the topology keeps apart are not sewn", "[cad]") {
@@ -265,6 +373,29 @@ TEST_CASE("the atlas does not depend on the model's scale (power-of-two scales a
     std::filesystem::remove(path);
 }
 
+TEST_CASE("regression: the stored shape meshed for a model in metres joins only the nodes that are one", "[cad]") {
+    // The add-on keeps the shape in millimetres and the model in the scene's units; nodes
+    // of one edge were joined within 1e-3 of the shape's size in the model's units, a
+    // thousand times too far in metres: a cut cylinder's piece took its neighbour's node at
+    // the other end of their shared cut (seam gaps of 0.03 of the atlas).
+    const std::string path = tempPath("closed_units.brep");
+    writeCadClosedFaces(path);
+    const CadImport cad = readCad(path);
+    const std::string brep = cadShapeBrep(cad);
+    const Tessellation mm = tessellateBrep(brep, cad.model, 1e-3);
+    Model metres = cad.model;
+    for (Patch& p : metres.patches)
+        for (auto& x : p.surface.points) x *= 1e-3;
+    const Tessellation m = tessellateBrep(brep, metres, 1e-3);
+    REQUIRE(m.positions.size() == mm.positions.size());
+    REQUIRE(m.triangles == mm.triangles);
+    double worst = 0.0;
+    for (std::size_t i = 0; i < m.positions.size(); ++i)
+        worst = std::max(worst, (1e3 * m.positions[i] - mm.positions[i]).norm());
+    CHECK(worst < 1e-9);  // mm, on a model 150 mm wide
+    std::filesystem::remove(path);
+}
+
 namespace {
 
 void checkSharedCadClean(const char* name) {
@@ -274,7 +405,7 @@ void checkSharedCadClean(const char* name) {
         return;
     }
     const CadImport cad = readCad(path);
-    CHECK(static_cast<int>(cad.model.patches.size()) + static_cast<int>(cad.skipped.size()) == cad.faces);
+    CHECK(facesRead(cad) + static_cast<int>(cad.skipped.size()) == cad.faces);
     AtlasResult atlas;
     const UvCheck c = cadAtlasCheck(cad, atlas);
     INFO(name << ": " << cad.faces << " faces, " << cad.skipped.size() << " skipped, " << atlas.charts.size()
@@ -382,12 +513,15 @@ TEST_CASE("regression: seam pcurves broken by the NURBS conversion are rebuilt, 
     writeCadRevolvedPart(good);
     detail::writeCadPartWithBrokenSeams(bad);
     const CadImport a = readCad(good), b = readCad(bad);
-    INFO("broken: " << b.skipped.size() << " skipped, " << b.repairedPcurves << " pcurves rebuilt");
+    INFO("broken: " << b.skipped.size() << " skipped, " << b.repairedPcurves << " pcurves rebuilt, " << b.splitFaces
+                     << " faces split (" << (b.splitNotes.empty() ? "" : b.splitNotes[0]) << "), good: " << a.splitFaces);
     CHECK(b.faces == a.faces);
     CHECK(b.skipped.empty());
     CHECK(b.repairedPcurves > 0);
-    CHECK(b.model.patches.size() == a.model.patches.size());
-    CHECK(b.trimmedFaces == a.trimmedFaces);
+    // Every face reads; a face whose repaired seam does not cut into pieces that read is
+    // kept whole, and says so.
+    CHECK(facesRead(b) == facesRead(a));
+    CHECK(b.splitFaces + static_cast<int>(b.splitNotes.size()) == a.splitFaces);
     AtlasResult atlas;
     const UvCheck c = cadAtlasCheck(b, atlas);
     CHECK(c.overlapsWithinCharts == 0);

@@ -237,6 +237,34 @@ TEST_CASE("closed patches split into exact pieces at the same (u,v)", "[model][s
     CHECK(splitClosedPatches(cylinderPatches(0.5, 1.0, 4), 4).patches.size() == 4);
 }
 
+TEST_CASE("the quarter-turn rule cuts where the surface has turned a quarter, at any parametrisation", "[model][split]") {
+    // A cylinder whose angle runs as 2π u²: the quarter turns are at u = sqrt(k / 4).
+    const PointFunction cylinder = [](double u, double v) {
+        const double a = 2.0 * M_PI * u * u;
+        return Eigen::Vector3d(std::cos(a), std::sin(a), v);
+    };
+    const std::vector<double> cuts = turnSplits(cylinder, true, {0.0, 1.0, 0.0, 2.0}, 4);
+    REQUIRE(cuts.size() == 3);
+    for (int k = 1; k <= 3; ++k) CHECK(cuts[k - 1] == Approx(std::sqrt(k / 4.0)).margin(1e-4));
+    CHECK(turnSplits(cylinder, false, {0.0, 1.0, 0.0, 2.0}, 4).empty());  // straight along v
+    // A sphere: a full turn around, a half turn from pole to pole (the poles, where every
+    // u is one point, turn nothing): 4 by 2 pieces, the cut at the equator.
+    const PointFunction sphere = [](double u, double v) {
+        return Eigen::Vector3d(std::cos(u) * std::cos(v), std::sin(u) * std::cos(v), std::sin(v));
+    };
+    const ParameterBox box{0.0, 2.0 * M_PI, -M_PI / 2.0, M_PI / 2.0};
+    CHECK(turnSplits(sphere, true, box, 4).size() == 3);
+    const std::vector<double> equator = turnSplits(sphere, false, box, 4);
+    REQUIRE(equator.size() == 1);
+    CHECK(equator[0] == Approx(0.0).margin(1e-4));
+    // Up to a quarter turn (and a hair over) is one piece; a third of a turn is two.
+    CHECK(turnSplits(sphere, true, {0.0, 0.5 * M_PI * 1.005, 0.0, 0.5}, 4).empty());
+    CHECK(turnSplits(sphere, true, {0.0, 2.0 * M_PI / 3.0, 0.0, 0.5}, 4).size() == 1);
+    CHECK(closedOver(sphere, true, box, 1e-12));
+    CHECK_FALSE(closedOver(sphere, false, box, 1e-12));  // its ends are the poles: points
+    CHECK_FALSE(closedOver(sphere, true, {0.0, M_PI, -0.5, 0.5}, 1e-12));
+}
+
 TEST_CASE("bad input: a patch collapsed to a line (float32 noise and all)", "[model][bad-input]") {
     // Regression (the Blender bad-input catalogue): 16 collinear control points as Blender
     // stores them, in float32, passed the zero-area test and flattened to flipped cells.

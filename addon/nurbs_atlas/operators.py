@@ -66,8 +66,8 @@ def _sources_model(context, split=False, subd_level=None):
     """SURFACE objects, imported CAD objects and plain meshes (their subdivision limit
     surface) among the selection as one model (world transforms applied), with per patch
     (object name, spline, face or base face) and the groups of core.groups. With `split`,
-    closed splines are first cut into 4 pieces per closed direction (CAD faces are not:
-    Open CASCADE meshes them whole)."""
+    closed splines are first cut into pieces of at most a quarter turn (closed CAD faces
+    came in cut by the same rule, in the shape Open CASCADE meshes)."""
     ex = extract_surfaces(context.selected_objects)
     if split and ex.model.patch_count and not ex.model.validate():
         model, origin = native().split_closed_patches(ex.model, 4)
@@ -478,6 +478,8 @@ class IMPORT_SCENE_OT_nurbs_atlas_cad(bpy.types.Operator):
         path = self._path
         for face, reason in cad.skipped:
             self.report({'WARNING'}, f"{os.path.basename(path)}: face {face} skipped: {reason}")
+        for note in cad.split_notes:
+            self.report({'WARNING'}, f"{os.path.basename(path)}: {note}")
         data = cad.data
         if not data["patches"]:
             self.report({'ERROR'}, f"{os.path.basename(path)}: no usable face")
@@ -512,8 +514,9 @@ class IMPORT_SCENE_OT_nurbs_atlas_cad(bpy.types.Operator):
             _remove_blocks(made)
             raise
         _select_only(context, ob)
+        split = f", {cad.split_faces} closed faces cut into quarter turns" if cad.split_faces else ""
         self.report({'INFO'}, f"{name}: {cad.faces} faces ({cad.trimmed_faces} trimmed), "
-                              f"{len(cad.skipped)} skipped, {len(mesh.polygons)} triangles")
+                              f"{len(cad.skipped)} skipped{split}, {len(mesh.polygons)} triangles")
         return {'FINISHED'}
 
 

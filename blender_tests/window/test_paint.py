@@ -1,5 +1,6 @@
 """Texture Paint in Blender's real window (run on a virtual screen: Xvfb): on the atlases of
-the NURBS torus, sphere and cylinder, Suzanne (subdivision limit) and an imported STEP part, a
+the NURBS torus, sphere and cylinder, Suzanne (subdivision limit), an imported STEP part and the
+closed-face model (sphere, torus, cone, cut cylinder) imported from STEP, a
 stroke on the side the user sees lands in the texels of the face under the brush, with
 Texture Paint's default settings (back faces culled), and leaves the far side's texels as
 they were. Run as: blender --factory-startup --python test_paint.py -- --addon-dir DIR
@@ -12,7 +13,7 @@ import traceback
 import bpy
 import numpy as np
 from bpy_extras import view3d_utils
-from mathutils import Vector
+from mathutils import Vector, Euler
 from mathutils.bvhtree import BVHTree
 
 argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
@@ -69,10 +70,13 @@ def make_source(kind):
         elif kind == "suzanne":
             bpy.ops.mesh.primitive_monkey_add()
             bpy.context.active_object.modifiers.new("Subdivision", 'SUBSURF').levels = 2
-        else:  # an imported STEP part: the import runs in the background with a window
+        else:  # an imported STEP model: the import runs in the background with a window
             from nurbs_atlas.core.native import native
             path = os.path.join(bpy.app.tempdir or "/tmp", "paint_part.step")
-            native().write_cad_demo_part(path)
+            if kind == "STEP part":
+                native().write_cad_demo_part(path)
+            else:  # the closed faces (a sphere's poles, the cone's apex), cut into quarter turns
+                native().write_cad_closed_faces(path)
             bpy.ops.import_scene.nurbs_atlas_cad('EXEC_DEFAULT', filepath=path)
     for _ in range(600):
         ob = bpy.context.view_layer.objects.active
@@ -93,11 +97,15 @@ def paint_case(kind, src):
     image = atlas.active_material.node_tree.nodes.active.image
     before = np.empty(SIZE * SIZE * 4, dtype=np.float32)
     image.pixels.foreach_get(before)
-    # Look at the object from a tilted front view.
+    # Look at the object from a tilted front view; at the closed-face model's sphere from
+    # above, its pole in the middle of the view.
     r3d = area.spaces.active.region_3d
     r3d.view_perspective = 'PERSP'
     r3d.view_rotation = Vector((0.82, 0.42, 0.17, 0.35)).normalized()
     corners = [atlas.matrix_world @ Vector(c) for c in atlas.bound_box]
+    if kind == "STEP closed faces":
+        r3d.view_rotation = Euler((0.5, 0.0, 0.4)).to_quaternion()
+        corners = [atlas.matrix_world @ Vector(c) for c in ((-0.01, -0.01, -0.01), (0.01, 0.01, 0.01))] * 4
     centre = sum(corners, Vector()) / 8.0
     r3d.view_location = centre
     r3d.view_distance = 3.0 * max((c - centre).length for c in corners)
@@ -159,7 +167,7 @@ def paint_case(kind, src):
 
 def cases():
     addon_utils.enable("nurbs_atlas", default_set=True)
-    for kind in ("torus", "sphere", "cylinder", "suzanne", "STEP part"):
+    for kind in ("torus", "sphere", "cylinder", "suzanne", "STEP part", "STEP closed faces"):
         try:
             maker = make_source(kind)
             while True:

@@ -60,7 +60,7 @@ const char* kUsage =
     "                                    flattened.obj (patches side by side, vt = texture NURBS);\n"
     "                                    --allow-foldovers: the paper's energy alone (with --solver\n"
     "                                    paper, the published solver exactly)\n"
-    "  atlas MODEL.bpt|.step|.iges|.brep|demo|box|cylinder|part|knob --out DIR\n"
+    "  atlas MODEL.bpt|.step|.iges|.brep|demo|box|cylinder|part|knob|closed --out DIR\n"
     "  atlas MESH.obj --subd [--level L] [--isolation K] --out DIR   (or subd-cube)\n"
     "                                    the texture atlas: flatten, fit, sew into charts, pack;\n"
     "        [--threshold X] [--strictness none|weak|strong] [--direction X,Y,Z]\n"
@@ -370,13 +370,14 @@ int runAtlas(const Args& a) {
     if (a.positional.empty()) throw std::invalid_argument("atlas: expected a model file");
     std::string path = a.positional[0];
 #ifdef NURBS_ATLAS_HAS_CAD
-    if (path == "part" || path == "knob") {  // the embedded CAD parts, built with Open CASCADE
+    if (path == "part" || path == "knob" || path == "closed") {  // the embedded CAD models, built with Open CASCADE
         const fs::path dir = a.options.count("out") ? fs::path(a.options.at("out")) : fs::path("out/atlas");
         fs::create_directories(dir);
         const std::string name = path;
         path = (dir / (name + ".brep")).string();
         if (name == "part") writeCadDemoPart(path);
-        else writeCadRevolvedPart(path);
+        else if (name == "knob") writeCadRevolvedPart(path);
+        else writeCadClosedFaces(path);
     }
 #endif
     Model model;
@@ -396,6 +397,10 @@ int runAtlas(const Args& a) {
         std::printf("  topology: %zu pairs of faces share an edge; %d faces coloured; %d pcurves rebuilt\n",
                     cad->model.adjacency.size(), coloured, cad->repairedPcurves);
         for (const auto& sk : cad->skipped) std::printf("  face %d skipped: %s\n", sk.face, sk.reason.c_str());
+        if (cad->splitFaces > 0)
+            std::printf("  %d closed faces cut into %zu patches of at most a quarter turn\n", cad->splitFaces,
+                        cad->model.patches.size());
+        for (const auto& note : cad->splitNotes) std::printf("  %s\n", note.c_str());
         model = cad->model;
     } else
 #endif
@@ -597,8 +602,11 @@ int runReadCad(const Args& a) {
     {
         JsonWriter w;
         w.beginObject().field("faces", cad.faces).field("trimmed_faces", cad.trimmedFaces).field("format", cad.format)
-            .field("repaired_pcurves", cad.repairedPcurves).key("skipped").beginArray();
+            .field("repaired_pcurves", cad.repairedPcurves).field("split_faces", cad.splitFaces)
+            .key("skipped").beginArray();
         for (const auto& sk : cad.skipped) w.beginArray().value(sk.face).value(sk.reason).endArray();
+        w.endArray().key("split_notes").beginArray();
+        for (const auto& note : cad.splitNotes) w.value(note);
         w.endArray().endObject();
         writeFile(out / "report.json", w.str());
     }

@@ -42,6 +42,7 @@ Model modelFromJson(const std::string& text) {
             field = "name";
             patch.name = p.value("name", std::string());
             patch.sourceId = p.value("source_id", -1);
+            patch.shapeFace = p.value("shape_face", -1);
             patch.reversed = p.value("reversed", false);
             patch.freeEdges = p.value("free_edges", false);
             field = "colour";

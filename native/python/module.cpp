@@ -467,11 +467,12 @@ PYBIND11_MODULE(_native, m) {
         .def_readwrite("metres_per_unit", &Model::metresPerUnit)
         .def("add_patch",
              [](Model& model, const NurbsSurface& s, const std::string& name, int sourceId, const py::list& trims,
-                bool reversed, bool freeEdges, const py::object& colour) {
+                bool reversed, bool freeEdges, const py::object& colour, int shapeFace) {
                  Patch p;
                  p.surface = s;
                  p.name = name;
                  p.sourceId = sourceId;
+                 p.shapeFace = shapeFace;
                  p.reversed = reversed;
                  p.freeEdges = freeEdges;
                  if (!colour.is_none()) {
@@ -492,7 +493,10 @@ PYBIND11_MODULE(_native, m) {
              },
              py::arg("surface"), py::arg("name") = "", py::arg("source_id") = -1, py::arg("trims") = py::list(),
              py::arg("reversed") = false, py::arg("free_edges") = false, py::arg("colour") = py::none(),
-             "Appends a patch; trims is a list of (outer: bool, [Curve2, ...]); colour (r, g, b) linear. Returns its index.")
+             py::arg("shape_face") = -1,
+             "Appends a patch; trims is a list of (outer: bool, [Curve2, ...]); colour (r, g, b) linear; shape_face: "
+             "the 1-based face of the stored B-rep shape it was read from when not face source_id (a piece of a "
+             "split closed face), -1 otherwise. Returns its index.")
         .def_readonly("topology_known", &Model::topologyKnown)
         .def_property_readonly("adjacency", [](const Model& model) { return model.adjacency; },
                                "Pairs (a <= b) of patches that share an edge, when the topology is known.")
@@ -542,6 +546,8 @@ PYBIND11_MODULE(_native, m) {
         .def_readonly("model", &CadImport::model)
         .def_readonly("faces", &CadImport::faces)
         .def_readonly("trimmed_faces", &CadImport::trimmedFaces)
+        .def_readonly("split_faces", &CadImport::splitFaces)
+        .def_readonly("split_notes", &CadImport::splitNotes)
         .def_readonly("format", &CadImport::format)
         .def_property_readonly("skipped", [](const CadImport& c) {
             py::list out;
@@ -585,6 +591,8 @@ PYBIND11_MODULE(_native, m) {
           "Writes the embedded CAD test part (a filleted, drilled block built with Open CASCADE) as .brep, .step or .iges.");
     m.def("write_cad_revolved_part", &writeCadRevolvedPart, py::arg("path"),
           "Writes the second embedded part (a turned knob with a slot and cross holes) by the path's extension.");
+    m.def("write_cad_closed_faces", &writeCadClosedFaces, py::arg("path"),
+          "Writes the embedded closed-face model (sphere, torus, cone, cut cylinder, 0.1 um box) by the path's extension.");
 #endif
     m.def("split_closed_patches",
           [](const Model& model, int pieces) {
@@ -593,8 +601,9 @@ PYBIND11_MODULE(_native, m) {
               return py::make_tuple(out, origin);
           },
           py::arg("model"), py::arg("pieces") = 4,
-          "(model, origin): every untrimmed patch that closes on itself cut into `pieces` per closed direction, "
-          "exactly, at the same (u,v); origin[i] is the original index of piece i.");
+          "(model, origin): every untrimmed patch that closes on itself cut exactly, at the same (u,v), so that "
+          "no piece turns more than 1/`pieces` of a full turn in either direction; origin[i] is the original "
+          "index of piece i.");
     m.def("read_bpt", &readBpt, py::arg("path"), "Reads a .bpt Bezier patch file (ValueError naming the line when bad).");
     m.def("flatten", [](const Model& model, int gridCells, const std::string& solver, int diagonals, bool preventFoldovers,
                         int threads) {

@@ -403,39 +403,111 @@ std::pair<NurbsSurface, NurbsSurface> splitSurface(const NurbsSurface& in, bool 
     return {piece(0, leftCount, leftKnots), piece(first - 1, rightCount, rightKnots)};
 }
 
-bool closedDirection(const NurbsSurface& s, bool alongU, double tolerance) {
-    const auto du = s.domainU(), dv = s.domainV();
-    const double tol = tolerance * std::max(controlDiagonal(s), 1e-300);
+bool closedOver(const PointFunction& s, bool alongU, const ParameterBox& box, double tolerance) {
+    const double a0 = alongU ? box.u0 : box.v0, a1 = alongU ? box.u1 : box.v1;
+    const double b0 = alongU ? box.v0 : box.u0, b1 = alongU ? box.v1 : box.u1;
+    auto at = [&](double a, double b) { return alongU ? s(a, b) : s(b, a); };
     const int samples = 9;
     bool degenerate = true;  // a collapsed edge is not a closed direction
     for (int k = 0; k < samples; ++k) {
-        const double w = (alongU ? dv[0] + (dv[1] - dv[0]) * k / (samples - 1) : du[0] + (du[1] - du[0]) * k / (samples - 1));
-        const Eigen::Vector3d a = alongU ? s.evaluatePoint(du[0], w) : s.evaluatePoint(w, dv[0]);
-        const Eigen::Vector3d b = alongU ? s.evaluatePoint(du[1], w) : s.evaluatePoint(w, dv[1]);
-        if ((a - b).norm() > tol) return false;
-        const Eigen::Vector3d m = alongU ? s.evaluatePoint(0.5 * (du[0] + du[1]), w) : s.evaluatePoint(w, 0.5 * (dv[0] + dv[1]));
-        if ((m - a).norm() > tol) degenerate = false;
+        const double w = b0 + (b1 - b0) * k / (samples - 1);
+        const Eigen::Vector3d p = at(a0, w), q = at(a1, w);
+        if ((p - q).norm() > tolerance) return false;
+        if ((at(0.5 * (a0 + a1), w) - p).norm() > tolerance) degenerate = false;
     }
     return !degenerate;
 }
 
-Model splitClosedPatches(const Model& model, int pieces, std::vector<int>* origin) {
+bool closedDirection(const NurbsSurface& s, bool alongU, double tolerance) {
+    const auto du = s.domainU(), dv = s.domainV();
+    return closedOver([&](double u, double v) { return s.evaluatePoint(u, v); }, alongU, {du[0], du[1], dv[0], dv[1]},
+                      tolerance * std::max(controlDiagonal(s), 1e-300));
+}
+
+std::vector<double> turnSplits(const PointFunction& s, bool alongU, const ParameterBox& box, int piecesPerTurn,
+                               const std::vector<double>& knots) {
+    const double a0 = alongU ? box.u0 : box.v0, a1 = alongU ? box.u1 : box.v1;
+    const double b0 = alongU ? box.v0 : box.u0, b1 = alongU ? box.v1 : box.u1;
+    auto at = [&](double a, double b) { return alongU ? s(a, b) : s(b, a); };
+    // The turn between the tangents at 257 samples (central differences, one-sided at
+    // the ends), summed: exact for a smooth curve to the angle between neighbouring
+    // samples' tangents. Tangents of no length (a pole, against the longest isocurve)
+    // turn nothing.
+    const int n = 256, isocurves = 9;
+    const double h = (a1 - a0) / n, e = 0.25 * h;
+    std::vector<std::vector<Eigen::Vector3d>> tangent(isocurves, std::vector<Eigen::Vector3d>(n + 1));
+    double longest = 0.0;
+    for (int j = 0; j < isocurves; ++j) {
+        const double b = b0 + (b1 - b0) * j / (isocurves - 1);
+        double length = 0.0;
+        for (int i = 0; i <= n; ++i) {
+            const double t = a0 + h * i;
+            // At the ends, one-sided and short, so that the tangent is the end's own.
+            const double lo = i == 0 ? a0 : i == n ? a1 - 1e-3 * h : t - e;
+            const double hi = i == 0 ? a0 + 1e-3 * h : i == n ? a1 : t + e;
+            tangent[j][i] = (at(hi, b) - at(lo, b)) / (hi - lo);
+            length += tangent[j][i].norm() * h;
+        }
+        longest = std::max(longest, length);
+    }
+    const double tiny = 1e-9 * longest / (a1 - a0);
+    // turn[i]: how far the isocurves have turned by sample i, the most over the isocurves.
+    std::vector<double> turn(n + 1, 0.0);
+    for (int j = 0; j < isocurves; ++j) {
+        double sum = 0.0;
+        Eigen::Vector3d last = Eigen::Vector3d::Zero();
+        for (int i = 0; i <= n; ++i) {
+            const Eigen::Vector3d& c = tangent[j][i];
+            if (c.norm() > tiny) {
+                if (last.norm() > 0.0) sum += std::atan2(last.cross(c).norm(), last.dot(c));
+                last = c;
+            }
+            turn[i] = std::max(turn[i], sum);
+        }
+    }
+    for (int i = 1; i <= n; ++i) turn[i] = std::max(turn[i], turn[i - 1]);
+    const double piece = 2.0 * M_PI / std::max(piecesPerTurn, 1);
+    // A hair (1 %) over a piece's turn is still one piece: a quarter circle's own pieces
+    // are not cut again for the error of the sum.
+    const int pieces = std::max(1, static_cast<int>(std::ceil(turn[n] / piece - 1e-2)));
+    std::vector<double> cuts;
+    for (int k = 1, i = 0; k < pieces; ++k) {
+        const double target = turn[n] * k / pieces;
+        while (i < n && turn[i + 1] < target) ++i;
+        const double span = turn[i + 1] - turn[i];
+        const double f = span > 0.0 ? (target - turn[i]) / span : 0.0;
+        double t = a0 + h * (i + f);
+        // On a knot within half a sample of it: a circle's rational spans end at its
+        // quarter turns, and a cut there inserts nothing.
+        double nearest = t, gap = 0.5 * h;
+        for (double kn : knots)
+            if (kn > a0 && kn < a1 && std::abs(kn - t) < gap) {
+                gap = std::abs(kn - t);
+                nearest = kn;
+            }
+        cuts.push_back(nearest);
+    }
+    return cuts;
+}
+
+Model splitClosedPatches(const Model& model, int piecesPerTurn, std::vector<int>* origin) {
     Model out;
     out.metresPerUnit = model.metresPerUnit;
     std::vector<std::vector<int>> piecesOf(model.patches.size());  // new indices of each old patch
     if (origin) origin->clear();
-    pieces = std::max(pieces, 2);
     for (std::size_t i = 0; i < model.patches.size(); ++i) {
         const Patch& p = model.patches[i];
         std::vector<NurbsSurface> parts = {p.surface};
-        if (!p.isTrimmed())
+        if (!p.isTrimmed() && (closedDirection(p.surface, true) || closedDirection(p.surface, false))) {
+            const auto du = p.surface.domainU(), dv = p.surface.domainV();
+            const PointFunction at = [&](double u, double v) { return p.surface.evaluatePoint(u, v); };
             for (bool alongU : {true, false}) {
-                if (!closedDirection(p.surface, alongU)) continue;
-                const auto d = alongU ? p.surface.domainU() : p.surface.domainV();
+                const std::vector<double> cuts = turnSplits(at, alongU, {du[0], du[1], dv[0], dv[1]}, piecesPerTurn,
+                                                            alongU ? p.surface.knotsU : p.surface.knotsV);
                 std::vector<NurbsSurface> next;
                 for (NurbsSurface rest : parts) {
-                    for (int k = 1; k < pieces; ++k) {
-                        auto halves = splitSurface(rest, alongU, d[0] + (d[1] - d[0]) * k / pieces);
+                    for (double t : cuts) {
+                        auto halves = splitSurface(rest, alongU, t);
                         next.push_back(std::move(halves.first));
                         rest = std::move(halves.second);
                     }
@@ -443,6 +515,7 @@ Model splitClosedPatches(const Model& model, int pieces, std::vector<int>* origi
                 }
                 parts = std::move(next);
             }
+        }
         for (std::size_t k = 0; k < parts.size(); ++k) {
             Patch q = p;
             q.surface = std::move(parts[k]);

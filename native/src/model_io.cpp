@@ -26,6 +26,7 @@ std::string modelToJson(const Model& model) {
     for (const Patch& p : model.patches) {
         const NurbsSurface& s = p.surface;
         w.beginObject().field("name", p.name).field("source_id", p.sourceId).field("reversed", p.reversed);
+        if (p.shapeFace >= 0) w.field("shape_face", p.shapeFace);
         if (model.topologyKnown) w.field("free_edges", p.freeEdges);
         if (p.hasColour) {
             w.key("colour").beginArray();

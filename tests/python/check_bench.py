@@ -54,7 +54,9 @@ class Bench(unittest.TestCase):
                 self.assertNotIn("error", row, (m["name"], k))
                 self.assertEqual(row["triangles"], m["ours"]["triangles"], (m["name"], k))
                 self.assertGreaterEqual(row["charts"], 1)
-                self.assertTrue(np.isfinite(row["l2_stretch"]) and row["l2_stretch"] >= 1.0 - 1e-9, (m["name"], k))
+                # Measured: a number >= 1, or inf where the method collapsed a triangle with an
+                # area in 3D to none in UV (Smart UV on the knob's thinnest triangles).
+                self.assertTrue(not np.isnan(row["l2_stretch"]) and row["l2_stretch"] >= 1.0 - 1e-9, (m["name"], k))
                 self.assertAlmostEqual(sum(row["area_histogram"]), 1.0, places=6)
             # Seams at our chart boundaries: Blender's unwrap finds at least our charts as islands.
             self.assertGreaterEqual(m["blender_abf"]["charts"], m["ours"]["charts"], m["name"])

@@ -44,8 +44,9 @@ def one_variant(path, command):
     crashed = "crashed" in r.stderr
     try:
         cad = cad_process.read_cad(path, 1e-3)
-        if cad.mesh is None or len(cad.data["patches"]) + len(cad.skipped) != cad.faces:
-            problems.append(f"{name}: read, but patches + skipped != faces")
+        read = len({p["source_id"] for p in cad.data["patches"]})  # the pieces of a split face are one
+        if cad.mesh is None or read + len(cad.skipped) != cad.faces:
+            problems.append(f"{name}: read, but faces read + skipped != faces")
     except cad_process.CadReadError as exc:
         if name not in str(exc):
             problems.append(f"{name}: the add-on's reader failed without naming the file: {exc}")

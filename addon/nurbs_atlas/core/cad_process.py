@@ -35,7 +35,8 @@ def reader_command():
 
 class CadRead:
     """What read-cad wrote: `data` (the model as model_store data), `faces`, `trimmed_faces`,
-    `format`, `skipped` [(face, reason)], `repaired_pcurves`, `brep` (bytes) and `mesh` (dict
+    `format`, `skipped` [(face, reason)], `repaired_pcurves`, `split_faces` (closed faces cut into
+    pieces), `split_notes` (closed faces kept whole, and why), `brep` (bytes) and `mesh` (dict
     of arrays as native tessellate(): positions, parameters, vertex_patch, triangles,
     triangle_patch) when a deflection was given."""
 
@@ -49,6 +50,8 @@ class CadRead:
         self.format = report["format"]
         self.repaired_pcurves = int(report.get("repaired_pcurves", 0))
         self.skipped = [(int(face), str(reason)) for face, reason in report["skipped"]]
+        self.split_faces = int(report.get("split_faces", 0))
+        self.split_notes = [str(n) for n in report.get("split_notes", [])]
         with open(os.path.join(folder, "shape.brep"), "rb") as f:
             self.brep = f.read()
         self.mesh = read_mesh(os.path.join(folder, "mesh.bin")) if with_mesh else None

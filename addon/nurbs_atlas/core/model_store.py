@@ -37,7 +37,8 @@ def model_from_data(data):
         except (KeyError, TypeError, ValueError) as exc:
             raise ValueError(f"stored patch {index} ({p.get('name', '?')!r}): {exc}") from exc
         model.add_patch(surface, name=p["name"], source_id=p["source_id"], trims=trims, reversed=p["reversed"],
-                        free_edges=bool(p.get("free_edges", False)), colour=p.get("colour"))
+                        free_edges=bool(p.get("free_edges", False)), colour=p.get("colour"),
+                        shape_face=int(p.get("shape_face", -1)))
     if "adjacency" in data:
         model.set_adjacency([tuple(pair) for pair in data["adjacency"]])
     return model

@@ -13,6 +13,13 @@
 #include <BRepFilletAPI_MakeFillet.hxx>
 #include <BRepPrimAPI_MakeBox.hxx>
 #include <BRepPrimAPI_MakeCylinder.hxx>
+#include <BRepPrimAPI_MakeCone.hxx>
+#include <BRepPrimAPI_MakeSphere.hxx>
+#include <BRepPrimAPI_MakeTorus.hxx>
+#include <BRepBuilderAPI_Transform.hxx>
+#include <gp_Trsf.hxx>
+#include <gp_Ax3.hxx>
+#include <Geom_ToroidalSurface.hxx>
 #include <gp_Ax2.hxx>
 #include <TopoDS_Edge.hxx>
 #include <BRepMesh_IncrementalMesh.hxx>
@@ -74,7 +81,19 @@
 #include <Message_PrinterToReport.hxx>
 #include <Message_Report.hxx>
 
+#include <ShapeUpgrade_FaceDivide.hxx>
+#include <ShapeUpgrade_WireDivide.hxx>
+#include <ShapeAnalysis_TransferParametersProj.hxx>
+#include <ShapeUpgrade_ShapeDivide.hxx>
+#include <ShapeUpgrade_SplitSurface.hxx>
+#include <ShapeBuild_ReShape.hxx>
+#include <ShapeExtend.hxx>
+#include <TColStd_HSequenceOfReal.hxx>
+#include <Precision.hxx>
+
 #include <algorithm>
+#include <optional>
+#include <set>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
@@ -379,6 +398,19 @@ void tidyTrims(Patch& patch, bool closedU, bool closedV, double u0, double u1, d
         std::reverse(c.knots.begin(), c.knots.end());
         for (double& k : c.knots) k = a + b - k;
     };
+    // Edges of the domain the surface collapses to a point (a sphere's poles).
+    auto collapsed = [&](bool alongU, double at) {
+        const Eigen::Vector3d p0 = alongU ? patch.surface.evaluatePoint(u0, at) : patch.surface.evaluatePoint(at, v0);
+        const double tiny = 1e-9 * controlDiagonal(patch.surface);
+        for (int k = 1; k <= 8; ++k) {
+            const Eigen::Vector3d q = alongU ? patch.surface.evaluatePoint(u0 + pu * k / 8.0, at)
+                                             : patch.surface.evaluatePoint(at, v0 + pv * k / 8.0);
+            if ((q - p0).norm() > tiny) return false;
+        }
+        return true;
+    };
+    const bool poleV0 = collapsed(true, v0), poleV1 = collapsed(true, v1);
+    const bool poleU0 = collapsed(false, u0), poleU1 = collapsed(false, u1);
     for (auto& loop : patch.trims) {
         auto chain = [&]() {
             for (std::size_t k = 1; k < loop.curves.size(); ++k) {
@@ -450,13 +482,36 @@ void tidyTrims(Patch& patch, bool closedU, bool closedV, double u0, double u1, d
             }
         }
         loop.curves = std::move(joined);
+        // Only curves that leave the domain: a curve inside may well have control points
+        // outside (a rational arc's middle one), and moving those would bend it.
+        auto leaves = [&](const NurbsCurve2& c) {
+            const auto dom = c.domain();
+            const int samples = 8 * std::max(1, c.count());
+            const double eu = 1e-12 * pu, ev = 1e-12 * pv;
+            for (int i = 0; i <= samples; ++i) {
+                const Eigen::Vector2d q = c.evaluatePoint(dom[0] + (dom[1] - dom[0]) * i / samples);
+                if (q.x() < u0 - eu || q.x() > u1 + eu || q.y() < v0 - ev || q.y() > v1 + ev) return true;
+            }
+            return false;
+        };
+        // Along an edge the surface collapses (a pole), every u is one point: control points
+        // on it are moved onto the domain however far off (the curve stays on the pole).
         for (auto& c : loop.curves)
             for (auto& p : c.points) {
-                if (p.x() < u0 && p.x() > u0 - overshoot) p.x() = u0;
-                if (p.x() > u1 && p.x() < u1 + overshoot) p.x() = u1;
-                if (p.y() < v0 && p.y() > v0 - overshoot) p.y() = v0;
-                if (p.y() > v1 && p.y() < v1 + overshoot) p.y() = v1;
+                const double su = 1e-9 * pu, sv = 1e-9 * pv;
+                if ((std::abs(p.y() - v0) < sv && poleV0) || (std::abs(p.y() - v1) < sv && poleV1))
+                    p.x() = std::clamp(p.x(), u0, u1);
+                if ((std::abs(p.x() - u0) < su && poleU0) || (std::abs(p.x() - u1) < su && poleU1))
+                    p.y() = std::clamp(p.y(), v0, v1);
             }
+        for (auto& c : loop.curves)
+            if (leaves(c))
+                for (auto& p : c.points) {
+                    if (p.x() < u0 && p.x() > u0 - overshoot) p.x() = u0;
+                    if (p.x() > u1 && p.x() < u1 + overshoot) p.x() = u1;
+                    if (p.y() < v0 && p.y() > v0 - overshoot) p.y() = v0;
+                    if (p.y() > v1 && p.y() < v1 + overshoot) p.y() = v1;
+                }
     }
 }
 
@@ -506,6 +561,128 @@ private:
 std::string readError(const CaptureMessages& m) {
     const std::string t = m.text();
     return t.empty() ? std::string("a read error") : "a read error (" + t + ")";
+}
+
+}  // namespace
+
+namespace {
+
+/// Cuts closed faces by turnSplits() (a quarter turn at most per piece), as Open
+/// CASCADE's shape healing splits faces: its FaceDivide asks a SplitSurface tool where
+/// to cut, rebuilds the wires on the pieces (ShapeFix_ComposeShell) and splits the
+/// neighbours' edges where a cut ends on them, so the shape stays watertight. B-spline
+/// pieces are segments of the face's surface: the same (u,v).
+class TurnSplitSurface : public ShapeUpgrade_SplitSurface {
+public:
+    std::set<const Geom_Surface*> surfaces;  ///< surfaces of the faces that may be cut
+    std::set<const Geom_Surface*> whole;     ///< of those, the ones whose pieces keep the whole surface
+    double tolerance = 0.0;                  ///< closure, a length
+
+    /// Pieces as segments of the surface (their own domain), or — for faces whose
+    /// segments' trims do not read (sloppy pcurves along a pole reach past a segment) —
+    /// the whole surface trimmed to the piece.
+    void Build(const Standard_Boolean segment) override {
+        ShapeUpgrade_SplitSurface::Build(segment && !whole.count(mySurface.get()));
+    }
+
+    void Compute(const Standard_Boolean) override {
+        if (!surfaces.count(mySurface.get())) return;
+        const Handle(Geom_Surface) g = mySurface;
+        const PointFunction at = [&](double u, double v) {
+            const gp_Pnt q = g->Value(u, v);
+            return Eigen::Vector3d(q.X(), q.Y(), q.Z());
+        };
+        const ParameterBox box{myUSplitValues->First(), myUSplitValues->Last(), myVSplitValues->First(),
+                               myVSplitValues->Last()};
+        if (!closedOver(at, true, box, tolerance) && !closedOver(at, false, box, tolerance)) return;
+        std::vector<double> knotsU, knotsV;
+        if (auto bs = Handle(Geom_BSplineSurface)::DownCast(g)) {
+            for (int i = 1; i <= bs->NbUKnots(); ++i) knotsU.push_back(bs->UKnot(i));
+            for (int i = 1; i <= bs->NbVKnots(); ++i) knotsV.push_back(bs->VKnot(i));
+        }
+        for (bool alongU : {true, false}) {
+            Handle(TColStd_HSequenceOfReal) values = new TColStd_HSequenceOfReal;
+            for (double t : turnSplits(at, alongU, box, 4, alongU ? knotsU : knotsV)) values->Append(t);
+            if (alongU) SetUSplitValues(values);
+            else SetVSplitValues(values);
+        }
+    }
+};
+
+/// How a closed face is cut: into segments of its surface, into pieces trimmed on the
+/// whole surface, or not at all.
+enum SplitMode { kSegments = 0, kTrimmedPieces = 1, kKeepWhole = 2 };
+
+struct ClosedSplit {
+    TopoDS_Shape shape;                           ///< the shape with its closed faces cut
+    std::vector<std::vector<TopoDS_Face>> pieces;  ///< per face of the input: what it became
+};
+
+/// The shape with every closed face of `faces` that read (`read[fi]`, 1-based) and is
+/// not to be kept whole cut into pieces; nothing when no face is cut, or when Open
+/// CASCADE fails (the faces stay whole).
+std::optional<ClosedSplit> splitClosedFaces(const TopoDS_Shape& shape, const std::vector<TopoDS_Face>& faces,
+                                            const std::vector<std::optional<Patch>>& read,
+                                            const std::vector<int>& mode, double modelSize) {
+    Handle(TurnSplitSurface) tool = new TurnSplitSurface;
+    tool->tolerance = 1e-7 * modelSize;
+    std::set<const Geom_Surface*> kept;  // surfaces of faces kept whole (faces may share one)
+    for (std::size_t k = 0; k < faces.size(); ++k) {
+        TopLoc_Location loc;
+        const Geom_Surface* g = BRep_Tool::Surface(faces[k], loc).get();
+        if (mode[k + 1] == kKeepWhole) kept.insert(g);
+        if (mode[k + 1] == kTrimmedPieces) tool->whole.insert(g);
+    }
+    for (std::size_t k = 0; k < faces.size(); ++k) {
+        if (!read[k + 1] || mode[k + 1] == kKeepWhole) continue;
+        TopLoc_Location loc;
+        const Handle(Geom_Surface) g = BRep_Tool::Surface(faces[k], loc);
+        if (!g.IsNull() && (g->IsUClosed() || g->IsVClosed() || g->IsUPeriodic() || g->IsVPeriodic() ||
+                            closedDirection(read[k + 1]->surface, true, 1e-6) ||
+                            closedDirection(read[k + 1]->surface, false, 1e-6)))
+            if (!kept.count(g.get())) tool->surfaces.insert(g.get());
+    }
+    if (tool->surfaces.empty()) return std::nullopt;
+    try {
+        CaptureMessages quiet;
+        Handle(ShapeUpgrade_FaceDivide) faceTool = new ShapeUpgrade_FaceDivide;
+        faceTool->SetSplitSurfaceTool(tool);
+        // Where a cut ends on an edge, the edge is split where the cut meets it (by
+        // projection), not by the default linear transfer of parameters between its pcurve
+        // and its 3D curve, which after the NURBS conversion need not run alike.
+        Handle(ShapeUpgrade_WireDivide) wireTool = new ShapeUpgrade_WireDivide;
+        wireTool->SetTransferParamTool(new ShapeAnalysis_TransferParametersProj);
+        faceTool->SetWireDivideTool(wireTool);
+        ShapeUpgrade_ShapeDivide divide(shape);
+        divide.SetSplitFaceTool(faceTool);
+        divide.SetPrecision(Precision::Confusion());
+        divide.SetMaxTolerance(1e-4 * modelSize);
+        if (!divide.Perform() || divide.Status(ShapeExtend_FAIL)) return std::nullopt;
+        // The pieces as the context makes them (each call of Apply on a face whose edges
+        // changed builds a new face, sharing the recorded edges), and the shape meshed
+        // made of exactly these.
+        ClosedSplit out;
+        const Handle(ShapeBuild_ReShape) context = divide.GetContext();
+        BRep_Builder builder;
+        TopoDS_Compound all;
+        builder.MakeCompound(all);
+        bool any = false;
+        for (const TopoDS_Face& f : faces) {
+            std::vector<TopoDS_Face> pieces;
+            for (TopExp_Explorer ex(context->Apply(f), TopAbs_FACE); ex.More(); ex.Next()) {
+                pieces.push_back(TopoDS::Face(ex.Current()));
+                builder.Add(all, pieces.back());
+            }
+            if (pieces.empty()) return std::nullopt;  // a face lost: keep the shape as it was
+            any = any || pieces.size() > 1;
+            out.pieces.push_back(std::move(pieces));
+        }
+        if (!any) return std::nullopt;
+        out.shape = all;
+        return out;
+    } catch (const Standard_Failure&) {
+        return std::nullopt;
+    }
 }
 
 }  // namespace
@@ -573,7 +750,6 @@ CadImport readCad(const std::string& path) {
     if (out.faces == 0) fail(path, "a " + out.format + " file with faces", "no face");
     auto cadShape = std::make_shared<CadShape>();
     cadShape->shape = nurbs;
-    TopTools_IndexedMapOfShape converted;  // converted face -> face index fi
     for (int fi = 1; fi <= faces.Extent(); ++fi) {
         TopoDS_Shape f = faces(fi);
         try {
@@ -583,7 +759,6 @@ CadImport readCad(const std::string& path) {
         } catch (const Standard_Failure&) {
         }
         cadShape->faces.push_back(TopoDS::Face(f));
-        converted.Add(f);
     }
     // For repairPcurves: the model's size, and which of the file's edges each converted one is.
     Bnd_Box box;
@@ -602,16 +777,15 @@ CadImport readCad(const std::string& path) {
         }
     }
     out.model.metresPerUnit = metresPerUnit;
-    std::vector<int> patchOfFace(faces.Extent() + 1, -1);
-    for (int fi = 1; fi <= faces.Extent(); ++fi) {
-        const TopoDS_Face& face = cadShape->faces[fi - 1];
-        std::string why;
+    // One face (or a piece of one) as a patch, or nothing with the reason. `entry` is its
+    // place in cadShape->faces (1-based), `piece` what its name says of the piece; with
+    // `repair`, pcurves the NURBS conversion broke are rebuilt (repairPcurves) and the
+    // face read once more.
+    auto readFace = [&](const TopoDS_Face& face, int fi, int entry, const std::string& piece, bool repair,
+                        std::string& why) -> std::optional<Patch> {
         try {
             Handle(Geom_BSplineSurface) bs = faceSurface(face, why);
-            if (bs.IsNull()) {
-                out.skipped.push_back({fi, why});
-                continue;
-            }
+            if (bs.IsNull()) return std::nullopt;
             // A face that does not validate gets its pcurves checked against its edges and
             // rebuilt where broken (repairPcurves), and is read once more.
             Patch patch;
@@ -622,7 +796,7 @@ CadImport readCad(const std::string& path) {
                 // Closed as Open CASCADE says, or as the converted surface evaluates (to 1e-6).
                 const bool closedU = bs->IsUClosed() || closedDirection(patch.surface, true, 1e-6);
                 const bool closedV = bs->IsVClosed() || closedDirection(patch.surface, false, 1e-6);
-                patch.name = "face " + std::to_string(fi);
+                patch.name = "face " + std::to_string(fi) + piece;
                 const int si = styledFaces.IsEmpty() ? 0 : styledFaces.FindIndex(faces(fi));
                 if (si > 0) {
                     if (!styles[si].name.empty()) patch.name = styles[si].name + " / " + patch.name;
@@ -630,6 +804,7 @@ CadImport readCad(const std::string& path) {
                     patch.colour = styles[si].colour;
                 }
                 patch.sourceId = fi;
+                patch.shapeFace = entry;
                 patch.reversed = face.Orientation() == TopAbs_REVERSED;
                 double u0, u1, v0, v1;
                 bs->Bounds(u0, u1, v0, v1);
@@ -663,7 +838,16 @@ CadImport readCad(const std::string& path) {
                     for (BRepTools_WireExplorer ex(wire, face); ex.More(); ex.Next()) {
                         NurbsCurve2 c;
                         ++explored;
-                        if (curveOf(ex.Current(), ex.Orientation(), c, true)) loop.curves.push_back(std::move(c));
+                        // The way the explorer walks the edge (from the vertex it arrived at,
+                        // which mends wires whose edges say otherwise); where both ends of a
+                        // curve are one vertex (every edge of a full torus) that says nothing,
+                        // and the edge's own orientation in the wire does. Poles keep the
+                        // explorer's way: tidyTrims joins what they leave open along the pole.
+                        TopoDS_Vertex first, last;
+                        TopExp::Vertices(ex.Current(), first, last);
+                        const bool loopEdge = !first.IsNull() && first.IsSame(last) && !BRep_Tool::Degenerated(ex.Current());
+                        const TopAbs_Orientation way = loopEdge ? ex.Current().Orientation() : ex.Orientation();
+                        if (curveOf(ex.Current(), way, c, true)) loop.curves.push_back(std::move(c));
                     }
                     if (explored < edges) {
                         // The explorer stops where a wire does not connect in (u,v) (a pcurve
@@ -732,21 +916,96 @@ CadImport readCad(const std::string& path) {
                 }
                 problems = validatePatch(patch, static_cast<int>(out.model.patches.size()));
                 if (problems.empty() || attempt > 0) break;
-                const int rebuilt = repairPcurves(face, TopoDS::Face(faces(fi)), originalEdge, modelSize);
+                const int rebuilt = repair ? repairPcurves(face, TopoDS::Face(faces(fi)), originalEdge, modelSize) : 0;
                 if (rebuilt == 0) break;
                 out.repairedPcurves += rebuilt;
             }
             if (!problems.empty()) {
-                out.skipped.push_back({fi, problems.front().message()});
-                continue;
+                why = problems.front().message();
+                return std::nullopt;
             }
-            if (patch.isTrimmed()) ++out.trimmedFaces;
-            patchOfFace[fi] = static_cast<int>(out.model.patches.size());
-            out.model.patches.push_back(std::move(patch));
+            return patch;
         } catch (const Standard_Failure& f) {
-            out.skipped.push_back({fi, std::string("Open CASCADE failed: ") + f.GetMessageString()});
+            why = std::string("Open CASCADE failed: ") + f.GetMessageString();
+            return std::nullopt;
         }
+    };
+    std::vector<std::optional<Patch>> whole(faces.Extent() + 1);
+    std::vector<std::string> skippedWhy(faces.Extent() + 1);
+    for (int fi = 1; fi <= faces.Extent(); ++fi)
+        whole[fi] = readFace(cadShape->faces[fi - 1], fi, fi, "", true, skippedWhy[fi]);
+    // Closed faces (a full sphere, torus, cylinder, cone) cut in the shape itself, so that
+    // the mesher meets the cuts as edges, each piece the face's own NURBS on its part of
+    // the domain (same (u,v)); pieces read like faces. Should any piece not read, the
+    // faces are kept whole.
+    std::vector<TopoDS_Face> entries(cadShape->faces);  // what is meshed: faces, or their pieces
+    std::vector<int> faceOfEntry(faces.Extent());
+    for (int fi = 1; fi <= faces.Extent(); ++fi) faceOfEntry[fi - 1] = fi;
+    std::vector<std::optional<Patch>> patchOfEntry(whole.begin() + 1, whole.end());
+    // A face whose pieces do not all read is cut again into pieces on its whole surface,
+    // and kept whole when those do not read either; each time the others are cut again.
+    std::vector<int> mode(faces.Extent() + 1, kSegments);
+    std::vector<std::string> firstWhy(faces.Extent() + 1);
+    for (int attempt = 0; attempt <= 2 * faces.Extent(); ++attempt) {
+        const auto split = splitClosedFaces(nurbs, cadShape->faces, whole, mode, modelSize);
+        if (!split) break;
+        std::vector<TopoDS_Face> e2;
+        std::vector<int> f2;
+        std::vector<std::optional<Patch>> p2;
+        int failed = 0, faceSplits = 0;
+        for (int fi = 1; fi <= faces.Extent() && !failed; ++fi) {
+            const std::vector<TopoDS_Face>& pieces = split->pieces[fi - 1];
+            if (pieces.size() > 1) ++faceSplits;
+            for (std::size_t j = 0; j < pieces.size() && !failed; ++j) {
+                e2.push_back(pieces[j]);
+                f2.push_back(fi);
+                if (!whole[fi]) {
+                    p2.emplace_back();
+                    continue;
+                }
+                const std::string name = pieces.size() > 1
+                    ? " [" + std::to_string(j + 1) + "/" + std::to_string(pieces.size()) + "]" : "";
+                std::string why;
+                p2.push_back(readFace(pieces[j], fi, static_cast<int>(e2.size()), name, true, why));
+                if (!p2.back()) {
+                    failed = fi;
+                    if (mode[fi] == kSegments)
+                        firstWhy[fi] = "its piece " + std::to_string(j + 1) + " of " + std::to_string(pieces.size()) +
+                                       " did not read (" + why + ")";
+                    else
+                        out.splitNotes.push_back("face " + std::to_string(fi) + " kept whole: " + firstWhy[fi]);
+                }
+            }
+        }
+        if (failed) {
+            ++mode[failed];
+            continue;
+        }
+        nurbs = split->shape;
+        entries = std::move(e2);
+        faceOfEntry = std::move(f2);
+        patchOfEntry = std::move(p2);
+        out.splitFaces = faceSplits;
+        break;
     }
+    for (int fi = 1; fi <= faces.Extent(); ++fi)
+        if (!whole[fi]) out.skipped.push_back({fi, skippedWhy[fi]});
+    if (out.splitFaces == 0)  // the faces themselves: shapeFace is sourceId
+        for (auto& p : patchOfEntry)
+            if (p) p->shapeFace = -1;
+    cadShape->shape = nurbs;
+    cadShape->faces = entries;
+    std::vector<int> patchOf(entries.size() + 1, -1);  // entry (1-based) -> patch
+    TopTools_IndexedMapOfShape converted;              // entry face -> entry index
+    std::set<int> trimmed;  // faces with a trimmed patch (a face or one of its pieces)
+    for (std::size_t k = 0; k < entries.size(); ++k) {
+        converted.Add(entries[k]);
+        if (!patchOfEntry[k]) continue;
+        if (patchOfEntry[k]->isTrimmed()) trimmed.insert(faceOfEntry[k]);
+        patchOf[k + 1] = static_cast<int>(out.model.patches.size());
+        out.model.patches.push_back(std::move(*patchOfEntry[k]));
+    }
+    out.trimmedFaces = static_cast<int>(trimmed.size());
     // Topology: faces that share an edge (an edge met twice by one face is its seam).
     TopTools_IndexedDataMapOfShapeListOfShape edgeFaces;
     TopExp::MapShapesAndAncestors(nurbs, TopAbs_EDGE, TopAbs_FACE, edgeFaces);
@@ -755,8 +1014,8 @@ CadImport readCad(const std::string& path) {
         if (BRep_Tool::Degenerated(TopoDS::Edge(edgeFaces.FindKey(k)))) continue;
         std::vector<int> ps;
         for (const TopoDS_Shape& f : edgeFaces(k)) {
-            const int fi = converted.FindIndex(f);
-            if (fi > 0 && patchOfFace[fi] >= 0) ps.push_back(patchOfFace[fi]);
+            const int k = converted.FindIndex(f);
+            if (k > 0 && patchOf[k] >= 0) ps.push_back(patchOf[k]);
         }
         // One face on the edge: a free edge (or its neighbour was skipped). A seam edge
         // lists its face twice: (p, p).
@@ -832,9 +1091,10 @@ Tessellation meshFaces(const CadShape& cs, const Model& model, double relativeDe
     const int nFaces = static_cast<int>(cs.faces.size());
     std::vector<int> patchOfFace(nFaces + 1, -1);
     for (std::size_t p = 0; p < model.patches.size(); ++p) {
-        const int fi = model.patches[p].sourceId;
+        const bool piece = model.patches[p].shapeFace >= 0;
+        const int fi = piece ? model.patches[p].shapeFace : model.patches[p].sourceId;
         if (fi < 1 || fi > nFaces)
-            throw InvalidInput({Problem{static_cast<int>(p), model.patches[p].name, "sourceId",
+            throw InvalidInput({Problem{static_cast<int>(p), model.patches[p].name, piece ? "shapeFace" : "sourceId",
                                         "a face index in [1, " + std::to_string(nFaces) + "] of the shape",
                                         std::to_string(fi)}});
         patchOfFace[fi] = static_cast<int>(p);
@@ -850,8 +1110,23 @@ Tessellation meshFaces(const CadShape& cs, const Model& model, double relativeDe
         const int base = static_cast<int>(t.positions.size());
         faceBase[fi] = base;
         const NurbsSurface& s = model.patches[patch].surface;
+        // On a periodic surface the mesher may put a node a whole period from the patch's
+        // domain (a piece cut across the period's origin): moved back by whole periods.
+        TopLoc_Location sloc;
+        const Handle(Geom_Surface) gs = BRep_Tool::Surface(face, sloc);
+        const double periodU = !gs.IsNull() && gs->IsUPeriodic() ? gs->UPeriod() : 0.0;
+        const double periodV = !gs.IsNull() && gs->IsVPeriodic() ? gs->VPeriod() : 0.0;
+        const auto du = s.domainU(), dv = s.domainV();
+        auto into = [](double x, double lo, double hi, double period) {
+            if (!(period > 0.0)) return x;
+            const double slack = 1e-6 * period;
+            if (x < lo - slack) x += std::ceil((lo - slack - x) / period) * period;
+            if (x > hi + slack) x -= std::ceil((x - hi - slack) / period) * period;
+            return x;
+        };
         for (int i = 1; i <= tri->NbNodes(); ++i) {
-            const gp_Pnt2d uv = tri->UVNode(i);
+            gp_Pnt2d uv = tri->UVNode(i);
+            uv.SetCoord(into(uv.X(), du[0], du[1], periodU), into(uv.Y(), dv[0], dv[1], periodV));
             t.parameters.emplace_back(uv.X(), uv.Y());
             t.positions.push_back(s.evaluatePoint(uv.X(), uv.Y()));  // the patch itself at the node's (u,v)
             t.vertexPatch.push_back(patch);
@@ -876,7 +1151,15 @@ Tessellation meshFaces(const CadShape& cs, const Model& model, double relativeDe
     for (const TopoDS_Face& f : cs.faces) faceIndex.Add(f);
     TopTools_IndexedDataMapOfShapeListOfShape edgeFaces;
     TopExp::MapShapesAndAncestors(shape, TopAbs_EDGE, TopAbs_FACE, edgeFaces);
-    const double joinDistance = 1e-3 * diag;  // a mismatch beyond this is not the same node
+    // A mismatch beyond this is not the same node: 1e-3 of the mesh's size in the model's
+    // units (the host's model may be scaled from the shape's millimetres; the shape's own
+    // size joined nodes a thousand times too far apart in a model in metres).
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+    for (const Eigen::Vector3d& q : t.positions) {
+        lo = lo.cwiseMin(q);
+        hi = hi.cwiseMax(q);
+    }
+    const double joinDistance = t.positions.empty() ? 0.0 : 1e-3 * (hi - lo).norm();
     for (int k = 1; k <= edgeFaces.Extent(); ++k) {
         const TopoDS_Edge& edge = TopoDS::Edge(edgeFaces.FindKey(k));
         if (BRep_Tool::Degenerated(edge)) continue;
@@ -953,6 +1236,48 @@ void writeCadRevolvedPart(const std::string& path) {
         writeShape(revolvedPartShape(), path);
     } catch (const Standard_Failure& f) {
         fail(path, "the embedded revolved part built", std::string("Open CASCADE failed: ") + f.GetMessageString());
+    }
+}
+
+namespace {
+
+/// The embedded closed-face model (throws Standard_Failure): solids side by side, not fused.
+TopoDS_Shape closedFacesShape() {
+    BRep_Builder b;
+    TopoDS_Compound c;
+    b.MakeCompound(c);
+    b.Add(c, BRepPrimAPI_MakeSphere(gp_Pnt(0, 0, 0), 10.0).Shape());
+    b.Add(c, BRepPrimAPI_MakeTorus(gp_Ax2(gp_Pnt(40, 0, 0), gp_Dir(0, 0, 1)), 12.0, 4.0).Shape());
+    b.Add(c, BRepPrimAPI_MakeCone(gp_Ax2(gp_Pnt(80, 0, -8), gp_Dir(0, 0, 1)), 8.0, 0.0, 16.0).Shape());
+    // A cylinder cut by a plane tilted 30 degrees about y: its side keeps an ellipse on top.
+    const TopoDS_Shape cylinder = BRepPrimAPI_MakeCylinder(gp_Ax2(gp_Pnt(110, 0, -10), gp_Dir(0, 0, 1)), 6.0, 24.0).Shape();
+    gp_Trsf tilt;
+    tilt.SetRotation(gp_Ax1(gp_Pnt(110, 0, 6), gp_Dir(0, 1, 0)), M_PI / 6.0);
+    const TopoDS_Shape above = BRepBuilderAPI_Transform(
+        BRepPrimAPI_MakeBox(gp_Pnt(90, -20, 6), 40.0, 40.0, 30.0).Shape(), tilt).Shape();
+    b.Add(c, BRepAlgoAPI_Cut(cylinder, above).Shape());
+    b.Add(c, BRepPrimAPI_MakeBox(gp_Pnt(130, -10, -10), 20.0, 20.0, 1e-4).Shape());  // 0.1 µm thick
+    return c;
+}
+
+}  // namespace
+
+void writeCadClosedFaces(const std::string& path) {
+    try {
+        writeShape(closedFacesShape(), path);
+    } catch (const Standard_Failure& f) {
+        fail(path, "the embedded closed-face model built", std::string("Open CASCADE failed: ") + f.GetMessageString());
+    }
+}
+
+void detail::writeCadTorus(const std::string& path, int periodsU, int periodsV) {
+    try {
+        Handle(Geom_ToroidalSurface) torus = new Geom_ToroidalSurface(gp_Ax3(gp_Pnt(0, 0, 0), gp_Dir(0, 0, 1)), 12.0, 4.0);
+        const double u0 = 2.0 * M_PI * periodsU, v0 = 2.0 * M_PI * periodsV;
+        const TopoDS_Face face = BRepBuilderAPI_MakeFace(torus, u0, u0 + 2.0 * M_PI, v0, v0 + 2.0 * M_PI, 1e-7).Face();
+        writeShape(face, path);
+    } catch (const Standard_Failure& f) {
+        fail(path, "the torus face built", std::string("Open CASCADE failed: ") + f.GetMessageString());
     }
 }
 

@@ -6,6 +6,7 @@
 /// the id of what it came from (Blender object/spline, B-rep face).
 
 #include <array>
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -25,6 +26,10 @@ struct Patch {
     std::vector<TrimLoop> trims;  ///< empty: the whole rectangular domain is kept
     std::string name;
     int sourceId = -1;            ///< e.g. Blender spline index or B-rep face index; -1 unknown
+    /// The face of the host's B-rep shape this patch was read from, 1-based, where it
+    /// is not face sourceId: a piece of a closed CAD face split in the shape (all
+    /// pieces keep the face's sourceId). -1: face sourceId.
+    int shapeFace = -1;
     bool reversed = false;        ///< the kept side's normal is -(S_u × S_v) (a reversed B-rep face)
     bool freeEdges = false;       ///< with the model's topology: an edge of this patch is shared by no other
     bool hasColour = false;       ///< the file gave this face a colour
@@ -103,17 +108,42 @@ std::array<std::array<double, 2>, 2> keptDomain(const Patch& patch,
 /// at the same (u,v).
 std::pair<NurbsSurface, NurbsSurface> splitSurface(const NurbsSurface& s, bool alongU, double t);
 
-/// Whether the surface closes on itself in one direction (S(start, w) = S(end, w)
-/// for every w, to `tolerance` × its size): a cylinder around u, a torus both ways.
+/// A surface as a point function of (u,v), for the rules below: a NurbsSurface, or
+/// Open CASCADE's surface of a face (which also evaluates past one period).
+using PointFunction = std::function<Eigen::Vector3d(double, double)>;
+
+/// A parameter rectangle [u0,u1] x [v0,v1].
+struct ParameterBox {
+    double u0, u1, v0, v1;
+};
+
+/// Whether the surface closes on itself in one direction over `box` (S(start, w) =
+/// S(end, w) for every w, to `tolerance`, a length): a cylinder around u, a torus
+/// both ways. A direction whose ends are one point (a cone's apex) does not close.
+bool closedOver(const PointFunction& s, bool alongU, const ParameterBox& box, double tolerance);
+
+/// closedOver() for a NurbsSurface on its domain, `tolerance` × its size.
 bool closedDirection(const NurbsSurface& s, bool alongU, double tolerance = 1e-9);
 
-/// The model with every untrimmed patch that closes on itself cut into `pieces`
-/// equal parameter intervals in each closed direction. A closed patch flattened
-/// whole must tear or fold somewhere (Blender's one-spline torus: L2 14); as
-/// pieces, each flattens well and the charts sew back what can be sewn. A piece
-/// keeps its patch's parameters: (u,v) on a piece are (u,v) on the original.
-/// `origin[i]` receives the original index of piece i. Trimmed patches are kept.
-Model splitClosedPatches(const Model& model, int pieces, std::vector<int>* origin = nullptr);
+/// Where to cut one direction of a closed surface, the rule for Blender's closed
+/// splines and closed CAD faces alike: each piece turns at most 1/`piecesPerTurn`
+/// of a full turn. The turn of a piece is how far the tangent of its isocurves
+/// turns along the direction (the most over isocurves across the other direction):
+/// a full circle turns 2π, a sphere's meridian π, a straight line 0. The cuts fall
+/// where the turn is shared equally among the pieces (quarter turns of a circle at
+/// any parametrisation), moved onto one of `knots` within 1/512 of the range.
+/// Returns the parameters inside the box's range, increasing; empty when one piece
+/// suffices.
+std::vector<double> turnSplits(const PointFunction& s, bool alongU, const ParameterBox& box, int piecesPerTurn,
+                               const std::vector<double>& knots = {});
+
+/// The model with every untrimmed patch that closes on itself cut exactly (knot
+/// insertion) by turnSplits() in both directions: a closed patch flattened whole
+/// must tear or fold somewhere (Blender's one-spline torus: L2 14); as pieces, each
+/// flattens well and the charts sew back what can be sewn. A piece keeps its
+/// patch's parameters: (u,v) on a piece are (u,v) on the original. `origin[i]`
+/// receives the original index of piece i. Trimmed patches are kept.
+Model splitClosedPatches(const Model& model, int piecesPerTurn, std::vector<int>* origin = nullptr);
 
 /// Whether (u,v) lies in the kept region: inside the domain, and — for a
 /// trimmed patch — inside the polygons by the even-odd rule.

@@ -21,12 +21,17 @@ struct CadSkipped {
 };
 
 struct CadImport {
-    Model model;                      ///< one patch per usable face; Patch::sourceId = face index
+    Model model;                      ///< a patch per usable face or piece of one; Patch::sourceId = face index
     std::vector<CadSkipped> skipped;  ///< faces left out and why
     int faces = 0;                    ///< faces in the file (Open CASCADE's count)
-    int trimmedFaces = 0;             ///< of the patches, those with trims other than their domain
+    int trimmedFaces = 0;             ///< faces read with trims other than their domain (in a piece, for a split face)
     std::string format;               ///< "STEP", "IGES" or "BRep"
     int repairedPcurves = 0;          ///< edges whose pcurve the NURBS conversion broke, rebuilt
+    /// Closed faces (full spheres, tori, cylinders, cones) cut into pieces of at most a
+    /// quarter turn (turnSplits), in the shape itself; the pieces keep their face's
+    /// sourceId and (u,v), and Patch::shapeFace says which piece of the shape each is.
+    int splitFaces = 0;
+    std::vector<std::string> splitNotes;  ///< closed faces kept whole, and why
     std::shared_ptr<void> shape;      ///< the Open CASCADE shape (for meshing); opaque here
 };
 
@@ -66,6 +71,12 @@ std::string cadShapeBrep(const CadImport& cad);
 /// Throws InvalidInput when the text is not such a shape.
 Tessellation tessellateBrep(const std::string& brep, const Model& model, double relativeDeflection = 1e-3);
 
+/// The third embedded model, for closed faces: a full sphere (two poles), a full
+/// torus (closed both ways), a cone with its apex, a cylinder cut by a plane tilted
+/// 30 degrees, and a box 0.1 µm thick (its four sides collapse to curves) — solids
+/// side by side, written as writeCadDemoPart does.
+void writeCadClosedFaces(const std::string& path);
+
 namespace detail {
 /// How readCad mends a face's trim loops read from its pcurves (exposed for tests):
 /// curves moved by whole periods of a closed direction to chain, small gaps closed,
@@ -78,6 +89,11 @@ void tidyTrims(Patch& patch, bool closedU, bool closedV, double u0, double u1, d
 /// second pcurve broken as Open CASCADE 7.6's conversion breaks some in real files (a
 /// line across the domain instead of along the seam): for the test of repairPcurves.
 void writeCadPartWithBrokenSeams(const std::string& path);
+
+/// One full torus face (R 12, r 4) whose parameters run from 2π·periodsU and 2π·periodsV
+/// — its pcurves whole periods away from where a reader would put them — written by the
+/// path's extension.
+void writeCadTorus(const std::string& path, int periodsU, int periodsV);
 }  // namespace detail
 
 }  // namespace nurbs_atlas
