@@ -29,19 +29,15 @@ from nurbs_atlas.core.native import native  # noqa: E402
 nat = native()
 MODELS = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", "..", "shared", "data", "models"))
 
-# Known shortfalls (issue 6), as measured on 2026-12-12 with the add-on's defaults (weak
-# strictness along +Z): overlapping triangle pairs within charts, flipped triangles and
-# faces skipped. These may not get worse; a model not listed must be clean.
+# Known shortfalls with the add-on's defaults (weak strictness along +Z): overlapping
+# triangle pairs within charts, flipped triangles and faces skipped. These may not get worse;
+# a model not listed must be clean.
 KNOWN = {
-    # Every shared model's UVs are clean since the outline test's band became the sewn gap
-    # (Ventilator 66, cornetta 8, trj4 7 overlapping triangle pairs before), trim gaps along
-    # poles are joined by a line (fuselage 20), poles of a quarter turn are welded in the
-    # flattening, and pcurves the NURBS conversion broke are rebuilt (trj3 16, and 20 -> 2
-    # skipped faces). Faces still skipped, each with its reason:
-    # With closed faces cut into quarter turns, two of Open CASCADE's mesh triangles count:
-    # abc's is a needle (two nodes 4e-4 mm apart) at a cut of face 70, overlapping its sewn
-    # neighbour by 1e-4 of its own tiny area; trj3's has its three nodes on one boundary
-    # edge of face 17's fourth piece, so no area in (u,v) and a UV sign that is noise.
+    # Faces still skipped, each reported with its reason. With closed faces cut into quarter
+    # turns, two of Open CASCADE's mesh triangles count: abc's is a needle (two nodes 4e-4 mm
+    # apart) at a cut of face 70, overlapping its sewn neighbour by 1e-4 of its own tiny area;
+    # trj3's has its three nodes on one boundary edge of face 17's fourth piece, so no area in
+    # (u,v) and a UV sign that is noise.
     "bug32596_abc_0_13.step": {"overlaps": 1, "flipped": 0, "skipped": 3},
     "nist_ctc_02_asme1_ap242-e2.stp": {"overlaps": 0, "flipped": 0, "skipped": 1},
     "trj3_s1-id-203.stp": {"overlaps": 0, "flipped": 1, "skipped": 2},
