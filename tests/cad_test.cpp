@@ -230,8 +230,8 @@ TEST_CASE("closed CAD faces (sphere, torus, cone, cut cylinder) are cut into qua
     const CadImport cad = readCad(path);
     INFO(cad.faces << " faces, " << cad.skipped.size() << " skipped, " << cad.model.patches.size() << " patches, "
                    << cad.splitFaces << " split");
-    // Only the thin box's 0.1 µm sides may be skipped (faces 9 to 12, after the sphere,
-    // torus, the cone's two faces and the cylinder's three and the box's bottom).
+    // Only the thin box's faces (8 to 13, after the sphere, the torus, the cone's two and the
+    // cut cylinder's three) may be skipped: its 0.1 µm sides collapse to curves.
     for (const CadSkipped& s : cad.skipped) {
         INFO("face " << s.face << ": " << s.reason);
         CHECK(s.face >= 8);
