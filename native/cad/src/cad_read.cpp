@@ -96,14 +96,16 @@
 #include <set>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <sstream>
 
 namespace nurbs_atlas {
 
 namespace {
 
-/// What CadImport::shape holds: the converted shape and its faces in file order
-/// (face index fi is faces[fi - 1]), so that the mesher's faces map to patches.
+/// What CadImport::shape holds: the converted shape and its faces in file order — with
+/// closed faces cut, each face's pieces in its place — so that the mesher's faces map to
+/// patches (face Patch::shapeFace, or face sourceId when the shape is the file's).
 struct CadShape {
     TopoDS_Shape shape;
     std::vector<TopoDS_Face> faces;
@@ -778,7 +780,8 @@ CadImport readCad(const std::string& path) {
     }
     out.model.metresPerUnit = metresPerUnit;
     // One face (or a piece of one) as a patch, or nothing with the reason. `entry` is its
-    // place in cadShape->faces (1-based), `piece` what its name says of the piece; with
+    // place in the cut shape's faces (1-based; -1 for a face of the file itself, as
+    // Patch::shapeFace), `piece` what its name says of the piece; with
     // `repair`, pcurves the NURBS conversion broke are rebuilt (repairPcurves) and the
     // face read once more.
     auto readFace = [&](const TopoDS_Face& face, int fi, int entry, const std::string& piece, bool repair,
@@ -933,11 +936,10 @@ CadImport readCad(const std::string& path) {
     std::vector<std::optional<Patch>> whole(faces.Extent() + 1);
     std::vector<std::string> skippedWhy(faces.Extent() + 1);
     for (int fi = 1; fi <= faces.Extent(); ++fi)
-        whole[fi] = readFace(cadShape->faces[fi - 1], fi, fi, "", true, skippedWhy[fi]);
+        whole[fi] = readFace(cadShape->faces[fi - 1], fi, -1, "", true, skippedWhy[fi]);
     // Closed faces (a full sphere, torus, cylinder, cone) cut in the shape itself, so that
     // the mesher meets the cuts as edges, each piece the face's own NURBS on its part of
-    // the domain (same (u,v)); pieces read like faces. Should any piece not read, the
-    // faces are kept whole.
+    // the domain (same (u,v)); pieces read like faces.
     std::vector<TopoDS_Face> entries(cadShape->faces);  // what is meshed: faces, or their pieces
     std::vector<int> faceOfEntry(faces.Extent());
     for (int fi = 1; fi <= faces.Extent(); ++fi) faceOfEntry[fi - 1] = fi;
@@ -990,9 +992,6 @@ CadImport readCad(const std::string& path) {
     }
     for (int fi = 1; fi <= faces.Extent(); ++fi)
         if (!whole[fi]) out.skipped.push_back({fi, skippedWhy[fi]});
-    if (out.splitFaces == 0)  // the faces themselves: shapeFace is sourceId
-        for (auto& p : patchOfEntry)
-            if (p) p->shapeFace = -1;
     cadShape->shape = nurbs;
     cadShape->faces = entries;
     std::vector<int> patchOf(entries.size() + 1, -1);  // entry (1-based) -> patch
@@ -1058,10 +1057,20 @@ void writeShape(const TopoDS_Shape& shape, const std::string& path) {
     if (!ok) fail(path, "a writable CAD file path", "a write error");
 }
 
+/// Builds a shape with Open CASCADE and writes it by the path's extension; an Open
+/// CASCADE failure on the way names `what` was being built.
+void writeBuilt(const std::string& path, const std::string& what, const std::function<TopoDS_Shape()>& build) {
+    try {
+        writeShape(build(), path);
+    } catch (const Standard_Failure& f) {
+        fail(path, what + " built", std::string("Open CASCADE failed: ") + f.GetMessageString());
+    }
+}
+
 }  // namespace
 
 void writeCadDemoPart(const std::string& path) {
-    try {
+    writeBuilt(path, "the embedded part", []() -> TopoDS_Shape {
         TopoDS_Shape block = BRepPrimAPI_MakeBox(60.0, 40.0, 20.0).Shape();
         BRepFilletAPI_MakeFillet fillet(block);
         for (TopExp_Explorer ex(block, TopAbs_EDGE); ex.More(); ex.Next()) {
@@ -1073,10 +1082,8 @@ void writeCadDemoPart(const std::string& path) {
         }
         TopoDS_Shape rounded = fillet.Shape();
         TopoDS_Shape hole = BRepPrimAPI_MakeCylinder(gp_Ax2(gp_Pnt(30.0, 20.0, -1.0), gp_Dir(0, 0, 1)), 8.0, 22.0).Shape();
-        writeShape(BRepAlgoAPI_Cut(rounded, hole).Shape(), path);
-    } catch (const Standard_Failure& f) {
-        fail(path, "the embedded part built", std::string("Open CASCADE failed: ") + f.GetMessageString());
-    }
+        return BRepAlgoAPI_Cut(rounded, hole).Shape();
+    });
 }
 
 namespace {
@@ -1110,23 +1117,8 @@ Tessellation meshFaces(const CadShape& cs, const Model& model, double relativeDe
         const int base = static_cast<int>(t.positions.size());
         faceBase[fi] = base;
         const NurbsSurface& s = model.patches[patch].surface;
-        // On a periodic surface the mesher may put a node a whole period from the patch's
-        // domain (a piece cut across the period's origin): moved back by whole periods.
-        TopLoc_Location sloc;
-        const Handle(Geom_Surface) gs = BRep_Tool::Surface(face, sloc);
-        const double periodU = !gs.IsNull() && gs->IsUPeriodic() ? gs->UPeriod() : 0.0;
-        const double periodV = !gs.IsNull() && gs->IsVPeriodic() ? gs->VPeriod() : 0.0;
-        const auto du = s.domainU(), dv = s.domainV();
-        auto into = [](double x, double lo, double hi, double period) {
-            if (!(period > 0.0)) return x;
-            const double slack = 1e-6 * period;
-            if (x < lo - slack) x += std::ceil((lo - slack - x) / period) * period;
-            if (x > hi + slack) x -= std::ceil((x - hi - slack) / period) * period;
-            return x;
-        };
         for (int i = 1; i <= tri->NbNodes(); ++i) {
-            gp_Pnt2d uv = tri->UVNode(i);
-            uv.SetCoord(into(uv.X(), du[0], du[1], periodU), into(uv.Y(), dv[0], dv[1], periodV));
+            const gp_Pnt2d uv = tri->UVNode(i);
             t.parameters.emplace_back(uv.X(), uv.Y());
             t.positions.push_back(s.evaluatePoint(uv.X(), uv.Y()));  // the patch itself at the node's (u,v)
             t.vertexPatch.push_back(patch);
@@ -1232,11 +1224,7 @@ TopoDS_Shape revolvedPartShape() {
 }  // namespace
 
 void writeCadRevolvedPart(const std::string& path) {
-    try {
-        writeShape(revolvedPartShape(), path);
-    } catch (const Standard_Failure& f) {
-        fail(path, "the embedded revolved part built", std::string("Open CASCADE failed: ") + f.GetMessageString());
-    }
+    writeBuilt(path, "the embedded revolved part", revolvedPartShape);
 }
 
 namespace {
@@ -1263,26 +1251,19 @@ TopoDS_Shape closedFacesShape() {
 }  // namespace
 
 void writeCadClosedFaces(const std::string& path) {
-    try {
-        writeShape(closedFacesShape(), path);
-    } catch (const Standard_Failure& f) {
-        fail(path, "the embedded closed-face model built", std::string("Open CASCADE failed: ") + f.GetMessageString());
-    }
+    writeBuilt(path, "the embedded closed-face model", closedFacesShape);
 }
 
 void detail::writeCadTorus(const std::string& path, int periodsU, int periodsV) {
-    try {
+    writeBuilt(path, "the torus face", [&]() -> TopoDS_Shape {
         Handle(Geom_ToroidalSurface) torus = new Geom_ToroidalSurface(gp_Ax3(gp_Pnt(0, 0, 0), gp_Dir(0, 0, 1)), 12.0, 4.0);
         const double u0 = 2.0 * M_PI * periodsU, v0 = 2.0 * M_PI * periodsV;
-        const TopoDS_Face face = BRepBuilderAPI_MakeFace(torus, u0, u0 + 2.0 * M_PI, v0, v0 + 2.0 * M_PI, 1e-7).Face();
-        writeShape(face, path);
-    } catch (const Standard_Failure& f) {
-        fail(path, "the torus face built", std::string("Open CASCADE failed: ") + f.GetMessageString());
-    }
+        return BRepBuilderAPI_MakeFace(torus, u0, u0 + 2.0 * M_PI, v0, v0 + 2.0 * M_PI, 1e-7).Face();
+    });
 }
 
 void detail::writeCadPartWithBrokenSeams(const std::string& path) {
-    try {
+    writeBuilt(path, "the embedded part with broken seams", []() -> TopoDS_Shape {
         BRep_Builder builder;
         TopoDS_Shape shape = BRepBuilderAPI_NurbsConvert(revolvedPartShape(), Standard_True).Shape();
         // What Open CASCADE 7.6's NURBS conversion did to trj3's periodic B-spline faces:
@@ -1303,10 +1284,8 @@ void detail::writeCadPartWithBrokenSeams(const std::string& path) {
                 builder.UpdateEdge(fwd, good, broken, face, BRep_Tool::Tolerance(edge));
             }
         }
-        writeShape(shape, path);
-    } catch (const Standard_Failure& f) {
-        fail(path, "the embedded part with broken seams built", std::string("Open CASCADE failed: ") + f.GetMessageString());
-    }
+        return shape;
+    });
 }
 
 Tessellation tessellateCad(const CadImport& cad, double relativeDeflection) {

@@ -61,12 +61,12 @@ void writeCadRevolvedPart(const std::string& path);
 Tessellation tessellateCad(const CadImport& cad, double relativeDeflection = 1e-3);
 
 /// The imported faces (after conversion to NURBS, skipped ones included, in face
-/// order) as BRep text, so that a host can keep the shape — e.g. in a .blend — and
-/// mesh it again later without the file.
+/// order, a cut closed face as its pieces) as BRep text, so that a host can keep the
+/// shape — e.g. in a .blend — and mesh it again later without the file.
 std::string cadShapeBrep(const CadImport& cad);
 
-/// tessellateCad() on a shape kept as cadShapeBrep() text: face sourceId of `model`
-/// is face sourceId of the text, and positions are `model`'s patches at each node's
+/// tessellateCad() on a shape kept as cadShapeBrep() text: a patch of `model` is face
+/// shapeFace of the text (face sourceId when it has no shapeFace), and positions are `model`'s patches at each node's
 /// (u,v) (so a model scaled to the host's units gives positions in those units).
 /// Throws InvalidInput when the text is not such a shape.
 Tessellation tessellateBrep(const std::string& brep, const Model& model, double relativeDeflection = 1e-3);
