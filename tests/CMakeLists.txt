@@ -26,6 +26,10 @@ if(NURBS_ATLAS_CAD)
   add_test(NAME cli_atlas_part COMMAND nurbs-atlas atlas part --out ${CMAKE_BINARY_DIR}/test_out/atlas_part)
   set_tests_properties(cli_atlas_part PROPERTIES
     PASS_REGULAR_EXPRESSION "overlaps within charts 0, between charts 0, flipped 0,")
+  # The closed-face model: sphere 8 + torus 16 + cone 4 + cylinder 4 pieces, a clean atlas.
+  add_test(NAME cli_atlas_closed COMMAND nurbs-atlas atlas closed --out ${CMAKE_BINARY_DIR}/test_out/atlas_closed)
+  set_tests_properties(cli_atlas_closed PROPERTIES
+    PASS_REGULAR_EXPRESSION "4 closed faces cut into 32 pieces.*overlaps within charts 0, between charts 0, flipped 0,")
 endif()
 
 if(NURBS_ATLAS_SUBD)

@@ -397,9 +397,13 @@ int runAtlas(const Args& a) {
         std::printf("  topology: %zu pairs of faces share an edge; %d faces coloured; %d pcurves rebuilt\n",
                     cad->model.adjacency.size(), coloured, cad->repairedPcurves);
         for (const auto& sk : cad->skipped) std::printf("  face %d skipped: %s\n", sk.face, sk.reason.c_str());
-        if (cad->splitFaces > 0)
-            std::printf("  %d closed faces cut into %zu patches of at most a quarter turn\n", cad->splitFaces,
-                        cad->model.patches.size());
+        if (cad->splitFaces > 0) {
+            std::map<int, int> patchesOfFace;
+            for (const Patch& p : cad->model.patches) ++patchesOfFace[p.sourceId];
+            int pieces = 0;
+            for (const auto& [face, n] : patchesOfFace) pieces += n > 1 ? n : 0;
+            std::printf("  %d closed faces cut into %d pieces of at most a quarter turn\n", cad->splitFaces, pieces);
+        }
         for (const auto& note : cad->splitNotes) std::printf("  %s\n", note.c_str());
         model = cad->model;
     } else
