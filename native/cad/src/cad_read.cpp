@@ -577,15 +577,7 @@ namespace {
 class TurnSplitSurface : public ShapeUpgrade_SplitSurface {
 public:
     std::set<const Geom_Surface*> surfaces;  ///< surfaces of the faces that may be cut
-    std::set<const Geom_Surface*> whole;     ///< of those, the ones whose pieces keep the whole surface
     double tolerance = 0.0;                  ///< closure, a length
-
-    /// Pieces as segments of the surface (their own domain), or — for faces whose
-    /// segments' trims do not read (sloppy pcurves along a pole reach past a segment) —
-    /// the whole surface trimmed to the piece.
-    void Build(const Standard_Boolean segment) override {
-        ShapeUpgrade_SplitSurface::Build(segment && !whole.count(mySurface.get()));
-    }
 
     void Compute(const Standard_Boolean) override {
         if (!surfaces.count(mySurface.get())) return;
@@ -611,10 +603,6 @@ public:
     }
 };
 
-/// How a closed face is cut: into segments of its surface, into pieces trimmed on the
-/// whole surface, or not at all.
-enum SplitMode { kSegments = 0, kTrimmedPieces = 1, kKeepWhole = 2 };
-
 struct ClosedSplit {
     TopoDS_Shape shape;                           ///< the shape with its closed faces cut
     std::vector<std::vector<TopoDS_Face>> pieces;  ///< per face of the input: what it became
@@ -625,18 +613,17 @@ struct ClosedSplit {
 /// CASCADE fails (the faces stay whole).
 std::optional<ClosedSplit> splitClosedFaces(const TopoDS_Shape& shape, const std::vector<TopoDS_Face>& faces,
                                             const std::vector<std::optional<Patch>>& read,
-                                            const std::vector<int>& mode, double modelSize) {
+                                            const std::vector<bool>& keepWhole, double modelSize) {
     Handle(TurnSplitSurface) tool = new TurnSplitSurface;
     tool->tolerance = 1e-7 * modelSize;
     std::set<const Geom_Surface*> kept;  // surfaces of faces kept whole (faces may share one)
     for (std::size_t k = 0; k < faces.size(); ++k) {
         TopLoc_Location loc;
         const Geom_Surface* g = BRep_Tool::Surface(faces[k], loc).get();
-        if (mode[k + 1] == kKeepWhole) kept.insert(g);
-        if (mode[k + 1] == kTrimmedPieces) tool->whole.insert(g);
+        if (keepWhole[k + 1]) kept.insert(g);
     }
     for (std::size_t k = 0; k < faces.size(); ++k) {
-        if (!read[k + 1] || mode[k + 1] == kKeepWhole) continue;
+        if (!read[k + 1] || keepWhole[k + 1]) continue;
         TopLoc_Location loc;
         const Handle(Geom_Surface) g = BRep_Tool::Surface(faces[k], loc);
         if (!g.IsNull() && (g->IsUClosed() || g->IsVClosed() || g->IsUPeriodic() || g->IsVPeriodic() ||
@@ -944,12 +931,10 @@ CadImport readCad(const std::string& path) {
     std::vector<int> faceOfEntry(faces.Extent());
     for (int fi = 1; fi <= faces.Extent(); ++fi) faceOfEntry[fi - 1] = fi;
     std::vector<std::optional<Patch>> patchOfEntry(whole.begin() + 1, whole.end());
-    // A face whose pieces do not all read is cut again into pieces on its whole surface,
-    // and kept whole when those do not read either; each time the others are cut again.
-    std::vector<int> mode(faces.Extent() + 1, kSegments);
-    std::vector<std::string> firstWhy(faces.Extent() + 1);
-    for (int attempt = 0; attempt <= 2 * faces.Extent(); ++attempt) {
-        const auto split = splitClosedFaces(nurbs, cadShape->faces, whole, mode, modelSize);
+    // A face whose pieces do not all read is kept whole, and the others are cut again.
+    std::vector<bool> keepWhole(faces.Extent() + 1, false);
+    for (int attempt = 0; attempt <= faces.Extent(); ++attempt) {
+        const auto split = splitClosedFaces(nurbs, cadShape->faces, whole, keepWhole, modelSize);
         if (!split) break;
         std::vector<TopoDS_Face> e2;
         std::vector<int> f2;
@@ -971,16 +956,14 @@ CadImport readCad(const std::string& path) {
                 p2.push_back(readFace(pieces[j], fi, static_cast<int>(e2.size()), name, true, why));
                 if (!p2.back()) {
                     failed = fi;
-                    if (mode[fi] == kSegments)
-                        firstWhy[fi] = "its piece " + std::to_string(j + 1) + " of " + std::to_string(pieces.size()) +
-                                       " did not read (" + why + ")";
-                    else
-                        out.splitNotes.push_back("face " + std::to_string(fi) + " kept whole: " + firstWhy[fi]);
+                    out.splitNotes.push_back("face " + std::to_string(fi) + " kept whole: its piece " +
+                                             std::to_string(j + 1) + " of " + std::to_string(pieces.size()) +
+                                             " did not read (" + why + ")");
                 }
             }
         }
         if (failed) {
-            ++mode[failed];
+            keepWhole[failed] = true;
             continue;
         }
         nurbs = split->shape;
