@@ -14,6 +14,7 @@ add_library(nurbs_atlas_core STATIC
   src/polygon.cpp
   src/seams.cpp
   src/charts.cpp
+  src/charts/relax.cpp
   src/atlas.cpp
   src/pack.cpp
   src/pattern.cpp

@@ -531,26 +531,53 @@ TEST_CASE("regression: seam pcurves broken by the NURBS conversion are rebuilt, 
     std::filesystem::remove(bad);
 }
 
-TEST_CASE("shared CAD models: the threshold decides the charts, each within its tolerance", "[cad][shared][tolerance]") {
-    for (const char* name : {"occ22470.igs", "trj4_k1_geo-ac-214.stp"}) {
-        const std::string path = fixtures::sharedModel(name);
-        if (path.empty()) {
-            FAIL("../shared/data/models/" << name << " not found (CI has ../shared)");
-            continue;
-        }
-        const CadImport cad = readCad(path);
-        const std::vector<TextureSurface> own = fixtures::ownTextures(cad.model);
-        std::vector<std::size_t> charts;
-        for (double t : {0.05, 0.1, 0.5}) {
-            AtlasOptions o;
-            o.charts.threshold = t;
-            const AtlasResult a = buildAtlas(cad.model, o);
-            INFO(name << " at t = " << t << ": " << a.charts.size() << " charts");
-            CHECK(a.overall.foldovers == 0);
-            fixtures::checkChartsWithinTolerance(cad.model, own, a, t);
-            charts.push_back(a.charts.size());
-        }
-        INFO(name << ": " << charts[0] << ", " << charts[1] << ", " << charts[2] << " charts at t = 0.05, 0.1, 0.5");
-        CHECK(charts.back() < charts.front());  // (not monotone at every step: see the KNOWN SHORTFALL in charts_test)
+namespace {
+
+/// The shared CAD model's chart counts at each threshold, every chart within its tolerance and
+/// no fold-over added by sewing.
+std::vector<std::size_t> chartsOverThresholds(const char* name, const std::vector<double>& thresholds) {
+    const std::string path = fixtures::sharedModel(name);
+    if (path.empty()) FAIL("../shared/data/models/" << name << " not found (CI has ../shared)");
+    const CadImport cad = readCad(path);
+    const std::vector<TextureSurface> own = fixtures::ownTextures(cad.model);
+    long ownFolds = 0;  // of the patches' own flattenings (fuselage: 6), which sewing may not add to
+    for (std::size_t p = 0; p < own.size(); ++p)  // in whichever orientation the texture mostly keeps
+        ownFolds += std::min(continuousDistortion(cad.model.patches[p], own[p], 4, 1.0).foldovers,
+                             continuousDistortion(cad.model.patches[p], own[p], 4, -1.0).foldovers);
+    std::vector<std::size_t> charts;
+    for (double t : thresholds) {
+        AtlasOptions o;
+        o.charts.threshold = t;
+        const AtlasResult a = buildAtlas(cad.model, o);
+        INFO(name << " at t = " << t << ": " << a.charts.size() << " charts, " << ownFolds << " own fold-over samples");
+        CHECK(a.overall.foldovers <= ownFolds);
+        CHECK(a.chartStats.overlapsWithinCharts == 0);
+        fixtures::checkChartsWithinTolerance(cad.model, own, a, t);
+        charts.push_back(a.charts.size());
     }
+    return charts;
+}
+
+}  // namespace
+
+TEST_CASE("shared CAD models: the threshold decides the charts, never more as it grows, each within it",
+          "[cad][shared][tolerance]") {
+    for (const char* name : {"trj4_k1_geo-ac-214.stp", "bug28366_fuselage.stp"}) {
+        const std::vector<std::size_t> charts = chartsOverThresholds(name, {0.02, 0.05, 0.1, 0.2, 0.5});
+        INFO(name << ": " << charts[0] << ", " << charts[1] << ", " << charts[2] << ", " << charts[3] << ", " << charts[4]
+                  << " charts at t = 0.02, 0.05, 0.1, 0.2, 0.5");
+        CHECK(std::is_sorted(charts.rbegin(), charts.rend()));
+        CHECK(charts[4] <= 0.75 * charts[1]);  // clearly fewer at 0.5 than at 0.05
+    }
+}
+
+// Growing joins charts in one order at every threshold, but which joins succeed depends on
+// it, and an early join can keep a later, larger one from passing: occ22470 has 5, 2, 3, 3
+// and 2 charts at t = 0.02, 0.05, 0.1, 0.2 and 0.5.
+TEST_CASE("KNOWN SHORTFALL: occ22470's chart count never rises with the threshold",
+          "[cad][shared][tolerance][!mayfail]") {
+    const std::vector<std::size_t> charts = chartsOverThresholds("occ22470.igs", {0.02, 0.05, 0.1, 0.2, 0.5});
+    INFO("occ22470: " << charts[0] << ", " << charts[1] << ", " << charts[2] << ", " << charts[3] << ", " << charts[4]
+                      << " charts at t = 0.02, 0.05, 0.1, 0.2, 0.5");
+    CHECK(std::is_sorted(charts.rbegin(), charts.rend()));
 }

@@ -204,46 +204,36 @@ TEST_CASE("a mirrored patch is turned to agree with its neighbours", "[charts][a
     checkMesh(cyl, a);
 }
 
-TEST_CASE("the filleted box: sharp seams are cut before smooth ones, and no chart overlaps itself", "[charts][atlas]") {
+TEST_CASE("the filleted box: charts break at sharp seams before smooth ones, and no chart overlaps itself", "[charts][atlas]") {
     const Model box = boxModel();
     const AtlasResult a = buildAtlas(box);
     const auto& seams = a.seams.seams;
     auto smooth = [&](int k) { return seams[k].normalDot > 1 - 1e-6; };
     auto sharp = [&](int k) { return std::abs(seams[k].normalDot) < 1e-6; };
-    std::vector<int> order;  // seams in cut order
-    for (std::size_t k = 0; k < seams.size(); ++k)
-        if (a.cutOrder[k] >= 0) order.push_back(static_cast<int>(k));
-    std::sort(order.begin(), order.end(), [&](int x, int y) { return a.cutOrder[x] < a.cutOrder[y]; });
-    // A smooth cut that opens a closed ring of smooth seams (the hole's wall, the side
-    // band) is forced by topology; every other smooth cut must come after every sharp one.
-    auto opensRing = [&](std::size_t at) {
-        const int k = order[at];
-        std::vector<int> parent(box.patches.size());
-        for (std::size_t p = 0; p < parent.size(); ++p) parent[p] = static_cast<int>(p);
-        std::function<int(int)> find = [&](int x) { return parent[x] == x ? x : parent[x] = find(parent[x]); };
-        for (std::size_t j = 0; j < seams.size(); ++j) {
-            const bool stillSewn = a.cutOrder[j] < 0 ? !seams[j].self : a.cutOrder[j] > a.cutOrder[k];
-            if (static_cast<int>(j) != k && stillSewn && smooth(static_cast<int>(j)))
-                parent[find(seams[j].a)] = find(seams[j].b);
-        }
-        return find(seams[k].a) == find(seams[k].b);
-    };
-    int sharpCuts = 0, lastSharp = -1, firstSmooth = 1 << 30, ringCuts = 0;
-    for (std::size_t i = 0; i < order.size(); ++i) {
-        const int k = order[i];
+    // Charts grow along smooth seams first: every smooth seam is tried before every sharp one
+    // (the feature term is 10 at a right angle, the box's seams deform alike), and a larger
+    // share of the sharp seams than of the smooth ones stays cut.
+    int lastSmooth = -1, firstSharp = 1 << 30, sharpSeams = 0, sharpCut = 0, smoothSeams = 0, smoothCut = 0;
+    for (std::size_t i = 0; i < seams.size(); ++i) {
+        const int k = static_cast<int>(i);
+        if (seams[k].self) continue;
+        const bool cut = a.seamStates[k] != SeamState::Sewn;
         if (sharp(k)) {
-            ++sharpCuts;
-            lastSharp = a.cutOrder[k];
+            ++sharpSeams;
+            sharpCut += cut;
+            firstSharp = std::min(firstSharp, a.sewOrder[k]);
         } else if (smooth(k)) {
-            if (opensRing(i)) ++ringCuts;
-            else firstSmooth = std::min(firstSmooth, a.cutOrder[k]);
+            ++smoothSeams;
+            smoothCut += cut;
+            lastSmooth = std::max(lastSmooth, a.sewOrder[k]);
         }
     }
-    INFO("sharp cuts " << sharpCuts << ", last sharp cut #" << lastSharp << ", first smooth (non-ring) cut #"
-                       << firstSmooth << ", ring-opening cuts " << ringCuts);
-    CHECK(sharpCuts > 0);
-    CHECK(lastSharp < firstSmooth);
-    CHECK(ringCuts <= 2);  // at most one per ring
+    INFO("sharp seams " << sharpSeams << " (" << sharpCut << " cut), smooth " << smoothSeams << " (" << smoothCut
+                        << " cut); last smooth tried #" << lastSmooth << ", first sharp #" << firstSharp);
+    REQUIRE(sharpSeams > 0);
+    REQUIRE(smoothSeams > 0);
+    CHECK(lastSmooth < firstSharp);
+    CHECK(static_cast<double>(sharpCut) / sharpSeams > static_cast<double>(smoothCut) / smoothSeams);
     CHECK(a.chartStats.overlapsWithinCharts == 0);
     CHECK(a.charts.size() < box.patches.size());
     CHECK(a.overall.l2Stretch <= 1.01);
@@ -301,37 +291,17 @@ TEST_CASE("strictness strong keeps every patch within its alpha; none ignores th
     for (std::size_t p = 0; p < x.patches.size(); ++p) CHECK(x.patches[p].texture.points == y.patches[p].texture.points);
 }
 
-// What a smaller threshold guarantees: every seam the threshold phase cut stays cut
-// (the cut sets are nested) and the longest remaining spring is no longer. The chart
-// count is not monotone: at a larger threshold the overlap removal may cut seams that
-// a smaller one cut by deformation instead (the demo: 31 deformation + 2 overlap cuts,
-// 9 charts, at 0.2; 32 deformation cuts, 8 charts, at 0.1).
-TEST_CASE("a smaller deformation threshold keeps every threshold cut and no longer a remaining spring", "[charts][atlas]") {
-    std::vector<std::pair<std::string, Model>> models = {{"box", boxModel()}, {"demo", demoModel()}};
-    const std::string teapot = sharedModel("teapot.bpt");
-    if (!teapot.empty()) models.emplace_back("teapot", readBpt(teapot));
-    else WARN("../shared/data/models/teapot.bpt not found: teapot skipped");
-    for (const auto& [name, model] : models) {
-        std::vector<char> cutBefore;
-        double longest = 1e300;
-        for (double t : {0.4, 0.2, 0.1, 0.05, 0.025, 0.01}) {
-            AtlasOptions o;
-            o.charts.threshold = t;
-            const AtlasResult a = buildAtlas(model, o);
-            INFO(name << " threshold " << t << ": " << a.charts.size() << " charts, longest remaining spring "
-                      << a.chartStats.longestRemaining);
-            std::vector<char> cut(a.seamStates.size(), 0);
-            for (std::size_t k = 0; k < cut.size(); ++k)
-                cut[k] = a.cutOrder[k] >= 0 && a.cutOrder[k] < a.chartStats.thresholdCuts;
-            for (std::size_t k = 0; k < cutBefore.size(); ++k) {
-                INFO("seam " << k);
-                CHECK((!cutBefore[k] || cut[k]));
-            }
-            CHECK(a.chartStats.longestRemaining <= longest * (1 + 1e-9));
-            CHECK(a.chartStats.longestRemainingRatio <= t);
-            cutBefore = cut;
-            longest = a.chartStats.longestRemaining;
-        }
+// The order in which charts grow does not depend on the threshold; at a larger one every
+// merge is judged against a wider tolerance.
+TEST_CASE("the growing order does not depend on the threshold", "[charts][atlas]") {
+    const Model model = demoModel();
+    std::vector<int> order;
+    for (double t : {0.05, 0.5}) {
+        AtlasOptions o;
+        o.charts.threshold = t;
+        const AtlasResult a = buildAtlas(model, o);
+        if (order.empty()) order = a.sewOrder;
+        else CHECK(a.sewOrder == order);
     }
 }
 
@@ -566,44 +536,29 @@ Model sphereOctants() {
 
 }  // namespace
 
-TEST_CASE("the threshold decides the charts: fewer at a large tolerance, each within it", "[charts][atlas][tolerance]") {
+TEST_CASE("the threshold decides the charts: never more as it grows, each within it", "[charts][atlas][tolerance]") {
     std::vector<std::pair<std::string, Model>> models = {{"demo", demoModel()}};
     const std::string teapot = sharedModel("teapot.bpt");
     if (!teapot.empty()) models.emplace_back("teapot", readBpt(teapot));
-    else WARN("../shared/data/models/teapot.bpt not found: teapot skipped");
+    else FAIL("../shared/data/models/teapot.bpt not found (CI has ../shared)");
     for (const auto& [name, model] : models) {
         std::vector<int> charts;
         const std::vector<TextureSurface> own = fixtures::ownTextures(model);
-        for (double t : {0.05, 0.1, 0.2, 0.5}) {
+        for (double t : {0.02, 0.05, 0.1, 0.2, 0.5}) {
             AtlasOptions o;
             o.charts.threshold = t;
             const AtlasResult a = buildAtlas(model, o);
             charts.push_back(static_cast<int>(a.charts.size()));
             INFO(name << " at t = " << t << ": " << a.charts.size() << " charts");
             CHECK(a.overall.foldovers == 0);
+            CHECK(a.chartStats.overlapsWithinCharts == 0);
             fixtures::checkChartsWithinTolerance(model, own, a, t);
         }
-        INFO(name << ": charts at t = 0.05, 0.1, 0.2, 0.5: " << charts[0] << " " << charts[1] << " " << charts[2] << " "
-                  << charts[3]);
-        if (name != "demo") CHECK(charts.back() < charts.front());  // the demo's 8 are its parts' minimum
-        else CHECK(charts.back() <= charts.front());
+        INFO(name << ": charts at t = 0.02, 0.05, 0.1, 0.2, 0.5: " << charts[0] << " " << charts[1] << " " << charts[2]
+                  << " " << charts[3] << " " << charts[4]);
+        CHECK(std::is_sorted(charts.rbegin(), charts.rend()));
+        CHECK(charts[4] <= 0.75 * charts[1]);  // clearly fewer at 0.5 than at 0.05
     }
-}
-
-// Overlap removal's greedy merging can split a larger chart of a larger tolerance into more
-// charts than a smaller tolerance gives (teapot: 17 charts at 0.2, 19 at 0.5).
-TEST_CASE("KNOWN SHORTFALL: the chart count never rises with the threshold", "[charts][atlas][tolerance][!mayfail]") {
-    const std::string teapot = sharedModel("teapot.bpt");
-    if (teapot.empty()) FAIL("../shared/data/models/teapot.bpt not found (CI has ../shared)");
-    const Model model = readBpt(teapot);
-    std::vector<std::size_t> charts;
-    for (double t : {0.1, 0.2, 0.5}) {
-        AtlasOptions o;
-        o.charts.threshold = t;
-        charts.push_back(buildAtlas(model, o).charts.size());
-    }
-    INFO("teapot charts at t = 0.1, 0.2, 0.5: " << charts[0] << " " << charts[1] << " " << charts[2]);
-    CHECK(std::is_sorted(charts.rbegin(), charts.rend()));
 }
 
 TEST_CASE("developable rings are one chart at any threshold; a sphere's octants merge as it grows", "[charts][atlas][tolerance]") {
@@ -626,7 +581,7 @@ TEST_CASE("developable rings are one chart at any threshold; a sphere's octants 
         checkMesh(sphere, s);
         sphereCharts.push_back(static_cast<int>(s.charts.size()));
     }
-    INFO("sphere charts from t = 0.02 to 0.5: " << sphereCharts[0] << " ... " << sphereCharts.back());
+    INFO("sphere charts at t = 0.02, 0.05, 0.1, 0.2, 0.5: " << sphereCharts[0] << " " << sphereCharts[1] << " " << sphereCharts[2] << " " << sphereCharts[3] << " " << sphereCharts[4]);
     CHECK(std::is_sorted(sphereCharts.rbegin(), sphereCharts.rend()));
     CHECK(sphereCharts.back() < sphereCharts.front());
 }

@@ -316,6 +316,7 @@ py::dict atlasSummary(const AtlasResult& a) {
     d["metrics"] = metricsDict(a.overall);
     const ChartStats& s = a.chartStats;
     d["segmentation_cuts"] = s.cuts;
+    d["trials"] = s.trials;
     d["overlap_cuts"] = s.overlapCuts;
     d["orientation_cuts"] = s.orientationCuts;
     d["adjustment_cuts"] = s.adjustmentCuts;
@@ -715,7 +716,7 @@ PYBIND11_MODULE(_native, m) {
                 d["a"] = a.seams.seams[k].a;
                 d["b"] = a.seams.seams[k].b;
                 d["state"] = seamStateName(a.seamStates[k]);
-                d["cut_order"] = a.cutOrder[k];
+                d["sew_order"] = a.sewOrder[k];
                 d["length"] = a.seams.seams[k].length;
                 d["normal_dot"] = a.seams.seams[k].normalDot;
                 out.append(d);
@@ -875,8 +876,9 @@ PYBIND11_MODULE(_native, m) {
               if (!o.charts.direction.allFinite())
                   throw InvalidInput({Problem{-1, {}, "direction", "a finite 3D vector", "a non-finite one"}});
               if (!(threshold > 0.0) || !std::isfinite(threshold))
-                  throw InvalidInput({Problem{-1, {}, "threshold", "a positive fraction of the patch size",
+                  throw InvalidInput({Problem{-1, {}, "threshold", "a positive tolerance (0.1: 10 % deformation)",
                                               std::to_string(threshold)}});
+              o.charts.threshold = threshold;
               if (gridCells < 0 || gridCells > 512)
                   throw InvalidInput({Problem{-1, {}, "grid_cells", "0 (automatic) to 512", std::to_string(gridCells)}});
               if (textureSize < 16) throw InvalidInput({Problem{-1, {}, "texture_size", "at least 16", std::to_string(textureSize)}});

@@ -132,7 +132,7 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
         ap.insertedKnots = fits[p].insertedKnotsU + fits[p].insertedKnotsV;
     }
     out.seamStates = std::move(charts.seamStates);
-    out.cutOrder = std::move(charts.cutOrder);
+    out.sewOrder = std::move(charts.sewOrder);
     out.chartStats = charts.stats;
     out.seconds.pack = since(t);
     if (context) context->advance();
@@ -198,7 +198,7 @@ std::string atlasJson(const Model& model, const AtlasResult& a) {
         .field("seams", a.seams.seams.size()).field("springs", a.seams.springs.size())
         .field("packing_efficiency", a.packingEfficiency).field("atlas_scale", a.atlasScale);
     const ChartStats& s = a.chartStats;
-    w.key("chart_stats").beginObject().field("segmentation_cuts", s.cuts).field("threshold_cuts", s.thresholdCuts).field("seconds_threshold_phase", s.secondsThreshold).field("overlap_cuts", s.overlapCuts)
+    w.key("chart_stats").beginObject().field("segmentation_cuts", s.cuts).field("trials", s.trials).field("overlap_cuts", s.overlapCuts)
         .field("orientation_cuts", s.orientationCuts).field("adjustment_cuts", s.adjustmentCuts)
         .field("patches_beyond_tolerance", s.patchesBeyondTolerance).field("relaxations", s.relaxations)
         .field("longest_remaining", s.longestRemaining).field("longest_remaining_ratio", s.longestRemainingRatio)
@@ -222,7 +222,7 @@ std::string atlasJson(const Model& model, const AtlasResult& a) {
     for (std::size_t k = 0; k < a.seams.seams.size(); ++k) {
         const Seam& sm = a.seams.seams[k];
         w.beginObject().field("a", sm.a).field("b", sm.b).field("state", seamStateName(a.seamStates[k]))
-            .field("cut_order", a.cutOrder[k]).field("length", sm.length).field("normal_dot", sm.normalDot)
+            .field("sew_order", a.sewOrder[k]).field("length", sm.length).field("normal_dot", sm.normalDot)
             .field("springs", sm.springs.size()).endObject();
     }
     w.endArray();

@@ -7,14 +7,17 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <memory>
 #include <queue>
 #include <set>
+#include <tuple>
 
 #include "nurbs_atlas/metrics.h"
 
 #include "basis_row.h"
+#include "charts/relax.h"
 #include "polygon.h"
 #include "union_find.h"
 
@@ -38,10 +41,6 @@ using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 constexpr double kPi = 3.14159265358979323846;
-/// The weight of a patch's uniform strain against its sewn gaps in relaxAffine, per unit
-/// of |B − R|² and of size²: closing a gap of g by a strain of g / size costs this share
-/// of leaving it open, so the relaxation closes most of every gap it can share out.
-constexpr double kStrainWeight = 0.05;
 
 double wrapAngle(double a) {
     a = std::fmod(a + kPi, 2.0 * kPi);
@@ -254,33 +253,6 @@ struct Solver {
         return e;
     }
 
-    /// The patches of `comp` within `hops` sewn seams of `seeds` (all of it when small).
-    std::vector<int> window(const std::vector<int>& seeds, const std::vector<int>& comp, int hops) const {
-        if (comp.size() <= 64) return comp;
-        std::vector<int> dist(n, -1), out, frontier;
-        for (int p : seeds)
-            if (dist[p] < 0) {
-                dist[p] = 0;
-                frontier.push_back(p);
-            }
-        out = frontier;
-        for (int h = 0; h < hops && !frontier.empty(); ++h) {
-            std::vector<int> next;
-            for (int p : frontier)
-                for (int k : patchSeams[p]) {
-                    if (!seamOn(k)) continue;
-                    const int q = g.seams[k].a == p ? g.seams[k].b : g.seams[k].a;
-                    if (dist[q] >= 0) continue;
-                    dist[q] = h + 1;
-                    next.push_back(q);
-                    out.push_back(q);
-                }
-            frontier = std::move(next);
-        }
-        std::sort(out.begin(), out.end());
-        return out;
-    }
-
     std::vector<std::vector<int>> patchSeams;  // per patch: its seams (not self seams)
     std::vector<double> phi;                   // per seam a–b: the best θ_a − θ_b for its springs alone
     /// Per seam a–b, the weighted moments of its springs' local coordinates (x on a's
@@ -341,17 +313,6 @@ struct Solver {
         }
     }
 
-    /// Whether a sewn seam of the component has its two sides turned more than
-    /// 90° from their best relative rotation (a chain folded onto itself, which
-    /// local relaxation cannot undo).
-    bool folded(const std::vector<int>& comp) const {
-        for (int p : comp)
-            for (int k : patchSeams[p])
-                if (g.seams[k].a == p && seamOn(k) &&
-                    std::abs(wrapAngle(theta[g.seams[k].a] - theta[g.seams[k].b] - phi[k])) > kPi / 2)
-                    return true;
-        return false;
-    }
 
     /// The start of §5.1 for one component: rotations propagated from its first
     /// patch along the maximum spanning tree of its sewn seams (clamped to each
@@ -414,107 +375,6 @@ struct Solver {
         Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(A);
         const Eigen::MatrixXd C = ldlt.solve(rhs);
         for (int i = 0; i < m; ++i) c[comp[i]] = C.row(i).transpose();
-    }
-
-    /// Relaxes the component(s) of the given patches after a change (a cut): the
-    /// queue first, Newton to finish, and a fresh start where the chain is folded.
-    void settle(const std::vector<int>& patches) {
-        std::vector<char> done(n, 0);
-        for (int p : patches) {
-            if (done[p]) continue;
-            const auto comp = componentOf({p});
-            for (int q : comp) done[q] = 1;
-            // Newton only where the queue did not settle within its budget (a frustrated
-            // chart), on the patches within three seams of the cut: a cut disturbs its
-            // neighbourhood, and Newton on a whole large component per cut made the
-            // segmentation of a few hundred patches take tens of seconds.
-            if (!relaxQueue({p}, 10 * static_cast<int>(comp.size()) + 50)) {
-                std::vector<int> seeds;
-                for (int q : patches)
-                    if (std::binary_search(comp.begin(), comp.end(), q)) seeds.push_back(q);
-                newtonRelax(window(seeds, comp, 3), 10);
-            }
-            if (folded(comp)) {  // a fresh start unfolds the chain; Newton finishes it
-                start(comp, false);
-                newtonRelax(comp, 20);
-            }
-        }
-    }
-
-    // Per patch: its placement B_p x + d_p after relaxAffine (the rigid R_p, c_p stay as they are).
-    std::vector<Eigen::Matrix2d> B;
-    std::vector<Eigen::Vector2d> d;
-
-    /// The sewn chart relaxed as one. Each patch of the component `comp` may, besides its
-    /// rigid motion, stretch and shear uniformly: its placement becomes B_p x + d_p, at a
-    /// cost of kStrainWeight · W_p · size_p² · |B_p − R_p|² (W_p the weight of its sewn
-    /// springs, R_p its rigid rotation, which keeps the alignment's bound), against the sewn
-    /// gaps Σ w |B_a x − B_b y + d_a − d_b|². The gaps the rigid placement leaves are so
-    /// shared out over the chart's patches as uniform strain, instead of being closed by
-    /// the adjustment next to each seam. The energy is quadratic, and the two rows of every
-    /// B_p with d_p form two systems with one matrix: one sparse solve.
-    void relaxAffine(const std::vector<int>& comp) {
-        const int m = static_cast<int>(comp.size());
-        for (int p : comp) {
-            B[p] = R[p];
-            d[p] = c[p];
-        }
-        if (m < 2) return;
-        if (localIndex.size() != static_cast<std::size_t>(n)) localIndex.assign(n, -1);
-        std::vector<int>& local = localIndex;
-        for (int k = 0; k < m; ++k) local[comp[k]] = k;
-        std::vector<Eigen::Triplet<double>> trip;
-        std::vector<double> W(m, 0.0);
-        for (int p : comp)
-            for (int s : incident[p]) {
-                const Spring& sp = g.springs[s];
-                if (!active[s] || sp.a != p || local[sp.b] < 0) continue;
-                const int ia = 3 * local[sp.a], ib = 3 * local[sp.b];
-                const double w = sp.weight;
-                const double ja[3] = {tA[s].x(), tA[s].y(), 1.0}, jb[3] = {-tB[s].x(), -tB[s].y(), -1.0};
-                for (int x = 0; x < 3; ++x)
-                    for (int y = 0; y < 3; ++y) {
-                        trip.emplace_back(ia + x, ia + y, w * ja[x] * ja[y]);
-                        trip.emplace_back(ib + x, ib + y, w * jb[x] * jb[y]);
-                        trip.emplace_back(ia + x, ib + y, w * ja[x] * jb[y]);
-                        trip.emplace_back(ib + x, ia + y, w * jb[x] * ja[y]);
-                    }
-                W[local[sp.a]] += w;
-                W[local[sp.b]] += w;
-            }
-        double Wmax = 0.0;
-        for (double w : W) Wmax = std::max(Wmax, w);
-        if (!(Wmax > 0.0)) {
-            for (int p : comp) local[p] = -1;
-            return;
-        }
-        Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(3 * m, 2);
-        for (int k = 0; k < m; ++k) {
-            const int p = comp[k];
-            const double strain = kStrainWeight * std::max(W[k], 1e-9 * Wmax) * size[p] * size[p];
-            // A tiny pull of d_p to the rigid c_p fixes the component's free translation.
-            const double pin = 1e-10 * std::max(W[k], 1e-9 * Wmax);
-            for (int x = 0; x < 2; ++x) trip.emplace_back(3 * k + x, 3 * k + x, strain);
-            trip.emplace_back(3 * k + 2, 3 * k + 2, pin);
-            for (int r = 0; r < 2; ++r) {
-                rhs(3 * k, r) = strain * R[p](r, 0);
-                rhs(3 * k + 1, r) = strain * R[p](r, 1);
-                rhs(3 * k + 2, r) = pin * c[p][r];
-            }
-        }
-        Eigen::SparseMatrix<double> A(3 * m, 3 * m);
-        A.setFromTriplets(trip.begin(), trip.end());
-        Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(A);
-        if (ldlt.info() == Eigen::Success) {
-            const Eigen::MatrixXd X = ldlt.solve(rhs);
-            if (X.allFinite())
-                for (int k = 0; k < m; ++k) {
-                    const int p = comp[k];
-                    B[p] << X(3 * k, 0), X(3 * k + 1, 0), X(3 * k, 1), X(3 * k + 1, 1);
-                    d[p] = Eigen::Vector2d(X(3 * k + 2, 0), X(3 * k + 2, 1));
-                }
-        }
-        for (int p : comp) local[p] = -1;
     }
 
     std::vector<int> localIndex;  // newtonRelax's scratch: per patch its index in the window, or -1
@@ -662,16 +522,23 @@ using detail::UnionFind;
 
 // A trial adjustment (to see whether a chart can be closed without folds or
 // overlaps) needs the shape of the deformation, not its last digits.
-constexpr double kTrialTolerance = 1e-4;
-/// Relative difference of two cut ranks below which they count as equal (see nextCut).
+constexpr double kTrialTolerance = 1e-6;
+/// Relative difference of two seam ranks below which they count as equal (see the growing order).
 constexpr double kRankTie = 1e-5;
-constexpr int kTrialRounds = 5;
+constexpr int kTrialRounds = 10;
+/// How many sewn seams around the seams a growing trial sews its relaxation reaches.
+constexpr std::size_t kWindow = 2;
 /// The share of a patch's surface area that sewing may put outside the tolerance (paper
 /// Fig. 7: most of the atlas inside the threshold; here every patch keeps 95 % of its area
 /// inside, besides what its own flattening already leaves outside).
 constexpr double kOutsideShare = 0.05;
-/// Where the fold check's samples show a map this near a fold (2 det J_T / |J_T|², 1 for a
-/// conformal map), the final check counts fold-overs with the reported quadrature too.
+/// A patch whose own flattening leaves more than kOutsideShare outside the tolerance joins a
+/// chart only where at most this much more of its area ends outside it, and outside the
+/// level its own flattening keeps on all but kOutsideShare of its area.
+constexpr double kBeyondSlack = 0.01;
+/// Where the fold check's samples show a map this near a fold (2Γγ / (Γ² + γ²), 1 for a
+/// conformal map; 0.5 is an angle distortion of 3.7), fold-overs are counted with the
+/// reported quadrature too.
 constexpr double kNearFold = 0.5;
 
 // The least-squares system of one patch's adjustment: rows at its sewn points and
@@ -697,21 +564,6 @@ struct AdjustContext {
     const std::vector<std::vector<int>>* incidentOf;  // per patch: its springs (both sides)
     const std::vector<std::vector<int>>* selfOf;      // per patch: its self-seam springs
 };
-
-/// How wide a flattened patch is: twice its area over its perimeter (half the side of a
-/// square, the width of a long strip), from its outline loops in its own texture space.
-/// Closing a gap of g deforms a patch by about g / width (see localRank in buildCharts).
-double patchWidth(const std::vector<std::vector<Eigen::Vector2d>>& loops) {
-    double area = 0.0, perimeter = 0.0;
-    for (const auto& loop : loops)
-        for (std::size_t k = 0; k < loop.size(); ++k) {
-            const Eigen::Vector2d& a = loop[k];
-            const Eigen::Vector2d& b = loop[(k + 1) % loop.size()];
-            area += 0.5 * cross2(a, b);
-            perimeter += (b - a).norm();
-        }
-    return perimeter > 0.0 ? 2.0 * std::abs(area) / perimeter : 0.0;
-}
 
 struct Adjusted {
     int rounds = 0;
@@ -796,9 +648,10 @@ double sewnGap(const SeamGraph& g, const std::vector<TextureSurface>& textures, 
 
 /// §5.7: moves the control points of the patches in `groups` by least squares so
 /// that both ends of every active spring meet at their centre, repeated until the
-/// gaps are below the tolerance. `groups` are whole components of the active
-/// springs (or charts); they restart from `start`, the other patches' textures are
-/// left as they are. Gaps are measured relative to the size of a patch's group.
+/// gaps are below the tolerance. `groups` are components of the active springs (charts),
+/// or parts of them; they restart from `start`, the other patches' textures are left as
+/// they are, and a spring to one of those closes onto its fixed end. Gaps are measured
+/// relative to the size of a patch's group.
 Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active,
                         const std::vector<TextureSurface>& start, const std::vector<std::vector<int>>& groups,
                         double tolerance, int maxRounds, std::vector<TextureSurface>& textures) {
@@ -807,9 +660,11 @@ Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active
     const int n = static_cast<int>(start.size());
     Adjusted out;
     std::vector<int> members;  // only the patches of `groups` move
+    std::vector<char> moves(n, 0);
     for (const auto& grp : groups)
         for (int p : grp) {
             members.push_back(p);
+            moves[p] = 1;
             textures[p] = start[p];
         }
     // Per group: its active springs. Groups share no sewn spring (a chart is a component of
@@ -820,7 +675,7 @@ Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active
     for (int k = 0; k < ng; ++k)
         for (int p : groups[k])
             for (int s : (*ac.incidentOf)[p])
-                if (active[s] && g.springs[s].a == p) sewn[k].push_back(s);
+                if (active[s] && (g.springs[s].a == p || !moves[g.springs[s].a])) sewn[k].push_back(s);
     std::vector<double> groupSize(ng), groupGap(ng, 0.0);
     for (int k = 0; k < ng; ++k) groupSize[k] = groupSizeOf(start, groups[k]);
     auto measureGaps = [&](const std::vector<int>& which) {
@@ -910,7 +765,10 @@ Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active
                 const Spring& sp = g.springs[R.sewn[r].first];
                 const Eigen::Vector2d a = textures[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y());
                 const Eigen::Vector2d b = textures[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y());
-                delta.row(r) = (0.5 * (a + b) - (R.sewn[r].second ? a : b)).transpose();
+                // To the spring's centre, or to its other end where that patch holds still.
+                const bool mine = R.sewn[r].second;
+                const Eigen::Vector2d target = moves[mine ? sp.b : sp.a] ? Eigen::Vector2d(0.5 * (a + b)) : (mine ? b : a);
+                delta.row(r) = (target - (mine ? a : b)).transpose();
             }
             change[p] = R.ldlt->solve(Eigen::MatrixXd(R.B.transpose() * delta));
         });
@@ -927,29 +785,34 @@ Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active
 struct PatchHealth {
     long foldovers = 0;
     double outside = 0.0;  ///< share of the patch's surface area outside the tolerance
-    /// The least of 2 det J_T / |J_T|² over the samples (1 where the map is conformal, 0 at
-    /// a fold): how near the texture comes to folding between the samples.
+    /// The least of 2Γγ / (Γ² + γ²) over the samples (Γ ≥ γ the singular values of the map
+    /// from texture to surface; 1 where it is conformal, 0 at a fold): how near the texture
+    /// comes to folding between the samples.
     double nearestFold = 1.0;
+    double outside2 = 0.0;  ///< the share outside the second tolerance t2
+    double within95 = 0.0;  ///< the smallest tolerance all but kOutsideShare of the area keeps
 };
 
-/// Whether the map from texture to surface at one sample keeps the tolerance t: area
-/// σ = Γγ within [1/(1+t), 1+t] and angle Γ/γ within 1+t (Γ ≥ γ its singular values).
-bool withinTolerance(const Eigen::Matrix<double, 3, 2>& JS, const Eigen::Matrix2d& JT, double t) {
+/// How far the map from texture to surface at one sample is from an isometry, as the
+/// smallest tolerance t it keeps: area σ = Γγ within [1/(1+t), 1+t] and angle Γ/γ within
+/// 1+t (Γ ≥ γ its singular values). Infinite where it folds or degenerates.
+double deviation(const Eigen::Matrix<double, 3, 2>& JS, const Eigen::Matrix2d& JT) {
     const double det = JT.determinant();
-    if (!(std::abs(det) > 0.0)) return false;
+    if (!(std::abs(det) > 0.0)) return std::numeric_limits<double>::infinity();
     const Eigen::Matrix<double, 3, 2> J = JS * JT.inverse();
     const Eigen::Matrix2d G = J.transpose() * J;  // eigenvalues Γ², γ²
     const double tr = G.trace(), d = std::max(G.determinant(), 0.0);
     const double disc = std::sqrt(std::max(0.25 * tr * tr - d, 0.0));
     const double big2 = 0.5 * tr + disc, small2 = std::max(0.5 * tr - disc, 0.0);
-    if (!(small2 > 0.0)) return false;
+    if (!(small2 > 0.0)) return std::numeric_limits<double>::infinity();
     const double sigma = std::sqrt(big2 * small2), angle = std::sqrt(big2 / small2);
-    return sigma <= 1.0 + t && sigma >= 1.0 / (1.0 + t) && angle <= 1.0 + t;
+    return std::max({sigma, 1.0 / sigma, angle}) - 1.0;
 }
 
 /// Fold-overs of a texture and the share of the patch's area outside the tolerance t
 /// (a quick check on a fixed set of samples, not the reported metric).
-PatchHealth patchHealth(const Patch& patch, const TextureSurface& texture, int orientation, double t) {
+PatchHealth patchHealth(const Patch& patch, const TextureSurface& texture, int orientation, double t,
+                        double t2 = 0.0) {
     const NurbsSurface& s = patch.surface;
     const auto polys = patch.isTrimmed() ? trimPolygons(patch, 8) : std::vector<std::vector<Eigen::Vector2d>>{};
     // Over the trim's box (a trimmed face may keep a small part of its domain).
@@ -977,7 +840,8 @@ PatchHealth patchHealth(const Patch& patch, const TextureSurface& texture, int o
     };
     const auto us = params(du, texture.knotsU), vs = params(dv, texture.knotsV);
     PatchHealth out;
-    double all = 0.0, bad = 0.0;
+    double all = 0.0, bad = 0.0, bad2 = 0.0;
+    std::vector<std::pair<double, double>> devs;  // (deviation, area) per cell
     for (const auto& [v, vCell] : vs)
         for (const auto& [u, uCell] : us) {
             if (patch.isTrimmed() && !insideTrim(polys, {u, v})) continue;
@@ -991,13 +855,31 @@ PatchHealth patchHealth(const Patch& patch, const TextureSurface& texture, int o
             if (!(dA > 0.0)) continue;
             const double det = JT.determinant() * orientation;
             if (!(det > 0.0)) ++out.foldovers;
-            const double frob = JT.squaredNorm();
-            if (frob > 0.0) out.nearestFold = std::min(out.nearestFold, 2.0 * det / frob);
+            if (det > 0.0) {
+                // 2Γγ / (Γ² + γ²) of the map from texture to surface, from G = JᵀJ.
+                const Eigen::Matrix<double, 3, 2> J = JS * JT.inverse();
+                const Eigen::Matrix2d G = J.transpose() * J;
+                out.nearestFold = std::min(out.nearestFold, 2.0 * std::sqrt(std::max(G.determinant(), 0.0)) / G.trace());
+            } else {
+                out.nearestFold = 0.0;
+            }
             if (!(uCell && vCell)) continue;
             all += dA;
-            if (!(det > 0.0) || !withinTolerance(JS, JT, t)) bad += dA;
+            const double dev = det > 0.0 ? deviation(JS, JT) : std::numeric_limits<double>::infinity();
+            if (!(dev <= t)) bad += dA;
+            if (!(dev <= t2)) bad2 += dA;
+            devs.emplace_back(dev, dA);
         }
     out.outside = all > 0.0 ? bad / all : 0.0;
+    out.outside2 = all > 0.0 ? bad2 / all : 0.0;
+    std::sort(devs.begin(), devs.end());
+    double kept = 0.0;
+    for (const auto& [dev, dA] : devs) {
+        out.within95 = dev;
+        kept += dA;
+        if (kept >= (1.0 - kOutsideShare) * all) break;
+    }
+
     return out;
 }
 
@@ -1060,7 +942,7 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     out.placements.resize(n);
     const int ns = static_cast<int>(g.seams.size());
     out.seamStates.assign(ns, SeamState::Sewn);
-    out.cutOrder.assign(ns, -1);
+    out.sewOrder.assign(ns, -1);
     for (int s = 0; s < ns; ++s)
         if (g.seams[s].self) out.seamStates[s] = SeamState::CutSelf;
 
@@ -1133,8 +1015,6 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     S.alpha.assign(n, 1e300);
     S.size.assign(n, 1.0);
     S.c.assign(n, Eigen::Vector2d::Zero());
-    S.B.assign(n, Eigen::Matrix2d::Identity());
-    S.d.assign(n, Eigen::Vector2d::Zero());
     std::vector<std::vector<std::vector<Eigen::Vector2d>>> outlines(n);  // per patch, per loop, local
     parallelFor(n, threads, context, [&](int p) {
         S.local[p] = transformed(textures[p], flip[p] < 0, 0.0, Eigen::Vector2d::Zero());
@@ -1214,56 +1094,24 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         const double len = (S.end(s, true) - S.end(s, false)).norm();
         return len / (0.5 * (S.size[sp.a] + S.size[sp.b]));
     };
-    // Which spring goes first: its length ratio times the feature term 10^(1 − n·n)
-    // (×1 smooth, ×10 a right angle, ×100 a fold-back), so that where a cut is due,
-    // sharp features are cut before smooth seams. The order does not depend on the
-    // threshold, so the threshold phase's cut sets are nested across thresholds (the
-    // continuation below cuts by its own, local rank).
+    // The order in which charts grow: a seam's largest spring length ratio in the rigid
+    // relaxation of the whole model (§5.5), times the feature term 10^(1 − n·n) (×1 smooth,
+    // ×10 a right angle, ×100 a fold-back), smallest first, so that the seams that deform
+    // least are sewn first and sharp features last. The order does not depend on the
+    // threshold.
     auto rankOf = [&](int s) { return ratioOf(s) * std::pow(10.0, 1.0 - g.springs[s].normalDot); };
-    // The spring to cut next and whether any spring still exceeds the threshold.
-    auto nextCut = [&](double& maxRatio) {
-        double best = -1.0;
-        int which = -1;
-        maxRatio = 0.0;
-        for (int k = 0; k < nsp; ++k) {
-            if (!S.active[k]) continue;
-            maxRatio = std::max(maxRatio, ratioOf(k));
-            // Ranks within kRankTie of each other are equal, and the lower seam goes
-            // first: symmetric seams (a mirrored part) differ only by rounding and by
-            // the relaxation's tolerance, and must be cut in the same order at any
-            // scale or position of the model.
-            const double r = rankOf(k);
-            const bool tie = which >= 0 && std::abs(r - best) <= kRankTie * std::max(r, best);
-            if (tie ? g.springs[k].seam < g.springs[which].seam : r > best) {
-                best = tie ? std::max(r, best) : r;
-                which = k;
-            }
+    std::vector<double> rank(ns, 0.0);
+    for (int k = 0; k < ns; ++k)
+        if (out.seamStates[k] == SeamState::Sewn) {
+            for (int id : g.seams[k].springs)
+                if (S.active[id]) rank[k] = std::max(rank[k], rankOf(id));
+            out.seamStates[k] = SeamState::CutSegmentation;
+            for (int id : g.seams[k].springs) S.active[id] = 0;
         }
-        return which;
-    };
-    int cuts = 0;
-    // Cuts one seam and relaxes only what it disturbed (never a full re-solve).
-    auto cutSeam = [&](int seam) {
-        out.seamStates[seam] = SeamState::CutSegmentation;
-        out.cutOrder[seam] = cuts++;
-        for (int id : g.seams[seam].springs) S.active[id] = 0;
-        S.settle({g.seams[seam].a, g.seams[seam].b});
-    };
-    for (;;) {
-        double worst = 0.0;
-        const int worstSpring = nextCut(worst);
-        if (worstSpring < 0 || worst <= opt.threshold) break;
-        cutSeam(g.springs[worstSpring].seam);
-        if (context) context->throwIfCancelled();
-    }
-    const int thresholdCuts = cuts;
-    const double thresholdSeconds = since(t1);
     std::vector<AdjustRows> adjustCache(n);
     std::vector<std::vector<int>> selfSprings(n);
     for (int k = 0; k < nsp; ++k)
         if (g.springs[k].a == g.springs[k].b) selfSprings[g.springs[k].a].push_back(k);
-    std::vector<double> width(n, 0.0);
-    for (int p = 0; p < n; ++p) width[p] = patchWidth(outlines[p]);
     const AdjustContext actx{model, g, opt, threads, context, &adjustCache, &S.incident, &selfSprings};
     // Outlines of two sewn patches have a vertex at every spring point of their seam on
     // both sides (SpringPoints), so along it they stray apart only by the gaps that are
@@ -1283,19 +1131,27 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         }
         return std::max(2.0 * gap, 1e-7 * std::max(g.patchSize[p], g.patchSize[q]));
     };
-    // The placement as texture NURBS in chart space: each group (a component of the sewn
-    // seams) relaxed as one (Solver::relaxAffine) from its rigid placement.
-    std::vector<TextureSurface> placed(n);
-    auto place = [&](const std::vector<std::vector<int>>& groups) {
-        for (const auto& grp : groups) {
-            S.relaxAffine(grp);
-            for (int p : grp) {
-                out.placements[p].rotation = S.theta[p];
-                out.placements[p].translation = S.c[p];
-                placed[p] = S.local[p];
-                for (auto& x : placed[p].points) x = S.B[p] * x + S.d[p];
-            }
-        }
+    // The charts as texture NURBS in chart space, as growing leaves them (every patch rigidly
+    // placed to begin with; each trial relaxes what it sews, charts/relax.h).
+    std::vector<TextureSurface> grown(n);
+    std::vector<detail::RigidEnergy> energy(n);
+    std::vector<int> placedOrientation(n);
+    parallelFor(n, threads, context, [&](int p) {
+        energy[p] = detail::rigidEnergy(model.patches[p], S.local[p], out.placements[p].orientation);
+        placedOrientation[p] = out.placements[p].orientation;
+        grown[p] = S.local[p];
+        for (auto& x : grown[p].points) x = S.R[p] * x + S.c[p];
+        out.placements[p].rotation = S.theta[p];
+        out.placements[p].translation = S.c[p];
+    });
+    const detail::RotationBound bound{S.theta0, S.alpha};
+    // The active springs of `patches`, each once; an end outside them is held fixed.
+    auto springsOf = [&](const std::vector<int>& patches, const std::vector<char>& in) {
+        std::vector<int> springs;
+        for (int p : patches)
+            for (int s : S.incident[p])
+                if (S.active[s] && (g.springs[s].a == p || !in[g.springs[s].a])) springs.push_back(s);
+        return springs;
     };
     auto components = [&]() {
         UnionFind comp(n);
@@ -1316,32 +1172,39 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     parallelFor(n, threads, context, [&](int p) {
         healthy[p] = patchHealth(model.patches[p], S.local[p], out.placements[p].orientation, opt.threshold);
     });
-    // Which patches of `groups` the textures fold, or deform beyond the tolerance on more
-    // than kOutsideShare of their area besides what their own flattening leaves outside
-    // (the rest: 0).
-    // With `exact`, fold-overs are counted by the quadrature the atlas reports
-    // (accumulateContinuous), so that no fold-over sewing adds gets past the final check.
+    // Which patches of `groups` the textures fold (more than their own flattening does), or
+    // deform beyond the tolerance on more than kOutsideShare of their area (the rest: 0).
+    // Fold-overs are also counted by the quadrature the atlas reports (accumulateContinuous)
+    // where the samples come near one (`folds`), so that no fold-over sewing adds gets past.
     std::vector<long> ownFolds(n, -1);  // per patch: of its own flattening by that quadrature, once needed
     auto exactFolds = [&](int p, const TextureSurface& t) {
         DistortionAccumulator acc;
         accumulateContinuous(model.patches[p], t, acc, 4, out.placements[p].orientation);
         return acc.finish().foldovers;
     };
+    enum class Folds { Sampled, NearFold, Quadrature };
     auto brokenBy = [&](const std::vector<TextureSurface>& tex, const std::vector<std::vector<int>>& groups,
-                        bool exact = false) {
+                        Folds folds) {
         std::vector<int> list;
         for (const auto& grp : groups)
             if (grp.size() > 1) list.insert(list.end(), grp.begin(), grp.end());
         std::vector<char> broken(n, 0);
         parallelFor(static_cast<int>(list.size()), threads, context, [&](int i) {
             const int p = list[i];
-            const PatchHealth h = patchHealth(model.patches[p], tex[p], out.placements[p].orientation, opt.threshold);
-            broken[p] = h.foldovers > healthy[p].foldovers || h.outside > healthy[p].outside + kOutsideShare;
+            const bool beyond = out.placements[p].beyondTolerance;
+            const PatchHealth h = patchHealth(model.patches[p], tex[p], out.placements[p].orientation, opt.threshold,
+                                              beyond ? healthy[p].within95 : 0.0);
+            // A patch beyond the tolerance keeps both its share within it and its own 95 % level.
+            broken[p] = h.foldovers > healthy[p].foldovers ||
+                        (beyond ? h.outside > healthy[p].outside + kBeyondSlack || h.outside2 > kOutsideShare + kBeyondSlack
+                                : h.outside > kOutsideShare);
             // The quadrature only where the samples come near a fold (2 det / |J|² below
-            // kNearFold) or show sewing pushing more of the patch outside the tolerance: a
-            // patch that keeps its own flattening's shape everywhere sampled does not fold
-            // between the samples.
-            if (!broken[p] && exact && (h.nearestFold < kNearFold || h.outside > healthy[p].outside)) {
+            // kNearFold), and in the final check also where they show sewing pushing more of
+            // the patch outside the tolerance: a patch that keeps its own flattening's shape
+            // everywhere sampled does not fold between the samples.
+            const bool near = h.nearestFold < kNearFold;
+            if (!broken[p] && folds != Folds::Sampled &&
+                (near || (folds == Folds::Quadrature && h.outside > healthy[p].outside))) {
                 if (ownFolds[p] < 0) ownFolds[p] = exactFolds(p, S.local[p]);
                 broken[p] = exactFolds(p, tex[p]) > ownFolds[p];
             }
@@ -1349,117 +1212,232 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         return broken;
     };
     // A patch whose own flattening leaves more than kOutsideShare of its area outside the
-    // tolerance cannot keep it in any chart; it is reported, and sewing may not push it
-    // further outside than any other patch (see brokenBy).
+    // tolerance cannot keep it in any chart: it is reported, and joins one only where that
+    // leaves it as it was (kBeyondSlack).
     for (int p = 0; p < n; ++p) {
         out.placements[p].beyondTolerance = healthy[p].outside > kOutsideShare;
         out.stats.patchesBeyondTolerance += out.placements[p].beyondTolerance;
     }
-    // Segmentation goes on inside every component whose trial adjustment would fold a
-    // patch or leave more than kOutsideShare of its area outside the tolerance: the gaps
-    // the threshold allowed there cannot be closed within it. Cuts there follow the same
-    // order as above, among the springs of the patches that failed.
-    std::vector<std::vector<int>> groups = components();
-    place(groups);
-    std::vector<TextureSurface> trialTextures(n);
-    adjustTextures(actx, S.active, placed, groups, kTrialTolerance, kTrialRounds, trialTextures);
-    std::vector<char> broken = brokenBy(trialTextures, groups);
-    // Which seam of a failed patch to cut: the one whose widest gap in the placement is the
-    // largest share of the narrower side's width (closing a gap g deforms a patch by about
-    // g / width), times the feature term 10^(1 − n·n) of the threshold phase.
-    auto localRank = [&](int k) {
-        const Seam& sm = g.seams[k];
-        const double w = std::max(std::min(width[sm.a], width[sm.b]), 1e-12 * std::max(S.size[sm.a], S.size[sm.b]));
-        double r = 0.0;
-        for (int id : sm.springs) {
-            const Spring& sp = g.springs[id];
-            const double gap = (placed[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y()) -
-                                placed[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y())).norm();
-            r = std::max(r, gap / w * std::pow(10.0, 1.0 - sp.normalDot));
-        }
-        return r;
+    // Pairs of one chart whose outlines overlap in `tex` (the exact intersection area of the
+    // trimmed outlines, two outlines counting as one seam within the band epsOf). Only the
+    // given charts are measured.
+    auto overlapsAfter = [&](const std::vector<TextureSurface>& tex, const std::vector<std::vector<int>>& charts) {
+        std::vector<int> members;
+        for (const auto& ch : charts)
+            if (ch.size() > 1) members.insert(members.end(), ch.begin(), ch.end());
+        std::vector<detail::Region2> region(n);
+        std::vector<double> area(n);
+        std::vector<detail::Box2> box(n);
+        parallelFor(static_cast<int>(members.size()), threads, context, [&](int i) {
+            const int p = members[i];
+            region[p] = outlineRegion(g.boundaries[p], tex[p], springPoints[p]);
+            area[p] = std::abs(detail::regionArea(region[p]));
+            box[p] = detail::regionBox(region[p]);
+        });
+        std::vector<std::pair<int, int>> pairs;
+        for (const auto& ch : charts)
+            for (std::size_t i = 0; i < ch.size(); ++i)
+                for (std::size_t j = i + 1; j < ch.size(); ++j)
+                    if (box[ch[i]].overlaps(box[ch[j]])) pairs.emplace_back(ch[i], ch[j]);
+        std::vector<char> bad(pairs.size(), 0);
+        parallelFor(static_cast<int>(pairs.size()), threads, context, [&](int k) {
+            const auto [p, q] = pairs[k];
+            bad[k] = detail::intersectionArea(region[p], region[q], epsOf(tex, p, q)) > opt.overlapTolerance * std::min(area[p], area[q]);
+        });
+        std::vector<std::pair<int, int>> out;
+        for (std::size_t k = 0; k < pairs.size(); ++k)
+            if (bad[k]) out.push_back(pairs[k]);
+        return out;
     };
-    for (;;) {
-        // One cut in every component holding a failed patch (components do not interact,
-        // so this is the same as cutting them one after the other).
-        std::vector<int> compId(n, -1);
-        std::map<int, std::pair<double, int>> best;  // component (its lowest patch) -> (rank, seam)
-        for (int p = 0; p < n; ++p) {
-            if (!broken[p]) continue;
-            if (compId[p] < 0) {
-                const auto comp = S.componentOf({p});
-                for (int q : comp) compId[q] = comp.front();
+    // Growing: every patch starts as a chart of its own, and the seams are sewn in the order
+    // above where the two charts they join, relaxed as one (charts/relax.h), keep the
+    // tolerance without fold-over or overlap. A seam whose charts are one already stays
+    // a slit.
+    {
+        std::vector<int> order;
+        for (int k = 0; k < ns; ++k)
+            if (out.seamStates[k] == SeamState::CutSegmentation) order.push_back(k);
+        // Ranks in units of kRankTie of the largest: symmetric seams (a mirrored part) differ
+        // only by rounding and by the relaxation's tolerance, and must be tried in the same
+        // order at any scale or position of the model.
+        const double top = ns ? std::max(*std::max_element(rank.begin(), rank.end()), 1e-300) : 1.0;
+        std::vector<long long> key(ns);
+        for (int k = 0; k < ns; ++k) key[k] = std::llround(rank[k] / top / kRankTie);
+        std::sort(order.begin(), order.end(), [&](int x, int y) { return key[x] != key[y] ? key[x] < key[y] : x < y; });
+        for (std::size_t i = 0; i < order.size(); ++i) out.sewOrder[order[i]] = static_cast<int>(i);
+        std::vector<int> compOf(n);
+        auto label = [&]() {
+            const auto groups = components();
+            for (std::size_t k = 0; k < groups.size(); ++k)
+                for (int p : groups[k]) compOf[p] = static_cast<int>(k);
+        };
+        label();
+        // Sews `seams` (all between the charts of seam k) and keeps them where the merged
+        // chart passes; otherwise everything is as it was.
+        // Whether a patch of the window, or of chart Y, overlaps another patch of `grp` (the
+        // charts X and Y) in `tex` that the trial may have moved against it (the control
+        // points' box of a texture holds it, so only pairs whose boxes meet are outlined).
+        auto overlapsNear = [&](const std::vector<TextureSurface>& tex, const std::vector<int>& grp,
+                                const std::vector<char>& window, int Y) {
+            const int m = static_cast<int>(grp.size());
+            std::vector<detail::Box2> hull(m);
+            for (int i = 0; i < m; ++i)
+                for (const auto& x : tex[grp[i]].points) hull[i].add(x);
+            std::vector<std::pair<int, int>> pairs;
+            std::vector<char> need(m, 0);
+            for (int i = 0; i < m; ++i)
+                for (int j = i + 1; j < m; ++j)
+                    if ((window[grp[i]] || window[grp[j]] || (compOf[grp[i]] == Y) != (compOf[grp[j]] == Y)) &&
+                        hull[i].overlaps(hull[j])) {
+                        pairs.emplace_back(i, j);
+                        need[i] = need[j] = 1;
+                    }
+            std::vector<int> todo;
+            for (int i = 0; i < m; ++i)
+                if (need[i]) todo.push_back(i);
+            std::vector<detail::Region2> region(m);
+            std::vector<double> area(m, 0.0);
+            std::vector<detail::Box2> box(m);
+            parallelFor(static_cast<int>(todo.size()), threads, context, [&](int t) {
+                const int i = todo[t], p = grp[i];
+                region[i] = outlineRegion(g.boundaries[p], tex[p], springPoints[p]);
+                area[i] = std::abs(detail::regionArea(region[i]));
+                box[i] = detail::regionBox(region[i]);
+            });
+            std::vector<char> bad(pairs.size(), 0);
+            parallelFor(static_cast<int>(pairs.size()), threads, context, [&](int k) {
+                const auto [i, j] = pairs[k];
+                if (!box[i].overlaps(box[j])) return;
+                bad[k] = detail::intersectionArea(region[i], region[j], epsOf(tex, grp[i], grp[j])) >
+                         opt.overlapTolerance * std::min(area[i], area[j]);
+            });
+            return std::any_of(bad.begin(), bad.end(), [](char b) { return b != 0; });
+        };
+        // A trial relaxes only the patches within kWindow sewn seams of the seams it sews (the
+        // rest of both charts holds still), after moving chart Y rigidly onto chart X along
+        // them; what it changes is checked: the window's patches for the tolerance, and their
+        // outlines against the whole chart for overlaps.
+        std::vector<char> inWindow(n, 0);
+        auto trySew = [&](const std::vector<int>& seams, int X, int Y) {
+            ++out.stats.trials;
+            std::vector<int> grp;
+            for (int p = 0; p < n; ++p)
+                if (compOf[p] == X || compOf[p] == Y) grp.push_back(p);
+            std::vector<TextureSurface> saved;
+            for (int p : grp) saved.push_back(grown[p]);
+            for (int j : seams) {
+                out.seamStates[j] = SeamState::Sewn;
+                for (int id : g.seams[j].springs) S.active[id] = 1;
             }
-            for (int k : patchSeams[p]) {
-                if (!seamActive(k)) continue;
-                const double r = localRank(k);
-                auto it = best.find(compId[p]);
-                if (it == best.end() || r > it->second.first * (1.0 + kRankTie) ||
-                    (r >= it->second.first * (1.0 - kRankTie) && k < it->second.second))
-                    best[compId[p]] = {it == best.end() ? r : std::max(r, it->second.first), k};
+            if (X != Y) {
+                // The rigid motion of Y that best meets X at the new seams' springs (a
+                // translation only where the alignment bounds the patches' rotations).
+                double W = 0.0;
+                Eigen::Vector2d xs = Eigen::Vector2d::Zero(), ys = Eigen::Vector2d::Zero();
+                std::vector<std::tuple<double, Eigen::Vector2d, Eigen::Vector2d>> pairs;
+                for (int j : seams)
+                    for (int id : g.seams[j].springs) {
+                        const Spring& sp = g.springs[id];
+                        Eigen::Vector2d a = grown[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y());
+                        Eigen::Vector2d b = grown[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y());
+                        if (compOf[sp.a] == Y) std::swap(a, b);
+                        pairs.emplace_back(sp.weight, a, b);
+                        W += sp.weight;
+                        xs += sp.weight * a;
+                        ys += sp.weight * b;
+                    }
+                if (W > 0.0) {
+                    xs /= W;
+                    ys /= W;
+                    Eigen::Matrix2d H = Eigen::Matrix2d::Zero();
+                    for (const auto& [w, a, b] : pairs) H += w * (b - ys) * (a - xs).transpose();
+                    const bool free = opt.strictness == Strictness::None;
+                    const double psi = free ? std::atan2(H(0, 1) - H(1, 0), H(0, 0) + H(1, 1)) : 0.0;
+                    const Eigen::Matrix2d R = rot(psi);
+                    for (int p : grp)
+                        if (compOf[p] == Y)
+                            for (auto& x : grown[p].points) x = R * (x - ys) + xs;
+                }
             }
+            std::vector<int> window;
+            for (int j : seams)
+                for (int p : {g.seams[j].a, g.seams[j].b})
+                    if (!inWindow[p]) {
+                        inWindow[p] = 1;
+                        window.push_back(p);
+                    }
+            for (std::size_t at = 0, ring = 0; ring < kWindow; ++ring) {
+                const std::size_t end = window.size();
+                for (; at < end; ++at)
+                    for (int s : S.incident[window[at]]) {
+                        if (!S.active[s]) continue;
+                        const int q = g.springs[s].a == window[at] ? g.springs[s].b : g.springs[s].a;
+                        if (!inWindow[q]) {
+                            inWindow[q] = 1;
+                            window.push_back(q);
+                        }
+                    }
+            }
+            std::sort(window.begin(), window.end());
+            detail::relaxChart(g, window, springsOf(window, inWindow), energy, placedOrientation, bound,
+                               detail::RelaxOptions{}, grown);
+            adjustTextures(actx, S.active, grown, {window}, kTrialTolerance, kTrialRounds, grown);
+            const std::vector<char> bad = brokenBy(grown, {window}, Folds::NearFold);
+            bool ok = std::none_of(window.begin(), window.end(), [&](int p) { return bad[p] != 0; });
+            if (ok && opt.removeOverlaps) ok = !overlapsNear(grown, grp, inWindow, Y);
+            for (int p : window) inWindow[p] = 0;
+            if (ok) {
+                for (int p : grp) compOf[p] = X;
+                return true;
+            }
+            for (int j : seams) {
+                out.seamStates[j] = SeamState::CutSegmentation;
+                for (int id : g.seams[j].springs) S.active[id] = 0;
+            }
+            for (std::size_t i = 0; i < grp.size(); ++i) grown[grp[i]] = std::move(saved[i]);
+            return false;
+        };
+        // Charts join along one seam at a time, so that a chart is never closed around a
+        // hole before it has taken in what it can (a chart may keep slits for a while); every
+        // seam between two charts is tried in turn. Then the slits are sewn where their chart
+        // keeps the tolerance closed.
+        auto joinable = [&](int k) {
+            return out.seamStates[k] == SeamState::CutSegmentation;
+        };
+        for (int k : order) {
+            if (!joinable(k)) continue;
+            const int X = std::min(compOf[g.seams[k].a], compOf[g.seams[k].b]);
+            const int Y = std::max(compOf[g.seams[k].a], compOf[g.seams[k].b]);
+            if (X != Y) trySew({k}, X, Y);
+            if (context) context->throwIfCancelled();
         }
-        if (best.empty()) break;
-        std::vector<char> seen(n, 0);
-        std::vector<std::vector<int>> changed;
-        for (const auto& [comp, rs] : best) cutSeam(rs.second);
-        for (const auto& [comp, rs] : best)
-            for (int x : {g.seams[rs.second].a, g.seams[rs.second].b}) {
-                if (seen[x]) continue;
-                changed.push_back(S.componentOf({x}));
-                for (int q : changed.back()) seen[q] = 1;
-            }
-        // Only the components of the cuts moved: adjust and check those again.
-        place(changed);
-        adjustTextures(actx, S.active, placed, changed, kTrialTolerance, kTrialRounds, trialTextures);
-        const std::vector<char> again = brokenBy(trialTextures, changed);
-        for (const auto& grp : changed)
-            for (int p : grp) broken[p] = again[p];
-        if (context) context->throwIfCancelled();
+        for (int k : order) {
+            if (!joinable(k) || compOf[g.seams[k].a] != compOf[g.seams[k].b]) continue;
+            trySew({k}, compOf[g.seams[k].a], compOf[g.seams[k].a]);
+            if (context) context->throwIfCancelled();
+        }
     }
-    out.stats.thresholdCuts = thresholdCuts;
-    out.stats.secondsThreshold = thresholdSeconds;
-    groups = components();
+    const std::vector<std::vector<int>> groups = components();
     for (int k = 0; k < nsp; ++k)
         if (S.active[k]) {
             out.stats.longestRemainingRatio = std::max(out.stats.longestRemainingRatio, ratioOf(k));
             out.stats.longestRemaining = std::max(out.stats.longestRemaining, (S.end(k, true) - S.end(k, false)).norm());
         }
-    out.stats.cuts = cuts;
+    for (int k = 0; k < ns; ++k) out.stats.cuts += out.seamStates[k] == SeamState::CutSegmentation;
     out.stats.relaxations = S.relaxations;
     out.stats.secondsSegmentation = since(t1);
 
     // 6. Overlap removal (§5.6). The paper tests outlines with the sewn points at their
-    // spring centres; we test the outlines after the trial adjustment instead, which are
-    // what the chart would really look like, so touching seams do not count as overlaps.
+    // spring centres; we test the outlines as growing left them, which are what the chart
+    // looks like, so touching seams do not count as overlaps. Growing checked every join
+    // already: this guards its result.
     auto t2 = Clock::now();
     std::vector<std::vector<int>> overlapsOf(n);
-    if (opt.removeOverlaps) {
-        std::vector<detail::Region2> region(n);
-        std::vector<double> regionA(n, 0.0);
-        std::vector<detail::Box2> box(n);
-        parallelFor(n, threads, context, [&](int p) {
-            region[p] = outlineRegion(g.boundaries[p], trialTextures[p], springPoints[p]);
-            regionA[p] = std::abs(detail::regionArea(region[p]));
-            box[p] = detail::regionBox(region[p]);
-        });
-        std::vector<std::pair<int, int>> candidates;
-        for (const auto& grp : groups)
-            for (std::size_t i = 0; i < grp.size(); ++i)
-                for (std::size_t j = i + 1; j < grp.size(); ++j)
-                    if (box[grp[i]].overlaps(box[grp[j]])) candidates.emplace_back(grp[i], grp[j]);
-        std::vector<char> overlapping(candidates.size(), 0);
-        parallelFor(static_cast<int>(candidates.size()), threads, context, [&](int k) {
-            const auto [p, q] = candidates[k];
-            const double inter = detail::intersectionArea(region[p], region[q], epsOf(trialTextures, p, q));
-            overlapping[k] = inter > opt.overlapTolerance * std::min(regionA[p], regionA[q]);
-        });
-        for (std::size_t k = 0; k < candidates.size(); ++k)
-            if (overlapping[k]) {
-                overlapsOf[candidates[k].first].push_back(candidates[k].second);
-                overlapsOf[candidates[k].second].push_back(candidates[k].first);
-            }
-    }
+    if (opt.removeOverlaps)
+        for (const auto& [p, q] : overlapsAfter(grown, groups)) {
+            overlapsOf[p].push_back(q);
+            overlapsOf[q].push_back(p);
+        }
     // Greedy clustering: heaviest pair of charts first.
     std::vector<int> chartOf(n);
     std::vector<std::vector<int>> members(n);
@@ -1545,49 +1523,19 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     out.stats.secondsOverlap = since(t2);
     if (context) context->throwIfCancelled();
 
-    // 7. Adjustment (§5.7) of the rigid placement, with the final sewn seams.
+    // 7. Adjustment (§5.7) of the charts as growing left them, with the final sewn seams.
     auto t3 = Clock::now();
-    // Beyond the paper: a seam whose closing would fold a patch or stretch it by more
-    // than adjustStretchLimit is cut (the patch's widest sewn gap first), and the
-    // charts are adjusted again, so the adjustment never trades a gap for a fold.
+    // Beyond the paper: where closing the last gaps folds a patch or overlaps two, the
+    // chart keeps growing's textures, and where that fails too a seam is cut (the widest
+    // rigid gap first) and the charts are adjusted again, so the adjustment never trades a
+    // gap for a fold.
     std::vector<double> rigidGap(ns, 0.0);  // largest spring gap of each seam in the rigid placement
     for (int k = 0; k < nsp; ++k) {
         const Spring& sp = g.springs[k];
         if (sp.a == sp.b) continue;
-        const double d = (placed[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y()) -
-                          placed[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y())).norm();
+        const double d = (S.end(k, true) - S.end(k, false)).norm();
         rigidGap[sp.seam] = std::max(rigidGap[sp.seam], d);
     }
-    // Pairs of one chart whose final outlines overlap (exact, as in overlap removal).
-    // Only the given charts are measured (a chart the pass did not adjust kept its textures).
-    auto overlapsAfter = [&](const std::vector<TextureSurface>& tex, const std::vector<std::vector<int>>& charts) {
-        std::vector<int> members;
-        for (const auto& ch : charts)
-            if (ch.size() > 1) members.insert(members.end(), ch.begin(), ch.end());
-        std::vector<detail::Region2> region(n);
-        std::vector<double> area(n);
-        std::vector<detail::Box2> box(n);
-        parallelFor(static_cast<int>(members.size()), threads, context, [&](int i) {
-            const int p = members[i];
-            region[p] = outlineRegion(g.boundaries[p], tex[p], springPoints[p]);
-            area[p] = std::abs(detail::regionArea(region[p]));
-            box[p] = detail::regionBox(region[p]);
-        });
-        std::vector<std::pair<int, int>> pairs;
-        for (const auto& ch : charts)
-            for (std::size_t i = 0; i < ch.size(); ++i)
-                for (std::size_t j = i + 1; j < ch.size(); ++j)
-                    if (box[ch[i]].overlaps(box[ch[j]])) pairs.emplace_back(ch[i], ch[j]);
-        std::vector<char> bad(pairs.size(), 0);
-        parallelFor(static_cast<int>(pairs.size()), threads, context, [&](int k) {
-            const auto [p, q] = pairs[k];
-            bad[k] = detail::intersectionArea(region[p], region[q], epsOf(tex, p, q)) > opt.overlapTolerance * std::min(area[p], area[q]);
-        });
-        std::vector<std::pair<int, int>> out;
-        for (std::size_t k = 0; k < pairs.size(); ++k)
-            if (bad[k]) out.push_back(pairs[k]);
-        return out;
-    };
     // The sewn seam of the given patches with the widest rigid gap, or -1.
     auto widestSeam = [&](std::initializer_list<int> patches) {
         int worst = -1;
@@ -1604,22 +1552,40 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     out.textures.resize(n);
     std::vector<std::vector<int>> todo = out.charts;
     int passes = 0;
+    // Patches of charts kept as growing left them: closing their last gaps folded or
+    // overlapped something that growing's own check (its gaps closed within its window, to
+    // kTrialTolerance) did not.
+    std::vector<char> asGrown(n, 0);
     for (;;) {
-        place(todo);  // with the seams cut since, each chart relaxed as it now is
-        const Adjusted pass = adjustTextures(actx, S.active, placed, todo, opt.adjustTolerance, opt.adjustRounds, out.textures);
+        // Each chart from the textures growing left it, with the seams cut since.
+        std::vector<std::vector<int>> adjust;
+        for (const auto& ch : todo) {
+            if (!asGrown[ch.front()]) adjust.push_back(ch);
+            else
+                for (int p : ch) out.textures[p] = grown[p];
+        }
+        const Adjusted pass = adjustTextures(actx, S.active, grown, adjust, opt.adjustTolerance, opt.adjustRounds, out.textures);
         if (passes++ == 0) fin = pass;
         fin.rounds = std::max(fin.rounds, pass.rounds);
-        const std::vector<char> broken = brokenBy(out.textures, todo, true);
+        const std::vector<char> broken = brokenBy(out.textures, todo, Folds::Quadrature);
         overlapping = opt.removeOverlaps ? overlapsAfter(out.textures, todo) : std::vector<std::pair<int, int>>{};
         // Closing the gaps can still fold a patch, or overlap two (a fan of patches
-        // around a curved pole cannot close): cut the widest sewn seam there.
+        // around a curved pole cannot close): the chart is kept as growing left it, and
+        // where that does not help either, the widest sewn seam there is cut.
         struct Candidate {
             int seam, p, q;  // the seam to cut, and the patches of the problem (q = p: a fold)
         };
         std::vector<Candidate> toCut;
+        std::vector<char> retry(n, 0);
+        auto keep = [&](int p) {
+            if (asGrown[p]) return false;
+            for (int q : out.charts[out.placements[p].chart]) asGrown[q] = retry[q] = 1;
+            return true;
+        };
         for (int p = 0; p < n; ++p)
-            if (broken[p]) toCut.push_back({widestSeam({p}), p, p});
-        for (const auto& [p, q] : overlapping) toCut.push_back({widestSeam({p, q}), p, q});
+            if (broken[p] && !retry[p] && !keep(p)) toCut.push_back({widestSeam({p}), p, p});
+        for (const auto& [p, q] : overlapping)
+            if (!retry[p] && !keep(p)) toCut.push_back({widestSeam({p, q}), p, q});
         // Widest first. One cut may resolve several problems, but only near it: a problem
         // whose patches are next to a cut of this pass waits for the next pass; one
         // elsewhere in the same chart is cut now (a 645-patch chart of the wavy sheet was
@@ -1629,8 +1595,8 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
             if (rigidGap[x.seam] != rigidGap[y.seam]) return rigidGap[x.seam] > rigidGap[y.seam];
             return x.seam < y.seam;
         });
-        bool cut = false;
-        std::vector<char> touched(n, 0), near(n, 0);
+        bool cut = std::any_of(retry.begin(), retry.end(), [](char r) { return r != 0; });
+        std::vector<char> touched(retry), near(n, 0);
         for (const Candidate& c : toCut) {
             const int k = c.seam;
             if (k < 0 || out.seamStates[k] != SeamState::Sewn || near[c.p] || near[c.q]) continue;
@@ -1658,7 +1624,7 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
             for (int p : ch)
                 for (int sp : S.incident[p])
                     if (S.active[sp] && g.springs[sp].a == p) springs.push_back(sp);
-            worst = std::max(worst, sewnGap(g, out.textures, springs, groupSizeOf(placed, ch)));
+            worst = std::max(worst, sewnGap(g, out.textures, springs, groupSizeOf(grown, ch)));
         }
         fin.gapAfter = worst;
     }

@@ -130,6 +130,14 @@ class Binding(unittest.TestCase):
             nat.layout_png(model, textures, np.zeros(3, dtype=np.int32), 64)
         self.assertIn("patch_chart", str(e.exception))
 
+    def test_build_atlas_uses_the_threshold(self):
+        # Regression: the binding checked the threshold and dropped it, so the add-on's
+        # threshold preference built every atlas at the default 0.1.
+        model = nat.demo_model()
+        small = nat.build_atlas(model, strictness="none", threshold=0.02, threads=1)
+        large = nat.build_atlas(model, strictness="none", threshold=0.5, threads=1)
+        self.assertLess(len(large.charts), len(small.charts))
+
     def test_build_atlas_bad_options_and_cancel(self):
         model = nat.demo_model()
         with self.assertRaises(ValueError) as e:

@@ -50,7 +50,7 @@ struct AtlasResult {
     std::vector<AtlasChart> charts;
     SeamGraph seams;
     std::vector<SeamState> seamStates;
-    std::vector<int> cutOrder;
+    std::vector<int> sewOrder;
     ChartStats chartStats;
     DistortionMetrics overall;     ///< all patches in one normalisation
     double packingEfficiency = 0.0;///< Σ chart area / atlas area

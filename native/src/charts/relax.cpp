@@ -1,0 +1,259 @@
+#include "relax.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Dense>
+#include <Eigen/SparseCholesky>
+
+#include "../basis_row.h"
+
+namespace nurbs_atlas::detail {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+/// Values and first derivatives of the rational basis at (u,v): control point indices with
+/// R, ∂R/∂u and ∂R/∂v.
+void rationalBasisDerivatives(const NurbsSurfaceT<2>& s, double u, double v, std::vector<int>& index,
+                              std::vector<double>& ru, std::vector<double>& rv) {
+    BasisValues bu, bv;
+    evaluateBasis(s.knotsU, s.orderU, s.countU, u, 1, bu);
+    evaluateBasis(s.knotsV, s.orderV, s.countV, v, 1, bv);
+    const int i0 = bu.span - s.orderU + 1, j0 = bv.span - s.orderV + 1;
+    double W = 0.0, Wu = 0.0, Wv = 0.0;
+    for (int b = 0; b < s.orderV; ++b)
+        for (int a = 0; a < s.orderU; ++a) {
+            const double w = s.weight(i0 + a, j0 + b);
+            W += bu.values[0][a] * bv.values[0][b] * w;
+            Wu += bu.values[1][a] * bv.values[0][b] * w;
+            Wv += bu.values[0][a] * bv.values[1][b] * w;
+        }
+    index.clear();
+    ru.clear();
+    rv.clear();
+    for (int b = 0; b < s.orderV; ++b)
+        for (int a = 0; a < s.orderU; ++a) {
+            const double w = s.weight(i0 + a, j0 + b);
+            const double R = bu.values[0][a] * bv.values[0][b] * w / W;
+            index.push_back((j0 + b) * s.countU + (i0 + a));
+            ru.push_back((bu.values[1][a] * bv.values[0][b] * w - R * Wu) / W);
+            rv.push_back((bu.values[0][a] * bv.values[1][b] * w - R * Wv) / W);
+        }
+}
+
+/// The angle ψ of the rotation (det +1) or reflection (det −1, `sign` < 0) nearest to M:
+/// rot(ψ), or rot(ψ) diag(1, −1).
+double nearestRotation(const Eigen::Matrix2d& M, int sign) {
+    // The rotation nearest to M (or to M diag(1, −1)) has the angle of its conformal part.
+    const Eigen::Matrix2d N = sign < 0 ? Eigen::Matrix2d(M * Eigen::Vector2d(1.0, -1.0).asDiagonal()) : M;
+    return std::atan2(N(1, 0) - N(0, 1), N(0, 0) + N(1, 1));
+}
+
+Eigen::Matrix2d rotation(double psi, int sign) {
+    const double c = std::cos(psi), s = std::sin(psi);
+    Eigen::Matrix2d R;
+    R << c, -s, s, c;
+    if (sign < 0) R.col(1) = -R.col(1);
+    return R;
+}
+
+double wrap(double a) {
+    a = std::fmod(a + kPi, 2.0 * kPi);
+    if (a < 0) a += 2.0 * kPi;
+    return a - kPi;
+}
+
+}  // namespace
+
+RigidEnergy rigidEnergy(const Patch& patch, const NurbsSurfaceT<2>& texture, int orientation, int cells) {
+    RigidEnergy E;
+    E.count = texture.countU * texture.countV;
+    const NurbsSurface& s = patch.surface;
+    const auto polys = patch.isTrimmed() ? trimPolygons(patch, 8) : std::vector<std::vector<Eigen::Vector2d>>{};
+    const auto [du, dv] = keptDomain(patch, polys);
+    // Chebyshev nodes: dense along the border and in the corners, where the sewn springs
+    // pull and a texture left to extrapolate from interior samples folds first.
+    std::vector<double> t(cells), dt(cells);
+    for (int k = 0; k < cells; ++k) {
+        const double a = kPi * (k + 0.5) / cells;
+        t[k] = 0.5 * (1.0 - std::cos(a));
+        dt[k] = 0.5 * kPi / cells * std::sin(a);
+    }
+    std::vector<int> index;
+    std::vector<double> ru, rv;
+    std::vector<Eigen::Triplet<double>> trip;
+    for (int j = 0; j < cells; ++j)
+        for (int i = 0; i < cells; ++i) {
+            const double u = du[0] + (du[1] - du[0]) * t[i];
+            const double v = dv[0] + (dv[1] - dv[0]) * t[j];
+            const double cellArea = (du[1] - du[0]) * dt[i] * (dv[1] - dv[0]) * dt[j];
+            if (patch.isTrimmed() && !insideTrim(polys, {u, v})) continue;
+            const SurfacePoint p = s.evaluate(u, v, 1);
+            const Eigen::Vector3d n = p.du.cross(p.dv);
+            const double dA = n.norm();
+            if (!(dA > 0.0) || !(p.du.norm() > 0.0)) continue;
+            const Eigen::Vector3d e1 = p.du.normalized(), e2 = (n / dA).cross(e1);
+            Eigen::Matrix2d G;
+            G << e1.dot(p.du), e1.dot(p.dv), e2.dot(p.du), e2.dot(p.dv);
+            // A cell next to a pole: its metric says little and its inverse a lot.
+            const Eigen::JacobiSVD<Eigen::Matrix2d> svd(G);
+            if (!(svd.singularValues()(1) > 1e-3 * svd.singularValues()(0))) continue;
+            const Eigen::Matrix2d Gi = G.inverse();
+            rationalBasisDerivatives(texture, u, v, index, ru, rv);
+            RigidSample smp;
+            smp.index = index;
+            smp.weight = dA * cellArea;
+            for (std::size_t k = 0; k < index.size(); ++k) {
+                smp.c0.push_back(ru[k] * Gi(0, 0) + rv[k] * Gi(1, 0));
+                smp.c1.push_back(ru[k] * Gi(0, 1) + rv[k] * Gi(1, 1));
+            }
+            Eigen::Matrix2d M = Eigen::Matrix2d::Zero();
+            for (std::size_t k = 0; k < index.size(); ++k) {
+                const Eigen::Vector2d x = texture.points[index[k]];
+                M.col(0) += smp.c0[k] * x;
+                M.col(1) += smp.c1[k] * x;
+            }
+            smp.ownAngle = nearestRotation(M, orientation);
+            for (std::size_t a = 0; a < index.size(); ++a)
+                for (std::size_t b = 0; b < index.size(); ++b)
+                    trip.emplace_back(index[a], index[b],
+                                      smp.weight * (smp.c0[a] * smp.c0[b] + smp.c1[a] * smp.c1[b]));
+            E.area += smp.weight;
+            E.samples.push_back(std::move(smp));
+        }
+    E.A.resize(E.count, E.count);
+    E.A.setFromTriplets(trip.begin(), trip.end());
+    E.poles = collapsedEdges(s);
+    E.tie = tieMatrix(texture.countU, texture.countV, E.poles);
+    return E;
+}
+
+bool relaxChart(const SeamGraph& g, const std::vector<int>& group, const std::vector<int>& springs,
+                const std::vector<RigidEnergy>& energy, const std::vector<int>& orientation,
+                const RotationBound& bound, const RelaxOptions& opt, std::vector<NurbsSurfaceT<2>>& textures) {
+    std::vector<int> offset(textures.size(), -1);
+    int N = 0;
+    for (int p : group) {
+        offset[p] = N;
+        N += energy[p].count;
+    }
+    if (N == 0) return false;
+    std::vector<Eigen::Triplet<double>> trip;
+    double area = 0.0, trace = 0.0;
+    for (int p : group) {
+        const RigidEnergy& E = energy[p];
+        area += E.area;
+        for (int k = 0; k < E.A.outerSize(); ++k)
+            for (Eigen::SparseMatrix<double>::InnerIterator it(E.A, k); it; ++it) {
+                trip.emplace_back(offset[p] + it.row(), offset[p] + it.col(), it.value());
+                if (it.row() == it.col()) trace += it.value();
+            }
+    }
+    if (!(area > 0.0)) return false;
+    const double meanDiag = std::max(trace / N, 1e-300);
+    // Springs: κ |T_a(uvA) − T_b(uvB)|², κ per spring in units of the energy's diagonal. An
+    // end on a patch outside the group is a fixed point.
+    std::vector<std::pair<int, double>> ra, rb;
+    std::vector<std::pair<int, double>> row;
+    std::vector<std::pair<int, Eigen::Vector2d>> springRhs;
+    const double w = opt.seamStiffness * meanDiag;
+    for (int s : springs) {
+        const Spring& sp = g.springs[s];
+        const bool movesA = offset[sp.a] >= 0, movesB = offset[sp.b] >= 0;
+        if (!movesA && !movesB) continue;
+        row.clear();
+        Eigen::Vector2d fixed = Eigen::Vector2d::Zero();  // the residual's constant part
+        if (movesA) {
+            rationalBasisRow(textures[sp.a], sp.uvA.x(), sp.uvA.y(), ra);
+            for (const auto& [c, v] : ra) row.emplace_back(offset[sp.a] + c, v);
+        } else {
+            fixed += textures[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y());
+        }
+        if (movesB) {
+            rationalBasisRow(textures[sp.b], sp.uvB.x(), sp.uvB.y(), rb);
+            for (const auto& [c, v] : rb) row.emplace_back(offset[sp.b] + c, -v);
+        } else {
+            fixed -= textures[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y());
+        }
+        for (const auto& [i, a] : row) {
+            for (const auto& [j, b] : row) trip.emplace_back(i, j, w * a * b);
+            if (!(movesA && movesB)) springRhs.emplace_back(i, -w * a * fixed);
+        }
+    }
+    // A pole stays one point; what the samples do not reach (a trimmed-away part of the
+    // domain) keeps its displacement smooth and small.
+    Eigen::SparseMatrix<double> R(N, N);
+    std::vector<Eigen::Triplet<double>> reg;
+    for (int p : group) {
+        const RigidEnergy& E = energy[p];
+        const Eigen::SparseMatrix<double> T = (E.tie.transpose() * E.tie).pruned();
+        for (int k = 0; k < T.outerSize(); ++k)
+            for (Eigen::SparseMatrix<double>::InnerIterator it(T, k); it; ++it)
+                trip.emplace_back(offset[p] + it.row(), offset[p] + it.col(), 1e4 * meanDiag * it.value());
+        const Eigen::SparseMatrix<double> D = differenceMatrix(textures[p]);
+        const Eigen::SparseMatrix<double> S = (D.transpose() * D).pruned();
+        for (int k = 0; k < S.outerSize(); ++k)
+            for (Eigen::SparseMatrix<double>::InnerIterator it(S, k); it; ++it)
+                reg.emplace_back(offset[p] + it.row(), offset[p] + it.col(), 1e-4 * meanDiag * it.value());
+        for (int k = 0; k < E.count; ++k) reg.emplace_back(offset[p] + k, offset[p] + k, 1e-8 * meanDiag);
+    }
+    R.setFromTriplets(reg.begin(), reg.end());
+    Eigen::SparseMatrix<double> A(N, N);
+    A.setFromTriplets(trip.begin(), trip.end());
+    A += R;
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(A);
+    if (ldlt.info() != Eigen::Success) return false;
+
+    Eigen::MatrixXd P0(N, 2);
+    for (int p : group)
+        for (int k = 0; k < energy[p].count; ++k) P0.row(offset[p] + k) = textures[p].points[k].transpose();
+    Eigen::MatrixXd regRhs = R * P0;
+    for (const auto& [i, x] : springRhs) regRhs.row(i) += x.transpose();
+    Eigen::MatrixXd P = P0;
+    for (int it = 0; it < opt.iterations; ++it) {
+        Eigen::MatrixXd B = regRhs;
+        for (int p : group) {
+            const int o = offset[p];
+            for (const RigidSample& smp : energy[p].samples) {
+                Eigen::Matrix2d M = Eigen::Matrix2d::Zero();
+                for (std::size_t k = 0; k < smp.index.size(); ++k) {
+                    const Eigen::Vector2d x = P.row(o + smp.index[k]).transpose();
+                    M.col(0) += smp.c0[k] * x;
+                    M.col(1) += smp.c1[k] * x;
+                }
+                double psi = nearestRotation(M, orientation[p]);
+                // The patch's turn from its own flattening here, within the alignment's bound.
+                if (bound.alpha[p] < kPi) {
+                    const double turn = wrap(psi - smp.ownAngle);
+                    psi = smp.ownAngle + bound.theta0[p] +
+                          std::clamp(wrap(turn - bound.theta0[p]), -bound.alpha[p], bound.alpha[p]);
+                }
+                const Eigen::Matrix2d Q = rotation(psi, orientation[p]);
+                for (std::size_t k = 0; k < smp.index.size(); ++k)
+                    B.row(o + smp.index[k]) += smp.weight * (smp.c0[k] * Q.col(0) + smp.c1[k] * Q.col(1)).transpose();
+            }
+        }
+        P = ldlt.solve(B);
+        if (!P.allFinite()) return false;
+    }
+    for (int p : group) {
+        NurbsSurfaceT<2>& t = textures[p];
+        for (int k = 0; k < energy[p].count; ++k) t.points[k] = P.row(offset[p] + k).transpose();
+        // The ties hold a pole together up to their weight; it is one point exactly.
+        const auto& e = energy[p].poles;
+        auto snap = [&](int i0, int j0, int di, int dj, int m) {
+            Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+            for (int k = 0; k < m; ++k) mean += t.points[(j0 + k * dj) * t.countU + i0 + k * di];
+            for (int k = 0; k < m; ++k) t.points[(j0 + k * dj) * t.countU + i0 + k * di] = mean / m;
+        };
+        if (e[0]) snap(0, 0, 0, 1, t.countV);
+        if (e[1]) snap(t.countU - 1, 0, 0, 1, t.countV);
+        if (e[2]) snap(0, 0, 1, 0, t.countU);
+        if (e[3]) snap(0, t.countV - 1, 1, 0, t.countU);
+    }
+    return true;
+}
+
+}  // namespace nurbs_atlas::detail

@@ -1,0 +1,70 @@
+#pragma once
+// Internal: a chart of several patches relaxed as one, on its texture NURBS' control points.
+//
+// Each patch's texture T_p(u,v) = Σ R_i(u,v) P_i is linear in its control points (the
+// weights are the surface's). The as-rigid-as-possible energy of a chart,
+//
+//     Σ_p ∫_p |J_T G⁻¹ − Q|² dA  +  κ Σ_springs |T_a(uvA) − T_b(uvB)|²,
+//
+// (G the surface's Jacobian in an orthonormal frame of its tangent plane, so J_T G⁻¹ is
+// the map from the surface to the texture; Q the nearest rotation, a reflection for a
+// mirrored patch), is minimised by alternating the rotations (local) and one sparse
+// solve for every control point of the chart (global, factorised once). Strain is shared
+// across the sewn seams instead of piling up next to them, and the gaps the rigid
+// placement leaves are closed up to 1/κ of what the patches would have to stretch.
+#include <array>
+#include <vector>
+
+#include <Eigen/Sparse>
+
+#include "nurbs_atlas/model.h"
+#include "nurbs_atlas/run_context.h"
+#include "nurbs_atlas/seams.h"
+
+namespace nurbs_atlas::detail {
+
+/// One quadrature point of a patch's energy: the two columns of D = [∂R/∂u ∂R/∂v] G⁻¹ on
+/// the control points `index`, and its surface area.
+struct RigidSample {
+    std::vector<int> index;
+    std::vector<double> c0, c1;
+    double weight = 0.0;
+    double ownAngle = 0.0;  ///< angle of the rotation nearest to the energy's own texture here
+};
+
+/// A patch's part of the energy, independent of where the patch lies or which chart holds it.
+struct RigidEnergy {
+    int count = 0;                    ///< control points of the texture
+    std::vector<RigidSample> samples;
+    Eigen::SparseMatrix<double> A;    ///< Σ w D Dᵀ (count × count)
+    Eigen::SparseMatrix<double> tie;  ///< rows that keep a pole one point
+    std::array<bool, 4> poles{};      ///< which domain edges collapse to a point (collapsedEdges)
+    double area = 0.0;                ///< Σ w: the patch's surface area
+};
+
+/// The energy of `patch` for textures with the basis of `texture`, on `cells` × `cells`
+/// Chebyshev nodes of its kept domain inside the trim; `texture` itself (its own
+/// flattening, with `orientation` as in relaxChart) is where rotations are measured from.
+RigidEnergy rigidEnergy(const Patch& patch, const NurbsSurfaceT<2>& texture, int orientation, int cells = 12);
+
+/// Per patch, the rotation the alignment allows (§5.2): the local rotations of the chart
+/// turn each patch's own texture by θ0 ± α at most (α ≥ π: free).
+struct RotationBound {
+    const std::vector<double>& theta0;
+    const std::vector<double>& alpha;
+};
+
+struct RelaxOptions {
+    int iterations = 8;
+    double seamStiffness = 100.0;  ///< κ per spring, against the energy of the surface's area
+};
+
+/// Relaxes the textures of `group` (one chart, or part of one) in place, sewn by the
+/// `springs` of `g`; a spring's end on a patch outside the group is held where it is. `orientation` per patch: +1
+/// where the texture keeps the surface's orientation, −1 where it mirrors it.
+/// Returns false (textures unchanged) when the system cannot be factorised.
+bool relaxChart(const SeamGraph& g, const std::vector<int>& group, const std::vector<int>& springs,
+                const std::vector<RigidEnergy>& energy, const std::vector<int>& orientation,
+                const RotationBound& bound, const RelaxOptions& opt, std::vector<NurbsSurfaceT<2>>& textures);
+
+}  // namespace nurbs_atlas::detail
