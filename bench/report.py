@@ -132,6 +132,21 @@ def pictures(bench, folder):
         fig.tight_layout()
         fig.savefig(os.path.join(folder, f"{m['name']}_histograms.png"), dpi=90)
         plt.close(fig)
+    swept = [m for m in bench["models"] if m.get("threshold_sweep")]
+    if swept:
+        fig, ax = plt.subplots(figsize=(7, 4.5))
+        for m in swept:
+            rows = m["threshold_sweep"]
+            ax.plot([r["threshold"] for r in rows], [r["charts"] / m["patches"] for r in rows], marker="o",
+                    label=m["name"])
+        ax.set_xscale("log")
+        ax.set_xlabel("deformation threshold t")
+        ax.set_ylabel("charts / patches")
+        ax.set_title("charts against the threshold (strictness none)")
+        ax.legend(fontsize=7, ncol=2)
+        fig.tight_layout()
+        fig.savefig(os.path.join(folder, "threshold_charts.png"), dpi=90)
+        plt.close(fig)
     if bench.get("scaling"):
         scaling.plot(plt, bench["scaling"], os.path.join(folder, "scaling.png"))
 
@@ -178,6 +193,30 @@ def markdown(bench):
             f"{o['flipped']} | {o['max_seam_gap']:.1e} | " +
             " | ".join(_f(s[k], 2) for k in ("flatten", "fit", "seams", "placement", "segmentation", "overlap",
                                                "adjust", "pack", "metrics", "total")) + " |")
+    swept = [m for m in bench["models"] if m.get("threshold_sweep")]
+    if swept:
+        ts = [r["threshold"] for r in swept[0]["threshold_sweep"]]
+        lines += ["", "## Charts against the threshold", "",
+                  "Strictness none; charts at each threshold t (the tolerance every chart keeps on 95 % of its "
+                  "area), charts / patches at t = 0.1, and whether the count never rises with t. Plot: "
+                  "`pictures/threshold_charts.png`; layouts at t = 0.05, 0.1, 0.3: `pictures/NAME_layout_tT.png`.",
+                  "", "| model | patches | " + " | ".join(f"t = {t:g}" for t in ts) +
+                  " | charts / patches at 0.1 | never rises | segmentation at 0.1 / 1 (s) |",
+                  "|" + "---|" * (len(ts) + 5)]
+        ratios = []
+        for m in swept:
+            rows = {r["threshold"]: r for r in m["threshold_sweep"]}
+            counts = [rows[t]["charts"] for t in ts]
+            ratio = rows[0.1]["charts"] / m["patches"] if 0.1 in rows else None
+            if ratio is not None:
+                ratios.append(ratio)
+            monotone = all(b <= a for a, b in zip(counts, counts[1:]))
+            seg = f"{_f(rows[0.1]['segmentation'], 2)} / {_f(rows[max(ts)]['segmentation'], 2)}" if 0.1 in rows else "—"
+            lines.append(f"| {m['name']} | {m['patches']} | " + " | ".join(str(c) for c in counts) +
+                         f" | {_f(ratio, 2)} | {'yes' if monotone else 'no'} | {seg} |")
+        if ratios:
+            lines += ["", f"Median charts / patches at t = 0.1: {_f(float(np.median(ratios)), 2)} "
+                          f"over {len(ratios)} models."]
     lines += ["", "Continuous metrics (quadrature of the texture NURBS over the trimmed domains; tessellation-free):", "",
               "| model | L2 | L∞ | area mean/max | angle mean/max | fold-over samples |", "|---|---|---|---|---|---|"]
     for m in bench["models"]:

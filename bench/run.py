@@ -54,6 +54,8 @@ def parse():
     ap.add_argument("--no-blender-uv", action="store_true")
     ap.add_argument("--scaling", default=None, help="patch counts (default 10,100,1000,10000; --quick 10,100)")
     ap.add_argument("--only", default="", help="comma-separated model names")
+    ap.add_argument("--sweep-limit", type=int, default=700,
+                    help="the threshold sweep only on models of at most this many patches")
     return ap.parse_args(argv)
 
 
@@ -99,6 +101,27 @@ def ours_row(summary, figures, seconds_uv):
     return row
 
 
+SWEEP = (0.02, 0.05, 0.1, 0.2, 0.5, 1.0)
+SWEEP_PICTURES = (0.05, 0.1, 0.3)
+
+
+def threshold_sweep(nat, model, name, pictures):
+    """Charts and time at each threshold of SWEEP (strictness none), and the layout at the
+    thresholds of SWEEP_PICTURES (the paper's Fig. 7 tolerance as the artist turns it)."""
+    rows = []
+    for t in sorted(set(SWEEP) | set(SWEEP_PICTURES)):
+        a = nat.build_atlas(model, strictness="NONE", threshold=t)
+        s = a.summary
+        rows.append({"threshold": t, "charts": s["charts"], "seconds": s["seconds"]["total"],
+                     "segmentation": s["seconds"]["segmentation"], "l2_stretch": s["metrics"]["l2_stretch"],
+                     "foldovers": s["metrics"]["foldovers"]})
+        if t in SWEEP_PICTURES:
+            with open(os.path.join(pictures, f"{name}_layout_t{t:g}.png"), "wb") as f:
+                f.write(a.layout_png(512))
+    print("  charts at t = " + ", ".join(f"{r['threshold']:g}: {r['charts']}" for r in rows), flush=True)
+    return rows
+
+
 def run_model(bpy, nat, entry, args, pictures):
     from nurbs_atlas.blender_io.mesh_out import build_mesh
 
@@ -131,6 +154,8 @@ def run_model(bpy, nat, entry, args, pictures):
           flush=True)
     with open(os.path.join(pictures, f"{entry.name}_layout.png"), "wb") as f:
         f.write(atlas.layout_png(768))
+    if model.patch_count <= args.sweep_limit:
+        out["threshold_sweep"] = threshold_sweep(nat, model, entry.name, pictures)
     if not args.no_blender_uv:
         out["seams_marked"] = blender_uv.mark_chart_seams(ob_mesh, welded, corner_uv, chart[face_patch], 1e-5)
         for method in blender_uv.METHODS:

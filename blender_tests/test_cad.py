@@ -225,6 +225,11 @@ def test_threshold_preference_decides(c):
             data = json.loads(atlas["nurbs_atlas"])
             c.check(abs(data["options"]["threshold"] - t) < 1e-6, f"the atlas was made at {t}: {data['options']}")
             charts[t] = len(data["charts"])
+            # The panel shows the share of the surface within that tolerance.
+            s = bpy.context.scene.nurbs_atlas
+            c.check(abs(s.last_threshold - t) < 1e-6 and 0.5 < s.last_within_area <= 1.0
+                    and 0.5 < s.last_within_angle <= 1.0,
+                    f"within {t}: area {s.last_within_area}, angles {s.last_within_angle}")
     finally:
         prefs.threshold = 0.1
     c.check(charts[0.5] < charts[0.02], f"fewer charts at the larger threshold: {charts}")

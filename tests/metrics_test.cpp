@@ -100,6 +100,29 @@ TEST_CASE("histograms hold the area fractions", "[metrics]") {
     CHECK(m.areaHistogram.edges.front() == 1.0);
 }
 
+TEST_CASE("the share within a tolerance, as the threshold's tolerance is stated", "[metrics]") {
+    // Half the area: angle distortion Γ/γ = 1.08, no area distortion; the other half: area
+    // distortion σ = 1.3 (isotropic). Normalised to the same total area, σ' = σ · 2/2.3.
+    const double G = std::sqrt(1.08), s = std::sqrt(1.3);
+    Eigen::Matrix<double, 3, 2> A, B;
+    A << G, 0, 0, 1 / G, 0, 0;
+    B << s, 0, 0, s, 0, 0;
+    DistortionAccumulator acc;
+    acc.add(A, Eigen::Matrix2d::Identity(), 1.0);
+    acc.add(B, Eigen::Matrix2d::Identity(), 1.0 / 1.3);  // surface area 1 each
+    const DistortionSummary sum(acc);
+    const double k = (1.0 + 1.0 / 1.3) / 2.0;  // texture area over surface area
+    // σ' = k (first half), 1.3 k (second half): within 1 + t where max(σ', 1/σ') ≤ 1 + t.
+    const double first = std::max(k, 1 / k), second = std::max(1.3 * k, 1 / (1.3 * k));
+    INFO("max(σ', 1/σ'): " << first << ", " << second);
+    for (double limit : {1.05, 1.1, 1.2, 1.5}) {
+        const auto w = sum.within(limit);
+        INFO("limit " << limit);
+        CHECK(w[0] == Approx(0.5 * (first <= limit) + 0.5 * (second <= limit)).margin(0.01));
+        CHECK(w[1] == Approx(limit >= 1.08 ? 1.0 : 0.5).margin(0.01));
+    }
+}
+
 TEST_CASE("the model-wide summary agrees with merging every sample", "[metrics]") {
     // Three "patches" of affine maps at different scales and stretches, one of them
     // mirrored against its expected orientation: the summary must give the exact

@@ -247,6 +247,7 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
                 figures={"patches": summary["patches"], "charts": summary["charts"],
                          "l2_stretch": summary["metrics"]["l2_stretch"],
                          "linf_stretch": summary["metrics"]["linf_stretch"],
+                         "within_tolerance": summary["within_tolerance"],
                          "packing_efficiency": summary["packing_efficiency"]})
             context.collection.objects.link(ob)
         except Exception:
@@ -260,9 +261,15 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
         s.last_l2 = summary["metrics"]["l2_stretch"]
         s.last_linf = summary["metrics"]["linf_stretch"]
         s.last_packing = summary["packing_efficiency"]
+        within = summary["within_tolerance"]
+        s.last_threshold = within["threshold"]
+        s.last_within_area = within["area"]
+        s.last_within_angle = within["angle"]
         s.last_seconds = summary["seconds"]["total"]
         s.last_message = (f"{summary['patches']} patches → {summary['charts']} charts, "
-                          f"L2 {s.last_l2:.4f}, L∞ {s.last_linf:.2f}, packing {s.last_packing:.2f}, "
+                          f"L2 {s.last_l2:.4f}, L∞ {s.last_linf:.2f}, within {s.last_threshold:.0%}: "
+                          f"area {s.last_within_area:.1%}, angles {s.last_within_angle:.1%}, "
+                          f"packing {s.last_packing:.2f}, "
                           f"{s.last_seconds:.2f} s")
         self.report({'INFO'}, f"{name}: {s.last_message}")
         return ob

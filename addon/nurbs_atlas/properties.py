@@ -55,5 +55,13 @@ class NurbsAtlasSettings(AtlasOptions, bpy.types.PropertyGroup):
     last_l2: bpy.props.FloatProperty(name="L2 Stretch", default=0.0, precision=4)
     last_linf: bpy.props.FloatProperty(name="L∞ Stretch", default=0.0, precision=2)
     last_packing: bpy.props.FloatProperty(name="Packing Efficiency", default=0.0, precision=3)
+    last_threshold: bpy.props.FloatProperty(name="Threshold", default=0.0, precision=3,
+                                            description="The deformation threshold the last atlas was made at")
+    last_within_area: bpy.props.FloatProperty(
+        name="Area Within Tolerance", default=0.0, precision=3,
+        description="Share of the surface whose area distortion stays within the threshold")
+    last_within_angle: bpy.props.FloatProperty(
+        name="Angles Within Tolerance", default=0.0, precision=3,
+        description="Share of the surface whose angle distortion stays within the threshold")
     last_seconds: bpy.props.FloatProperty(name="Time", default=0.0, precision=2, description="Seconds the last atlas took")
     last_message: bpy.props.StringProperty(name="Last Result", default="")

@@ -21,6 +21,8 @@ def draw_settings(layout, context):
         box = col.box()
         box.label(text=f"Patches {s.last_patches}, charts {s.last_charts}")
         box.label(text=f"L2 stretch {s.last_l2:.4f}, L∞ {s.last_linf:.2f}")
+        box.label(text=f"Within {s.last_threshold:.0%}: area {s.last_within_area:.1%}, "
+                       f"angles {s.last_within_angle:.1%}")
         box.label(text=f"Packing {s.last_packing:.2f}, {s.last_seconds:.2f} s")
     elif s.last_message:
         col.label(text=s.last_message)

@@ -314,6 +314,11 @@ py::dict atlasSummary(const AtlasResult& a) {
     d["seams"] = a.seams.seams.size();
     d["packing_efficiency"] = a.packingEfficiency;
     d["metrics"] = metricsDict(a.overall);
+    py::dict within;
+    within["threshold"] = a.withinTolerance.threshold;
+    within["area"] = a.withinTolerance.area;
+    within["angle"] = a.withinTolerance.angle;
+    d["within_tolerance"] = within;
     const ChartStats& s = a.chartStats;
     d["segmentation_cuts"] = s.cuts;
     d["trials"] = s.trials;

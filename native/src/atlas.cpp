@@ -151,6 +151,11 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
     DistortionSummary all;
     for (const auto& a : summary) all.merge(a);  // in patch order: deterministic
     out.overall = all.finish();
+    const double tol = options.charts.threshold;
+    out.withinTolerance.threshold = tol;
+    const auto within = all.within(1.0 + tol);
+    out.withinTolerance.area = within[0];
+    out.withinTolerance.angle = within[1];
     out.seconds.metrics = since(t);
     out.seconds.total = since(start);
     if (context) context->advance();
@@ -211,6 +216,8 @@ std::string atlasJson(const Model& model, const AtlasResult& a) {
         .field("total", a.seconds.total).endObject();
     w.key("overall");
     writeJson(w, a.overall);
+    w.key("within_tolerance").beginObject().field("threshold", a.withinTolerance.threshold)
+        .field("area", a.withinTolerance.area).field("angle", a.withinTolerance.angle).endObject();
     w.key("charts").beginArray();
     for (const auto& c : a.charts) {
         w.beginObject().key("patches").beginArray();

@@ -3,6 +3,7 @@
 #include "nurbs_atlas/json.h"
 
 #include <algorithm>
+#include <iterator>
 #include <cmath>
 
 #include "quadrature.h"
@@ -119,6 +120,18 @@ DistortionSummary::DistortionSummary(const DistortionAccumulator& acc) {
                        s.area3D / sigma});
     }
     angleWeights_ = angles.fraction;
+    std::vector<std::pair<long, double>> rawAngles;
+    rawAngles.reserve(raw.size());
+    for (const auto& s : acc.samples_) {
+        const double sigma = s.big * s.small;
+        if (std::isfinite(sigma) && sigma > 0.0)
+            rawAngles.emplace_back(static_cast<long>(std::floor(256.0 * std::log2(s.big / s.small))), s.area3D);
+    }
+    std::stable_sort(rawAngles.begin(), rawAngles.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (const auto& a : rawAngles) {
+        if (!angleBins_.empty() && angleBins_.back().first == a.first) angleBins_.back().second += a.second;
+        else angleBins_.push_back(a);
+    }
     std::stable_sort(raw.begin(), raw.end(), [](const Bin& a, const Bin& b) { return a.key < b.key; });
     for (const Bin& b : raw) {
         if (!bins_.empty() && bins_.back().key == b.key) {
@@ -149,6 +162,15 @@ void DistortionSummary::merge(const DistortionSummary& o) {
         }
     }
     bins_ = std::move(out);
+    std::vector<std::pair<long, double>> angles;
+    angles.reserve(angleBins_.size() + o.angleBins_.size());
+    std::merge(angleBins_.begin(), angleBins_.end(), o.angleBins_.begin(), o.angleBins_.end(), std::back_inserter(angles),
+               [](const auto& a, const auto& b) { return a.first < b.first; });
+    angleBins_.clear();
+    for (const auto& a : angles) {
+        if (!angleBins_.empty() && angleBins_.back().first == a.first) angleBins_.back().second += a.second;
+        else angleBins_.push_back(a);
+    }
     if (angleWeights_.empty()) angleWeights_.assign(o.angleWeights_.size(), 0.0);
     for (std::size_t k = 0; k < o.angleWeights_.size(); ++k) angleWeights_[k] += o.angleWeights_[k];
     area3D_ += o.area3D_;
@@ -196,6 +218,19 @@ DistortionMetrics DistortionSummary::finish() const {
     }
     m.areaMean = sumArea / area3D_;
     return m;
+}
+
+std::array<double, 2> DistortionSummary::within(double limit) const {
+    if (!(area3D_ > 0.0) || !(area2D_ > 0.0) || !(limit >= 1.0)) return {0.0, 0.0};
+    // The share of a bin [lo, hi) (in log2 units) inside [a, b], by its log length.
+    auto part = [](double lo, double hi, double a, double b) {
+        return std::clamp((std::min(hi, b) - std::max(lo, a)) / (hi - lo), 0.0, 1.0);
+    };
+    const double l = std::log2(limit), k2 = std::log2(area2D_ / area3D_);  // log2 σ' = log2 σ + k2
+    double area = 0.0, angle = 0.0;
+    for (const Bin& b : bins_) area += b.area3D * part(b.key / 256.0 + k2, (b.key + 1) / 256.0 + k2, -l, l);
+    for (const auto& [key, dA] : angleBins_) angle += dA * part(key / 256.0, (key + 1) / 256.0, -1.0, l);
+    return {std::min(area / area3D_, 1.0), std::min(angle / area3D_, 1.0)};
 }
 
 void accumulateContinuous(const Patch& patch, const NurbsSurfaceT<2>& texture, DistortionAccumulator& acc,

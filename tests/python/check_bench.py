@@ -61,6 +61,15 @@ class Bench(unittest.TestCase):
             # Seams at our chart boundaries: Blender's unwrap finds at least our charts as islands.
             self.assertGreaterEqual(m["blender_abf"]["charts"], m["ours"]["charts"], m["name"])
 
+    def test_threshold_sweep(self):
+        for m in self.bench["models"]:
+            rows = m["threshold_sweep"]
+            self.assertEqual([r["threshold"] for r in rows], [0.02, 0.05, 0.1, 0.2, 0.3, 0.5, 1.0], m["name"])
+            self.assertTrue(all(1 <= r["charts"] <= m["patches"] for r in rows), m["name"])
+            self.assertLessEqual(rows[-1]["charts"], rows[0]["charts"], m["name"])
+            # The sweep's t = 0.1 is the main atlas.
+            self.assertEqual(rows[2]["charts"], m["ours"]["charts"], m["name"])
+
     def test_cancellation_honoured(self):
         rows = [r for r in self.bench["cancel"]["rows"] if "latency" in r]
         self.assertTrue(rows)
@@ -77,9 +86,11 @@ class Bench(unittest.TestCase):
     def test_reports(self):
         with open(os.path.join(OUT, "bench.md")) as f:
             md = f.read()
-        for heading in ("## Our atlas, per model", "## Against Blender on the same mesh", "## Scaling", "## Cancellation"):
+        for heading in ("## Our atlas, per model", "## Charts against the threshold", "## Against Blender on the same mesh",
+                        "## Scaling", "## Cancellation"):
             self.assertIn(heading, md)
-        for name in ("demo_layout.png", "demo_histograms.png", "scaling.png"):
+        for name in ("demo_layout.png", "demo_histograms.png", "scaling.png", "threshold_charts.png",
+                     "demo_layout_t0.05.png", "demo_layout_t0.3.png"):
             with open(os.path.join(OUT, "pictures", name), "rb") as f:
                 self.assertEqual(f.read(4), b"\x89PNG", name)
 

@@ -53,6 +53,11 @@ struct AtlasResult {
     std::vector<int> sewOrder;
     ChartStats chartStats;
     DistortionMetrics overall;     ///< all patches in one normalisation
+    /// The share of the surface within the threshold's tolerance (area distortion within
+    /// [1/(1+t), 1+t], angle distortion within 1+t), as DistortionSummary::within.
+    struct {
+        double threshold = 0.0, area = 0.0, angle = 0.0;
+    } withinTolerance;
     double packingEfficiency = 0.0;///< Σ chart area / atlas area
     double atlasScale = 0.0;       ///< atlas units per model unit
     AtlasTimings seconds;

@@ -86,6 +86,9 @@ public:
     explicit DistortionSummary(const DistortionAccumulator& acc);
     void merge(const DistortionSummary& other);
     DistortionMetrics finish() const;
+    /// The shares of surface area whose area distortion max(σ, 1/σ) (normalised as in
+    /// finish()) and whose angle distortion Γ/γ stay within `limit`, to 1/256 octave.
+    std::array<double, 2> within(double limit) const;
 
 private:
     struct Bin {
@@ -94,6 +97,7 @@ private:
     };
     std::vector<Bin> bins_;    ///< sorted by key
     std::vector<double> angleWeights_;  ///< Σ dA per bin of the angle histogram
+    std::vector<std::pair<long, double>> angleBins_;  ///< (floor(256 · log2 Γ/γ), Σ dA), sorted by key
     double area3D_ = 0, area2D_ = 0, stretch_ = 0, angle_ = 0, bigMax_ = 0, angleMax_ = 0;
     double sigmaMin_ = INFINITY, sigmaMax_ = 0;
     long samples_ = 0, foldovers_ = 0, degenerate_ = 0;
