@@ -1265,33 +1265,46 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         for (int k = 0; k < ns; ++k) key[k] = std::llround(rank[k] / top / kRankTie);
         std::sort(order.begin(), order.end(), [&](int x, int y) { return key[x] != key[y] ? key[x] < key[y] : x < y; });
         for (std::size_t i = 0; i < order.size(); ++i) out.sewOrder[order[i]] = static_cast<int>(i);
+        // Every patch its own chart: the label of a chart is its first patch's (sorted members).
         std::vector<int> compOf(n);
-        auto label = [&]() {
-            const auto groups = components();
-            for (std::size_t k = 0; k < groups.size(); ++k)
-                for (int p : groups[k]) compOf[p] = static_cast<int>(k);
-        };
-        label();
+        std::vector<std::vector<int>> memberOf(n);
+        for (int p = 0; p < n; ++p) {
+            compOf[p] = p;
+            memberOf[p] = {p};
+        }
         // Sews `seams` (all between the charts of seam k) and keeps them where the merged
         // chart passes; otherwise everything is as it was.
         // Whether a patch of the window, or of chart Y, overlaps another patch of `grp` (the
         // charts X and Y) in `tex` that the trial may have moved against it (the control
         // points' box of a texture holds it, so only pairs whose boxes meet are outlined).
         auto overlapsNear = [&](const std::vector<TextureSurface>& tex, const std::vector<int>& grp,
-                                const std::vector<char>& window, int Y) {
+                                const std::vector<char>& window, int Y, bool yMoved) {
             const int m = static_cast<int>(grp.size());
             std::vector<detail::Box2> hull(m);
             for (int i = 0; i < m; ++i)
                 for (const auto& x : tex[grp[i]].points) hull[i].add(x);
+            // The pairs the trial may have changed, each once: a window patch's with any other,
+            // and (Y moved rigidly) Y's with X's: O(moved × chart), not O(chart²).
             std::vector<std::pair<int, int>> pairs;
             std::vector<char> need(m, 0);
-            for (int i = 0; i < m; ++i)
-                for (int j = i + 1; j < m; ++j)
-                    if ((window[grp[i]] || window[grp[j]] || (compOf[grp[i]] == Y) != (compOf[grp[j]] == Y)) &&
-                        hull[i].overlaps(hull[j])) {
-                        pairs.emplace_back(i, j);
-                        need[i] = need[j] = 1;
+            auto add = [&](int i, int j) {
+                if (!hull[i].overlaps(hull[j])) return;
+                pairs.emplace_back(i, j);
+                need[i] = need[j] = 1;
+            };
+            for (int i = 0; i < m; ++i) {
+                const bool yi = compOf[grp[i]] == Y;
+                if (!window[grp[i]] && !(yi && yMoved)) continue;
+                for (int j = 0; j < m; ++j) {
+                    if (j == i) continue;
+                    const bool yj = compOf[grp[j]] == Y;
+                    if (window[grp[i]]) {
+                        if (!window[grp[j]] || j > i) add(i, j);
+                    } else if (yMoved && yi && !yj && !window[grp[j]]) {
+                        add(i, j);
                     }
+                }
+            }
             std::vector<int> todo;
             for (int i = 0; i < m; ++i)
                 if (need[i]) todo.push_back(i);
@@ -1320,11 +1333,15 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         std::vector<char> inWindow(n, 0);
         auto trySew = [&](const std::vector<int>& seams, int X, int Y) {
             ++out.stats.trials;
-            std::vector<int> grp;
-            for (int p = 0; p < n; ++p)
-                if (compOf[p] == X || compOf[p] == Y) grp.push_back(p);
-            std::vector<TextureSurface> saved;
-            for (int p : grp) saved.push_back(grown[p]);
+            std::vector<int> grp = memberOf[X];
+            if (X != Y) {
+                grp.insert(grp.end(), memberOf[Y].begin(), memberOf[Y].end());
+                std::inplace_merge(grp.begin(), grp.begin() + static_cast<long>(memberOf[X].size()), grp.end());
+            }
+            // What the trial moves (Y's patches and the window), as it was.
+            std::vector<std::pair<int, TextureSurface>> saved;
+            if (X != Y)
+                for (int p : memberOf[Y]) saved.emplace_back(p, grown[p]);
             for (int j : seams) {
                 out.seamStates[j] = SeamState::Sewn;
                 for (int id : g.seams[j].springs) S.active[id] = 1;
@@ -1354,9 +1371,8 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
                     const bool free = opt.strictness == Strictness::None;
                     const double psi = free ? std::atan2(H(0, 1) - H(1, 0), H(0, 0) + H(1, 1)) : 0.0;
                     const Eigen::Matrix2d R = rot(psi);
-                    for (int p : grp)
-                        if (compOf[p] == Y)
-                            for (auto& x : grown[p].points) x = R * (x - ys) + xs;
+                    for (int p : memberOf[Y])
+                        for (auto& x : grown[p].points) x = R * (x - ys) + xs;
                 }
             }
             std::vector<int> window;
@@ -1379,22 +1395,26 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
                     }
             }
             std::sort(window.begin(), window.end());
+            for (int p : window)
+                if (X == Y || compOf[p] != Y) saved.emplace_back(p, grown[p]);
             detail::relaxChart(g, window, springsOf(window, inWindow), energy, placedOrientation, bound,
                                detail::RelaxOptions{}, grown);
             adjustTextures(actx, S.active, grown, {window}, kTrialTolerance, kTrialRounds, grown);
             const std::vector<char> bad = brokenBy(grown, {window}, Folds::NearFold);
             bool ok = std::none_of(window.begin(), window.end(), [&](int p) { return bad[p] != 0; });
-            if (ok && opt.removeOverlaps) ok = !overlapsNear(grown, grp, inWindow, Y);
+            if (ok && opt.removeOverlaps) ok = !overlapsNear(grown, grp, inWindow, Y, X != Y);
             for (int p : window) inWindow[p] = 0;
             if (ok) {
-                for (int p : grp) compOf[p] = X;
+                for (int p : memberOf[Y]) compOf[p] = X;
+                if (X != Y) memberOf[Y].clear();
+                memberOf[X] = std::move(grp);
                 return true;
             }
             for (int j : seams) {
                 out.seamStates[j] = SeamState::CutSegmentation;
                 for (int id : g.seams[j].springs) S.active[id] = 0;
             }
-            for (std::size_t i = 0; i < grp.size(); ++i) grown[grp[i]] = std::move(saved[i]);
+            for (auto& [p, t] : saved) grown[p] = std::move(t);
             return false;
         };
         // Charts join along one seam at a time, so that a chart is never closed around a
