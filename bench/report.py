@@ -218,12 +218,13 @@ def markdown(bench):
             lines += ["", f"Median charts / patches at t = 0.1: {_f(float(np.median(ratios)), 2)} "
                           f"over {len(ratios)} models."]
     lines += ["", "Continuous metrics (quadrature of the texture NURBS over the trimmed domains; tessellation-free):", "",
-              "| model | L2 | L∞ | area mean/max | angle mean/max | fold-over samples |", "|---|---|---|---|---|---|"]
+              "| model | L2 | L∞ | area mean/max | angle mean/max | fold-over samples | within the tolerance: area / angle |",
+              "|---|---|---|---|---|---|---|"]
     for m in bench["models"]:
-        c = m["ours"]["continuous"]
+        c, w = m["ours"]["continuous"], m["ours"].get("within_tolerance", {})
         lines.append(f"| {m['name']} | {_f(c['l2_stretch'], 4)} | {_f(c['linf_stretch'], 2)} | "
                      f"{_f(c['area_mean'])}/{_f(c['area_max'], 1)} | {_f(c['angle_mean'])}/{_f(c['angle_max'], 1)} | "
-                     f"{c['foldovers']} |")
+                     f"{c['foldovers']} | {_f(w.get('area'))} / {_f(w.get('angle'))} |")
     if any(k in m for m in bench["models"] for k in BLENDER_METHODS):
         lines += ["", "## Against Blender on the same mesh", "",
                   "Ratios are Blender's over ours: time > 1 means we are faster; L2 > 1 means Blender's stretch is "

@@ -98,6 +98,7 @@ def ours_row(summary, figures, seconds_uv):
     row["continuous"] = {k: summary["metrics"][k] for k in ("l2_stretch", "linf_stretch", "area_mean", "area_max",
                                                            "angle_mean", "angle_max", "foldovers")}
     row["seams"] = summary["seams"]
+    row["within_tolerance"] = summary["within_tolerance"]
     return row
 
 

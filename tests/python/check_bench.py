@@ -39,6 +39,7 @@ class Bench(unittest.TestCase):
         self.assertEqual(ours["charts"], summary["charts"])
         self.assertEqual(self.models["demo"]["patches"], model.patch_count)
         self.assertAlmostEqual(ours["continuous"]["l2_stretch"], summary["metrics"]["l2_stretch"], places=12)
+        self.assertEqual(ours["within_tolerance"], summary["within_tolerance"])
         for m in self.models.values():
             o = m["ours"]
             self.assertEqual((o["overlaps_within"], o["overlaps_between"], o["flipped"]), (0, 0, 0), m["name"])
