@@ -1265,15 +1265,13 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         for (int k = 0; k < ns; ++k) key[k] = std::llround(rank[k] / top / kRankTie);
         std::sort(order.begin(), order.end(), [&](int x, int y) { return key[x] != key[y] ? key[x] < key[y] : x < y; });
         for (std::size_t i = 0; i < order.size(); ++i) out.sewOrder[order[i]] = static_cast<int>(i);
-        // Every patch its own chart: the label of a chart is its first patch's (sorted members).
+        // Every patch its own chart; a chart is labelled by its lowest patch (members sorted).
         std::vector<int> compOf(n);
         std::vector<std::vector<int>> memberOf(n);
         for (int p = 0; p < n; ++p) {
             compOf[p] = p;
             memberOf[p] = {p};
         }
-        // Sews `seams` (all between the charts of seam k) and keeps them where the merged
-        // chart passes; otherwise everything is as it was.
         // Whether a patch of the window, or of chart Y, overlaps another patch of `grp` (the
         // charts X and Y) in `tex` that the trial may have moved against it (the control
         // points' box of a texture holds it, so only pairs whose boxes meet are outlined).
@@ -1326,10 +1324,12 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
             });
             return std::any_of(bad.begin(), bad.end(), [](char b) { return b != 0; });
         };
-        // A trial relaxes only the patches within kWindow sewn seams of the seams it sews (the
-        // rest of both charts holds still), after moving chart Y rigidly onto chart X along
-        // them; what it changes is checked: the window's patches for the tolerance, and their
-        // outlines against the whole chart for overlaps.
+        // Sews `seams` between charts X and Y (X = Y: a slit) and keeps them where the merged
+        // chart passes; otherwise everything is as it was. A trial relaxes only the patches
+        // within kWindow sewn seams of the seams it sews (the rest of both charts holds still),
+        // after moving chart Y rigidly onto chart X along them; what it changes is checked:
+        // the window's patches for the tolerance, and their outlines (and Y's) against the
+        // whole chart for overlaps.
         std::vector<char> inWindow(n, 0);
         auto trySew = [&](const std::vector<int>& seams, int X, int Y) {
             ++out.stats.trials;
