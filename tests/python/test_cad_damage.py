@@ -5,6 +5,7 @@ file. Variants that crash Open CASCADE in-process are among them (counted). A re
 hangs is stopped by the time limit. Run with Debian's python3 and PYTHONPATH=addon."""
 
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -114,8 +115,11 @@ def test_time_limit():
             check("cancelled" in str(exc), f"cancel reported: {exc}")
         # A real reader stopped half-way: the command line's own child dies with it (no orphan
         # Open CASCADE process left running).
-        big = os.path.join(MODELS, "nist_ctc_02_asme1_ap242-e2.stp")
-        if os.path.isfile(big):
+        shared = os.path.join(MODELS, "nist_ctc_02_asme1_ap242-e2.stp")
+        if os.path.isfile(shared):
+            # A copy under a name of its own: other tests running alongside read the shared file.
+            big = os.path.join(d, "nist-cancelled.stp")
+            shutil.copyfile(shared, big)
             start = time.monotonic()
             try:
                 cad_process.read_cad(big, 1e-3, cancelled=lambda: time.monotonic() - start > 0.5)
