@@ -10,7 +10,7 @@ STRICTNESS_ITEMS = (
 DEFAULTS = {
     "strictness": "WEAK",
     "direction": (0.0, 0.0, 1.0),
-    "threshold": 0.10,  # deformation threshold, fraction of the average size of two adjacent patches
+    "threshold": 0.10,  # deformation threshold: the tolerance every chart keeps (0.1: 10 %)
     "grid_cells": 16,  # flattening grid cells per direction
     "texture_size": 2048,  # px
     "margin": 4,  # px between charts
@@ -34,7 +34,8 @@ SPECS = {
     "strictness": ("Alignment Strictness", "How strictly patches keep the main texture direction", "enum"),
     "direction": ("Main Texture Direction", "The direction the texture's v axis follows on the model", "direction"),
     "threshold": ("Deformation Threshold",
-                  "Springs longer than this fraction of the adjacent patches' average size are cut", "factor"),
+                  "The deformation every chart keeps on 95 % of its surface (0.1: area and angles within 10 %); "
+                  "larger gives fewer, larger charts", "factor"),
     "grid_cells": ("Grid Cells", "Cells per direction of the grid each patch is flattened on", "int"),
     "texture_size": ("Texture Size", "Width and height of the atlas image", "pixel"),
     "margin": ("Margin", "Space between charts in the atlas", "pixel"),
