@@ -18,7 +18,6 @@
 #include <Eigen/Sparse>
 
 #include "nurbs_atlas/model.h"
-#include "nurbs_atlas/run_context.h"
 #include "nurbs_atlas/seams.h"
 
 namespace nurbs_atlas::detail {
@@ -60,9 +59,9 @@ struct RelaxOptions {
 };
 
 /// Relaxes the textures of `group` (one chart, or part of one) in place, sewn by the
-/// `springs` of `g`; a spring's end on a patch outside the group is held where it is. `orientation` per patch: +1
-/// where the texture keeps the surface's orientation, −1 where it mirrors it.
-/// Returns false (textures unchanged) when the system cannot be factorised.
+/// `springs` of `g`; a spring's end on a patch outside the group is held where it is.
+/// `orientation` per patch: +1 where the texture keeps the surface's orientation, −1 where
+/// it mirrors it. Returns false (textures unchanged) when the system cannot be solved.
 bool relaxChart(const SeamGraph& g, const std::vector<int>& group, const std::vector<int>& springs,
                 const std::vector<RigidEnergy>& energy, const std::vector<int>& orientation,
                 const RotationBound& bound, const RelaxOptions& opt, std::vector<NurbsSurfaceT<2>>& textures);
