@@ -1218,36 +1218,55 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         out.placements[p].beyondTolerance = healthy[p].outside > kOutsideShare;
         out.stats.patchesBeyondTolerance += out.placements[p].beyondTolerance;
     }
-    // Pairs of one chart whose outlines overlap in `tex` (the exact intersection area of the
-    // trimmed outlines, two outlines counting as one seam within the band epsOf). Only the
-    // given charts are measured.
-    auto overlapsAfter = [&](const std::vector<TextureSurface>& tex, const std::vector<std::vector<int>>& charts) {
-        std::vector<int> members;
-        for (const auto& ch : charts)
-            if (ch.size() > 1) members.insert(members.end(), ch.begin(), ch.end());
-        std::vector<detail::Region2> region(n);
-        std::vector<double> area(n);
-        std::vector<detail::Box2> box(n);
-        parallelFor(static_cast<int>(members.size()), threads, context, [&](int i) {
-            const int p = members[i];
-            region[p] = outlineRegion(g.boundaries[p], tex[p], springPoints[p]);
-            area[p] = std::abs(detail::regionArea(region[p]));
-            box[p] = detail::regionBox(region[p]);
+    // Of the `candidates` (pairs of patches of one chart), those whose outlines overlap in
+    // `tex`: the exact intersection area of the trimmed outlines, two outlines counting as
+    // one seam within the band epsOf. Only the patches of the candidates are outlined.
+    auto overlappingOf = [&](const std::vector<TextureSurface>& tex, const std::vector<std::pair<int, int>>& candidates) {
+        std::vector<int> patches;
+        for (const auto& [p, q] : candidates) patches.insert(patches.end(), {p, q});
+        std::sort(patches.begin(), patches.end());
+        patches.erase(std::unique(patches.begin(), patches.end()), patches.end());
+        auto at = [&](int p) { return std::lower_bound(patches.begin(), patches.end(), p) - patches.begin(); };
+        const int m = static_cast<int>(patches.size());
+        std::vector<detail::Region2> region(m);
+        std::vector<double> area(m);
+        std::vector<detail::Box2> box(m);
+        parallelFor(m, threads, context, [&](int i) {
+            const int p = patches[i];
+            region[i] = outlineRegion(g.boundaries[p], tex[p], springPoints[p]);
+            area[i] = std::abs(detail::regionArea(region[i]));
+            box[i] = detail::regionBox(region[i]);
         });
-        std::vector<std::pair<int, int>> pairs;
-        for (const auto& ch : charts)
-            for (std::size_t i = 0; i < ch.size(); ++i)
-                for (std::size_t j = i + 1; j < ch.size(); ++j)
-                    if (box[ch[i]].overlaps(box[ch[j]])) pairs.emplace_back(ch[i], ch[j]);
-        std::vector<char> bad(pairs.size(), 0);
-        parallelFor(static_cast<int>(pairs.size()), threads, context, [&](int k) {
-            const auto [p, q] = pairs[k];
-            bad[k] = detail::intersectionArea(region[p], region[q], epsOf(tex, p, q)) > opt.overlapTolerance * std::min(area[p], area[q]);
+        std::vector<char> bad(candidates.size(), 0);
+        parallelFor(static_cast<int>(candidates.size()), threads, context, [&](int k) {
+            const auto [p, q] = candidates[k];
+            const auto i = at(p), j = at(q);
+            if (!box[i].overlaps(box[j])) return;
+            bad[k] = detail::intersectionArea(region[i], region[j], epsOf(tex, p, q)) >
+                     opt.overlapTolerance * std::min(area[i], area[j]);
         });
         std::vector<std::pair<int, int>> out;
-        for (std::size_t k = 0; k < pairs.size(); ++k)
-            if (bad[k]) out.push_back(pairs[k]);
+        for (std::size_t k = 0; k < candidates.size(); ++k)
+            if (bad[k]) out.push_back(candidates[k]);
         return out;
+    };
+    // The box of a texture's control points, which holds the texture.
+    auto hullOf = [](const TextureSurface& t) {
+        detail::Box2 b;
+        for (const auto& x : t.points) b.add(x);
+        return b;
+    };
+    // Pairs of one chart whose outlines overlap in `tex`; only the given charts are measured.
+    auto overlapsAfter = [&](const std::vector<TextureSurface>& tex, const std::vector<std::vector<int>>& charts) {
+        std::vector<std::pair<int, int>> pairs;
+        for (const auto& ch : charts) {
+            std::vector<detail::Box2> hull;
+            for (int p : ch) hull.push_back(hullOf(tex[p]));
+            for (std::size_t i = 0; i < ch.size(); ++i)
+                for (std::size_t j = i + 1; j < ch.size(); ++j)
+                    if (hull[i].overlaps(hull[j])) pairs.emplace_back(ch[i], ch[j]);
+        }
+        return overlappingOf(tex, pairs);
     };
     // Growing: every patch starts as a chart of its own, and the seams are sewn in the order
     // above where the two charts they join, relaxed as one (charts/relax.h), keep the
@@ -1279,16 +1298,12 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
                                 const std::vector<char>& window, int Y, bool yMoved) {
             const int m = static_cast<int>(grp.size());
             std::vector<detail::Box2> hull(m);
-            for (int i = 0; i < m; ++i)
-                for (const auto& x : tex[grp[i]].points) hull[i].add(x);
+            for (int i = 0; i < m; ++i) hull[i] = hullOf(tex[grp[i]]);
             // The pairs the trial may have changed, each once: a window patch's with any other,
             // and (Y moved rigidly) Y's with X's: O(moved × chart), not O(chart²).
             std::vector<std::pair<int, int>> pairs;
-            std::vector<char> need(m, 0);
             auto add = [&](int i, int j) {
-                if (!hull[i].overlaps(hull[j])) return;
-                pairs.emplace_back(i, j);
-                need[i] = need[j] = 1;
+                if (hull[i].overlaps(hull[j])) pairs.emplace_back(grp[i], grp[j]);
             };
             for (int i = 0; i < m; ++i) {
                 const bool yi = compOf[grp[i]] == Y;
@@ -1303,35 +1318,17 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
                     }
                 }
             }
-            std::vector<int> todo;
-            for (int i = 0; i < m; ++i)
-                if (need[i]) todo.push_back(i);
-            std::vector<detail::Region2> region(m);
-            std::vector<double> area(m, 0.0);
-            std::vector<detail::Box2> box(m);
-            parallelFor(static_cast<int>(todo.size()), threads, context, [&](int t) {
-                const int i = todo[t], p = grp[i];
-                region[i] = outlineRegion(g.boundaries[p], tex[p], springPoints[p]);
-                area[i] = std::abs(detail::regionArea(region[i]));
-                box[i] = detail::regionBox(region[i]);
-            });
-            std::vector<char> bad(pairs.size(), 0);
-            parallelFor(static_cast<int>(pairs.size()), threads, context, [&](int k) {
-                const auto [i, j] = pairs[k];
-                if (!box[i].overlaps(box[j])) return;
-                bad[k] = detail::intersectionArea(region[i], region[j], epsOf(tex, grp[i], grp[j])) >
-                         opt.overlapTolerance * std::min(area[i], area[j]);
-            });
-            return std::any_of(bad.begin(), bad.end(), [](char b) { return b != 0; });
+            return !overlappingOf(tex, pairs).empty();
         };
-        // Sews `seams` between charts X and Y (X = Y: a slit) and keeps them where the merged
+        // Sews seam k between charts X and Y (X = Y: a slit) and keeps it where the merged
         // chart passes; otherwise everything is as it was. A trial relaxes only the patches
-        // within kWindow sewn seams of the seams it sews (the rest of both charts holds still),
-        // after moving chart Y rigidly onto chart X along them; what it changes is checked:
+        // within kWindow sewn seams of the seam (the rest of both charts holds still), after
+        // moving chart Y rigidly onto chart X along it; what it changes is checked:
         // the window's patches for the tolerance, and their outlines (and Y's) against the
         // whole chart for overlaps.
         std::vector<char> inWindow(n, 0);
-        auto trySew = [&](const std::vector<int>& seams, int X, int Y) {
+        auto trySew = [&](int k, int X, int Y) {
+            const Seam& sm = g.seams[k];
             ++out.stats.trials;
             std::vector<int> grp = memberOf[X];
             if (X != Y) {
@@ -1342,27 +1339,24 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
             std::vector<std::pair<int, TextureSurface>> saved;
             if (X != Y)
                 for (int p : memberOf[Y]) saved.emplace_back(p, grown[p]);
-            for (int j : seams) {
-                out.seamStates[j] = SeamState::Sewn;
-                for (int id : g.seams[j].springs) S.active[id] = 1;
-            }
+            out.seamStates[k] = SeamState::Sewn;
+            for (int id : sm.springs) S.active[id] = 1;
             if (X != Y) {
-                // The rigid motion of Y that best meets X at the new seams' springs (a
+                // The rigid motion of Y that best meets X at the seam's springs (a
                 // translation only where the alignment bounds the patches' rotations).
                 double W = 0.0;
                 Eigen::Vector2d xs = Eigen::Vector2d::Zero(), ys = Eigen::Vector2d::Zero();
                 std::vector<std::tuple<double, Eigen::Vector2d, Eigen::Vector2d>> pairs;
-                for (int j : seams)
-                    for (int id : g.seams[j].springs) {
-                        const Spring& sp = g.springs[id];
-                        Eigen::Vector2d a = grown[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y());
-                        Eigen::Vector2d b = grown[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y());
-                        if (compOf[sp.a] == Y) std::swap(a, b);
-                        pairs.emplace_back(sp.weight, a, b);
-                        W += sp.weight;
-                        xs += sp.weight * a;
-                        ys += sp.weight * b;
-                    }
+                for (int id : sm.springs) {
+                    const Spring& sp = g.springs[id];
+                    Eigen::Vector2d a = grown[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y());
+                    Eigen::Vector2d b = grown[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y());
+                    if (compOf[sp.a] == Y) std::swap(a, b);
+                    pairs.emplace_back(sp.weight, a, b);
+                    W += sp.weight;
+                    xs += sp.weight * a;
+                    ys += sp.weight * b;
+                }
                 if (W > 0.0) {
                     xs /= W;
                     ys /= W;
@@ -1375,13 +1369,8 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
                         for (auto& x : grown[p].points) x = R * (x - ys) + xs;
                 }
             }
-            std::vector<int> window;
-            for (int j : seams)
-                for (int p : {g.seams[j].a, g.seams[j].b})
-                    if (!inWindow[p]) {
-                        inWindow[p] = 1;
-                        window.push_back(p);
-                    }
+            std::vector<int> window = {sm.a, sm.b};
+            inWindow[sm.a] = inWindow[sm.b] = 1;
             for (std::size_t at = 0, ring = 0; ring < kWindow; ++ring) {
                 const std::size_t end = window.size();
                 for (; at < end; ++at)
@@ -1410,10 +1399,8 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
                 memberOf[X] = std::move(grp);
                 return true;
             }
-            for (int j : seams) {
-                out.seamStates[j] = SeamState::CutSegmentation;
-                for (int id : g.seams[j].springs) S.active[id] = 0;
-            }
+            out.seamStates[k] = SeamState::CutSegmentation;
+            for (int id : sm.springs) S.active[id] = 0;
             for (auto& [p, t] : saved) grown[p] = std::move(t);
             return false;
         };
@@ -1421,19 +1408,16 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
         // hole before it has taken in what it can (a chart may keep slits for a while); every
         // seam between two charts is tried in turn. Then the slits are sewn where their chart
         // keeps the tolerance closed.
-        auto joinable = [&](int k) {
-            return out.seamStates[k] == SeamState::CutSegmentation;
-        };
         for (int k : order) {
-            if (!joinable(k)) continue;
             const int X = std::min(compOf[g.seams[k].a], compOf[g.seams[k].b]);
             const int Y = std::max(compOf[g.seams[k].a], compOf[g.seams[k].b]);
-            if (X != Y) trySew({k}, X, Y);
+            if (X != Y) trySew(k, X, Y);
             if (context) context->throwIfCancelled();
         }
         for (int k : order) {
-            if (!joinable(k) || compOf[g.seams[k].a] != compOf[g.seams[k].b]) continue;
-            trySew({k}, compOf[g.seams[k].a], compOf[g.seams[k].a]);
+            const int X = compOf[g.seams[k].a];
+            if (out.seamStates[k] != SeamState::CutSegmentation || X != compOf[g.seams[k].b]) continue;
+            trySew(k, X, X);
             if (context) context->throwIfCancelled();
         }
     }

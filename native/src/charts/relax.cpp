@@ -126,7 +126,10 @@ RigidEnergy rigidEnergy(const Patch& patch, const NurbsSurfaceT<2>& texture, int
     E.A.resize(E.count, E.count);
     E.A.setFromTriplets(trip.begin(), trip.end());
     E.poles = collapsedEdges(s);
-    E.tie = tieMatrix(texture.countU, texture.countV, E.poles);
+    const Eigen::SparseMatrix<double> T = tieMatrix(texture.countU, texture.countV, E.poles);
+    E.tie = (T.transpose() * T).pruned();
+    const Eigen::SparseMatrix<double> D = differenceMatrix(texture);
+    E.smooth = (D.transpose() * D).pruned();
     return E;
 }
 
@@ -188,14 +191,11 @@ bool relaxChart(const SeamGraph& g, const std::vector<int>& group, const std::ve
     std::vector<Eigen::Triplet<double>> reg;
     for (int p : group) {
         const RigidEnergy& E = energy[p];
-        const Eigen::SparseMatrix<double> T = (E.tie.transpose() * E.tie).pruned();
-        for (int k = 0; k < T.outerSize(); ++k)
-            for (Eigen::SparseMatrix<double>::InnerIterator it(T, k); it; ++it)
+        for (int k = 0; k < E.tie.outerSize(); ++k)
+            for (Eigen::SparseMatrix<double>::InnerIterator it(E.tie, k); it; ++it)
                 trip.emplace_back(offset[p] + it.row(), offset[p] + it.col(), 1e4 * meanDiag * it.value());
-        const Eigen::SparseMatrix<double> D = differenceMatrix(textures[p]);
-        const Eigen::SparseMatrix<double> S = (D.transpose() * D).pruned();
-        for (int k = 0; k < S.outerSize(); ++k)
-            for (Eigen::SparseMatrix<double>::InnerIterator it(S, k); it; ++it)
+        for (int k = 0; k < E.smooth.outerSize(); ++k)
+            for (Eigen::SparseMatrix<double>::InnerIterator it(E.smooth, k); it; ++it)
                 reg.emplace_back(offset[p] + it.row(), offset[p] + it.col(), 1e-4 * meanDiag * it.value());
         for (int k = 0; k < E.count; ++k) reg.emplace_back(offset[p] + k, offset[p] + k, 1e-8 * meanDiag);
     }

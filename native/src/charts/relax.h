@@ -36,8 +36,9 @@ struct RigidEnergy {
     int count = 0;                    ///< control points of the texture
     std::vector<RigidSample> samples;
     Eigen::SparseMatrix<double> A;    ///< Σ w D Dᵀ (count × count)
-    Eigen::SparseMatrix<double> tie;  ///< rows that keep a pole one point
-    std::array<bool, 4> poles{};      ///< which domain edges collapse to a point (collapsedEdges)
+    Eigen::SparseMatrix<double> tie;     ///< TᵀT of the rows T that keep a pole one point
+    Eigen::SparseMatrix<double> smooth;  ///< DᵀD of the smoothness rows D (differenceMatrix)
+    std::array<bool, 4> poles{};         ///< which domain edges collapse to a point (collapsedEdges)
     double area = 0.0;                ///< Σ w: the patch's surface area
 };
 
