@@ -13,14 +13,21 @@ add_library(nurbs_atlas_core STATIC
   src/model_io.cpp
   src/polygon.cpp
   src/seams.cpp
-  src/charts.cpp
+  src/charts/adjustment.cpp
+  src/charts/charts.cpp
+  src/charts/checks.cpp
+  src/charts/orientation.cpp
+  src/charts/overlap.cpp
+  src/charts/placement.cpp
   src/charts/relax.cpp
+  src/charts/segmentation.cpp
   src/atlas.cpp
   src/pack.cpp
   src/pattern.cpp
   src/uv_check.cpp
 )
-target_include_directories(nurbs_atlas_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(nurbs_atlas_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(nurbs_atlas_core PUBLIC Eigen3::Eigen Threads::Threads)
 target_compile_options(nurbs_atlas_core PRIVATE ${NURBS_ATLAS_WARNINGS})
 set_target_properties(nurbs_atlas_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

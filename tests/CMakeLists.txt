@@ -7,11 +7,15 @@ add_executable(nurbs_atlas_tests
   flatten_test.cpp
   metrics_test.cpp
   io_bpt_test.cpp
+  seams_test.cpp
+  chart_stages_test.cpp
   charts_test.cpp
+  pack_test.cpp
+  pattern_test.cpp
   fuzz_regression_test.cpp
 )
 target_compile_definitions(nurbs_atlas_tests PRIVATE NURBS_ATLAS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-# White-box tests of internal helpers (polygon areas) include native/src.
+# White-box tests of internal helpers (polygon areas, the chart stages) include native/src.
 target_include_directories(nurbs_atlas_tests PRIVATE ${PROJECT_SOURCE_DIR}/native/src ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(nurbs_atlas_tests PRIVATE nurbs_atlas_core Catch2::Catch2)
 target_compile_options(nurbs_atlas_tests PRIVATE ${NURBS_ATLAS_WARNINGS})

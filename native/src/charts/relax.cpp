@@ -1,4 +1,4 @@
-#include "relax.h"
+#include "charts/relax.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,0 +1,277 @@
+// The tolerance, fold-over and overlap tests of sewn charts (stages.h).
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+#include "nurbs_atlas/metrics.h"
+
+#include "charts/stages.h"
+
+namespace nurbs_atlas::detail {
+namespace {
+
+/// How far the map from texture to surface at one sample is from an isometry, as the
+/// smallest tolerance t it keeps: area σ = Γγ within [1/(1+t), 1+t] and angle Γ/γ within
+/// 1+t (Γ ≥ γ its singular values). Infinite where it folds or degenerates.
+double deviation(const Eigen::Matrix<double, 3, 2>& JS, const Eigen::Matrix2d& JT) {
+    const double det = JT.determinant();
+    if (!(std::abs(det) > 0.0)) return std::numeric_limits<double>::infinity();
+    const Eigen::Matrix<double, 3, 2> J = JS * JT.inverse();
+    const Eigen::Matrix2d G = J.transpose() * J;  // eigenvalues Γ², γ²
+    const double tr = G.trace(), d = std::max(G.determinant(), 0.0);
+    const double disc = std::sqrt(std::max(0.25 * tr * tr - d, 0.0));
+    const double big2 = 0.5 * tr + disc, small2 = std::max(0.5 * tr - disc, 0.0);
+    if (!(small2 > 0.0)) return std::numeric_limits<double>::infinity();
+    const double sigma = std::sqrt(big2 * small2), angle = std::sqrt(big2 / small2);
+    return std::max({sigma, 1.0 / sigma, angle}) - 1.0;
+}
+
+SpringPoints springPointsOf(const SeamGraph& g) {
+    const int n = static_cast<int>(g.boundaries.size());
+    SpringPoints out(n);
+    for (int p = 0; p < n; ++p) {
+        out[p].resize(g.boundaries[p].loops.size());
+        for (std::size_t L = 0; L < out[p].size(); ++L) out[p][L].resize(g.boundaries[p].loops[L].vertices.size());
+    }
+    for (const Spring& sp : g.springs) out[sp.b][sp.loopB][sp.segmentB].push_back(sp.uvB);
+    for (int p = 0; p < n; ++p)
+        for (std::size_t L = 0; L < out[p].size(); ++L) {
+            const auto& vs = g.boundaries[p].loops[L].vertices;
+            for (std::size_t k = 0; k < vs.size(); ++k) {
+                auto& pts = out[p][L][k];
+                if (pts.empty()) continue;
+                const Eigen::Vector2d a = vs[k].uv, d = vs[(k + 1) % vs.size()].uv - a;
+                const double dd = d.squaredNorm();
+                std::vector<std::pair<double, Eigen::Vector2d>> keyed;
+                for (const auto& x : pts) {
+                    const double t = dd > 0.0 ? (x - a).dot(d) / dd : 0.0;
+                    if (t > 1e-9 && t < 1.0 - 1e-9) keyed.emplace_back(t, x);  // a point at a vertex is there already
+                }
+                std::sort(keyed.begin(), keyed.end(), [](const auto& x, const auto& y) {
+                    return x.first < y.first || (x.first == y.first && (x.second.x() < y.second.x() ||
+                                                                        (x.second.x() == y.second.x() && x.second.y() < y.second.y())));
+                });
+                pts.clear();
+                for (const auto& [t, x] : keyed) pts.push_back(x);
+            }
+        }
+    return out;
+}
+
+/// The patch's trimmed outline in the space of texture `t`: its boundary vertices and the
+/// spring points of the other sides (see SpringPoints).
+Region2 outlineRegion(const PatchBoundary& b, const TextureSurface& t,
+                      const std::vector<std::vector<std::vector<Eigen::Vector2d>>>& extra) {
+    Region2 r;
+    for (std::size_t L = 0; L < b.loops.size(); ++L) {
+        Loop2 loop;
+        const auto& vs = b.loops[L].vertices;
+        for (std::size_t k = 0; k < vs.size(); ++k) {
+            loop.push_back(t.evaluatePoint(vs[k].uv.x(), vs[k].uv.y()));
+            for (const auto& x : extra[L][k]) loop.push_back(t.evaluatePoint(x.x(), x.y()));
+        }
+        r.push_back(std::move(loop));
+    }
+    return r;
+}
+
+}  // namespace
+
+PatchHealth patchHealth(const Patch& patch, const TextureSurface& texture, int orientation, double t, double t2) {
+    const NurbsSurface& s = patch.surface;
+    const auto polys = patch.isTrimmed() ? trimPolygons(patch, 8) : std::vector<std::vector<Eigen::Vector2d>>{};
+    // Over the trim's box (a trimmed face may keep a small part of its domain).
+    const auto [du, dv] = keptDomain(patch, polys);
+    // Fold-overs: 12 cell centres per direction, two lines just inside the border, where the
+    // adjustment moves the net most (a fold often sits in a corner), and the middle of
+    // every knot span of the texture (a long strip of many spans can fold between the 12),
+    // at most 24 of those. The share outside the tolerance: the 12 × 12 cell centres,
+    // weighted by their surface area.
+    auto params = [&](const std::array<double, 2>& d, const std::vector<double>& knots) {
+        std::vector<std::pair<double, bool>> ts = {{0.002, false}, {0.02, false}, {0.98, false}, {0.998, false}};
+        for (int k = 0; k < 12; ++k) ts.push_back({(k + 0.5) / 12, true});
+        for (auto& x : ts) x.first = d[0] + (d[1] - d[0]) * x.first;
+        std::vector<double> inSpans;
+        for (std::size_t k = 0; k + 1 < knots.size(); ++k) {
+            const double a = std::max(knots[k], d[0]), b = std::min(knots[k + 1], d[1]);
+            if (!(b > a)) continue;
+            inSpans.push_back(0.5 * (a + b));
+        }
+        const std::size_t room = 24;
+        for (std::size_t k = 0; k < std::min(room, inSpans.size()); ++k)
+            ts.push_back({inSpans[inSpans.size() <= room ? k : k * inSpans.size() / room], false});
+        std::sort(ts.begin(), ts.end());
+        return ts;
+    };
+    const auto us = params(du, texture.knotsU), vs = params(dv, texture.knotsV);
+    PatchHealth out;
+    double all = 0.0, bad = 0.0, bad2 = 0.0;
+    std::vector<std::pair<double, double>> devs;  // (deviation, area) per cell
+    for (const auto& [v, vCell] : vs)
+        for (const auto& [u, uCell] : us) {
+            if (patch.isTrimmed() && !insideTrim(polys, {u, v})) continue;
+            const SurfacePoint p = s.evaluate(u, v, 1);
+            const auto tx = texture.evaluate(u, v, 1);
+            Eigen::Matrix<double, 3, 2> JS;
+            JS << p.du, p.dv;
+            Eigen::Matrix2d JT;
+            JT << tx.du, tx.dv;
+            const double dA = p.du.cross(p.dv).norm();
+            if (!(dA > 0.0)) continue;
+            const double det = JT.determinant() * orientation;
+            if (!(det > 0.0)) ++out.foldovers;
+            if (det > 0.0) {
+                // 2Γγ / (Γ² + γ²) of the map from texture to surface, from G = JᵀJ.
+                const Eigen::Matrix<double, 3, 2> J = JS * JT.inverse();
+                const Eigen::Matrix2d G = J.transpose() * J;
+                out.nearestFold = std::min(out.nearestFold, 2.0 * std::sqrt(std::max(G.determinant(), 0.0)) / G.trace());
+            } else {
+                out.nearestFold = 0.0;
+            }
+            if (!(uCell && vCell)) continue;
+            all += dA;
+            const double dev = det > 0.0 ? deviation(JS, JT) : std::numeric_limits<double>::infinity();
+            if (!(dev <= t)) bad += dA;
+            if (!(dev <= t2)) bad2 += dA;
+            devs.emplace_back(dev, dA);
+        }
+    out.outside = all > 0.0 ? bad / all : 0.0;
+    out.outside2 = all > 0.0 ? bad2 / all : 0.0;
+    std::sort(devs.begin(), devs.end());
+    double kept = 0.0;
+    for (const auto& [dev, dA] : devs) {
+        out.within95 = dev;
+        kept += dA;
+        if (kept >= (1.0 - kOutsideShare) * all) break;
+    }
+
+    return out;
+}
+
+Box2 hullOf(const TextureSurface& t) {
+    Box2 b;
+    for (const auto& x : t.points) b.add(x);
+    return b;
+}
+
+ChartChecks::ChartChecks(const ChartInputs& in, const RigidPlacement& rigid, std::vector<PatchPlacement>& placements,
+                         ChartStats& stats)
+    : in_(in), rigid_(rigid), placements_(placements), springPoints_(springPointsOf(in.g)) {
+    const int n = static_cast<int>(in.model.patches.size());
+    healthy_.resize(n);
+    ownFolds_.assign(n, -1);
+    parallelFor(n, in.threads, in.context, [&](int p) {
+        healthy_[p] = patchHealth(in.model.patches[p], rigid.local[p], placements[p].orientation, in.opt.threshold);
+    });
+    // A patch whose own flattening leaves more than kOutsideShare of its area outside the
+    // tolerance cannot keep it in any chart: it is reported, and joins one only where that
+    // leaves it as it was (kBeyondSlack).
+    for (int p = 0; p < n; ++p) {
+        placements[p].beyondTolerance = healthy_[p].outside > kOutsideShare;
+        stats.patchesBeyondTolerance += placements[p].beyondTolerance;
+    }
+}
+
+long ChartChecks::exactFolds(int p, const TextureSurface& t) const {
+    DistortionAccumulator acc;
+    accumulateContinuous(in_.model.patches[p], t, acc, 4, placements_[p].orientation);
+    return acc.finish().foldovers;
+}
+
+// Fold-overs are also counted by the quadrature the atlas reports (accumulateContinuous)
+// where the samples come near one (`folds`), so that no fold-over sewing adds gets past.
+std::vector<char> ChartChecks::broken(const std::vector<TextureSurface>& tex, const std::vector<std::vector<int>>& groups,
+                                      Folds folds) {
+    const double t = in_.opt.threshold;
+    std::vector<int> list;
+    for (const auto& grp : groups)
+        if (grp.size() > 1) list.insert(list.end(), grp.begin(), grp.end());
+    std::vector<char> broken(in_.model.patches.size(), 0);
+    parallelFor(static_cast<int>(list.size()), in_.threads, in_.context, [&](int i) {
+        const int p = list[i];
+        const bool beyond = placements_[p].beyondTolerance;
+        const PatchHealth h = patchHealth(in_.model.patches[p], tex[p], placements_[p].orientation, t,
+                                          beyond ? healthy_[p].within95 : 0.0);
+        // A patch beyond the tolerance keeps both its share within it and its own 95 % level.
+        broken[p] = h.foldovers > healthy_[p].foldovers ||
+                    (beyond ? h.outside > healthy_[p].outside + kBeyondSlack || h.outside2 > kOutsideShare + kBeyondSlack
+                            : h.outside > kOutsideShare);
+        // The quadrature only where the samples come near a fold (2 det / |J|² below
+        // kNearFold), and in the final check also where they show sewing pushing more of
+        // the patch outside the tolerance: a patch that keeps its own flattening's shape
+        // everywhere sampled does not fold between the samples.
+        const bool near = h.nearestFold < kNearFold;
+        if (!broken[p] && folds != Folds::Sampled &&
+            (near || (folds == Folds::Quadrature && h.outside > healthy_[p].outside))) {
+            if (ownFolds_[p] < 0) ownFolds_[p] = exactFolds(p, rigid_.local[p]);
+            broken[p] = exactFolds(p, tex[p]) > ownFolds_[p];
+        }
+    });
+    return broken;
+}
+
+// Outlines of two sewn patches have a vertex at every spring point of their seam on both
+// sides (SpringPoints), so along it they stray apart only by the gaps that are left: the
+// band within which two outlines count as one seam is twice the widest sewn gap of the
+// pair in the textures tested, and at least 1e-7 of the patches' size (rounding). A band
+// of the polylines' chordal error would hide the thin wedges where a fan of sewn patches
+// around a corner adds up to more than a full turn.
+double ChartChecks::band(const std::vector<TextureSurface>& tex, int p, int q) const {
+    const SeamGraph& g = in_.g;
+    double gap = 0.0;
+    for (int k : rigid_.incident[p]) {
+        const Spring& sp = g.springs[k];
+        if (!rigid_.active[k] || sp.a == sp.b || (sp.a != q && sp.b != q)) continue;
+        gap = std::max(gap, (tex[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y()) -
+                             tex[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y())).norm());
+    }
+    return std::max(2.0 * gap, 1e-7 * std::max(g.patchSize[p], g.patchSize[q]));
+}
+
+std::vector<std::pair<int, int>> ChartChecks::overlapping(const std::vector<TextureSurface>& tex,
+                                                        const std::vector<std::pair<int, int>>& candidates) const {
+    const SeamGraph& g = in_.g;
+    std::vector<int> patches;
+    for (const auto& [p, q] : candidates) patches.insert(patches.end(), {p, q});
+    std::sort(patches.begin(), patches.end());
+    patches.erase(std::unique(patches.begin(), patches.end()), patches.end());
+    auto at = [&](int p) { return std::lower_bound(patches.begin(), patches.end(), p) - patches.begin(); };
+    const int m = static_cast<int>(patches.size());
+    std::vector<Region2> region(m);
+    std::vector<double> area(m);
+    std::vector<Box2> box(m);
+    parallelFor(m, in_.threads, in_.context, [&](int i) {
+        const int p = patches[i];
+        region[i] = outlineRegion(g.boundaries[p], tex[p], springPoints_[p]);
+        area[i] = std::abs(regionArea(region[i]));
+        box[i] = regionBox(region[i]);
+    });
+    std::vector<char> bad(candidates.size(), 0);
+    parallelFor(static_cast<int>(candidates.size()), in_.threads, in_.context, [&](int k) {
+        const auto [p, q] = candidates[k];
+        const auto i = at(p), j = at(q);
+        if (!box[i].overlaps(box[j])) return;
+        bad[k] = intersectionArea(region[i], region[j], band(tex, p, q)) >
+                 in_.opt.overlapTolerance * std::min(area[i], area[j]);
+    });
+    std::vector<std::pair<int, int>> out;
+    for (std::size_t k = 0; k < candidates.size(); ++k)
+        if (bad[k]) out.push_back(candidates[k]);
+    return out;
+}
+
+std::vector<std::pair<int, int>> ChartChecks::overlapsWithin(const std::vector<TextureSurface>& tex,
+                                                           const std::vector<std::vector<int>>& charts) const {
+    std::vector<std::pair<int, int>> pairs;
+    for (const auto& ch : charts) {
+        std::vector<Box2> hull;
+        for (int p : ch) hull.push_back(hullOf(tex[p]));
+        for (std::size_t i = 0; i < ch.size(); ++i)
+            for (std::size_t j = i + 1; j < ch.size(); ++j)
+                if (hull[i].overlaps(hull[j])) pairs.emplace_back(ch[i], ch[j]);
+    }
+    return overlapping(tex, pairs);
+}
+
+}  // namespace nurbs_atlas::detail

@@ -1,0 +1,232 @@
+// Stage 5 of buildCharts: charts grown from single patches, seam by seam (stages.h).
+#include <algorithm>
+#include <cmath>
+#include <tuple>
+
+#include "charts/stages.h"
+
+namespace nurbs_atlas::detail {
+namespace {
+
+/// A trial adjustment (to see whether a chart can be closed without folds or overlaps)
+/// needs the shape of the deformation, not its last digits.
+constexpr double kTrialTolerance = 1e-6;
+constexpr int kTrialRounds = 10;
+/// Relative difference of two seam ranks below which they count as equal (see the growing order).
+constexpr double kRankTie = 1e-5;
+/// How many sewn seams around the seams a growing trial sews its relaxation reaches.
+constexpr std::size_t kWindow = 2;
+
+}  // namespace
+
+std::vector<TextureSurface> growCharts(const ChartInputs& in, const AdjustContext& actx, RigidPlacement& S,
+                                       ChartChecks& checks, ChartResult& out) {
+    const Model& model = in.model;
+    const SeamGraph& g = in.g;
+    const ChartOptions& opt = in.opt;
+    const int threads = in.threads;
+    RunContext* context = in.context;
+    const int n = static_cast<int>(model.patches.size());
+    const int ns = static_cast<int>(g.seams.size());
+    const int nsp = static_cast<int>(g.springs.size());
+    auto ratioOf = [&](int s) { return S.ratio(g, s); };
+    // The order in which charts grow: a seam's largest spring length ratio in the rigid
+    // relaxation of the whole model (§5.5), times the feature term 10^(1 − n·n) (×1 smooth,
+    // ×10 a right angle, ×100 a fold-back), smallest first, so that the seams that deform
+    // least are sewn first and sharp features last. The order does not depend on the
+    // threshold.
+    auto rankOf = [&](int s) { return ratioOf(s) * std::pow(10.0, 1.0 - g.springs[s].normalDot); };
+    std::vector<double> rank(ns, 0.0);
+    for (int k = 0; k < ns; ++k)
+        if (out.seamStates[k] == SeamState::Sewn) {
+            for (int id : g.seams[k].springs)
+                if (S.active[id]) rank[k] = std::max(rank[k], rankOf(id));
+            out.seamStates[k] = SeamState::CutSegmentation;
+            for (int id : g.seams[k].springs) S.active[id] = 0;
+        }
+    // The charts as texture NURBS in chart space, as growing leaves them (every patch rigidly
+    // placed to begin with; each trial relaxes what it sews, charts/relax.h).
+    std::vector<TextureSurface> grown(n);
+    std::vector<RigidEnergy> energy(n);
+    std::vector<int> placedOrientation(n);
+    parallelFor(n, threads, context, [&](int p) {
+        energy[p] = rigidEnergy(model.patches[p], S.local[p], out.placements[p].orientation);
+        placedOrientation[p] = out.placements[p].orientation;
+        grown[p] = S.local[p];
+        for (auto& x : grown[p].points) x = S.R[p] * x + S.c[p];
+        out.placements[p].rotation = S.theta[p];
+        out.placements[p].translation = S.c[p];
+    });
+    const RotationBound bound{S.theta0, S.alpha};
+    // The active springs of `patches`, each once; an end outside them is held fixed.
+    auto springsOf = [&](const std::vector<int>& patches, const std::vector<char>& inside) {
+        std::vector<int> springs;
+        for (int p : patches)
+            for (int s : S.incident[p])
+                if (S.active[s] && (g.springs[s].a == p || !inside[g.springs[s].a])) springs.push_back(s);
+        return springs;
+    };
+    // Growing: every patch starts as a chart of its own, and the seams are sewn in the order
+    // above where the two charts they join, relaxed as one (charts/relax.h), keep the
+    // tolerance without fold-over or overlap. A seam whose charts are one already stays
+    // a slit.
+    {
+        std::vector<int> order;
+        for (int k = 0; k < ns; ++k)
+            if (out.seamStates[k] == SeamState::CutSegmentation) order.push_back(k);
+        // Ranks in units of kRankTie of the largest: symmetric seams (a mirrored part) differ
+        // only by rounding and by the relaxation's tolerance, and must be tried in the same
+        // order at any scale or position of the model.
+        const double top = ns ? std::max(*std::max_element(rank.begin(), rank.end()), 1e-300) : 1.0;
+        std::vector<long long> key(ns);
+        for (int k = 0; k < ns; ++k) key[k] = std::llround(rank[k] / top / kRankTie);
+        std::sort(order.begin(), order.end(), [&](int x, int y) { return key[x] != key[y] ? key[x] < key[y] : x < y; });
+        for (std::size_t i = 0; i < order.size(); ++i) out.sewOrder[order[i]] = static_cast<int>(i);
+        // Every patch its own chart; a chart is labelled by its lowest patch (members sorted).
+        std::vector<int> compOf(n);
+        std::vector<std::vector<int>> memberOf(n);
+        for (int p = 0; p < n; ++p) {
+            compOf[p] = p;
+            memberOf[p] = {p};
+        }
+        // Whether a patch of the window, or of chart Y, overlaps another patch of `grp` (the
+        // charts X and Y) in `tex` that the trial may have moved against it (the control
+        // points' box of a texture holds it, so only pairs whose boxes meet are outlined).
+        auto overlapsNear = [&](const std::vector<TextureSurface>& tex, const std::vector<int>& grp,
+                                const std::vector<char>& window, int Y, bool yMoved) {
+            const int m = static_cast<int>(grp.size());
+            std::vector<Box2> hull(m);
+            for (int i = 0; i < m; ++i) hull[i] = hullOf(tex[grp[i]]);
+            // The pairs the trial may have changed, each once: a window patch's with any other,
+            // and (Y moved rigidly) Y's with X's: O(moved × chart), not O(chart²).
+            std::vector<std::pair<int, int>> pairs;
+            auto add = [&](int i, int j) {
+                if (hull[i].overlaps(hull[j])) pairs.emplace_back(grp[i], grp[j]);
+            };
+            for (int i = 0; i < m; ++i) {
+                const bool yi = compOf[grp[i]] == Y;
+                if (!window[grp[i]] && !(yi && yMoved)) continue;
+                for (int j = 0; j < m; ++j) {
+                    if (j == i) continue;
+                    const bool yj = compOf[grp[j]] == Y;
+                    if (window[grp[i]]) {
+                        if (!window[grp[j]] || j > i) add(i, j);
+                    } else if (yMoved && yi && !yj && !window[grp[j]]) {
+                        add(i, j);
+                    }
+                }
+            }
+            return !checks.overlapping(tex, pairs).empty();
+        };
+        // Sews seam k between charts X and Y (X = Y: a slit) and keeps it where the merged
+        // chart passes; otherwise everything is as it was. A trial relaxes only the patches
+        // within kWindow sewn seams of the seam (the rest of both charts holds still), after
+        // moving chart Y rigidly onto chart X along it; what it changes is checked:
+        // the window's patches for the tolerance, and their outlines (and Y's) against the
+        // whole chart for overlaps.
+        std::vector<char> inWindow(n, 0);
+        auto trySew = [&](int k, int X, int Y) {
+            const Seam& sm = g.seams[k];
+            ++out.stats.trials;
+            std::vector<int> grp = memberOf[X];
+            if (X != Y) {
+                grp.insert(grp.end(), memberOf[Y].begin(), memberOf[Y].end());
+                std::inplace_merge(grp.begin(), grp.begin() + static_cast<long>(memberOf[X].size()), grp.end());
+            }
+            // What the trial moves (Y's patches and the window), as it was.
+            std::vector<std::pair<int, TextureSurface>> saved;
+            if (X != Y)
+                for (int p : memberOf[Y]) saved.emplace_back(p, grown[p]);
+            out.seamStates[k] = SeamState::Sewn;
+            for (int id : sm.springs) S.active[id] = 1;
+            if (X != Y) {
+                // The rigid motion of Y that best meets X at the seam's springs (a
+                // translation only where the alignment bounds the patches' rotations).
+                double W = 0.0;
+                Eigen::Vector2d xs = Eigen::Vector2d::Zero(), ys = Eigen::Vector2d::Zero();
+                std::vector<std::tuple<double, Eigen::Vector2d, Eigen::Vector2d>> pairs;
+                for (int id : sm.springs) {
+                    const Spring& sp = g.springs[id];
+                    Eigen::Vector2d a = grown[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y());
+                    Eigen::Vector2d b = grown[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y());
+                    if (compOf[sp.a] == Y) std::swap(a, b);
+                    pairs.emplace_back(sp.weight, a, b);
+                    W += sp.weight;
+                    xs += sp.weight * a;
+                    ys += sp.weight * b;
+                }
+                if (W > 0.0) {
+                    xs /= W;
+                    ys /= W;
+                    Eigen::Matrix2d H = Eigen::Matrix2d::Zero();
+                    for (const auto& [w, a, b] : pairs) H += w * (b - ys) * (a - xs).transpose();
+                    const bool free = opt.strictness == Strictness::None;
+                    const double psi = free ? std::atan2(H(0, 1) - H(1, 0), H(0, 0) + H(1, 1)) : 0.0;
+                    const Eigen::Matrix2d R = rot(psi);
+                    for (int p : memberOf[Y])
+                        for (auto& x : grown[p].points) x = R * (x - ys) + xs;
+                }
+            }
+            std::vector<int> window = {sm.a, sm.b};
+            inWindow[sm.a] = inWindow[sm.b] = 1;
+            for (std::size_t at = 0, ring = 0; ring < kWindow; ++ring) {
+                const std::size_t end = window.size();
+                for (; at < end; ++at)
+                    for (int s : S.incident[window[at]]) {
+                        if (!S.active[s]) continue;
+                        const int q = g.springs[s].a == window[at] ? g.springs[s].b : g.springs[s].a;
+                        if (!inWindow[q]) {
+                            inWindow[q] = 1;
+                            window.push_back(q);
+                        }
+                    }
+            }
+            std::sort(window.begin(), window.end());
+            for (int p : window)
+                if (X == Y || compOf[p] != Y) saved.emplace_back(p, grown[p]);
+            relaxChart(g, window, springsOf(window, inWindow), energy, placedOrientation, bound,
+                               RelaxOptions{}, grown);
+            adjustTextures(actx, S.active, grown, {window}, kTrialTolerance, kTrialRounds, grown);
+            const std::vector<char> bad = checks.broken(grown, {window}, Folds::NearFold);
+            bool ok = std::none_of(window.begin(), window.end(), [&](int p) { return bad[p] != 0; });
+            if (ok && opt.removeOverlaps) ok = !overlapsNear(grown, grp, inWindow, Y, X != Y);
+            for (int p : window) inWindow[p] = 0;
+            if (ok) {
+                for (int p : memberOf[Y]) compOf[p] = X;
+                if (X != Y) memberOf[Y].clear();
+                memberOf[X] = std::move(grp);
+                return true;
+            }
+            out.seamStates[k] = SeamState::CutSegmentation;
+            for (int id : sm.springs) S.active[id] = 0;
+            for (auto& [p, t] : saved) grown[p] = std::move(t);
+            return false;
+        };
+        // Charts join along one seam at a time, so that a chart is never closed around a
+        // hole before it has taken in what it can (a chart may keep slits for a while); every
+        // seam between two charts is tried in turn. Then the slits are sewn where their chart
+        // keeps the tolerance closed.
+        for (int k : order) {
+            const int X = std::min(compOf[g.seams[k].a], compOf[g.seams[k].b]);
+            const int Y = std::max(compOf[g.seams[k].a], compOf[g.seams[k].b]);
+            if (X != Y) trySew(k, X, Y);
+            if (context) context->throwIfCancelled();
+        }
+        for (int k : order) {
+            const int X = compOf[g.seams[k].a];
+            if (out.seamStates[k] != SeamState::CutSegmentation || X != compOf[g.seams[k].b]) continue;
+            trySew(k, X, X);
+            if (context) context->throwIfCancelled();
+        }
+    }
+    for (int k = 0; k < nsp; ++k)
+        if (S.active[k]) {
+            out.stats.longestRemainingRatio = std::max(out.stats.longestRemainingRatio, ratioOf(k));
+            out.stats.longestRemaining = std::max(out.stats.longestRemaining, (S.end(g, k, true) - S.end(g, k, false)).norm());
+        }
+    for (int k = 0; k < ns; ++k) out.stats.cuts += out.seamStates[k] == SeamState::CutSegmentation;
+    out.stats.relaxations = S.relaxations;
+    return grown;
+}
+
+}  // namespace nurbs_atlas::detail

@@ -1,0 +1,238 @@
+#pragma once
+// Internal: the stages of buildCharts (charts.cpp calls them in this order) and what they share.
+//
+//   orientation.cpp   1. which patches are mirrored, so that every sewn seam keeps its orientation
+//   placement.cpp     2–4. every patch placed rigidly (aligned, started, relaxed as one model)
+//   segmentation.cpp  5. charts grown from single patches, seam by seam, within the tolerance
+//   overlap.cpp       6. charts whose patches still overlap split by clustering
+//   adjustment.cpp    7. the last gaps of every chart closed on its texture control points
+//
+// checks.cpp holds the tests the last three share (tolerance, fold-over, overlap), relax.h
+// the relaxation of a chart as one.
+#include <Eigen/Sparse>
+#include <Eigen/SparseCholesky>
+
+#include <cmath>
+#include <memory>
+#include <utility>
+#include <vector>
+
+#include "nurbs_atlas/charts.h"
+
+#include "charts/relax.h"
+#include "polygon.h"
+
+namespace nurbs_atlas::detail {
+
+constexpr double kPi = 3.14159265358979323846;
+
+/// The share of a patch's surface area that sewing may put outside the tolerance (paper
+/// Fig. 7: most of the atlas inside the threshold; here every patch keeps 95 % of its area
+/// inside, besides what its own flattening already leaves outside).
+constexpr double kOutsideShare = 0.05;
+/// A patch whose own flattening leaves more than kOutsideShare outside the tolerance joins a
+/// chart only where at most this much more of its area ends outside it, and outside the
+/// level its own flattening keeps on all but kOutsideShare of its area.
+constexpr double kBeyondSlack = 0.01;
+/// Where the fold check's samples show a map this near a fold (2Γγ / (Γ² + γ²), 1 for a
+/// conformal map; 0.5 is an angle distortion of 3.7), fold-overs are counted with the
+/// reported quadrature too.
+constexpr double kNearFold = 0.5;
+
+inline double wrapAngle(double a) {
+    a = std::fmod(a + kPi, 2.0 * kPi);
+    if (a < 0.0) a += 2.0 * kPi;
+    return a - kPi;
+}
+
+inline Eigen::Matrix2d rot(double a) {
+    Eigen::Matrix2d r;
+    r << std::cos(a), -std::sin(a), std::sin(a), std::cos(a);
+    return r;
+}
+
+/// What every stage reads.
+struct ChartInputs {
+    const Model& model;
+    const SeamGraph& g;
+    const ChartOptions& opt;
+    int threads;
+    RunContext* context;  ///< cancellation and progress, or null
+};
+
+/// Charts as the components of the sewn seams: patches ascending, charts by their first patch.
+std::vector<std::vector<int>> sewnComponents(const SeamGraph& g, const std::vector<SeamState>& states);
+/// `out.charts` as the components of `out.seamStates`' sewn seams, and every placement's chart.
+void assignCharts(const SeamGraph& g, ChartResult& out);
+
+// ---- 1. Orientation ----------------------------------------------------------------------
+
+/// Seam weights as keys for the spanning trees: in units of 1e-9 of the heaviest, so that
+/// symmetric seams (equal up to rounding) tie exactly and go by index, whatever the model's scale.
+std::vector<double> seamWeightKeys(const SeamGraph& g);
+
+struct Orientation {
+    std::vector<int> flip;                    ///< per patch: −1 mirrored, +1 not
+    std::vector<std::vector<int>> patchSeams;  ///< per patch: its seams, self seams left out
+};
+
+/// A Prim walk over the heaviest seams, each patch's flip following its parent's; the
+/// majority of each component (by area) keeps the file's orientation. Seams that cannot
+/// keep theirs are cut (`out.seamStates`, `out.stats.orientationCuts`).
+Orientation orientPatches(const SeamGraph& g, const std::vector<int>& orientations, ChartResult& out);
+
+// ---- 2–4. Rigid placement ----------------------------------------------------------------
+
+/// Every patch's texture moved rigidly (mirror, rotation θ, translation c) into chart space.
+struct RigidPlacement {
+    std::vector<TextureSurface> local;       ///< mirrored textures, before the rigid motion
+    std::vector<Eigen::Vector2d> tA, tB;     ///< per spring: local texture coordinates of both ends
+    std::vector<char> active;                ///< per spring: its seam is sewn
+    std::vector<std::vector<int>> incident;  ///< per patch: springs touching it (self seams left out)
+    std::vector<double> theta, theta0, alpha, size;
+    std::vector<Eigen::Matrix2d> R;          ///< rot(theta), kept with it
+    std::vector<Eigen::Vector2d> c;
+    int relaxations = 0;
+
+    /// Spring s's end on side A (or B) as placed.
+    Eigen::Vector2d end(const SeamGraph& g, int s, bool aSide) const {
+        const Spring& sp = g.springs[s];
+        const int p = aSide ? sp.a : sp.b;
+        return R[p] * (aSide ? tA[s] : tB[s]) + c[p];
+    }
+    /// Spring s's length as placed over the mean size of its patches.
+    double ratio(const SeamGraph& g, int s) const {
+        const Spring& sp = g.springs[s];
+        return (end(g, s, true) - end(g, s, false)).norm() / (0.5 * (size[sp.a] + size[sp.b]));
+    }
+};
+
+/// Mirrors, aligns (main texture direction and its bound α per patch, in `out.placements`),
+/// starts every component of the sewn seams along its maximum spanning tree (§5.1) and
+/// relaxes the whole model rigidly (§5.4, then Gauss–Newton).
+RigidPlacement placePatches(const ChartInputs& in, const std::vector<TextureSurface>& textures,
+                            const std::vector<int>& orientations, const Orientation& orientation,
+                            ChartResult& out);
+
+// ---- Checks shared by segmentation, overlap removal and adjustment -------------------------
+
+struct PatchHealth {
+    long foldovers = 0;
+    double outside = 0.0;  ///< share of the patch's surface area outside the tolerance
+    /// The least of 2Γγ / (Γ² + γ²) over the samples (Γ ≥ γ the singular values of the map
+    /// from texture to surface; 1 where it is conformal, 0 at a fold): how near the texture
+    /// comes to folding between the samples.
+    double nearestFold = 1.0;
+    double outside2 = 0.0;  ///< the share outside the second tolerance t2
+    double within95 = 0.0;  ///< the smallest tolerance all but kOutsideShare of the area keeps
+};
+
+/// Fold-overs of a texture and the share of the patch's area outside the tolerance t
+/// (a quick check on a fixed set of samples, not the reported metric).
+PatchHealth patchHealth(const Patch& patch, const TextureSurface& texture, int orientation, double t,
+                        double t2 = 0.0);
+
+/// Per patch, loop and segment: the (u,v) of the other sides' spring ends that lie on
+/// it, in order along it. With them in, the outlines of two sewn patches have a vertex at
+/// every spring point of their seam on both sides, so once the springs meet the two
+/// polylines coincide there up to the sewn gap, not merely up to their chordal error.
+using SpringPoints = std::vector<std::vector<std::vector<std::vector<Eigen::Vector2d>>>>;
+
+/// The box of a texture's control points, which holds the texture.
+Box2 hullOf(const TextureSurface& t);
+
+/// How the fold check counts fold-overs: on the samples only; also by the reported
+/// quadrature where the samples come near a fold; and, besides, where sewing pushes more
+/// of the patch outside the tolerance (the final check).
+enum class Folds { Sampled, NearFold, Quadrature };
+
+/// The tolerance, fold-over and overlap tests of sewn charts, against each patch as flattened.
+class ChartChecks {
+public:
+    /// Measures every patch as flattened (`rigid.local`) and marks those beyond the
+    /// tolerance in `placements` (`stats.patchesBeyondTolerance`).
+    ChartChecks(const ChartInputs& in, const RigidPlacement& rigid, std::vector<PatchPlacement>& placements,
+                ChartStats& stats);
+
+    /// Which patches of the multi-patch `groups` the textures fold (more than their own
+    /// flattening does), or deform beyond the tolerance on more than kOutsideShare of their
+    /// area (a patch beyond the tolerance: more than it was, kBeyondSlack); the rest 0.
+    std::vector<char> broken(const std::vector<TextureSurface>& tex, const std::vector<std::vector<int>>& groups,
+                             Folds folds);
+    /// Of the `candidates` (pairs of patches of one chart), those whose outlines overlap in
+    /// `tex`: the exact intersection area of the trimmed outlines, two outlines counting as
+    /// one seam within the band of their widest sewn gap. Only the candidates are outlined.
+    std::vector<std::pair<int, int>> overlapping(const std::vector<TextureSurface>& tex,
+                                                 const std::vector<std::pair<int, int>>& candidates) const;
+    /// Pairs of one chart whose outlines overlap in `tex`; only the given charts are measured.
+    std::vector<std::pair<int, int>> overlapsWithin(const std::vector<TextureSurface>& tex,
+                                                    const std::vector<std::vector<int>>& charts) const;
+
+private:
+    double band(const std::vector<TextureSurface>& tex, int p, int q) const;
+    long exactFolds(int p, const TextureSurface& t) const;
+
+    const ChartInputs& in_;
+    const RigidPlacement& rigid_;
+    const std::vector<PatchPlacement>& placements_;
+    std::vector<PatchHealth> healthy_;  ///< per patch as flattened
+    std::vector<long> ownFolds_;        ///< per patch: its own flattening's fold-overs by the quadrature, once needed
+    SpringPoints springPoints_;
+};
+
+// ---- Adjustment of texture control points (§5.7) -------------------------------------------
+
+/// The least-squares system of one patch's adjustment: rows at its sewn points and across
+/// its self seam, factorised once. It depends on the patch's basis and on which of its
+/// springs are sewn only, so it is cached across adjustments.
+struct AdjustRows {
+    std::vector<int> key;                    ///< the sewn incident springs it was built for
+    std::vector<std::pair<int, bool>> sewn;  ///< (spring, this patch is side A)
+    std::vector<int> self;                   ///< self-seam springs: both sides move alike
+    Eigen::SparseMatrix<double> B;
+    std::unique_ptr<Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>>> ldlt;
+    bool ok = false;
+    bool built = false;
+};
+
+struct AdjustContext {
+    const ChartInputs& in;
+    std::vector<AdjustRows>* cache;                   ///< per patch
+    const std::vector<std::vector<int>>* incidentOf;  ///< per patch: its springs (both sides)
+    const std::vector<std::vector<int>>* selfOf;      ///< per patch: its self-seam springs
+};
+
+struct Adjusted {
+    int rounds = 0;
+    double gapBefore = 0.0, gapAfter = 0.0;  ///< largest sewn gap / size of its group
+};
+
+/// Moves the control points of the patches in `groups` by least squares so that both ends
+/// of every active spring meet at their centre, repeated until the gaps are below the
+/// tolerance. `groups` are components of the active springs (charts), or parts of them;
+/// they restart from `start`, the other patches' textures are left as they are, and a
+/// spring to one of those closes onto its fixed end. Gaps are measured relative to the
+/// size of a patch's group.
+Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active,
+                        const std::vector<TextureSurface>& start, const std::vector<std::vector<int>>& groups,
+                        double tolerance, int maxRounds, std::vector<TextureSurface>& textures);
+
+// ---- 5–7. Segmentation, overlap removal, final adjustment ----------------------------------
+
+/// Grows the charts (`out.seamStates`, `out.sewOrder`, `out.stats`) and returns every
+/// patch's texture in chart space as growing leaves it.
+std::vector<TextureSurface> growCharts(const ChartInputs& in, const AdjustContext& actx, RigidPlacement& rigid,
+                                       ChartChecks& checks, ChartResult& out);
+
+/// Splits the charts whose patches overlap in `grown` by greedy clustering along the
+/// heaviest seams (§5.6); sets `out.charts` and every placement's chart.
+void removeOverlaps(const ChartInputs& in, const std::vector<TextureSurface>& grown, RigidPlacement& rigid,
+                    const ChartChecks& checks, ChartResult& out);
+
+/// Closes the last gaps of every chart from `grown` into `out.textures`; where that folds
+/// or overlaps, keeps the chart as grown, and where that fails too cuts the widest seam.
+void adjustCharts(const ChartInputs& in, const AdjustContext& actx, const std::vector<TextureSurface>& grown,
+                  const std::vector<std::vector<int>>& patchSeams, RigidPlacement& rigid, ChartChecks& checks,
+                  ChartResult& out);
+
+}  // namespace nurbs_atlas::detail

@@ -1,0 +1,158 @@
+// The stages of buildCharts on their own (native/src/charts/stages.h): analytic inputs
+// whose answers are known without running the rest of the pipeline.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+#include "charts/stages.h"
+#include "fixtures.h"
+#include "nurbs_atlas/texture_fit.h"
+
+using namespace nurbs_atlas;
+using fixtures::bicubic;
+using fixtures::patchOf;
+
+namespace {
+
+/// The flat square [x0, x0 + 1] × [0, 1] in the plane z = 0, as a bicubic patch.
+Patch flatSquare(double x0, const std::string& name) {
+    return patchOf(bicubic([&](double u, double v) { return Eigen::Vector3d(x0 + u, v, 0.0); }), name);
+}
+
+/// The texture of `patch` mapping each control point (x, y, z) to (sx·x + dx, y).
+TextureSurface scaledTexture(const Patch& patch, double sx, double dx = 0.0) {
+    std::vector<Eigen::Vector2d> pts;
+    for (const auto& p : patch.surface.points) pts.emplace_back(sx * p.x() + dx, p.y());
+    return textureLike(patch.surface, pts);
+}
+
+/// Patch 1 of a four-patch cylinder with its u direction reversed: the same surface,
+/// the opposite normal S_u × S_v.
+Model cylinderWithReversedPatch() {
+    Model cyl = cylinderPatches(0.5, 1.0, 4);
+    NurbsSurface& s = cyl.patches[1].surface;
+    std::vector<Eigen::Vector3d> pts(s.points.size());
+    std::vector<double> w(s.weights.size());
+    for (int j = 0; j < s.countV; ++j)
+        for (int i = 0; i < s.countU; ++i) {
+            pts[j * s.countU + i] = s.point(s.countU - 1 - i, j);
+            if (!w.empty()) w[j * s.countU + i] = s.weight(s.countU - 1 - i, j);
+        }
+    std::vector<double> k(s.knotsU.size());
+    for (std::size_t i = 0; i < k.size(); ++i) k[i] = s.knotsU.front() + s.knotsU.back() - s.knotsU[k.size() - 1 - i];
+    s.points = pts;
+    s.weights = w;
+    s.knotsU = k;
+    return cyl;
+}
+
+ChartResult freshResult(const SeamGraph& g) {
+    ChartResult out;
+    out.placements.resize(g.boundaries.size());
+    out.seamStates.assign(g.seams.size(), SeamState::Sewn);
+    for (std::size_t s = 0; s < g.seams.size(); ++s)
+        if (g.seams[s].self) out.seamStates[s] = SeamState::CutSelf;
+    return out;
+}
+
+}  // namespace
+
+TEST_CASE("orientation: a reversed patch is mirrored and the majority keeps its own", "[charts][stages]") {
+    const Model cyl = cylinderWithReversedPatch();
+    const SeamGraph g = buildSeams(cyl);
+    ChartResult out = freshResult(g);
+    const detail::Orientation o = detail::orientPatches(g, std::vector<int>(4, 1), out);
+    CHECK(o.flip == std::vector<int>{1, -1, 1, 1});
+    CHECK(out.stats.orientationCuts == 0);
+    for (int p = 0; p < 4; ++p) CHECK(o.patchSeams[p].size() == 2);
+}
+
+TEST_CASE("orientation: a ring whose orientations cannot agree (a Möbius band) is cut at one seam", "[charts][stages]") {
+    const Model cyl = cylinderPatches(0.5, 1.0, 4);
+    SeamGraph g = buildSeams(cyl);
+    REQUIRE(g.seams.size() == 4);
+    g.seams[2].relativeOrientation = -g.seams[2].relativeOrientation;
+    ChartResult out = freshResult(g);
+    detail::orientPatches(g, std::vector<int>(4, 1), out);
+    CHECK(out.stats.orientationCuts == 1);
+    int cut = 0;
+    for (SeamState s : out.seamStates) cut += s == SeamState::CutOrientation;
+    CHECK(cut == 1);
+}
+
+TEST_CASE("checks: a patch's share outside the tolerance and its fold-overs, on analytic textures", "[charts][stages]") {
+    const Patch sq = flatSquare(0.0, "square");
+    const double t = 0.1;
+    SECTION("an isometry keeps the tolerance everywhere and is far from folding") {
+        const detail::PatchHealth h = detail::patchHealth(sq, scaledTexture(sq, 1.0), 1, t);
+        CHECK(h.foldovers == 0);
+        CHECK(h.outside == 0.0);
+        CHECK(h.nearestFold == Approx(1.0).epsilon(1e-9));
+        CHECK(h.within95 == Approx(0.0).margin(1e-9));
+    }
+    SECTION("a stretch of 1.08 along u keeps t = 0.1, and its level is 0.08") {
+        // σ = Γγ = 1/1.08 and Γ/γ = 1.08 for the map from texture to surface.
+        const detail::PatchHealth h = detail::patchHealth(sq, scaledTexture(sq, 1.08), 1, t, 0.05);
+        CHECK(h.outside == 0.0);
+        CHECK(h.outside2 == Approx(1.0));
+        CHECK(h.within95 == Approx(0.08).epsilon(1e-9));
+        CHECK(h.nearestFold == Approx(2 * 1.08 / (1 + 1.08 * 1.08)).epsilon(1e-9));
+    }
+    SECTION("a stretch of 1.2 leaves all of it outside") {
+        CHECK(detail::patchHealth(sq, scaledTexture(sq, 1.2), 1, t).outside == Approx(1.0));
+    }
+    SECTION("a mirrored texture folds every sample unless the orientation says it mirrors") {
+        const TextureSurface m = scaledTexture(sq, -1.0);
+        const detail::PatchHealth folded = detail::patchHealth(sq, m, 1, t);
+        CHECK(folded.foldovers > 100);
+        CHECK(folded.nearestFold == 0.0);
+        const detail::PatchHealth mirrored = detail::patchHealth(sq, m, -1, t);
+        CHECK(mirrored.foldovers == 0);
+        CHECK(mirrored.outside == 0.0);
+    }
+}
+
+TEST_CASE("checks: outlines that overlap count, outlines that touch along a seam do not", "[charts][stages]") {
+    Model m;
+    m.patches = {flatSquare(0.0, "left"), flatSquare(1.0, "right")};
+    const SeamGraph g = buildSeams(m);
+    REQUIRE(g.seams.size() == 1);
+    const ChartOptions opt;
+    const detail::ChartInputs in{m, g, opt, 1, nullptr};
+    detail::RigidPlacement rigid;
+    rigid.local = {scaledTexture(m.patches[0], 1.0), scaledTexture(m.patches[1], 1.0)};
+    rigid.incident.assign(2, {});
+    rigid.active.assign(g.springs.size(), 1);
+    for (int s = 0; s < static_cast<int>(g.springs.size()); ++s) {
+        rigid.incident[g.springs[s].a].push_back(s);
+        rigid.incident[g.springs[s].b].push_back(s);
+    }
+    ChartResult out = freshResult(g);
+    const detail::ChartChecks checks(in, rigid, out.placements, out.stats);
+    CHECK(out.stats.patchesBeyondTolerance == 0);
+    const std::vector<std::pair<int, int>> pair = {{0, 1}};
+    CHECK(checks.overlapping(rigid.local, pair).empty());
+    CHECK(checks.overlapsWithin(rigid.local, {{0, 1}}).empty());
+    // The right square moved a quarter onto the left one, their seam not sewn (a sewn seam's
+    // gap widens the band within which two outlines count as one seam).
+    rigid.active.assign(g.springs.size(), 0);
+    const std::vector<TextureSurface> moved = {rigid.local[0], scaledTexture(m.patches[1], 1.0, -0.25)};
+    CHECK(checks.overlapping(moved, pair) == pair);
+    CHECK(checks.overlapsWithin(moved, {{0, 1}}) == pair);
+    // Apart: their boxes do not meet.
+    const std::vector<TextureSurface> apart = {rigid.local[0], scaledTexture(m.patches[1], 1.0, 0.5)};
+    CHECK(checks.overlapping(apart, pair).empty());
+}
+
+TEST_CASE("the charts are the components of the sewn seams", "[charts][stages]") {
+    const Model cyl = cylinderPatches(0.5, 1.0, 4);
+    const SeamGraph g = buildSeams(cyl);
+    std::vector<SeamState> states(g.seams.size(), SeamState::CutSegmentation);
+    CHECK(detail::sewnComponents(g, states) == std::vector<std::vector<int>>{{0}, {1}, {2}, {3}});
+    for (std::size_t k = 0; k < g.seams.size(); ++k)
+        if ((g.seams[k].a == 0 && g.seams[k].b == 1) || (g.seams[k].a == 2 && g.seams[k].b == 3))
+            states[k] = SeamState::Sewn;
+    CHECK(detail::sewnComponents(g, states) == std::vector<std::vector<int>>{{0, 1}, {2, 3}});
+    states.assign(g.seams.size(), SeamState::Sewn);
+    CHECK(detail::sewnComponents(g, states) == std::vector<std::vector<int>>{{0, 1, 2, 3}});
+}

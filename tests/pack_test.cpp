@@ -1,0 +1,153 @@
+// Packing the charts into the unit square (paper §6).
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+#include "fixtures.h"
+#include "nurbs_atlas/atlas.h"
+
+using namespace nurbs_atlas;
+
+namespace {
+
+double pointSegment2(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    const Eigen::Vector2d d = b - a;
+    const double t = d.squaredNorm() > 0 ? std::clamp((p - a).dot(d) / d.squaredNorm(), 0.0, 1.0) : 0.0;
+    return (a + t * d - p).norm();
+}
+
+/// Smallest distance between the outlines of two packed charts.
+double gapBetween(const ChartOutline& x, const ChartOutline& y, const PackResult& r, int i, int j) {
+    double best = 1e300;
+    for (const auto& lx : x.loops)
+        for (const auto& p : lx) {
+            const Eigen::Vector2d q = packedPoint(r, i, p);
+            for (const auto& ly : y.loops)
+                for (std::size_t k = 0; k < ly.size(); ++k)
+                    best = std::min(best, pointSegment2(q, packedPoint(r, j, ly[k]), packedPoint(r, j, ly[(k + 1) % ly.size()])));
+        }
+    return best;
+}
+
+std::vector<ChartOutline> lShapes(int count) {
+    std::vector<ChartOutline> out;
+    for (int k = 0; k < count; ++k) {
+        const double w = 1.0 + 0.37 * (k % 5), h = 0.6 + 0.23 * (k % 3), t = 0.3;
+        ChartOutline c;
+        c.loops.push_back({{0, 0}, {w, 0}, {w, t}, {t, t}, {t, h}, {0, h}});
+        c.area = w * t + (h - t) * t;
+        out.push_back(c);
+    }
+    return out;
+}
+
+}  // namespace
+
+TEST_CASE("packing: charts inside the unit square, apart by the margin, tighter on outlines", "[pack]") {
+    const auto charts = lShapes(24);
+    for (PackMethod method : {PackMethod::Boxes, PackMethod::Horizon})
+        for (bool rotate : {false, true}) {
+            PackOptions o;
+            o.method = method;
+            o.allowRotation = rotate;
+            o.textureSize = 1024;
+            o.marginPixels = 8;
+            const PackResult r = packCharts(charts, o);
+            const double margin = 8.0 / 1024;
+            INFO("method " << static_cast<int>(method) << " rotate " << rotate << " efficiency " << r.efficiency);
+            for (std::size_t i = 0; i < charts.size(); ++i) {
+                if (!rotate) CHECK(r.charts[i].quarterTurns == 0);
+                for (const auto& l : charts[i].loops)
+                    for (const auto& p : l) {
+                        const Eigen::Vector2d q = packedPoint(r, static_cast<int>(i), p);
+                        CHECK(q.minCoeff() >= margin * 0.5 - 1e-9);
+                        CHECK(q.maxCoeff() <= 1.0 - margin * 0.5 + 1e-9);
+                    }
+                for (std::size_t j = i + 1; j < charts.size(); ++j)
+                    CHECK(gapBetween(charts[i], charts[j], r, static_cast<int>(i), static_cast<int>(j)) >= 0.999 * margin);
+            }
+            CHECK(r.efficiency > 0.3);
+            CHECK(r.efficiency <= 1.0);
+        }
+    PackOptions boxes, horizon;
+    boxes.method = PackMethod::Boxes;
+    CHECK(packCharts(charts, horizon).efficiency > packCharts(charts, boxes).efficiency);
+}
+
+TEST_CASE("regression: slivers thinner than a raster cell keep their margin", "[pack]") {
+    // The free placement sampled each raster row at three heights: a sliver between two
+    // of them was left out of its mask and other charts were packed over it (Ventilator:
+    // 29 overlapping triangle pairs between charts).
+    std::vector<ChartOutline> charts;
+    for (int k = 0; k < 6; ++k) {
+        ChartOutline big;
+        big.loops.push_back({{0, 0}, {1, 0}, {1, 1}, {0, 1}});
+        big.area = 1.0;
+        charts.push_back(big);
+    }
+    for (int k = 0; k < 30; ++k) {
+        const double w = 0.5 + 0.05 * k, t = 0.0002;  // below the first scanline of a cell (~0.006)
+        ChartOutline sliver;
+        sliver.loops.push_back({{0, 0}, {w, 0.3 * t}, {w, t}, {0, 0.7 * t}});
+        sliver.area = w * 0.7 * t;
+        charts.push_back(sliver);
+    }
+    PackOptions o;
+    o.method = PackMethod::Free;
+    o.allowRotation = false;  // lying flat, each sliver sits under the first scanline of its row
+    o.textureSize = 2048;
+    o.marginPixels = 4;
+    const PackResult r = packCharts(charts, o);
+    const double margin = 4.0 / 2048;
+    double worst = 1e300;
+    for (std::size_t i = 0; i < charts.size(); ++i)
+        for (std::size_t j = i + 1; j < charts.size(); ++j)
+            worst = std::min(worst, gapBetween(charts[i], charts[j], r, static_cast<int>(i), static_cast<int>(j)));
+    INFO("smallest gap " << worst << " (margin " << margin << "), efficiency " << r.efficiency);
+    CHECK(worst >= 0.999 * margin);
+}
+
+TEST_CASE("packing past the free placement's limit: many charts, each apart by the margin", "[pack]") {
+    // 600 charts take the horizon and shelves alone (the free placement is quadratic in
+    // the number of charts; 2,600 charts of a 10,000-patch model hung in it).
+    const auto charts = lShapes(600);
+    PackOptions o;
+    o.textureSize = 4096;
+    o.marginPixels = 4;
+    const PackResult r = packCharts(charts, o);
+    const double margin = 4.0 / 4096;
+    std::vector<Eigen::Vector2d> lo(charts.size()), hi(charts.size());
+    for (std::size_t i = 0; i < charts.size(); ++i) {
+        lo[i] = Eigen::Vector2d::Constant(1e300);
+        hi[i] = -lo[i];
+        for (const auto& l : charts[i].loops)
+            for (const auto& p : l) {
+                const Eigen::Vector2d q = packedPoint(r, static_cast<int>(i), p);
+                lo[i] = lo[i].cwiseMin(q);
+                hi[i] = hi[i].cwiseMax(q);
+            }
+        CHECK(lo[i].minCoeff() >= margin * 0.5 - 1e-9);
+        CHECK(hi[i].maxCoeff() <= 1.0 - margin * 0.5 + 1e-9);
+    }
+    int near = 0;
+    for (std::size_t i = 0; i < charts.size(); ++i)
+        for (std::size_t j = i + 1; j < charts.size(); ++j)
+            if ((lo[i].array() <= hi[j].array() + margin).all() && (lo[j].array() <= hi[i].array() + margin).all()) {
+                ++near;
+                CHECK(gapBetween(charts[i], charts[j], r, static_cast<int>(i), static_cast<int>(j)) >= 0.999 * margin);
+            }
+    CHECK(near > 0);
+    CHECK(r.efficiency > 0.3);
+}
+
+TEST_CASE("packing honours cancellation", "[pack]") {
+    RunContext ctx(1);
+    ctx.cancel();
+    for (PackMethod method : {PackMethod::Boxes, PackMethod::Horizon, PackMethod::Free}) {
+        PackOptions o;
+        o.method = method;
+        CHECK_THROWS_AS(packCharts(lShapes(5), o, &ctx), Cancelled);
+    }
+}
+

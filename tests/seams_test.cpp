@@ -1,0 +1,120 @@
+// Seams between patches (paper §5.5's springs), the exact polygon overlap and the UV
+// check the charts stages rely on: analytic fixtures with known answers.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include "fixtures.h"
+#include "nurbs_atlas/atlas.h"
+#include "polygon.h"
+
+using namespace nurbs_atlas;
+
+TEST_CASE("polygon intersection area is exact and ignores touching boundaries", "[charts][polygon]") {
+    using detail::Region2;
+    auto square = [](double x, double y, double s) {
+        return Region2{{{x, y}, {x + s, y}, {x + s, y + s}, {x, y + s}}};
+    };
+    CHECK(detail::intersectionArea(square(0, 0, 1), square(0.5, 0, 1), 1e-9) == Approx(0.5));
+    CHECK(detail::intersectionArea(square(0, 0, 1), square(0.25, 0.25, 0.5), 1e-9) == Approx(0.25));
+    CHECK(detail::intersectionArea(square(0, 0, 1), square(1, 0, 1), 1e-9) == Approx(0.0).margin(1e-12));
+    CHECK(detail::intersectionArea(square(0, 0, 1), square(3, 0, 1), 1e-9) == 0.0);
+    // The same square counts once; a mirrored copy (clockwise) as well.
+    CHECK(detail::intersectionArea(square(0, 0, 1), square(0, 0, 1), 1e-9) == Approx(1.0));
+    Region2 cw = square(0.5, 0.5, 1);
+    std::reverse(cw[0].begin(), cw[0].end());
+    CHECK(detail::intersectionArea(square(0, 0, 1), cw, 1e-9) == Approx(0.25));
+    // A hole: the square inside it does not overlap the ring.
+    Region2 ring = square(0, 0, 3);
+    Region2 hole = square(1, 1, 1);
+    std::reverse(hole[0].begin(), hole[0].end());
+    ring.push_back(hole[0]);
+    CHECK(detail::regionArea(ring) == Approx(8.0));
+    CHECK(detail::intersectionArea(ring, square(1, 1, 1), 1e-9) == Approx(0.0).margin(1e-12));
+    CHECK(detail::intersectionArea(ring, square(0.5, 0.5, 1), 1e-9) == Approx(0.75));
+    // Two neighbours along one curved seam, sampled with different vertices: touching, not overlapping.
+    Region2 left{{}}, right{{}};
+    const int n = 40;
+    for (int k = 0; k <= n; ++k) {  // the shared seam x = 0.05 sin(pi y), y from 0 to 1
+        const double y = static_cast<double>(k) / n;
+        left[0].push_back({0.05 * std::sin(M_PI * y), y});
+    }
+    left[0].push_back({-1, 1});
+    left[0].push_back({-1, 0});  // counter-clockwise: up the seam, back on the left
+    for (int k = 0; k <= n + 3; ++k) {
+        const double y = 1.0 - static_cast<double>(k) / (n + 3);
+        right[0].push_back({0.05 * std::sin(M_PI * y), y});
+    }
+    right[0].push_back({1, 0});
+    right[0].push_back({1, 1});  // counter-clockwise: down the seam, back on the right
+    CHECK(detail::regionArea(left) > 0.0);
+    CHECK(detail::regionArea(right) > 0.0);
+    CHECK(detail::intersectionArea(left, right, 1e-3) < 1e-6);
+}
+
+TEST_CASE("the UV check finds overlaps and flips, and not touching triangles", "[charts][uvcheck]") {
+    const std::vector<Eigen::Vector3d> pos = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0}, {0.2, 0.2, 1}, {1.2, 0.2, 1}, {0.2, 1.2, 1}};
+    std::vector<Eigen::Vector2d> uv;
+    for (const auto& p : pos) uv.emplace_back(p.x(), p.y());
+    // Triangles 0 and 1 touch along an edge; triangle 2 overlaps triangle 0.
+    const std::vector<std::array<int, 3>> tris = {{0, 1, 2}, {1, 3, 2}, {4, 5, 6}};
+    UvCheck c = checkUvLayout(pos, uv, tris, {0, 0, 1}, {0, 1}, {1, 1});
+    CHECK(c.overlapsWithinCharts == 0);
+    CHECK(c.overlapsBetweenCharts == 2);  // triangle 2 overlaps both 0 and 1
+    CHECK(c.flipped == 0);
+    c = checkUvLayout(pos, uv, {{0, 2, 1}}, {0}, {0}, {1});
+    CHECK(c.flipped == 1);
+    // Regression: a mesher sliver (7e-8 of the mean 3D area on cornetta, UV area -1e-14)
+    // has no orientation; a small triangle that is flipped still counts.
+    std::vector<Eigen::Vector3d> p2 = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {2, 0, 0}, {3, 0, 0}, {2.5, 1e-7, 0},
+                                       {5, 0, 0}, {5.01, 0, 0}, {5, 0.01, 0}};
+    std::vector<Eigen::Vector2d> uv2;
+    for (const auto& q : p2) uv2.emplace_back(q.x(), q.y());
+    const std::vector<std::array<int, 3>> t2 = {{0, 1, 2}, {3, 5, 4}, {6, 8, 7}};  // the 2nd and 3rd wound backwards
+    c = checkUvLayout(p2, uv2, t2, {0, 1, 2}, {0, 1, 2}, {1, 1, 1});
+    CHECK(c.flipped == 1);  // 3e-4 of the mean area: counted; 3e-7 of it: a sliver
+}
+
+TEST_CASE("seams: a cylinder of four patches has four smooth seams, a closed patch a self seam", "[charts][seams]") {
+    const Model cyl = cylinderPatches(0.5, 1.0, 4);
+    const SeamGraph g = buildSeams(cyl);
+    REQUIRE(g.seams.size() == 4);
+    std::set<std::pair<int, int>> pairs;
+    for (const Seam& s : g.seams) {
+        CHECK_FALSE(s.self);
+        CHECK(s.relativeOrientation == 1);
+        CHECK(s.normalDot == Approx(1.0).margin(1e-9));
+        CHECK(s.length == Approx(1.0).epsilon(1e-3));
+        pairs.insert({s.a, s.b});
+        for (int id : s.springs) {  // both ends of every spring are one 3D point
+            const Spring& sp = g.springs[id];
+            const Eigen::Vector3d pa = cyl.patches[sp.a].surface.evaluatePoint(sp.uvA.x(), sp.uvA.y());
+            const Eigen::Vector3d pb = cyl.patches[sp.b].surface.evaluatePoint(sp.uvB.x(), sp.uvB.y());
+            CHECK((pa - pb).norm() < 1e-9);
+        }
+    }
+    CHECK(pairs == std::set<std::pair<int, int>>{{0, 1}, {1, 2}, {2, 3}, {0, 3}});
+
+    const Model whole = cylinderPatches(0.5, 1.0, 1);
+    const SeamGraph gw = buildSeams(whole);
+    REQUIRE(gw.seams.size() == 1);
+    CHECK(gw.seams[0].self);
+}
+
+TEST_CASE("seams: the filleted box has sharp and smooth seams where they are", "[charts][seams]") {
+    const Model box = filletedBox(2.0, 1.4, 0.8, 0.25, 0.25);
+    const SeamGraph g = buildSeams(box);
+    int sharp = 0, smooth = 0;
+    for (const Seam& s : g.seams) {
+        CHECK_FALSE(s.self);
+        if (std::abs(s.normalDot) < 1e-6) ++sharp;
+        else if (s.normalDot > 1 - 1e-6) ++smooth;
+        // S_u × S_v agree across the seam unless one patch is reversed (bottom, hole wall).
+        CHECK(s.relativeOrientation == (box.patches[s.a].reversed == box.patches[s.b].reversed ? 1 : -1));
+    }
+    CHECK(sharp == 24);   // top and bottom against 4 sides, 4 fillets and 4 hole quarters
+    CHECK(smooth == 12);  // sides against fillets, hole quarters against each other
+}
+
