@@ -12,8 +12,7 @@ from .blender_io.material import make_image, make_material
 from .blender_io.mesh_out import PATCH_ATTRIBUTE, build_mesh, wound_triangles
 from .core import cad_process, groups, model_store
 from .core.native import NativeUnavailable, native
-from .preferences import PREFERENCE_OPTIONS
-from .properties import ATLAS_OPTIONS, AtlasOptions, TessellationOptions, option_property
+from .properties import ATLAS_OPTIONS, AtlasOptions, TessellationOptions, option_property, scene_settings
 
 STORE_KEY = "nurbs_atlas"  # custom property on the atlas object: model + texture NURBS (JSON)
 CAD_KEY = "nurbs_atlas_model"  # custom property on an imported CAD object: its exact trimmed NURBS (JSON)
@@ -33,6 +32,33 @@ def _is_subd_object(ob):
 
 def _is_source(ob):
     return ob.type == 'SURFACE' or _is_cad_object(ob) or _is_subd_object(ob)
+
+
+def _is_atlas(ob):
+    return ob.type == 'MESH' and STORE_KEY in ob
+
+
+def _atlas_sources(ob):
+    """The objects an atlas was made from that are still in the file, by the names it keeps."""
+    try:
+        names = {s[0] for s in json.loads(ob[STORE_KEY]).get("sources", [])}
+    except (ValueError, TypeError, IndexError):
+        return []
+    return [o for o in bpy.data.objects if o.name in names and _is_source(o)]
+
+
+def _generation_input(context):
+    """(sources, atlases to replace): the selected sources; or, with no source selected, the
+    sources of the selected atlases, each atlas made again from them."""
+    selected = list(context.selected_objects)
+    sources = [ob for ob in selected if _is_source(ob)]
+    if sources:
+        return sources, []
+    atlases = [ob for ob in selected if _is_atlas(ob)]
+    found = []
+    for ob in atlases:
+        found.extend(o for o in _atlas_sources(ob) if o not in found)
+    return found, (atlases if found else [])
 
 
 def _cad_part(ob):
@@ -62,19 +88,19 @@ def _subd_part(ob, level):
             "corners": corners, "fit_error": info["max_fit_error"]}
 
 
-def _sources_model(context, split=False, subd_level=None):
+def _sources_model(objects, split=False, subd_level=None):
     """SURFACE objects, imported CAD objects and plain meshes (their subdivision limit
     surface) among the selection as one model (world transforms applied), with per patch
     (object name, spline, face or base face) and the groups of core.groups. With `split`,
     closed splines are first cut into pieces of at most a quarter turn (closed CAD faces
     came in cut by the same rule, in the shape Open CASCADE meshes)."""
-    ex = extract_surfaces(context.selected_objects)
+    ex = extract_surfaces(objects)
     if split and ex.model.patch_count and not ex.model.validate():
         model, origin = native().split_closed_patches(ex.model, 4)
         ex.model = model
         ex.sources = [ex.sources[i] for i in origin]
     parts = []
-    for ob in context.selected_objects:
+    for ob in objects:
         if _is_cad_object(ob):
             parts.append(_cad_part(ob))
         elif _is_subd_object(ob):
@@ -97,7 +123,10 @@ class NURBS_ATLAS_OT_check(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        return any(ob.type == 'SURFACE' for ob in context.selected_objects)
+        if any(ob.type == 'SURFACE' for ob in context.selected_objects):
+            return True
+        _why_not(cls, "Select NURBS surface objects")
+        return False
 
     def execute(self, context):
         settings = context.scene.nurbs_atlas
@@ -123,6 +152,20 @@ def _remove_blocks(made):
     """Removes the datablocks a failed operator created, newest first: (collection name, block)."""
     for kind, block in reversed(made):
         getattr(bpy.data, kind).remove(block)
+
+
+def _why_not(cls, message):
+    """The reason a disabled button shows in its tooltip (Blender 3.0+)."""
+    if hasattr(cls, "poll_message_set"):
+        cls.poll_message_set(message)
+
+
+def _active_atlas(cls, context):
+    ob = context.active_object
+    if ob is not None and _is_atlas(ob):
+        return True
+    _why_not(cls, "Make an atlas (Generate Atlas) the active object")
+    return False
 
 
 def _select_only(context, ob):
@@ -182,18 +225,21 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        return any(_is_source(ob) for ob in context.selected_objects)
+        # A selected atlas passes too: Generate on it makes it again from its sources, and
+        # the redo panel (which polls with the new atlas selected) stays open.
+        if any(_is_source(ob) or _is_atlas(ob) for ob in context.selected_objects):
+            return True
+        _why_not(cls, "Select NURBS surfaces, an imported CAD model, a mesh or an atlas")
+        return False
 
     # -- options ---------------------------------------------------------------------------------
     def _take_defaults(self, context):
-        """Options the caller did not give come from the add-on preferences (strictness,
-        threshold, grid cells) and from the scene's sidebar settings (the rest)."""
-        prefs = preferences.get(context)
-        scene = context.scene.nurbs_atlas
+        """Options the caller did not give come from the scene's settings (the sidebar),
+        which follow the add-on preferences until the scene is given values of its own."""
+        scene = scene_settings(context.scene, preferences.get(context))
         for name in ATLAS_OPTIONS:
-            source = prefs if name in PREFERENCE_OPTIONS else scene
-            if source is not None and not self.properties.is_property_set(name):
-                setattr(self, name, getattr(source, name))
+            if not self.properties.is_property_set(name):
+                setattr(self, name, getattr(scene, name))
 
     def _options(self):
         return dict(strictness=self.strictness, direction=tuple(self.direction), threshold=self.threshold,
@@ -202,7 +248,16 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
     # -- stages ------------------------------------------------------------------------------------
     def _prepare(self, context):
         """The model of the selected surfaces, or None after reporting why not."""
-        ex = _sources_model(context, split=True, subd_level=self.subd_level if self.subd_level >= 0 else None)
+        sources, self._replaces = _generation_input(context)
+        self._replaces = [ob.name for ob in self._replaces]
+        if not sources:
+            self.report({'ERROR'}, "none of the selected atlases' source objects is in the file any more")
+            return None
+        for ob in sources:  # a mesh in Edit Mode: its edits, not the mesh as it was on entering
+            if ob.mode == 'EDIT':
+                ob.update_from_editmode()
+        ex = _sources_model(sources, split=True, subd_level=self.subd_level if self.subd_level >= 0 else None)
+        ex.objects = sources
         ex.model.metres_per_unit = context.scene.unit_settings.scale_length  # for the true-size pattern
         ex.data["metres_per_unit"] = ex.model.metres_per_unit
         for s in ex.skipped:
@@ -224,8 +279,8 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
         try:
             nat = native()
             active = context.view_layer.objects.active
-            base = (active.name if active is not None and active.select_get() and _is_source(active)
-                    else next(ob.name for ob in context.selected_objects if _is_source(ob)))
+            base = (active.name if active is not None and active in ex.objects
+                    else ex.objects[0].name)
             name = f"{base} Atlas"
             textures = atlas.texture_set()
             mesh = _atlas_mesh(name, ex.data, ex.groups, textures, self.resolution, self.deflection)
@@ -253,6 +308,14 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
         except Exception:
             _remove_blocks(made)
             raise
+        # An atlas made again from its sources takes the old one's place and name.
+        for old_name in self._replaces:
+            old = bpy.data.objects.get(old_name)
+            if old is not None and old is not ob:
+                bpy.data.objects.remove(old)
+                ob.name = old_name
+        if context.mode != 'OBJECT':  # from the Edit Mode UV menu: the new object is selected in Object Mode
+            bpy.ops.object.mode_set(mode='OBJECT')
         _select_only(context, ob)
         s = context.scene.nurbs_atlas
         s.last_patches = summary["patches"]
@@ -348,8 +411,7 @@ class NURBS_ATLAS_OT_retessellate(TessellationOptions, bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        ob = context.active_object
-        return ob is not None and ob.type == 'MESH' and STORE_KEY in ob
+        return _active_atlas(cls, context)
 
     def execute(self, context):
         ob = context.active_object
@@ -396,8 +458,7 @@ class NURBS_ATLAS_OT_export_pattern(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        ob = context.active_object
-        return ob is not None and ob.type == 'MESH' and STORE_KEY in ob
+        return _active_atlas(cls, context)
 
     def invoke(self, context, event):
         self.filepath = bpy.path.ensure_ext(bpy.path.clean_name(context.active_object.name), ".svg")

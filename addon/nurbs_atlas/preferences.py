@@ -1,21 +1,23 @@
 import bpy
 
 from .core import cad_process
-from .properties import option_property
+from .properties import PREFERENCE_OPTIONS, follow_preferences, option_property
 
 
-# The options whose defaults the preferences hold (the rest come from the sidebar).
-PREFERENCE_OPTIONS = ("strictness", "threshold", "grid_cells")
+def _changed(name):
+    def update(self, context):
+        follow_preferences(self, bpy.data.scenes, (name,))
+    return update
 
 
 class NurbsAtlasPreferences(bpy.types.AddonPreferences):
-    """Defaults the atlas uses for new scenes and for scripted runs that give no option."""
+    """Defaults of every scene's atlas options, until a scene is given its own."""
 
     bl_idname = __package__
 
-    strictness: option_property("strictness")
-    threshold: option_property("threshold")
-    grid_cells: option_property("grid_cells")
+    strictness: option_property("strictness", _changed("strictness"))
+    threshold: option_property("threshold", _changed("threshold"))
+    grid_cells: option_property("grid_cells", _changed("grid_cells"))
     cad_time_limit: bpy.props.FloatProperty(
         name="CAD Time Limit", default=cad_process.DEFAULT_TIMEOUT, min=1.0, soft_max=3600.0, subtype='TIME_ABSOLUTE', unit='TIME_ABSOLUTE',
         description="Seconds Open CASCADE may take to read or mesh a CAD file (in a child process) before it is stopped")

@@ -3,11 +3,13 @@ import bpy
 from .core.options import DEFAULTS, RANGES, SPECS, STRICTNESS_ITEMS
 
 
-def option_property(name):
+def option_property(name, update=None):
     """The bpy property of one atlas option, from core.options' one table: the scene
     settings, the preferences and the operators all declare their options with it."""
     label, description, kind = SPECS[name]
     common = dict(name=label, description=description, default=DEFAULTS[name])
+    if update is not None:
+        common["update"] = update
     if kind == "enum":
         return bpy.props.EnumProperty(items=STRICTNESS_ITEMS, **common)
     if kind == "direction":
@@ -45,8 +47,59 @@ class AtlasOptions(TessellationOptions):
     margin: option_property("margin")
 
 
+# The options whose defaults the add-on preferences hold. A scene follows the preferences
+# in each of them until its own value is changed in the sidebar (or by a script); the
+# sidebar shows the value Generate uses, an operator argument wins over both.
+PREFERENCE_OPTIONS = ("strictness", "threshold", "grid_cells")
+
+_following = [False]  # True while follow_preferences writes: not the user's own change
+
+
+def _scene_option_changed(name):
+    def update(self, context):
+        if not _following[0]:
+            self["own_" + name] = True
+    return update
+
+
+def follow_preferences(prefs, scenes, names=PREFERENCE_OPTIONS):
+    """Copies the preferences' `names` into every scene's settings that has no value of its own."""
+    if prefs is None:
+        return
+    _following[0] = True
+    try:
+        for scene in scenes:
+            s = getattr(scene, "nurbs_atlas", None)
+            if s is None:
+                continue
+            for name in names:
+                if not s.get("own_" + name, False) and getattr(s, name) != getattr(prefs, name):
+                    setattr(s, name, getattr(prefs, name))
+    finally:
+        _following[0] = False
+
+
+def scene_settings(scene, prefs):
+    """The scene's atlas settings, following the preferences first if it never has (a new
+    scene, a file made elsewhere)."""
+    s = scene.nurbs_atlas
+    if not s.get("follows_preferences", False):
+        follow_preferences(prefs, (scene,))
+        if prefs is not None:
+            _following[0] = True
+            try:
+                s["follows_preferences"] = True
+            finally:
+                _following[0] = False
+    return s
+
+
 class NurbsAtlasSettings(AtlasOptions, bpy.types.PropertyGroup):
     """Per-scene atlas options (the sidebar) and the last run's figures."""
+
+    strictness: option_property("strictness", _scene_option_changed("strictness"))
+    threshold: option_property("threshold", _scene_option_changed("threshold"))
+    grid_cells: option_property("grid_cells", _scene_option_changed("grid_cells"))
 
     # Last run
     last_patches: bpy.props.IntProperty(name="Patches", default=0)

@@ -3,11 +3,38 @@ import bpy
 from .properties import ATLAS_OPTIONS, TESSELLATION_OPTIONS
 
 
+# The options in the sidebar's groups, with labels that fit it at its default width (the
+# options' own names are in their tooltips).
+SIDEBAR_GROUPS = (
+    ("Charts", (("strictness", "Strictness"), ("direction", "Direction"), ("threshold", "Threshold"),
+                ("grid_cells", "Grid Cells"))),
+    ("Texture", (("texture_size", "Size"), ("margin", "Margin"))),
+    ("Mesh", (("resolution", "Resolution"), ("deflection", "Deflection"), ("subd_level", "Subdivision"))),
+)
+assert sorted(n for _, opts in SIDEBAR_GROUPS for n, _ in opts) == sorted(ATLAS_OPTIONS)
+
+
 def draw_settings(layout, context):
     s = context.scene.nurbs_atlas
+    layout.use_property_split = True
+    layout.use_property_decorate = False
+    for heading, options in SIDEBAR_GROUPS:
+        if heading != "Charts":
+            layout.separator()
+            layout.label(text=heading)
+        col = layout.column()
+        for name, label in options:
+            if name == "direction":
+                # The direction ball draws over a label beside it: the label goes above. The
+                # direction means nothing when strictness is None.
+                sub = col.column(align=True)
+                sub.active = s.strictness != 'NONE'
+                sub.label(text=label)
+                sub.prop(s, name, text="")
+            else:
+                col.prop(s, name, text=label)
+    layout.use_property_split = False
     col = layout.column()
-    for name in ATLAS_OPTIONS:
-        col.prop(s, name)
     row = col.row(align=True)
     op = row.operator("nurbs_atlas.generate")
     for name in ATLAS_OPTIONS:
@@ -46,3 +73,22 @@ class NURBS_ATLAS_PT_uv(bpy.types.Panel):
 
     def draw(self, context):
         draw_settings(self.layout, context)
+
+
+def _menu_generate(self, context):
+    self.layout.separator()
+    self.layout.operator("nurbs_atlas.generate", text="NURBS Atlas", icon='UV')
+
+
+def _menu_object(self, context):
+    self.layout.separator()
+    self.layout.operator("nurbs_atlas.generate", text="Generate NURBS Atlas", icon='UV')
+
+
+# (menu class, draw function) appended at register: the UV menu (U) in the 3D View's Edit
+# Mode, the UV Editor's UV menu and the Object menu; F3's menu search finds them there.
+MENUS = (
+    ("VIEW3D_MT_uv_map", _menu_generate),
+    ("IMAGE_MT_uvs_unwrap", _menu_generate),
+    ("VIEW3D_MT_object", _menu_object),
+)
