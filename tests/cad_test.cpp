@@ -7,6 +7,7 @@
 #include <iterator>
 #include <map>
 #include <set>
+#include <sstream>
 
 #include "fixtures.h"
 #include "nurbs_atlas/atlas.h"
@@ -533,12 +534,10 @@ TEST_CASE("regression: seam pcurves broken by the NURBS conversion are rebuilt, 
 
 namespace {
 
-/// The shared CAD model's chart counts at each threshold, every chart within its tolerance and
-/// no fold-over added by sewing.
-std::vector<std::size_t> chartsOverThresholds(const char* name, const std::vector<double>& thresholds) {
-    const std::string path = fixtures::sharedModel(name);
-    if (path.empty()) FAIL("../shared/data/models/" << name << " not found (CI has ../shared)");
-    const CadImport cad = readCad(path);
+/// The CAD model's chart counts at each threshold, every chart within its tolerance and no
+/// fold-over added by sewing.
+std::vector<std::size_t> chartsOverThresholds(const std::string& name, const CadImport& cad,
+                                              const std::vector<double>& thresholds) {
     const std::vector<TextureSurface> own = fixtures::ownTextures(cad.model);
     long ownFolds = 0;  // of the patches' own flattenings (fuselage: 6), which sewing may not add to
     for (std::size_t p = 0; p < own.size(); ++p)  // in whichever orientation the texture mostly keeps
@@ -558,7 +557,31 @@ std::vector<std::size_t> chartsOverThresholds(const char* name, const std::vecto
     return charts;
 }
 
+std::vector<std::size_t> chartsOverThresholds(const char* name, const std::vector<double>& thresholds) {
+    const std::string path = fixtures::sharedModel(name);
+    if (path.empty()) FAIL("../shared/data/models/" << name << " not found (CI has ../shared)");
+    return chartsOverThresholds(name, readCad(path), thresholds);
+}
+
 }  // namespace
+
+// Regression: at t = 0.5 and 1 growing sewed joins whose textures fold between the samples
+// of its quick check (a tiny region of extreme stretch next to a pole): the atlas at t = 1
+// had 121 fold-over samples and L2 11, or the final adjustment cut them again and the chart
+// count rose from 7 at t = 0.3 to 10 at t = 1.
+TEST_CASE("the revolved part: no fold-over at any threshold, and charts never rise with it up to t = 1",
+          "[cad][tolerance]") {
+    const std::string path = tempPath("knob_thresholds.brep");
+    writeCadRevolvedPart(path);
+    const std::vector<double> ts = {0.02, 0.05, 0.1, 0.2, 0.3, 0.5, 1.0};
+    const std::vector<std::size_t> charts = chartsOverThresholds("knob", readCad(path), ts);
+    std::ostringstream list;
+    for (std::size_t k = 0; k < ts.size(); ++k) list << charts[k] << " at " << ts[k] << "; ";
+    INFO("knob: " << list.str());
+    CHECK(std::is_sorted(charts.rbegin(), charts.rend()));
+    CHECK(charts.back() < charts.front());
+    std::filesystem::remove(path);
+}
 
 TEST_CASE("shared CAD models: the threshold decides the charts, never more as it grows, each within it",
           "[cad][shared][tolerance]") {

@@ -83,11 +83,10 @@ TEST_CASE("orientation: a ring whose orientations cannot agree (a Möbius band) 
 TEST_CASE("checks: a patch's share outside the tolerance and its fold-overs, on analytic textures", "[charts][stages]") {
     const Patch sq = flatSquare(0.0, "square");
     const double t = 0.1;
-    SECTION("an isometry keeps the tolerance everywhere and is far from folding") {
+    SECTION("an isometry keeps the tolerance everywhere") {
         const detail::PatchHealth h = detail::patchHealth(sq, scaledTexture(sq, 1.0), 1, t);
         CHECK(h.foldovers == 0);
         CHECK(h.outside == 0.0);
-        CHECK(h.nearestFold == Approx(1.0).epsilon(1e-9));
         CHECK(h.within95 == Approx(0.0).margin(1e-9));
     }
     SECTION("a stretch of 1.08 along u keeps t = 0.1, and its level is 0.08") {
@@ -96,7 +95,6 @@ TEST_CASE("checks: a patch's share outside the tolerance and its fold-overs, on 
         CHECK(h.outside == 0.0);
         CHECK(h.outside2 == Approx(1.0));
         CHECK(h.within95 == Approx(0.08).epsilon(1e-9));
-        CHECK(h.nearestFold == Approx(2 * 1.08 / (1 + 1.08 * 1.08)).epsilon(1e-9));
     }
     SECTION("a stretch of 1.2 leaves all of it outside") {
         CHECK(detail::patchHealth(sq, scaledTexture(sq, 1.2), 1, t).outside == Approx(1.0));
@@ -105,7 +103,6 @@ TEST_CASE("checks: a patch's share outside the tolerance and its fold-overs, on 
         const TextureSurface m = scaledTexture(sq, -1.0);
         const detail::PatchHealth folded = detail::patchHealth(sq, m, 1, t);
         CHECK(folded.foldovers > 100);
-        CHECK(folded.nearestFold == 0.0);
         const detail::PatchHealth mirrored = detail::patchHealth(sq, m, -1, t);
         CHECK(mirrored.foldovers == 0);
         CHECK(mirrored.outside == 0.0);

@@ -3,9 +3,11 @@
 #include "nurbs_atlas/json.h"
 
 #include <algorithm>
+#include <array>
 #include <iterator>
 #include <cmath>
 
+#include "grid_eval.h"
 #include "quadrature.h"
 
 namespace nurbs_atlas {
@@ -239,31 +241,41 @@ void accumulateContinuous(const Patch& patch, const NurbsSurfaceT<2>& texture, D
     std::vector<double> gx, gw;
     detail::gaussLegendre(3, gx, gw);
     const auto polys = trimPolygons(patch);
-    auto cells = [&](const std::vector<double>& knots, int order, int count) {
-        const auto ks = detail::distinctKnots(knots, order, count);
-        const int spans = static_cast<int>(ks.size()) - 1;
-        const int per = std::max(cellsPerSpan, (32 + spans - 1) / spans);
-        std::vector<double> edges;
-        for (int a = 0; a < spans; ++a)
-            for (int i = 0; i < per; ++i) edges.push_back(ks[a] + (ks[a + 1] - ks[a]) * i / per);
-        edges.push_back(ks.back());
-        return edges;
+    const auto eu = detail::cellEdges(s.knotsU, s.orderU, s.countU, cellsPerSpan);
+    const auto ev = detail::cellEdges(s.knotsV, s.orderV, s.countV, cellsPerSpan);
+    // The nodes (3 Gauss–Legendre points per cell) as a grid, inside the trim row by row;
+    // the surface's and the texture's derivatives there on the grid (grid_eval.h); the
+    // samples added in the order of the cells.
+    auto nodes = [&](const std::vector<double>& e) {
+        std::vector<double> x;
+        for (std::size_t a = 0; a + 1 < e.size(); ++a)
+            for (int i = 0; i < 3; ++i) x.push_back(e[a] + (e[a + 1] - e[a]) * gx[i]);
+        return x;
     };
-    const auto eu = cells(s.knotsU, s.orderU, s.countU), ev = cells(s.knotsV, s.orderV, s.countV);
+    const std::vector<double> un = nodes(eu), vn = nodes(ev);
+    const std::size_t nu = un.size();
+    std::vector<char> inside(nu * vn.size(), 1);
+    if (!polys.empty())
+        for (std::size_t j = 0; j < vn.size(); ++j) {
+            const std::vector<char> row = insideTrimRow(polys, un, vn[j]);
+            std::copy(row.begin(), row.end(), inside.begin() + static_cast<long>(j * nu));
+        }
+    std::vector<Eigen::Matrix<double, 3, 2>> JS(inside.size());
+    std::vector<Eigen::Matrix2d> JT(inside.size());
+    detail::forEachJacobian(s, detail::gridBasis(s.knotsU, s.orderU, s.countU, un),
+                            detail::gridBasis(s.knotsV, s.orderV, s.countV, vn), inside,
+                            [&](std::size_t k, const Eigen::Vector3d& du, const Eigen::Vector3d& dv) { JS[k] << du, dv; });
+    detail::forEachJacobian(texture, detail::gridBasis(texture.knotsU, texture.orderU, texture.countU, un),
+                            detail::gridBasis(texture.knotsV, texture.orderV, texture.countV, vn), inside,
+                            [&](std::size_t k, const Eigen::Vector2d& du, const Eigen::Vector2d& dv) { JT[k] << du, dv; });
     for (std::size_t b = 0; b + 1 < ev.size(); ++b)
         for (std::size_t a = 0; a + 1 < eu.size(); ++a) {
             const double hu = eu[a + 1] - eu[a], hv = ev[b + 1] - ev[b];
             for (int j = 0; j < 3; ++j)
                 for (int i = 0; i < 3; ++i) {
-                    const double u = eu[a] + hu * gx[i], v = ev[b] + hv * gx[j];
-                    if (!polys.empty() && !insideTrim(polys, {u, v})) continue;
-                    const SurfacePoint S = s.evaluate(u, v, 1);
-                    const SurfacePointT<2> T = texture.evaluate(u, v, 1);
-                    Eigen::Matrix<double, 3, 2> JS;
-                    JS << S.du, S.dv;
-                    Eigen::Matrix2d JT;
-                    JT << T.du, T.dv;
-                    acc.add(JS, JT, gw[i] * gw[j] * hu * hv, orientation);
+                    const std::size_t k = (b * 3 + j) * nu + a * 3 + i;
+                    if (!inside[k]) continue;
+                    acc.add(JS[k], JT[k], gw[i] * gw[j] * hu * hv, orientation);
                 }
         }
 }

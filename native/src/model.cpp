@@ -216,6 +216,28 @@ bool insideTrim(const std::vector<std::vector<Eigen::Vector2d>>& polygons, const
     return inside;
 }
 
+std::vector<char> insideTrimRow(const std::vector<std::vector<Eigen::Vector2d>>& polygons,
+                                const std::vector<double>& us, double v) {
+    if (polygons.empty()) return std::vector<char>(us.size(), 1);
+    // The crossings insideTrim counts, with its own formula: a point is inside where an odd
+    // number of them lie to its right (q.x < x).
+    std::vector<double> xs;
+    for (const auto& poly : polygons) {
+        const std::size_t n = poly.size();
+        for (std::size_t i = 0, j = n - 1; i < n; j = i++) {
+            const Eigen::Vector2d &a = poly[i], &b = poly[j];
+            if ((a.y() > v) != (b.y() > v)) xs.push_back(a.x() + (v - a.y()) * (b.x() - a.x()) / (b.y() - a.y()));
+        }
+    }
+    std::sort(xs.begin(), xs.end());
+    std::vector<char> out(us.size());
+    for (std::size_t k = 0; k < us.size(); ++k) {
+        const auto right = xs.end() - std::upper_bound(xs.begin(), xs.end(), us[k]);
+        out[k] = (right & 1) != 0;
+    }
+    return out;
+}
+
 double controlDiagonal(const NurbsSurface& s) {
     if (s.points.empty()) return 0.0;
     Eigen::Vector3d lo = s.points[0], hi = s.points[0];

@@ -1,5 +1,6 @@
 #pragma once
 // Internal: Gauss–Legendre quadrature on [0,1] and the distinct knots of a domain.
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -32,6 +33,19 @@ inline std::vector<double> distinctKnots(const std::vector<double>& k, int order
     for (int i = order - 1; i <= count; ++i)
         if (out.empty() || k[i] > out.back()) out.push_back(k[i]);
     return out;
+}
+
+/// The cells of the continuous quadrature along one direction (accumulateContinuous):
+/// `cellsPerSpan` per knot span, at least 32 in all; their edges, in order.
+inline std::vector<double> cellEdges(const std::vector<double>& knots, int order, int count, int cellsPerSpan) {
+    const auto ks = distinctKnots(knots, order, count);
+    const int spans = static_cast<int>(ks.size()) - 1;
+    const int per = std::max(cellsPerSpan, (32 + spans - 1) / spans);
+    std::vector<double> edges;
+    for (int a = 0; a < spans; ++a)
+        for (int i = 0; i < per; ++i) edges.push_back(ks[a] + (ks[a + 1] - ks[a]) * i / per);
+    edges.push_back(ks.back());
+    return edges;
 }
 
 }  // namespace nurbs_atlas::detail

@@ -213,7 +213,7 @@ void adjustCharts(const ChartInputs& in, const AdjustContext& actx, const std::v
         const Adjusted pass = adjustTextures(actx, S.active, grown, adjust, opt.adjustTolerance, opt.adjustRounds, out.textures);
         if (passes++ == 0) fin = pass;
         fin.rounds = std::max(fin.rounds, pass.rounds);
-        const std::vector<char> broken = checks.broken(out.textures, todo, Folds::Quadrature);
+        const std::vector<char> broken = checks.broken(out.textures, todo);
         overlapping = opt.removeOverlaps ? checks.overlapsWithin(out.textures, todo) : std::vector<std::pair<int, int>>{};
         // Closing the gaps can still fold a patch, or overlap two (a fan of patches
         // around a curved pole cannot close): the chart is kept as growing left it, and

@@ -7,18 +7,16 @@
 #include "nurbs_atlas/metrics.h"
 
 #include "charts/stages.h"
+#include "quadrature.h"
 
 namespace nurbs_atlas::detail {
 namespace {
 
 /// How far the map from texture to surface at one sample is from an isometry, as the
 /// smallest tolerance t it keeps: area σ = Γγ within [1/(1+t), 1+t] and angle Γ/γ within
-/// 1+t (Γ ≥ γ its singular values). Infinite where it folds or degenerates.
-double deviation(const Eigen::Matrix<double, 3, 2>& JS, const Eigen::Matrix2d& JT) {
-    const double det = JT.determinant();
-    if (!(std::abs(det) > 0.0)) return std::numeric_limits<double>::infinity();
-    const Eigen::Matrix<double, 3, 2> J = JS * JT.inverse();
-    const Eigen::Matrix2d G = J.transpose() * J;  // eigenvalues Γ², γ²
+/// 1+t (Γ ≥ γ its singular values, G = JᵀJ with eigenvalues Γ², γ²). Infinite where it
+/// degenerates.
+double deviation(const Eigen::Matrix2d& G) {
     const double tr = G.trace(), d = std::max(G.determinant(), 0.0);
     const double disc = std::sqrt(std::max(0.25 * tr * tr - d, 0.0));
     const double big2 = 0.5 * tr + disc, small2 = std::max(0.5 * tr - disc, 0.0);
@@ -78,7 +76,7 @@ Region2 outlineRegion(const PatchBoundary& b, const TextureSurface& t,
 
 }  // namespace
 
-PatchHealth patchHealth(const Patch& patch, const TextureSurface& texture, int orientation, double t, double t2) {
+HealthSamples healthSamples(const Patch& patch, const TextureSurface& texture) {
     const NurbsSurface& s = patch.surface;
     const auto polys = patch.isTrimmed() ? trimPolygons(patch, 8) : std::vector<std::vector<Eigen::Vector2d>>{};
     // Over the trim's box (a trimmed face may keep a small part of its domain).
@@ -88,10 +86,11 @@ PatchHealth patchHealth(const Patch& patch, const TextureSurface& texture, int o
     // every knot span of the texture (a long strip of many spans can fold between the 12),
     // at most 24 of those. The share outside the tolerance: the 12 × 12 cell centres,
     // weighted by their surface area.
-    auto params = [&](const std::array<double, 2>& d, const std::vector<double>& knots) {
+    auto params = [&](const std::array<double, 2>& d, const std::vector<double>& knots, std::vector<double>& x,
+                      std::vector<char>& cell) {
         std::vector<std::pair<double, bool>> ts = {{0.002, false}, {0.02, false}, {0.98, false}, {0.998, false}};
         for (int k = 0; k < 12; ++k) ts.push_back({(k + 0.5) / 12, true});
-        for (auto& x : ts) x.first = d[0] + (d[1] - d[0]) * x.first;
+        for (auto& e : ts) e.first = d[0] + (d[1] - d[0]) * e.first;
         std::vector<double> inSpans;
         for (std::size_t k = 0; k + 1 < knots.size(); ++k) {
             const double a = std::max(knots[k], d[0]), b = std::min(knots[k + 1], d[1]);
@@ -102,40 +101,67 @@ PatchHealth patchHealth(const Patch& patch, const TextureSurface& texture, int o
         for (std::size_t k = 0; k < std::min(room, inSpans.size()); ++k)
             ts.push_back({inSpans[inSpans.size() <= room ? k : k * inSpans.size() / room], false});
         std::sort(ts.begin(), ts.end());
-        return ts;
+        for (const auto& [t, c] : ts) {
+            x.push_back(t);
+            cell.push_back(c);
+        }
     };
-    const auto us = params(du, texture.knotsU), vs = params(dv, texture.knotsV);
+    HealthSamples out;
+    params(du, texture.knotsU, out.u, out.cellU);
+    params(dv, texture.knotsV, out.v, out.cellV);
+    const std::size_t nu = out.u.size();
+    out.used.assign(nu * out.v.size(), 0);
+    out.form.assign(nu * out.v.size(), Eigen::Vector4d::Zero());
+    for (std::size_t j = 0; j < out.v.size(); ++j) {
+        const std::vector<char> inside = insideTrimRow(polys, out.u, out.v[j]);
+        for (std::size_t i = 0; i < nu; ++i) {
+            if (!inside[i]) continue;
+            const SurfacePoint p = s.evaluate(out.u[i], out.v[j], 1);
+            const double dA = p.du.cross(p.dv).norm();
+            if (!(dA > 0.0)) continue;
+            out.used[j * nu + i] = 1;
+            out.form[j * nu + i] = Eigen::Vector4d(p.du.squaredNorm(), p.du.dot(p.dv), p.dv.squaredNorm(), dA);
+        }
+    }
+    out.basisU = gridBasis(texture.knotsU, texture.orderU, texture.countU, out.u);
+    out.basisV = gridBasis(texture.knotsV, texture.orderV, texture.countV, out.v);
+    return out;
+}
+
+PatchHealth patchHealth(const HealthSamples& smp, const TextureSurface& texture, int orientation, double t, double t2) {
     PatchHealth out;
     double all = 0.0, bad = 0.0, bad2 = 0.0;
     std::vector<std::pair<double, double>> devs;  // (deviation, area) per cell
-    for (const auto& [v, vCell] : vs)
-        for (const auto& [u, uCell] : us) {
-            if (patch.isTrimmed() && !insideTrim(polys, {u, v})) continue;
-            const SurfacePoint p = s.evaluate(u, v, 1);
-            const auto tx = texture.evaluate(u, v, 1);
-            Eigen::Matrix<double, 3, 2> JS;
-            JS << p.du, p.dv;
-            Eigen::Matrix2d JT;
-            JT << tx.du, tx.dv;
-            const double dA = p.du.cross(p.dv).norm();
-            if (!(dA > 0.0)) continue;
-            const double det = JT.determinant() * orientation;
-            if (!(det > 0.0)) ++out.foldovers;
-            if (det > 0.0) {
-                // 2Γγ / (Γ² + γ²) of the map from texture to surface, from G = JᵀJ.
-                const Eigen::Matrix<double, 3, 2> J = JS * JT.inverse();
-                const Eigen::Matrix2d G = J.transpose() * J;
-                out.nearestFold = std::min(out.nearestFold, 2.0 * std::sqrt(std::max(G.determinant(), 0.0)) / G.trace());
-            } else {
-                out.nearestFold = 0.0;
-            }
-            if (!(uCell && vCell)) continue;
+    const std::size_t nu = smp.u.size();
+    forEachJacobian(texture, smp.basisU, smp.basisV, smp.used, [&](std::size_t k, const Eigen::Vector2d& tu,
+                                                                  const Eigen::Vector2d& tv) {
+        const Eigen::Vector4d& I = smp.form[k];
+        const double dA = I[3];
+        Eigen::Matrix2d JT;
+        JT << tu, tv;
+        const double det = JT.determinant() * orientation;
+        const bool cell = smp.cellU[k % nu] && smp.cellV[k / nu];
+        if (!(det > 0.0)) {
+            ++out.foldovers;
+            if (!cell) return;
             all += dA;
-            const double dev = det > 0.0 ? deviation(JS, JT) : std::numeric_limits<double>::infinity();
-            if (!(dev <= t)) bad += dA;
-            if (!(dev <= t2)) bad2 += dA;
-            devs.emplace_back(dev, dA);
+            bad += dA;
+            bad2 += dA;
+            devs.emplace_back(std::numeric_limits<double>::infinity(), dA);
+            return;
         }
+        // G = JᵀJ of the map J = J_S J_T⁻¹ from texture to surface: J_T⁻ᵀ (J_Sᵀ J_S) J_T⁻¹.
+        const Eigen::Matrix2d M = JT.inverse();
+        Eigen::Matrix2d form;
+        form << I[0], I[1], I[1], I[2];
+        if (!cell) return;
+        const Eigen::Matrix2d G = M.transpose() * form * M;
+        all += dA;
+        const double dev = deviation(G);
+        if (!(dev <= t)) bad += dA;
+        if (!(dev <= t2)) bad2 += dA;
+        devs.emplace_back(dev, dA);
+    });
     out.outside = all > 0.0 ? bad / all : 0.0;
     out.outside2 = all > 0.0 ? bad2 / all : 0.0;
     std::sort(devs.begin(), devs.end());
@@ -145,8 +171,11 @@ PatchHealth patchHealth(const Patch& patch, const TextureSurface& texture, int o
         kept += dA;
         if (kept >= (1.0 - kOutsideShare) * all) break;
     }
-
     return out;
+}
+
+PatchHealth patchHealth(const Patch& patch, const TextureSurface& texture, int orientation, double t, double t2) {
+    return patchHealth(healthSamples(patch, texture), texture, orientation, t, t2);
 }
 
 Box2 hullOf(const TextureSurface& t) {
@@ -160,9 +189,12 @@ ChartChecks::ChartChecks(const ChartInputs& in, const RigidPlacement& rigid, std
     : in_(in), rigid_(rigid), placements_(placements), springPoints_(springPointsOf(in.g)) {
     const int n = static_cast<int>(in.model.patches.size());
     healthy_.resize(n);
+    samples_.resize(n);
     ownFolds_.assign(n, -1);
+    foldNodes_.resize(n);
     parallelFor(n, in.threads, in.context, [&](int p) {
-        healthy_[p] = patchHealth(in.model.patches[p], rigid.local[p], placements[p].orientation, in.opt.threshold);
+        samples_[p] = healthSamples(in.model.patches[p], rigid.local[p]);
+        healthy_[p] = patchHealth(samples_[p], rigid.local[p], placements[p].orientation, in.opt.threshold);
     });
     // A patch whose own flattening leaves more than kOutsideShare of its area outside the
     // tolerance cannot keep it in any chart: it is reported, and joins one only where that
@@ -173,16 +205,47 @@ ChartChecks::ChartChecks(const ChartInputs& in, const RigidPlacement& rigid, std
     }
 }
 
-long ChartChecks::exactFolds(int p, const TextureSurface& t) const {
-    DistortionAccumulator acc;
-    accumulateContinuous(in_.model.patches[p], t, acc, 4, placements_[p].orientation);
-    return acc.finish().foldovers;
+long ChartChecks::exactFolds(int p, const TextureSurface& t) {
+    FoldNodes& f = foldNodes_[p];
+    const Patch& patch = in_.model.patches[p];
+    if (!f.built) {
+        // accumulateContinuous's nodes: 3 Gauss–Legendre points per cell; a node counts where
+        // it is inside the trim and the surface has area there (the quadrature skips the rest).
+        const NurbsSurface& s = patch.surface;
+        std::vector<double> gx, gw;
+        gaussLegendre(3, gx, gw);
+        auto nodes = [&](const std::vector<double>& e) {
+            std::vector<double> x;
+            for (std::size_t a = 0; a + 1 < e.size(); ++a)
+                for (int i = 0; i < 3; ++i) x.push_back(e[a] + (e[a + 1] - e[a]) * gx[i]);
+            return x;
+        };
+        const std::vector<double> u = nodes(cellEdges(s.knotsU, s.orderU, s.countU, 4));
+        const std::vector<double> v = nodes(cellEdges(s.knotsV, s.orderV, s.countV, 4));
+        const auto polys = trimPolygons(patch);
+        f.counts.assign(u.size() * v.size(), 0);
+        for (std::size_t j = 0; j < v.size(); ++j) {
+            const std::vector<char> inside = insideTrimRow(polys, u, v[j]);
+            for (std::size_t i = 0; i < u.size(); ++i) {
+                if (!inside[i]) continue;
+                const SurfacePoint S = s.evaluate(u[i], v[j], 1);
+                const double dA = S.du.cross(S.dv).norm();
+                f.counts[j * u.size() + i] = dA > 0.0 && std::isfinite(dA);
+            }
+        }
+        f.basisU = gridBasis(t.knotsU, t.orderU, t.countU, u);
+        f.basisV = gridBasis(t.knotsV, t.orderV, t.countV, v);
+        f.built = true;
+    }
+    const double orientation = placements_[p].orientation;
+    long folds = 0;
+    forEachJacobian(t, f.basisU, f.basisV, f.counts, [&](std::size_t, const Eigen::Vector2d& tu, const Eigen::Vector2d& tv) {
+        folds += orientation * (tu.x() * tv.y() - tu.y() * tv.x()) < 0.0;
+    });
+    return folds;
 }
 
-// Fold-overs are also counted by the quadrature the atlas reports (accumulateContinuous)
-// where the samples come near one (`folds`), so that no fold-over sewing adds gets past.
-std::vector<char> ChartChecks::broken(const std::vector<TextureSurface>& tex, const std::vector<std::vector<int>>& groups,
-                                      Folds folds) {
+std::vector<char> ChartChecks::broken(const std::vector<TextureSurface>& tex, const std::vector<std::vector<int>>& groups) {
     const double t = in_.opt.threshold;
     std::vector<int> list;
     for (const auto& grp : groups)
@@ -191,19 +254,15 @@ std::vector<char> ChartChecks::broken(const std::vector<TextureSurface>& tex, co
     parallelFor(static_cast<int>(list.size()), in_.threads, in_.context, [&](int i) {
         const int p = list[i];
         const bool beyond = placements_[p].beyondTolerance;
-        const PatchHealth h = patchHealth(in_.model.patches[p], tex[p], placements_[p].orientation, t,
+        const PatchHealth h = patchHealth(samples_[p], tex[p], placements_[p].orientation, t,
                                           beyond ? healthy_[p].within95 : 0.0);
         // A patch beyond the tolerance keeps both its share within it and its own 95 % level.
         broken[p] = h.foldovers > healthy_[p].foldovers ||
                     (beyond ? h.outside > healthy_[p].outside + kBeyondSlack || h.outside2 > kOutsideShare + kBeyondSlack
                             : h.outside > kOutsideShare);
-        // The quadrature only where the samples come near a fold (2 det / |J|² below
-        // kNearFold), and in the final check also where they show sewing pushing more of
-        // the patch outside the tolerance: a patch that keeps its own flattening's shape
-        // everywhere sampled does not fold between the samples.
-        const bool near = h.nearestFold < kNearFold;
-        if (!broken[p] && folds != Folds::Sampled &&
-            (near || (folds == Folds::Quadrature && h.outside > healthy_[p].outside))) {
+        // Fold-overs at the reported quadrature's nodes too: sewing can fold a tiny region
+        // of extreme stretch (next to a pole) between the samples, where they show nothing.
+        if (!broken[p]) {
             if (ownFolds_[p] < 0) ownFolds_[p] = exactFolds(p, rigid_.local[p]);
             broken[p] = exactFolds(p, tex[p]) > ownFolds_[p];
         }

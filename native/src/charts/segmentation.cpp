@@ -187,7 +187,7 @@ std::vector<TextureSurface> growCharts(const ChartInputs& in, const AdjustContex
             relaxChart(g, window, springsOf(window, inWindow), energy, placedOrientation, bound,
                                RelaxOptions{}, grown);
             adjustTextures(actx, S.active, grown, {window}, kTrialTolerance, kTrialRounds, grown);
-            const std::vector<char> bad = checks.broken(grown, {window}, Folds::NearFold);
+            const std::vector<char> bad = checks.broken(grown, {window});
             bool ok = std::none_of(window.begin(), window.end(), [&](int p) { return bad[p] != 0; });
             if (ok && opt.removeOverlaps) ok = !overlapsNear(grown, grp, inWindow, Y, X != Y);
             for (int p : window) inWindow[p] = 0;

@@ -20,6 +20,7 @@
 #include "nurbs_atlas/charts.h"
 
 #include "charts/relax.h"
+#include "grid_eval.h"
 #include "polygon.h"
 
 namespace nurbs_atlas::detail {
@@ -34,10 +35,6 @@ constexpr double kOutsideShare = 0.05;
 /// chart only where at most this much more of its area ends outside it, and outside the
 /// level its own flattening keeps on all but kOutsideShare of its area.
 constexpr double kBeyondSlack = 0.01;
-/// Where the fold check's samples show a map this near a fold (2Γγ / (Γ² + γ²), 1 for a
-/// conformal map; 0.5 is an angle distortion of 3.7), fold-overs are counted with the
-/// reported quadrature too.
-constexpr double kNearFold = 0.5;
 
 inline double wrapAngle(double a) {
     a = std::fmod(a + kPi, 2.0 * kPi);
@@ -119,16 +116,26 @@ RigidPlacement placePatches(const ChartInputs& in, const std::vector<TextureSurf
 struct PatchHealth {
     long foldovers = 0;
     double outside = 0.0;  ///< share of the patch's surface area outside the tolerance
-    /// The least of 2Γγ / (Γ² + γ²) over the samples (Γ ≥ γ the singular values of the map
-    /// from texture to surface; 1 where it is conformal, 0 at a fold): how near the texture
-    /// comes to folding between the samples.
-    double nearestFold = 1.0;
     double outside2 = 0.0;  ///< the share outside the second tolerance t2
     double within95 = 0.0;  ///< the smallest tolerance all but kOutsideShare of the area keeps
 };
 
+/// patchHealth's samples of one patch with what does not depend on the texture (every
+/// texture of a patch shares its knots and weights): built once per patch.
+struct HealthSamples {
+    std::vector<double> u, v;           ///< sample parameters along each direction
+    std::vector<char> cellU, cellV;     ///< whether a parameter is a cell centre (weighted for the share)
+    std::vector<char> used;             ///< per sample (v-major): inside the trim, the surface of area there
+    std::vector<Eigen::Vector4d> form;  ///< per sample: the surface's first fundamental form E, F, G and its area element
+    GridBasis basisU, basisV;
+};
+
+HealthSamples healthSamples(const Patch& patch, const TextureSurface& texture);
+
 /// Fold-overs of a texture and the share of the patch's area outside the tolerance t
 /// (a quick check on a fixed set of samples, not the reported metric).
+PatchHealth patchHealth(const HealthSamples& samples, const TextureSurface& texture, int orientation, double t,
+                        double t2 = 0.0);
 PatchHealth patchHealth(const Patch& patch, const TextureSurface& texture, int orientation, double t,
                         double t2 = 0.0);
 
@@ -141,11 +148,6 @@ using SpringPoints = std::vector<std::vector<std::vector<std::vector<Eigen::Vect
 /// The box of a texture's control points, which holds the texture.
 Box2 hullOf(const TextureSurface& t);
 
-/// How the fold check counts fold-overs: on the samples only; also by the reported
-/// quadrature where the samples come near a fold; and, besides, where sewing pushes more
-/// of the patch outside the tolerance (the final check).
-enum class Folds { Sampled, NearFold, Quadrature };
-
 /// The tolerance, fold-over and overlap tests of sewn charts, against each patch as flattened.
 class ChartChecks {
 public:
@@ -155,10 +157,11 @@ public:
                 ChartStats& stats);
 
     /// Which patches of the multi-patch `groups` the textures fold (more than their own
-    /// flattening does), or deform beyond the tolerance on more than kOutsideShare of their
-    /// area (a patch beyond the tolerance: more than it was, kBeyondSlack); the rest 0.
-    std::vector<char> broken(const std::vector<TextureSurface>& tex, const std::vector<std::vector<int>>& groups,
-                             Folds folds);
+    /// flattening does, at the nodes of the quadrature the atlas reports: growing and the
+    /// final adjustment test the same), or deform beyond the tolerance on more than
+    /// kOutsideShare of their area (a patch beyond the tolerance: more than it was,
+    /// kBeyondSlack); the rest 0.
+    std::vector<char> broken(const std::vector<TextureSurface>& tex, const std::vector<std::vector<int>>& groups);
     /// Of the `candidates` (pairs of patches of one chart), those whose outlines overlap in
     /// `tex`: the exact intersection area of the trimmed outlines, two outlines counting as
     /// one seam within the band of their widest sewn gap. Only the candidates are outlined.
@@ -170,13 +173,25 @@ public:
 
 private:
     double band(const std::vector<TextureSurface>& tex, int p, int q) const;
-    long exactFolds(int p, const TextureSurface& t) const;
+    /// Fold-overs of texture `t` of patch p at the nodes of the quadrature the atlas reports
+    /// (accumulateContinuous, 4 cells per span): the same count, from the texture alone.
+    long exactFolds(int p, const TextureSurface& t);
+
+    /// Of one patch, the nodes of that quadrature where it counts (inside the trim, the
+    /// surface of non-zero area): built once, when first needed.
+    struct FoldNodes {
+        std::vector<char> counts;  ///< per node (v-major): whether it is counted
+        GridBasis basisU, basisV;  ///< the texture's basis at the nodes
+        bool built = false;
+    };
 
     const ChartInputs& in_;
     const RigidPlacement& rigid_;
     const std::vector<PatchPlacement>& placements_;
-    std::vector<PatchHealth> healthy_;  ///< per patch as flattened
+    std::vector<HealthSamples> samples_;  ///< per patch: patchHealth's samples
+    std::vector<PatchHealth> healthy_;    ///< per patch as flattened
     std::vector<long> ownFolds_;        ///< per patch: its own flattening's fold-overs by the quadrature, once needed
+    std::vector<FoldNodes> foldNodes_;  ///< per patch, once needed
     SpringPoints springPoints_;
 };
 
