@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -297,4 +298,33 @@ TEST_CASE("keptDomain: the domain clipped to the outer trim loops' box, holes ig
     CHECK(kept[0][1] == Approx(0.6));
     CHECK(kept[1][0] == Approx(0.1));
     CHECK(kept[1][1] == Approx(0.7));
+}
+
+TEST_CASE("a row of trim tests at once answers as the point test, at polygon vertices too", "[model]") {
+    int trimmed = 0, points = 0;
+    for (const Model& m : {filletedBox(2.0, 1.4, 0.8, 0.25, 0.25), demoModel()})
+        for (const Patch& patch : m.patches) {
+            if (!patch.isTrimmed()) continue;
+            ++trimmed;
+            const auto polys = trimPolygons(patch);
+            const auto du = patch.surface.domainU(), dv = patch.surface.domainV();
+            std::vector<double> rows, us;
+            for (int k = 0; k <= 40; ++k) {
+                rows.push_back(dv[0] + (dv[1] - dv[0]) * k / 40.0);
+                us.push_back(du[0] + (du[1] - du[0]) * k / 40.0);
+            }
+            for (const auto& poly : polys)  // rows through vertices, points on them
+                for (std::size_t k = 0; k < poly.size(); k += 3) {
+                    rows.push_back(poly[k].y());
+                    us.push_back(poly[k].x());
+                }
+            std::sort(us.begin(), us.end());
+            for (double v : rows) {
+                const std::vector<char> row = insideTrimRow(polys, us, v);
+                for (std::size_t i = 0; i < us.size(); ++i, ++points)
+                    if ((row[i] != 0) != insideTrim(polys, {us[i], v})) FAIL("differs at (" << us[i] << ", " << v << ")");
+            }
+        }
+    CHECK(trimmed > 0);
+    CHECK(points > 1000);
 }

@@ -1,8 +1,10 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
+#include "grid_eval.h"
 #include "nurbs_atlas/shapes.h"
 
 using namespace nurbs_atlas;
@@ -294,4 +296,31 @@ TEST_CASE("knot insertion leaves the surface exactly as it was", "[nurbs]") {
             const double u = before.domainU()[1] * i / 20.0, v = before.domainV()[1] * j / 20.0;
             CHECK((s.evaluatePoint(u, v) - before.evaluatePoint(u, v)).norm() < 1e-13);
         }
+}
+
+TEST_CASE("derivatives on a grid (grid_eval.h) equal the surface's own evaluation", "[nurbs]") {
+    // A rational patch (a torus piece) and a texture of a patch with inserted knots.
+    NurbsSurface s = revolve(arcProfile({2.0, 0.0}, 0.7, -1.2, 1.4), 0.3, 2.1);
+    insertKnot(s, true, 0.37 * (s.domainU()[0] + s.domainU()[1]));
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> U(0.0, 1.0);
+    std::vector<double> us = {s.domainU()[0], s.domainU()[1]}, vs = {s.domainV()[0], s.domainV()[1]};
+    for (int k = 0; k < 9; ++k) {
+        us.push_back(s.domainU()[0] + (s.domainU()[1] - s.domainU()[0]) * U(rng));
+        vs.push_back(s.domainV()[0] + (s.domainV()[1] - s.domainV()[0]) * U(rng));
+    }
+    std::sort(us.begin(), us.end());
+    std::vector<char> use(us.size() * vs.size(), 1);
+    use[5] = 0;  // a node left out is not visited
+    int visited = 0;
+    detail::forEachJacobian(s, detail::gridBasis(s.knotsU, s.orderU, s.countU, us),
+                            detail::gridBasis(s.knotsV, s.orderV, s.countV, vs), use,
+                            [&](std::size_t k, const Eigen::Vector3d& du, const Eigen::Vector3d& dv) {
+                                ++visited;
+                                CHECK(k != 5);
+                                const SurfacePoint p = s.evaluate(us[k % us.size()], vs[k / us.size()], 1);
+                                CHECK((du - p.du).norm() <= 1e-12 * (1.0 + p.du.norm()));
+                                CHECK((dv - p.dv).norm() <= 1e-12 * (1.0 + p.dv.norm()));
+                            });
+    CHECK(visited == static_cast<int>(use.size()) - 1);
 }
