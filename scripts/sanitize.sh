@@ -18,4 +18,4 @@ cd "$root/build-san"
 # The threshold sweeps build several whole atlases per model, code the other atlas tests already
 # run under the sanitizers; slowed down by them they cost minutes, so they run in the release build.
 /usr/bin/ctest -j "$(nproc)" --output-on-failure --no-tests=error \
-      -E "threshold decides the charts|chart count never rises with the threshold" "$@"
+      -E "threshold decides the charts|chart count never rises with the threshold|no fold-over at any threshold" "$@"

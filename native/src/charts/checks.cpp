@@ -171,7 +171,19 @@ PatchHealth patchHealth(const HealthSamples& smp, const TextureSurface& texture,
         kept += dA;
         if (kept >= (1.0 - kOutsideShare) * all) break;
     }
+    out.deviations.resize(devs.size());
+    out.tail.assign(devs.size() + 1, 0.0);
+    for (std::size_t i = devs.size(); i-- > 0;) {
+        out.deviations[i] = devs[i].first;
+        out.tail[i] = out.tail[i + 1] + (all > 0.0 ? devs[i].second / all : 0.0);
+    }
     return out;
+}
+
+double PatchHealth::outsideAt(double s) const {
+    // Samples whose deviation is not within s (dev > s, or infinite): those past the last ≤ s.
+    const auto first = std::upper_bound(deviations.begin(), deviations.end(), s) - deviations.begin();
+    return tail[static_cast<std::size_t>(first)];
 }
 
 PatchHealth patchHealth(const Patch& patch, const TextureSurface& texture, int orientation, double t, double t2) {
@@ -186,22 +198,33 @@ Box2 hullOf(const TextureSurface& t) {
 
 ChartChecks::ChartChecks(const ChartInputs& in, const RigidPlacement& rigid, std::vector<PatchPlacement>& placements,
                          ChartStats& stats)
-    : in_(in), rigid_(rigid), placements_(placements), springPoints_(springPointsOf(in.g)) {
+    : in_(in), rigid_(rigid), placements_(placements), stats_(stats), t_(in.opt.threshold),
+      springPoints_(springPointsOf(in.g)) {
     const int n = static_cast<int>(in.model.patches.size());
-    healthy_.resize(n);
     samples_.resize(n);
     ownFolds_.assign(n, -1);
     foldNodes_.resize(n);
-    parallelFor(n, in.threads, in.context, [&](int p) {
-        samples_[p] = healthSamples(in.model.patches[p], rigid.local[p]);
-        healthy_[p] = patchHealth(samples_[p], rigid.local[p], placements[p].orientation, in.opt.threshold);
+    parallelFor(n, in.threads, in.context, [&](int p) { samples_[p] = healthSamples(in.model.patches[p], rigid.local[p]); });
+    setTolerance(t_);
+}
+
+void ChartChecks::setTolerance(double t, const std::vector<double>& later) {
+    t_ = t;
+    levels_ = {t};
+    for (double s : later)
+        if (s > t) levels_.push_back(s);
+    const int n = static_cast<int>(in_.model.patches.size());
+    healthy_.resize(n);
+    parallelFor(n, in_.threads, in_.context, [&](int p) {
+        healthy_[p] = patchHealth(samples_[p], rigid_.local[p], placements_[p].orientation, t);
     });
     // A patch whose own flattening leaves more than kOutsideShare of its area outside the
     // tolerance cannot keep it in any chart: it is reported, and joins one only where that
-    // leaves it as it was (kBeyondSlack).
+    // leaves it about as it was (broken()).
+    stats_.patchesBeyondTolerance = 0;
     for (int p = 0; p < n; ++p) {
-        placements[p].beyondTolerance = healthy_[p].outside > kOutsideShare;
-        stats.patchesBeyondTolerance += placements[p].beyondTolerance;
+        placements_[p].beyondTolerance = healthy_[p].outside > kOutsideShare;
+        stats_.patchesBeyondTolerance += placements_[p].beyondTolerance;
     }
 }
 
@@ -245,27 +268,40 @@ long ChartChecks::exactFolds(int p, const TextureSurface& t) {
     return folds;
 }
 
-std::vector<char> ChartChecks::broken(const std::vector<TextureSurface>& tex, const std::vector<std::vector<int>>& groups) {
-    const double t = in_.opt.threshold;
+std::vector<char> ChartChecks::broken(const std::vector<TextureSurface>& tex, const std::vector<std::vector<int>>& groups,
+                                      std::vector<double>* need) {
+    const double t = t_;
+    constexpr double kNever = std::numeric_limits<double>::infinity();
     std::vector<int> list;
     for (const auto& grp : groups)
         if (grp.size() > 1) list.insert(list.end(), grp.begin(), grp.end());
     std::vector<char> broken(in_.model.patches.size(), 0);
+    if (need) need->assign(in_.model.patches.size(), 0.0);
     parallelFor(static_cast<int>(list.size()), in_.threads, in_.context, [&](int i) {
         const int p = list[i];
         const bool beyond = placements_[p].beyondTolerance;
         const PatchHealth h = patchHealth(samples_[p], tex[p], placements_[p].orientation, t,
                                           beyond ? healthy_[p].within95 : 0.0);
-        // A patch beyond the tolerance keeps both its share within it and its own 95 % level.
-        broken[p] = h.foldovers > healthy_[p].foldovers ||
-                    (beyond ? h.outside > healthy_[p].outside + kBeyondSlack || h.outside2 > kOutsideShare + kBeyondSlack
-                            : h.outside > kOutsideShare);
+        // A patch beyond the tolerance keeps its own 95 % level, and at this and every later
+        // tolerance below that level about the share within it its own flattening keeps. Once
+        // a later tolerance reaches the level the patch passes the ordinary test with the same
+        // textures: a join that passes now passes at every later tolerance.
+        bool within = beyond ? h.outside2 <= kOutsideShare : h.outside <= kOutsideShare;
+        if (beyond)
+            for (double s : levels_) {
+                if (!(s < healthy_[p].within95)) break;
+                within = within && h.outsideAt(s) <= healthy_[p].outsideAt(s) + kBeyondSlack;
+            }
+        broken[p] = h.foldovers > healthy_[p].foldovers || !within;
         // Fold-overs at the reported quadrature's nodes too: sewing can fold a tiny region
         // of extreme stretch (next to a pole) between the samples, where they show nothing.
+        bool folds = h.foldovers > healthy_[p].foldovers;
         if (!broken[p]) {
             if (ownFolds_[p] < 0) ownFolds_[p] = exactFolds(p, rigid_.local[p]);
-            broken[p] = exactFolds(p, tex[p]) > ownFolds_[p];
+            folds = exactFolds(p, tex[p]) > ownFolds_[p];
+            broken[p] = folds;
         }
+        if (need) (*need)[p] = folds ? kNever : beyond && !within ? 0.0 : h.within95;
     });
     return broken;
 }

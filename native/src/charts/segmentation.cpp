@@ -1,6 +1,7 @@
 // Stage 5 of buildCharts: charts grown from single patches, seam by seam (stages.h).
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <tuple>
 
 #include "charts/stages.h"
@@ -16,6 +17,9 @@ constexpr int kTrialRounds = 10;
 constexpr double kRankTie = 1e-5;
 /// How many sewn seams around the seams a growing trial sews its relaxation reaches.
 constexpr std::size_t kWindow = 2;
+/// The tolerances growing passes through below the threshold, a 1-2-5 series: charts grow
+/// at each in turn, then at the threshold itself.
+constexpr double kLadder[] = {0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0};
 
 }  // namespace
 
@@ -125,6 +129,19 @@ std::vector<TextureSurface> growCharts(const ChartInputs& in, const AdjustContex
         // the window's patches for the tolerance, and their outlines (and Y's) against the
         // whole chart for overlaps.
         std::vector<char> inWindow(n, 0);
+        // Per chart label, how many joins (and slits sewn) it has taken: a trial of the same
+        // seam between the same two charts at the same versions repeats one exactly. Per seam
+        // its last failed trial: the charts and versions, and the least tolerance at which
+        // that trial could have passed (infinite: a fold or an overlap, which no tolerance
+        // mends).
+        std::vector<long> version(n, 0);
+        struct Failed {
+            int x = -1, y = -1;
+            long vx = -1, vy = -1;
+            double need = 0.0;
+        };
+        std::vector<Failed> failed(ns);
+        std::vector<double> need;
         auto trySew = [&](int k, int X, int Y) {
             const Seam& sm = g.seams[k];
             ++out.stats.trials;
@@ -187,16 +204,23 @@ std::vector<TextureSurface> growCharts(const ChartInputs& in, const AdjustContex
             relaxChart(g, window, springsOf(window, inWindow), energy, placedOrientation, bound,
                                RelaxOptions{}, grown);
             adjustTextures(actx, S.active, grown, {window}, kTrialTolerance, kTrialRounds, grown);
-            const std::vector<char> bad = checks.broken(grown, {window});
+            const std::vector<char> bad = checks.broken(grown, {window}, &need);
             bool ok = std::none_of(window.begin(), window.end(), [&](int p) { return bad[p] != 0; });
-            if (ok && opt.removeOverlaps) ok = !overlapsNear(grown, grp, inWindow, Y, X != Y);
+            double least = 0.0;
+            for (int p : window) least = std::max(least, need[p]);
+            if (ok && opt.removeOverlaps) {
+                ok = !overlapsNear(grown, grp, inWindow, Y, X != Y);
+                if (!ok) least = std::numeric_limits<double>::infinity();
+            }
             for (int p : window) inWindow[p] = 0;
             if (ok) {
                 for (int p : memberOf[Y]) compOf[p] = X;
                 if (X != Y) memberOf[Y].clear();
                 memberOf[X] = std::move(grp);
+                ++version[X];
                 return true;
             }
+            failed[k] = {X, Y, version[X], version[Y], least};
             out.seamStates[k] = SeamState::CutSegmentation;
             for (int id : sm.springs) S.active[id] = 0;
             for (auto& [p, t] : saved) grown[p] = std::move(t);
@@ -204,13 +228,33 @@ std::vector<TextureSurface> growCharts(const ChartInputs& in, const AdjustContex
         };
         // Charts join along one seam at a time, so that a chart is never closed around a
         // hole before it has taken in what it can (a chart may keep slits for a while); every
-        // seam between two charts is tried in turn. Then the slits are sewn where their chart
-        // keeps the tolerance closed.
-        for (int k : order) {
-            const int X = std::min(compOf[g.seams[k].a], compOf[g.seams[k].b]);
-            const int Y = std::max(compOf[g.seams[k].a], compOf[g.seams[k].b]);
-            if (X != Y) trySew(k, X, Y);
-            if (context) context->throwIfCancelled();
+        // seam between two charts is tried in turn. The tolerance rises through kLadder to
+        // the threshold, each pass starting from the charts the last one left: the charts at
+        // a threshold are those at every smaller tolerance of the ladder, grown further, so
+        // that a larger threshold never gives more (an early join that a larger tolerance
+        // lets through cannot keep later joins of the smaller one from passing). A seam
+        // whose last trial joined the same charts as they are still is tried again only
+        // where the tolerance has risen to what that trial needed. Then the slits are sewn
+        // where their chart keeps the tolerance closed.
+        // Progress: one unit per seam, as the first pass reaches it.
+        if (context) context->advance(ns - static_cast<long>(order.size()));
+        std::vector<double> ladder;
+        for (double r : kLadder)
+            if (r < opt.threshold * (1.0 - 1e-9)) ladder.push_back(r);
+        ladder.push_back(opt.threshold);
+        for (std::size_t i = 0; i < ladder.size(); ++i) {
+            const double r = ladder[i];
+            checks.setTolerance(r, std::vector<double>(ladder.begin() + static_cast<long>(i) + 1, ladder.end()));
+            for (int k : order) {
+                if (i == 0 && context) context->advance();
+                const int X = std::min(compOf[g.seams[k].a], compOf[g.seams[k].b]);
+                const int Y = std::max(compOf[g.seams[k].a], compOf[g.seams[k].b]);
+                if (X == Y) continue;
+                const Failed& f = failed[k];
+                if (f.x == X && f.y == Y && f.vx == version[X] && f.vy == version[Y] && !(f.need <= r)) continue;
+                trySew(k, X, Y);
+                if (context) context->throwIfCancelled();
+            }
         }
         for (int k : order) {
             const int X = compOf[g.seams[k].a];

@@ -32,8 +32,7 @@ constexpr double kPi = 3.14159265358979323846;
 /// inside, besides what its own flattening already leaves outside).
 constexpr double kOutsideShare = 0.05;
 /// A patch whose own flattening leaves more than kOutsideShare outside the tolerance joins a
-/// chart only where at most this much more of its area ends outside it, and outside the
-/// level its own flattening keeps on all but kOutsideShare of its area.
+/// chart only where at most this much more of its area ends outside the tolerance.
 constexpr double kBeyondSlack = 0.01;
 
 inline double wrapAngle(double a) {
@@ -118,6 +117,11 @@ struct PatchHealth {
     double outside = 0.0;  ///< share of the patch's surface area outside the tolerance
     double outside2 = 0.0;  ///< the share outside the second tolerance t2
     double within95 = 0.0;  ///< the smallest tolerance all but kOutsideShare of the area keeps
+    std::vector<double> deviations;  ///< per cell sample, ascending: the tolerance it keeps
+    std::vector<double> tail;        ///< tail[i]: the share of the area of samples i, i + 1, …
+
+    /// The share of the area outside tolerance s (outside at t is outside(t)).
+    double outsideAt(double s) const;
 };
 
 /// patchHealth's samples of one patch with what does not depend on the texture (every
@@ -156,12 +160,25 @@ public:
     ChartChecks(const ChartInputs& in, const RigidPlacement& rigid, std::vector<PatchPlacement>& placements,
                 ChartStats& stats);
 
+    /// The tolerance the checks test (the threshold to begin with), and the larger ones the
+    /// charts will still be tested at (`later`, ascending: the rest of the ladder and the
+    /// threshold): re-measures every patch as flattened against them and marks those beyond
+    /// the tolerance again.
+    void setTolerance(double t, const std::vector<double>& later = {});
+    double tolerance() const { return t_; }
+
     /// Which patches of the multi-patch `groups` the textures fold (more than their own
     /// flattening does, at the nodes of the quadrature the atlas reports: growing and the
     /// final adjustment test the same), or deform beyond the tolerance on more than
-    /// kOutsideShare of their area (a patch beyond the tolerance: more than it was,
-    /// kBeyondSlack); the rest 0.
-    std::vector<char> broken(const std::vector<TextureSurface>& tex, const std::vector<std::vector<int>>& groups);
+    /// kOutsideShare of their area; the rest 0. A patch beyond the tolerance keeps the level
+    /// its own flattening keeps on all but kOutsideShare of its area, and at the tolerance and
+    /// each later one below that level at most kBeyondSlack more of its area outside than its
+    /// own flattening: a join that passes passes at every later tolerance too. With `need`,
+    /// per patch of the groups the least tolerance at which its test passes with the same
+    /// textures: its level on all but kOutsideShare of its area, infinite where it folds, 0
+    /// (unknown) for a patch beyond the tolerance that fails.
+    std::vector<char> broken(const std::vector<TextureSurface>& tex, const std::vector<std::vector<int>>& groups,
+                             std::vector<double>* need = nullptr);
     /// Of the `candidates` (pairs of patches of one chart), those whose outlines overlap in
     /// `tex`: the exact intersection area of the trimmed outlines, two outlines counting as
     /// one seam within the band of their widest sewn gap. Only the candidates are outlined.
@@ -187,7 +204,10 @@ private:
 
     const ChartInputs& in_;
     const RigidPlacement& rigid_;
-    const std::vector<PatchPlacement>& placements_;
+    std::vector<PatchPlacement>& placements_;
+    ChartStats& stats_;
+    double t_;
+    std::vector<double> levels_;  ///< t_ and the later tolerances
     std::vector<HealthSamples> samples_;  ///< per patch: patchHealth's samples
     std::vector<PatchHealth> healthy_;    ///< per patch as flattened
     std::vector<long> ownFolds_;        ///< per patch: its own flattening's fold-overs by the quadrature, once needed
