@@ -120,10 +120,18 @@ def pictures(bench, folder):
         fig, axes = plt.subplots(1, 2, figsize=(11, 3.6))
         width = 0.8 / len(series)
         x = np.arange(len(labels))
-        for ax, key, title in ((axes[0], "area_histogram", "area distortion max(σ, 1/σ)"),
-                               (axes[1], "angle_histogram", "angle distortion Γ/γ")):
+        within = m["ours"].get("within_tolerance", {})
+        t = within.get("threshold")
+        for ax, key, share, title in ((axes[0], "area_histogram", "area", "area distortion max(σ, 1/σ)"),
+                                      (axes[1], "angle_histogram", "angle", "angle distortion Γ/γ")):
             for i, (name, row) in enumerate(series):
                 ax.bar(x + (i - (len(series) - 1) / 2) * width, row[key], width, label=name)
+            if t:
+                # The threshold's tolerance 1 + t (paper Fig. 7's red line): bar k spans
+                # [edges[k], edges[k+1]) and is centred at k, the edges being evenly spaced.
+                step = edges[1] - edges[0]
+                ax.axvline((1.0 + t - edges[0]) / step - 0.5, color="red", linewidth=1.2,
+                           label=f"tolerance 1 + {t:g}: ours {within[share]:.1%} within")
             ax.set_xticks(x[::4])
             ax.set_xticklabels(labels[::4])
             ax.set_ylabel("share of surface area")
@@ -324,8 +332,8 @@ def markdown(bench):
         lines += ["", "## Failures", ""] + [f"- {f['name']}: {f['error']}" for f in bench["failures"]]
     lines += ["", "## Pictures", ""]
     if bench.get("pictures"):
-        lines.append("`pictures/NAME_histograms.png` (area and angle distortion, ours against LSCM and ABF on the same "
-                     "charts), `pictures/NAME_layout.png` (our atlas), `pictures/NAME_render.png` (a colour grid "
+        lines.append("`pictures/NAME_histograms.png` (area and angle distortion, ours against LSCM and ABF on the same charts, the "
+                     "threshold's tolerance in red), `pictures/NAME_layout.png` (our atlas), `pictures/NAME_render.png` (a colour grid "
                      "through our UVs, Cycles), `pictures/scaling.png`.")
     else:
         lines.append("matplotlib is missing (Debian: python3-matplotlib): no histograms or scaling plot.")

@@ -143,7 +143,33 @@ def test_one_precedence(c):
             setattr(p, name, value)
 
 
+def test_result_figures(c):
+    """The panel's figures: the share within ¼ … 4 times the threshold, rising, the threshold's
+    own in the middle; texel density from the texture size, the atlas's scale and the scene's
+    unit; and while an atlas is being made, Generate waits and says why."""
+    cylinder_scene()
+    bpy.context.scene.unit_settings.scale_length = 0.5  # 1 unit = 0.5 m
+    bpy.ops.nurbs_atlas.generate(threshold=0.1, texture_size=512, resolution=4)
+    s = bpy.context.scene.nurbs_atlas
+    area, angle = list(s.last_area_levels), list(s.last_angle_levels)
+    c.check(area == sorted(area) and angle == sorted(angle), f"cumulative: {area}, {angle}")
+    c.check(abs(area[2] - s.last_within_area) < 1e-6 and abs(angle[2] - s.last_within_angle) < 1e-6,
+            f"the threshold's share in the middle: {area[2]} / {s.last_within_area}")
+    ob = atlases()[-1]
+    expected = 512 * stored(ob)["atlas_scale"] / (1000.0 * 0.5)
+    c.check(abs(s.last_texel_density - expected) < 1e-6 * expected, f"texel density {s.last_texel_density} px/mm, {expected}")
+    from nurbs_atlas import operators
+    c.check(not operators.RUNNING, "no job left running")
+    operators.RUNNING["atlas"] = ("charts", 40)
+    try:
+        ob.select_set(True)
+        c.check(not bpy.ops.nurbs_atlas.generate.poll(), "Generate waits while an atlas is being made")
+    finally:
+        operators.RUNNING.clear()
+
+
 c = harness.Checks()
-for t in (test_menus, test_disabled_button_says_why, test_generate_on_an_atlas, test_one_precedence):
+for t in (test_menus, test_disabled_button_says_why, test_generate_on_an_atlas, test_one_precedence,
+          test_result_figures):
     c.run(t)
 c.finish()

@@ -3,9 +3,13 @@
 // properties the issue asks for, checked on the tessellated UVs independently.
 #include <catch2/catch.hpp>
 
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <functional>
 #include <set>
+#include <string>
+#include <thread>
 
 #include "fixtures.h"
 #include "nurbs_atlas/atlas.h"
@@ -279,6 +283,8 @@ TEST_CASE("the threshold decides the charts: never more as it grows, each within
             INFO(name << " at t = " << t << ": " << a.charts.size() << " charts");
             CHECK(a.overall.foldovers == 0);
             CHECK(a.chartStats.overlapsWithinCharts == 0);
+            // Growing and the final check test the same: a chart as grown passes it.
+            CHECK(a.chartStats.adjustmentCuts == 0);
             fixtures::checkChartsWithinTolerance(model, own, a, t);
         }
         INFO(name << ": charts at t = 0.02, 0.05, 0.1, 0.2, 0.5: " << charts[0] << " " << charts[1] << " " << charts[2]
@@ -311,4 +317,31 @@ TEST_CASE("developable rings are one chart at any threshold; a sphere's octants 
     INFO("sphere charts at t = 0.02, 0.05, 0.1, 0.2, 0.5: " << sphereCharts[0] << " " << sphereCharts[1] << " " << sphereCharts[2] << " " << sphereCharts[3] << " " << sphereCharts[4]);
     CHECK(std::is_sorted(sphereCharts.rbegin(), sphereCharts.rend()));
     CHECK(sphereCharts.back() < sphereCharts.front());
+}
+
+TEST_CASE("progress only rises, through named stages, to 1", "[charts][atlas]") {
+    RunContext ctx(1);
+    std::atomic<bool> done{false};
+    std::vector<std::pair<std::string, double>> seen;
+    std::thread watcher([&] {
+        while (!done.load()) {
+            seen.emplace_back(ctx.stage(), ctx.progress());
+            std::this_thread::sleep_for(std::chrono::microseconds(200));
+        }
+    });
+    buildAtlas(demoModel(), {}, &ctx);
+    done = true;
+    watcher.join();
+    CHECK(ctx.progress() == Approx(1.0));
+    CHECK(std::string(ctx.stage()) == "measuring");
+    std::set<std::string> stages;
+    for (std::size_t k = 0; k < seen.size(); ++k) {
+        stages.insert(seen[k].first);
+        if (k > 0) CHECK(seen[k].second >= seen[k - 1].second);
+    }
+    INFO(stages.size() << " stages seen in " << seen.size() << " polls");
+    CHECK(stages.count("charts") == 1);  // the longest stage is seen
+    for (const auto& s : stages)
+        CHECK((s.empty() || s == "seams" || s == "flattening" || s == "fitting" || s == "charts" || s == "packing" ||
+               s == "measuring"));
 }

@@ -154,6 +154,18 @@ def _remove_blocks(made):
         getattr(bpy.data, kind).remove(block)
 
 
+# Jobs running in the background, for the sidebar: name -> (stage, percent). Kept here, not
+# in the scene, so that nothing of it is saved with the file.
+RUNNING = {}
+
+
+def _redraw_panels(context):
+    screen = context.window.screen if context.window else None
+    for area in screen.areas if screen else ():
+        if area.type in {'VIEW_3D', 'IMAGE_EDITOR'}:
+            area.tag_redraw()
+
+
 def _why_not(cls, message):
     """The reason a disabled button shows in its tooltip (Blender 3.0+)."""
     if hasattr(cls, "poll_message_set"):
@@ -225,6 +237,9 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
+        if "atlas" in RUNNING:
+            _why_not(cls, "An atlas is being made (Esc cancels it)")
+            return False
         # A selected atlas passes too: Generate on it makes it again from its sources, and
         # the redo panel (which polls with the new atlas selected) stays open.
         if any(_is_source(ob) or _is_atlas(ob) for ob in context.selected_objects):
@@ -328,11 +343,15 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
         s.last_threshold = within["threshold"]
         s.last_within_area = within["area"]
         s.last_within_angle = within["angle"]
+        s.last_area_levels = [level["area"] for level in within["levels"]]
+        s.last_angle_levels = [level["angle"] for level in within["levels"]]
+        # Pixels per model unit over millimetres per model unit.
+        s.last_texel_density = self.texture_size * atlas.atlas_scale / (1000.0 * ex.model.metres_per_unit)
         s.last_seconds = summary["seconds"]["total"]
         s.last_message = (f"{summary['patches']} patches → {summary['charts']} charts, "
                           f"L2 {s.last_l2:.4f}, L∞ {s.last_linf:.2f}, within {s.last_threshold:.0%}: "
                           f"area {s.last_within_area:.1%}, angles {s.last_within_angle:.1%}, "
-                          f"packing {s.last_packing:.2f}, "
+                          f"packing {s.last_packing:.2f}, {s.last_texel_density:.2f} px/mm, "
                           f"{s.last_seconds:.2f} s")
         self.report({'INFO'}, f"{name}: {s.last_message}")
         return ob
@@ -370,12 +389,24 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
             return {'CANCELLED'}
         self._ctx = native().RunContext(0)
         _start_in_background(self, context, "atlas", lambda: self._build(self._ex.model, self._ctx))
+        self._show_progress(context)
         return {'RUNNING_MODAL'}
+
+    def _show_progress(self, context):
+        """The stage and percentage in the status bar and the sidebar (redrawn each tick)."""
+        pct = int(100 * self._ctx.progress)
+        context.window_manager.progress_update(pct)
+        RUNNING["atlas"] = (self._ctx.stage or "starting", pct)
+        context.workspace.status_text_set(f"NURBS Atlas: {RUNNING['atlas'][0]} {pct} % (Esc to cancel)")
+        _redraw_panels(context)
 
     def _end(self, context):
         wm = context.window_manager
         wm.event_timer_remove(self._timer)
         wm.progress_end()
+        RUNNING.pop("atlas", None)
+        context.workspace.status_text_set(None)
+        _redraw_panels(context)
 
     def modal(self, context, event):
         if event.type == 'ESC':
@@ -386,7 +417,7 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
             return {'CANCELLED'}
         if event.type != 'TIMER':
             return {'PASS_THROUGH'}
-        context.window_manager.progress_update(int(100 * self._ctx.progress))
+        self._show_progress(context)
         if self._thread.is_alive():
             return {'RUNNING_MODAL'}
         self._end(context)

@@ -116,5 +116,16 @@ class NurbsAtlasSettings(AtlasOptions, bpy.types.PropertyGroup):
     last_within_angle: bpy.props.FloatProperty(
         name="Angles Within Tolerance", default=0.0, precision=3,
         description="Share of the surface whose angle distortion stays within the threshold")
+    last_area_levels: bpy.props.FloatVectorProperty(
+        name="Area Within", size=5, min=0.0, max=1.0,
+        description="Share of the surface whose area distortion stays within ¼, ½, 1, 2 and 4 times the threshold")
+    last_angle_levels: bpy.props.FloatVectorProperty(
+        name="Angles Within", size=5, min=0.0, max=1.0,
+        description="Share of the surface whose angle distortion stays within ¼, ½, 1, 2 and 4 times the threshold")
+    last_texel_density: bpy.props.FloatProperty(
+        name="Texel Density", default=0.0, precision=2,
+        description="Texture pixels per millimetre of the surface (at the scene's unit scale)")
+    show_stretch: bpy.props.BoolProperty(name="Stretch", default=False,
+                                         description="Show the L2 and L∞ stretch of the last atlas")
     last_seconds: bpy.props.FloatProperty(name="Time", default=0.0, precision=2, description="Seconds the last atlas took")
     last_message: bpy.props.StringProperty(name="Last Result", default="")

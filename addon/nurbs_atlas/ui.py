@@ -1,5 +1,6 @@
 import bpy
 
+from .operators import RUNNING
 from .properties import ATLAS_OPTIONS, TESSELLATION_OPTIONS
 
 
@@ -35,6 +36,9 @@ def draw_settings(layout, context):
                 col.prop(s, name, text=label)
     layout.use_property_split = False
     col = layout.column()
+    if "atlas" in RUNNING:
+        stage, pct = RUNNING["atlas"]
+        col.label(text=f"{stage.capitalize()} … {pct} %", icon='TIME')  # Esc cancels: the status bar says so
     row = col.row(align=True)
     op = row.operator("nurbs_atlas.generate")
     for name in ATLAS_OPTIONS:
@@ -45,14 +49,38 @@ def draw_settings(layout, context):
         setattr(op, name, getattr(s, name))
     col.operator("nurbs_atlas.export_pattern", icon='EXPORT')
     if s.last_charts:
-        box = col.box()
-        box.label(text=f"Patches {s.last_patches}, charts {s.last_charts}")
-        box.label(text=f"L2 stretch {s.last_l2:.4f}, L∞ {s.last_linf:.2f}")
-        box.label(text=f"Within {s.last_threshold:.0%}: area {s.last_within_area:.1%}, "
-                       f"angles {s.last_within_angle:.1%}")
-        box.label(text=f"Packing {s.last_packing:.2f}, {s.last_seconds:.2f} s")
+        draw_result(col.box(), s)
     elif s.last_message:
         col.label(text=s.last_message)
+
+
+def _percent(x):
+    return f"{100 * x:.3g} %"
+
+
+def draw_result(box, s):
+    """The last atlas as a painter reads it: charts, the share of the surface within the
+    threshold and around it (Fig. 7's histogram, cumulative, the threshold marked), texel
+    density and packing; the stretch figures under a disclosure."""
+    box.label(text=f"{s.last_patches} patches → {s.last_charts} charts")
+    head = box.split(factor=0.38)
+    head.label(text="Within")
+    cols = head.row(align=True)
+    cols.label(text="Area")
+    cols.label(text="Angles")
+    for i, k in enumerate((0.25, 0.5, 1.0, 2.0, 4.0)):
+        row = box.split(factor=0.38)
+        row.label(text=_percent(k * s.last_threshold) + (" ◂" if k == 1.0 else ""))
+        bars = row.row(align=True)
+        bars.enabled = False  # figures, not settings
+        bars.prop(s, "last_area_levels", index=i, text="", slider=True)
+        bars.prop(s, "last_angle_levels", index=i, text="", slider=True)
+    box.label(text=f"Texel density {s.last_texel_density:.3g} px/mm")
+    box.label(text=f"Packing {s.last_packing:.2f}, {s.last_seconds:.2f} s")
+    row = box.row()
+    row.prop(s, "show_stretch", icon='TRIA_DOWN' if s.show_stretch else 'TRIA_RIGHT', emboss=False)
+    if s.show_stretch:
+        box.label(text=f"L2 {s.last_l2:.4f}, L∞ {s.last_linf:.2f}")
 
 
 class NURBS_ATLAS_PT_view3d(bpy.types.Panel):

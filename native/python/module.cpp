@@ -318,6 +318,15 @@ py::dict atlasSummary(const AtlasResult& a) {
     within["threshold"] = a.withinTolerance.threshold;
     within["area"] = a.withinTolerance.area;
     within["angle"] = a.withinTolerance.angle;
+    py::list levels;
+    for (const auto& l : a.withinTolerance.levels) {
+        py::dict level;
+        level["tolerance"] = l.tolerance;
+        level["area"] = l.area;
+        level["angle"] = l.angle;
+        levels.append(level);
+    }
+    within["levels"] = levels;
     d["within_tolerance"] = within;
     const ChartStats& s = a.chartStats;
     d["segmentation_cuts"] = s.cuts;
@@ -681,7 +690,10 @@ PYBIND11_MODULE(_native, m) {
         .def(py::init<int>(), py::arg("threads") = 0)
         .def("cancel", &RunContext::cancel)
         .def_property_readonly("cancelled", &RunContext::cancelled)
-        .def_property_readonly("progress", &RunContext::progress);
+        .def_property_readonly("progress", &RunContext::progress)
+        .def_property_readonly("stage", [](const RunContext& c) { return std::string(c.stage()); },
+                               "The stage the call is in: 'seams', 'flattening', 'fitting', 'charts', 'packing', "
+                               "'measuring', or '' before it starts");
     py::register_exception<Cancelled>(m, "Cancelled");
 
     py::class_<TextureSet>(m, "TextureSet", "The texture NURBS of an atlas, one per patch, evaluable at any (u,v).")

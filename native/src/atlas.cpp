@@ -22,12 +22,28 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
     const int n = static_cast<int>(model.patches.size());
     const int threads = context ? context->threads() : 0;
     AtlasResult out;
-    if (context) context->setTotal(2L * n + 4);
-
+    // Progress in units of work: the seams (1), one per patch flattened and one per patch
+    // fitted, one per seam for the charts (growing advances one per seam it first tries),
+    // then packing and measuring (1 each).
+    auto stage = [&](const char* name) {
+        if (context) context->setStage(name);
+    };
+    stage("seams");
     auto t = Clock::now();
+    out.seams = buildSeams(model, options.seams, context);
+    out.seconds.seams = since(t);
+    const long ns = static_cast<long>(out.seams.seams.size());
+    if (context) {
+        context->setTotal(2L * n + ns + 3);
+        context->advance();
+    }
+
+    stage("flattening");
+    t = Clock::now();
     std::vector<FlattenResult> flats = flattenModel(model, options.flatten, context);  // advances n
     out.seconds.flatten = since(t);
 
+    stage("fitting");
     t = Clock::now();
     std::vector<FitResult> fits(n);
     parallelFor(n, threads, context, [&](int p) { fits[p] = fitTextureSurface(model.patches[p], flats[p], options.fit); });
@@ -35,23 +51,20 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
     out.seconds.fit = since(t);
     if (context) context->advance(n);
 
-    t = Clock::now();
-    out.seams = buildSeams(model, options.seams, context);
-    out.seconds.seams = since(t);
-    if (context) context->advance();
-
     std::vector<TextureSurface> textures(n);
     std::vector<int> orientation(n);
     for (int p = 0; p < n; ++p) {
         textures[p] = fits[p].texture;
         orientation[p] = flats[p].orientation < 0 ? -1 : 1;
     }
-    ChartResult charts = buildCharts(model, textures, orientation, out.seams, options.charts, context);
+    stage("charts");
+    ChartResult charts = buildCharts(model, textures, orientation, out.seams, options.charts, context);  // advances ns
     out.seconds.placement = charts.stats.secondsPlacement;
     out.seconds.segmentation = charts.stats.secondsSegmentation;
     out.seconds.overlap = charts.stats.secondsOverlap;
     out.seconds.adjust = charts.stats.secondsAdjust;
-    if (context) context->advance();
+
+    stage("packing");
 
     // Pack the charts (chart space is model units) into [0,1]².
     t = Clock::now();
@@ -137,6 +150,7 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
     out.seconds.pack = since(t);
     if (context) context->advance();
 
+    stage("measuring");
     t = Clock::now();
     // Each patch's samples live only while it is measured; the model-wide figures come
     // from compact summaries (a 10,000-patch model would otherwise hold ~3 GB of samples).
@@ -156,6 +170,10 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
     const auto within = all.within(1.0 + tol);
     out.withinTolerance.area = within[0];
     out.withinTolerance.angle = within[1];
+    for (double k : AtlasResult::kWithinLevels) {
+        const auto w = all.within(1.0 + k * tol);
+        out.withinTolerance.levels.push_back({k * tol, w[0], w[1]});
+    }
     out.seconds.metrics = since(t);
     out.seconds.total = since(start);
     if (context) context->advance();
@@ -217,7 +235,11 @@ std::string atlasJson(const Model& model, const AtlasResult& a) {
     w.key("overall");
     writeJson(w, a.overall);
     w.key("within_tolerance").beginObject().field("threshold", a.withinTolerance.threshold)
-        .field("area", a.withinTolerance.area).field("angle", a.withinTolerance.angle).endObject();
+        .field("area", a.withinTolerance.area).field("angle", a.withinTolerance.angle);
+    w.key("levels").beginArray();
+    for (const auto& l : a.withinTolerance.levels)
+        w.beginObject().field("tolerance", l.tolerance).field("area", l.area).field("angle", l.angle).endObject();
+    w.endArray().endObject();
     w.key("charts").beginArray();
     for (const auto& c : a.charts) {
         w.beginObject().key("patches").beginArray();

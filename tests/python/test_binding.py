@@ -137,6 +137,16 @@ class Binding(unittest.TestCase):
         small = nat.build_atlas(model, strictness="none", threshold=0.02, threads=1)
         large = nat.build_atlas(model, strictness="none", threshold=0.5, threads=1)
         self.assertLess(len(large.charts), len(small.charts))
+        # The share within the tolerance, and around it: cumulative, the threshold in the middle.
+        for atlas, t in ((small, 0.02), (large, 0.5)):
+            within = atlas.summary["within_tolerance"]
+            levels = within["levels"]
+            self.assertEqual([round(l["tolerance"] / t, 6) for l in levels], [0.25, 0.5, 1.0, 2.0, 4.0])
+            for key in ("area", "angle"):
+                shares = [l[key] for l in levels]
+                self.assertEqual(shares, sorted(shares))
+                self.assertTrue(0.0 <= shares[0] and shares[-1] <= 1.0)
+                self.assertAlmostEqual(shares[2], within[key], places=12)
 
     def test_build_atlas_bad_options_and_cancel(self):
         model = nat.demo_model()

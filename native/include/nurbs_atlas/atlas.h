@@ -54,9 +54,16 @@ struct AtlasResult {
     ChartStats chartStats;
     DistortionMetrics overall;     ///< all patches in one normalisation
     /// The share of the surface within the threshold's tolerance (area distortion within
-    /// [1/(1+t), 1+t], angle distortion within 1+t), as DistortionSummary::within.
+    /// [1/(1+t), 1+t], angle distortion within 1+t), as DistortionSummary::within; and the
+    /// same at tolerances around it (kWithinLevels × t): the distortion histogram of Fig. 7,
+    /// cumulative, with the threshold at its middle.
+    struct Level {
+        double tolerance = 0.0, area = 0.0, angle = 0.0;
+    };
+    static constexpr double kWithinLevels[] = {0.25, 0.5, 1.0, 2.0, 4.0};
     struct {
         double threshold = 0.0, area = 0.0, angle = 0.0;
+        std::vector<Level> levels;
     } withinTolerance;
     double packingEfficiency = 0.0;///< Σ chart area / atlas area
     double atlasScale = 0.0;       ///< atlas units per model unit

@@ -33,8 +33,14 @@ public:
     }
     int threads() const { return threads_; }
 
+    /// The stage the long call is in, for a progress display ("flattening", "charts", …):
+    /// a string literal, never freed.
+    void setStage(const char* name) { stage_.store(name); }
+    const char* stage() const { return stage_.load(); }
+
 private:
     int threads_ = 0;
+    std::atomic<const char*> stage_{""};
     std::atomic<bool> cancelled_{false};
     std::atomic<long> total_{0}, done_{0};
 };
