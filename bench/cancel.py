@@ -6,19 +6,6 @@ to the call's return with Cancelled is measured. The add-on's Esc does exactly t
 import threading
 import time
 
-STAGE_NAMES = ("flatten", "fit", "seams", "charts", "pack", "metrics")
-
-
-def stage_of(progress, patches):
-    """The stage a progress fraction falls in (flatten and fit advance per patch, the rest by steps)."""
-    done = progress * (2 * patches + 4)
-    if done < patches:
-        return "flatten"
-    if done < 2 * patches:
-        return "fit"
-    return ("seams", "charts", "pack", "metrics")[min(3, int(done - 2 * patches))]  # one step each
-
-
 def measure(nat, patches=3000, moments=(0.25, 0.5, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0)):
     model = nat.wavy_sheet(patches)
     rows = []
@@ -40,11 +27,11 @@ def measure(nat, patches=3000, moments=(0.25, 0.5, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0,
         if not thread.is_alive():
             rows.append({"at": at, "finished_before": True, "seconds": time.perf_counter() - start})
             break
-        progress = ctx.progress
+        progress, stage = ctx.progress, ctx.stage  # the stage the call names itself (RunContext.stage)
         t0 = time.perf_counter()
         ctx.cancel()
         thread.join()
-        rows.append({"at": at, "stage": stage_of(progress, patches), "progress": progress,
+        rows.append({"at": at, "stage": stage, "progress": progress,
                      "latency": time.perf_counter() - t0, "cancelled": bool(result.get("cancelled"))})
     return {"patches": patches, "rows": rows,
             "max_latency": max((r["latency"] for r in rows if "latency" in r), default=None)}

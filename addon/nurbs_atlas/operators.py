@@ -405,8 +405,16 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
         wm.event_timer_remove(self._timer)
         wm.progress_end()
         RUNNING.pop("atlas", None)
-        context.workspace.status_text_set(None)
+        if context.workspace is not None:
+            context.workspace.status_text_set(None)
         _redraw_panels(context)
+
+    def cancel(self, context):
+        """Blender ends the run from outside (a file opened, the window closed): the work
+        stops too and nothing is made."""
+        self._ctx.cancel()
+        self._thread.join()
+        self._end(context)
 
     def modal(self, context, event):
         if event.type == 'ESC':
@@ -555,7 +563,15 @@ class IMPORT_SCENE_OT_nurbs_atlas_cad(bpy.types.Operator):
     def _end(self, context):
         context.window_manager.event_timer_remove(self._timer)
         context.window_manager.progress_end()
-        context.workspace.status_text_set(None)
+        if context.workspace is not None:
+            context.workspace.status_text_set(None)
+
+    def cancel(self, context):
+        """Blender ends the import from outside (a file opened, the window closed): the
+        reader is stopped and nothing is made."""
+        self._stop.set()
+        self._thread.join()
+        self._end(context)
 
     def modal(self, context, event):
         if event.type == 'ESC':

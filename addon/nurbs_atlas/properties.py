@@ -86,11 +86,7 @@ def scene_settings(scene, prefs):
     if not s.get("follows_preferences", False):
         follow_preferences(prefs, (scene,))
         if prefs is not None:
-            _following[0] = True
-            try:
-                s["follows_preferences"] = True
-            finally:
-                _following[0] = False
+            s["follows_preferences"] = True  # an ID property: no update callback runs
     return s
 
 
