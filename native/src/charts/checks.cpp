@@ -150,11 +150,11 @@ PatchHealth patchHealth(const HealthSamples& smp, const TextureSurface& texture,
             devs.emplace_back(std::numeric_limits<double>::infinity(), dA);
             return;
         }
+        if (!cell) return;
         // G = JᵀJ of the map J = J_S J_T⁻¹ from texture to surface: J_T⁻ᵀ (J_Sᵀ J_S) J_T⁻¹.
         const Eigen::Matrix2d M = JT.inverse();
         Eigen::Matrix2d form;
         form << I[0], I[1], I[1], I[2];
-        if (!cell) return;
         const Eigen::Matrix2d G = M.transpose() * form * M;
         all += dA;
         const double dev = deviation(G);
