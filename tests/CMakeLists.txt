@@ -80,6 +80,9 @@ if(NURBS_ATLAS_PYTHON)
   add_test(NAME python_binding
            COMMAND ${Python_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/python/test_binding.py)
   set_tests_properties(python_binding PROPERTIES ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/addon")
+  add_test(NAME python_addon_core
+           COMMAND ${Python_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/python/test_core.py)
+  set_tests_properties(python_addon_core PROPERTIES ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/addon")
   if(NURBS_ATLAS_CAD)
     # Damaged CAD files through the command line and the add-on's reader: never a signal.
     add_test(NAME cad_damage

@@ -10,7 +10,7 @@ from .blender_io import subd_in
 from .blender_io.extract import extract_surfaces
 from .blender_io.material import make_image, make_material
 from .blender_io.mesh_out import PATCH_ATTRIBUTE, build_mesh, wound_triangles
-from .core import cad_process, groups, model_store
+from .core import cad_process, figures, groups, model_store
 from .core.native import NativeUnavailable, native
 from .properties import ATLAS_OPTIONS, AtlasOptions, TessellationOptions, option_property, scene_settings
 
@@ -207,6 +207,15 @@ def _start_in_background(op, context, key, work):
     wm.modal_handler_add(op)
 
 
+def _patch_label(ex, p):
+    """A patch as the user knows it: its object and spline, or (a CAD face, a mesh's patch)
+    its own name."""
+    source = ex.sources[p] if 0 <= p < len(ex.sources) else ("?", -1)
+    if len(source) < 3:
+        return f"{source[0]!r} spline {source[1]}"
+    return f"{source[0]!r} {ex.model.patch_name(p) or f'patch {source[1]}'}"
+
+
 def _problem_messages(problems, sources):
     """One line per problem naming the object and the spline, or (a CAD face, a mesh's
     patch) the patch's own name, then field, expected and found."""
@@ -354,6 +363,11 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
                           f"packing {s.last_packing:.2f}, {s.last_texel_density:.2f} px/mm, "
                           f"{s.last_seconds:.2f} s")
         self.report({'INFO'}, f"{name}: {s.last_message}")
+        # A patch stretched over 2 is named, with what may avoid it.
+        l2 = [atlas.patch_metrics(p)["l2_stretch"] for p in range(summary["patches"])]
+        labels = [_patch_label(ex, p) for p in range(len(l2))]
+        for message in figures.stretch_warnings(l2, labels, self.strictness):
+            self.report({'WARNING'}, message)
         return ob
 
     def _build(self, model, run_context):

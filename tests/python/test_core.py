@@ -1,0 +1,32 @@
+"""The add-on's plain-Python core (no bpy): what it reports after Generate.
+Run with /usr/bin/python3 tests/python/test_core.py (PYTHONPATH=addon)."""
+
+import unittest
+
+from nurbs_atlas.core import figures
+
+
+class StretchWarnings(unittest.TestCase):
+    def test_names_the_worst_patches_first(self):
+        l2 = [1.0, 2.5, 1.2, 7.0, 2.5, 3.0, 2.0]
+        labels = [f"patch {p}" for p in range(len(l2))]
+        w = figures.stretch_warnings(l2, labels, "WEAK")
+        self.assertEqual(len(w), 4)
+        self.assertTrue(w[0].startswith("patch 3: L2 stretch 7.00"))
+        self.assertTrue(w[1].startswith("patch 5: L2 stretch 3.00"))
+        self.assertTrue(w[2].startswith("patch 1: L2 stretch 2.50"))  # a tie goes by patch
+        self.assertEqual(w[3], "1 more patches stretch over 2")
+        self.assertIn("strictness None", w[0])
+
+    def test_at_the_limit_or_below_nothing(self):
+        self.assertEqual(figures.stretch_warnings([1.0, 2.0, 1.9], ["a", "b", "c"], "STRONG"), [])
+
+    def test_advice_follows_the_strictness(self):
+        self.assertIn("holds its rotation", figures.stretch_warnings([3.0], ["a"], "STRONG")[0])
+        none = figures.stretch_warnings([3.0], ["a"], "NONE")[0]
+        self.assertNotIn("strictness None", none)
+        self.assertIn("grid cells", none)
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=1)
