@@ -165,7 +165,6 @@ public:
     /// threshold): re-measures every patch as flattened against them and marks those beyond
     /// the tolerance again.
     void setTolerance(double t, const std::vector<double>& later = {});
-    double tolerance() const { return t_; }
 
     /// Which patches of the multi-patch `groups` the textures fold (more than their own
     /// flattening does, at the nodes of the quadrature the atlas reports: growing and the
