@@ -43,20 +43,21 @@ def test_menus(c):
         c.check(draw in funcs, f"Generate is in {menu}")
 
 
+def refusal(op):
+    """What calling operator `op` with a failing poll says ("" when it runs)."""
+    try:
+        op()
+    except RuntimeError as exc:
+        return str(exc)
+    return ""
+
+
 def test_disabled_button_says_why(c):
     bpy.ops.wm.read_homefile(use_empty=True)
     c.check(not bpy.ops.nurbs_atlas.generate.poll(), "Generate is disabled with nothing selected")
-    try:
-        bpy.ops.nurbs_atlas.generate()
-        message = ""
-    except RuntimeError as exc:
-        message = str(exc)
+    message = refusal(bpy.ops.nurbs_atlas.generate)
     c.check("Select NURBS surfaces" in message, f"the poll failure says what to select: {message!r}")
-    try:
-        bpy.ops.nurbs_atlas.retessellate()
-        message = ""
-    except RuntimeError as exc:
-        message = str(exc)
+    message = refusal(bpy.ops.nurbs_atlas.retessellate)
     c.check("active object" in message, f"Retessellate says it needs an atlas: {message!r}")
 
 

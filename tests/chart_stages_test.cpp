@@ -26,26 +26,6 @@ TextureSurface scaledTexture(const Patch& patch, double sx, double dx = 0.0) {
     return textureLike(patch.surface, pts);
 }
 
-/// Patch 1 of a four-patch cylinder with its u direction reversed: the same surface,
-/// the opposite normal S_u × S_v.
-Model cylinderWithReversedPatch() {
-    Model cyl = cylinderPatches(0.5, 1.0, 4);
-    NurbsSurface& s = cyl.patches[1].surface;
-    std::vector<Eigen::Vector3d> pts(s.points.size());
-    std::vector<double> w(s.weights.size());
-    for (int j = 0; j < s.countV; ++j)
-        for (int i = 0; i < s.countU; ++i) {
-            pts[j * s.countU + i] = s.point(s.countU - 1 - i, j);
-            if (!w.empty()) w[j * s.countU + i] = s.weight(s.countU - 1 - i, j);
-        }
-    std::vector<double> k(s.knotsU.size());
-    for (std::size_t i = 0; i < k.size(); ++i) k[i] = s.knotsU.front() + s.knotsU.back() - s.knotsU[k.size() - 1 - i];
-    s.points = pts;
-    s.weights = w;
-    s.knotsU = k;
-    return cyl;
-}
-
 ChartResult freshResult(const SeamGraph& g) {
     ChartResult out;
     out.placements.resize(g.boundaries.size());
@@ -58,7 +38,7 @@ ChartResult freshResult(const SeamGraph& g) {
 }  // namespace
 
 TEST_CASE("orientation: a reversed patch is mirrored and the majority keeps its own", "[charts][stages]") {
-    const Model cyl = cylinderWithReversedPatch();
+    const Model cyl = fixtures::cylinderWithReversedPatch();
     const SeamGraph g = buildSeams(cyl);
     ChartResult out = freshResult(g);
     const detail::Orientation o = detail::orientPatches(g, std::vector<int>(4, 1), out);

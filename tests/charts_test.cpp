@@ -74,21 +74,7 @@ TEST_CASE("a cylinder of four patches gives one chart with one cut and seams tha
 }
 
 TEST_CASE("a mirrored patch is turned to agree with its neighbours", "[charts][atlas]") {
-    Model cyl = cylinderPatches(0.5, 1.0, 4);
-    // Reverse patch 1's u direction: same surface, opposite S_u × S_v.
-    NurbsSurface& s = cyl.patches[1].surface;
-    std::vector<Eigen::Vector3d> pts(s.points.size());
-    std::vector<double> w(s.weights.size());
-    for (int j = 0; j < s.countV; ++j)
-        for (int i = 0; i < s.countU; ++i) {
-            pts[j * s.countU + i] = s.point(s.countU - 1 - i, j);
-            if (!w.empty()) w[j * s.countU + i] = s.weight(s.countU - 1 - i, j);
-        }
-    std::vector<double> k(s.knotsU.size());
-    for (std::size_t i = 0; i < k.size(); ++i) k[i] = s.knotsU.front() + s.knotsU.back() - s.knotsU[k.size() - 1 - i];
-    s.points = pts;
-    s.weights = w;
-    s.knotsU = k;
+    const Model cyl = fixtures::cylinderWithReversedPatch();
     const SeamGraph g = buildSeams(cyl);
     int mirrored = 0;
     for (const Seam& sm : g.seams) mirrored += sm.relativeOrientation < 0;

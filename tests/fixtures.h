@@ -170,6 +170,26 @@ inline NurbsSurface blenderStyleSphere() {
     return surfaceFromBlender(sp, "blender-style sphere");
 }
 
+/// Patch 1 of a four-patch cylinder with its u direction reversed: the same surface,
+/// the opposite normal S_u × S_v.
+inline Model cylinderWithReversedPatch() {
+    Model cyl = cylinderPatches(0.5, 1.0, 4);
+    NurbsSurface& s = cyl.patches[1].surface;
+    std::vector<Eigen::Vector3d> pts(s.points.size());
+    std::vector<double> w(s.weights.size());
+    for (int j = 0; j < s.countV; ++j)
+        for (int i = 0; i < s.countU; ++i) {
+            pts[j * s.countU + i] = s.point(s.countU - 1 - i, j);
+            if (!w.empty()) w[j * s.countU + i] = s.weight(s.countU - 1 - i, j);
+        }
+    std::vector<double> k(s.knotsU.size());
+    for (std::size_t i = 0; i < k.size(); ++i) k[i] = s.knotsU.front() + s.knotsU.back() - s.knotsU[k.size() - 1 - i];
+    s.points = pts;
+    s.weights = w;
+    s.knotsU = k;
+    return cyl;
+}
+
 /// ../shared/data/models/NAME when the shared folder is beside the checkout, else "".
 inline std::string sharedModel(const std::string& name) {
     const std::filesystem::path p = std::filesystem::path(NURBS_ATLAS_SOURCE_DIR) / ".." / "shared" / "data" / "models" / name;

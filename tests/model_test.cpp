@@ -300,7 +300,7 @@ TEST_CASE("keptDomain: the domain clipped to the outer trim loops' box, holes ig
     CHECK(kept[1][1] == Approx(0.7));
 }
 
-TEST_CASE("a row of trim tests at once answers as the point test, at polygon vertices too", "[model]") {
+TEST_CASE("a grid of trim tests at once answers as the point test, at polygon vertices too", "[model]") {
     int trimmed = 0, points = 0;
     for (const Model& m : {filletedBox(2.0, 1.4, 0.8, 0.25, 0.25), demoModel()})
         for (const Patch& patch : m.patches) {
@@ -319,11 +319,11 @@ TEST_CASE("a row of trim tests at once answers as the point test, at polygon ver
                     us.push_back(poly[k].x());
                 }
             std::sort(us.begin(), us.end());
-            for (double v : rows) {
-                const std::vector<char> row = insideTrimRow(polys, us, v);
+            const std::vector<char> grid = insideTrimGrid(polys, us, rows);
+            for (std::size_t j = 0; j < rows.size(); ++j)
                 for (std::size_t i = 0; i < us.size(); ++i, ++points)
-                    if ((row[i] != 0) != insideTrim(polys, {us[i], v})) FAIL("differs at (" << us[i] << ", " << v << ")");
-            }
+                    if ((grid[j * us.size() + i] != 0) != insideTrim(polys, {us[i], rows[j]}))
+                        FAIL("differs at (" << us[i] << ", " << rows[j] << ")");
         }
     CHECK(trimmed > 0);
     CHECK(points > 1000);

@@ -243,23 +243,12 @@ void accumulateContinuous(const Patch& patch, const NurbsSurfaceT<2>& texture, D
     const auto polys = trimPolygons(patch);
     const auto eu = detail::cellEdges(s.knotsU, s.orderU, s.countU, cellsPerSpan);
     const auto ev = detail::cellEdges(s.knotsV, s.orderV, s.countV, cellsPerSpan);
-    // The nodes (3 Gauss–Legendre points per cell) as a grid, inside the trim row by row;
+    // The nodes (3 Gauss–Legendre points per cell) as a grid, inside the trim (insideTrimGrid);
     // the surface's and the texture's derivatives there on the grid (grid_eval.h); the
     // samples added in the order of the cells.
-    auto nodes = [&](const std::vector<double>& e) {
-        std::vector<double> x;
-        for (std::size_t a = 0; a + 1 < e.size(); ++a)
-            for (int i = 0; i < 3; ++i) x.push_back(e[a] + (e[a + 1] - e[a]) * gx[i]);
-        return x;
-    };
-    const std::vector<double> un = nodes(eu), vn = nodes(ev);
+    const std::vector<double> un = detail::cellNodes(eu, gx), vn = detail::cellNodes(ev, gx);
     const std::size_t nu = un.size();
-    std::vector<char> inside(nu * vn.size(), 1);
-    if (!polys.empty())
-        for (std::size_t j = 0; j < vn.size(); ++j) {
-            const std::vector<char> row = insideTrimRow(polys, un, vn[j]);
-            std::copy(row.begin(), row.end(), inside.begin() + static_cast<long>(j * nu));
-        }
+    const std::vector<char> inside = insideTrimGrid(polys, un, vn);
     std::vector<Eigen::Matrix<double, 3, 2>> JS(inside.size());
     std::vector<Eigen::Matrix2d> JT(inside.size());
     detail::forEachJacobian(s, detail::gridBasis(s.knotsU, s.orderU, s.countU, un),

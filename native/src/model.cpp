@@ -216,24 +216,28 @@ bool insideTrim(const std::vector<std::vector<Eigen::Vector2d>>& polygons, const
     return inside;
 }
 
-std::vector<char> insideTrimRow(const std::vector<std::vector<Eigen::Vector2d>>& polygons,
-                                const std::vector<double>& us, double v) {
-    if (polygons.empty()) return std::vector<char>(us.size(), 1);
-    // The crossings insideTrim counts, with its own formula: a point is inside where an odd
-    // number of them lie to its right (q.x < x).
+std::vector<char> insideTrimGrid(const std::vector<std::vector<Eigen::Vector2d>>& polygons,
+                                 const std::vector<double>& us, const std::vector<double>& vs) {
+    std::vector<char> out(us.size() * vs.size(), 1);
+    if (polygons.empty()) return out;
     std::vector<double> xs;
-    for (const auto& poly : polygons) {
-        const std::size_t n = poly.size();
-        for (std::size_t i = 0, j = n - 1; i < n; j = i++) {
-            const Eigen::Vector2d &a = poly[i], &b = poly[j];
-            if ((a.y() > v) != (b.y() > v)) xs.push_back(a.x() + (v - a.y()) * (b.x() - a.x()) / (b.y() - a.y()));
+    for (std::size_t j = 0; j < vs.size(); ++j) {
+        // The crossings insideTrim counts, with its own formula: a point is inside where an
+        // odd number of them lie to its right (q.x < x).
+        const double v = vs[j];
+        xs.clear();
+        for (const auto& poly : polygons) {
+            const std::size_t n = poly.size();
+            for (std::size_t i = 0, k = n - 1; i < n; k = i++) {
+                const Eigen::Vector2d &a = poly[i], &b = poly[k];
+                if ((a.y() > v) != (b.y() > v)) xs.push_back(a.x() + (v - a.y()) * (b.x() - a.x()) / (b.y() - a.y()));
+            }
         }
-    }
-    std::sort(xs.begin(), xs.end());
-    std::vector<char> out(us.size());
-    for (std::size_t k = 0; k < us.size(); ++k) {
-        const auto right = xs.end() - std::upper_bound(xs.begin(), xs.end(), us[k]);
-        out[k] = (right & 1) != 0;
+        std::sort(xs.begin(), xs.end());
+        for (std::size_t i = 0; i < us.size(); ++i) {
+            const auto right = xs.end() - std::upper_bound(xs.begin(), xs.end(), us[i]);
+            out[j * us.size() + i] = (right & 1) != 0;
+        }
     }
     return out;
 }

@@ -48,4 +48,13 @@ inline std::vector<double> cellEdges(const std::vector<double>& knots, int order
     return edges;
 }
 
+/// The quadrature's nodes along one direction: `x` (the Gauss–Legendre points on [0,1]) in
+/// every cell of `edges`, in order.
+inline std::vector<double> cellNodes(const std::vector<double>& edges, const std::vector<double>& x) {
+    std::vector<double> out;
+    for (std::size_t a = 0; a + 1 < edges.size(); ++a)
+        for (double t : x) out.push_back(edges[a] + (edges[a + 1] - edges[a]) * t);
+    return out;
+}
+
 }  // namespace nurbs_atlas::detail

@@ -148,9 +148,10 @@ Model splitClosedPatches(const Model& model, int piecesPerTurn, std::vector<int>
 /// Whether (u,v) lies in the kept region: inside the domain, and — for a
 /// trimmed patch — inside the polygons by the even-odd rule.
 bool insideTrim(const std::vector<std::vector<Eigen::Vector2d>>& polygons, const Eigen::Vector2d& uv);
-/// insideTrim at every (us[k], v) of one row, the same answers: the polygon edges crossing the
-/// row are found once, so a row of m points costs O(edges + m log crossings) instead of O(m · edges).
-std::vector<char> insideTrimRow(const std::vector<std::vector<Eigen::Vector2d>>& polygons,
-                                const std::vector<double>& us, double v);
+/// insideTrim at every (us[i], vs[j]) of a grid, at j · us.size() + i, the same answers: the
+/// polygon edges crossing a row are found once, so a row of m points costs
+/// O(edges + m log crossings) instead of O(m · edges). Empty polygons: all inside.
+std::vector<char> insideTrimGrid(const std::vector<std::vector<Eigen::Vector2d>>& polygons,
+                                 const std::vector<double>& us, const std::vector<double>& vs);
 
 }  // namespace nurbs_atlas

@@ -112,10 +112,10 @@ HealthSamples healthSamples(const Patch& patch, const TextureSurface& texture) {
     const std::size_t nu = out.u.size();
     out.used.assign(nu * out.v.size(), 0);
     out.form.assign(nu * out.v.size(), Eigen::Vector4d::Zero());
+    const std::vector<char> inside = insideTrimGrid(polys, out.u, out.v);
     for (std::size_t j = 0; j < out.v.size(); ++j) {
-        const std::vector<char> inside = insideTrimRow(polys, out.u, out.v[j]);
         for (std::size_t i = 0; i < nu; ++i) {
-            if (!inside[i]) continue;
+            if (!inside[j * nu + i]) continue;
             const SurfacePoint p = s.evaluate(out.u[i], out.v[j], 1);
             const double dA = p.du.cross(p.dv).norm();
             if (!(dA > 0.0)) continue;
@@ -233,29 +233,21 @@ long ChartChecks::exactFolds(int p, const TextureSurface& t) {
     const Patch& patch = in_.model.patches[p];
     if (!f.built) {
         // accumulateContinuous's nodes: 3 Gauss–Legendre points per cell; a node counts where
-        // it is inside the trim and the surface has area there (the quadrature skips the rest).
+        // it is inside the trim and the surface has area there (the quadrature skips the rest),
+        // the surface's derivatives taken on the grid as the quadrature takes them.
         const NurbsSurface& s = patch.surface;
         std::vector<double> gx, gw;
         gaussLegendre(3, gx, gw);
-        auto nodes = [&](const std::vector<double>& e) {
-            std::vector<double> x;
-            for (std::size_t a = 0; a + 1 < e.size(); ++a)
-                for (int i = 0; i < 3; ++i) x.push_back(e[a] + (e[a + 1] - e[a]) * gx[i]);
-            return x;
-        };
-        const std::vector<double> u = nodes(cellEdges(s.knotsU, s.orderU, s.countU, 4));
-        const std::vector<double> v = nodes(cellEdges(s.knotsV, s.orderV, s.countV, 4));
+        const std::vector<double> u = cellNodes(cellEdges(s.knotsU, s.orderU, s.countU, 4), gx);
+        const std::vector<double> v = cellNodes(cellEdges(s.knotsV, s.orderV, s.countV, 4), gx);
         const auto polys = trimPolygons(patch);
-        f.counts.assign(u.size() * v.size(), 0);
-        for (std::size_t j = 0; j < v.size(); ++j) {
-            const std::vector<char> inside = insideTrimRow(polys, u, v[j]);
-            for (std::size_t i = 0; i < u.size(); ++i) {
-                if (!inside[i]) continue;
-                const SurfacePoint S = s.evaluate(u[i], v[j], 1);
-                const double dA = S.du.cross(S.dv).norm();
-                f.counts[j * u.size() + i] = dA > 0.0 && std::isfinite(dA);
-            }
-        }
+        const std::vector<char> inside = insideTrimGrid(polys, u, v);
+        f.counts.assign(inside.size(), 0);
+        forEachJacobian(s, gridBasis(s.knotsU, s.orderU, s.countU, u), gridBasis(s.knotsV, s.orderV, s.countV, v),
+                        inside, [&](std::size_t k, const Eigen::Vector3d& du, const Eigen::Vector3d& dv) {
+                            const double dA = du.cross(dv).norm();
+                            f.counts[k] = dA > 0.0 && std::isfinite(dA);
+                        });
         f.basisU = gridBasis(t.knotsU, t.orderU, t.countU, u);
         f.basisV = gridBasis(t.knotsV, t.orderV, t.countV, v);
         f.built = true;
