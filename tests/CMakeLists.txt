@@ -17,14 +17,15 @@ add_executable(nurbs_atlas_tests
 target_compile_definitions(nurbs_atlas_tests PRIVATE NURBS_ATLAS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # White-box tests of internal helpers (polygon areas, the chart stages) include native/src.
 target_include_directories(nurbs_atlas_tests PRIVATE ${PROJECT_SOURCE_DIR}/native/src ${PROJECT_SOURCE_DIR}/tests)
-target_link_libraries(nurbs_atlas_tests PRIVATE nurbs_atlas_core Catch2::Catch2)
+target_link_libraries(nurbs_atlas_tests PRIVATE nurbs_atlas_core Catch2::Catch2 PkgConfig::dxflib)
 target_compile_options(nurbs_atlas_tests PRIVATE ${NURBS_ATLAS_WARNINGS})
 catch_discover_tests(nurbs_atlas_tests)
 
 if(NURBS_ATLAS_CAD)
   add_executable(nurbs_atlas_cad_tests main_test.cpp cad_test.cpp)
   target_compile_definitions(nurbs_atlas_cad_tests PRIVATE NURBS_ATLAS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  target_link_libraries(nurbs_atlas_cad_tests PRIVATE nurbs_atlas_cad Catch2::Catch2)
+  target_link_libraries(nurbs_atlas_cad_tests PRIVATE nurbs_atlas_cad Catch2::Catch2 PkgConfig::dxflib)
+  target_include_directories(nurbs_atlas_cad_tests PRIVATE ${PROJECT_SOURCE_DIR}/native/src ${PROJECT_SOURCE_DIR}/tests)
   target_compile_options(nurbs_atlas_cad_tests PRIVATE ${NURBS_ATLAS_WARNINGS})
   catch_discover_tests(nurbs_atlas_cad_tests)
   add_test(NAME cli_atlas_part COMMAND nurbs-atlas atlas part --out ${CMAKE_BINARY_DIR}/test_out/atlas_part)

@@ -71,6 +71,13 @@ const char* kUsage =
     "                                    writes atlas.json, atlas.obj (vt = texture NURBS), atlas.svg\n"
     "                                    and atlas.png (the layout), pattern.svg (the sewing pattern\n"
     "                                    at true size) and checks the UVs independently\n"
+    "  pattern MODEL|demo|... --out DIR [--format svg,dxf] [--roll-width MM] [--gap MM]\n"
+    "        [--seam-allowance MM] [atlas options]\n"
+    "                                    the sewing pattern of the atlas: every chart a piece at true\n"
+    "                                    size (mm), nested on a roll --roll-width wide (gap default 5),\n"
+    "                                    turned as --strictness allows (strong: grain along the roll or\n"
+    "                                    reversed; weak: within the pieces' bound; none: any turn);\n"
+    "                                    writes pattern.svg, pattern.dxf, pattern.png and pattern.json\n"
     "  bench [--out DIR] [--models DIR] [--paper] [--quick] [--no-render] [--scaling 10,100,1000,10000]\n"
     "                                    the benchmark in headless Blender: every model (embedded, the teaset,\n"
     "                                    the CAD files of --models) ours against Blender's unwraps on the same\n"
@@ -345,6 +352,16 @@ AtlasOptions atlasOptions(const Args& a) {
     return o;
 }
 
+PatternOptions patternOptions(const Args& a, const AtlasOptions& atlas) {
+    PatternOptions o;
+    o.strictness = atlas.charts.strictness;
+    o.direction = atlas.charts.direction;
+    o.rollWidthMm = doubleOption(a, "roll-width", 0.0, 0.0, 1e6);
+    o.gapMm = doubleOption(a, "gap", o.gapMm, 0.0, 1e4);
+    o.seamAllowanceMm = doubleOption(a, "seam-allowance", 0.0, 0.0, 1e4);
+    return o;
+}
+
 std::string layoutSvg(const AtlasResult& atlas) {
     const double px = 1024.0;
     std::ostringstream s;
@@ -366,8 +383,17 @@ std::string layoutSvg(const AtlasResult& atlas) {
     return s.str();
 }
 
-int runAtlas(const Args& a) {
-    if (a.positional.empty()) throw std::invalid_argument("atlas: expected a model file");
+/// The model of `atlas` and `pattern`: a file, an embedded model, or a subdivision mesh.
+struct Input {
+    Model model;
+    std::vector<int> subdSegments;  ///< a subdivision surface: segments per patch at its level
+#ifdef NURBS_ATLAS_HAS_CAD
+    std::unique_ptr<CadImport> cad;
+#endif
+};
+
+Input readInput(const Args& a, const char* command) {
+    if (a.positional.empty()) throw std::invalid_argument(std::string(command) + ": expected a model file");
     std::string path = a.positional[0];
 #ifdef NURBS_ATLAS_HAS_CAD
     if (path == "part" || path == "knob" || path == "closed") {  // the embedded CAD models, built with Open CASCADE
@@ -380,10 +406,11 @@ int runAtlas(const Args& a) {
         else writeCadClosedFaces(path);
     }
 #endif
-    Model model;
-    std::vector<int> subdSegments;  // a subdivision surface: segments per patch at its level
+    Input in;
+    Model& model = in.model;
+    std::vector<int>& subdSegments = in.subdSegments;
 #ifdef NURBS_ATLAS_HAS_CAD
-    std::unique_ptr<CadImport> cad;
+    std::unique_ptr<CadImport>& cad = in.cad;
     if (isCadFile(path)) {
         const auto t0 = std::chrono::steady_clock::now();
         cli::containedStage("reading it with Open CASCADE");
@@ -428,6 +455,16 @@ int runAtlas(const Args& a) {
         // Patches closed on themselves are cut into 4 pieces per closed direction first.
         model = a.options.count("no-split") ? readModel(path) : splitClosedPatches(readModel(path), 4);
     }
+    return in;
+}
+
+int runAtlas(const Args& a) {
+    Input in = readInput(a, "atlas");
+    const Model& model = in.model;
+    const std::vector<int>& subdSegments = in.subdSegments;
+#ifdef NURBS_ATLAS_HAS_CAD
+    const std::unique_ptr<CadImport>& cad = in.cad;
+#endif
     const AtlasOptions opt = atlasOptions(a);
     auto out = a.options.count("out") ? fs::path(a.options.at("out")) : fs::path("out/atlas");
     fs::create_directories(out);
@@ -447,7 +484,7 @@ int runAtlas(const Args& a) {
     writeFile(out / "atlas.obj", toObj(mesh.mesh, model, &mesh.uvs));
     writeFile(out / "atlas.svg", layoutSvg(atlas));
     writeFile(out / "atlas.png", layoutPng(atlas, 1024));
-    writeFile(out / "pattern.svg", sewingPatternSvg(model, atlas));
+    writeFile(out / "pattern.svg", sewingPatternSvg(model, atlas, patternOptions(a, opt)));
     const auto& m = atlas.overall;
     std::printf("%zu patches -> %zu charts (%d seams: %d cut by deformation, %d by overlap, %d by orientation, %d by adjustment) in %.3f s\n",
                 model.patches.size(), atlas.charts.size(), static_cast<int>(atlas.seams.seams.size()),
@@ -471,6 +508,59 @@ int runAtlas(const Args& a) {
                 atlas.seconds.flatten, atlas.seconds.fit, atlas.seconds.seams, atlas.seconds.placement,
                 atlas.seconds.segmentation, atlas.seconds.overlap, atlas.seconds.adjust, atlas.seconds.pack);
     for (const char* f : {"atlas.json", "atlas.obj", "atlas.svg", "atlas.png", "pattern.svg"}) std::cout << "  " << (out / f).string() << "\n";
+    return 0;
+}
+
+int runPattern(const Args& a) {
+    const Input in = readInput(a, "pattern");
+    const AtlasOptions opt = atlasOptions(a);
+    const PatternOptions po = patternOptions(a, opt);
+    bool svg = true, dxf = true;
+    if (a.options.count("format")) {
+        svg = dxf = false;
+        std::istringstream list(a.options.at("format"));
+        for (std::string f; std::getline(list, f, ',');) {
+            if (f == "svg") svg = true;
+            else if (f == "dxf") dxf = true;
+            else throw std::invalid_argument("--format: expected svg, dxf or svg,dxf, found '" + a.options.at("format") + "'");
+        }
+    }
+    auto out = a.options.count("out") ? fs::path(a.options.at("out")) : fs::path("out/pattern");
+    fs::create_directories(out);
+    RunContext ctx(intOption(a, "threads", 0, 0, 256));
+    const AtlasResult atlas = buildAtlas(in.model, opt, &ctx);
+    const auto t0 = std::chrono::steady_clock::now();
+    const Pattern pattern = buildPattern(in.model, atlas, po, &ctx);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::vector<std::string> written;
+    if (svg) {
+        writeFile(out / "pattern.svg", patternSvg(pattern, po));
+        written.push_back("pattern.svg");
+    }
+    if (dxf) {
+        writePatternDxf(pattern, (out / "pattern.dxf").string());
+        written.push_back("pattern.dxf");
+    }
+    writeFile(out / "pattern.png", patternPng(pattern, 1024));
+    writeFile(out / "pattern.json", patternJson(pattern));
+    written.insert(written.end(), {"pattern.png", "pattern.json"});
+    double area = 0.0, cut = 0.0;
+    for (const auto& p : pattern.pieces) {
+        area += p.area;
+        cut += p.cutArea;
+    }
+    std::printf("%zu patches -> %zu pieces, %d labelled cut seams, %.0f mm² inside the sewing lines", in.model.patches.size(),
+                pattern.pieces.size(), pattern.cutSeams, area);
+    if (po.seamAllowanceMm > 0.0) std::printf(", %.0f mm² with a %.1f mm seam allowance", cut, po.seamAllowanceMm);
+    std::printf("\n");
+    if (pattern.nested)
+        std::printf("  nested on a roll %.1f mm wide: %.1f mm used, yield %.3f (gap %.1f mm, strictness %s) in %.3f s\n",
+                    pattern.width, pattern.length, pattern.yield, po.gapMm,
+                    po.strictness == Strictness::None ? "none" : po.strictness == Strictness::Weak ? "weak" : "strong",
+                    seconds);
+    else
+        std::printf("  in the atlas' layout, %.1f mm square: yield %.3f\n", pattern.width, pattern.yield);
+    for (const auto& f : written) std::cout << "  " << (out / f).string() << "\n";
     return 0;
 }
 
@@ -692,7 +782,7 @@ int main(int argc, char** argv) {
 #ifdef NURBS_ATLAS_HAS_CAD
         // A CAD file is read (and the job run) in a child process: a file that crashes or
         // hangs Open CASCADE ends with a message and exit code 1, never by a signal.
-        if (args.command == "atlas" || args.command == "flatten" || args.command == "bench-charts" ||
+        if (args.command == "atlas" || args.command == "pattern" || args.command == "flatten" || args.command == "bench-charts" ||
             args.command == "read-cad" || args.command == "mesh-brep") {
             for (const auto& file : args.positional)
                 if (isCadFile(file)) {
@@ -731,6 +821,7 @@ int dispatch(const Args& args, int argc, char** argv) {
         if (args.command == "demo") return runDemo(args);
         if (args.command == "flatten") return runFlatten(args);
         if (args.command == "atlas") return runAtlas(args);
+        if (args.command == "pattern") return runPattern(args);
         if (args.command == "bench-charts") return runBenchCharts(args);
         if (args.command == "bench-flatten") return runBenchFlatten(args);
         if (args.command == "bench-scale") return runBenchScale(args);

@@ -800,25 +800,57 @@ PYBIND11_MODULE(_native, m) {
           },
           py::arg("model"), py::arg("textures"), py::arg("patch_chart"), py::arg("size") = 1024,
           "The layout of a stored atlas as PNG bytes.");
-    m.def("sewing_pattern_svg",
+    py::class_<Pattern>(m, "Pattern", "A sewing pattern: every chart as a piece at true size (mm), maybe nested on a roll.")
+        .def_property_readonly("pieces", [](const Pattern& p) { return p.pieces.size(); })
+        .def_property_readonly("nested", [](const Pattern& p) { return p.nested; })
+        .def_property_readonly("width", [](const Pattern& p) { return p.width; }, "mm: the roll's width, or the atlas' side")
+        .def_property_readonly("length", [](const Pattern& p) { return p.length; }, "mm: the roll's length used")
+        .def_property_readonly("yield_", [](const Pattern& p) { return p.yield; }, "piece area (cut lines) / layout area")
+        .def_property_readonly("cut_seams", [](const Pattern& p) { return p.cutSeams; })
+        .def("svg", [](const Pattern& p) { return patternSvg(p); }, "SVG text at true size (mm).")
+        .def("write_dxf", [](const Pattern& p, const std::string& path) {
+                 py::gil_scoped_release release;
+                 writePatternDxf(p, path);
+             }, py::arg("path"), "Writes the pattern as DXF (mm) to path.")
+        .def("png", [](const Pattern& p, int pixels) { return py::bytes(patternPng(p, pixels)); },
+             py::arg("pixels") = 1024, "The layout as PNG bytes, pixels across.")
+        .def("to_json", [](const Pattern& p) { return patternJson(p); });
+
+    m.def("sewing_pattern",
           [](const Model& model, const TextureSet& textures, const IArray& patchChart, const std::vector<int>& seamStates,
-             double atlasScale) {
+             double atlasScale, const std::string& strictness, const std::array<double, 3>& direction,
+             double rollWidth, double gap, double seamAllowance) {
               const std::vector<int> chart = chartsPerPatch(model, textures, patchChart);
-              std::string svg;
-              {
-                  py::gil_scoped_release release;
-                  const SeamGraph g = buildSeams(model);
-                  if (g.seams.size() != seamStates.size())
-                      throw InvalidInput({Problem{-1, {}, "seam_states", std::to_string(g.seams.size()) +
-                                                  " states (the model's seams)", std::to_string(seamStates.size())}});
-                  std::vector<SeamState> states;
-                  for (int v : seamStates) states.push_back(static_cast<SeamState>(std::clamp(v, 0, 5)));
-                  svg = sewingPatternSvg(model, g, states, textures.textures, chart, atlasScale);
-              }
-              return svg;
+              std::vector<Problem> problems;
+              auto check = [&](const char* field, double v, const char* expected) {
+                  if (!(std::isfinite(v) && v >= 0.0 && v <= 1e6))
+                      problems.push_back(Problem{-1, {}, field, expected, std::to_string(v)});
+              };
+              check("roll_width", rollWidth, "0 (no nesting) or a width in mm up to 1e6");
+              check("gap", gap, "a gap in mm from 0 to 1e6");
+              check("seam_allowance", seamAllowance, "an allowance in mm from 0 to 1e6");
+              if (!problems.empty()) throw InvalidInput(std::move(problems));
+              PatternOptions o;
+              o.strictness = strictnessFrom(strictness);
+              o.direction = Eigen::Vector3d(direction[0], direction[1], direction[2]);
+              o.rollWidthMm = rollWidth;
+              o.gapMm = gap;
+              o.seamAllowanceMm = seamAllowance;
+              py::gil_scoped_release release;
+              const SeamGraph g = buildSeams(model);
+              if (g.seams.size() != seamStates.size())
+                  throw InvalidInput({Problem{-1, {}, "seam_states", std::to_string(g.seams.size()) +
+                                              " states (the model's seams)", std::to_string(seamStates.size())}});
+              std::vector<SeamState> states;
+              for (int v : seamStates) states.push_back(static_cast<SeamState>(std::clamp(v, 0, 5)));
+              return buildPattern(model, g, states, textures.textures, chart, atlasScale, o);
           },
           py::arg("model"), py::arg("textures"), py::arg("patch_chart"), py::arg("seam_states"), py::arg("atlas_scale"),
-          "The sewing pattern of a stored atlas (its seams are rebuilt from the model, deterministically).");
+          py::kw_only(), py::arg("strictness") = "NONE", py::arg("direction") = std::array<double, 3>{0, 0, 1},
+          py::arg("roll_width") = 0.0, py::arg("gap") = 5.0, py::arg("seam_allowance") = 0.0,
+          "The sewing pattern of a stored atlas (its seams are rebuilt from the model, deterministically): pieces at "
+          "true size, nested on a roll roll_width mm wide when > 0, turned as the strictness allows, a seam allowance "
+          "in mm.");
 
     m.def("uv_check",
           [](const DArray& positions, const DArray& uvs, const IArray& triangles, const IArray& trianglePatch,

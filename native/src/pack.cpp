@@ -533,4 +533,71 @@ PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions
     return out;
 }
 
+StripResult packStrip(const std::vector<std::vector<ChartOutline>>& candidates, const StripOptions& options,
+                      const RunContext* context) {
+    StripResult out;
+    const int n = static_cast<int>(candidates.size());
+    out.pieces.resize(n);
+    if (n == 0 || !(options.width > 0.0)) return out;
+    const double cell = options.width / std::max(16, options.cellsAcross);
+    // Masks are dilated by `margin` cells on every side, so two placed pieces are at least
+    // 2·margin cells apart; the canvas reaches `margin` cells past both edges of the strip.
+    const int margin = options.gap > 0.0 ? static_cast<int>(std::ceil(0.5 * options.gap / cell - 1e-9)) : 0;
+    const int inside = static_cast<int>(std::floor(options.width / cell + 1e-9));
+    const int columns = inside + 2 * margin;
+    std::vector<std::vector<Mask>> masks(n);
+    std::vector<double> area(n, 0.0);
+    double total = 0.0;
+    for (int k = 0; k < n; ++k) {
+        bool fits = false;
+        for (const ChartOutline& c : candidates[k]) {
+            const detail::Box2 b = turnedBox(c, 0);
+            masks[k].push_back(maskOf(c, 0, b.lo, cell, margin));
+            fits = fits || masks[k].back().width <= columns;
+        }
+        if (!candidates[k].empty()) area[k] = candidates[k][0].area;
+        total += area[k];
+        if (!fits) out.tooWide.push_back(k);
+    }
+    if (!out.tooWide.empty()) return out;
+    std::vector<int> order(n);
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return area[a] > area[b]; });
+    Canvas canvas(columns);
+    double top = 0.0;
+    for (int k : order) {
+        if (context) context->throwIfCancelled();
+        long bestKey = -1;
+        int bx = 0, by = 0, bc = 0;
+        for (std::size_t c = 0; c < masks[k].size(); ++c) {
+            const Mask& m = masks[k][c];
+            if (m.width > columns) continue;
+            for (int y = 0;; ++y) {
+                if (bestKey >= 0 && static_cast<long>(y + m.height) * (columns + 1) > bestKey) break;
+                if (!canvas.mayFit(m, y)) continue;
+                const int x = canvas.fitFrom(m, 0, y, columns);
+                if (x < 0) continue;
+                const long key = static_cast<long>(y + m.height) * (columns + 1) + x;
+                if (bestKey < 0 || key < bestKey) {
+                    bestKey = key;
+                    bx = x;
+                    by = y;
+                    bc = static_cast<int>(c);
+                }
+                break;
+            }
+        }
+        canvas.place(masks[k][bc], bx, by);
+        // Mask column 0 sits `margin` cells left of the piece's box; canvas column 0 sits
+        // `margin` cells left of the strip: the box starts at bx cells.
+        const detail::Box2 b = turnedBox(candidates[k][bc], 0);
+        out.pieces[k].candidate = bc;
+        out.pieces[k].offset = Eigen::Vector2d(bx * cell, by * cell) - b.lo;
+        top = std::max(top, by * cell + (b.hi.y() - b.lo.y()));
+    }
+    out.length = top;
+    out.efficiency = top > 0.0 ? total / (options.width * top) : 0.0;
+    return out;
+}
+
 }  // namespace nurbs_atlas

@@ -1,37 +1,115 @@
+// The sewing pattern's pieces: each chart's patches joined into one outline, the seam
+// allowance, labels, notches and grain, and the nesting on a roll.
+//
+// Polygon union and offsetting go through Clipper (Debian's libpolyclipping): the union
+// of a chart's patches must close the hair-thin slivers left where two sewn patches'
+// boundary polylines follow the same curve through different vertices, and an offset
+// with mitred corners is what a seam allowance is.
 #include "nurbs_atlas/pattern.h"
 
 #include <algorithm>
 #include <cmath>
-#include <cstdint>
-#include <map>
-#include <sstream>
+#include <cstdio>
+#include <numeric>
+#include <tuple>
 
+#include <clipper.hpp>
+
+#include "nurbs_atlas/errors.h"
+#include "nurbs_atlas/run_context.h"
 #include "polygon.h"
 
 namespace nurbs_atlas {
 
 namespace {
 
-std::string fmt(double x) {
-    std::ostringstream s;
-    s.setf(std::ios::fixed);
-    s.precision(3);
-    s << x;
-    return s.str();
-}
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kClipperUnitsPerMm = 1000.0;  // Clipper works on integers: 1 µm
 
-std::string escapeXml(const std::string& in) {
-    std::string out;
-    for (char c : in) {
-        switch (c) {
-            case '<': out += "&lt;"; break;
-            case '>': out += "&gt;"; break;
-            case '&': out += "&amp;"; break;
-            case '"': out += "&quot;"; break;
-            default: out += c;
-        }
+using Loops = std::vector<std::vector<Eigen::Vector2d>>;
+
+ClipperLib::Paths toPaths(const Loops& loops) {
+    ClipperLib::Paths out;
+    for (const auto& l : loops) {
+        ClipperLib::Path p;
+        p.reserve(l.size());
+        for (const auto& q : l)
+            p.emplace_back(static_cast<ClipperLib::cInt>(std::llround(q.x() * kClipperUnitsPerMm)),
+                           static_cast<ClipperLib::cInt>(std::llround(q.y() * kClipperUnitsPerMm)));
+        out.push_back(std::move(p));
     }
     return out;
+}
+
+Loops toLoops(const ClipperLib::Paths& paths) {
+    Loops out;
+    for (const auto& p : paths) {
+        std::vector<Eigen::Vector2d> l;
+        l.reserve(p.size());
+        for (const auto& q : p) l.emplace_back(q.X / kClipperUnitsPerMm, q.Y / kClipperUnitsPerMm);
+        out.push_back(std::move(l));
+    }
+    return out;
+}
+
+/// `paths` grown (delta > 0) or shrunk by delta mm, mitred corners (squared beyond twice delta).
+ClipperLib::Paths offset(const ClipperLib::Paths& paths, double deltaMm) {
+    ClipperLib::ClipperOffset co(2.0);
+    co.AddPaths(paths, ClipperLib::jtMiter, ClipperLib::etClosedPolygon);
+    ClipperLib::Paths out;
+    co.Execute(out, deltaMm * kClipperUnitsPerMm);
+    return out;
+}
+
+double perimeter(const std::vector<Eigen::Vector2d>& l) {
+    double s = 0.0;
+    for (std::size_t i = 0; i < l.size(); ++i) s += (l[(i + 1) % l.size()] - l[i]).norm();
+    return s;
+}
+
+Eigen::Vector2d rotated(const Eigen::Vector2d& p, double a) {
+    const double c = std::cos(a), s = std::sin(a);
+    return {c * p.x() - s * p.y(), s * p.x() + c * p.y()};
+}
+
+double distanceToSegment(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    const Eigen::Vector2d d = b - a;
+    const double len2 = d.squaredNorm();
+    const double t = len2 > 0.0 ? std::clamp((p - a).dot(d) / len2, 0.0, 1.0) : 0.0;
+    return (a + t * d - p).norm();
+}
+
+double distanceToBoundary(const Loops& region, const Eigen::Vector2d& p) {
+    double best = 1e300;
+    for (const auto& l : region)
+        for (std::size_t i = 0; i < l.size(); ++i) best = std::min(best, distanceToSegment(p, l[i], l[(i + 1) % l.size()]));
+    return best;
+}
+
+/// A point deep inside the region (where a name fits), and its distance to the boundary:
+/// of a grid of candidates inside, the farthest from the boundary, refined once around it.
+std::pair<Eigen::Vector2d, double> deepPoint(const Loops& region) {
+    const detail::Box2 b = detail::regionBox(region);
+    Eigen::Vector2d best = 0.5 * (b.lo + b.hi);
+    double room = -1.0;
+    Eigen::Vector2d lo = b.lo, hi = b.hi;
+    for (int pass = 0; pass < 2; ++pass) {
+        constexpr int N = 16;
+        const Eigen::Vector2d step = (hi - lo) / N;
+        for (int j = 0; j < N; ++j)
+            for (int i = 0; i < N; ++i) {
+                const Eigen::Vector2d p = lo + Eigen::Vector2d((i + 0.5) * step.x(), (j + 0.5) * step.y());
+                if (!detail::insideRegion(region, p)) continue;
+                const double d = distanceToBoundary(region, p);
+                if (d > room) {
+                    room = d;
+                    best = p;
+                }
+            }
+        lo = best - step;
+        hi = best + step;
+    }
+    return {best, std::max(room, 0.0)};
 }
 
 /// Label of the k-th cut seam: A..Z, AA..ZZ, ...
@@ -46,88 +124,214 @@ std::string seamLabel(int k) {
     return s;
 }
 
+/// The turns (radians, counter-clockwise) a piece may take on the roll, whose grain
+/// points at `grainAngle` in the atlas: the grain along the roll's length (+y) or against
+/// it, give or take alpha (strictness weak), or any turn (none).
+std::vector<double> allowedTurns(Strictness s, double grainAngle, double alpha) {
+    const double along = 0.5 * kPi - grainAngle;
+    std::vector<double> turns;
+    if (s == Strictness::None || alpha >= kPi) {
+        for (int k = 0; k < 24; ++k) turns.push_back(along + k * kPi / 12);
+        return turns;
+    }
+    std::vector<double> offsets = {0.0};
+    if (s == Strictness::Weak && alpha > 1e-6) offsets = {0.0, -0.5 * alpha, 0.5 * alpha, -alpha, alpha};
+    for (double flip : {0.0, kPi})
+        for (double o : offsets) turns.push_back(along + flip + o);
+    return turns;
+}
+
+/// The turn that makes the piece narrowest across the roll (x): one edge of its convex hull
+/// along the roll's length, the one the hull is thinnest across.
+double narrowestTurn(const Loops& region) {
+    std::vector<Eigen::Vector2d> pts;
+    for (const auto& l : region) pts.insert(pts.end(), l.begin(), l.end());
+    std::sort(pts.begin(), pts.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+        return a.x() != b.x() ? a.x() < b.x() : a.y() < b.y();
+    });
+    if (pts.size() < 3) return 0.0;
+    auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+        return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
+    };
+    std::vector<Eigen::Vector2d> hull(2 * pts.size());
+    std::size_t k = 0;
+    for (std::size_t i = 0; i < pts.size(); ++i) {  // Andrew's monotone chain
+        while (k >= 2 && cross(hull[k - 2], hull[k - 1], pts[i]) <= 0) --k;
+        hull[k++] = pts[i];
+    }
+    for (std::size_t i = pts.size() - 1, t = k + 1; i-- > 0;) {
+        while (k >= t && cross(hull[k - 2], hull[k - 1], pts[i]) <= 0) --k;
+        hull[k++] = pts[i];
+    }
+    hull.resize(k - 1);
+    double best = 1e300, turn = 0.0;
+    for (std::size_t i = 0; i < hull.size(); ++i) {
+        const Eigen::Vector2d e = (hull[(i + 1) % hull.size()] - hull[i]);
+        if (e.norm() == 0.0) continue;
+        const Eigen::Vector2d nrm = Eigen::Vector2d(-e.y(), e.x()).normalized();
+        double lo = 1e300, hi = -1e300;
+        for (const auto& q : hull) {
+            lo = std::min(lo, q.dot(nrm));
+            hi = std::max(hi, q.dot(nrm));
+        }
+        if (hi - lo < best) {
+            best = hi - lo;
+            turn = 0.5 * kPi - std::atan2(e.y(), e.x());
+        }
+    }
+    return turn;
+}
+
+/// An angle folded into (-π, π].
+double folded(double a) {
+    a = std::fmod(a, 2 * kPi);
+    if (a <= -kPi) a += 2 * kPi;
+    if (a > kPi) a -= 2 * kPi;
+    return a;
+}
+
 }  // namespace
 
-std::string sewingPatternSvg(const Model& model, const SeamGraph& g, const std::vector<SeamState>& states,
-                             const std::vector<TextureSurface>& textures, const std::vector<int>& patchChart,
-                             double atlasScale, const PatternOptions& opt) {
+Pattern buildPattern(const Model& model, const SeamGraph& g, const std::vector<SeamState>& states,
+                     const std::vector<TextureSurface>& textures, const std::vector<int>& patchChart,
+                     double atlasScale, const PatternOptions& opt, const RunContext* context) {
+    Pattern out;
+    out.seamAllowanceMm = std::max(0.0, opt.seamAllowanceMm);
     const int n = static_cast<int>(model.patches.size());
+    int nc = 0;
+    for (int c : patchChart) nc = std::max(nc, c + 1);
     // Atlas units → mm: atlas / scale = model units, × metres per unit × 1000.
     const double mm = 1000.0 * model.metresPerUnit / std::max(atlasScale, 1e-300);
     auto at = [&](int p, const Eigen::Vector2d& uv) -> Eigen::Vector2d {
-        const Eigen::Vector2d t = textures[p].evaluatePoint(uv.x(), uv.y());
-        return {t.x() * mm, (1.0 - t.y()) * mm};  // SVG's y grows downwards
+        return textures[p].evaluatePoint(uv.x(), uv.y()) * mm;
     };
-    // Which boundary vertices are sewn to a patch of the same piece.
+    // Each patch's outline in the atlas (mm), every patch counter-clockwise (a patch
+    // mirrored relative to (u,v) has its loops reversed).
+    std::vector<Loops> outline(n);
+    std::vector<double> outlineArea(n, 0.0);
+    for (int p = 0; p < n; ++p) {
+        double signedSum = 0.0;
+        for (const auto& loop : g.boundaries[p].loops) {
+            std::vector<Eigen::Vector2d> l;
+            l.reserve(loop.vertices.size());
+            for (const auto& v : loop.vertices) l.push_back(at(p, v.uv));
+            signedSum += detail::signedArea(l);
+            outline[p].push_back(std::move(l));
+        }
+        if (signedSum < 0.0)
+            for (auto& l : outline[p]) std::reverse(l.begin(), l.end());
+        outlineArea[p] = std::abs(signedSum);
+    }
+    // Sewn boundary vertices (on the seam's first patch), and the widest sewn gap of each chart.
     std::vector<std::vector<std::vector<char>>> sewn(n);
     for (int p = 0; p < n; ++p) {
         sewn[p].resize(g.boundaries[p].loops.size());
         for (std::size_t L = 0; L < g.boundaries[p].loops.size(); ++L)
             sewn[p][L].assign(g.boundaries[p].loops[L].vertices.size(), 0);
     }
+    std::vector<double> widestGap(nc, 0.0);
     for (std::size_t k = 0; k < g.seams.size(); ++k) {
         if (states[k] != SeamState::Sewn) continue;
         for (int id : g.seams[k].springs) {
             const Spring& sp = g.springs[id];
-            sewn[sp.a][sp.loopA][sp.vertexA] = 1;
+            if (sp.a == g.seams[k].a) sewn[sp.a][sp.loopA][sp.vertexA] = 1;  // one side draws the border
+            if (patchChart[sp.a] == patchChart[sp.b])
+                widestGap[patchChart[sp.a]] =
+                    std::max(widestGap[patchChart[sp.a]], (at(sp.a, sp.uvA) - at(sp.b, sp.uvB)).norm());
         }
     }
-    const double size = mm + 2 * opt.marginMm;
-    std::ostringstream s;
-    s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << fmt(size) << "mm\" height=\"" << fmt(size + 40)
-      << "mm\" viewBox=\"" << fmt(-opt.marginMm) << " " << fmt(-opt.marginMm) << " " << fmt(size) << " "
-      << fmt(size + 40) << "\">\n";
-    s << "<title>" << escapeXml(opt.title) << "</title>\n<g fill=\"none\" stroke-linecap=\"round\">\n";
-    // Pieces: per patch, its loop segments: solid where cut, dashed where sewn inside the piece.
-    for (int p = 0; p < n; ++p) {
-        s << "<g id=\"patch" << p << "\" data-name=\"" << escapeXml(model.patches[p].name) << "\" data-chart=\""
-          << patchChart[p] << "\">\n";
+    // Pieces: the union of each chart's patches, closed over its sewn gaps.
+    out.pieces.resize(nc);
+    for (int p = 0; p < n; ++p) out.pieces[patchChart[p]].patches.push_back(p);
+    for (int c = 0; c < nc; ++c) {
+        if (context) context->throwIfCancelled();
+        PatternPiece& piece = out.pieces[c];
+        piece.chart = c;
+        piece.name = "chart " + std::to_string(c);
+        ClipperLib::Paths all;
+        for (int p : piece.patches) {
+            const ClipperLib::Paths q = toPaths(outline[p]);
+            all.insert(all.end(), q.begin(), q.end());
+            piece.patchArea += outlineArea[p];
+        }
+        // Closing (grow, then shrink by as much) bridges the sewn gaps; what remains of the
+        // slivers between two sides of a sewn border is a hole thinner than a cut can be.
+        const double delta = std::max(0.005, 2.0 * widestGap[c]);
+        const ClipperLib::Paths closed = offset(offset(all, delta), -delta);
+        Loops loops = toLoops(closed);
+        double size = 0.0;
+        {
+            const detail::Box2 b = detail::regionBox(loops);
+            if (!b.empty()) size = (b.hi - b.lo).norm();
+        }
+        const double thinnest = std::max(4.0 * delta, 1e-3 * size);
+        double outer = 0.0;
+        for (const auto& l : loops) outer += std::max(0.0, detail::signedArea(l));
+        Loops kept;
+        for (auto& l : loops) {
+            const double a = detail::signedArea(l);
+            const bool sliver = a < 0.0 && 2.0 * std::abs(a) / std::max(perimeter(l), 1e-300) < thinnest;
+            const bool crumb = std::abs(a) < 1e-6 * outer;
+            if (!sliver && !crumb) kept.push_back(std::move(l));
+        }
+        piece.sewLine = std::move(kept);
+        piece.area = detail::regionArea(piece.sewLine);
+        piece.cutLine = opt.seamAllowanceMm > 0.0 ? toLoops(offset(toPaths(piece.sewLine), opt.seamAllowanceMm))
+                                                  : piece.sewLine;
+        piece.cutArea = detail::regionArea(piece.cutLine);
+        std::tie(piece.labelAt, piece.labelRoom) = deepPoint(piece.sewLine);
+    }
+    // Patch borders inside a piece: runs of sewn segments (of one side: the other runs along
+    // the same line).
+    for (int p = 0; p < n; ++p)
         for (std::size_t L = 0; L < g.boundaries[p].loops.size(); ++L) {
             const auto& loop = g.boundaries[p].loops[L];
             const int m = static_cast<int>(loop.vertices.size());
-            std::ostringstream cut, inner;
-            for (int k = 0; k < m; ++k) {
-                const int k1 = (k + 1) % m;
-                const bool inside = sewn[p][L][k] && sewn[p][L][k1];
-                const Eigen::Vector2d a = at(p, loop.vertices[k].uv), b = at(p, loop.vertices[k1].uv);
-                (inside ? inner : cut) << "M" << fmt(a.x()) << " " << fmt(a.y()) << "L" << fmt(b.x()) << " " << fmt(b.y());
+            // Start the walk at a vertex that is not sewn, so runs do not wrap around.
+            int start = 0;
+            while (start < m && sewn[p][L][start]) ++start;
+            PatternPolyline run;
+            run.piece = patchChart[p];
+            auto flush = [&] {
+                if (run.points.size() >= 2) out.sewnBorders.push_back(run);
+                run.points.clear();
+            };
+            for (int s = 0; s < m; ++s) {
+                const int k = (start + s) % m, k1 = (k + 1) % m;
+                if (sewn[p][L][k] && sewn[p][L][k1]) {
+                    if (run.points.empty()) run.points.push_back(at(p, loop.vertices[k].uv));
+                    run.points.push_back(at(p, loop.vertices[k1].uv));
+                } else {
+                    flush();
+                }
             }
-            if (!cut.str().empty()) s << "<path stroke=\"black\" stroke-width=\"0.5\" d=\"" << cut.str() << "\"/>\n";
-            if (!inner.str().empty())
-                s << "<path stroke=\"#666\" stroke-width=\"0.3\" stroke-dasharray=\"2 1.5\" d=\"" << inner.str() << "\"/>\n";
+            flush();
         }
-        s << "</g>\n";
-    }
-    // Cut seams: the same label and the same notches on both sides.
-    s << "</g>\n<g font-family=\"sans-serif\" font-size=\"3.5\" text-anchor=\"middle\" fill=\"#b00\">\n";
-    int label = 0;
+    // Cut seams: the same label and the same notches on both sides, labels inside the piece.
     for (std::size_t k = 0; k < g.seams.size(); ++k) {
         const Seam& sm = g.seams[k];
         if (states[k] == SeamState::Sewn || sm.springs.size() < 2) continue;
-        const std::string name = seamLabel(label++);
-        // Springs of each side, in boundary order, so both sides get notches at the same points.
-        std::vector<int> ids(sm.springs.begin(), sm.springs.end());
+        const std::string name = seamLabel(out.cutSeams++);
         std::vector<int> sideA;
-        for (int id : ids)
+        for (int id : sm.springs)
             if (g.springs[id].a == sm.a) sideA.push_back(id);
-        if (sideA.size() < 2) sideA = ids;
+        if (sideA.size() < 2) sideA.assign(sm.springs.begin(), sm.springs.end());
         std::sort(sideA.begin(), sideA.end(), [&](int x, int y) {
             const Spring& a = g.springs[x];
             const Spring& b = g.springs[y];
             return a.loopA != b.loopA ? a.loopA < b.loopA : a.vertexA < b.vertexA;
         });
         auto mark = [&](int p, const Eigen::Vector2d& uv, const Eigen::Vector2d& uvNext, bool text) {
+            const int piece = patchChart[p];
             const Eigen::Vector2d x = at(p, uv), y = at(p, uvNext);
             Eigen::Vector2d d = y - x;
             if (d.norm() == 0.0) d = Eigen::Vector2d(1, 0);
-            const Eigen::Vector2d nrm = Eigen::Vector2d(-d.y(), d.x()).normalized();
+            Eigen::Vector2d nrm = Eigen::Vector2d(-d.y(), d.x()).normalized();
+            if (!detail::insideRegion(out.pieces[piece].sewLine, x + 3.0 * nrm)) nrm = -nrm;
             if (text) {
-                const Eigen::Vector2d tp = x - 3.0 * nrm;
-                s << "<text x=\"" << fmt(tp.x()) << "\" y=\"" << fmt(tp.y() + 1.2) << "\">" << name << "</text>\n";
+                out.seamLabels.push_back({piece, name, x + 3.0 * nrm});
             } else {
-                const Eigen::Vector2d a = x - 0.5 * opt.notchLength * nrm, b = x + 0.5 * opt.notchLength * nrm;
-                s << "<line stroke=\"#b00\" stroke-width=\"0.4\" x1=\"" << fmt(a.x()) << "\" y1=\"" << fmt(a.y())
-                  << "\" x2=\"" << fmt(b.x()) << "\" y2=\"" << fmt(b.y()) << "\"/>\n";
+                out.notches.push_back({piece, x - 0.5 * opt.notchLength * nrm, x + 0.5 * opt.notchLength * nrm});
             }
         };
         const int m = static_cast<int>(sideA.size());
@@ -141,168 +345,139 @@ std::string sewingPatternSvg(const Model& model, const SeamGraph& g, const std::
             mark(sp.b, sp.uvB, next.uvB, text);
         }
     }
-    s << "</g>\n";
-    // Legend and a 100 mm scale bar below the drawing.
-    const double y0 = mm + 8;
-    s << "<g font-family=\"sans-serif\" font-size=\"4\" fill=\"black\">\n";
-    s << "<text x=\"0\" y=\"" << fmt(y0) << "\">" << escapeXml(opt.title) << " — true size (mm), "
-      << model.patches.size() << " patches, " << (label) << " labelled cut seams</text>\n";
-    s << "<text x=\"0\" y=\"" << fmt(y0 + 6) << "\">solid: cut line · dashed: patch border inside a piece · "
-         "red labels and notches: sew the edges with the same label together, notch to notch</text>\n";
-    s << "<line stroke=\"black\" stroke-width=\"0.6\" x1=\"0\" y1=\"" << fmt(y0 + 12) << "\" x2=\"100\" y2=\""
-      << fmt(y0 + 12) << "\"/>\n<text x=\"50\" y=\"" << fmt(y0 + 18) << "\" text-anchor=\"middle\">100 mm</text>\n";
-    s << "</g>\n</svg>\n";
-    return s.str();
-}
-
-std::string sewingPatternSvg(const Model& model, const AtlasResult& atlas, const PatternOptions& options) {
-    std::vector<TextureSurface> textures;
-    std::vector<int> chart;
-    for (const auto& p : atlas.patches) {
-        textures.push_back(p.texture);
-        chart.push_back(p.chart);
+    // Grain: the main texture direction in the atlas, area-weighted over the piece's patches
+    // (§5.2's d); its spread gives the piece's α.
+    std::vector<Eigen::Vector2d> grain(nc, Eigen::Vector2d::Zero());
+    std::vector<double> grainWeight(nc, 0.0);
+    for (int p = 0; p < n; ++p) {
+        double alpha = 0.0;
+        const Strictness s = opt.strictness == Strictness::Strong ? Strictness::Strong : Strictness::Weak;
+        const Eigen::Vector2d d = mainTextureDirection(model.patches[p], textures[p], opt.direction, s, alpha);
+        grain[patchChart[p]] += outlineArea[p] * d;
+        grainWeight[patchChart[p]] += outlineArea[p];
     }
-    return sewingPatternSvg(model, atlas.seams, atlas.seamStates, textures, chart, atlas.atlasScale, options);
-}
-
-namespace {
-
-std::uint32_t crc32(const unsigned char* d, std::size_t n, std::uint32_t c = 0xffffffffu) {
-    static std::uint32_t table[256];
-    static bool ready = false;
-    if (!ready) {
-        for (std::uint32_t i = 0; i < 256; ++i) {
-            std::uint32_t x = i;
-            for (int k = 0; k < 8; ++k) x = (x & 1) ? 0xedb88320u ^ (x >> 1) : x >> 1;
-            table[i] = x;
-        }
-        ready = true;
+    std::vector<double> grainAngle(nc, 0.5 * kPi);
+    for (int c = 0; c < nc; ++c) {
+        PatternPiece& piece = out.pieces[c];
+        const double len = grain[c].norm();
+        if (len > 1e-9 * std::max(grainWeight[c], 1e-300)) grainAngle[c] = std::atan2(grain[c].y(), grain[c].x());
+        const double spread = grainWeight[c] > 0.0 ? 2.0 * std::acos(std::min(1.0, len / grainWeight[c])) : kPi;
+        piece.alpha = opt.strictness == Strictness::None ? 1e300 : opt.strictness == Strictness::Strong ? 0.0 : spread;
     }
-    for (std::size_t i = 0; i < n; ++i) c = table[(c ^ d[i]) & 0xff] ^ (c >> 8);
-    return c;
-}
-
-void be32(std::string& s, std::uint32_t v) {
-    for (int k = 3; k >= 0; --k) s.push_back(static_cast<char>((v >> (8 * k)) & 0xff));
-}
-
-void chunk(std::string& png, const char* type, const std::string& data) {
-    be32(png, static_cast<std::uint32_t>(data.size()));
-    std::string body(type, 4);
-    body += data;
-    png += body;
-    be32(png, crc32(reinterpret_cast<const unsigned char*>(body.data()), body.size()) ^ 0xffffffffu);
-}
-
-}  // namespace
-
-std::string layoutPng(const AtlasResult& atlas, int size) {
-    std::vector<TextureSurface> textures;
-    std::vector<int> chart;
-    for (const auto& p : atlas.patches) {
-        textures.push_back(p.texture);
-        chart.push_back(p.chart);
-    }
-    return layoutPng(atlas.seams.boundaries, textures, chart, size);
-}
-
-std::string layoutPng(const std::vector<PatchBoundary>& boundaries, const std::vector<TextureSurface>& textures,
-                      const std::vector<int>& patchChart, int size) {
-    size = std::clamp(size, 16, 8192);
-    std::vector<unsigned char> rgb(static_cast<std::size_t>(size) * size * 3, 255);
-    auto colour = [](int chart, double shade) {
-        const double h = std::fmod(chart * 0.381966, 1.0) * 6.0;
-        const double x = 1.0 - std::abs(std::fmod(h, 2.0) - 1.0);
-        double r = 0, g = 0, b = 0;
-        if (h < 1) r = 1, g = x; else if (h < 2) r = x, g = 1; else if (h < 3) g = 1, b = x;
-        else if (h < 4) g = x, b = 1; else if (h < 5) r = x, b = 1; else r = 1, b = x;
-        return std::array<unsigned char, 3>{static_cast<unsigned char>(255 * (0.45 + 0.4 * r) * shade),
-                                            static_cast<unsigned char>(255 * (0.45 + 0.4 * g) * shade),
-                                            static_cast<unsigned char>(255 * (0.45 + 0.4 * b) * shade)};
-    };
-    for (std::size_t p = 0; p < textures.size(); ++p) {
-        detail::Region2 region;
-        for (const auto& loop : boundaries[p].loops) {
-            detail::Loop2 l;
-            for (const auto& v : loop.vertices) l.push_back(textures[p].evaluatePoint(v.uv.x(), v.uv.y()) * size);
-            region.push_back(std::move(l));
-        }
-        const detail::Box2 b = detail::regionBox(region);
-        const auto fill = colour(patchChart[p], 1.0);
-        const int y0 = std::max(0, static_cast<int>(b.lo.y())), y1 = std::min(size - 1, static_cast<int>(b.hi.y()) + 1);
-        for (int y = y0; y <= y1; ++y) {
-            // Scanline crossings of the region (even-odd).
-            std::vector<double> xs;
-            const double yc = y + 0.5;
-            for (const auto& l : region)
-                for (std::size_t i = 0, j = l.size() - 1; i < l.size(); j = i++)
-                    if ((l[i].y() > yc) != (l[j].y() > yc))
-                        xs.push_back(l[i].x() + (yc - l[i].y()) / (l[j].y() - l[i].y()) * (l[j].x() - l[i].x()));
-            std::sort(xs.begin(), xs.end());
-            for (std::size_t k = 0; k + 1 < xs.size(); k += 2)
-                for (int x = std::max(0, static_cast<int>(std::ceil(xs[k] - 0.5)));
-                     x <= std::min(size - 1, static_cast<int>(std::floor(xs[k + 1] - 0.5))); ++x) {
-                    unsigned char* px = &rgb[(static_cast<std::size_t>(size - 1 - y) * size + x) * 3];
-                    px[0] = fill[0];
-                    px[1] = fill[1];
-                    px[2] = fill[2];
-                }
-        }
-        // Patch border, darker.
-        const auto edge = colour(patchChart[p], 0.55);
-        for (const auto& l : region)
-            for (std::size_t i = 0; i < l.size(); ++i) {
-                const Eigen::Vector2d a = l[i], c = l[(i + 1) % l.size()];
-                const int steps = std::max(1, static_cast<int>((c - a).norm() * 2));
-                for (int k = 0; k <= steps; ++k) {
-                    const Eigen::Vector2d q = a + (c - a) * (static_cast<double>(k) / steps);
-                    const int x = static_cast<int>(q.x()), y = static_cast<int>(q.y());
-                    if (x < 0 || y < 0 || x >= size || y >= size) continue;
-                    unsigned char* px = &rgb[(static_cast<std::size_t>(size - 1 - y) * size + x) * 3];
-                    px[0] = edge[0];
-                    px[1] = edge[1];
-                    px[2] = edge[2];
-                }
+    // Layout: nested on the roll, or where the atlas put them.
+    std::vector<double> turn(nc, 0.0);
+    std::vector<Eigen::Vector2d> shift(nc, Eigen::Vector2d::Zero()), pivot(nc, Eigen::Vector2d::Zero());
+    const bool nest = opt.rollWidthMm > 0.0 || opt.seamAllowanceMm > 0.0;
+    if (nest) {
+        out.nested = true;
+        out.width = opt.rollWidthMm > 0.0 ? opt.rollWidthMm : mm;
+        std::vector<std::vector<ChartOutline>> candidates(nc);
+        std::vector<std::vector<double>> turns(nc);
+        for (int c = 0; c < nc; ++c) {
+            pivot[c] = out.pieces[c].labelAt;
+            turns[c] = allowedTurns(opt.strictness, grainAngle[c], out.pieces[c].alpha);
+            if (opt.strictness == Strictness::None || out.pieces[c].alpha >= kPi) {
+                const double t = narrowestTurn(out.pieces[c].cutLine);
+                turns[c].insert(turns[c].end(), {t, t + kPi});
             }
+            for (double t : turns[c]) {
+                ChartOutline o;
+                o.area = out.pieces[c].cutArea;
+                for (const auto& l : out.pieces[c].cutLine) {
+                    std::vector<Eigen::Vector2d> r;
+                    r.reserve(l.size());
+                    for (const auto& q : l) r.push_back(rotated(q - pivot[c], t));
+                    o.loops.push_back(std::move(r));
+                }
+                candidates[c].push_back(std::move(o));
+            }
+        }
+        StripOptions so;
+        so.width = out.width;
+        so.gap = opt.gapMm;
+        so.cellsAcross = static_cast<int>(std::clamp(out.width / std::max(0.5 * opt.gapMm, 1e-3), 300.0, 1000.0));
+        const StripResult r = packStrip(candidates, so, context);
+        if (!r.tooWide.empty()) {
+            std::vector<Problem> problems;
+            for (int c : r.tooWide) {
+                double narrowest = 1e300;
+                for (const auto& o : candidates[c]) {
+                    detail::Box2 b;
+                    for (const auto& l : o.loops)
+                        for (const auto& q : l) b.add(q);
+                    narrowest = std::min(narrowest, b.hi.x() - b.lo.x());
+                }
+                char expected[160], found[64];
+                std::snprintf(expected, sizeof expected, "a roll at least %.1f mm wide (%s across at its narrowest allowed turn)",
+                              narrowest, out.pieces[c].name.c_str());
+                std::snprintf(found, sizeof found, "%.1f mm", out.width);
+                problems.push_back(Problem{-1, {}, "roll width", expected, found});
+            }
+            throw InvalidInput(std::move(problems));
+        }
+        for (int c = 0; c < nc; ++c) {
+            turn[c] = turns[c][r.pieces[c].candidate];
+            shift[c] = r.pieces[c].offset;
+        }
+        out.length = r.length;
+    } else {
+        out.width = out.length = mm;
     }
-    // PNG: IHDR, one IDAT of stored (uncompressed) deflate blocks, IEND.
-    std::string raw;
-    raw.reserve(static_cast<std::size_t>(size) * (3 * size + 1));
-    for (int y = 0; y < size; ++y) {
-        raw.push_back(0);  // filter: none
-        raw.append(reinterpret_cast<const char*>(&rgb[static_cast<std::size_t>(y) * size * 3]),
-                   static_cast<std::size_t>(size) * 3);
+    auto place = [&](int c, const Eigen::Vector2d& p) -> Eigen::Vector2d {
+        return nest ? Eigen::Vector2d(rotated(p - pivot[c], turn[c]) + shift[c]) : p;
+    };
+    for (int c = 0; c < nc; ++c) {
+        PatternPiece& piece = out.pieces[c];
+        for (Loops* loops : {&piece.sewLine, &piece.cutLine})
+            for (auto& l : *loops)
+                for (auto& q : l) q = place(c, q);
+        piece.labelAt = place(c, piece.labelAt);
+        piece.rotation = turn[c];
+        // The grain line: through the name's point, along the grain, over the middle 70 % of
+        // the chord of the piece there.
+        const Eigen::Vector2d dir = rotated(Eigen::Vector2d(std::cos(grainAngle[c]), std::sin(grainAngle[c])), turn[c]);
+        double ahead = 1e300, behind = -1e300;
+        for (const auto& l : piece.sewLine)
+            for (std::size_t i = 0; i < l.size(); ++i) {
+                const Eigen::Vector2d a = l[i] - piece.labelAt, e = l[(i + 1) % l.size()] - l[i];
+                const double den = dir.x() * e.y() - dir.y() * e.x();
+                if (std::abs(den) < 1e-300) continue;
+                const double t = (a.x() * e.y() - a.y() * e.x()) / den;  // along the grain
+                const double s = (a.x() * dir.y() - a.y() * dir.x()) / den;  // along the edge
+                if (s < 0.0 || s > 1.0) continue;
+                if (t > 0.0) ahead = std::min(ahead, t);
+                else behind = std::max(behind, t);
+            }
+        if (ahead > 1e299 || behind < -1e299) {  // no chord (a degenerate piece)
+            ahead = piece.labelRoom;
+            behind = -piece.labelRoom;
+        }
+        piece.grainFrom = piece.labelAt + 0.7 * behind * dir;
+        piece.grainTo = piece.labelAt + 0.7 * ahead * dir;
+        piece.grainTurn = folded(std::atan2(dir.y(), dir.x()) - 0.5 * kPi);
     }
-    std::string z;
-    z.push_back(0x78);
-    z.push_back(0x01);
-    std::uint32_t a1 = 1, a2 = 0;
-    for (unsigned char c : raw) {
-        a1 = (a1 + c) % 65521;
-        a2 = (a2 + a1) % 65521;
+    for (auto& b : out.sewnBorders)
+        for (auto& q : b.points) q = place(b.piece, q);
+    for (auto& l : out.seamLabels) l.at = place(l.piece, l.at);
+    for (auto& m : out.notches) {
+        m.a = place(m.piece, m.a);
+        m.b = place(m.piece, m.b);
     }
-    for (std::size_t pos = 0; pos < raw.size() || pos == 0;) {
-        const std::size_t len = std::min<std::size_t>(65535, raw.size() - pos);
-        const bool last = pos + len >= raw.size();
-        z.push_back(last ? 1 : 0);
-        z.push_back(static_cast<char>(len & 0xff));
-        z.push_back(static_cast<char>(len >> 8));
-        z.push_back(static_cast<char>(~len & 0xff));
-        z.push_back(static_cast<char>((~len >> 8) & 0xff));
-        z.append(raw, pos, len);
-        pos += len;
-        if (last) break;
+    double cut = 0.0;
+    for (const auto& piece : out.pieces) cut += piece.cutArea;
+    out.yield = out.width > 0.0 && out.length > 0.0 ? cut / (out.width * out.length) : 0.0;
+    return out;
+}
+
+Pattern buildPattern(const Model& model, const AtlasResult& atlas, const PatternOptions& options,
+                     const RunContext* context) {
+    std::vector<TextureSurface> textures;
+    std::vector<int> chart;
+    for (const auto& p : atlas.patches) {
+        textures.push_back(p.texture);
+        chart.push_back(p.chart);
     }
-    be32(z, (a2 << 16) | a1);
-    std::string png = "\x89PNG\r\n\x1a\n";
-    std::string ihdr;
-    be32(ihdr, static_cast<std::uint32_t>(size));
-    be32(ihdr, static_cast<std::uint32_t>(size));
-    ihdr += std::string("\x08\x02\x00\x00\x00", 5);
-    chunk(png, "IHDR", ihdr);
-    chunk(png, "IDAT", z);
-    chunk(png, "IEND", "");
-    return png;
+    return buildPattern(model, atlas.seams, atlas.seamStates, textures, chart, atlas.atlasScale, options, context);
 }
 
 }  // namespace nurbs_atlas

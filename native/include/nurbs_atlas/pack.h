@@ -58,4 +58,29 @@ Eigen::Vector2d packedPoint(const PackResult& r, int chart, const Eigen::Vector2
 PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions& options = {},
                       const RunContext* context = nullptr);
 
+/// Nesting on a strip of fixed width and open length (a material roll, in the caller's
+/// units): the same raster and bottom-left placement as `Free` above, pieces largest
+/// first, each offered in one or more orientations (its outlines already turned: the
+/// caller decides which turns are allowed), keeping the strip as short as it can.
+struct StripOptions {
+    double width = 0.0;     ///< across the strip; pieces lie in [0, width]
+    double gap = 0.0;       ///< at least this between any two pieces (0: they may touch)
+    int cellsAcross = 600;  ///< raster cells across the width (finer: tighter, slower)
+};
+
+struct StripPlacement {
+    int candidate = 0;  ///< which of the piece's orientations
+    Eigen::Vector2d offset = Eigen::Vector2d::Zero();  ///< added to that orientation's points
+};
+
+struct StripResult {
+    std::vector<StripPlacement> pieces;
+    double length = 0.0;      ///< along the strip, from 0 to the top of the highest piece
+    double efficiency = 0.0;  ///< Σ piece area / (width × length)
+    std::vector<int> tooWide; ///< pieces wider than the strip in every orientation (then nothing is placed)
+};
+
+StripResult packStrip(const std::vector<std::vector<ChartOutline>>& candidates, const StripOptions& options,
+                      const RunContext* context = nullptr);
+
 }  // namespace nurbs_atlas
