@@ -22,10 +22,11 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
-# The sewing pattern: Clipper (libpolyclipping-dev) and dxflib (libdxflib-dev), through pkg-config.
+# The sewing pattern and pictures: Clipper (libpolyclipping-dev), dxflib (libdxflib-dev), libpng (libpng-dev).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(polyclipping REQUIRED IMPORTED_TARGET polyclipping)
 pkg_check_modules(dxflib REQUIRED IMPORTED_TARGET dxflib)
+pkg_check_modules(libpng REQUIRED IMPORTED_TARGET libpng)
 
 # Blender's Python is Debian's /usr/bin/python3; the python3 first on PATH may be another one.
 set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python the extension is built for (Blender's)")

@@ -113,7 +113,7 @@ def test_generate(c):
     c.check(svg.startswith("<svg") and "100 mm" in svg, "an SVG with a scale bar")
     png_path = svg_path[:-4] + ".png"
     c.check(os.path.exists(png_path) and open(png_path, "rb").read(8) == b"\x89PNG\r\n\x1a\n",
-            "the atlas layout PNG beside it")
+            "the pattern's picture beside it")
     import re
     names = re.findall(r'<text x="[^"]*" y="[^"]*">([A-Z]+)</text>', svg)
     c.check(len(names) >= 2 and all(names.count(x) == 2 for x in set(names)),
@@ -261,13 +261,34 @@ def test_pattern_true_size(c):
     for path_el in root.iter(ns + "path"):
         if path_el.get("stroke") != "black":
             continue
-        nums = [float(v) for v in path_el.get("d").replace("M", " ").replace("L", " ").split()]
+        nums = [float(v) for v in path_el.get("d").replace("M", " ").replace("L", " ").replace("Z", " ").split()]
         xs += nums[0::2]
         ys += nums[1::2]
     width, height = max(xs) - min(xs), max(ys) - min(ys)
     longer, shorter = max(width, height), min(width, height)
     c.check(abs(longer - 100.0) <= 0.5 and abs(shorter - 60.0) <= 0.3,
             f"true size: the piece is {longer:.3f} × {shorter:.3f} mm (100 × 60)")
+
+    # Nested on a roll with a 10 mm seam allowance, as SVG and DXF: the cut line 120 × 80 mm.
+    base = os.path.join(args.out, "pattern_roll")
+    c.check(bpy.ops.nurbs_atlas.export_pattern(filepath=base + ".svg", file_format='BOTH', roll_width=300.0,
+                                               seam_allowance=10.0) == {'FINISHED'}, "export nested")
+    dxf = open(base + ".dxf", encoding="ascii").read() if os.path.exists(base + ".dxf") else ""
+    c.check("LWPOLYLINE" in dxf and "\nCUT\n" in dxf and "$INSUNITS" in dxf, "a DXF with the cut line in mm")
+    root = ET.parse(base + ".svg").getroot()
+    cut = [el for el in root.iter(ns + "path") if el.get("stroke") == "black" and not el.get("stroke-dasharray")]
+    nums = [float(v) for v in cut[0].get("d").replace("M", " ").replace("L", " ").replace("Z", " ").split()]
+    w, h = max(nums[0::2]) - min(nums[0::2]), max(nums[1::2]) - min(nums[1::2])
+    c.check(abs(max(w, h) - 120.0) <= 0.6 and abs(min(w, h) - 80.0) <= 0.4,
+            f"the cut line with the allowance is {max(w, h):.3f} × {min(w, h):.3f} mm (120 × 80)")
+    # A roll narrower than the piece: refused with the piece named, nothing written.
+    narrow = os.path.join(args.out, "pattern_narrow")
+    try:
+        result = bpy.ops.nurbs_atlas.export_pattern(filepath=narrow + ".svg", roll_width=50.0)
+    except RuntimeError as exc:  # the operator's ERROR report, raised in background mode
+        result = str(exc)
+    c.check(result != {'FINISHED'} and "chart 0" in str(result) and not os.path.exists(narrow + ".svg"),
+            f"a roll too narrow is refused, naming the piece: {result}")
 
 
 c = harness.Checks()

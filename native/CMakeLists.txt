@@ -1,4 +1,4 @@
-# The core: Eigen; Clipper (polygon union and offset) and dxflib (DXF) for the sewing pattern.
+# The core: Eigen; Clipper (polygon union and offset), dxflib (DXF) and libpng for the sewing pattern and pictures.
 add_library(nurbs_atlas_core STATIC
   src/nurbs.cpp
   src/model.cpp
@@ -31,7 +31,7 @@ add_library(nurbs_atlas_core STATIC
 target_include_directories(nurbs_atlas_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(nurbs_atlas_core PUBLIC Eigen3::Eigen Threads::Threads
-                                        PRIVATE PkgConfig::polyclipping PkgConfig::dxflib)
+                                        PRIVATE PkgConfig::polyclipping PkgConfig::dxflib PkgConfig::libpng)
 target_compile_options(nurbs_atlas_core PRIVATE ${NURBS_ATLAS_WARNINGS})
 set_target_properties(nurbs_atlas_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 

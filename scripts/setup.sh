@@ -11,7 +11,7 @@ PACKAGES=(
   libocct-foundation-dev libocct-modeling-data-dev libocct-modeling-algorithms-dev
   libocct-data-exchange-dev libocct-visualization-dev libocct-ocaf-dev libtbb-dev
   nlohmann-json3-dev
-  libpolyclipping-dev libdxflib-dev
+  libpolyclipping-dev libdxflib-dev libpng-dev
   blender xvfb xauth
   clang libclang-rt-14-dev
   python3-matplotlib

@@ -17,7 +17,7 @@ add_executable(nurbs_atlas_tests
 target_compile_definitions(nurbs_atlas_tests PRIVATE NURBS_ATLAS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # White-box tests of internal helpers (polygon areas, the chart stages) include native/src.
 target_include_directories(nurbs_atlas_tests PRIVATE ${PROJECT_SOURCE_DIR}/native/src ${PROJECT_SOURCE_DIR}/tests)
-target_link_libraries(nurbs_atlas_tests PRIVATE nurbs_atlas_core Catch2::Catch2 PkgConfig::dxflib)
+target_link_libraries(nurbs_atlas_tests PRIVATE nurbs_atlas_core Catch2::Catch2 PkgConfig::dxflib PkgConfig::libpng)
 target_compile_options(nurbs_atlas_tests PRIVATE ${NURBS_ATLAS_WARNINGS})
 catch_discover_tests(nurbs_atlas_tests)
 
@@ -67,6 +67,13 @@ foreach(model demo box cylinder)
 endforeach()
 add_test(NAME cli_atlas_bad_strictness COMMAND nurbs-atlas atlas demo --strictness hard)
 set_tests_properties(cli_atlas_bad_strictness PROPERTIES WILL_FAIL TRUE)
+# The sewing pattern from the command line: nested on a roll, SVG and DXF.
+add_test(NAME cli_pattern_demo COMMAND nurbs-atlas pattern demo --roll-width 6000 --seam-allowance 10 --strictness strong
+         --out ${CMAKE_BINARY_DIR}/test_out/pattern_demo)
+set_tests_properties(cli_pattern_demo PROPERTIES
+  PASS_REGULAR_EXPRESSION "nested on a roll 6000.0 mm wide: [0-9.]+ mm used, yield 0\\.[3-9].*pattern.dxf")
+add_test(NAME cli_pattern_roll_too_narrow COMMAND nurbs-atlas pattern demo --roll-width 100 --out ${CMAKE_BINARY_DIR}/test_out/pattern_narrow)
+set_tests_properties(cli_pattern_roll_too_narrow PROPERTIES WILL_FAIL TRUE)
 # Bad input: a clear error and a non-zero exit, never a crash.
 add_test(NAME cli_flatten_missing_file COMMAND nurbs-atlas flatten /nonexistent/model.bpt)
 set_tests_properties(cli_flatten_missing_file PROPERTIES WILL_FAIL TRUE)

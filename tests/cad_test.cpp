@@ -12,7 +12,9 @@
 #include "fixtures.h"
 #include "nurbs_atlas/atlas.h"
 #include "nurbs_atlas/cad.h"
+#include "nurbs_atlas/pattern.h"
 #include "nurbs_atlas/seams.h"
+#include "pattern_checks.h"
 
 using namespace nurbs_atlas;
 
@@ -613,4 +615,33 @@ TEST_CASE("occ22470: the chart count never rises with the threshold", "[cad][sha
     INFO("occ22470: " << charts[0] << ", " << charts[1] << ", " << charts[2] << ", " << charts[3] << ", " << charts[4]
                       << " charts at t = 0.02, 0.05, 0.1, 0.2, 0.5");
     CHECK(std::is_sorted(charts.rbegin(), charts.rend()));
+}
+
+TEST_CASE("a shared CAD model as a sewing pattern: DXF read back, nested on a roll with an allowance",
+          "[cad][shared][pattern]") {
+    const std::string file = fixtures::sharedModel("ec_soapbox-A.stp");
+    REQUIRE(!file.empty());
+    const CadImport cad = readCad(file);
+    const AtlasResult a = buildAtlas(cad.model);
+    REQUIRE(cad.model.metresPerUnit == Approx(0.001));  // the file is in millimetres
+    for (Strictness s : {Strictness::Strong, Strictness::Weak, Strictness::None}) {
+        PatternOptions o;
+        o.strictness = s;
+        o.rollWidthMm = 600.0;
+        o.gapMm = 3.0;
+        o.seamAllowanceMm = 6.0;
+        const Pattern pat = buildPattern(cad.model, a, o);
+        INFO("strictness " << static_cast<int>(s));
+        REQUIRE(pat.pieces.size() == a.charts.size());
+        pattern_checks::checkNesting(pat, o.rollWidthMm, o.gapMm, s);
+        for (const auto& piece : pat.pieces) {
+            CHECK(piece.area == Approx(piece.patchArea).epsilon(2e-3));
+            double area3D = 0.0;
+            for (int p : piece.patches) area3D += a.patches[p].metrics.area3D;  // mm²: the model is in mm
+            CHECK(piece.area == Approx(area3D).epsilon(0.05));
+        }
+        const auto path = (std::filesystem::temp_directory_path() / ("soapbox_" + std::to_string(static_cast<int>(s)) + ".dxf")).string();
+        writePatternDxf(pat, path);
+        pattern_checks::checkDxf(pat, path);
+    }
 }

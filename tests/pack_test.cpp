@@ -151,3 +151,65 @@ TEST_CASE("packing honours cancellation", "[pack]") {
     }
 }
 
+
+namespace {
+ChartOutline rectangle(double w, double h) {
+    ChartOutline c;
+    c.loops = {{{0, 0}, {w, 0}, {w, h}, {0, h}}};
+    c.area = w * h;
+    return c;
+}
+}  // namespace
+
+TEST_CASE("strip packing: squares fill rows across the strip, gaps kept, length as short as the rows", "[pack]") {
+    std::vector<std::vector<ChartOutline>> pieces(9, {rectangle(10, 10)});
+    StripOptions o;
+    o.width = 31.5;
+    o.gap = 0.5;
+    o.cellsAcross = 630;  // 0.05 per cell: the gap is 10 cells
+    const StripResult r = packStrip(pieces, o);
+    REQUIRE(r.tooWide.empty());
+    // Three 10-wide squares with two 0.5 gaps fit across 31 (and a cell of raster rounding
+    // each): three rows of three.
+    CHECK(r.length == Approx(31.0).margin(0.2));
+    CHECK(r.efficiency == Approx(900.0 / (31.5 * r.length)));
+    for (std::size_t i = 0; i < pieces.size(); ++i) {
+        const Eigen::Vector2d a = r.pieces[i].offset;
+        CHECK(a.x() >= -1e-9);
+        CHECK(a.x() + 10.0 <= 31.5 + 1e-9);
+        for (std::size_t j = i + 1; j < pieces.size(); ++j) {
+            const Eigen::Vector2d b = r.pieces[j].offset;
+            const double dx = std::abs(a.x() - b.x()) - 10.0, dy = std::abs(a.y() - b.y()) - 10.0;
+            CHECK(std::max(dx, dy) >= 0.5 - 1e-9);  // boxes apart by the gap along one axis at least
+        }
+    }
+}
+
+TEST_CASE("strip packing: the orientation that fits is taken, a piece too wide at every turn is named", "[pack]") {
+    // A 40 × 10 bar offered lying and standing on a strip 20 wide: only standing fits.
+    std::vector<std::vector<ChartOutline>> pieces = {{rectangle(40, 10), rectangle(10, 40)}};
+    StripOptions o;
+    o.width = 20.0;
+    StripResult r = packStrip(pieces, o);
+    REQUIRE(r.tooWide.empty());
+    CHECK(r.pieces[0].candidate == 1);
+    CHECK(r.length == Approx(40.0).margin(1e-9));
+    pieces.push_back({rectangle(25, 5)});
+    r = packStrip(pieces, o);
+    REQUIRE(r.tooWide.size() == 1);
+    CHECK(r.tooWide[0] == 1);
+    CHECK(r.neededWidth[0] == Approx(25.0));
+}
+
+TEST_CASE("regression: strip packing of long pieces on a narrow strip keeps its raster small", "[pack]") {
+    // Two 9 × 10,000 pieces on a strip 10 wide with a gap of 5: the cell was 1/600 of the
+    // width, a raster of 600,000 rows per piece and a margin of 150 cells.
+    std::vector<std::vector<ChartOutline>> pieces = {{rectangle(9, 1e4)}, {rectangle(9, 1e4)}};
+    StripOptions o;
+    o.width = 10.0;
+    o.gap = 5.0;
+    const StripResult r = packStrip(pieces, o);
+    REQUIRE(r.tooWide.empty());
+    CHECK(r.length >= 2e4 + 5.0 - 1e-6);  // one above the other, the gap between
+    CHECK(r.length <= 2e4 + 5.0 + 4 * 1e4 / 2e4 + 1e-6);  // within a few cells of 1e4 / 20,000
+}

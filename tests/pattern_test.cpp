@@ -14,6 +14,8 @@
 #include "nurbs_atlas/shapes.h"
 #include "pattern_checks.h"
 
+#include <png.h>
+
 using namespace nurbs_atlas;
 using namespace fixtures;
 using pattern_checks::checkDxf;
@@ -34,6 +36,23 @@ Model flatSquare(double side) {
                                 "square"));
     m.metresPerUnit = 0.001;
     return m;
+}
+
+struct Decoded {
+    int width = 0, height = 0;
+    long coloured = 0;  ///< pixels that are not white
+};
+
+Decoded decodePng(const std::string& bytes) {
+    png_image image{};
+    image.version = PNG_IMAGE_VERSION;
+    REQUIRE(png_image_begin_read_from_memory(&image, bytes.data(), bytes.size()));
+    image.format = PNG_FORMAT_RGB;
+    std::vector<unsigned char> rgb(PNG_IMAGE_SIZE(image));
+    REQUIRE(png_image_finish_read(&image, nullptr, rgb.data(), 0, nullptr));
+    Decoded d{static_cast<int>(image.width), static_cast<int>(image.height), 0};
+    for (std::size_t i = 0; i + 2 < rgb.size(); i += 3) d.coloured += !(rgb[i] == 255 && rgb[i + 1] == 255 && rgb[i + 2] == 255);
+    return d;
 }
 
 detail::Box2 boxOf(const std::vector<std::vector<Eigen::Vector2d>>& loops) { return detail::regionBox(loops); }
@@ -139,12 +158,14 @@ TEST_CASE("the sewing pattern: one piece per chart, cut seams labelled on both s
     CHECK(count == 2);
     CHECK(svg.find("stroke-dasharray") != std::string::npos);
     CHECK(svg.find("data-name=\"chart 0\"") != std::string::npos);
-    const std::string png = layoutPng(a, 64);
-    REQUIRE(png.size() > 64 * 64 * 3);
-    CHECK(png.substr(1, 3) == "PNG");
-    CHECK(png.substr(12, 4) == "IHDR");
-    const std::string roll = patternPng(pat, 200);
-    CHECK(roll.substr(1, 3) == "PNG");
+    // The pictures decode (libpng's reader) to their size, with the chart's colour on them.
+    const auto layout = decodePng(layoutPng(a, 64));
+    CHECK(layout.width == 64);
+    CHECK(layout.height == 64);
+    CHECK(layout.coloured > 0.2 * 64 * 64);
+    const auto roll = decodePng(patternPng(pat, 200));
+    CHECK(roll.width == 200);
+    CHECK(roll.coloured > 0.1 * 200 * roll.height);
 }
 
 TEST_CASE("a roll narrower than a piece at every allowed turn is refused, naming the piece", "[pattern]") {

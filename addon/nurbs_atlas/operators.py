@@ -500,14 +500,29 @@ class NURBS_ATLAS_OT_retessellate(TessellationOptions, bpy.types.Operator):
 
 
 class NURBS_ATLAS_OT_export_pattern(bpy.types.Operator):
-    """Write the sewing pattern of the active atlas: every chart at true size (mm), cut seams labelled and notched on both sides; and the atlas layout as PNG beside it"""
+    """Write the sewing pattern of the active atlas: every chart a piece at true size (mm), cut seams labelled and notched on both sides, as SVG and DXF; optionally nested on a roll of material, with a seam allowance; a PNG picture beside it"""
 
     bl_idname = "nurbs_atlas.export_pattern"
     bl_label = "Export Sewing Pattern"
     bl_options = {'REGISTER'}
 
     filepath: bpy.props.StringProperty(subtype='FILE_PATH', default="pattern.svg")
-    filter_glob: bpy.props.StringProperty(default="*.svg", options={'HIDDEN'})
+    filter_glob: bpy.props.StringProperty(default="*.svg;*.dxf", options={'HIDDEN'})
+    file_format: bpy.props.EnumProperty(
+        name="Format",
+        items=[('SVG', "SVG", "A drawing at true size, for printing and pattern software"),
+               ('DXF', "DXF", "Closed polylines in millimetres on layers, for cutting plotters and CNC knives"),
+               ('BOTH', "SVG and DXF", "Both, side by side")],
+        default='BOTH')
+    roll_width: bpy.props.FloatProperty(
+        name="Roll Width (mm)", min=0.0, max=1e6, default=0.0,
+        description="Nest the pieces on a roll of material this wide, as short as possible, turned only as far as "
+                    "the atlas' alignment strictness allows (strong: grain along the roll); 0 keeps the atlas layout")
+    gap: bpy.props.FloatProperty(name="Gap (mm)", min=0.0, max=1000.0, default=5.0,
+                                 description="Space between nested pieces")
+    seam_allowance: bpy.props.FloatProperty(
+        name="Seam Allowance (mm)", min=0.0, max=1000.0, default=0.0,
+        description="Cut this far outside the sewing line (mitred corners); the sewing line stays, dashed")
 
     @classmethod
     def poll(cls, context):
@@ -520,23 +535,34 @@ class NURBS_ATLAS_OT_export_pattern(bpy.types.Operator):
 
     def execute(self, context):
         ob = context.active_object
+        path = bpy.path.abspath(self.filepath)
+        base = path[:-4] if path.lower().endswith((".svg", ".dxf")) else path
+        written = []
         try:
             model, textures, data = model_store.load(ob[STORE_KEY])
             if "seam_states" not in data:
                 raise ValueError("stored atlas data: expected seam states (generate the atlas again)")
-            chart = model_store.patch_charts(data)
-            svg = native().sewing_pattern_svg(model, textures, chart, data["seam_states"], data["atlas_scale"])
-            path = bpy.path.abspath(self.filepath)
-            with open(path, "w", encoding="utf-8") as f:
-                f.write(svg)
-            # The atlas layout beside it, as PNG.
-            png_path = path[:-4] + ".png" if path.lower().endswith(".svg") else path + ".png"
-            with open(png_path, "wb") as f:
-                f.write(native().layout_png(model, textures, chart, 1024))
-        except (ValueError, OSError, NativeUnavailable) as exc:
+            options = data.get("options", {})
+            pattern = native().sewing_pattern(
+                model, textures, model_store.patch_charts(data), data["seam_states"], data["atlas_scale"],
+                strictness=options.get("strictness", "NONE"), direction=tuple(options.get("direction", (0, 0, 1))),
+                roll_width=self.roll_width, gap=self.gap, seam_allowance=self.seam_allowance)
+            if self.file_format in {'SVG', 'BOTH'}:
+                with open(base + ".svg", "w", encoding="utf-8") as f:
+                    f.write(pattern.svg())
+                written.append(base + ".svg")
+            if self.file_format in {'DXF', 'BOTH'}:
+                pattern.write_dxf(base + ".dxf")
+                written.append(base + ".dxf")
+            with open(base + ".png", "wb") as f:
+                f.write(pattern.png(1024))
+            written.append(base + ".png")
+        except (ValueError, OSError, RuntimeError, NativeUnavailable) as exc:
             self.report({'ERROR'}, f"{ob.name!r}: {exc}")
             return {'CANCELLED'}
-        self.report({'INFO'}, f"sewing pattern written to {path}, layout to {png_path}")
+        layout = (f"nested on a {pattern.width:.0f} mm roll: {pattern.length:.0f} mm used, yield {pattern.yield_:.0%}"
+                  if pattern.nested else "in the atlas layout")
+        self.report({'INFO'}, f"sewing pattern of {pattern.pieces} pieces {layout}: " + ", ".join(written))
         return {'FINISHED'}
 
 

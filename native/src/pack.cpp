@@ -539,7 +539,25 @@ StripResult packStrip(const std::vector<std::vector<ChartOutline>>& candidates, 
     const int n = static_cast<int>(candidates.size());
     out.pieces.resize(n);
     if (n == 0 || !(options.width > 0.0)) return out;
-    const double cell = options.width / std::max(16, options.cellsAcross);
+    // Pieces wider than the strip at every turn first, before any raster is made.
+    double extent = 0.0;  // the largest piece's box, any turn
+    for (int k = 0; k < n; ++k) {
+        double narrowest = 1e300;
+        for (const ChartOutline& c : candidates[k]) {
+            const detail::Box2 b = turnedBox(c, 0);
+            narrowest = std::min(narrowest, b.hi.x() - b.lo.x());
+            extent = std::max(extent, std::max(b.hi.x() - b.lo.x(), b.hi.y() - b.lo.y()));
+        }
+        if (!(narrowest <= options.width)) {
+            out.tooWide.push_back(k);
+            out.neededWidth.push_back(narrowest);
+        }
+    }
+    if (!out.tooWide.empty() || !std::isfinite(extent)) return out;
+    // The cell: cellsAcross across the strip, but a piece at most kMaxCells long (a narrow
+    // strip of long pieces would otherwise make rasters of millions of rows).
+    constexpr double kMaxCells = 20000.0;
+    const double cell = std::max(options.width / std::max(16, options.cellsAcross), extent / kMaxCells);
     // Masks are dilated by `margin` cells on every side, so two placed pieces are at least
     // 2·margin cells apart; the canvas reaches `margin` cells past both edges of the strip.
     const int margin = options.gap > 0.0 ? static_cast<int>(std::ceil(0.5 * options.gap / cell - 1e-9)) : 0;
@@ -549,17 +567,13 @@ StripResult packStrip(const std::vector<std::vector<ChartOutline>>& candidates, 
     std::vector<double> area(n, 0.0);
     double total = 0.0;
     for (int k = 0; k < n; ++k) {
-        bool fits = false;
         for (const ChartOutline& c : candidates[k]) {
             const detail::Box2 b = turnedBox(c, 0);
             masks[k].push_back(maskOf(c, 0, b.lo, cell, margin));
-            fits = fits || masks[k].back().width <= columns;
         }
         if (!candidates[k].empty()) area[k] = candidates[k][0].area;
         total += area[k];
-        if (!fits) out.tooWide.push_back(k);
     }
-    if (!out.tooWide.empty()) return out;
     std::vector<int> order(n);
     std::iota(order.begin(), order.end(), 0);
     std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return area[a] > area[b]; });
@@ -586,6 +600,14 @@ StripResult packStrip(const std::vector<std::vector<ChartOutline>>& candidates, 
                 }
                 break;
             }
+        }
+        if (bestKey < 0) {
+            // Narrower than the strip, but not on the raster: its box rounds up to one cell more.
+            int cells = 1 << 30;
+            for (const Mask& m : masks[k]) cells = std::min(cells, m.width - 2 * margin);
+            out.tooWide.push_back(k);
+            out.neededWidth.push_back(cells * cell);
+            return out;
         }
         canvas.place(masks[k][bc], bx, by);
         // Mask column 0 sits `margin` cells left of the piece's box; canvas column 0 sits

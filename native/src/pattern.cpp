@@ -399,17 +399,11 @@ Pattern buildPattern(const Model& model, const SeamGraph& g, const std::vector<S
         const StripResult r = packStrip(candidates, so, context);
         if (!r.tooWide.empty()) {
             std::vector<Problem> problems;
-            for (int c : r.tooWide) {
-                double narrowest = 1e300;
-                for (const auto& o : candidates[c]) {
-                    detail::Box2 b;
-                    for (const auto& l : o.loops)
-                        for (const auto& q : l) b.add(q);
-                    narrowest = std::min(narrowest, b.hi.x() - b.lo.x());
-                }
+            for (std::size_t i = 0; i < r.tooWide.size(); ++i) {
+                const int c = r.tooWide[i];
                 char expected[160], found[64];
                 std::snprintf(expected, sizeof expected, "a roll at least %.1f mm wide (%s across at its narrowest allowed turn)",
-                              narrowest, out.pieces[c].name.c_str());
+                              r.neededWidth[i], out.pieces[c].name.c_str());
                 std::snprintf(found, sizeof found, "%.1f mm", out.width);
                 problems.push_back(Problem{-1, {}, "roll width", expected, found});
             }

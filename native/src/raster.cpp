@@ -2,36 +2,18 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdint>
+#include <csetjmp>
+#include <new>
+#include <stdexcept>
+
+#include <png.h>
 
 namespace nurbs_atlas::detail {
 
 namespace {
 
-std::uint32_t crc32(const unsigned char* d, std::size_t n, std::uint32_t c = 0xffffffffu) {
-    static const auto table = [] {
-        std::array<std::uint32_t, 256> t{};
-        for (std::uint32_t i = 0; i < 256; ++i) {
-            std::uint32_t x = i;
-            for (int k = 0; k < 8; ++k) x = (x & 1) ? 0xedb88320u ^ (x >> 1) : x >> 1;
-            t[i] = x;
-        }
-        return t;
-    }();
-    for (std::size_t i = 0; i < n; ++i) c = table[(c ^ d[i]) & 0xff] ^ (c >> 8);
-    return c;
-}
-
-void be32(std::string& s, std::uint32_t v) {
-    for (int k = 3; k >= 0; --k) s.push_back(static_cast<char>((v >> (8 * k)) & 0xff));
-}
-
-void chunk(std::string& png, const char* type, const std::string& data) {
-    be32(png, static_cast<std::uint32_t>(data.size()));
-    std::string body(type, 4);
-    body += data;
-    png += body;
-    be32(png, crc32(reinterpret_cast<const unsigned char*>(body.data()), body.size()) ^ 0xffffffffu);
+void appendBytes(png_structp png, png_bytep data, png_size_t length) {
+    static_cast<std::string*>(png_get_io_ptr(png))->append(reinterpret_cast<const char*>(data), length);
 }
 
 }  // namespace
@@ -89,44 +71,26 @@ void Image::line(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Rgb& 
 }
 
 std::string Image::png() const {
-    // IHDR, one IDAT of stored (uncompressed) deflate blocks, IEND.
-    std::string raw;
-    raw.reserve(static_cast<std::size_t>(height_) * (3 * width_ + 1));
-    for (int y = 0; y < height_; ++y) {
-        raw.push_back(0);  // filter: none
-        raw.append(reinterpret_cast<const char*>(&rgb_[static_cast<std::size_t>(y) * width_ * 3]),
-                   static_cast<std::size_t>(width_) * 3);
+    std::string out;
+    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+    png_infop info = png ? png_create_info_struct(png) : nullptr;
+    if (!png || !info) {
+        png_destroy_write_struct(&png, &info);
+        throw std::bad_alloc();
     }
-    std::string z;
-    z.push_back(0x78);
-    z.push_back(0x01);
-    std::uint32_t a1 = 1, a2 = 0;
-    for (unsigned char c : raw) {
-        a1 = (a1 + c) % 65521;
-        a2 = (a2 + a1) % 65521;
+    if (setjmp(png_jmpbuf(png))) {  // libpng reports its errors by longjmp
+        png_destroy_write_struct(&png, &info);
+        throw std::runtime_error("PNG encoding failed");
     }
-    for (std::size_t pos = 0;;) {
-        const std::size_t len = std::min<std::size_t>(65535, raw.size() - pos);
-        const bool last = pos + len >= raw.size();
-        z.push_back(last ? 1 : 0);
-        z.push_back(static_cast<char>(len & 0xff));
-        z.push_back(static_cast<char>(len >> 8));
-        z.push_back(static_cast<char>(~len & 0xff));
-        z.push_back(static_cast<char>((~len >> 8) & 0xff));
-        z.append(raw, pos, len);
-        pos += len;
-        if (last) break;
-    }
-    be32(z, (a2 << 16) | a1);
-    std::string png = "\x89PNG\r\n\x1a\n";
-    std::string ihdr;
-    be32(ihdr, static_cast<std::uint32_t>(width_));
-    be32(ihdr, static_cast<std::uint32_t>(height_));
-    ihdr += std::string("\x08\x02\x00\x00\x00", 5);
-    chunk(png, "IHDR", ihdr);
-    chunk(png, "IDAT", z);
-    chunk(png, "IEND", "");
-    return png;
+    png_set_write_fn(png, &out, appendBytes, nullptr);
+    png_set_IHDR(png, info, static_cast<png_uint_32>(width_), static_cast<png_uint_32>(height_), 8, PNG_COLOR_TYPE_RGB,
+                 PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    png_write_info(png, info);
+    for (int y = 0; y < height_; ++y)
+        png_write_row(png, const_cast<png_bytep>(&rgb_[static_cast<std::size_t>(y) * width_ * 3]));
+    png_write_end(png, nullptr);
+    png_destroy_write_struct(&png, &info);
+    return out;
 }
 
 }  // namespace nurbs_atlas::detail

@@ -1,6 +1,6 @@
 #pragma once
 // Internal: an RGB picture for the layout and pattern PNGs — regions filled even-odd by
-// scanlines, lines, and the PNG encoding (stored deflate blocks, so no zlib is needed).
+// scanlines, lines — encoded by libpng.
 #include <array>
 #include <string>
 #include <vector>

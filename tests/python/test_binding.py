@@ -2,6 +2,8 @@
 Run with Blender's Python: /usr/bin/python3 tests/python/test_binding.py (PYTHONPATH=addon)."""
 
 import math
+import tempfile
+import os
 import unittest
 
 import numpy as np
@@ -129,6 +131,27 @@ class Binding(unittest.TestCase):
         with self.assertRaises(ValueError) as e:
             nat.layout_png(model, textures, np.zeros(3, dtype=np.int32), 64)
         self.assertIn("patch_chart", str(e.exception))
+        # The sewing pattern of a stored atlas: nested on a roll, SVG, DXF and PNG.
+        pattern = nat.sewing_pattern(model, textures, atlas.patch_chart, atlas.seam_states, atlas.atlas_scale,
+                                     strictness="STRONG", roll_width=1e4, gap=5, seam_allowance=10)
+        self.assertEqual(pattern.pieces, len(atlas.charts))
+        self.assertTrue(pattern.nested)
+        self.assertEqual(pattern.width, 1e4)
+        self.assertTrue(0.0 < pattern.yield_ <= 1.0)
+        self.assertIn("seam allowance 10.000 mm", pattern.svg())
+        self.assertEqual(pattern.png(128)[:4], b"\x89PNG")
+        with tempfile.TemporaryDirectory() as d:
+            pattern.write_dxf(os.path.join(d, "p.dxf"))
+            self.assertIn("LWPOLYLINE", open(os.path.join(d, "p.dxf"), encoding="ascii").read())
+            with self.assertRaises(RuntimeError):
+                pattern.write_dxf(os.path.join(d, "missing", "p.dxf"))
+        for bad in ({"roll_width": -1.0}, {"gap": float("nan")}, {"seam_allowance": float("inf")}):
+            with self.assertRaises(ValueError) as e:
+                nat.sewing_pattern(model, textures, atlas.patch_chart, atlas.seam_states, atlas.atlas_scale, **bad)
+            self.assertIn(next(iter(bad)), str(e.exception))
+        with self.assertRaises(ValueError) as e:
+            nat.sewing_pattern(model, textures, atlas.patch_chart, atlas.seam_states, atlas.atlas_scale, roll_width=1.0)
+        self.assertIn("roll width: expected a roll at least", str(e.exception))
 
     def test_build_atlas_uses_the_threshold(self):
         # Regression: the binding checked the threshold and dropped it, so the add-on's

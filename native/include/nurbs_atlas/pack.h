@@ -78,6 +78,7 @@ struct StripResult {
     double length = 0.0;      ///< along the strip, from 0 to the top of the highest piece
     double efficiency = 0.0;  ///< Σ piece area / (width × length)
     std::vector<int> tooWide; ///< pieces wider than the strip in every orientation (then nothing is placed)
+    std::vector<double> neededWidth;  ///< for each of those, the strip width it needs
 };
 
 StripResult packStrip(const std::vector<std::vector<ChartOutline>>& candidates, const StripOptions& options,
