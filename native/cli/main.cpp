@@ -72,11 +72,13 @@ const char* kUsage =
     "                                    and atlas.png (the layout), pattern.svg (the sewing pattern\n"
     "                                    at true size) and checks the UVs independently\n"
     "  pattern MODEL|demo|... --out DIR [--format svg,dxf] [--roll-width MM] [--gap MM]\n"
-    "        [--seam-allowance MM] [atlas options]\n"
+    "        [--seam-allowance MM] [--unit-mm MM] [atlas options]\n"
     "                                    the sewing pattern of the atlas: every chart a piece at true\n"
     "                                    size (mm), nested on a roll --roll-width wide (gap default 5),\n"
     "                                    turned as --strictness allows (strong: grain along the roll or\n"
     "                                    reversed; weak: within the pieces' bound; none: any turn);\n"
+    "                                    --unit-mm: millimetres per model unit (CAD files carry their\n"
+    "                                    unit; other models default to metres);\n"
     "                                    writes pattern.svg, pattern.dxf, pattern.png and pattern.json\n"
     "  bench [--out DIR] [--models DIR] [--paper] [--quick] [--no-render] [--scaling 10,100,1000,10000]\n"
     "                                    the benchmark in headless Blender: every model (embedded, the teaset,\n"
@@ -512,7 +514,8 @@ int runAtlas(const Args& a) {
 }
 
 int runPattern(const Args& a) {
-    const Input in = readInput(a, "pattern");
+    Input in = readInput(a, "pattern");
+    if (a.options.count("unit-mm")) in.model.metresPerUnit = doubleOption(a, "unit-mm", 1000.0, 1e-9, 1e9) / 1000.0;
     const AtlasOptions opt = atlasOptions(a);
     const PatternOptions po = patternOptions(a, opt);
     bool svg = true, dxf = true;

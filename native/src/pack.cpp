@@ -574,52 +574,68 @@ StripResult packStrip(const std::vector<std::vector<ChartOutline>>& candidates, 
         if (!candidates[k].empty()) area[k] = candidates[k][0].area;
         total += area[k];
     }
-    std::vector<int> order(n);
-    std::iota(order.begin(), order.end(), 0);
-    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return area[a] > area[b]; });
-    Canvas canvas(columns);
-    double top = 0.0;
-    for (int k : order) {
-        if (context) context->throwIfCancelled();
-        long bestKey = -1;
-        int bx = 0, by = 0, bc = 0;
-        for (std::size_t c = 0; c < masks[k].size(); ++c) {
-            const Mask& m = masks[k][c];
-            if (m.width > columns) continue;
-            for (int y = 0;; ++y) {
-                if (bestKey >= 0 && static_cast<long>(y + m.height) * (columns + 1) > bestKey) break;
-                if (!canvas.mayFit(m, y)) continue;
-                const int x = canvas.fitFrom(m, 0, y, columns);
-                if (x < 0) continue;
-                const long key = static_cast<long>(y + m.height) * (columns + 1) + x;
-                if (bestKey < 0 || key < bestKey) {
-                    bestKey = key;
-                    bx = x;
-                    by = y;
-                    bc = static_cast<int>(c);
+    // Three orders, each greedy (largest area, longest side, widest at its narrowest turn
+    // first); the shortest strip wins, the first of equals.
+    std::vector<double> longest(n, 0.0), narrow(n, 1e300);
+    for (int k = 0; k < n; ++k)
+        for (const ChartOutline& c : candidates[k]) {
+            const detail::Box2 b = turnedBox(c, 0);
+            longest[k] = std::max({longest[k], b.hi.x() - b.lo.x(), b.hi.y() - b.lo.y()});
+            narrow[k] = std::min(narrow[k], b.hi.x() - b.lo.x());
+        }
+    const std::vector<double>* keys[] = {&area, &longest, &narrow};
+    StripResult best;
+    for (const std::vector<double>* key : keys) {
+        std::vector<int> order(n);
+        std::iota(order.begin(), order.end(), 0);
+        std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return (*key)[a] > (*key)[b]; });
+        StripResult r;
+        r.pieces.resize(n);
+        Canvas canvas(columns);
+        double top = 0.0;
+        for (int k : order) {
+            if (context) context->throwIfCancelled();
+            long bestKey = -1;
+            int bx = 0, by = 0, bc = 0;
+            for (std::size_t c = 0; c < masks[k].size(); ++c) {
+                const Mask& m = masks[k][c];
+                if (m.width > columns) continue;
+                for (int y = 0;; ++y) {
+                    if (bestKey >= 0 && static_cast<long>(y + m.height) * (columns + 1) > bestKey) break;
+                    if (!canvas.mayFit(m, y)) continue;
+                    const int x = canvas.fitFrom(m, 0, y, columns);
+                    if (x < 0) continue;
+                    const long key2 = static_cast<long>(y + m.height) * (columns + 1) + x;
+                    if (bestKey < 0 || key2 < bestKey) {
+                        bestKey = key2;
+                        bx = x;
+                        by = y;
+                        bc = static_cast<int>(c);
+                    }
+                    break;
                 }
-                break;
             }
+            if (bestKey < 0) {
+                // Narrower than the strip, but not on the raster: its box rounds up to one cell more.
+                int cells = 1 << 30;
+                for (const Mask& m : masks[k]) cells = std::min(cells, m.width - 2 * margin);
+                out.tooWide.push_back(k);
+                out.neededWidth.push_back(cells * cell);
+                return out;
+            }
+            canvas.place(masks[k][bc], bx, by);
+            // Mask column 0 sits `margin` cells left of the piece's box; canvas column 0 sits
+            // `margin` cells left of the strip: the box starts at bx cells.
+            const detail::Box2 b = turnedBox(candidates[k][bc], 0);
+            r.pieces[k].candidate = bc;
+            r.pieces[k].offset = Eigen::Vector2d(bx * cell, by * cell) - b.lo;
+            top = std::max(top, by * cell + (b.hi.y() - b.lo.y()));
         }
-        if (bestKey < 0) {
-            // Narrower than the strip, but not on the raster: its box rounds up to one cell more.
-            int cells = 1 << 30;
-            for (const Mask& m : masks[k]) cells = std::min(cells, m.width - 2 * margin);
-            out.tooWide.push_back(k);
-            out.neededWidth.push_back(cells * cell);
-            return out;
-        }
-        canvas.place(masks[k][bc], bx, by);
-        // Mask column 0 sits `margin` cells left of the piece's box; canvas column 0 sits
-        // `margin` cells left of the strip: the box starts at bx cells.
-        const detail::Box2 b = turnedBox(candidates[k][bc], 0);
-        out.pieces[k].candidate = bc;
-        out.pieces[k].offset = Eigen::Vector2d(bx * cell, by * cell) - b.lo;
-        top = std::max(top, by * cell + (b.hi.y() - b.lo.y()));
+        r.length = top;
+        r.efficiency = top > 0.0 ? total / (options.width * top) : 0.0;
+        if (best.pieces.empty() || r.length < best.length) best = std::move(r);
     }
-    out.length = top;
-    out.efficiency = top > 0.0 ? total / (options.width * top) : 0.0;
-    return out;
+    return best;
 }
 
 }  // namespace nurbs_atlas

@@ -243,6 +243,10 @@ std::string patternPng(const Pattern& pat, int pixels) {
         img.fill(cut, detail::chartColour(p.chart, 1.0));
         for (const auto& l : cut)
             for (std::size_t i = 0; i < l.size(); ++i) img.line(l[i], l[(i + 1) % l.size()], {30, 30, 30});
+        if (p.sewLine != p.cutLine)  // the sewing line inside the allowance
+            for (const auto& l : p.sewLine)
+                for (std::size_t i = 0; i < l.size(); ++i)
+                    img.line(P(l[i]), P(l[(i + 1) % l.size()]), detail::chartColour(p.chart, 0.6));
         img.line(P(p.grainFrom), P(p.grainTo), {0, 80, 180});
     }
     return img.png();

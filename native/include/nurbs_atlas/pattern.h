@@ -100,7 +100,8 @@ std::string patternSvg(const Pattern& pattern, const PatternOptions& options = {
 void writePatternDxf(const Pattern& pattern, const std::string& path);
 
 /// The pattern as an RGB PNG `pixels` across (its height in proportion): pieces filled in
-/// their chart's colour, cut lines dark.
+/// their chart's colour, cut lines dark, sewing lines inside an allowance a darker colour,
+/// grain lines blue, the roll's edges.
 std::string patternPng(const Pattern& pattern, int pixels = 1024);
 
 /// JSON report: per piece its name, chart, patches, areas, turn; the layout's size and yield.
