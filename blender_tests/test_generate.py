@@ -118,6 +118,14 @@ def test_generate(c):
     names = re.findall(r'<text x="[^"]*" y="[^"]*">([A-Z]+)</text>', svg)
     c.check(len(names) >= 2 and all(names.count(x) == 2 for x in set(names)),
             f"each cut-seam label appears on both sides: {sorted(set(names))} ({len(names)} marks)")
+    # The pieces are named as the atlas's faces are numbered by chart ("nurbs_chart").
+    chart_attr = ob.data.attributes.get("nurbs_chart")
+    face_chart = np.empty(len(ob.data.polygons), dtype=np.int32)
+    if chart_attr is not None:
+        chart_attr.data.foreach_get("value", face_chart)
+    pieces = sorted(int(k) for k in re.findall(r'data-name="chart ([0-9]+)"', svg))
+    c.check(chart_attr is not None and sorted(set(face_chart.tolist())) == pieces,
+            f"faces by chart {sorted(set(face_chart.tolist()))} are the pattern's pieces {pieces}")
     width_mm = float(re.search(r'width="([0-9.]+)mm"', svg).group(1)) if svg else 0.0
     c.check(width_mm > 2000.0, f"true size: a 2 m Blender cylinder gives a pattern over 2000 mm wide, got {width_mm}")
 

@@ -228,13 +228,15 @@ def _problem_messages(problems, sources):
     return out
 
 
-def _atlas_mesh(name, model_data, grps, textures, resolution, deflection):
+def _atlas_mesh(name, model_data, grps, textures, patch_chart, resolution, deflection):
     """A new atlas Mesh: each group tessellated its way (core.groups), every vertex's UV
-    its patch's texture NURBS at its (u,v), triangles wound counter-clockwise in UV."""
+    its patch's texture NURBS at its (u,v), triangles wound counter-clockwise in UV, each
+    face's chart (the sewing pattern's piece) in "nurbs_chart"."""
     t = groups.tessellate(model_data, grps, resolution, deflection, cad_timeout=preferences.cad_time_limit())
     tris = wound_triangles(t["triangles"], t["triangle_patch"], textures.orientation())
     uvs = textures.evaluate(t["vertex_patch"].astype(np.int32), t["parameters"])
-    return build_mesh(bpy, name, t["positions"], t["parameters"], uvs, tris, t["triangle_patch"])
+    return build_mesh(bpy, name, t["positions"], t["parameters"], uvs, tris, t["triangle_patch"],
+                      patch_chart=patch_chart)
 
 
 class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
@@ -307,7 +309,8 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
                     else ex.objects[0].name)
             name = f"{base} Atlas"
             textures = atlas.texture_set()
-            mesh = _atlas_mesh(name, ex.data, ex.groups, textures, self.resolution, self.deflection)
+            mesh = _atlas_mesh(name, ex.data, ex.groups, textures, atlas.patch_chart, self.resolution,
+                               self.deflection)
             made.append(("meshes", mesh))
             image = make_image(bpy, name, self.texture_size)
             made.append(("images", image))
@@ -478,7 +481,8 @@ class NURBS_ATLAS_OT_retessellate(TessellationOptions, bpy.types.Operator):
                 for g in grps:
                     if g["kind"] == "subd":
                         g["level"] = level
-            mesh = _atlas_mesh(old.name, data["model"], grps, textures, self.resolution, self.deflection)
+            mesh = _atlas_mesh(old.name, data["model"], grps, textures, model_store.patch_charts(data),
+                               self.resolution, self.deflection)
         except (ValueError, NativeUnavailable) as exc:
             self.report({'ERROR'}, f"{ob.name!r}: {exc}")
             return {'CANCELLED'}

@@ -1,12 +1,13 @@
 """Atlas meshes in Blender: triangles from native arrays into a Mesh datablock with
-the "NURBS Atlas" UV layer, the "nurbs_patch" face attribute and the "nurbs_uv"
-face-corner attribute, all through foreach_set (no Python loop over elements)."""
+the "NURBS Atlas" UV layer, the "nurbs_patch" and "nurbs_chart" face attributes and the
+"nurbs_uv" face-corner attribute, all through foreach_set (no Python loop over elements)."""
 
 import numpy as np
 
 UV_LAYER = "NURBS Atlas"
 PATCH_ATTRIBUTE = "nurbs_patch"
 PARAM_ATTRIBUTE = "nurbs_uv"
+CHART_ATTRIBUTE = "nurbs_chart"  # the chart, as the sewing pattern names its pieces ("chart K")
 
 
 def wound_triangles(triangles, triangle_patch, orientation):
@@ -34,10 +35,11 @@ def weld(positions, triangles, tolerance):
     return positions[first], new_tris[keep], keep
 
 
-def build_mesh(bpy, name, positions, parameters, uvs, triangles, triangle_patch, uv_layer=True):
+def build_mesh(bpy, name, positions, parameters, uvs, triangles, triangle_patch, uv_layer=True, patch_chart=None):
     """A new Mesh: `positions` (n,3), per-vertex `parameters` (u,v) and `uvs` (n,2),
-    `triangles` (m,3) already wound, `triangle_patch` (m,). Vertices at one 3D point are
-    welded; UVs and (u,v) are per face corner, so welding loses nothing."""
+    `triangles` (m,3) already wound, `triangle_patch` (m,); with `patch_chart` (the chart of
+    each patch) the "nurbs_chart" face attribute. Vertices at one 3D point are welded; UVs
+    and (u,v) are per face corner, so welding loses nothing."""
     positions = np.asarray(positions, dtype=np.float64)
     triangles = np.asarray(triangles, dtype=np.int64)
     corner_uv = np.asarray(uvs if uvs is not None else parameters, dtype=np.float64)[triangles].reshape(-1, 2)
@@ -65,6 +67,9 @@ def build_mesh(bpy, name, positions, parameters, uvs, triangles, triangle_patch,
         mesh.uv_layers.active = uv
     attr = mesh.attributes.new(PATCH_ATTRIBUTE, 'INT', 'FACE')
     attr.data.foreach_set("value", patch)
+    if patch_chart is not None:
+        chart = mesh.attributes.new(CHART_ATTRIBUTE, 'INT', 'FACE')
+        chart.data.foreach_set("value", np.asarray(patch_chart, dtype=np.int32)[patch])
     param = mesh.attributes.new(PARAM_ATTRIBUTE, 'FLOAT2', 'CORNER')
     param.data.foreach_set("vector", corner_param.astype(np.float32).ravel())
     mesh.validate(verbose=False)
