@@ -64,3 +64,15 @@ endif()
 if(NURBS_ATLAS_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
+
+# The nesting benchmark against libnest2d (libnest2d-dev, header-only, with libnlopt-cxx-dev):
+# built when both are there. Debian's Libnest2DConfig.cmake rejects its own Findclipper (a
+# name mismatch), so the headers are used directly with the definitions it would set.
+pkg_check_modules(nlopt_cxx QUIET IMPORTED_TARGET nlopt_cxx)
+if(nlopt_cxx_FOUND AND EXISTS /usr/include/libnest2d/libnest2d.hpp)
+  add_executable(nurbs-atlas-bench-nesting bench/nesting.cpp)
+  target_compile_definitions(nurbs-atlas-bench-nesting PRIVATE
+    LIBNEST2D_THREADING_std LIBNEST2D_GEOMETRIES_clipper LIBNEST2D_OPTIMIZER_nlopt)
+  target_link_libraries(nurbs-atlas-bench-nesting PRIVATE nurbs_atlas_core PkgConfig::polyclipping PkgConfig::nlopt_cxx)
+  set_target_properties(nurbs-atlas-bench-nesting PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/native)
+endif()

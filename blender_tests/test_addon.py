@@ -6,8 +6,8 @@ import math
 import os
 import sys
 
-import addon_utils
 import bpy
+import addon_utils  # after bpy: run as a module (pip's bpy), bpy puts it on the path
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(__file__))

@@ -12,6 +12,7 @@ PACKAGES=(
   libocct-data-exchange-dev libocct-visualization-dev libocct-ocaf-dev libtbb-dev
   nlohmann-json3-dev
   libpolyclipping-dev libdxflib-dev libpng-dev
+  libnest2d-dev libnlopt-cxx-dev
   blender xvfb xauth
   clang libclang-rt-14-dev
   python3-matplotlib

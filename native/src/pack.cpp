@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <numeric>
 
 #include "nurbs_atlas/run_context.h"
@@ -120,6 +121,7 @@ struct Mask {
     int width = 0, height = 0;
     std::vector<std::vector<std::pair<int, int>>> rows;
     std::vector<int> widest;  ///< per row, the longest span
+    std::vector<int> widestFirst;  ///< the rows, longest span first (a misfit shows soonest)
 };
 
 Mask maskOf(const ChartOutline& outline, int q, const Eigen::Vector2d& lo, double cell, int margin) {
@@ -201,6 +203,9 @@ Mask maskOf(const ChartOutline& outline, int q, const Eigen::Vector2d& lo, doubl
     m.widest.assign(m.height, 0);
     for (int r = 0; r < m.height; ++r)
         for (const auto& sp : m.rows[r]) m.widest[r] = std::max(m.widest[r], sp.second - sp.first);
+    m.widestFirst.resize(m.height);
+    std::iota(m.widestFirst.begin(), m.widestFirst.end(), 0);
+    std::stable_sort(m.widestFirst.begin(), m.widestFirst.end(), [&](int a, int b) { return m.widest[a] > m.widest[b]; });
     return m;
 }
 
@@ -220,7 +225,7 @@ struct Canvas {
     /// A necessary condition for the mask at row y, cheap to test: every row of it has a
     /// free run as long as its longest span. Skips the rows a filling canvas has closed.
     bool mayFit(const Mask& m, int y) const {
-        for (int r = 0; r < m.height; ++r) {
+        for (int r : m.widestFirst) {
             const int yr = y + r;
             if (yr < static_cast<int>(freeRun.size()) && freeRun[yr] < m.widest[r]) return false;
         }
@@ -583,12 +588,39 @@ StripResult packStrip(const std::vector<std::vector<ChartOutline>>& candidates, 
             longest[k] = std::max({longest[k], b.hi.x() - b.lo.x(), b.hi.y() - b.lo.y()});
             narrow[k] = std::min(narrow[k], b.hi.x() - b.lo.x());
         }
-    const std::vector<double>* keys[] = {&area, &longest, &narrow};
-    StripResult best;
-    for (const std::vector<double>* key : keys) {
+    std::vector<std::vector<int>> orders;
+    for (const std::vector<double>* key : {&area, &longest, &narrow}) {
         std::vector<int> order(n);
         std::iota(order.begin(), order.end(), 0);
         std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return (*key)[a] > (*key)[b]; });
+        orders.push_back(std::move(order));
+    }
+    // And the area order shuffled a little, a fixed seed: pieces of about the same size
+    // change places (each swap with a later one within a window of four).
+    std::uint64_t seed = 0x9e3779b97f4a7c15ull;
+    for (int t = 0; t < options.shuffles; ++t) {
+        std::vector<int> order = orders[0];
+        for (int i = 0; i + 1 < n; ++i) {
+            seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+            const int j = i + static_cast<int>((seed >> 33) % 4);
+            if (j < n && (seed >> 20) % 2) std::swap(order[i], order[j]);
+        }
+        orders.push_back(std::move(order));
+    }
+    // No strip is shorter than its tallest piece at its best turn: a pass that reaches that
+    // ends the search.
+    double floor = 0.0;
+    for (int k = 0; k < n; ++k) {
+        double lowest = 1e300;
+        for (const ChartOutline& c : candidates[k]) {
+            const detail::Box2 b = turnedBox(c, 0);
+            lowest = std::min(lowest, b.hi.y() - b.lo.y());
+        }
+        floor = std::max(floor, lowest);
+    }
+    StripResult best;
+    for (const std::vector<int>& order : orders) {
+        if (!best.pieces.empty() && best.length <= floor + cell) break;
         StripResult r;
         r.pieces.resize(n);
         Canvas canvas(columns);

@@ -396,6 +396,7 @@ Pattern buildPattern(const Model& model, const SeamGraph& g, const std::vector<S
         so.width = out.width;
         so.gap = opt.gapMm;
         so.cellsAcross = static_cast<int>(std::clamp(out.width / std::max(0.5 * opt.gapMm, 1e-3), 300.0, 1000.0));
+        so.shuffles = nc <= 100 ? 16 : nc <= 200 ? 4 : 0;  // each order costs a pass: many for few pieces
         const StripResult r = packStrip(candidates, so, context);
         if (!r.tooWide.empty()) {
             std::vector<Problem> problems;

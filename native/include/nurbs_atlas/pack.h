@@ -66,6 +66,7 @@ struct StripOptions {
     double width = 0.0;     ///< across the strip; pieces lie in [0, width]
     double gap = 0.0;       ///< at least this between any two pieces (0: they may touch)
     int cellsAcross = 600;  ///< raster cells across the width (finer: tighter, slower)
+    int shuffles = 0;       ///< orders tried besides the three sorted ones (the largest first, a little shuffled)
 };
 
 struct StripPlacement {
