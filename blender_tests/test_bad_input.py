@@ -246,8 +246,10 @@ else:
     # The parent: one child Blender per case; a crash is a non-zero exit.
     here = os.path.abspath(__file__)
     for name in CASES:
-        cmd = [bpy.app.binary_path, "-b", "--factory-startup", "--python-exit-code", "1", "--python", here, "--",
-               "--addon-dir", args.addon_dir, "--out", args.out, "--case", name]
+        # Blender itself, or (bpy as a Python module, pip's bpy) the same interpreter.
+        start = ([bpy.app.binary_path, "-b", "--factory-startup", "--python-exit-code", "1", "--python", here]
+                 if bpy.app.binary_path else [sys.executable, here])
+        cmd = start + ["--", "--addon-dir", args.addon_dir, "--out", args.out, "--case", name]
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
         lines = [ln for ln in proc.stdout.splitlines() if ln.startswith((name + ":", "FAIL"))]
         print(f"[{name}] exit {proc.returncode}: " + " | ".join(lines)[:400])

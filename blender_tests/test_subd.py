@@ -176,7 +176,10 @@ def test_crease(c):
     z = co.reshape(-1, 3)[:, 2]
     e = ev.reshape(-1, 2)
     crease[(z[e[:, 0]] > 0) & (z[e[:, 1]] > 0)] = 1.0  # the four edges of the top face
-    cube.data.edges.foreach_set("crease", crease)
+    if bpy.app.version >= (4, 0, 0):  # edge creases became the "crease_edge" attribute
+        cube.data.attributes.new("crease_edge", 'FLOAT', 'EDGE').data.foreach_set("value", crease)
+    else:
+        cube.data.edges.foreach_set("crease", crease)
     cube.data.update()
     atlas = _generate(c, cube, "creased cube", subd_level=3)
     if atlas is None:

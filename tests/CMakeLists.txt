@@ -111,6 +111,51 @@ if(NURBS_ATLAS_BLENDER_TESTS)
                      --out ${CMAKE_BINARY_DIR}/test_out/${name})
     set_tests_properties(blender_${name} PROPERTIES LABELS blender TIMEOUT 600)
   endforeach()
+  # The zip a user installs (scripts/package.sh), installed as a user would: Preferences ›
+  # Add-ons › Install in 3.4, as an extension in 4.2+ (below), into scratch user folders.
+  add_test(NAME package_zip COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/package.sh ${CMAKE_BINARY_DIR}/dist)
+  set_tests_properties(package_zip PROPERTIES FIXTURES_SETUP addon_zip)
+  set(ADDON_ZIP ${CMAKE_BINARY_DIR}/dist/nurbs_atlas-0.1.0-linux-x86_64.zip)
+  function(scratch_user_env out name)
+    set(u ${CMAKE_BINARY_DIR}/test_out/user_${name})
+    set(${out} "BLENDER_USER_CONFIG=${u}/config;BLENDER_USER_SCRIPTS=${u}/scripts;BLENDER_USER_EXTENSIONS=${u}/extensions;BLENDER_USER_DATAFILES=${u}/datafiles" PARENT_SCOPE)
+  endfunction()
+  scratch_user_env(env blender_install)
+  add_test(NAME blender_install
+           COMMAND ${BLENDER_EXECUTABLE} -b --factory-startup --python-exit-code 1
+                   --python ${PROJECT_SOURCE_DIR}/blender_tests/install/test_install.py -- --zip ${ADDON_ZIP}
+                   --out ${CMAKE_BINARY_DIR}/test_out/install)
+  set_tests_properties(blender_install PROPERTIES LABELS blender TIMEOUT 600 FIXTURES_REQUIRED addon_zip
+                       ENVIRONMENT "${env}")
+  # The same tests on Blender 4.5 LTS and 5.0 as Python modules (pip's bpy, in the virtual
+  # environments scripts/setup.sh makes under venv/). Not there: the shared CAD models and the
+  # bad-input catalogue, whose work happens in the CAD reader's child process and in the
+  # native library, the same for every Blender.
+  file(GLOB BPY_PYTHONS ${PROJECT_SOURCE_DIR}/venv/bpy-*/bin/python)
+  foreach(py ${BPY_PYTHONS})
+    get_filename_component(venv ${py} DIRECTORY)
+    get_filename_component(venv ${venv} DIRECTORY)
+    get_filename_component(version ${venv} NAME)
+    string(REPLACE "bpy-" "" version ${version})
+    string(REGEX REPLACE "^([0-9]+)\\.([0-9]+).*" "bpy\\1\\2" tag ${version})
+    foreach(script ${BLENDER_TEST_SCRIPTS})
+      get_filename_component(name ${script} NAME_WE)
+      if(name STREQUAL "test_cad_shared" OR name STREQUAL "test_bad_input")
+        continue()
+      endif()
+      scratch_user_env(env ${tag}_${name})
+      add_test(NAME ${tag}_${name}
+               COMMAND ${py} ${script} -- --addon-dir ${PROJECT_SOURCE_DIR}/addon
+                       --out ${CMAKE_BINARY_DIR}/test_out/${tag}_${name})
+      set_tests_properties(${tag}_${name} PROPERTIES LABELS "blender;${tag}" TIMEOUT 600 ENVIRONMENT "${env}")
+    endforeach()
+    scratch_user_env(env ${tag}_install)
+    add_test(NAME ${tag}_install
+             COMMAND ${py} ${PROJECT_SOURCE_DIR}/blender_tests/install/test_install.py -- --zip ${ADDON_ZIP}
+                     --out ${CMAKE_BINARY_DIR}/test_out/${tag}_install)
+    set_tests_properties(${tag}_install PROPERTIES LABELS "blender;${tag}" TIMEOUT 600
+                         FIXTURES_REQUIRED addon_zip ENVIRONMENT "${env}")
+  endforeach()
   # In Blender's real window on a virtual screen (headless runs have no viewport to paint in).
   find_program(XVFB_RUN xvfb-run REQUIRED)
   add_test(NAME blender_window_paint

@@ -8,7 +8,7 @@ import numpy as np
 from . import preferences
 from .blender_io import subd_in
 from .blender_io.extract import extract_surfaces
-from .blender_io.material import make_image, make_material
+from .blender_io.material import make_image, make_material, use_nodes
 from .blender_io.mesh_out import PATCH_ATTRIBUTE, build_mesh, wound_triangles
 from .core import cad_process, figures, groups, model_store
 from .core.native import NativeUnavailable, native
@@ -695,7 +695,7 @@ def _face_colour_materials(mesh, name, colours):
     for c in distinct:
         mat = bpy.data.materials.new(f"{name} #{''.join(f'{round(255 * x):02x}' for x in c)}")
         mat.diffuse_color = (*c, 1.0)
-        mat.use_nodes = True
+        use_nodes(bpy, mat)
         bsdf = mat.node_tree.nodes.get("Principled BSDF")
         if bsdf is not None:
             bsdf.inputs["Base Color"].default_value = (*c, 1.0)

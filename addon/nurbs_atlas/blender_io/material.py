@@ -11,9 +11,16 @@ def make_image(bpy, name, size):
     return image
 
 
+def use_nodes(bpy, mat):
+    """Gives a new material its node tree: Blender 5.0 always has one (and deprecates
+    use_nodes), earlier versions make it on use_nodes = True."""
+    if bpy.app.version < (5, 0, 0):
+        mat.use_nodes = True
+
+
 def make_material(bpy, name, image):
     mat = bpy.data.materials.new(name)
-    mat.use_nodes = True
+    use_nodes(bpy, mat)
     nodes, links = mat.node_tree.nodes, mat.node_tree.links
     bsdf = next(n for n in nodes if n.type == 'BSDF_PRINCIPLED')
     tex = nodes.new('ShaderNodeTexImage')

@@ -41,13 +41,24 @@ def mesh_arrays(ob):
     mod = subd_modifier(ob)
     edges = np.empty(2 * ne, dtype=np.int32)
     me.edges.foreach_get("vertices", edges)
-    crease = np.empty(ne, dtype=np.float32)
-    me.edges.foreach_get("crease", crease)
+    crease = edge_creases(me)
     use = crease > 0 if (mod is None or mod.use_creases) else np.zeros(ne, dtype=bool)
     return {"vertices": verts, "face_sizes": sizes.astype(np.int32), "face_vertices": face_vertices.astype(np.int32),
             "crease_edges": edges.reshape(-1, 2)[use].astype(np.int32),
             "crease_sharpness": np.minimum(10.0 * crease[use].astype(np.float64) ** 2, 10.0),
             "sharp_corners": mod is not None and mod.boundary_smooth == 'PRESERVE_CORNERS'}
+
+
+def edge_creases(me):
+    """Each edge's crease (0 to 1): the "crease_edge" attribute (Blender 4.0 on) or
+    MeshEdge.crease (Blender 3.x)."""
+    crease = np.zeros(len(me.edges), dtype=np.float32)
+    attr = me.attributes.get("crease_edge")
+    if attr is not None and attr.domain == 'EDGE' and attr.data_type == 'FLOAT':
+        attr.data.foreach_get("value", crease)
+    elif len(me.edges) and hasattr(me.edges[0], "crease"):
+        me.edges.foreach_get("crease", crease)
+    return crease
 
 
 def subd_part(ob):

@@ -28,6 +28,13 @@ def reader_command():
     if env:
         return env
     path = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "nurbs-atlas")
+    if os.path.isfile(path) and not os.access(path, os.X_OK):
+        # Installed from the zip: Blender unpacks it with Python's zipfile, which drops the
+        # executable bit the zip records.
+        try:
+            os.chmod(path, os.stat(path).st_mode | 0o111)
+        except OSError:
+            pass
     if not os.access(path, os.X_OK):
         raise CadReadError(f"the CAD reader is missing: expected the program {path} (part of the add-on's build)")
     return path
