@@ -71,6 +71,8 @@ def test_generate_on_an_atlas(c):
     if len(made) != 1:
         return
     name = made[0].name
+    # The atlas lies on its source: the source is hidden (kept), so nothing z-fights.
+    c.check(cyl.hide_get() and not made[0].hide_get(), "the source is hidden, the atlas shown")
     c.check(bpy.ops.nurbs_atlas.generate.poll(), "Generate polls true with the atlas selected")
     c.check(bpy.ops.nurbs_atlas.generate(threshold=0.3, texture_size=256, resolution=4) == {'FINISHED'},
             "generate on the atlas")
@@ -79,6 +81,10 @@ def test_generate_on_an_atlas(c):
     if again:
         c.check(abs(stored(again[0])["options"]["threshold"] - 0.3) < 1e-6, "made at the new threshold")
     c.check(cyl.name in bpy.data.objects, "the source is kept")
+    c.check(bpy.ops.nurbs_atlas.generate(hide_sources=False, texture_size=256, resolution=4) == {'FINISHED'},
+            "generate on the atlas, sources shown")
+    c.check(not cyl.hide_get(), "Hide Sources off: the source shows again")
+    again = atlases()
     # Its source deleted, an atlas cannot be made again: an error, nothing changed.
     bpy.data.objects.remove(cyl)
     again[0].select_set(True)
@@ -110,6 +116,7 @@ def test_one_precedence(c):
         cyl = bpy.data.objects["SurfCylinder"]
         for ob in bpy.context.selected_objects:
             ob.select_set(False)
+        cyl.hide_set(False)  # Generate hid it under its atlas
         cyl.select_set(True)
         bpy.context.view_layer.objects.active = cyl
         panel = {name: getattr(s, name) for name in ATLAS_OPTIONS}
@@ -128,6 +135,7 @@ def test_one_precedence(c):
         p.grid_cells = 12
         c.check(s.grid_cells == 12, f"grid cells follow: {s.grid_cells}")
         # An operator argument wins over both.
+        cyl.hide_set(False)
         cyl.select_set(True)
         bpy.context.view_layer.objects.active = cyl
         bpy.ops.nurbs_atlas.generate(threshold=0.05, texture_size=256, resolution=4)

@@ -246,6 +246,11 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
     bl_label = "Generate Atlas"
     bl_options = {'REGISTER', 'UNDO'}
 
+    hide_sources: bpy.props.BoolProperty(
+        name="Hide Sources", default=True,
+        description="Hide the objects the atlas is made from (they stay in the file), so that the atlas, which "
+                    "lies exactly on them, shows alone instead of flickering with them")
+
     @classmethod
     def poll(cls, context):
         if "atlas" in RUNNING:
@@ -343,6 +348,10 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
                 ob.name = old_name
         if context.mode != 'OBJECT':  # from the Edit Mode UV menu: the new object is selected in Object Mode
             bpy.ops.object.mode_set(mode='OBJECT')
+        # The atlas lies on its sources: shown together they z-fight.
+        for src in ex.objects:
+            if src.name in context.view_layer.objects:
+                src.hide_set(self.hide_sources)
         _select_only(context, ob)
         s = context.scene.nurbs_atlas
         s.last_patches = summary["patches"]
