@@ -92,7 +92,7 @@ def test_cube(c):
     bpy.ops.wm.read_homefile(use_empty=True)
     bpy.ops.mesh.primitive_cube_add(size=2)
     cube = bpy.context.active_object
-    atlas = _generate(c, cube, "cube", subd_level=3)
+    atlas = _generate(c, cube, "cube", subd_level=3, mesh_surface='LIMIT')
     if atlas is None:
         return
     data = _clean(c, atlas, "cube")
@@ -144,6 +144,46 @@ def test_suzanne(c):
     _limit_distance(c, monkey, atlas, "Suzanne")
 
 
+def test_plain_mesh_as_it_is(c):
+    """A mesh without a Subdivision Surface modifier is unwrapped as it is: the default cube
+    stays a 2 m cube of its own 6 faces (not its 1.68 m limit ball), a triangle and an n-gon
+    are split at their centre as subdivision's first level would, and Limit Surface still
+    gives the ball."""
+    bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.ops.mesh.primitive_cube_add(size=2)
+    cube = bpy.context.active_object
+    atlas = _generate(c, cube, "plain cube")
+    if atlas is None:
+        return
+    data = _clean(c, atlas, "plain cube")
+    co = np.empty(3 * len(atlas.data.vertices), dtype=np.float32)
+    atlas.data.vertices.foreach_get("co", co)
+    extent = co.reshape(-1, 3).max(axis=0) - co.reshape(-1, 3).min(axis=0)
+    c.check(np.allclose(extent, 2.0, atol=1e-6), f"plain cube: the atlas is the 2 m cube: {extent}")
+    c.check(len(data["textures"]) == 6 and len(atlas.data.polygons) == 12,
+            f"plain cube: its 6 faces, as they are: {len(data['textures'])} patches, {len(atlas.data.polygons)} triangles")
+    c.check(data["figures"]["l2_stretch"] < 1.0001, f"plain cube: flat faces flatten exactly: {data['figures']['l2_stretch']}")
+    c.check(data["groups"][0].get("faceted") is True and data["groups"][0]["level"] == 0, "stored as faces, level 0")
+    # A cone: triangles and an n-gon cap.
+    bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.ops.mesh.primitive_cone_add(vertices=8)
+    cone = bpy.context.active_object
+    atlas = _generate(c, cone, "plain cone")
+    if atlas is not None:
+        data = _clean(c, atlas, "plain cone")
+        c.check(len(data["textures"]) == 8 * 3 + 8, f"plain cone: 3 corners per triangle, 8 for the cap: {len(data['textures'])}")
+    # The limit surface on request.
+    bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.ops.mesh.primitive_cube_add(size=2)
+    cube = bpy.context.active_object
+    atlas = _generate(c, cube, "limit cube", mesh_surface='LIMIT', subd_level=2)
+    if atlas is not None:
+        co = np.empty(3 * len(atlas.data.vertices), dtype=np.float32)
+        atlas.data.vertices.foreach_get("co", co)
+        extent = co.reshape(-1, 3).max(axis=0) - co.reshape(-1, 3).min(axis=0)
+        c.check(np.all(extent < 1.75), f"limit cube: the limit ball: {extent}")
+
+
 def test_open_plane(c):
     bpy.ops.wm.read_homefile(use_empty=True)
     bpy.ops.mesh.primitive_grid_add(x_subdivisions=4, y_subdivisions=3, size=2)
@@ -155,7 +195,7 @@ def test_open_plane(c):
     co[:, 2] = 0.3 * np.sin(2.0 * co[:, 0]) * np.cos(1.5 * co[:, 1])
     plane.data.vertices.foreach_set("co", co.ravel())
     plane.data.update()
-    atlas = _generate(c, plane, "open plane", subd_level=3)
+    atlas = _generate(c, plane, "open plane", subd_level=3, mesh_surface='LIMIT')
     if atlas is None:
         return
     data = _clean(c, atlas, "open plane")
@@ -181,7 +221,7 @@ def test_crease(c):
     else:
         cube.data.edges.foreach_set("crease", crease)
     cube.data.update()
-    atlas = _generate(c, cube, "creased cube", subd_level=3)
+    atlas = _generate(c, cube, "creased cube", subd_level=3, mesh_surface='LIMIT')
     if atlas is None:
         return
     _clean(c, atlas, "creased cube")
@@ -207,6 +247,6 @@ def test_bad_mesh(c):
 
 
 c = harness.Checks()
-for t in (test_cube, test_suzanne, test_open_plane, test_crease, test_bad_mesh):
+for t in (test_cube, test_suzanne, test_plain_mesh_as_it_is, test_open_plane, test_crease, test_bad_mesh):
     c.run(t)
 c.finish()

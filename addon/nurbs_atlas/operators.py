@@ -77,18 +77,27 @@ def _cad_part(ob):
     return {"kind": "cad", "object": ob.name, "data": stored, "brep": ob.get(BREP_KEY)}
 
 
-def _subd_part(ob, level):
-    """A selected mesh as a part: its limit surface (world space), shown at `level`, or
-    at its Subdivision Surface modifier's viewport level when `level` is None."""
-    data, info = subd_in.subd_part(ob)
+MESH_SURFACES = [
+    ('AUTO', "Auto", "A mesh with a Subdivision Surface modifier: its limit surface; without: its own faces"),
+    ('FACES', "Faces", "The mesh's own faces, as they are (no subdivision)"),
+    ('LIMIT', "Limit Surface", "The mesh's Catmull-Clark limit surface, as a Subdivision Surface modifier would make it"),
+]
+
+
+def _subd_part(ob, level, surface='AUTO'):
+    """A selected mesh as a part: its limit surface (world space), shown at `level`, or at
+    its Subdivision Surface modifier's viewport level when `level` is None; or (surface
+    'FACES', or 'AUTO' without such a modifier) its own faces, shown as they are."""
     mod = subd_in.subd_modifier(ob)
-    own = mod.levels if mod is not None else 2
+    faceted = surface == 'FACES' or (surface == 'AUTO' and mod is None)
+    data, info = subd_in.subd_part(ob, faceted=faceted)
+    own = 0 if faceted else (mod.levels if mod is not None else 2)
     corners = [i for i, k in enumerate(info["corner"]) if k >= 0]  # patches of non-quad faces
     return {"kind": "subd", "object": ob.name, "data": data, "level": own if level is None else level,
-            "corners": corners, "fit_error": info["max_fit_error"]}
+            "corners": corners, "fit_error": info["max_fit_error"], "faceted": faceted}
 
 
-def _sources_model(objects, split=False, subd_level=None):
+def _sources_model(objects, split=False, subd_level=None, mesh_surface='AUTO'):
     """SURFACE objects, imported CAD objects and plain meshes (their subdivision limit
     surface) among the selection as one model (world transforms applied), with per patch
     (object name, spline, face or base face) and the groups of core.groups. With `split`,
@@ -104,7 +113,7 @@ def _sources_model(objects, split=False, subd_level=None):
         if _is_cad_object(ob):
             parts.append(_cad_part(ob))
         elif _is_subd_object(ob):
-            parts.append(_subd_part(ob, subd_level))
+            parts.append(_subd_part(ob, subd_level, mesh_surface))
     data, ex.groups = groups.merge(model_store.model_to_data(ex.model), parts)
     for part in parts:  # (object, index, kind): named by the patch's own name in messages
         ex.sources.extend((part["object"], p["source_id"], part["kind"]) for p in part["data"]["patches"])
@@ -246,6 +255,9 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
     bl_label = "Generate Atlas"
     bl_options = {'REGISTER', 'UNDO'}
 
+    mesh_surface: bpy.props.EnumProperty(
+        name="Mesh Surface", items=MESH_SURFACES, default='AUTO',
+        description="What a mesh's atlas covers: its own faces, or its subdivision limit surface")
     hide_sources: bpy.props.BoolProperty(
         name="Hide Sources", default=True,
         description="Hide the objects the atlas is made from (they stay in the file), so that the atlas, which "
@@ -287,7 +299,8 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
         for ob in sources:  # a mesh in Edit Mode: its edits, not the mesh as it was on entering
             if ob.mode == 'EDIT':
                 ob.update_from_editmode()
-        ex = _sources_model(sources, split=True, subd_level=self.subd_level if self.subd_level >= 0 else None)
+        ex = _sources_model(sources, split=True, subd_level=self.subd_level if self.subd_level >= 0 else None,
+                            mesh_surface=self.mesh_surface)
         ex.objects = sources
         ex.model.metres_per_unit = context.scene.unit_settings.scale_length  # for the true-size pattern
         ex.data["metres_per_unit"] = ex.model.metres_per_unit

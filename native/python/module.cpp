@@ -980,6 +980,24 @@ PYBIND11_MODULE(_native, m) {
           "The Catmull-Clark limit surface of a polygon mesh through OpenSubdiv: (Model, info) with one bicubic NURBS "
           "patch per ptex face (a quad, or each corner of another polygon). Sharpness as OpenSubdiv's (Blender's "
           "crease c is 10 c^2). ValueError naming the face or field when the mesh is broken.");
+    m.def("faceted_model",
+          [](const DArray& vertices, const IArray& faceSizes, const IArray& faceVertices) {
+              const SubdMesh mesh = subdMeshFrom(vertices, faceSizes, faceVertices, py::none(), py::none());
+              SubdModel sm;
+              {
+                  py::gil_scoped_release release;
+                  sm = facetedModel(mesh);
+              }
+              py::dict info;
+              info["base_face"] = sm.baseFace;
+              info["corner"] = sm.corner;
+              info["max_fit_error"] = 0.0;
+              info["irregular_faces"] = 0;
+              return py::make_tuple(sm.model, info);
+          },
+          py::arg("vertices"), py::arg("face_sizes"), py::arg("face_vertices"),
+          "A polygon mesh as it is: (Model, info) with a bilinear patch per quad and per corner of another polygon, "
+          "laid out as subdivision_model's. ValueError naming the face or field when the mesh is broken.");
     m.def("subdivision_limit",
           [](const DArray& vertices, const IArray& faceSizes, const IArray& faceVertices, const IArray& ptexFace,
              const DArray& uv, const py::object& creaseEdges, const py::object& creaseSharpness, int isolation,

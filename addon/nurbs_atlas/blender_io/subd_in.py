@@ -61,16 +61,20 @@ def edge_creases(me):
     return crease
 
 
-def subd_part(ob):
-    """(model data, info) of a MESH object's limit surface (ValueError naming the object)."""
+def subd_part(ob, faceted=False):
+    """(model data, info) of a MESH object's limit surface, or with `faceted` of its own
+    faces as bilinear patches (ValueError naming the object)."""
     if len(ob.data.polygons) == 0:
         raise ValueError(f"{ob.name!r}: expected a mesh with faces, found none "
                          f"({len(ob.data.vertices)} vertices, {len(ob.data.edges)} edges)")
     arrays = mesh_arrays(ob)
     try:
-        model, info = native().subdivision_model(
-            arrays["vertices"], arrays["face_sizes"], arrays["face_vertices"], arrays["crease_edges"],
-            arrays["crease_sharpness"], sharp_corners=arrays["sharp_corners"])
+        if faceted:
+            model, info = native().faceted_model(arrays["vertices"], arrays["face_sizes"], arrays["face_vertices"])
+        else:
+            model, info = native().subdivision_model(
+                arrays["vertices"], arrays["face_sizes"], arrays["face_vertices"], arrays["crease_edges"],
+                arrays["crease_sharpness"], sharp_corners=arrays["sharp_corners"])
     except ValueError as exc:
         raise ValueError(f"{ob.name!r}: {exc}") from exc
     return model_store.model_to_data(model), info

@@ -9,7 +9,9 @@ A *group* is the patches one source contributed, in model order:
   (watertight across the faces' shared edges);
 - ``{"kind": "subd", "object": name, "patches": [...], "level": L}``: a Blender mesh's
   subdivision limit surface, one patch per ptex face, tessellated 2^L × 2^L per patch
-  (the mesh at subdivision level L; L is the mesh's own unless the caller gives one).
+  (the mesh at subdivision level L; L is the mesh's own unless the caller gives one); with
+  ``"faceted": True`` the mesh's own faces, a bilinear patch each (level 0: the faces as
+  they are).
 
 Every vertex of either keeps its patch and (u,v), so the UVs are each patch's texture
 NURBS there, whatever the tessellation. No bpy here: plain data and the native module.
@@ -40,7 +42,7 @@ def merge(surface_data, parts):
         offset = len(patches)
         patches.extend(part["data"]["patches"])
         group = {"kind": part["kind"], "object": part["object"], "patches": list(range(offset, len(patches)))}
-        for key in ("brep", "level", "corners"):
+        for key in ("brep", "level", "corners", "faceted"):
             if part.get(key) is not None:
                 group[key] = part[key]
         groups.append(group)

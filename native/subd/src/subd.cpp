@@ -156,6 +156,10 @@ std::vector<double> uniformKnots(int spans) {
 
 }  // namespace
 
+namespace {
+void addMeshTopology(SubdModel& out, const SubdMesh& mesh, const std::vector<int>& firstPatch);
+}  // namespace
+
 SubdModel subdivisionModel(const SubdMesh& mesh, const SubdOptions& options) {
     const Limit L = buildLimit(mesh, options);
     const Far::PtexIndices ptex(*L.refiner);
@@ -181,8 +185,6 @@ SubdModel subdivisionModel(const SubdMesh& mesh, const SubdOptions& options) {
     out.baseFace.assign(nPtex, -1);
     out.corner.assign(nPtex, -1);
     const int nf = static_cast<int>(mesh.faceSizes.size());
-    std::vector<int> faceStart(nf + 1, 0);
-    for (int f = 0; f < nf; ++f) faceStart[f + 1] = faceStart[f] + mesh.faceSizes[f];
     for (int f = 0; f < nf; ++f) {
         const int first = ptex.GetFaceId(f);
         const int n = mesh.faceSizes[f];
@@ -244,10 +246,23 @@ SubdModel subdivisionModel(const SubdMesh& mesh, const SubdOptions& options) {
         out.model.patches[f] = std::move(patch);
     });
     for (double e : fitError) out.maxFitError = std::max(out.maxFitError, e);
-    // Topology from the mesh: patches on one base edge, and the corner patches of one n-gon.
+    std::vector<int> first(nf);
+    for (int f = 0; f < nf; ++f) first[f] = ptex.GetFaceId(f);
+    addMeshTopology(out, mesh, first);
+    return out;
+}
+
+namespace {
+
+/// Topology from the mesh: patches on one base edge, and the corner patches of one n-gon;
+/// patches on open edges have free edges. `firstPatch[f]` is face f's first patch.
+void addMeshTopology(SubdModel& out, const SubdMesh& mesh, const std::vector<int>& firstPatch) {
+    const int nf = static_cast<int>(mesh.faceSizes.size());
+    std::vector<int> faceStart(nf + 1, 0);
+    for (int f = 0; f < nf; ++f) faceStart[f + 1] = faceStart[f] + mesh.faceSizes[f];
     std::map<std::pair<int, int>, std::vector<int>> edgePatches;
     for (int f = 0; f < nf; ++f) {
-        const int n = mesh.faceSizes[f], first = ptex.GetFaceId(f);
+        const int n = mesh.faceSizes[f], first = firstPatch[f];
         for (int k = 0; k < n; ++k) {
             const int a = mesh.faceVertices[faceStart[f] + k], b = mesh.faceVertices[faceStart[f] + (k + 1) % n];
             auto& list = edgePatches[{std::min(a, b), std::max(a, b)}];
@@ -278,6 +293,60 @@ SubdModel subdivisionModel(const SubdMesh& mesh, const SubdOptions& options) {
             for (std::size_t j = i + 1; j < ps.size(); ++j) out.model.addAdjacency(ps[i], ps[j]);
     }
     validateOrThrow(out.model);
+}
+
+}  // namespace
+
+SubdModel facetedModel(const SubdMesh& mesh) {
+    validateMesh(mesh);
+    const int nf = static_cast<int>(mesh.faceSizes.size());
+    std::vector<int> faceStart(nf + 1, 0), first(nf, 0);
+    int count = 0;
+    for (int f = 0; f < nf; ++f) {
+        faceStart[f + 1] = faceStart[f] + mesh.faceSizes[f];
+        first[f] = count;
+        count += mesh.faceSizes[f] == 4 ? 1 : mesh.faceSizes[f];
+    }
+    SubdModel out;
+    out.model.patches.resize(count);
+    out.baseFace.assign(count, -1);
+    out.corner.assign(count, -1);
+    // A bilinear patch through four points: (0,0), (1,0), (0,1), (1,1).
+    auto bilinear = [](const Eigen::Vector3d& p00, const Eigen::Vector3d& p10, const Eigen::Vector3d& p01,
+                       const Eigen::Vector3d& p11) {
+        NurbsSurface s;
+        s.orderU = s.orderV = 2;
+        s.countU = s.countV = 2;
+        s.knotsU = s.knotsV = {0, 0, 1, 1};
+        s.points = {p00, p10, p01, p11};
+        return s;
+    };
+    for (int f = 0; f < nf; ++f) {
+        const int n = mesh.faceSizes[f];
+        auto v = [&](int k) -> const Eigen::Vector3d& { return mesh.vertices[mesh.faceVertices[faceStart[f] + ((k % n) + n) % n]]; };
+        if (n == 4) {  // u along the first edge, v along the last: the face's own orientation
+            Patch& p = out.model.patches[first[f]];
+            p.surface = bilinear(v(0), v(1), v(3), v(2));
+            p.sourceId = f;
+            p.name = "face " + std::to_string(f);
+            out.baseFace[first[f]] = f;
+            continue;
+        }
+        // Another polygon: a quad at each corner (corner, next edge's middle, the centre,
+        // previous edge's middle), as subdivision's first level splits it.
+        Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+        for (int k = 0; k < n; ++k) centre += v(k);
+        centre /= n;
+        for (int k = 0; k < n; ++k) {
+            Patch& p = out.model.patches[first[f] + k];
+            p.surface = bilinear(v(k), 0.5 * (v(k) + v(k + 1)), 0.5 * (v(k - 1) + v(k)), centre);
+            p.sourceId = f;
+            p.name = "face " + std::to_string(f) + " corner " + std::to_string(k);
+            out.baseFace[first[f] + k] = f;
+            out.corner[first[f] + k] = k;
+        }
+    }
+    addMeshTopology(out, mesh, first);
     return out;
 }
 

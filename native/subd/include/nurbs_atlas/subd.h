@@ -58,6 +58,12 @@ std::vector<int> subdivisionSegments(const SubdModel& model, int level);
 /// adjacent, as are the corner patches of one n-gon; faces on open edges have free edges.
 SubdModel subdivisionModel(const SubdMesh& mesh, const SubdOptions& options = {});
 
+/// The mesh as it is, no subdivision: a bilinear patch per quad, and per corner of any
+/// other polygon the quad of its corner, the neighbouring edge middles and its centre (as
+/// subdivision's first level splits it). Same validation, layout and topology as
+/// subdivisionModel, so the atlas of a plain mesh is made of its own faces.
+SubdModel facetedModel(const SubdMesh& mesh);
+
 /// OpenSubdiv's own limit positions at (u,v) of ptex faces (the reference the
 /// NURBS patches are fitted to): face f, (u,v) in [0,1]², one point per query.
 std::vector<Eigen::Vector3d> subdivisionLimit(const SubdMesh& mesh, const std::vector<int>& ptexFace,
