@@ -216,3 +216,51 @@ TEST_CASE("subdivision models and their atlases are identical run to run and for
     CHECK(fixtures::sameAtlasWithOneAndTwoThreads(a.model, o));
     CHECK(fixtures::sameAtlasWithOneAndTwoThreads(subdivisionModel(torus).model));
 }
+
+TEST_CASE("a mesh as it is: a bilinear patch per quad, a quad per corner of other faces, their topology", "[subd]") {
+    SubdMesh m;
+    // A unit square and a triangle on its right edge.
+    m.vertices = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {2, 0.5, 0}};
+    m.faceSizes = {4, 3};
+    m.faceVertices = {0, 1, 2, 3, 1, 4, 2};
+    const SubdModel f = facetedModel(m);
+    REQUIRE(f.model.patches.size() == 4);
+    CHECK(f.baseFace == std::vector<int>{0, 1, 1, 1});
+    CHECK(f.corner == std::vector<int>{-1, 0, 1, 2});
+    const NurbsSurface& q = f.model.patches[0].surface;
+    CHECK(q.orderU == 2);
+    CHECK(q.orderV == 2);
+    // The quad exactly: its corners, and the point in the middle.
+    CHECK((q.evaluatePoint(0, 0) - m.vertices[0]).norm() < 1e-15);
+    CHECK((q.evaluatePoint(1, 0) - m.vertices[1]).norm() < 1e-15);
+    CHECK((q.evaluatePoint(1, 1) - m.vertices[2]).norm() < 1e-15);
+    CHECK((q.evaluatePoint(0.5, 0.5) - Eigen::Vector3d(0.5, 0.5, 0)).norm() < 1e-15);
+    // Its normal as the face's (counter-clockwise: +z).
+    const SurfacePoint sp = q.evaluate(0.5, 0.5, 1);
+    CHECK(sp.du.cross(sp.dv).z() > 0);
+    // The triangle's corner patches meet at its centre; their areas add up to the triangle's.
+    const Eigen::Vector3d centre = (m.vertices[1] + m.vertices[4] + m.vertices[2]) / 3.0;
+    double area = 0.0;
+    for (int p = 1; p <= 3; ++p) {
+        const NurbsSurface& s = f.model.patches[p].surface;
+        CHECK((s.evaluatePoint(1, 1) - centre).norm() < 1e-15);
+        const SurfacePoint c = s.evaluate(0.5, 0.5, 1);
+        CHECK(c.du.cross(c.dv).z() > 0);
+        area += c.du.cross(c.dv).norm();  // a planar bilinear patch: area = |S_u × S_v| at the middle
+    }
+    CHECK(area == Approx(0.5));
+    // Shared edges are adjacency: the quad with the corner patches on edge 1-2, the corners with each other.
+    CHECK(f.model.topologyKnown);
+    auto adjacent = [&](int a, int b) {
+        for (const auto& e : f.model.adjacency)
+            if ((e.first == a && e.second == b) || (e.first == b && e.second == a)) return true;
+        return false;
+    };
+    CHECK(adjacent(0, 1));
+    CHECK(adjacent(0, 3));
+    CHECK(adjacent(1, 2));
+    CHECK(!adjacent(0, 2));
+    // A broken mesh is refused as by subdivisionModel, naming the face.
+    m.faceVertices[5] = 9;
+    CHECK_THROWS_WITH(facetedModel(m), Catch::Contains("face 1"));
+}
