@@ -547,8 +547,9 @@ class NURBS_ATLAS_OT_export_pattern(bpy.types.Operator):
     gap: bpy.props.FloatProperty(name="Gap (mm)", min=0.0, max=1000.0, default=5.0,
                                  description="Space between nested pieces")
     seam_allowance: bpy.props.FloatProperty(
-        name="Seam Allowance (mm)", min=0.0, max=1000.0, default=0.0,
-        description="Cut this far outside the sewing line (mitred corners); the sewing line stays, dashed")
+        name="Allowance (mm)", min=0.0, max=1000.0, default=0.0,
+        description="Seam allowance: cut this far outside the sewing line (mitred corners); the sewing line "
+                    "stays, dashed")
 
     @classmethod
     def poll(cls, context):
