@@ -152,7 +152,40 @@ def test_plain_mesh_as_it_is(c):
     bpy.ops.wm.read_homefile(use_empty=True)
     bpy.ops.mesh.primitive_cube_add(size=2)
     cube = bpy.context.active_object
-    atlas = _generate(c, cube, "plain cube")
+    # In place, as an unwrap: the UV layer on the cube itself, no new object.
+    before = set(bpy.data.objects)
+    _select(cube)
+    c.check(bpy.ops.nurbs_atlas.generate(texture_size=256) == {'FINISHED'}, "plain cube in place: generate")
+    c.check(set(bpy.data.objects) == before and not cube.hide_get(), "in place: no new object, the cube shown")
+    uv_layer = cube.data.uv_layers.active
+    c.check(uv_layer is not None and uv_layer.name == "NURBS Atlas", "in place: the NURBS Atlas UV layer is active")
+    if uv_layer is not None and uv_layer.name == "NURBS Atlas":
+        nl = len(cube.data.loops)
+        uv = np.empty(2 * nl, dtype=np.float32)
+        uv_layer.data.foreach_get("uv", uv)
+        uv = uv.reshape(-1, 2).astype(np.float64)
+        co = np.empty(3 * len(cube.data.vertices), dtype=np.float32)
+        cube.data.vertices.foreach_get("co", co)
+        vi = np.empty(nl, dtype=np.int32)
+        cube.data.loops.foreach_get("vertex_index", vi)
+        chart = np.empty(len(cube.data.polygons), dtype=np.int32)
+        cube.data.attributes["nurbs_chart"].data.foreach_get("value", chart)
+        # Each quad as two triangles of its own corners; UVs inside the square, none flipped or overlapping.
+        tris = np.array([[4 * f, 4 * f + 1, 4 * f + 2] for f in range(6)] + [[4 * f, 4 * f + 2, 4 * f + 3] for f in range(6)],
+                        dtype=np.int32)
+        tri_face = np.concatenate([np.arange(6), np.arange(6)]).astype(np.int32)
+        chk = native().uv_check(co.reshape(-1, 3).astype(np.float64)[vi], uv, tris, tri_face,
+                                chart.astype(np.int32), None)
+        c.check(uv.min() >= 0.0 and uv.max() <= 1.0 and chk["flipped"] == 0 and chk["overlaps_between_charts"] == 0
+                and chk["overlaps_within_charts"] == 0, f"in place: UVs in the square, a clean layout: {chk}")
+        # Each face keeps its shape: the UV area over the 3D area is the same on every face.
+        a = uv[tris[:, 1]] - uv[tris[:, 0]]
+        b = uv[tris[:, 2]] - uv[tris[:, 0]]
+        area = 0.5 * np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
+        c.check(np.ptp(area) < 1e-3 * area.mean(), f"in place: every face as large in UV: {area}")
+    c.check(len(cube.data.materials) == 1 and "Atlas" in cube.data.materials[0].name,
+            "in place: a material to paint where the mesh had none")
+    atlas = _generate(c, cube, "plain cube", in_place=False)
     if atlas is None:
         return
     data = _clean(c, atlas, "plain cube")
@@ -168,7 +201,7 @@ def test_plain_mesh_as_it_is(c):
     bpy.ops.wm.read_homefile(use_empty=True)
     bpy.ops.mesh.primitive_cone_add(vertices=8)
     cone = bpy.context.active_object
-    atlas = _generate(c, cone, "plain cone")
+    atlas = _generate(c, cone, "plain cone", in_place=False)
     if atlas is not None:
         data = _clean(c, atlas, "plain cone")
         c.check(len(data["textures"]) == 8 * 3 + 8, f"plain cone: 3 corners per triangle, 8 for the cap: {len(data['textures'])}")

@@ -9,7 +9,7 @@ from . import preferences
 from .blender_io import subd_in
 from .blender_io.extract import extract_surfaces
 from .blender_io.material import make_image, make_material, use_nodes
-from .blender_io.mesh_out import PATCH_ATTRIBUTE, build_mesh, wound_triangles
+from .blender_io.mesh_out import CHART_ATTRIBUTE, PATCH_ATTRIBUTE, UV_LAYER, build_mesh, wound_triangles
 from .core import cad_process, figures, groups, model_store
 from .core.native import NativeUnavailable, native
 from .properties import ATLAS_OPTIONS, AtlasOptions, TessellationOptions, option_property, scene_settings
@@ -258,6 +258,10 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
     mesh_surface: bpy.props.EnumProperty(
         name="Mesh Surface", items=MESH_SURFACES, default='AUTO',
         description="What a mesh's atlas covers: its own faces, or its subdivision limit surface")
+    in_place: bpy.props.BoolProperty(
+        name="Unwrap in Place", default=True,
+        description="Meshes shown without subdivision (level 0) get the NURBS Atlas UV layer on themselves, as an "
+                    "unwrap does, instead of a new atlas object")
     hide_sources: bpy.props.BoolProperty(
         name="Hide Sources", default=True,
         description="Hide the objects the atlas is made from (they stay in the file), so that the atlas, which "
@@ -317,9 +321,68 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
             return None
         return ex
 
+    def _in_place_targets(self, ex, atlas, textures):
+        """[(mesh object, per-corner loops, per-corner UV, per-polygon chart)] when the atlas can
+        go onto its source meshes themselves: only meshes, each shown at level 0, and no
+        polygon whose corner patches lie in different charts; else None."""
+        if not self.in_place or not ex.groups or any(g["kind"] != "subd" or int(g["level"]) != 0
+                                                      for g in ex.groups):
+            return None
+        chart = np.asarray(atlas.patch_chart)
+        targets = []
+        for g in ex.groups:
+            ob = bpy.data.objects.get(g["object"])
+            if ob is None:
+                return None
+            arrays = subd_in.mesh_arrays(ob)
+            patch, uv = subd_in.corner_patches(arrays, g["patches"])
+            sizes = arrays["face_sizes"].astype(np.int64)
+            starts = np.cumsum(sizes) - sizes
+            corner_chart = chart[patch]
+            if np.any(np.minimum.reduceat(corner_chart, starts) != np.maximum.reduceat(corner_chart, starts)):
+                self.report({'INFO'}, f"{ob.name!r}: a polygon's corners lie in different charts: a new atlas object")
+                return None
+            face_chart = np.empty(len(sizes), dtype=np.int32)
+            face_chart[arrays["face_order"]] = corner_chart[starts]
+            targets.append((ob, arrays["face_loops"], textures.evaluate(patch.astype(np.int32), uv), face_chart))
+        return targets
+
+    def _write_in_place(self, context, targets, name):
+        """The UV layer (and the chart of each face) onto the source meshes; an image to paint, and
+        a material where the mesh has none. Returns the first mesh object."""
+        for ob, loops, uv, face_chart in targets:
+            me = ob.data
+            values = np.zeros((len(me.loops), 2), dtype=np.float32)
+            values[loops] = uv
+            layer = me.uv_layers.get(UV_LAYER) or me.uv_layers.new(name=UV_LAYER)
+            layer.data.foreach_set("uv", values.ravel())
+            me.uv_layers.active = layer
+            attr = me.attributes.get(CHART_ATTRIBUTE)
+            if attr is not None:
+                me.attributes.remove(attr)
+            me.attributes.new(CHART_ATTRIBUTE, 'INT', 'FACE').data.foreach_set("value", face_chart)
+            image = make_image(bpy, f"{ob.name} Atlas", self.texture_size)
+            if len(me.materials) == 0:
+                me.materials.append(make_material(bpy, f"{ob.name} Atlas", image))
+            else:
+                self.report({'INFO'}, f"{ob.name!r}: its materials are kept; the image {image.name!r} is ready to "
+                                      "paint (use it in an Image Texture with the NURBS Atlas UV map)")
+            me.update()
+        return targets[0][0]
+
     def _finish(self, context, ex, atlas):
-        """Creates the atlas object, its image and material; removes what it made on failure."""
+        """Creates the atlas object, its image and material (or, in place, the UV layer on the
+        source meshes); removes what it made on failure."""
         made = []
+        targets = self._in_place_targets(ex, atlas, atlas.texture_set())
+        if targets is not None:
+            ob = self._write_in_place(context, targets, ex.objects[0].name)
+            summary = atlas.summary
+            name = ob.name
+            if context.mode != 'OBJECT':
+                bpy.ops.object.mode_set(mode='OBJECT')
+            _select_only(context, ob)
+            return self._report_figures(context, ex, atlas, summary, name, ob)
         try:
             nat = native()
             active = context.view_layer.objects.active
@@ -366,6 +429,10 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
             if src.name in context.view_layer.objects:
                 src.hide_set(self.hide_sources)
         _select_only(context, ob)
+        return self._report_figures(context, ex, atlas, summary, name, ob)
+
+    def _report_figures(self, context, ex, atlas, summary, name, ob):
+        """The run's figures into the scene's settings (the panel) and the report."""
         s = context.scene.nurbs_atlas
         s.last_patches = summary["patches"]
         s.last_skipped = len(ex.skipped)

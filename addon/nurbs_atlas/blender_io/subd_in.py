@@ -15,7 +15,9 @@ def subd_modifier(ob):
 
 def mesh_arrays(ob):
     """dict of numpy arrays for native().subdivision_model(): vertices (world), face_sizes,
-    face_vertices, crease_edges, crease_sharpness; and sharp_corners from the modifier."""
+    face_vertices, crease_edges, crease_sharpness; sharp_corners from the modifier; and the
+    mesh loop of each corner (face_loops) and the polygon of each face (face_order) in that
+    order."""
     me = ob.data
     nv, nl, npoly, ne = len(me.vertices), len(me.loops), len(me.polygons), len(me.edges)
     co = np.empty(3 * nv, dtype=np.float32)
@@ -37,7 +39,8 @@ def mesh_arrays(ob):
     m3 = m[:3, :3]
     if np.linalg.det(m3) < 0:  # a mirroring transform: keep the faces counter-clockwise
         local = np.repeat(sizes.astype(np.int64), sizes) - 1 - local
-    face_vertices = loops[np.repeat(starts.astype(np.int64), sizes) + local]
+    face_loops = np.repeat(starts.astype(np.int64), sizes) + local
+    face_vertices = loops[face_loops]
     mod = subd_modifier(ob)
     edges = np.empty(2 * ne, dtype=np.int32)
     me.edges.foreach_get("vertices", edges)
@@ -46,7 +49,8 @@ def mesh_arrays(ob):
     return {"vertices": verts, "face_sizes": sizes.astype(np.int32), "face_vertices": face_vertices.astype(np.int32),
             "crease_edges": edges.reshape(-1, 2)[use].astype(np.int32),
             "crease_sharpness": np.minimum(10.0 * crease[use].astype(np.float64) ** 2, 10.0),
-            "sharp_corners": mod is not None and mod.boundary_smooth == 'PRESERVE_CORNERS'}
+            "sharp_corners": mod is not None and mod.boundary_smooth == 'PRESERVE_CORNERS',
+            "face_loops": face_loops, "face_order": order}
 
 
 def edge_creases(me):
@@ -78,3 +82,18 @@ def subd_part(ob, faceted=False):
     except ValueError as exc:
         raise ValueError(f"{ob.name!r}: {exc}") from exc
     return model_store.model_to_data(model), info
+
+
+def corner_patches(arrays, patches):
+    """Per corner of `arrays` (mesh_arrays' order): the patch of the subdivision or faceted
+    layout (`patches`: the global index of each layout patch) whose corner (0,0) — or, on a
+    quad, whose k-th corner — lies there, and that corner's (u,v)."""
+    sizes = arrays["face_sizes"].astype(np.int64)
+    count = np.where(sizes == 4, 1, sizes)
+    first = np.cumsum(count) - count
+    k = np.arange(int(sizes.sum()), dtype=np.int64) - np.repeat(np.cumsum(sizes) - sizes, sizes)
+    quad = np.repeat(sizes == 4, sizes)
+    local = np.repeat(first, sizes) + np.where(quad, 0, k)
+    corners = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    uv = np.where(quad[:, None], corners[np.minimum(k, 3)], 0.0)
+    return np.asarray(patches, dtype=np.int64)[local], uv
