@@ -8,7 +8,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
 #include <memory>
 #include <string>
@@ -118,11 +117,6 @@ Nested libnest2dStrip(const Pattern& atlasLayout, double width, double gap, Stri
         bottom = std::min(bottom, bb.minCorner().Y / kUnits);
     }
     r.allPlaced = r.allPlaced && bins == 1;
-    if (std::getenv("NEST_DEBUG")) {
-        std::fprintf(stderr, "bins %zu:", bins);
-        for (const auto& it : items) std::fprintf(stderr, " %d(area %.0f)", it.binId(), it.area() / kUnits / kUnits);
-        std::fprintf(stderr, "\n");
-    }
     r.length = top - std::min(bottom, top);
     r.yield = r.length > 0 ? area / (width * r.length) : 0.0;
     return r;
