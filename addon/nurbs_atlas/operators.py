@@ -325,9 +325,9 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
         """[(mesh object, per-corner loops, per-corner UV, per-polygon chart)] when the atlas can
         go onto its source meshes themselves: only meshes, each shown at level 0, and no
         polygon whose corner patches lie in different charts; else None."""
-        if not self.in_place or not ex.groups or any(g["kind"] != "subd" or int(g["level"]) != 0
-                                                      for g in ex.groups):
-            return None
+        if (not self.in_place or self._replaces or not ex.groups
+                or any(g["kind"] != "subd" or int(g["level"]) != 0 for g in ex.groups)):
+            return None  # (an atlas object being made again stays an atlas object)
         chart = np.asarray(atlas.patch_chart)
         targets = []
         for g in ex.groups:
@@ -347,7 +347,7 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
             targets.append((ob, arrays["face_loops"], textures.evaluate(patch.astype(np.int32), uv), face_chart))
         return targets
 
-    def _write_in_place(self, context, targets, name):
+    def _write_in_place(self, targets):
         """The UV layer (and the chart of each face) onto the source meshes; an image to paint, and
         a material where the mesh has none. Returns the first mesh object."""
         for ob, loops, uv, face_chart in targets:
@@ -376,7 +376,7 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
         made = []
         targets = self._in_place_targets(ex, atlas, atlas.texture_set())
         if targets is not None:
-            ob = self._write_in_place(context, targets, ex.objects[0].name)
+            ob = self._write_in_place(targets)
             summary = atlas.summary
             name = ob.name
             if context.mode != 'OBJECT':
