@@ -252,6 +252,24 @@ struct Canvas {
         }
         return -1;
     }
+    /// Bottom-left: the lowest top (then the leftmost column) at which `m` fits. When it beats
+    /// `key` (top row × (width + 1) + column of the best so far; -1 for none), updates key,
+    /// x and y and returns true. Rows that cannot beat `key` are not searched.
+    bool improve(const Mask& m, long& key, int& x, int& y) {
+        if (m.width > width) return false;
+        for (int row = 0;; ++row) {
+            if (key >= 0 && static_cast<long>(row + m.height) * (width + 1) > key) return false;
+            if (!mayFit(m, row)) continue;
+            const int column = fitFrom(m, 0, row, width);
+            if (column < 0) continue;
+            const long k = static_cast<long>(row + m.height) * (width + 1) + column;
+            if (key >= 0 && k >= key) return false;
+            key = k;
+            x = column;
+            y = row;
+            return true;
+        }
+    }
     void place(const Mask& m, int x, int y) {
         for (int r = 0; r < m.height; ++r) {
             row(y + r);
@@ -360,23 +378,9 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
             for (int q = 0; q < turns; ++q) {
                 const detail::Box2 b = boxOf(k, q);
                 Mask m = maskOf(charts[k], q, b.lo, cell, margin);
-                if (m.width > res) continue;
-                for (int y = 0;; ++y) {
-                    // Stop once no placement at this y can beat the best found.
-                    if (bestKey >= 0 && static_cast<long>(y + m.height) * (res + 1) > bestKey) break;
-                    if (!canvas.mayFit(m, y)) continue;
-                    const int x = canvas.fitFrom(m, 0, y, res);
-                    if (x >= 0) {
-                        const long key = static_cast<long>(y + m.height) * (res + 1) + x;
-                        if (bestKey < 0 || key < bestKey) {
-                            bestKey = key;
-                            bx = x;
-                            by = y;
-                            bq = q;
-                            bm = m;
-                        }
-                        break;
-                    }
+                if (canvas.improve(m, bestKey, bx, by)) {
+                    bq = q;
+                    bm = std::move(m);
                 }
             }
             if (bestKey < 0) {
@@ -629,24 +633,8 @@ StripResult packStrip(const std::vector<std::vector<ChartOutline>>& candidates, 
             if (context) context->throwIfCancelled();
             long bestKey = -1;
             int bx = 0, by = 0, bc = 0;
-            for (std::size_t c = 0; c < masks[k].size(); ++c) {
-                const Mask& m = masks[k][c];
-                if (m.width > columns) continue;
-                for (int y = 0;; ++y) {
-                    if (bestKey >= 0 && static_cast<long>(y + m.height) * (columns + 1) > bestKey) break;
-                    if (!canvas.mayFit(m, y)) continue;
-                    const int x = canvas.fitFrom(m, 0, y, columns);
-                    if (x < 0) continue;
-                    const long key2 = static_cast<long>(y + m.height) * (columns + 1) + x;
-                    if (bestKey < 0 || key2 < bestKey) {
-                        bestKey = key2;
-                        bx = x;
-                        by = y;
-                        bc = static_cast<int>(c);
-                    }
-                    break;
-                }
-            }
+            for (std::size_t c = 0; c < masks[k].size(); ++c)
+                if (canvas.improve(masks[k][c], bestKey, bx, by)) bc = static_cast<int>(c);
             if (bestKey < 0) {
                 // Narrower than the strip, but not on the raster: its box rounds up to one cell more.
                 int cells = 1 << 30;

@@ -140,10 +140,8 @@ Model cylinderPatches(double radius, double height, int count) {
     return m;
 }
 
-namespace {
-
-NurbsSurface bilinear(const Eigen::Vector3d& p00, const Eigen::Vector3d& p10, const Eigen::Vector3d& p01,
-                      const Eigen::Vector3d& p11) {
+NurbsSurface bilinearSurface(const Eigen::Vector3d& p00, const Eigen::Vector3d& p10, const Eigen::Vector3d& p01,
+                             const Eigen::Vector3d& p11) {
     NurbsSurface s;
     s.orderU = s.orderV = 2;
     s.countU = s.countV = 2;
@@ -151,6 +149,8 @@ NurbsSurface bilinear(const Eigen::Vector3d& p00, const Eigen::Vector3d& p10, co
     s.points = {p00, p10, p01, p11};
     return s;
 }
+
+namespace {
 
 NurbsCurve2 segment(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return NurbsCurve2::polyline({a, b}); }
 
@@ -168,10 +168,10 @@ Model filletedBox(double W, double D, double H, double r, double rh) {
         m.patches.push_back(std::move(p));
     };
     // Sides, each with S_u × S_v pointing out of the box.
-    add(bilinear({-xi, -y, 0}, {xi, -y, 0}, {-xi, -y, H}, {xi, -y, H}), "side -y", false);
-    add(bilinear({x, -yi, 0}, {x, yi, 0}, {x, -yi, H}, {x, yi, H}), "side +x", false);
-    add(bilinear({xi, y, 0}, {-xi, y, 0}, {xi, y, H}, {-xi, y, H}), "side +y", false);
-    add(bilinear({-x, yi, 0}, {-x, -yi, 0}, {-x, yi, H}, {-x, -yi, H}), "side -x", false);
+    add(bilinearSurface({-xi, -y, 0}, {xi, -y, 0}, {-xi, -y, H}, {xi, -y, H}), "side -y", false);
+    add(bilinearSurface({x, -yi, 0}, {x, yi, 0}, {x, -yi, H}, {x, yi, H}), "side +x", false);
+    add(bilinearSurface({xi, y, 0}, {-xi, y, 0}, {xi, y, H}, {-xi, y, H}), "side +y", false);
+    add(bilinearSurface({-x, yi, 0}, {-x, -yi, 0}, {-x, yi, H}, {-x, -yi, H}), "side -x", false);
     // Fillets: quarter cylinders about the vertical edges (revolve's normal points outwards).
     const Eigen::Vector2d centres[4] = {{xi, -yi}, {xi, yi}, {-xi, yi}, {-xi, -yi}};
     for (int k = 0; k < 4; ++k) {

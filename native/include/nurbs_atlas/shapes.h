@@ -30,6 +30,11 @@ Profile arcProfile(const Eigen::Vector2d& centre, double radius, double a0, doub
 /// a1 (rational quadratic), v along the profile. Exact.
 NurbsSurface revolve(const Profile& profile, double a0, double a1);
 
+/// The bilinear patch through four points: S(0,0) = p00, S(1,0) = p10, S(0,1) = p01,
+/// S(1,1) = p11 (orders 2, knots {0, 0, 1, 1}).
+NurbsSurface bilinearSurface(const Eigen::Vector3d& p00, const Eigen::Vector3d& p10, const Eigen::Vector3d& p01,
+                             const Eigen::Vector3d& p11);
+
 /// A flat rectangle [0,w]x[0,h] at z = 0 with a cubic parameterisation that is
 /// strongly non-uniform in u and v (developable, not isometric).
 NurbsSurface warpedPlane(double width, double height);

@@ -1,6 +1,7 @@
 #include "nurbs_atlas/subd.h"
 
 #include "nurbs_atlas/run_context.h"
+#include "nurbs_atlas/shapes.h"
 
 #include <opensubdiv/far/patchMap.h>
 #include <opensubdiv/far/patchTableFactory.h>
@@ -311,22 +312,12 @@ SubdModel facetedModel(const SubdMesh& mesh) {
     out.model.patches.resize(count);
     out.baseFace.assign(count, -1);
     out.corner.assign(count, -1);
-    // A bilinear patch through four points: (0,0), (1,0), (0,1), (1,1).
-    auto bilinear = [](const Eigen::Vector3d& p00, const Eigen::Vector3d& p10, const Eigen::Vector3d& p01,
-                       const Eigen::Vector3d& p11) {
-        NurbsSurface s;
-        s.orderU = s.orderV = 2;
-        s.countU = s.countV = 2;
-        s.knotsU = s.knotsV = {0, 0, 1, 1};
-        s.points = {p00, p10, p01, p11};
-        return s;
-    };
     for (int f = 0; f < nf; ++f) {
         const int n = mesh.faceSizes[f];
         auto v = [&](int k) -> const Eigen::Vector3d& { return mesh.vertices[mesh.faceVertices[faceStart[f] + ((k % n) + n) % n]]; };
         if (n == 4) {  // u along the first edge, v along the last: the face's own orientation
             Patch& p = out.model.patches[first[f]];
-            p.surface = bilinear(v(0), v(1), v(3), v(2));
+            p.surface = bilinearSurface(v(0), v(1), v(3), v(2));
             p.sourceId = f;
             p.name = "face " + std::to_string(f);
             out.baseFace[first[f]] = f;
@@ -339,7 +330,7 @@ SubdModel facetedModel(const SubdMesh& mesh) {
         centre /= n;
         for (int k = 0; k < n; ++k) {
             Patch& p = out.model.patches[first[f] + k];
-            p.surface = bilinear(v(k), 0.5 * (v(k) + v(k + 1)), 0.5 * (v(k - 1) + v(k)), centre);
+            p.surface = bilinearSurface(v(k), 0.5 * (v(k) + v(k + 1)), 0.5 * (v(k - 1) + v(k)), centre);
             p.sourceId = f;
             p.name = "face " + std::to_string(f) + " corner " + std::to_string(k);
             out.baseFace[first[f] + k] = f;
