@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <map>
 #include <string>
 #include <vector>
@@ -54,6 +55,21 @@ inline DxfContents readDxf(const std::string& path) {
     DL_Dxf dxf;
     REQUIRE(dxf.in(path, &c));
     return c;
+}
+
+/// A DXF file as its (group code, value) pairs.
+inline std::vector<std::pair<int, std::string>> dxfPairs(const std::string& path) {
+    std::ifstream in(path);
+    std::vector<std::pair<int, std::string>> out;
+    for (std::string code, value; std::getline(in, code) && std::getline(in, value);) {
+        auto trim = [](std::string t) {
+            t.erase(0, t.find_first_not_of(" \r"));
+            t.erase(t.find_last_not_of(" \r") + 1);
+            return t;
+        };
+        out.emplace_back(std::stoi(trim(code)), trim(value));
+    }
+    return out;
 }
 
 inline double segmentDistance(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c,

@@ -98,6 +98,21 @@ TEST_CASE("a 100 mm square patch is a 100 mm square piece in the DXF and the SVG
     }
     CHECK(cut == 1);
     checkDxf(pat, path);
+    // Regression: the dimension style's text style (group 340) pointed at no handle — dxflib
+    // knows the handle of a style named "Standard" only, and wrote an unset value (a different
+    // file on every run). It is the handle (group 5) of the STYLE record.
+    const auto pairs = pattern_checks::dxfPairs(path);
+    std::string styleHandle, dimTextStyle, record;
+    for (std::size_t i = 0; i < pairs.size(); ++i) {
+        const auto& [code, value] = pairs[i];
+        if (code == 0) record = value;
+        if (code == 5 && record == "STYLE")
+            for (std::size_t j = i + 1; j < i + 6 && j < pairs.size(); ++j)
+                if (pairs[j].first == 2 && pairs[j].second == "Standard") styleHandle = value;
+        if (code == 340 && record == "DIMSTYLE") dimTextStyle = value;
+    }
+    CHECK(!styleHandle.empty());
+    CHECK(dimTextStyle == styleHandle);
     const Eigen::Vector2d e = svgPathExtent(patternSvg(pat), "id=\"chart0\"");
     CHECK(e.x() == Approx(100.0).epsilon(1e-3));
     CHECK(e.y() == Approx(100.0).epsilon(1e-3));

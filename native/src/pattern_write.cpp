@@ -168,7 +168,9 @@ void writePatternDxf(const Pattern& pat, const std::string& file) {
         dxf.writeLayer(*dw, DL_LayerData(l.name, 0), DL_Attributes("", l.colour, 100, l.linetype, 1.0));
     dw->tableEnd();
     dw->tableStyle(1);
-    dxf.writeStyle(*dw, DL_StyleData("standard", 0, 0.0, 1.0, 0.0, 0, 2.5, "txt", ""));
+    // "Standard", spelled so: dxflib takes this style's handle for the dimension style's text
+    // style only under that name, and otherwise writes an unset value there.
+    dxf.writeStyle(*dw, DL_StyleData("Standard", 0, 0.0, 1.0, 0.0, 0, 2.5, "txt", ""));
     dw->tableEnd();
     dxf.writeView(*dw);
     dxf.writeUcs(*dw);
@@ -198,7 +200,7 @@ void writePatternDxf(const Pattern& pat, const std::string& file) {
     };
     auto text = [&](const Eigen::Vector2d& at, double height, const std::string& s, const char* layer) {
         // Centred on `at` (horizontal 1 = centre, vertical 2 = middle: the alignment point counts).
-        dxf.writeText(*dw, DL_TextData(at.x(), at.y(), 0.0, at.x(), at.y(), 0.0, height, 1.0, 0, 1, 2, s, "standard", 0.0),
+        dxf.writeText(*dw, DL_TextData(at.x(), at.y(), 0.0, at.x(), at.y(), 0.0, height, 1.0, 0, 1, 2, s, "Standard", 0.0),
                       on(layer));
     };
     for (const PatternPiece& p : pat.pieces) {
