@@ -280,6 +280,15 @@ def markdown(bench):
         for r in bench["cad_import"]:
             lines.append(f"| {r['model']} | {_f(r['in_process'], 3)} | {_f(r['child'], 3)} | "
                          f"{100 * r['overhead']:+.0f} % |")
+    if bench.get("solvers"):
+        lines += ["", "## Flattening solvers on the teapot (`nurbs-atlas bench-flatten`, one core)", "",
+                  "Newton's time is the best of three runs, the paper solver's of one. Where both end in folded local "
+                  "minima (fold prevention off), which one is lower depends on the path each takes.", "",
+                  "| mode | paper (ms/patch) | Newton mean / median (ms/patch) | speed-up | Newton's energy ≤ paper's |",
+                  "|---|---|---|---|---|"]
+        for r in bench["solvers"]:
+            lines.append(f"| {r['mode']} | {r['paper_ms']:.0f} | {r['newton_ms']:.2f} / {r['newton_median_ms']:.2f} | "
+                         f"{r['speedup']:.0f}× | {r['newton_lower']}/{r['patches']} |")
     tea = next((m for m in bench["models"] if m["name"] == "teaset"), None)
     lines += ["", "## Targets", ""]
     if tea:

@@ -32,6 +32,7 @@ import measure  # noqa: E402
 import models as bench_models  # noqa: E402
 import report  # noqa: E402
 import scaling  # noqa: E402
+import solvers  # noqa: E402
 
 STAGES = ("flatten", "fit", "seams", "placement", "segmentation", "overlap", "adjust", "pack", "metrics", "total")
 MARGIN = 4 / 2048  # our default margin (4 px of 2048), given to Blender's packers too
@@ -223,6 +224,11 @@ def main():
             failures.append({"name": entry.name, "error": f"{type(exc).__name__}: {exc}"})
     print("CAD import in a child process", flush=True)
     imports = cad_import.measure(nat, entries)
+    teapot = os.path.join(args.models, "teapot.bpt")
+    flatten_solvers = None
+    if not args.quick and os.path.exists(teapot):
+        print("flattening solvers on the teapot", flush=True)
+        flatten_solvers = solvers.measure(scaling.cli_path(args.addon_dir), teapot)
     print("cancellation latency", flush=True)
     cancelled = (cancel.measure(nat, 300, (0.05, 0.2, 0.5)) if args.quick else cancel.measure(nat))
     for r in cancelled["rows"]:
@@ -237,6 +243,7 @@ def main():
                     "blender": bpy.app.version_string, "python": platform.python_version()},
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
         "models": results, "failures": failures, "scaling": scale, "cancel": cancelled, "cad_import": imports,
+        "solvers": flatten_solvers,
         "seconds": time.perf_counter() - started,
     }
     report.pictures(bench, pictures)

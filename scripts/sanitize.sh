@@ -15,7 +15,10 @@ export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1"
 export LSAN_OPTIONS="suppressions=$root/tests/sanitizers/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
 cd "$root/build-san"
-# The threshold sweeps build several whole atlases per model, code the other atlas tests already
-# run under the sanitizers; slowed down by them they cost minutes, so they run in the release build.
+# Whole-model runs of code the smaller tests already drive under the sanitizers run in the
+# release build only: the threshold sweeps (several atlases per model), the teapot's 32 patches
+# through both flattening solvers, and the shared CAD models as atlases and patterns (the
+# embedded parts and the small shared files cover the same code here). Slowed down by the
+# sanitizers they cost minutes each.
 /usr/bin/ctest -j "$(nproc)" --output-on-failure --no-tests=error \
-      -E "threshold decides the charts|chart count never rises with the threshold|no fold-over at any threshold" "$@"
+      -E "threshold decides the charts|chart count never rises with the threshold|no fold-over at any threshold|fold-free Newton reaches the fold-free paper solver|a shared CAD model as a sewing pattern|cornetta" "$@"
