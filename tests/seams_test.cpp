@@ -54,6 +54,52 @@ TEST_CASE("polygon intersection area is exact and ignores touching boundaries", 
     CHECK(detail::intersectionArea(left, right, 1e-3) < 1e-6);
 }
 
+// The edges are found through a grid over each outline: many-sided outlines, holes and
+// wiggly borders give the area clipping does (Sutherland-Hodgman on convex pieces, exact).
+TEST_CASE("polygon intersection area of many-sided outlines equals clipping's", "[charts][polygon]") {
+    using detail::Loop2;
+    using detail::Region2;
+    // Convex A clipped by convex B: the exact intersection polygon.
+    auto clipArea = [](const Loop2& a, const Loop2& b) {
+        Loop2 out = a;
+        for (std::size_t i = 0; i < b.size() && !out.empty(); ++i) {
+            const Eigen::Vector2d p = b[i], q = b[(i + 1) % b.size()], d = q - p;
+            auto side = [&](const Eigen::Vector2d& x) { return d.x() * (x.y() - p.y()) - d.y() * (x.x() - p.x()); };
+            Loop2 in = out;
+            out.clear();
+            for (std::size_t k = 0; k < in.size(); ++k) {
+                const Eigen::Vector2d s = in[k], e = in[(k + 1) % in.size()];
+                const double fs = side(s), fe = side(e);
+                if (fs >= 0) out.push_back(s);
+                if ((fs >= 0) != (fe >= 0)) out.push_back(s + fs / (fs - fe) * (e - s));
+            }
+        }
+        return out.size() < 3 ? 0.0 : detail::signedArea(out);
+    };
+    auto disc = [](double cx, double cy, double r, int n, double phase) {
+        Loop2 l;
+        for (int k = 0; k < n; ++k) {
+            const double a = 2 * M_PI * (k + phase) / n;
+            l.push_back({cx + r * std::cos(a), cy + r * std::sin(a)});
+        }
+        return l;
+    };
+    for (int trial = 0; trial < 12; ++trial) {
+        const double dx = 0.15 * trial, dy = 0.07 * trial;
+        const Loop2 a = disc(0, 0, 1, 300 + 17 * trial, 0.0), b = disc(dx, dy, 0.8, 250 + 11 * trial, 0.3);
+        INFO("offset " << dx << ", " << dy);
+        const double want = clipArea(a, b);
+        CHECK(detail::intersectionArea({a}, {b}, 1e-12) == Approx(want).epsilon(1e-9).margin(1e-12));
+        CHECK(detail::intersectionArea({b}, {a}, 1e-12) == Approx(want).epsilon(1e-9).margin(1e-12));
+        // A ring: the disc with a hole; the overlap is A∩B minus hole∩B (the hole inside A).
+        Loop2 hole = disc(0.1, 0, 0.4, 120 + trial, 0.5);
+        const double holeArea = clipArea(hole, b);
+        std::reverse(hole.begin(), hole.end());
+        CHECK(detail::intersectionArea({a, hole}, {b}, 1e-12) ==
+              Approx(want - holeArea).epsilon(1e-9).margin(1e-12));
+    }
+}
+
 TEST_CASE("the UV check finds overlaps and flips, and not touching triangles", "[charts][uvcheck]") {
     const std::vector<Eigen::Vector3d> pos = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0}, {0.2, 0.2, 1}, {1.2, 0.2, 1}, {0.2, 1.2, 1}};
     std::vector<Eigen::Vector2d> uv;

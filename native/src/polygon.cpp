@@ -1,6 +1,7 @@
 #include "polygon.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace nurbs_atlas::detail {
@@ -52,20 +53,6 @@ struct Edge {
     Box2 box;
 };
 
-std::vector<Edge> edgesOf(const Region2& r) {
-    std::vector<Edge> e;
-    for (const auto& l : r) {
-        const std::size_t n = l.size();
-        for (std::size_t i = 0; i < n; ++i) {
-            Edge x{l[i], l[(i + 1) % n], {}};
-            x.box.add(x.a);
-            x.box.add(x.b);
-            e.push_back(x);
-        }
-    }
-    return e;
-}
-
 double cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
 
 double segmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
@@ -75,23 +62,109 @@ double segmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const
     return (a + t * d - p).norm();
 }
 
+/// A region's edges in a uniform grid over its box grown by `eps`, so that the edges near
+/// a segment or a point, and those crossing a horizontal line, are found without visiting
+/// all of them: two outlines of a few hundred vertices each otherwise cost every pair of
+/// their edges. Candidates come back in edge order, so every sum and every choice among
+/// equals is the one a walk over all edges makes.
+class EdgeGrid {
+public:
+    EdgeGrid(const Region2& r, double eps) {
+        for (const auto& l : r) {
+            const std::size_t n = l.size();
+            for (std::size_t i = 0; i < n; ++i) {
+                Edge x{l[i], l[(i + 1) % n], {}};
+                x.box.add(x.a);
+                x.box.add(x.b);
+                edges.push_back(x);
+                box.add(x.a);
+            }
+        }
+        box.lo.array() -= eps;
+        box.hi.array() += eps;
+        const double side = std::ceil(std::sqrt(static_cast<double>(edges.size()) / 2.0));
+        nx_ = ny_ = static_cast<int>(std::clamp(side, 1.0, 256.0));
+        const Eigen::Vector2d ext = (box.hi - box.lo).cwiseMax(1e-300);
+        scale_ = Eigen::Vector2d(nx_ / ext.x(), ny_ / ext.y());
+        cells_.resize(static_cast<std::size_t>(nx_) * ny_);
+        rows_.resize(ny_);
+        stamp_.assign(edges.size(), 0);
+        for (int e = 0; e < static_cast<int>(edges.size()); ++e) {
+            const auto [x0, y0, x1, y1] = span(edges[e].box, 0.0);
+            for (int y = y0; y <= y1; ++y) {
+                rows_[y].push_back(e);
+                for (int x = x0; x <= x1; ++x) cells_[static_cast<std::size_t>(y) * nx_ + x].push_back(e);
+            }
+        }
+    }
+
+    /// Indices of the edges whose cells meet `b` grown by `eps`, ascending.
+    const std::vector<int>& near(const Box2& b, double eps) {
+        found_.clear();
+        ++visit_;
+        const auto [x0, y0, x1, y1] = span(b, eps);
+        for (int y = y0; y <= y1; ++y)
+            for (int x = x0; x <= x1; ++x)
+                for (int e : cells_[static_cast<std::size_t>(y) * nx_ + x])
+                    if (stamp_[e] != visit_) {
+                        stamp_[e] = visit_;
+                        found_.push_back(e);
+                    }
+        std::sort(found_.begin(), found_.end());
+        return found_;
+    }
+
+    /// Even-odd: whether p is inside the region (insideRegion's test on the edges of p's row).
+    bool inside(const Eigen::Vector2d& p) const {
+        if (p.y() < box.lo.y() || p.y() > box.hi.y()) return false;
+        const int y = std::clamp(static_cast<int>((p.y() - box.lo.y()) * scale_.y()), 0, ny_ - 1);
+        bool in = false;
+        for (int e : rows_[y]) {
+            // insideRegion walks each loop's edges from a vertex to the one before it.
+            const Eigen::Vector2d& a = edges[e].b;
+            const Eigen::Vector2d& b = edges[e].a;
+            if ((a.y() > p.y()) != (b.y() > p.y())) {
+                const double x = a.x() + (p.y() - a.y()) / (b.y() - a.y()) * (b.x() - a.x());
+                if (p.x() < x) in = !in;
+            }
+        }
+        return in;
+    }
+
+    std::vector<Edge> edges;
+    Box2 box;  ///< of the region, grown by eps
+
+private:
+    std::array<int, 4> span(const Box2& b, double eps) const {
+        auto cell = [](double t, int n) { return std::clamp(static_cast<int>(std::floor(t)), 0, n - 1); };
+        return {cell((b.lo.x() - eps - box.lo.x()) * scale_.x(), nx_), cell((b.lo.y() - eps - box.lo.y()) * scale_.y(), ny_),
+                cell((b.hi.x() + eps - box.lo.x()) * scale_.x(), nx_), cell((b.hi.y() + eps - box.lo.y()) * scale_.y(), ny_)};
+    }
+
+    int nx_ = 1, ny_ = 1;
+    Eigen::Vector2d scale_;
+    std::vector<std::vector<int>> cells_, rows_;
+    std::vector<unsigned> stamp_;
+    unsigned visit_ = 0;
+    std::vector<int> found_;
+};
+
 // Σ over the parts of `from`'s edges that lie inside `in` of the shoelace term
 // (times `sign`, the orientation of `from`). Parts within `eps` of in's boundary
 // are shared boundary: counted once (by the `countShared` side) where both run
 // the same way, and not at all where they run opposite ways (two regions that
 // touch along a seam).
-double boundaryInside(const std::vector<Edge>& from, double sign, const std::vector<Edge>& inEdges, double inSign,
-                      const Region2& in, const Box2& inBox, double eps, bool countShared) {
+double boundaryInside(const std::vector<Edge>& from, double sign, EdgeGrid& in, double inSign, double eps,
+                      bool countShared) {
     double sum = 0.0;
     std::vector<double> cuts;
-    Box2 grown = inBox;
-    grown.lo.array() -= eps;
-    grown.hi.array() += eps;
+    const std::vector<Edge>& inEdges = in.edges;
     for (const Edge& e : from) {
-        if (!e.box.overlaps(grown)) continue;  // entirely outside
+        if (!e.box.overlaps(in.box)) continue;  // entirely outside
         cuts.assign({0.0, 1.0});
         const Eigen::Vector2d d = e.b - e.a;
-        for (const Edge& f : inEdges) {
+        for (int fi : in.near(e.box, 0.0)) {
+            const Edge& f = inEdges[fi];
             if (!e.box.overlaps(f.box)) continue;
             const Eigen::Vector2d g = f.b - f.a;
             const double den = cross(d, g);
@@ -105,20 +178,23 @@ double boundaryInside(const std::vector<Edge>& from, double sign, const std::vec
             if (cuts[k + 1] <= cuts[k]) continue;
             const Eigen::Vector2d p = e.a + cuts[k] * d, q = e.a + cuts[k + 1] * d, m = 0.5 * (p + q);
             double best = eps;
-            const Edge* near = nullptr;
-            for (const Edge& f : inEdges) {
+            const Edge* close = nullptr;
+            Box2 at;
+            at.add(m);
+            for (int fi : in.near(at, eps)) {
+                const Edge& f = inEdges[fi];
                 if (m.x() < f.box.lo.x() - eps || m.x() > f.box.hi.x() + eps || m.y() < f.box.lo.y() - eps ||
                     m.y() > f.box.hi.y() + eps)
                     continue;
                 const double dist = segmentDistance(m, f.a, f.b);
                 if (dist <= best) {
                     best = dist;
-                    near = &f;
+                    close = &f;
                 }
             }
             bool count;
-            if (near) count = countShared && sign * inSign * d.dot(near->b - near->a) > 0.0;
-            else count = insideRegion(in, m);
+            if (close) count = countShared && sign * inSign * d.dot(close->b - close->a) > 0.0;
+            else count = in.inside(m);
             if (count) sum += 0.5 * sign * cross(p, q);
         }
     }
@@ -136,9 +212,8 @@ double intersectionArea(const Region2& a, const Region2& b, double eps) {
     if (!ga.overlaps(bb)) return 0.0;
     // Green's theorem wants both regions counter-clockwise (a mirrored patch's outline is not).
     const double sa = regionArea(a) < 0.0 ? -1.0 : 1.0, sb = regionArea(b) < 0.0 ? -1.0 : 1.0;
-    const auto ea = edgesOf(a), eb = edgesOf(b);
-    return std::max(0.0, boundaryInside(ea, sa, eb, sb, b, bb, eps, true) +
-                             boundaryInside(eb, sb, ea, sa, a, ba, eps, false));
+    EdgeGrid ea(a, eps), eb(b, eps);
+    return std::max(0.0, boundaryInside(ea.edges, sa, eb, sb, eps, true) + boundaryInside(eb.edges, sb, ea, sa, eps, false));
 }
 
 }  // namespace nurbs_atlas::detail

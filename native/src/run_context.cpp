@@ -6,11 +6,16 @@
 #include <vector>
 
 namespace nurbs_atlas {
+namespace {
+/// Set on the workers of a parallelFor: a parallelFor inside one runs on that worker alone
+/// (its caller already keeps every core busy; more threads would only be made and joined).
+thread_local bool insideWorker = false;
+}  // namespace
 
 void parallelFor(int n, int threads, const RunContext* context, const std::function<void(int)>& body) {
     if (n <= 0) return;
     int workers = threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency());
-    workers = std::max(1, std::min(workers, n));
+    workers = insideWorker ? 1 : std::max(1, std::min(workers, n));
     std::atomic<int> next{0};
     // The error of the lowest failing index is rethrown, so which error comes out does
     // not depend on timing: every lower index was taken before it and still finishes.
@@ -42,7 +47,11 @@ void parallelFor(int n, int threads, const RunContext* context, const std::funct
         work();
     } else {
         std::vector<std::thread> pool;
-        for (int w = 0; w < workers; ++w) pool.emplace_back(work);
+        for (int w = 0; w < workers; ++w)
+            pool.emplace_back([&work]() {
+                insideWorker = true;
+                work();
+            });
         for (auto& t : pool) t.join();
     }
     if (error) std::rethrow_exception(error);

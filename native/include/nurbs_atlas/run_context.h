@@ -47,7 +47,8 @@ private:
 
 /// Runs body(i) for i in [0, n) on `threads` workers (0 = all cores). Every i is
 /// independent, so results do not depend on the thread count. Checks the context
-/// for cancellation between items; rethrows the first exception a body threw.
+/// for cancellation between items; rethrows the first exception a body threw. Called
+/// from inside a body, it runs on that body's thread alone.
 void parallelFor(int n, int threads, const RunContext* context, const std::function<void(int)>& body);
 
 }  // namespace nurbs_atlas

@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <thread>
 #include <tuple>
 
 #include "charts/stages.h"
@@ -122,13 +123,6 @@ std::vector<TextureSurface> growCharts(const ChartInputs& in, const AdjustContex
             }
             return !checks.overlapping(tex, pairs).empty();
         };
-        // Sews seam k between charts X and Y (X = Y: a slit) and keeps it where the merged
-        // chart passes; otherwise everything is as it was. A trial relaxes only the patches
-        // within kWindow sewn seams of the seam (the rest of both charts holds still), after
-        // moving chart Y rigidly onto chart X along it; what it changes is checked:
-        // the window's patches for the tolerance, and their outlines (and Y's) against the
-        // whole chart for overlaps.
-        std::vector<char> inWindow(n, 0);
         // Per chart label, how many joins (and slits sewn) it has taken: a trial of the same
         // seam between the same two charts at the same versions repeats one exactly. Per seam
         // its last failed trial: the charts and versions, and the least tolerance at which
@@ -141,19 +135,36 @@ std::vector<TextureSurface> growCharts(const ChartInputs& in, const AdjustContex
             double need = 0.0;
         };
         std::vector<Failed> failed(ns);
-        std::vector<double> need;
-        auto trySew = [&](int k, int X, int Y) {
+        // A trial sews seam k between charts X and Y (X = Y: a slit). It relaxes only the
+        // patches within kWindow sewn seams of the seam (the rest of both charts holds still),
+        // after moving chart Y rigidly onto chart X along it; what it changes is checked: the
+        // window's patches for the tolerance, and their outlines (and Y's) against the whole
+        // chart for overlaps. It reads and writes nothing outside charts X and Y (the window
+        // follows sewn springs, which stay inside a chart), so trials on disjoint charts run
+        // side by side; each is then kept or undone in the growing order (commit).
+        struct Trial {
+            int k = -1, X = -1, Y = -1;
+            std::vector<int> grp;                                 ///< the patches of X and Y, sorted
+            std::vector<std::pair<int, TextureSurface>> saved;   ///< what the trial moved, as it was
+            bool ok = false;
+            double least = 0.0;  ///< the least tolerance at which it could have passed
+        };
+        struct Scratch {
+            std::vector<char> inWindow;
+            std::vector<double> need;
+        };
+        auto runTrial = [&](Trial& t, Scratch& sc) {
+            const int k = t.k, X = t.X, Y = t.Y;
             const Seam& sm = g.seams[k];
-            ++out.stats.trials;
-            std::vector<int> grp = memberOf[X];
+            std::vector<char>& inWindow = sc.inWindow;
+            if (inWindow.empty()) inWindow.assign(n, 0);
+            t.grp = memberOf[X];
             if (X != Y) {
-                grp.insert(grp.end(), memberOf[Y].begin(), memberOf[Y].end());
-                std::inplace_merge(grp.begin(), grp.begin() + static_cast<long>(memberOf[X].size()), grp.end());
+                t.grp.insert(t.grp.end(), memberOf[Y].begin(), memberOf[Y].end());
+                std::inplace_merge(t.grp.begin(), t.grp.begin() + static_cast<long>(memberOf[X].size()), t.grp.end());
             }
-            // What the trial moves (Y's patches and the window), as it was.
-            std::vector<std::pair<int, TextureSurface>> saved;
             if (X != Y)
-                for (int p : memberOf[Y]) saved.emplace_back(p, grown[p]);
+                for (int p : memberOf[Y]) t.saved.emplace_back(p, grown[p]);
             out.seamStates[k] = SeamState::Sewn;
             for (int id : sm.springs) S.active[id] = 1;
             if (X != Y) {
@@ -200,31 +211,79 @@ std::vector<TextureSurface> growCharts(const ChartInputs& in, const AdjustContex
             }
             std::sort(window.begin(), window.end());
             for (int p : window)
-                if (X == Y || compOf[p] != Y) saved.emplace_back(p, grown[p]);
-            relaxChart(g, window, springsOf(window, inWindow), energy, placedOrientation, bound,
-                               RelaxOptions{}, grown);
+                if (X == Y || compOf[p] != Y) t.saved.emplace_back(p, grown[p]);
+            relaxChart(g, window, springsOf(window, inWindow), energy, placedOrientation, bound, RelaxOptions{}, grown);
             adjustTextures(actx, S.active, grown, {window}, kTrialTolerance, kTrialRounds, grown);
-            const std::vector<char> bad = checks.broken(grown, {window}, &need);
-            bool ok = std::none_of(window.begin(), window.end(), [&](int p) { return bad[p] != 0; });
-            double least = 0.0;
-            for (int p : window) least = std::max(least, need[p]);
-            if (ok && opt.removeOverlaps) {
-                ok = !overlapsNear(grown, grp, inWindow, Y, X != Y);
-                if (!ok) least = std::numeric_limits<double>::infinity();
+            const std::vector<char> bad = checks.broken(grown, {window}, &sc.need);
+            t.ok = std::none_of(window.begin(), window.end(), [&](int p) { return bad[p] != 0; });
+            t.least = 0.0;
+            for (int p : window) t.least = std::max(t.least, sc.need[p]);
+            if (t.ok && opt.removeOverlaps) {
+                t.ok = !overlapsNear(grown, t.grp, inWindow, Y, X != Y);
+                if (!t.ok) t.least = std::numeric_limits<double>::infinity();
             }
             for (int p : window) inWindow[p] = 0;
-            if (ok) {
-                for (int p : memberOf[Y]) compOf[p] = X;
-                if (X != Y) memberOf[Y].clear();
-                memberOf[X] = std::move(grp);
-                ++version[X];
-                return true;
+        };
+        auto commit = [&](Trial& t) {
+            ++out.stats.trials;
+            if (t.ok) {
+                for (int p : memberOf[t.Y]) compOf[p] = t.X;
+                if (t.X != t.Y) memberOf[t.Y].clear();
+                memberOf[t.X] = std::move(t.grp);
+                ++version[t.X];
+                return;
             }
-            failed[k] = {X, Y, version[X], version[Y], least};
-            out.seamStates[k] = SeamState::CutSegmentation;
-            for (int id : sm.springs) S.active[id] = 0;
-            for (auto& [p, t] : saved) grown[p] = std::move(t);
-            return false;
+            failed[t.k] = {t.X, t.Y, version[t.X], version[t.Y], t.least};
+            out.seamStates[t.k] = SeamState::CutSegmentation;
+            for (int id : g.seams[t.k].springs) S.active[id] = 0;
+            for (auto& [p, tex] : t.saved) grown[p] = std::move(tex);
+        };
+        // Trials run in batches of seams that come next in the growing order and touch
+        // disjoint charts; a seam that touches a chart an earlier seam of the batch may
+        // change waits for the next batch (and so does any later seam touching its charts),
+        // so every seam meets its charts as it would one trial at a time, in order, and the
+        // charts do not depend on the thread count.
+        const int workers = threads > 0 ? threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+        const std::size_t batchSize = static_cast<std::size_t>(4 * workers), lookahead = 16 * batchSize;
+        std::vector<Scratch> scratch(batchSize);
+        std::vector<char> claimed(n, 0);
+        // `decide(k, X, Y)` for a seam whose charts no waiting seam claims: whether to try it
+        // (X, Y set) now. `first(k)`: called once per seam, in order, as the pass reaches it.
+        auto pass = [&](const auto& chartsOf, const auto& decide, const auto& first) {
+            std::vector<char> done(order.size(), 0);
+            std::vector<int> claims;
+            std::vector<Trial> batch;
+            for (std::size_t pos = 0;;) {
+                while (pos < order.size() && done[pos]) ++pos;
+                if (pos == order.size()) break;
+                for (std::size_t j = pos; j < order.size() && j < pos + lookahead && batch.size() < batchSize; ++j) {
+                    if (done[j]) continue;
+                    const int k = order[j];
+                    const auto [X, Y] = chartsOf(k);
+                    const bool waits = claimed[X] || claimed[Y];
+                    if (!waits) {
+                        done[j] = 1;
+                        first(k);
+                        if (!decide(k, X, Y)) continue;
+                        Trial& t = batch.emplace_back();
+                        t.k = k;
+                        t.X = X;
+                        t.Y = Y;
+                    }
+                    for (int c : {X, Y})
+                        if (!claimed[c]) {
+                            claimed[c] = 1;
+                            claims.push_back(c);
+                        }
+                }
+                parallelFor(static_cast<int>(batch.size()), threads, context,
+                            [&](int i) { runTrial(batch[i], scratch[i]); });
+                for (Trial& t : batch) commit(t);
+                batch.clear();
+                for (int c : claims) claimed[c] = 0;
+                claims.clear();
+                if (context) context->throwIfCancelled();
+            }
         };
         // Charts join along one seam at a time, so that a chart is never closed around a
         // hole before it has taken in what it can (a chart may keep slits for a while); every
@@ -242,26 +301,26 @@ std::vector<TextureSurface> growCharts(const ChartInputs& in, const AdjustContex
         for (double r : kLadder)
             if (r < opt.threshold * (1.0 - 1e-9)) ladder.push_back(r);
         ladder.push_back(opt.threshold);
+        auto betweenCharts = [&](int k) {
+            const int a = compOf[g.seams[k].a], b = compOf[g.seams[k].b];
+            return std::pair<int, int>(std::min(a, b), std::max(a, b));
+        };
         for (std::size_t i = 0; i < ladder.size(); ++i) {
             const double r = ladder[i];
             checks.setTolerance(r, std::vector<double>(ladder.begin() + static_cast<long>(i) + 1, ladder.end()));
-            for (int k : order) {
-                if (i == 0 && context) context->advance();
-                const int X = std::min(compOf[g.seams[k].a], compOf[g.seams[k].b]);
-                const int Y = std::max(compOf[g.seams[k].a], compOf[g.seams[k].b]);
-                if (X == Y) continue;
-                const Failed& f = failed[k];
-                if (f.x == X && f.y == Y && f.vx == version[X] && f.vy == version[Y] && !(f.need <= r)) continue;
-                trySew(k, X, Y);
-                if (context) context->throwIfCancelled();
-            }
+            pass(betweenCharts,
+                 [&](int k, int X, int Y) {
+                     if (X == Y) return false;
+                     const Failed& f = failed[k];
+                     return !(f.x == X && f.y == Y && f.vx == version[X] && f.vy == version[Y] && !(f.need <= r));
+                 },
+                 [&](int) {
+                     if (i == 0 && context) context->advance();
+                 });
         }
-        for (int k : order) {
-            const int X = compOf[g.seams[k].a];
-            if (out.seamStates[k] != SeamState::CutSegmentation || X != compOf[g.seams[k].b]) continue;
-            trySew(k, X, X);
-            if (context) context->throwIfCancelled();
-        }
+        pass(betweenCharts,
+             [&](int k, int X, int Y) { return out.seamStates[k] == SeamState::CutSegmentation && X == Y; },
+             [](int) {});
     }
     for (int k = 0; k < nsp; ++k)
         if (S.active[k]) {
