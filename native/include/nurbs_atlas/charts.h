@@ -1,6 +1,6 @@
 #pragma once
 /// \file charts.h
-/// Sewing flattened patches into charts (paper §5, as read in METHOD.md §5).
+/// Sewing flattened patches into charts (paper §5, as read in docs/method.md).
 ///
 /// Every patch stays whole. The whole model is first relaxed rigidly (rotation +
 /// translation, plus a mirror where its orientation disagrees with its neighbours'),

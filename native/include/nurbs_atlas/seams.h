@@ -66,7 +66,7 @@ struct Spring {
     int loopB = 0, segmentB = 0;   ///< B lies on this segment (vertex k to k+1) of patch b's loop
     Eigen::Vector2d uvA, uvB;
     double length = 0.0;           ///< quadrature length of A along the seam (half its sewn neighbouring edges)
-    double weight = 0.0;           ///< 10^(n_a·n_b) × length (METHOD.md §5.2)
+    double weight = 0.0;           ///< 10^(n_a·n_b) × length (docs/method.md, §5.2)
     double normalDot = 1.0;        ///< n_a·n_b with both normals on the same side (1 smooth, 0 a right angle)
     int seam = -1;
 };

@@ -67,7 +67,7 @@ Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active
     for (int k = 0; k < ng; ++k) all[k] = k;
     measureGaps(all);
     out.gapBefore = ng ? *std::max_element(groupGap.begin(), groupGap.end()) : 0.0;
-    // Per patch: rows at its sewn points only (METHOD.md §5.7); the rest of the net follows
+    // Per patch: rows at its sewn points only (docs/method.md, §5.8); the rest of the net follows
     // through the smoothness rows. Pinning the free boundary instead makes the displacement
     // jump at the corners where a sewn edge meets a free one, and the control net overshoots
     // into fold-overs.
