@@ -261,7 +261,7 @@ long ChartChecks::exactFolds(int p, const TextureSurface& t) {
 }
 
 std::vector<char> ChartChecks::broken(const std::vector<TextureSurface>& tex, const std::vector<std::vector<int>>& groups,
-                                      std::vector<double>* need) {
+                                      std::vector<double>* need, bool exactFoldTest) {
     const double t = t_;
     constexpr double kNever = std::numeric_limits<double>::infinity();
     std::vector<int> list;
@@ -288,7 +288,7 @@ std::vector<char> ChartChecks::broken(const std::vector<TextureSurface>& tex, co
         // Fold-overs at the reported quadrature's nodes too: sewing can fold a tiny region
         // of extreme stretch (next to a pole) between the samples, where they show nothing.
         bool folds = h.foldovers > healthy_[p].foldovers;
-        if (!broken[p]) {
+        if (!broken[p] && exactFoldTest) {
             if (ownFolds_[p] < 0) ownFolds_[p] = exactFolds(p, rigid_.local[p]);
             folds = exactFolds(p, tex[p]) > ownFolds_[p];
             broken[p] = folds;

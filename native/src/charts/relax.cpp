@@ -51,6 +51,18 @@ double nearestRotation(const Eigen::Matrix2d& M, int sign) {
     return std::atan2(N(1, 0) - N(0, 1), N(0, 0) + N(1, 1));
 }
 
+/// rotation(nearestRotation(M, sign), sign) without the angle: the conformal part of M
+/// (or of M diag(1, −1)) normalised.
+Eigen::Matrix2d nearestRotationMatrix(const Eigen::Matrix2d& M, int sign) {
+    const Eigen::Matrix2d N = sign < 0 ? Eigen::Matrix2d(M * Eigen::Vector2d(1.0, -1.0).asDiagonal()) : M;
+    const double a = N(0, 0) + N(1, 1), b = N(1, 0) - N(0, 1), r = std::hypot(a, b);
+    const double c = r > 0.0 ? a / r : 1.0, s = r > 0.0 ? b / r : 0.0;
+    Eigen::Matrix2d R;
+    R << c, -s, s, c;
+    if (sign < 0) R.col(1) = -R.col(1);
+    return R;
+}
+
 Eigen::Matrix2d rotation(double psi, int sign) {
     const double c = std::cos(psi), s = std::sin(psi);
     Eigen::Matrix2d R;
@@ -158,33 +170,39 @@ bool relaxChart(const SeamGraph& g, const std::vector<int>& group, const std::ve
     const double meanDiag = std::max(trace / N, 1e-300);
     // Springs: κ |T_a(uvA) − T_b(uvB)|², κ per spring in units of the energy's diagonal. An
     // end on a patch outside the group is a fixed point.
+    // The springs' rows B (one per spring: T_a(uvA) − T_b(uvB) on the moving ends) enter as
+    // κ BᵀB, formed by a sparse product: a spring's 2 × 16 basis values would otherwise be
+    // 1,024 triplets to sort, per spring and per trial.
     std::vector<std::pair<int, double>> ra, rb;
-    std::vector<std::pair<int, double>> row;
+    std::vector<Eigen::Triplet<double>> brows;
     std::vector<std::pair<int, Eigen::Vector2d>> springRhs;
     const double w = opt.seamStiffness * meanDiag;
+    int nb = 0;
     for (int s : springs) {
         const Spring& sp = g.springs[s];
         const bool movesA = offset[sp.a] >= 0, movesB = offset[sp.b] >= 0;
         if (!movesA && !movesB) continue;
-        row.clear();
         Eigen::Vector2d fixed = Eigen::Vector2d::Zero();  // the residual's constant part
+        const std::size_t first = brows.size();
         if (movesA) {
             rationalBasisRow(textures[sp.a], sp.uvA.x(), sp.uvA.y(), ra);
-            for (const auto& [c, v] : ra) row.emplace_back(offset[sp.a] + c, v);
+            for (const auto& [c, v] : ra) brows.emplace_back(nb, offset[sp.a] + c, v);
         } else {
             fixed += textures[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y());
         }
         if (movesB) {
             rationalBasisRow(textures[sp.b], sp.uvB.x(), sp.uvB.y(), rb);
-            for (const auto& [c, v] : rb) row.emplace_back(offset[sp.b] + c, -v);
+            for (const auto& [c, v] : rb) brows.emplace_back(nb, offset[sp.b] + c, -v);
         } else {
             fixed -= textures[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y());
         }
-        for (const auto& [i, a] : row) {
-            for (const auto& [j, b] : row) trip.emplace_back(i, j, w * a * b);
-            if (!(movesA && movesB)) springRhs.emplace_back(i, -w * a * fixed);
-        }
+        if (!(movesA && movesB))
+            for (std::size_t e = first; e < brows.size(); ++e)
+                springRhs.emplace_back(brows[e].col(), -w * brows[e].value() * fixed);
+        ++nb;
     }
+    Eigen::SparseMatrix<double> Bs(nb, N);
+    Bs.setFromTriplets(brows.begin(), brows.end());
     // A pole stays one point; what the samples do not reach (a trimmed-away part of the
     // domain) keeps its displacement smooth and small.
     Eigen::SparseMatrix<double> R(N, N);
@@ -203,6 +221,7 @@ bool relaxChart(const SeamGraph& g, const std::vector<int>& group, const std::ve
     Eigen::SparseMatrix<double> A(N, N);
     A.setFromTriplets(trip.begin(), trip.end());
     A += R;
+    A += w * Eigen::SparseMatrix<double>(Bs.transpose() * Bs);
     Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(A);
     if (ldlt.info() != Eigen::Success) return false;
 
@@ -223,14 +242,16 @@ bool relaxChart(const SeamGraph& g, const std::vector<int>& group, const std::ve
                     M.col(0) += smp.c0[k] * x;
                     M.col(1) += smp.c1[k] * x;
                 }
-                double psi = nearestRotation(M, orientation[p]);
-                // The patch's turn from its own flattening here, within the alignment's bound.
+                Eigen::Matrix2d Q;
                 if (bound.alpha[p] < kPi) {
-                    const double turn = wrap(psi - smp.ownAngle);
-                    psi = smp.ownAngle + bound.theta0[p] +
-                          std::clamp(wrap(turn - bound.theta0[p]), -bound.alpha[p], bound.alpha[p]);
+                    // The patch's turn from its own flattening here, within the alignment's bound.
+                    const double turn = wrap(nearestRotation(M, orientation[p]) - smp.ownAngle);
+                    Q = rotation(smp.ownAngle + bound.theta0[p] +
+                                     std::clamp(wrap(turn - bound.theta0[p]), -bound.alpha[p], bound.alpha[p]),
+                                 orientation[p]);
+                } else {
+                    Q = nearestRotationMatrix(M, orientation[p]);
                 }
-                const Eigen::Matrix2d Q = rotation(psi, orientation[p]);
                 for (std::size_t k = 0; k < smp.index.size(); ++k)
                     B.row(o + smp.index[k]) += smp.weight * (smp.c0[k] * Q.col(0) + smp.c1[k] * Q.col(1)).transpose();
             }

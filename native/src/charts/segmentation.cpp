@@ -213,11 +213,21 @@ std::vector<TextureSurface> growCharts(const ChartInputs& in, const AdjustContex
             for (int p : window)
                 if (X == Y || compOf[p] != Y) t.saved.emplace_back(p, grown[p]);
             relaxChart(g, window, springsOf(window, inWindow), energy, placedOrientation, bound, RelaxOptions{}, grown);
-            adjustTextures(actx, S.active, grown, {window}, kTrialTolerance, kTrialRounds, grown);
-            const std::vector<char> bad = checks.broken(grown, {window}, &sc.need);
-            t.ok = std::none_of(window.begin(), window.end(), [&](int p) { return bad[p] != 0; });
-            t.least = 0.0;
-            for (int p : window) t.least = std::max(t.least, sc.need[p]);
+            // The tolerance is tested first on the relaxed window: closing its last gaps moves the
+            // control points by about those gaps and does not bring back a window that missed
+            // it, so a trial that fails here costs no adjustment. What passes is closed and
+            // tested again, fold-overs at the quadrature's nodes too.
+            auto test = [&](bool exact) {
+                const std::vector<char> bad = checks.broken(grown, {window}, &sc.need, exact);
+                t.ok = std::none_of(window.begin(), window.end(), [&](int p) { return bad[p] != 0; });
+                t.least = 0.0;
+                for (int p : window) t.least = std::max(t.least, sc.need[p]);
+            };
+            test(false);
+            if (t.ok) {
+                adjustTextures(actx, S.active, grown, {window}, kTrialTolerance, kTrialRounds, grown);
+                test(true);
+            }
             if (t.ok && opt.removeOverlaps) {
                 t.ok = !overlapsNear(grown, t.grp, inWindow, Y, X != Y);
                 if (!t.ok) t.least = std::numeric_limits<double>::infinity();

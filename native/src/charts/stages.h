@@ -175,9 +175,10 @@ public:
     /// own flattening: a join that passes passes at every later tolerance too. With `need`,
     /// per patch of the groups the least tolerance at which its test passes with the same
     /// textures: its level on all but kOutsideShare of its area, infinite where it folds, 0
-    /// (unknown) for a patch beyond the tolerance that fails.
+    /// (unknown) for a patch beyond the tolerance that fails. Without `exactFoldTest` only the
+    /// samples are tested for fold-overs (a quick first test; the quadrature's nodes cost more).
     std::vector<char> broken(const std::vector<TextureSurface>& tex, const std::vector<std::vector<int>>& groups,
-                             std::vector<double>* need = nullptr);
+                             std::vector<double>* need = nullptr, bool exactFoldTest = true);
     /// Of the `candidates` (pairs of patches of one chart), those whose outlines overlap in
     /// `tex`: the exact intersection area of the trimmed outlines, two outlines counting as
     /// one seam within the band of their widest sewn gap. Only the candidates are outlined.
