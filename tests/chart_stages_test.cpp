@@ -98,6 +98,7 @@ TEST_CASE("checks: outlines that overlap count, outlines that touch along a seam
     const detail::ChartInputs in{m, g, opt, 1, nullptr};
     detail::RigidPlacement rigid;
     rigid.local = {scaledTexture(m.patches[0], 1.0), scaledTexture(m.patches[1], 1.0)};
+    rigid.rows = detail::springRows(g, rigid.local);
     rigid.incident.assign(2, {});
     rigid.active.assign(g.springs.size(), 1);
     for (int s = 0; s < static_cast<int>(g.springs.size()); ++s) {

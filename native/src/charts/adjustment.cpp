@@ -17,13 +17,13 @@ double groupSizeOf(const std::vector<TextureSurface>& textures, const std::vecto
 }
 
 /// The widest gap between the two ends of the given springs in `textures`, over `size`.
-double sewnGap(const SeamGraph& g, const std::vector<TextureSurface>& textures, const std::vector<int>& springs,
-               double size) {
+double sewnGap(const SeamGraph& g, const SpringRows& rows, const std::vector<TextureSurface>& textures,
+               const std::vector<int>& springs, double size) {
     double worst = 0.0;
     for (int s : springs) {
         const Spring& sp = g.springs[s];
-        const Eigen::Vector2d a = textures[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y());
-        const Eigen::Vector2d b = textures[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y());
+        const Eigen::Vector2d a = rows.at(textures[sp.a], s, true);
+        const Eigen::Vector2d b = rows.at(textures[sp.b], s, false);
         worst = std::max(worst, (a - b).norm() / size);
     }
     return worst;
@@ -60,7 +60,7 @@ Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active
     auto measureGaps = [&](const std::vector<int>& which) {
         parallelFor(static_cast<int>(which.size()), ac.in.threads, ac.in.context, [&](int i) {
             const int k = which[i];
-            groupGap[k] = sewnGap(g, textures, sewn[k], groupSize[k]);
+            groupGap[k] = sewnGap(g, *ac.rows, textures, sewn[k], groupSize[k]);
         });
     };
     std::vector<int> all(ng);
@@ -142,8 +142,8 @@ Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active
             Eigen::MatrixXd delta = Eigen::MatrixXd::Zero(m, 2);
             for (int r = 0; r < static_cast<int>(R.sewn.size()); ++r) {
                 const Spring& sp = g.springs[R.sewn[r].first];
-                const Eigen::Vector2d a = textures[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y());
-                const Eigen::Vector2d b = textures[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y());
+                const Eigen::Vector2d a = ac.rows->at(textures[sp.a], R.sewn[r].first, true);
+                const Eigen::Vector2d b = ac.rows->at(textures[sp.b], R.sewn[r].first, false);
                 // To the spring's centre, or to its other end where that patch holds still.
                 const bool mine = R.sewn[r].second;
                 const Eigen::Vector2d target = moves[mine ? sp.b : sp.a] ? Eigen::Vector2d(0.5 * (a + b)) : (mine ? b : a);
@@ -270,7 +270,7 @@ void adjustCharts(const ChartInputs& in, const AdjustContext& actx, const std::v
             for (int p : ch)
                 for (int sp : S.incident[p])
                     if (S.active[sp] && g.springs[sp].a == p) springs.push_back(sp);
-            worst = std::max(worst, sewnGap(g, out.textures, springs, groupSizeOf(grown, ch)));
+            worst = std::max(worst, sewnGap(g, *actx.rows, out.textures, springs, groupSizeOf(grown, ch)));
         }
         fin.gapAfter = worst;
     }

@@ -80,7 +80,7 @@ ChartResult buildCharts(const Model& model, const std::vector<TextureSurface>& t
     std::vector<std::vector<int>> selfSprings(n);
     for (int k = 0; k < static_cast<int>(g.springs.size()); ++k)
         if (g.springs[k].a == g.springs[k].b) selfSprings[g.springs[k].a].push_back(k);
-    const detail::AdjustContext actx{in, &adjustCache, &rigid.incident, &selfSprings};
+    const detail::AdjustContext actx{in, &adjustCache, &rigid.incident, &selfSprings, &rigid.rows};
     const std::vector<TextureSurface> grown = detail::growCharts(in, actx, rigid, checks, out);
     out.stats.secondsSegmentation = since(t1);
 

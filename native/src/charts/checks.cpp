@@ -310,8 +310,7 @@ double ChartChecks::band(const std::vector<TextureSurface>& tex, int p, int q) c
     for (int k : rigid_.incident[p]) {
         const Spring& sp = g.springs[k];
         if (!rigid_.active[k] || sp.a == sp.b || (sp.a != q && sp.b != q)) continue;
-        gap = std::max(gap, (tex[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y()) -
-                             tex[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y())).norm());
+        gap = std::max(gap, (rigid_.rows.at(tex[sp.a], k, true) - rigid_.rows.at(tex[sp.b], k, false)).norm());
     }
     return std::max(2.0 * gap, 1e-7 * std::max(g.patchSize[p], g.patchSize[q]));
 }

@@ -552,10 +552,11 @@ RigidPlacement placePatches(const ChartInputs& in, const std::vector<TextureSurf
     S.tB.resize(nsp);
     S.active.assign(nsp, 0);
     S.incident.assign(n, {});
+    S.rows = springRows(g, S.local);
     for (int s = 0; s < nsp; ++s) {
         const Spring& sp = g.springs[s];
-        S.tA[s] = S.local[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y());
-        S.tB[s] = S.local[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y());
+        S.tA[s] = S.rows.at(S.local[sp.a], s, true);
+        S.tB[s] = S.rows.at(S.local[sp.b], s, false);
         S.active[s] = out.seamStates[sp.seam] == SeamState::Sewn;
         if (sp.a == sp.b) continue;  // a self seam: only the adjustment uses it
         S.incident[sp.a].push_back(s);

@@ -55,7 +55,7 @@ double nearestRotation(const Eigen::Matrix2d& M, int sign) {
 /// (or of M diag(1, −1)) normalised.
 Eigen::Matrix2d nearestRotationMatrix(const Eigen::Matrix2d& M, int sign) {
     const Eigen::Matrix2d N = sign < 0 ? Eigen::Matrix2d(M * Eigen::Vector2d(1.0, -1.0).asDiagonal()) : M;
-    const double a = N(0, 0) + N(1, 1), b = N(1, 0) - N(0, 1), r = std::hypot(a, b);
+    const double a = N(0, 0) + N(1, 1), b = N(1, 0) - N(0, 1), r = std::sqrt(a * a + b * b);
     const double c = r > 0.0 ? a / r : 1.0, s = r > 0.0 ? b / r : 0.0;
     Eigen::Matrix2d R;
     R << c, -s, s, c;
@@ -145,7 +145,26 @@ RigidEnergy rigidEnergy(const Patch& patch, const NurbsSurfaceT<2>& texture, int
     return E;
 }
 
-bool relaxChart(const SeamGraph& g, const std::vector<int>& group, const std::vector<int>& springs,
+SpringRows springRows(const SeamGraph& g, const std::vector<NurbsSurfaceT<2>>& textures) {
+    SpringRows out;
+    const int ns = static_cast<int>(g.springs.size());
+    out.start.reserve(2 * ns + 1);
+    out.start.push_back(0);
+    std::vector<std::pair<int, double>> row;
+    for (const Spring& sp : g.springs)
+        for (int side = 0; side < 2; ++side) {
+            const Eigen::Vector2d uv = side == 0 ? sp.uvA : sp.uvB;
+            rationalBasisRow(textures[side == 0 ? sp.a : sp.b], uv.x(), uv.y(), row);
+            for (const auto& [i, v] : row) {
+                out.index.push_back(i);
+                out.value.push_back(v);
+            }
+            out.start.push_back(static_cast<int>(out.index.size()));
+        }
+    return out;
+}
+
+bool relaxChart(const SeamGraph& g, const SpringRows& rows, const std::vector<int>& group, const std::vector<int>& springs,
                 const std::vector<RigidEnergy>& energy, const std::vector<int>& orientation,
                 const RotationBound& bound, const RelaxOptions& opt, std::vector<NurbsSurfaceT<2>>& textures) {
     std::vector<int> offset(textures.size(), -1);
@@ -173,7 +192,7 @@ bool relaxChart(const SeamGraph& g, const std::vector<int>& group, const std::ve
     // The springs' rows B (one per spring: T_a(uvA) − T_b(uvB) on the moving ends) enter as
     // κ BᵀB, formed by a sparse product: a spring's 2 × 16 basis values would otherwise be
     // 1,024 triplets to sort, per spring and per trial.
-    std::vector<std::pair<int, double>> ra, rb;
+    std::vector<std::pair<int, double>> ra;
     std::vector<Eigen::Triplet<double>> brows;
     std::vector<std::pair<int, Eigen::Vector2d>> springRhs;
     const double w = opt.seamStiffness * meanDiag;
@@ -184,18 +203,12 @@ bool relaxChart(const SeamGraph& g, const std::vector<int>& group, const std::ve
         if (!movesA && !movesB) continue;
         Eigen::Vector2d fixed = Eigen::Vector2d::Zero();  // the residual's constant part
         const std::size_t first = brows.size();
-        if (movesA) {
-            rationalBasisRow(textures[sp.a], sp.uvA.x(), sp.uvA.y(), ra);
-            for (const auto& [c, v] : ra) brows.emplace_back(nb, offset[sp.a] + c, v);
-        } else {
-            fixed += textures[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y());
-        }
-        if (movesB) {
-            rationalBasisRow(textures[sp.b], sp.uvB.x(), sp.uvB.y(), rb);
-            for (const auto& [c, v] : rb) brows.emplace_back(nb, offset[sp.b] + c, -v);
-        } else {
-            fixed -= textures[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y());
-        }
+        ra.clear();
+        if (movesA) rows.appendRow(s, true, offset[sp.a], 1.0, ra);
+        else fixed += rows.at(textures[sp.a], s, true);
+        if (movesB) rows.appendRow(s, false, offset[sp.b], -1.0, ra);
+        else fixed -= rows.at(textures[sp.b], s, false);
+        for (const auto& [c, v] : ra) brows.emplace_back(nb, c, v);
         if (!(movesA && movesB))
             for (std::size_t e = first; e < brows.size(); ++e)
                 springRhs.emplace_back(brows[e].col(), -w * brows[e].value() * fixed);

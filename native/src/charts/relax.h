@@ -13,6 +13,7 @@
 // across the sewn seams instead of piling up next to them, and the gaps the rigid
 // placement leaves are closed up to 1/κ of what the patches would have to stretch.
 #include <array>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Sparse>
@@ -47,6 +48,32 @@ struct RigidEnergy {
 /// flattening, with `orientation` as in relaxChart) is where rotations are measured from.
 RigidEnergy rigidEnergy(const Patch& patch, const NurbsSurfaceT<2>& texture, int orientation, int cells = 12);
 
+/// Per spring, the rational basis rows of its two ends in their patches' textures. Every
+/// texture a patch has while charts are made (flattened, placed, relaxed, adjusted) shares
+/// its knots and weights, so the rows, built once, evaluate any of them: a sum over the
+/// end's control points instead of a knot search and a basis evaluation each time.
+struct SpringRows {
+    std::vector<int> start;  ///< end e = 2 s (side A) or 2 s + 1 (side B): entries start[e] … start[e + 1]
+    std::vector<int> index;
+    std::vector<double> value;
+
+    /// Spring s's end on side A (or B) in texture t (of that end's patch).
+    Eigen::Vector2d at(const NurbsSurfaceT<2>& t, int s, bool aSide) const {
+        const int e = 2 * s + (aSide ? 0 : 1);
+        Eigen::Vector2d x = Eigen::Vector2d::Zero();
+        for (int k = start[e]; k < start[e + 1]; ++k) x += value[k] * t.points[index[k]];
+        return x;
+    }
+    /// Appends spring s's end (control point index + `offset`, value × `scale`) to `row`.
+    void appendRow(int s, bool aSide, int offset, double scale, std::vector<std::pair<int, double>>& row) const {
+        const int e = 2 * s + (aSide ? 0 : 1);
+        for (int k = start[e]; k < start[e + 1]; ++k) row.emplace_back(offset + index[k], scale * value[k]);
+    }
+};
+
+/// The rows of every spring of `g` in `textures` (one per patch).
+SpringRows springRows(const SeamGraph& g, const std::vector<NurbsSurfaceT<2>>& textures);
+
 /// Per patch, the rotation the alignment allows (§5.2): the local rotations of the chart
 /// turn each patch's own texture by θ0 ± α at most (α ≥ π: free).
 struct RotationBound {
@@ -63,7 +90,7 @@ struct RelaxOptions {
 /// `springs` of `g`; a spring's end on a patch outside the group is held where it is.
 /// `orientation` per patch: +1 where the texture keeps the surface's orientation, −1 where
 /// it mirrors it. Returns false (textures unchanged) when the system cannot be solved.
-bool relaxChart(const SeamGraph& g, const std::vector<int>& group, const std::vector<int>& springs,
+bool relaxChart(const SeamGraph& g, const SpringRows& rows, const std::vector<int>& group, const std::vector<int>& springs,
                 const std::vector<RigidEnergy>& energy, const std::vector<int>& orientation,
                 const RotationBound& bound, const RelaxOptions& opt, std::vector<NurbsSurfaceT<2>>& textures);
 

@@ -175,8 +175,8 @@ std::vector<TextureSurface> growCharts(const ChartInputs& in, const AdjustContex
                 std::vector<std::tuple<double, Eigen::Vector2d, Eigen::Vector2d>> pairs;
                 for (int id : sm.springs) {
                     const Spring& sp = g.springs[id];
-                    Eigen::Vector2d a = grown[sp.a].evaluatePoint(sp.uvA.x(), sp.uvA.y());
-                    Eigen::Vector2d b = grown[sp.b].evaluatePoint(sp.uvB.x(), sp.uvB.y());
+                    Eigen::Vector2d a = S.rows.at(grown[sp.a], id, true);
+                    Eigen::Vector2d b = S.rows.at(grown[sp.b], id, false);
                     if (compOf[sp.a] == Y) std::swap(a, b);
                     pairs.emplace_back(sp.weight, a, b);
                     W += sp.weight;
@@ -212,7 +212,7 @@ std::vector<TextureSurface> growCharts(const ChartInputs& in, const AdjustContex
             std::sort(window.begin(), window.end());
             for (int p : window)
                 if (X == Y || compOf[p] != Y) t.saved.emplace_back(p, grown[p]);
-            relaxChart(g, window, springsOf(window, inWindow), energy, placedOrientation, bound, RelaxOptions{}, grown);
+            relaxChart(g, S.rows, window, springsOf(window, inWindow), energy, placedOrientation, bound, RelaxOptions{}, grown);
             // The tolerance is tested first on the relaxed window: closing its last gaps moves the
             // control points by about those gaps and does not bring back a window that missed
             // it, so a trial that fails here costs no adjustment. What passes is closed and

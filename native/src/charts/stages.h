@@ -83,6 +83,7 @@ Orientation orientPatches(const SeamGraph& g, const std::vector<int>& orientatio
 struct RigidPlacement {
     std::vector<TextureSurface> local;       ///< mirrored textures, before the rigid motion
     std::vector<Eigen::Vector2d> tA, tB;     ///< per spring: local texture coordinates of both ends
+    SpringRows rows;                         ///< per spring: its ends' basis rows in any texture of their patches
     std::vector<char> active;                ///< per spring: its seam is sewn
     std::vector<std::vector<int>> incident;  ///< per patch: springs touching it (self seams left out)
     std::vector<double> theta, theta0, alpha, size;
@@ -235,6 +236,7 @@ struct AdjustContext {
     std::vector<AdjustRows>* cache;                   ///< per patch
     const std::vector<std::vector<int>>* incidentOf;  ///< per patch: its springs (both sides)
     const std::vector<std::vector<int>>* selfOf;      ///< per patch: its self-seam springs
+    const SpringRows* rows;                           ///< per spring: its ends' basis rows
 };
 
 struct Adjusted {
