@@ -280,6 +280,22 @@ def markdown(bench):
         for r in bench["cad_import"]:
             lines.append(f"| {r['model']} | {_f(r['in_process'], 3)} | {_f(r['child'], 3)} | "
                          f"{100 * r['overhead']:+.0f} % |")
+    dense_rows = [m for m in bench["models"] if "dense" in m]
+    if dense_rows:
+        lines += ["", f"## Where an artist paints: a tessellation of at least {bench['paint_triangles']:,} triangles", "",
+                  "The same model tessellated for painting; ours is the atlas (which does not depend on the mesh) plus "
+                  "its texture NURBS evaluated at the mesh's vertices, Blender's is its unwrap of that mesh plus Pack "
+                  "Islands (angle based with seams at our charts, and Smart UV Project).", "",
+                  "| model | triangles | ours (s) | ours L2 | ABF + pack (s) | ABF L2 | Smart UV + pack (s) | Smart UV islands "
+                  "| Smart UV L2 | ours against ABF |", "|---|---|---|---|---|---|---|---|---|---|"]
+        for m in dense_rows:
+            d = m["dense"]
+            o, a, sm = d["ours"], d["blender_abf"], d["blender_smart"]
+            versus = (f"{a['seconds'] / o['seconds']:.2f}× faster" if a["seconds"] >= o["seconds"]
+                      else f"{o['seconds'] / a['seconds']:.2f}× slower")
+            lines.append(f"| {m['name']} | {d['triangles']:,} | {o['seconds']:.2f} | {_f(o['l2_stretch'], 4)} | "
+                         f"{a['seconds']:.2f} | {_f(a['l2_stretch'], 4)} | {sm['seconds']:.2f} | {sm['charts']} | "
+                         f"{_f(sm['l2_stretch'], 4)} | {versus} |")
     if bench.get("solvers"):
         lines += ["", "## Flattening solvers on the teapot (`nurbs-atlas bench-flatten`, one core)", "",
                   "Newton's time is the best of three runs, the paper solver's of one. Where both end in folded local "

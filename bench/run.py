@@ -28,6 +28,7 @@ sys.path.insert(0, HERE)
 
 import cad_import  # noqa: E402
 import cancel  # noqa: E402
+import dense  # noqa: E402
 import measure  # noqa: E402
 import models as bench_models  # noqa: E402
 import report  # noqa: E402
@@ -55,6 +56,8 @@ def parse():
     ap.add_argument("--no-blender-uv", action="store_true")
     ap.add_argument("--scaling", default=None, help="patch counts (default 10,100,1000,10000; --quick 10,100)")
     ap.add_argument("--only", default="", help="comma-separated model names")
+    ap.add_argument("--dense", default="teapot,suzanne,ec_soapbox-A,ec_turbine-A,Ventilator,nist_ctc_02_asme1_ap242-e2",
+                    help="comma-separated models also measured at a painting tessellation (>= 100,000 triangles)")
     ap.add_argument("--sweep-limit", type=int, default=700,
                     help="the threshold sweep only on models of at most this many patches")
     return ap.parse_args(argv)
@@ -177,6 +180,8 @@ def run_model(bpy, nat, entry, args, pictures):
                 if bpy.context.object and bpy.context.object.mode != 'OBJECT':
                     bpy.ops.object.mode_set(mode='OBJECT')
         ob_mesh.uv_layers.active = ob_mesh.uv_layers["NURBS Atlas"]
+        if entry.name in args.dense.split(","):
+            out["dense"] = dense.run(bpy, nat, entry, model, atlas, mesh, our_layout, sewn_pairs(atlas), MARGIN)
     if args.paper and model.patch_count <= args.paper_limit:
         for diagonals in (1, 2):
             paper = nat.build_atlas(model, strictness="NONE", solver="paper", diagonals=diagonals, pack="boxes")
@@ -243,7 +248,7 @@ def main():
                     "blender": bpy.app.version_string, "python": platform.python_version()},
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
         "models": results, "failures": failures, "scaling": scale, "cancel": cancelled, "cad_import": imports,
-        "solvers": flatten_solvers,
+        "solvers": flatten_solvers, "paint_triangles": dense.PAINT_TRIANGLES,
         "seconds": time.perf_counter() - started,
     }
     report.pictures(bench, pictures)
