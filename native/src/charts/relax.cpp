@@ -13,6 +13,10 @@ namespace nurbs_atlas::detail {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+/// Weights of a relaxation's regular terms, in units of the energy's mean diagonal: the ties
+/// that keep a pole one point, the smoothness rows and the diagonal that hold what the
+/// samples do not reach (a trimmed-away part of the domain).
+constexpr double kTie = 1e4, kSmooth = 1e-4, kDiagonal = 1e-8;
 
 /// Values and first derivatives of the rational basis at (u,v): control point indices with
 /// R, ∂R/∂u and ∂R/∂v.
@@ -137,6 +141,7 @@ RigidEnergy rigidEnergy(const Patch& patch, const NurbsSurfaceT<2>& texture, int
         }
     E.A.resize(E.count, E.count);
     E.A.setFromTriplets(trip.begin(), trip.end());
+    for (int k = 0; k < E.count; ++k) E.trace += E.A.coeff(k, k);
     E.poles = collapsedEdges(s);
     const Eigen::SparseMatrix<double> T = tieMatrix(texture.countU, texture.countV, E.poles);
     E.tie = (T.transpose() * T).pruned();
@@ -164,6 +169,51 @@ SpringRows springRows(const SeamGraph& g, const std::vector<NurbsSurfaceT<2>>& t
     return out;
 }
 
+namespace {
+
+/// The patches' own terms of a relaxation, block-diagonal: each patch's energy, its ties,
+/// smoothness rows and diagonal (kTie, kSmooth, kDiagonal times `meanDiag`). Each patch's columns
+/// are merged straight into the compressed matrix (sorted rows of three sparse columns and
+/// the diagonal): a triplet list would be sorted again on every trial.
+Eigen::SparseMatrix<double> patchBlocks(const std::vector<int>& group, const std::vector<int>& offset, int N,
+                                        const std::vector<RigidEnergy>& energy, double meanDiag) {
+    std::size_t nnz = 0;
+    for (int p : group)
+        nnz += energy[p].A.nonZeros() + energy[p].tie.nonZeros() + energy[p].smooth.nonZeros() + energy[p].count;
+    std::vector<int> outer(N + 1, 0), inner;
+    std::vector<double> values;
+    inner.reserve(nnz);
+    values.reserve(nnz);
+    using It = Eigen::SparseMatrix<double>::InnerIterator;
+    for (int p : group) {
+        const RigidEnergy& E = energy[p];
+        const int o = offset[p];
+        for (int j = 0; j < E.count; ++j) {
+            It a(E.A, j), t(E.tie, j), m(E.smooth, j);
+            bool diagonal = true;  // still to come
+            for (;;) {
+                int row = diagonal ? j : E.count;
+                if (a) row = std::min<int>(row, a.row());
+                if (t) row = std::min<int>(row, t.row());
+                if (m) row = std::min<int>(row, m.row());
+                if (row == E.count) break;
+                double v = 0.0;
+                if (a && a.row() == row) v += a.value(), ++a;
+                if (t && t.row() == row) v += kTie * meanDiag * t.value(), ++t;
+                if (m && m.row() == row) v += kSmooth * meanDiag * m.value(), ++m;
+                if (diagonal && row == j) v += kDiagonal * meanDiag, diagonal = false;
+                inner.push_back(o + row);
+                values.push_back(v);
+            }
+            outer[o + j + 1] = static_cast<int>(inner.size());
+        }
+    }
+    return Eigen::Map<const Eigen::SparseMatrix<double>>(N, N, static_cast<int>(inner.size()), outer.data(),
+                                                         inner.data(), values.data());
+}
+
+}  // namespace
+
 bool relaxChart(const SeamGraph& g, const SpringRows& rows, const std::vector<int>& group, const std::vector<int>& springs,
                 const std::vector<RigidEnergy>& energy, const std::vector<int>& orientation,
                 const RotationBound& bound, const RelaxOptions& opt, std::vector<NurbsSurfaceT<2>>& textures) {
@@ -174,24 +224,17 @@ bool relaxChart(const SeamGraph& g, const SpringRows& rows, const std::vector<in
         N += energy[p].count;
     }
     if (N == 0) return false;
-    std::vector<Eigen::Triplet<double>> trip;
     double area = 0.0, trace = 0.0;
     for (int p : group) {
-        const RigidEnergy& E = energy[p];
-        area += E.area;
-        for (int k = 0; k < E.A.outerSize(); ++k)
-            for (Eigen::SparseMatrix<double>::InnerIterator it(E.A, k); it; ++it) {
-                trip.emplace_back(offset[p] + it.row(), offset[p] + it.col(), it.value());
-                if (it.row() == it.col()) trace += it.value();
-            }
+        area += energy[p].area;
+        trace += energy[p].trace;
     }
     if (!(area > 0.0)) return false;
     const double meanDiag = std::max(trace / N, 1e-300);
     // Springs: κ |T_a(uvA) − T_b(uvB)|², κ per spring in units of the energy's diagonal. An
-    // end on a patch outside the group is a fixed point.
-    // The springs' rows B (one per spring: T_a(uvA) − T_b(uvB) on the moving ends) enter as
-    // κ BᵀB, formed by a sparse product: a spring's 2 × 16 basis values would otherwise be
-    // 1,024 triplets to sort, per spring and per trial.
+    // end on a patch outside the group is a fixed point. The springs' rows B (one per spring,
+    // on its moving ends) enter as κ BᵀB by a sparse product: a spring's 2 × 16 basis values
+    // would otherwise be 1,024 triplets to sort, per spring and per trial.
     std::vector<std::pair<int, double>> ra;
     std::vector<Eigen::Triplet<double>> brows;
     std::vector<std::pair<int, Eigen::Vector2d>> springRhs;
@@ -202,46 +245,35 @@ bool relaxChart(const SeamGraph& g, const SpringRows& rows, const std::vector<in
         const bool movesA = offset[sp.a] >= 0, movesB = offset[sp.b] >= 0;
         if (!movesA && !movesB) continue;
         Eigen::Vector2d fixed = Eigen::Vector2d::Zero();  // the residual's constant part
-        const std::size_t first = brows.size();
         ra.clear();
         if (movesA) rows.appendRow(s, true, offset[sp.a], 1.0, ra);
         else fixed += rows.at(textures[sp.a], s, true);
         if (movesB) rows.appendRow(s, false, offset[sp.b], -1.0, ra);
         else fixed -= rows.at(textures[sp.b], s, false);
-        for (const auto& [c, v] : ra) brows.emplace_back(nb, c, v);
-        if (!(movesA && movesB))
-            for (std::size_t e = first; e < brows.size(); ++e)
-                springRhs.emplace_back(brows[e].col(), -w * brows[e].value() * fixed);
+        for (const auto& [c, v] : ra) {
+            brows.emplace_back(nb, c, v);
+            if (!(movesA && movesB)) springRhs.emplace_back(c, -w * v * fixed);
+        }
         ++nb;
     }
     Eigen::SparseMatrix<double> Bs(nb, N);
     Bs.setFromTriplets(brows.begin(), brows.end());
-    // A pole stays one point; what the samples do not reach (a trimmed-away part of the
-    // domain) keeps its displacement smooth and small.
-    Eigen::SparseMatrix<double> R(N, N);
-    std::vector<Eigen::Triplet<double>> reg;
-    for (int p : group) {
-        const RigidEnergy& E = energy[p];
-        for (int k = 0; k < E.tie.outerSize(); ++k)
-            for (Eigen::SparseMatrix<double>::InnerIterator it(E.tie, k); it; ++it)
-                trip.emplace_back(offset[p] + it.row(), offset[p] + it.col(), 1e4 * meanDiag * it.value());
-        for (int k = 0; k < E.smooth.outerSize(); ++k)
-            for (Eigen::SparseMatrix<double>::InnerIterator it(E.smooth, k); it; ++it)
-                reg.emplace_back(offset[p] + it.row(), offset[p] + it.col(), 1e-4 * meanDiag * it.value());
-        for (int k = 0; k < E.count; ++k) reg.emplace_back(offset[p] + k, offset[p] + k, 1e-8 * meanDiag);
-    }
-    R.setFromTriplets(reg.begin(), reg.end());
-    Eigen::SparseMatrix<double> A(N, N);
-    A.setFromTriplets(trip.begin(), trip.end());
-    A += R;
-    A += w * Eigen::SparseMatrix<double>(Bs.transpose() * Bs);
+    const Eigen::SparseMatrix<double> A =
+        patchBlocks(group, offset, N, energy, meanDiag) + w * Eigen::SparseMatrix<double>(Bs.transpose() * Bs);
     Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(A);
     if (ldlt.info() != Eigen::Success) return false;
 
+    // The right-hand side's constant part: the smoothness and diagonal terms hold the
+    // displacement, so they pull towards where the points are; the fixed spring ends.
     Eigen::MatrixXd P0(N, 2);
     for (int p : group)
         for (int k = 0; k < energy[p].count; ++k) P0.row(offset[p] + k) = textures[p].points[k].transpose();
-    Eigen::MatrixXd regRhs = R * P0;
+    Eigen::MatrixXd regRhs(N, 2);
+    for (int p : group) {
+        const RigidEnergy& E = energy[p];
+        const auto block = P0.middleRows(offset[p], E.count);
+        regRhs.middleRows(offset[p], E.count) = meanDiag * (kSmooth * (E.smooth * block) + kDiagonal * block);
+    }
     for (const auto& [i, x] : springRhs) regRhs.row(i) += x.transpose();
     Eigen::MatrixXd P = P0;
     for (int it = 0; it < opt.iterations; ++it) {

@@ -41,6 +41,7 @@ struct RigidEnergy {
     Eigen::SparseMatrix<double> smooth;  ///< DᵀD of the smoothness rows D (differenceMatrix)
     std::array<bool, 4> poles{};         ///< which domain edges collapse to a point (collapsedEdges)
     double area = 0.0;                ///< Σ w: the patch's surface area
+    double trace = 0.0;               ///< of A
 };
 
 /// The energy of `patch` for textures with the basis of `texture`, on `cells` × `cells`
