@@ -42,7 +42,7 @@ if(NURBS_ATLAS_SUBD)
   add_subdirectory(subd)
 endif()
 
-add_executable(nurbs-atlas cli/main.cpp cli/contain.cpp)
+add_executable(nurbs-atlas cli/main.cpp cli/contain.cpp cli/serve.cpp)
 target_link_libraries(nurbs-atlas PRIVATE nurbs_atlas_core)
 target_compile_definitions(nurbs-atlas PRIVATE NURBS_ATLAS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 if(NURBS_ATLAS_CAD)

@@ -672,6 +672,8 @@ class IMPORT_SCENE_OT_nurbs_atlas_cad(bpy.types.Operator):
     deflection: option_property("deflection")
 
     def invoke(self, context, event):
+        # The reader loads Open CASCADE while the user picks a file.
+        cad_process.warm_up()
         context.window_manager.fileselect_add(self)
         return {'RUNNING_MODAL'}
 

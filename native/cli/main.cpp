@@ -26,6 +26,7 @@
 #include <cstdlib>
 
 #include "contain.h"
+#include "serve.h"
 #include "model_json.h"
 #include "nurbs_atlas/atlas.h"
 #ifdef NURBS_ATLAS_HAS_CAD
@@ -95,6 +96,9 @@ const char* kUsage =
     "  mesh-brep SHAPE.brep --model MODEL.json --out DIR [--deflection D]\n"
     "                                    Open CASCADE's mesh of read-cad's shape.brep, positions from\n"
     "                                    the model: mesh.bin\n"
+    "  serve                             for a host reading many files: requests on stdin, one a\n"
+    "                                    line (a command's arguments, tab-separated), each run in a\n"
+    "                                    fork; answers \"CODE SIGNAL LENGTH\" and its stderr (serve.h)\n"
     "  help                              this text\n"
     "\n"
     "options:\n"
@@ -767,6 +771,8 @@ int runDemo(const Args& a) {
 namespace {
 int reported(const std::function<int()>& f);
 int dispatch(const Args& args, int argc, char** argv);
+/// Runs one command line: a CAD job contained in a child process, any other directly.
+int runArgs(const Args& args, int argc, char** argv);
 }
 
 int main(int argc, char** argv) {
@@ -781,6 +787,24 @@ int main(int argc, char** argv) {
     mallopt(M_TOP_PAD, 16 << 20);
 #endif
     const Args args = parse(argc, argv);
+    if (args.command == "serve")
+        return cli::serve([&](const std::vector<std::string>& arguments) {
+            std::vector<char*> v = {argv[0]};
+            for (const auto& x : arguments) v.push_back(const_cast<char*>(x.c_str()));
+            v.push_back(nullptr);
+            const int n = static_cast<int>(v.size()) - 1;
+            const Args request = parse(n, v.data());
+            if (request.command == "serve") {
+                std::cerr << "nurbs-atlas: serve: a request cannot be another server\n";
+                return 2;
+            }
+            return runArgs(request, n, v.data());
+        });
+    return runArgs(args, argc, argv);
+}
+
+namespace {
+int runArgs(const Args& args, int argc, char** argv) {
     return reported([&] {
 #ifdef NURBS_ATLAS_HAS_CAD
         // A CAD file is read (and the job run) in a child process: a file that crashes or
@@ -805,7 +829,6 @@ int main(int argc, char** argv) {
     });
 }
 
-namespace {
 /// `f()`, or 1 after printing the error it threw.
 int reported(const std::function<int()>& f) {
     try {

@@ -76,8 +76,14 @@ def test_variants():
             with open(path, "wb") as f:
                 f.write(damage(data, seed))
             jobs.append((path, command))
+    cad_process.warm_up()
+    server = cad_process._server.process.pid
     with ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as pool:
         results = list(pool.map(lambda j: one_variant(*j), jobs))
+    # Every variant, those that crashed Open CASCADE among them, went through one reader
+    # server: a crash ends only the fork that read the file.
+    check(cad_process._server.process is not None and cad_process._server.process.pid == server,
+          "one reader server read every variant")
     crashed = sum(c for c, _ in results)
     for _, problems in results:
         for p in problems:
@@ -120,6 +126,8 @@ def test_time_limit():
             # A copy under a name of its own: other tests running alongside read the shared file.
             big = os.path.join(d, "nist-cancelled.stp")
             shutil.copyfile(shared, big)
+            cad_process.warm_up()
+            server = cad_process._server.process.pid
             start = time.monotonic()
             try:
                 cad_process.read_cad(big, 1e-3, cancelled=lambda: time.monotonic() - start > 0.5)
@@ -127,11 +135,46 @@ def test_time_limit():
             except cad_process.CadReadError as exc:
                 check("cancelled" in str(exc), f"real read cancelled: {exc}")
             time.sleep(0.5)
-            left = subprocess.run(["pgrep", "-f", "read-cad " + big], capture_output=True, text=True).stdout.split()
+            # The reader runs in a fork of the server (and that in a fork of its own): the
+            # whole group goes with the cancel.
+            # (Zombies, dead and waiting for an init that reaps them, do not count.)
+            ps = subprocess.run(["ps", "-o", "pid=,stat=", "-g", str(server)], capture_output=True, text=True).stdout
+            left = [line for line in ps.splitlines() if line.split()[1:] and not line.split()[1].startswith("Z")]
             check(not left, f"no reader left running after the cancel: {left}")
+            check(cad_process._server.process is None, "the cancelled server is gone")
         r = run_cli(["read-cad", path, "--out", os.path.join(d, "o"), "--deflection", "1e-4", "--timeout", "0.01"])
         check(r.returncode == 1 and "timed out after 0.01 s" in r.stderr and "knob.step" in r.stderr,
               f"the command line's own time limit: {r.returncode} {r.stderr!r}")
+
+
+def test_server():
+    """Reads go through one server that loaded Open CASCADE once; a cancelled or overrun read
+    stops it and the next read starts another; what a read gives does not depend on which."""
+    with tempfile.TemporaryDirectory() as d:
+        path = os.path.join(d, "part.step")
+        native().write_cad_demo_part(path)
+        cad_process.shut_down()
+        first = cad_process.read_cad(path, 1e-3)
+        pid = cad_process._server.process.pid
+        second = cad_process.read_cad(path, 1e-3)
+        check(cad_process._server.process.pid == pid, "the second read uses the same server")
+        check(first.data == second.data and first.brep == second.brep, "the same model and shape from both reads")
+        check(all((first.mesh[k] == second.mesh[k]).all() for k in first.mesh), "the same mesh from both reads")
+        try:
+            cad_process.read_cad(path, 1e-3, cancelled=lambda: True)
+            check(False, "a read cancelled at once raises")
+        except cad_process.CadReadError as exc:
+            check("cancelled" in str(exc), f"cancelled: {exc}")
+        check(cad_process._server.process is None, "the cancel stopped the server")
+        third = cad_process.read_cad(path, 1e-3)
+        check(cad_process._server.process.pid != pid, "the next read started another server")
+        check(third.data == first.data, "and reads the same")
+        # A server that died (killed from outside) is replaced at the next read.
+        dead = cad_process._server.process.pid
+        os.killpg(dead, 9)
+        cad_process._server.process.wait()
+        fourth = cad_process.read_cad(path, 1e-3)
+        check(fourth.data == first.data and cad_process._server.process.pid != dead, "a read after the server died")
 
 
 def test_clean_read_matches_in_process():
@@ -167,7 +210,7 @@ def test_clean_read_matches_in_process():
 
 
 if __name__ == "__main__":
-    for test in sys.argv[1:] or ("test_clean_read_matches_in_process", "test_time_limit", "test_variants"):
+    for test in sys.argv[1:] or ("test_clean_read_matches_in_process", "test_server", "test_time_limit", "test_variants"):
         globals()[test]()
     print(f"{len(failures)} failed")
     sys.exit(1 if failures else 0)

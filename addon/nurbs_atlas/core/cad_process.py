@@ -4,6 +4,7 @@ the model, the report, the shape and the mesh as files; a child that crashes, ha
 time limit or is cancelled becomes a CadReadError naming the file and what happened, and the
 calling process (Blender) is never touched by Open CASCADE's faults. No bpy here."""
 
+import atexit
 import json
 import os
 import select
@@ -11,6 +12,7 @@ import shutil
 import signal
 import subprocess
 import tempfile
+import threading
 import time
 
 import numpy as np
@@ -91,9 +93,97 @@ def read_mesh(path):
     return out
 
 
-def _run(argv, name, timeout, cancelled, poll):
-    """Runs the reader with `argv`; CadReadError unless it ends well. Waits on the child's
-    stderr pipe, which closes when it exits, so the end is seen at once."""
+class _Server:
+    """The reader kept running (``nurbs-atlas serve``, native/cli/serve.h): it loads Open
+    CASCADE once, and each request runs in a fork of it, so a read costs no process start.
+    Killed with every request it was running when one is cancelled or overruns its time
+    limit (its own session, so the whole group goes); started again for the next."""
+
+    def __init__(self):
+        self.process = None
+        self.lock = threading.Lock()
+
+    def start(self, command):
+        if self.process is not None and self.process.poll() is None and self.command == command:
+            return self.process
+        self.stop()
+        self.command = command
+        self.process = subprocess.Popen(command + ["serve"], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                        stderr=subprocess.DEVNULL, start_new_session=True)
+        return self.process
+
+    def stop(self):
+        if self.process is None:
+            return
+        try:
+            os.killpg(self.process.pid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+        self.process.wait()
+        for f in (self.process.stdin, self.process.stdout):
+            f.close()
+        self.process = None
+
+    def request(self, command, arguments, name, timeout, cancelled, poll):
+        """(exit code or −signal, stderr text) of one request; None when the server could not
+        take it (it died): the caller then runs the request in a process of its own."""
+        with self.lock:
+            try:
+                process = self.start(command)
+                process.stdin.write(("\t".join(arguments) + "\n").encode())
+                process.stdin.flush()
+            except OSError:
+                self.stop()
+                return None
+            out = process.stdout.fileno()
+            data = b""
+            start = time.monotonic()
+            try:
+                while True:
+                    head, _, rest = data.partition(b"\n")
+                    if _:
+                        code, sig, length = (int(x) for x in head.split())
+                        if len(rest) >= length:
+                            return (-sig if sig else code), rest[:length].decode("utf-8", "replace")
+                    ready, _, _ = select.select([out], [], [], poll)
+                    if ready:
+                        chunk = os.read(out, 65536)
+                        if not chunk:
+                            self.stop()
+                            return None
+                        data += chunk
+                    if cancelled is not None and cancelled():
+                        raise CadReadError(f"{name}: reading cancelled")
+                    if timeout and time.monotonic() - start > timeout:
+                        raise CadReadError(f"{name}: the reader took longer than {timeout:g} s and was stopped")
+            except BaseException:
+                self.stop()
+                raise
+
+
+_server = _Server()
+
+
+def warm_up():
+    """Starts the reader in the background, so that the first import does not wait for it."""
+    try:
+        with _server.lock:
+            _server.start([reader_command()])
+    except (CadReadError, OSError):
+        pass  # the first read reports it
+
+
+def shut_down():
+    with _server.lock:
+        _server.stop()
+
+
+atexit.register(shut_down)
+
+
+def _run_alone(argv, name, timeout, cancelled, poll):
+    """(exit code or −signal, stderr text) of the reader run as a process of its own. Waits on
+    the child's stderr pipe, which closes when it exits, so the end is seen at once."""
     child = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL)
     chunks = []
     start = time.monotonic()
@@ -116,7 +206,24 @@ def _run(argv, name, timeout, cancelled, poll):
         raise
     finally:
         child.stderr.close()
-    message = b"".join(chunks).decode("utf-8", "replace").strip()
+    return code, b"".join(chunks).decode("utf-8", "replace")
+
+
+def _run(argv, name, timeout, cancelled, poll):
+    """Runs the reader with `argv` (the program, then its arguments): through the server when
+    the program is the add-on's reader and the arguments fit its protocol, else as a process
+    of its own; CadReadError unless it ends well."""
+    answer = None
+    try:
+        own = argv[0] == reader_command()
+    except CadReadError:
+        own = False
+    if own and not any("\t" in a or "\n" in a for a in argv):
+        answer = _server.request(argv[:1], argv[1:], name, timeout, cancelled, poll)
+    if answer is None:
+        answer = _run_alone(argv, name, timeout, cancelled, poll)
+    code, message = answer
+    message = message.strip()
     if code < 0:
         raise CadReadError(f"{name}: the reader crashed ({signal.Signals(-code).name}): the file is probably damaged")
     if code != 0:

@@ -1,0 +1,23 @@
+#pragma once
+/// \file serve.h
+/// `nurbs-atlas serve`: the command line kept running for a host (the Blender add-on) that
+/// reads many CAD files. Loading Open CASCADE's libraries costs a new process about 65 ms,
+/// more than reading a small file; a server pays it once, and runs each request in a fork
+/// of itself, so a file that crashes Open CASCADE takes down only that fork.
+///
+/// Protocol on stdin/stdout, one request at a time: a request is one line, the command's
+/// arguments separated by tabs (no tab or newline inside an argument); the answer is a line
+/// "CODE SIGNAL LENGTH" (the fork's exit code, the signal that ended it or 0, the length of
+/// what it printed on stderr) followed by those LENGTH bytes. The fork's stdout is discarded.
+/// The server ends when its stdin closes.
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace nurbs_atlas::cli {
+
+/// Serves requests until stdin closes; `run(arguments)` runs one in the fork and returns its
+/// exit code. Returns 0.
+int serve(const std::function<int(const std::vector<std::string>&)>& run);
+
+}  // namespace nurbs_atlas::cli
