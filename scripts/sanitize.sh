@@ -21,4 +21,4 @@ cd "$root/build-san"
 # embedded parts and the small shared files cover the same code here). Slowed down by the
 # sanitizers they cost minutes each.
 /usr/bin/ctest -j "$(nproc)" --output-on-failure --no-tests=error \
-      -E "threshold decides the charts|chart count never rises with the threshold|no fold-over at any threshold|fold-free Newton reaches the fold-free paper solver|a shared CAD model as a sewing pattern|cornetta" "$@"
+      -E "threshold decides the charts|chart count never rises with the threshold|no fold-over at any threshold|fold-free Newton reaches the fold-free paper solver|a shared CAD model as a sewing pattern|cornetta:" "$@"

@@ -401,12 +401,11 @@ TEST_CASE("regression: the stored shape meshed for a model in metres joins only 
 
 namespace {
 
-void checkSharedCadClean(const char* name) {
+/// The atlas of a shared CAD file through the independent UV check: every face read, and at
+/// most the given numbers of overlapping triangle pairs within charts and flipped triangles
+/// (none between charts).
+void checkSharedCad(const char* name, int overlapsWithin = 0, int flipped = 0) {
     const std::string path = fixtures::sharedModel(name);
-    if (path.empty()) {
-        WARN(std::string("../shared/data/models/") + name + " not found: skipped");
-        return;
-    }
     const CadImport cad = readCad(path);
     CHECK(facesRead(cad) + static_cast<int>(cad.skipped.size()) == cad.faces);
     AtlasResult atlas;
@@ -415,10 +414,11 @@ void checkSharedCadClean(const char* name) {
               << " charts, L2 " << atlas.overall.l2Stretch << ", overlaps " << c.overlapsWithinCharts << "/"
               << c.overlapsBetweenCharts << ", flipped " << c.flipped << ", seam gap " << c.maxSeamGap);
     CHECK(cad.skipped.empty());
-    CHECK(c.overlapsWithinCharts == 0);
+    CHECK(c.overlapsWithinCharts <= overlapsWithin);
     CHECK(c.overlapsBetweenCharts == 0);
-    CHECK(c.flipped == 0);
+    CHECK(c.flipped <= flipped);
 }
+
 
 }  // namespace
 
@@ -429,17 +429,18 @@ void checkSharedCadClean(const char* name) {
 // adjustment's health check had no sample (2 overlapping pairs with strictness none).
 TEST_CASE("small shared CAD models give clean atlases", "[cad][shared]") {
     for (const char* name : {"occ22470.igs", "trj4_k1_geo-ac-214.stp", "bug28366_fuselage.stp"})
-        checkSharedCadClean(name);
+        checkSharedCad(name);
 }
 
 // Face 105 (patch 104) has a collapsed edge at u = 0; Open CASCADE's mesh puts a sliver
 // triangle next to it (3D area 3e-4 in a part 200 long) whose UV image, 2e-11 in area,
 // comes out reversed although the texture keeps its orientation on every quadrature node and
-// on a 600 × 600 grid inside the face: a flipped triangle and two overlapping pairs with the
-// neighbouring face. A mesh that follows the texture (issue 19, item 8) is what would mend it.
-TEST_CASE("KNOWN SHORTFALL: cornetta's mesh has no flipped triangle next to a collapsed edge",
-          "[cad][shared][!mayfail]") {
-    checkSharedCadClean("bug27693_cornetta-step.stp");
+// on a 600 × 600 grid inside the face: one flipped triangle and two overlapping pairs with the
+// neighbouring face, and nothing else. A mesh that follows the texture (issue 19, item 8) is
+// what would mend those; this keeps anything more from coming in.
+TEST_CASE("cornetta: no flaw in the UV check but the sliver triangle next to face 105's collapsed edge",
+          "[cad][shared]") {
+    checkSharedCad("bug27693_cornetta-step.stp", 2, 1);
 }
 
 TEST_CASE("a CAD model reads and its atlas builds bit-identically, with one thread and with two", "[cad]") {
@@ -572,7 +573,6 @@ std::vector<std::size_t> chartsOverThresholds(const std::string& name, const Cad
 
 std::vector<std::size_t> chartsOverThresholds(const char* name, const std::vector<double>& thresholds) {
     const std::string path = fixtures::sharedModel(name);
-    if (path.empty()) FAIL("../shared/data/models/" << name << " not found (CI has ../shared)");
     return chartsOverThresholds(name, readCad(path), thresholds);
 }
 
@@ -620,7 +620,6 @@ TEST_CASE("occ22470: the chart count never rises with the threshold", "[cad][sha
 TEST_CASE("a shared CAD model as a sewing pattern: DXF read back, nested on a roll with an allowance",
           "[cad][shared][pattern]") {
     const std::string file = fixtures::sharedModel("ec_soapbox-A.stp");
-    REQUIRE(!file.empty());
     const CadImport cad = readCad(file);
     const AtlasResult a = buildAtlas(cad.model);
     REQUIRE(cad.model.metresPerUnit == Approx(0.001));  // the file is in millimetres

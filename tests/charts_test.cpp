@@ -126,10 +126,6 @@ TEST_CASE("the filleted box: charts break at sharp seams before smooth ones, and
 
 TEST_CASE("the teapot: whole patches, fewer charts, no overlap, seams continuous", "[charts][atlas][shared]") {
     const std::string path = sharedModel("teapot.bpt");
-    if (path.empty()) {
-        WARN("../shared/data/models/teapot.bpt not found: skipped (the box and cylinder cover the same paths)");
-        return;
-    }
     const Model teapot = readBpt(path);
     const AtlasResult a = buildAtlas(teapot);
     checkPartition(a, static_cast<int>(teapot.patches.size()));
@@ -255,9 +251,7 @@ Model sphereOctants() {
 
 TEST_CASE("the threshold decides the charts: never more as it grows, each within it", "[charts][atlas][tolerance]") {
     std::vector<std::pair<std::string, Model>> models = {{"demo", demoModel()}};
-    const std::string teapot = sharedModel("teapot.bpt");
-    if (!teapot.empty()) models.emplace_back("teapot", readBpt(teapot));
-    else FAIL("../shared/data/models/teapot.bpt not found (CI has ../shared)");
+    models.emplace_back("teapot", readBpt(sharedModel("teapot.bpt")));
     for (const auto& [name, model] : models) {
         std::vector<int> charts;
         const std::vector<TextureSurface> own = fixtures::ownTextures(model);

@@ -6,6 +6,7 @@
 #include <Eigen/SVD>
 #include <catch2/catch.hpp>
 #include <filesystem>
+#include <stdexcept>
 #include <string>
 
 #include "nurbs_atlas/atlas.h"
@@ -190,10 +191,13 @@ inline Model cylinderWithReversedPatch() {
     return cyl;
 }
 
-/// ../shared/data/models/NAME when the shared folder is beside the checkout, else "".
+/// ../shared/data/models/NAME; throws (the test fails, naming the file) when it is not there:
+/// the shared models are part of every test run (CI has them).
 inline std::string sharedModel(const std::string& name) {
     const std::filesystem::path p = std::filesystem::path(NURBS_ATLAS_SOURCE_DIR) / ".." / "shared" / "data" / "models" / name;
-    return std::filesystem::exists(p) ? p.string() : std::string();
+    if (!std::filesystem::exists(p))
+        throw std::runtime_error(p.lexically_normal().string() + " not found: the tests need ../shared beside the checkout");
+    return p.string();
 }
 
 /// Whether the atlas of `model` is the same bit for bit with one and with two threads:

@@ -196,12 +196,7 @@ TEST_CASE("regression: a pole of a quarter turn is one point of the flattening, 
 std::vector<Patch> solverComparisonPatches() {
     std::vector<Patch> patches = {patchOf(sphereOctant(), "octant"), patchOf(torusPatch(), "torus"),
                                   patchOf(saddle(), "saddle"), patchOf(blenderStyleSphere(), "sphere")};
-    const std::string teapot = sharedModel("teapot.bpt");
-    if (!teapot.empty()) {
-        for (const Patch& p : readBpt(teapot).patches) patches.push_back(p);
-    } else {
-        WARN("../shared/data/models/teapot.bpt not found: teapot patches skipped, fixtures only");
-    }
+    for (const Patch& p : readBpt(sharedModel("teapot.bpt")).patches) patches.push_back(p);
     return patches;
 }
 

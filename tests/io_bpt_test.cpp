@@ -34,10 +34,6 @@ TEST_CASE(".bpt: bad text names the line", "[bpt][bad-input]") {
 
 TEST_CASE(".bpt: the Newell teapot from ../shared", "[bpt][shared]") {
     const std::string path = fixtures::sharedModel("teapot.bpt");
-    if (path.empty()) {
-        WARN("../shared/data/models/teapot.bpt not found: skipped");
-        return;
-    }
     const Model m = readBpt(path);
     CHECK(m.patches.size() == 32u);
     for (const auto& p : validate(m)) UNSCOPED_INFO(p.message());

@@ -205,7 +205,6 @@ TEST_CASE("a roll narrower than a piece at every allowed turn is refused, naming
 
 TEST_CASE("the teapot and the demo as DXF and nested on a roll: gaps, roll edges and grain turns", "[pattern][shared]") {
     const std::string teapot = sharedModel("teapot.bpt");
-    REQUIRE(!teapot.empty());
     struct Case {
         Model model;
         double roll;
