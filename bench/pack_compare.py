@@ -47,8 +47,9 @@ def models(nat, folder):
 
 
 def main():
+    import bpy  # before harness (addon_utils comes with it in the bpy module)
+
     args = harness.setup()
-    import bpy
     from nurbs_atlas.blender_io.mesh_out import build_mesh, wound_triangles
     from nurbs_atlas.core.native import native
 
@@ -69,6 +70,8 @@ def main():
         ob.select_set(True)
         bpy.ops.object.mode_set(mode='EDIT')
         bpy.ops.mesh.select_all(action='SELECT')
+        # Every UV selected (the layer was written from Python, so none is).
+        bpy.context.scene.tool_settings.use_uv_select_sync = True
         t0 = time.perf_counter()
         bpy.ops.uv.pack_islands(shape_method='CONCAVE', rotate=True, rotate_method='ANY', margin_method='FRACTION',
                                 margin=MARGIN)
