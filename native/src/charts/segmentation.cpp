@@ -22,324 +22,365 @@ constexpr std::size_t kWindow = 2;
 /// at each in turn, then at the threshold itself.
 constexpr double kLadder[] = {0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0};
 
-}  // namespace
-
-std::vector<TextureSurface> growCharts(const ChartInputs& in, const AdjustContext& actx, RigidPlacement& S,
-                                       ChartChecks& checks, ChartResult& out) {
-    const Model& model = in.model;
-    const SeamGraph& g = in.g;
-    const ChartOptions& opt = in.opt;
-    const int threads = in.threads;
-    RunContext* context = in.context;
-    const int n = static_cast<int>(model.patches.size());
+/// The order in which charts grow: a seam's largest spring length ratio in the rigid
+/// relaxation of the whole model (§5.5), times the feature term 10^(1 − n·n) (×1 smooth, ×10
+/// a right angle, ×100 a fold-back), smallest first, so that the seams that deform least are
+/// sewn first and sharp features last. The order does not depend on the threshold. Cuts every
+/// sewn seam (growing starts from single patches) and returns the seams to grow along, in order.
+std::vector<int> growingOrder(const SeamGraph& g, RigidPlacement& S, ChartResult& out) {
     const int ns = static_cast<int>(g.seams.size());
-    const int nsp = static_cast<int>(g.springs.size());
-    auto ratioOf = [&](int s) { return S.ratio(g, s); };
-    // The order in which charts grow: a seam's largest spring length ratio in the rigid
-    // relaxation of the whole model (§5.5), times the feature term 10^(1 − n·n) (×1 smooth,
-    // ×10 a right angle, ×100 a fold-back), smallest first, so that the seams that deform
-    // least are sewn first and sharp features last. The order does not depend on the
-    // threshold.
-    auto rankOf = [&](int s) { return ratioOf(s) * std::pow(10.0, 1.0 - g.springs[s].normalDot); };
     std::vector<double> rank(ns, 0.0);
     for (int k = 0; k < ns; ++k)
         if (out.seamStates[k] == SeamState::Sewn) {
             for (int id : g.seams[k].springs)
-                if (S.active[id]) rank[k] = std::max(rank[k], rankOf(id));
+                if (S.active[id])
+                    rank[k] = std::max(rank[k], S.ratio(g, id) * std::pow(10.0, 1.0 - g.springs[id].normalDot));
             out.seamStates[k] = SeamState::CutSegmentation;
             for (int id : g.seams[k].springs) S.active[id] = 0;
         }
-    // The charts as texture NURBS in chart space, as growing leaves them (every patch rigidly
-    // placed to begin with; each trial relaxes what it sews, charts/relax.h).
-    std::vector<TextureSurface> grown(n);
-    std::vector<RigidEnergy> energy(n);
-    std::vector<int> placedOrientation(n);
-    parallelFor(n, threads, context, [&](int p) {
-        energy[p] = rigidEnergy(model.patches[p], S.local[p], out.placements[p].orientation);
-        placedOrientation[p] = out.placements[p].orientation;
-        grown[p] = S.local[p];
-        for (auto& x : grown[p].points) x = S.R[p] * x + S.c[p];
-        out.placements[p].rotation = S.theta[p];
-        out.placements[p].translation = S.c[p];
-    });
-    const RotationBound bound{S.theta0, S.alpha};
-    // The active springs of `patches`, each once; an end outside them is held fixed.
-    auto springsOf = [&](const std::vector<int>& patches, const std::vector<char>& inside) {
-        std::vector<int> springs;
-        for (int p : patches)
-            for (int s : S.incident[p])
-                if (S.active[s] && (g.springs[s].a == p || !inside[g.springs[s].a])) springs.push_back(s);
-        return springs;
-    };
-    // Growing: every patch starts as a chart of its own, and the seams are sewn in the order
-    // above where the two charts they join, relaxed as one (charts/relax.h), keep the
-    // tolerance without fold-over or overlap. A seam whose charts are one already stays
-    // a slit.
-    {
-        std::vector<int> order;
-        for (int k = 0; k < ns; ++k)
-            if (out.seamStates[k] == SeamState::CutSegmentation) order.push_back(k);
-        // Ranks in units of kRankTie of the largest: symmetric seams (a mirrored part) differ
-        // only by rounding and by the relaxation's tolerance, and must be tried in the same
-        // order at any scale or position of the model.
-        const double top = ns ? std::max(*std::max_element(rank.begin(), rank.end()), 1e-300) : 1.0;
-        std::vector<long long> key(ns);
-        for (int k = 0; k < ns; ++k) key[k] = std::llround(rank[k] / top / kRankTie);
-        std::sort(order.begin(), order.end(), [&](int x, int y) { return key[x] != key[y] ? key[x] < key[y] : x < y; });
-        for (std::size_t i = 0; i < order.size(); ++i) out.sewOrder[order[i]] = static_cast<int>(i);
-        // Every patch its own chart; a chart is labelled by its lowest patch (members sorted).
-        std::vector<int> compOf(n);
-        std::vector<std::vector<int>> memberOf(n);
-        for (int p = 0; p < n; ++p) {
-            compOf[p] = p;
-            memberOf[p] = {p};
+    std::vector<int> order;
+    for (int k = 0; k < ns; ++k)
+        if (out.seamStates[k] == SeamState::CutSegmentation) order.push_back(k);
+    // Ranks in units of kRankTie of the largest: symmetric seams (a mirrored part) differ only
+    // by rounding and by the relaxation's tolerance, and must be tried in the same order at any
+    // scale or position of the model.
+    const double top = ns ? std::max(*std::max_element(rank.begin(), rank.end()), 1e-300) : 1.0;
+    std::vector<long long> key(ns);
+    for (int k = 0; k < ns; ++k) key[k] = std::llround(rank[k] / top / kRankTie);
+    std::sort(order.begin(), order.end(), [&](int x, int y) { return key[x] != key[y] ? key[x] < key[y] : x < y; });
+    for (std::size_t i = 0; i < order.size(); ++i) out.sewOrder[order[i]] = static_cast<int>(i);
+    return order;
+}
+
+/// A trial sews seam k between charts X and Y (X = Y: a slit). It relaxes only the patches
+/// within kWindow sewn seams of the seam (the rest of both charts holds still), after moving
+/// chart Y rigidly onto chart X along it; what it changes is checked: the window's patches for
+/// the tolerance, and their outlines (and Y's) against the whole chart for overlaps. It reads
+/// and writes nothing outside charts X and Y (the window follows sewn springs, which stay
+/// inside a chart), so trials on disjoint charts run side by side; each is then kept or undone
+/// in the growing order (Grower::commit).
+struct Trial {
+    int k = -1, X = -1, Y = -1;
+    std::vector<int> grp;                                ///< the patches of X and Y, sorted
+    std::vector<std::pair<int, TextureSurface>> saved;  ///< what the trial moved, as it was
+    bool ok = false;
+    double least = 0.0;  ///< the least tolerance at which it could have passed
+};
+
+/// What one trial running beside others needs of its own.
+struct Scratch {
+    std::vector<char> inWindow;
+    std::vector<double> need;
+};
+
+/// Growing: every patch starts as a chart of its own, and the seams are sewn in the growing
+/// order where the two charts they join, relaxed as one (charts/relax.h), keep the tolerance
+/// without fold-over or overlap. A seam whose charts are one already stays a slit.
+class Grower {
+public:
+    Grower(const ChartInputs& in, const AdjustContext& actx, RigidPlacement& S, ChartChecks& checks, ChartResult& out)
+        : in_(in), g_(in.g), actx_(actx), S_(S), checks_(checks), out_(out), n_(static_cast<int>(in.model.patches.size())),
+          bound_{S.theta0, S.alpha} {
+        grown.resize(n_);
+        energy_.resize(n_);
+        orientation_.resize(n_);
+        parallelFor(n_, in.threads, in.context, [&](int p) {
+            energy_[p] = rigidEnergy(in.model.patches[p], S.local[p], out.placements[p].orientation);
+            orientation_[p] = out.placements[p].orientation;
+            grown[p] = S.local[p];
+            for (auto& x : grown[p].points) x = S.R[p] * x + S.c[p];
+            out.placements[p].rotation = S.theta[p];
+            out.placements[p].translation = S.c[p];
+        });
+        compOf_.resize(n_);
+        memberOf_.resize(n_);
+        for (int p = 0; p < n_; ++p) {
+            compOf_[p] = p;
+            memberOf_[p] = {p};
         }
-        // Whether a patch of the window, or of chart Y, overlaps another patch of `grp` (the
-        // charts X and Y) in `tex` that the trial may have moved against it (the control
-        // points' box of a texture holds it, so only pairs whose boxes meet are outlined).
-        auto overlapsNear = [&](const std::vector<TextureSurface>& tex, const std::vector<int>& grp,
-                                const std::vector<char>& window, int Y, bool yMoved) {
-            const int m = static_cast<int>(grp.size());
-            std::vector<Box2> hull(m);
-            for (int i = 0; i < m; ++i) hull[i] = hullOf(tex[grp[i]]);
-            // The pairs the trial may have changed, each once: a window patch's with any other,
-            // and (Y moved rigidly) Y's with X's: O(moved × chart), not O(chart²).
-            std::vector<std::pair<int, int>> pairs;
-            auto add = [&](int i, int j) {
-                if (hull[i].overlaps(hull[j])) pairs.emplace_back(grp[i], grp[j]);
-            };
-            for (int i = 0; i < m; ++i) {
-                const bool yi = compOf[grp[i]] == Y;
-                if (!window[grp[i]] && !(yi && yMoved)) continue;
-                for (int j = 0; j < m; ++j) {
-                    if (j == i) continue;
-                    const bool yj = compOf[grp[j]] == Y;
-                    if (window[grp[i]]) {
-                        if (!window[grp[j]] || j > i) add(i, j);
-                    } else if (yMoved && yi && !yj && !window[grp[j]]) {
-                        add(i, j);
-                    }
-                }
-            }
-            return !checks.overlapping(tex, pairs).empty();
-        };
-        // Per chart label, how many joins (and slits sewn) it has taken: a trial of the same
-        // seam between the same two charts at the same versions repeats one exactly. Per seam
-        // its last failed trial: the charts and versions, and the least tolerance at which
-        // that trial could have passed (infinite: a fold or an overlap, which no tolerance
-        // mends).
-        std::vector<long> version(n, 0);
-        struct Failed {
-            int x = -1, y = -1;
-            long vx = -1, vy = -1;
-            double need = 0.0;
-        };
-        std::vector<Failed> failed(ns);
-        // A trial sews seam k between charts X and Y (X = Y: a slit). It relaxes only the
-        // patches within kWindow sewn seams of the seam (the rest of both charts holds still),
-        // after moving chart Y rigidly onto chart X along it; what it changes is checked: the
-        // window's patches for the tolerance, and their outlines (and Y's) against the whole
-        // chart for overlaps. It reads and writes nothing outside charts X and Y (the window
-        // follows sewn springs, which stay inside a chart), so trials on disjoint charts run
-        // side by side; each is then kept or undone in the growing order (commit).
-        struct Trial {
-            int k = -1, X = -1, Y = -1;
-            std::vector<int> grp;                                 ///< the patches of X and Y, sorted
-            std::vector<std::pair<int, TextureSurface>> saved;   ///< what the trial moved, as it was
-            bool ok = false;
-            double least = 0.0;  ///< the least tolerance at which it could have passed
-        };
-        struct Scratch {
-            std::vector<char> inWindow;
-            std::vector<double> need;
-        };
-        auto runTrial = [&](Trial& t, Scratch& sc) {
-            const int k = t.k, X = t.X, Y = t.Y;
-            const Seam& sm = g.seams[k];
-            std::vector<char>& inWindow = sc.inWindow;
-            if (inWindow.empty()) inWindow.assign(n, 0);
-            t.grp = memberOf[X];
-            if (X != Y) {
-                t.grp.insert(t.grp.end(), memberOf[Y].begin(), memberOf[Y].end());
-                std::inplace_merge(t.grp.begin(), t.grp.begin() + static_cast<long>(memberOf[X].size()), t.grp.end());
-            }
-            if (X != Y)
-                for (int p : memberOf[Y]) t.saved.emplace_back(p, grown[p]);
-            out.seamStates[k] = SeamState::Sewn;
-            for (int id : sm.springs) S.active[id] = 1;
-            if (X != Y) {
-                // The rigid motion of Y that best meets X at the seam's springs (a
-                // translation only where the alignment bounds the patches' rotations).
-                double W = 0.0;
-                Eigen::Vector2d xs = Eigen::Vector2d::Zero(), ys = Eigen::Vector2d::Zero();
-                std::vector<std::tuple<double, Eigen::Vector2d, Eigen::Vector2d>> pairs;
-                for (int id : sm.springs) {
-                    const Spring& sp = g.springs[id];
-                    Eigen::Vector2d a = S.rows.at(grown[sp.a], id, true);
-                    Eigen::Vector2d b = S.rows.at(grown[sp.b], id, false);
-                    if (compOf[sp.a] == Y) std::swap(a, b);
-                    pairs.emplace_back(sp.weight, a, b);
-                    W += sp.weight;
-                    xs += sp.weight * a;
-                    ys += sp.weight * b;
-                }
-                if (W > 0.0) {
-                    xs /= W;
-                    ys /= W;
-                    Eigen::Matrix2d H = Eigen::Matrix2d::Zero();
-                    for (const auto& [w, a, b] : pairs) H += w * (b - ys) * (a - xs).transpose();
-                    const bool free = opt.strictness == Strictness::None;
-                    const double psi = free ? std::atan2(H(0, 1) - H(1, 0), H(0, 0) + H(1, 1)) : 0.0;
-                    const Eigen::Matrix2d R = rot(psi);
-                    for (int p : memberOf[Y])
-                        for (auto& x : grown[p].points) x = R * (x - ys) + xs;
-                }
-            }
-            std::vector<int> window = {sm.a, sm.b};
-            inWindow[sm.a] = inWindow[sm.b] = 1;
-            for (std::size_t at = 0, ring = 0; ring < kWindow; ++ring) {
-                const std::size_t end = window.size();
-                for (; at < end; ++at)
-                    for (int s : S.incident[window[at]]) {
-                        if (!S.active[s]) continue;
-                        const int q = g.springs[s].a == window[at] ? g.springs[s].b : g.springs[s].a;
-                        if (!inWindow[q]) {
-                            inWindow[q] = 1;
-                            window.push_back(q);
-                        }
-                    }
-            }
-            std::sort(window.begin(), window.end());
-            for (int p : window)
-                if (X == Y || compOf[p] != Y) t.saved.emplace_back(p, grown[p]);
-            relaxChart(g, S.rows, window, springsOf(window, inWindow), energy, placedOrientation, bound, RelaxOptions{}, grown);
-            // The tolerance is tested first on the relaxed window: closing its last gaps moves the
-            // control points by about those gaps and does not bring back a window that missed
-            // it, so a trial that fails here costs no adjustment. What passes is closed and
-            // tested again, fold-overs at the quadrature's nodes too.
-            auto test = [&](bool exact) {
-                const std::vector<char> bad = checks.broken(grown, {window}, &sc.need, exact);
-                t.ok = std::none_of(window.begin(), window.end(), [&](int p) { return bad[p] != 0; });
-                t.least = 0.0;
-                for (int p : window) t.least = std::max(t.least, sc.need[p]);
-            };
-            test(false);
-            if (t.ok) {
-                adjustTextures(actx, S.active, grown, {window}, kTrialTolerance, kTrialRounds, grown);
-                test(true);
-            }
-            if (t.ok && opt.removeOverlaps) {
-                t.ok = !overlapsNear(grown, t.grp, inWindow, Y, X != Y);
-                if (!t.ok) t.least = std::numeric_limits<double>::infinity();
-            }
-            for (int p : window) inWindow[p] = 0;
-        };
-        auto commit = [&](Trial& t) {
-            ++out.stats.trials;
-            if (t.ok) {
-                for (int p : memberOf[t.Y]) compOf[p] = t.X;
-                if (t.X != t.Y) memberOf[t.Y].clear();
-                memberOf[t.X] = std::move(t.grp);
-                ++version[t.X];
-                return;
-            }
-            failed[t.k] = {t.X, t.Y, version[t.X], version[t.Y], t.least};
-            out.seamStates[t.k] = SeamState::CutSegmentation;
-            for (int id : g.seams[t.k].springs) S.active[id] = 0;
-            for (auto& [p, tex] : t.saved) grown[p] = std::move(tex);
-        };
-        // Trials run in batches of seams that come next in the growing order and touch
-        // disjoint charts; a seam that touches a chart an earlier seam of the batch may
-        // change waits for the next batch (and so does any later seam touching its charts),
-        // so every seam meets its charts as it would one trial at a time, in order, and the
-        // charts do not depend on the thread count.
-        const int workers = threads > 0 ? threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-        const std::size_t batchSize = static_cast<std::size_t>(4 * workers), lookahead = 16 * batchSize;
-        std::vector<Scratch> scratch(batchSize);
-        std::vector<char> claimed(n, 0);
-        // `decide(k, X, Y)` for a seam whose charts no waiting seam claims: whether to try it
-        // (X, Y set) now. `first(k)`: called once per seam, in order, as the pass reaches it.
-        auto pass = [&](const auto& chartsOf, const auto& decide, const auto& first) {
-            std::vector<char> done(order.size(), 0);
-            std::vector<int> claims;
-            std::vector<Trial> batch;
-            for (std::size_t pos = 0;;) {
-                while (pos < order.size() && done[pos]) ++pos;
-                if (pos == order.size()) break;
-                for (std::size_t j = pos; j < order.size() && j < pos + lookahead && batch.size() < batchSize; ++j) {
-                    if (done[j]) continue;
-                    const int k = order[j];
-                    const auto [X, Y] = chartsOf(k);
-                    const bool waits = claimed[X] || claimed[Y];
-                    if (!waits) {
-                        done[j] = 1;
-                        first(k);
-                        if (!decide(k, X, Y)) continue;
-                        Trial& t = batch.emplace_back();
-                        t.k = k;
-                        t.X = X;
-                        t.Y = Y;
-                    }
-                    for (int c : {X, Y})
-                        if (!claimed[c]) {
-                            claimed[c] = 1;
-                            claims.push_back(c);
-                        }
-                }
-                parallelFor(static_cast<int>(batch.size()), threads, context,
-                            [&](int i) { runTrial(batch[i], scratch[i]); });
-                for (Trial& t : batch) commit(t);
-                batch.clear();
-                for (int c : claims) claimed[c] = 0;
-                claims.clear();
-                if (context) context->throwIfCancelled();
-            }
-        };
-        // Charts join along one seam at a time, so that a chart is never closed around a
-        // hole before it has taken in what it can (a chart may keep slits for a while); every
-        // seam between two charts is tried in turn. The tolerance rises through kLadder to
-        // the threshold, each pass starting from the charts the last one left: the charts at
-        // a threshold are those at every smaller tolerance of the ladder, grown further, so
-        // that a larger threshold never gives more (an early join that a larger tolerance
-        // lets through cannot keep later joins of the smaller one from passing). A seam
-        // whose last trial joined the same charts as they are still is tried again only
-        // where the tolerance has risen to what that trial needed. Then the slits are sewn
-        // where their chart keeps the tolerance closed.
-        // Progress: one unit per seam, as the first pass reaches it.
-        if (context) context->advance(ns - static_cast<long>(order.size()));
+        version_.assign(n_, 0);
+        failed_.resize(g_.seams.size());
+        const int workers = in.threads > 0 ? in.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+        batchSize_ = static_cast<std::size_t>(4 * workers);
+        scratch_.resize(batchSize_);
+        claimed_.assign(n_, 0);
+    }
+
+    /// Charts join along one seam at a time, so that a chart is never closed around a hole
+    /// before it has taken in what it can (a chart may keep slits for a while); every seam
+    /// between two charts is tried in turn. The tolerance rises through kLadder to the
+    /// threshold, each pass starting from the charts the last one left: the charts at a
+    /// threshold are those at every smaller tolerance of the ladder, grown further, so that a
+    /// larger threshold never gives more (an early join that a larger tolerance lets through
+    /// cannot keep later joins of the smaller one from passing). A seam whose last trial joined
+    /// the same charts as they are still is tried again only where the tolerance has risen to
+    /// what that trial needed. Then the slits are sewn where their chart keeps the tolerance
+    /// closed. Progress: one unit per seam, as the first pass reaches it.
+    void grow(const std::vector<int>& order) {
+        RunContext* context = in_.context;
+        if (context) context->advance(static_cast<long>(g_.seams.size() - order.size()));
         std::vector<double> ladder;
         for (double r : kLadder)
-            if (r < opt.threshold * (1.0 - 1e-9)) ladder.push_back(r);
-        ladder.push_back(opt.threshold);
+            if (r < in_.opt.threshold * (1.0 - 1e-9)) ladder.push_back(r);
+        ladder.push_back(in_.opt.threshold);
         auto betweenCharts = [&](int k) {
-            const int a = compOf[g.seams[k].a], b = compOf[g.seams[k].b];
+            const int a = compOf_[g_.seams[k].a], b = compOf_[g_.seams[k].b];
             return std::pair<int, int>(std::min(a, b), std::max(a, b));
         };
         for (std::size_t i = 0; i < ladder.size(); ++i) {
             const double r = ladder[i];
-            checks.setTolerance(r, std::vector<double>(ladder.begin() + static_cast<long>(i) + 1, ladder.end()));
-            pass(betweenCharts,
+            checks_.setTolerance(r, std::vector<double>(ladder.begin() + static_cast<long>(i) + 1, ladder.end()));
+            pass(order, betweenCharts,
                  [&](int k, int X, int Y) {
                      if (X == Y) return false;
-                     const Failed& f = failed[k];
-                     return !(f.x == X && f.y == Y && f.vx == version[X] && f.vy == version[Y] && !(f.need <= r));
+                     const Failed& f = failed_[k];
+                     return !(f.x == X && f.y == Y && f.vx == version_[X] && f.vy == version_[Y] && !(f.need <= r));
                  },
                  [&](int) {
                      if (i == 0 && context) context->advance();
                  });
         }
-        pass(betweenCharts,
-             [&](int k, int X, int Y) { return out.seamStates[k] == SeamState::CutSegmentation && X == Y; },
+        pass(order, betweenCharts,
+             [&](int k, int X, int Y) { return out_.seamStates[k] == SeamState::CutSegmentation && X == Y; },
              [](int) {});
     }
-    for (int k = 0; k < nsp; ++k)
+
+    std::vector<TextureSurface> grown;  ///< the charts as texture NURBS in chart space
+
+private:
+    /// Per seam its last failed trial: the charts and their versions (per chart label, how many
+    /// joins and slits it has taken: a trial of the same seam between the same two charts at
+    /// the same versions repeats one exactly), and the least tolerance at which that trial
+    /// could have passed (infinite: a fold or an overlap, which no tolerance mends).
+    struct Failed {
+        int x = -1, y = -1;
+        long vx = -1, vy = -1;
+        double need = 0.0;
+    };
+
+    /// One pass over `order`. Trials run in batches of seams that come next in the order and
+    /// touch disjoint charts; a seam that touches a chart an earlier seam of the batch may
+    /// change waits for the next batch (and so does any later seam touching its charts), so
+    /// every seam meets its charts as it would one trial at a time, in order, and the charts do
+    /// not depend on the thread count. `decide(k, X, Y)`, for a seam whose charts no waiting
+    /// seam claims: whether to try it now; `first(k)`: once per seam, in order, as the pass
+    /// reaches it.
+    template <class Charts, class Decide, class First>
+    void pass(const std::vector<int>& order, const Charts& chartsOf, const Decide& decide, const First& first) {
+        const std::size_t lookahead = 16 * batchSize_;
+        std::vector<char> done(order.size(), 0);
+        std::vector<int> claims;
+        std::vector<Trial> batch;
+        for (std::size_t pos = 0;;) {
+            while (pos < order.size() && done[pos]) ++pos;
+            if (pos == order.size()) break;
+            for (std::size_t j = pos; j < order.size() && j < pos + lookahead && batch.size() < batchSize_; ++j) {
+                if (done[j]) continue;
+                const int k = order[j];
+                const auto [X, Y] = chartsOf(k);
+                if (!claimed_[X] && !claimed_[Y]) {
+                    done[j] = 1;
+                    first(k);
+                    if (!decide(k, X, Y)) continue;
+                    Trial& t = batch.emplace_back();
+                    t.k = k;
+                    t.X = X;
+                    t.Y = Y;
+                }
+                for (int c : {X, Y})
+                    if (!claimed_[c]) {
+                        claimed_[c] = 1;
+                        claims.push_back(c);
+                    }
+            }
+            parallelFor(static_cast<int>(batch.size()), in_.threads, in_.context,
+                        [&](int i) { run(batch[i], scratch_[i]); });
+            for (Trial& t : batch) commit(t);
+            batch.clear();
+            for (int c : claims) claimed_[c] = 0;
+            claims.clear();
+            if (in_.context) in_.context->throwIfCancelled();
+        }
+    }
+
+    /// The trial (see Trial), leaving its verdict in `t`.
+    void run(Trial& t, Scratch& sc) {
+        const int X = t.X, Y = t.Y;
+        const Seam& sm = g_.seams[t.k];
+        std::vector<char>& inWindow = sc.inWindow;
+        if (inWindow.empty()) inWindow.assign(n_, 0);
+        t.grp = memberOf_[X];
+        if (X != Y) {
+            t.grp.insert(t.grp.end(), memberOf_[Y].begin(), memberOf_[Y].end());
+            std::inplace_merge(t.grp.begin(), t.grp.begin() + static_cast<long>(memberOf_[X].size()), t.grp.end());
+            for (int p : memberOf_[Y]) t.saved.emplace_back(p, grown[p]);
+        }
+        out_.seamStates[t.k] = SeamState::Sewn;
+        for (int id : sm.springs) S_.active[id] = 1;
+        if (X != Y) moveOnto(sm, Y);
+        const std::vector<int> window = windowOf(sm, inWindow);
+        for (int p : window)
+            if (X == Y || compOf_[p] != Y) t.saved.emplace_back(p, grown[p]);
+        relaxChart(g_, S_.rows, window, springsOf(window, inWindow), energy_, orientation_, bound_, RelaxOptions{}, grown);
+        // The tolerance is tested first on the relaxed window: closing its last gaps moves the
+        // control points by about those gaps and does not bring back a window that missed it,
+        // so a trial that fails here costs no adjustment. What passes is closed and tested
+        // again, fold-overs at the quadrature's nodes too.
+        auto test = [&](bool exact) {
+            const std::vector<char> bad = checks_.broken(grown, {window}, &sc.need, exact);
+            t.ok = std::none_of(window.begin(), window.end(), [&](int p) { return bad[p] != 0; });
+            t.least = 0.0;
+            for (int p : window) t.least = std::max(t.least, sc.need[p]);
+        };
+        test(false);
+        if (t.ok) {
+            adjustTextures(actx_, S_.active, grown, {window}, kTrialTolerance, kTrialRounds, grown);
+            test(true);
+        }
+        if (t.ok && in_.opt.removeOverlaps) {
+            t.ok = !overlapsNear(t.grp, inWindow, Y, X != Y);
+            if (!t.ok) t.least = std::numeric_limits<double>::infinity();
+        }
+        for (int p : window) inWindow[p] = 0;
+    }
+
+    /// Keeps the trial (the charts join) or undoes everything it did.
+    void commit(Trial& t) {
+        ++out_.stats.trials;
+        if (t.ok) {
+            for (int p : memberOf_[t.Y]) compOf_[p] = t.X;
+            if (t.X != t.Y) memberOf_[t.Y].clear();
+            memberOf_[t.X] = std::move(t.grp);
+            ++version_[t.X];
+            return;
+        }
+        failed_[t.k] = {t.X, t.Y, version_[t.X], version_[t.Y], t.least};
+        out_.seamStates[t.k] = SeamState::CutSegmentation;
+        for (int id : g_.seams[t.k].springs) S_.active[id] = 0;
+        for (auto& [p, tex] : t.saved) grown[p] = std::move(tex);
+    }
+
+    /// Moves chart Y by the rigid motion that best meets the other chart at seam `sm`'s
+    /// springs (a translation only where the alignment bounds the patches' rotations).
+    void moveOnto(const Seam& sm, int Y) {
+        double W = 0.0;
+        Eigen::Vector2d xs = Eigen::Vector2d::Zero(), ys = Eigen::Vector2d::Zero();
+        std::vector<std::tuple<double, Eigen::Vector2d, Eigen::Vector2d>> pairs;
+        for (int id : sm.springs) {
+            const Spring& sp = g_.springs[id];
+            Eigen::Vector2d a = S_.rows.at(grown[sp.a], id, true);
+            Eigen::Vector2d b = S_.rows.at(grown[sp.b], id, false);
+            if (compOf_[sp.a] == Y) std::swap(a, b);
+            pairs.emplace_back(sp.weight, a, b);
+            W += sp.weight;
+            xs += sp.weight * a;
+            ys += sp.weight * b;
+        }
+        if (!(W > 0.0)) return;
+        xs /= W;
+        ys /= W;
+        Eigen::Matrix2d H = Eigen::Matrix2d::Zero();
+        for (const auto& [w, a, b] : pairs) H += w * (b - ys) * (a - xs).transpose();
+        const bool free = in_.opt.strictness == Strictness::None;
+        const Eigen::Matrix2d R = rot(free ? std::atan2(H(0, 1) - H(1, 0), H(0, 0) + H(1, 1)) : 0.0);
+        for (int p : memberOf_[Y])
+            for (auto& x : grown[p].points) x = R * (x - ys) + xs;
+    }
+
+    /// The patches within kWindow sewn seams of seam `sm`'s two, sorted, marked in `inWindow`.
+    std::vector<int> windowOf(const Seam& sm, std::vector<char>& inWindow) const {
+        std::vector<int> window = {sm.a, sm.b};
+        inWindow[sm.a] = inWindow[sm.b] = 1;
+        for (std::size_t at = 0, ring = 0; ring < kWindow; ++ring) {
+            const std::size_t end = window.size();
+            for (; at < end; ++at)
+                for (int s : S_.incident[window[at]]) {
+                    if (!S_.active[s]) continue;
+                    const int q = g_.springs[s].a == window[at] ? g_.springs[s].b : g_.springs[s].a;
+                    if (!inWindow[q]) {
+                        inWindow[q] = 1;
+                        window.push_back(q);
+                    }
+                }
+        }
+        std::sort(window.begin(), window.end());
+        return window;
+    }
+
+    /// The active springs of `patches`, each once; an end outside them is held fixed.
+    std::vector<int> springsOf(const std::vector<int>& patches, const std::vector<char>& inside) const {
+        std::vector<int> springs;
+        for (int p : patches)
+            for (int s : S_.incident[p])
+                if (S_.active[s] && (g_.springs[s].a == p || !inside[g_.springs[s].a])) springs.push_back(s);
+        return springs;
+    }
+
+    /// Whether a patch of the window, or of chart Y, overlaps another patch of `grp` (the
+    /// charts X and Y) that the trial may have moved against it (the control points' box of a
+    /// texture holds it, so only pairs whose boxes meet are outlined).
+    bool overlapsNear(const std::vector<int>& grp, const std::vector<char>& window, int Y, bool yMoved) const {
+        const int m = static_cast<int>(grp.size());
+        std::vector<Box2> hull(m);
+        for (int i = 0; i < m; ++i) hull[i] = hullOf(grown[grp[i]]);
+        // The pairs the trial may have changed, each once: a window patch's with any other,
+        // and (Y moved rigidly) Y's with X's: O(moved × chart), not O(chart²).
+        std::vector<std::pair<int, int>> pairs;
+        auto add = [&](int i, int j) {
+            if (hull[i].overlaps(hull[j])) pairs.emplace_back(grp[i], grp[j]);
+        };
+        for (int i = 0; i < m; ++i) {
+            const bool yi = compOf_[grp[i]] == Y;
+            if (!window[grp[i]] && !(yi && yMoved)) continue;
+            for (int j = 0; j < m; ++j) {
+                if (j == i) continue;
+                const bool yj = compOf_[grp[j]] == Y;
+                if (window[grp[i]]) {
+                    if (!window[grp[j]] || j > i) add(i, j);
+                } else if (yMoved && yi && !yj && !window[grp[j]]) {
+                    add(i, j);
+                }
+            }
+        }
+        return !checks_.overlapping(grown, pairs).empty();
+    }
+
+    const ChartInputs& in_;
+    const SeamGraph& g_;
+    const AdjustContext& actx_;
+    RigidPlacement& S_;
+    ChartChecks& checks_;
+    ChartResult& out_;
+    const int n_;
+    const RotationBound bound_;
+    std::vector<RigidEnergy> energy_;  ///< per patch, independent of where it lies
+    std::vector<int> orientation_;     ///< per patch, as placed
+    std::vector<int> compOf_;          ///< per patch: its chart, labelled by its lowest patch
+    std::vector<std::vector<int>> memberOf_;  ///< per chart label: its patches, sorted
+    std::vector<long> version_;
+    std::vector<Failed> failed_;
+    std::size_t batchSize_ = 1;
+    std::vector<Scratch> scratch_;
+    std::vector<char> claimed_;  ///< per chart label: a seam of the batch forming may change it
+};
+
+}  // namespace
+
+std::vector<TextureSurface> growCharts(const ChartInputs& in, const AdjustContext& actx, RigidPlacement& S,
+                                       ChartChecks& checks, ChartResult& out) {
+    const SeamGraph& g = in.g;
+    const std::vector<int> order = growingOrder(g, S, out);
+    Grower grower(in, actx, S, checks, out);
+    grower.grow(order);
+    for (int k = 0; k < static_cast<int>(g.springs.size()); ++k)
         if (S.active[k]) {
-            out.stats.longestRemainingRatio = std::max(out.stats.longestRemainingRatio, ratioOf(k));
+            out.stats.longestRemainingRatio = std::max(out.stats.longestRemainingRatio, S.ratio(g, k));
             out.stats.longestRemaining = std::max(out.stats.longestRemaining, (S.end(g, k, true) - S.end(g, k, false)).norm());
         }
-    for (int k = 0; k < ns; ++k) out.stats.cuts += out.seamStates[k] == SeamState::CutSegmentation;
+    for (int k = 0; k < static_cast<int>(g.seams.size()); ++k)
+        out.stats.cuts += out.seamStates[k] == SeamState::CutSegmentation;
     out.stats.relaxations = S.relaxations;
-    return grown;
+    return std::move(grower.grown);
 }
 
 }  // namespace nurbs_atlas::detail
