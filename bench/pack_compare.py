@@ -19,6 +19,9 @@ sys.path.insert(0, HERE)
 sys.path.insert(0, os.path.join(HERE, "..", "blender_tests"))
 import harness  # noqa: E402
 
+import blender_uv  # noqa: E402
+import measure  # noqa: E402
+
 MARGIN = 4 / 2048
 RESOLUTION = 4  # tessellation samples per knot span: the outlines, not the texture, matter here
 
@@ -36,14 +39,21 @@ def efficiency(mesh, layer):
 
 
 def models(nat, folder):
-    yield "demo", nat.demo_model()
+    """(name, model, mesh): the mesh the benchmark measures on, watertight so that a chart is
+    one UV island (a CAD model's Open CASCADE mesh; NURBS patches on a grid per knot span)."""
+    def grid(model):
+        return {k: np.asarray(v) for k, v in nat.tessellate(model, RESOLUTION).items()}
+    model = nat.demo_model()
+    yield "demo", model, grid(model)
     for name in ("teapot.bpt", "teacup.bpt", "teaspoon.bpt"):
         path = os.path.join(folder, name)
         if os.path.exists(path):
-            yield os.path.splitext(name)[0], nat.split_closed_patches(nat.read_bpt(path), 4)[0]
+            model = nat.split_closed_patches(nat.read_bpt(path), 4)[0]
+            yield os.path.splitext(name)[0], model, grid(model)
     for name in sorted(os.listdir(folder)):
         if name.lower().endswith((".stp", ".step", ".igs", ".iges")):
-            yield os.path.splitext(name)[0], nat.read_cad(os.path.join(folder, name)).model
+            cad = nat.read_cad(os.path.join(folder, name))
+            yield os.path.splitext(name)[0], cad.model, {k: np.asarray(v) for k, v in cad.tessellate(1e-3).items()}
 
 
 def main():
@@ -56,16 +66,17 @@ def main():
     nat = native()
     folder = os.path.join(HERE, "..", "..", "shared", "data", "models")
     rows = []
-    for name, model in models(nat, folder):
+    for name, model, mesh in models(nat, folder):
         atlas = nat.build_atlas(model, strictness="none")
-        mesh = {k: np.asarray(v) for k, v in atlas.mesh(model, RESOLUTION).items()}
         textures = atlas.texture_set()
         tris = wound_triangles(mesh["triangles"].astype(np.int64), mesh["triangle_patch"], textures.orientation())
-        me = build_mesh(bpy, name, mesh["positions"], mesh["parameters"], mesh["uvs"], tris,
-                        mesh["triangle_patch"].astype(np.int32))
+        uvs = textures.evaluate(mesh["vertex_patch"].astype(np.int32), mesh["parameters"])
+        me = build_mesh(bpy, name, mesh["positions"], mesh["parameters"], uvs, tris, mesh["triangle_patch"].astype(np.int32))
         ob = bpy.data.objects.new(name, me)
         bpy.context.scene.collection.objects.link(ob)
         ours = efficiency(me, "NURBS Atlas")
+        _, welded, corner_uv = blender_uv.corner_arrays(me)
+        islands = int(measure.islands(welded, corner_uv, 1e-5).max()) + 1
         bpy.context.view_layer.objects.active = ob
         ob.select_set(True)
         bpy.ops.object.mode_set(mode='EDIT')
@@ -78,11 +89,12 @@ def main():
         seconds = time.perf_counter() - t0
         bpy.ops.object.mode_set(mode='OBJECT')
         theirs = efficiency(me, "NURBS Atlas")
-        row = {"model": name, "patches": model.patch_count, "charts": atlas.summary["charts"], "ours": ours,
+        row = {"model": name, "patches": model.patch_count, "charts": atlas.summary["charts"], "islands": islands,
+               "ours": ours,
                "ours_reported": atlas.summary["packing_efficiency"], "ours_seconds": atlas.summary["seconds"]["pack"],
                "blender": theirs, "blender_seconds": seconds}
         rows.append(row)
-        print(f"{name}: {row['charts']} charts, ours {ours:.3f} ({row['ours_seconds']:.2f} s), "
+        print(f"{name}: {row['charts']} charts ({islands} UV islands), ours {ours:.3f} ({row['ours_seconds']:.2f} s), "
               f"Blender {bpy.app.version_string} {theirs:.3f} ({seconds:.2f} s)", flush=True)
         bpy.data.objects.remove(ob)
         bpy.data.meshes.remove(me)
@@ -92,10 +104,12 @@ def main():
     lines = [f"# Packing: ours against Blender {bpy.app.version_string}'s Pack Islands on the same charts", "",
              "Pack Islands: exact shapes (concave), any rotation, margin 4/2048 as a fraction, on our atlas's UV "
              "layer as the add-on writes it. Efficiency: the charts' UV area over the square of the layout's "
-             "larger side.", "",
-             "| model | patches | charts | ours | ours (s) | Blender | Blender (s) |", "|---|---|---|---|---|---|---|"]
+             "larger side. Blender packs UV islands: where a chart's mesh is not joined across a sewn seam it "
+             "gets more islands than we have charts, and packs smaller pieces.", "",
+             "| model | patches | charts | UV islands | ours | ours (s) | Blender | Blender (s) |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r['model']} | {r['patches']} | {r['charts']} | {r['ours']:.3f} | {r['ours_seconds']:.2f} | "
+        lines.append(f"| {r['model']} | {r['patches']} | {r['charts']} | {r['islands']} | {r['ours']:.3f} | {r['ours_seconds']:.2f} | "
                      f"{r['blender']:.3f} | {r['blender_seconds']:.2f} |")
     med = lambda k: float(np.median([r[k] for r in rows])) if rows else 0.0  # noqa: E731
     lines += ["", f"Median: ours {med('ours'):.3f}, Blender {med('blender'):.3f}; ours at least Blender's on "
