@@ -769,6 +769,22 @@ int runDemo(const Args& a) {
 }  // namespace
 
 namespace {
+/// Whether runArgs runs this command line's work in a contained child process (a command on
+/// a CAD file): then only its waiting runs in the caller.
+bool containedCommand(const std::string& command, const std::vector<std::string>& positional) {
+#ifdef NURBS_ATLAS_HAS_CAD
+    if (command == "atlas" || command == "pattern" || command == "flatten" || command == "bench-charts" ||
+        command == "read-cad" || command == "mesh-brep")
+        return std::any_of(positional.begin(), positional.end(), [](const std::string& f) { return isCadFile(f); });
+#endif
+    return false;
+}
+bool containedCommand(const std::vector<std::string>& arguments) {
+    std::vector<char*> v = {const_cast<char*>("nurbs-atlas")};
+    for (const auto& x : arguments) v.push_back(const_cast<char*>(x.c_str()));
+    const Args a = parse(static_cast<int>(v.size()), v.data());
+    return containedCommand(a.command, a.positional);
+}
 int reported(const std::function<int()>& f);
 int dispatch(const Args& args, int argc, char** argv);
 /// Runs one command line: a CAD job contained in a child process, any other directly.
@@ -799,7 +815,7 @@ int main(int argc, char** argv) {
                 return 2;
             }
             return runArgs(request, n, v.data());
-        });
+        }, [](const std::vector<std::string>& arguments) { return containedCommand(arguments); });
     return runArgs(args, argc, argv);
 }
 
@@ -809,8 +825,7 @@ int runArgs(const Args& args, int argc, char** argv) {
 #ifdef NURBS_ATLAS_HAS_CAD
         // A CAD file is read (and the job run) in a child process: a file that crashes or
         // hangs Open CASCADE ends with a message and exit code 1, never by a signal.
-        if (args.command == "atlas" || args.command == "pattern" || args.command == "flatten" || args.command == "bench-charts" ||
-            args.command == "read-cad" || args.command == "mesh-brep") {
+        if (containedCommand(args.command, args.positional)) {
             for (const auto& file : args.positional)
                 if (isCadFile(file)) {
                     cli::ContainLimits limits;

@@ -35,12 +35,49 @@ bool writeAll(int fd, const std::string& s) {
     return true;
 }
 
-/// Runs one request in a fork; returns (exit code, signal, stderr text).
-void answer(const std::vector<std::string>& arguments, const std::function<int(const std::vector<std::string>&)>& run) {
+/// Runs `run(arguments)` in this process with stdout discarded and stderr into a file, which
+/// it returns as text: for a job that forks for its risky part itself (one fork instead of two).
+std::string runHere(const std::vector<std::string>& arguments, const std::function<int(const std::vector<std::string>&)>& run,
+                    int& code) {
+    char name[] = "/tmp/nurbs_atlas_serve_XXXXXX";
+    const int file = mkstemp(name);
+    if (file < 0) {
+        code = 1;
+        return std::string("nurbs-atlas serve: mkstemp: ") + std::strerror(errno) + "\n";
+    }
+    unlink(name);
+    std::cout.flush();
+    std::cerr.flush();
+    std::fflush(nullptr);
+    const int out = dup(STDOUT_FILENO), err = dup(STDERR_FILENO), null = open("/dev/null", O_WRONLY);
+    dup2(null, STDOUT_FILENO);
+    dup2(file, STDERR_FILENO);
+    close(null);
+    code = run(arguments);
+    std::cout.flush();
+    std::cerr.flush();
+    std::fflush(nullptr);
+    dup2(out, STDOUT_FILENO);
+    dup2(err, STDERR_FILENO);
+    close(out);
+    close(err);
+    std::string text;
+    char buf[65536];
+    lseek(file, 0, SEEK_SET);
+    for (ssize_t n; (n = read(file, buf, sizeof buf)) > 0;) text.append(buf, static_cast<std::size_t>(n));
+    close(file);
+    return text;
+}
+
+/// Runs one request (in a fork unless it contains itself) and answers it.
+void answer(const std::vector<std::string>& arguments, const std::function<int(const std::vector<std::string>&)>& run,
+            bool containsItself) {
     int err[2];
     std::string text;
     int code = 1, sig = 0;
-    if (pipe(err) != 0) {
+    if (containsItself) {
+        text = runHere(arguments, run, code);
+    } else if (pipe(err) != 0) {
         text = std::string("nurbs-atlas serve: pipe: ") + std::strerror(errno) + "\n";
     } else {
         std::fflush(nullptr);
@@ -86,11 +123,13 @@ void answer(const std::vector<std::string>& arguments, const std::function<int(c
 
 }  // namespace
 
-int serve(const std::function<int(const std::vector<std::string>&)>& run) {
+int serve(const std::function<int(const std::vector<std::string>&)>& run,
+          const std::function<bool(const std::vector<std::string>&)>& containsItself) {
     std::string line;
     while (std::getline(std::cin, line)) {
         if (line.empty()) continue;
-        answer(splitTabs(line), run);
+        const std::vector<std::string> arguments = splitTabs(line);
+        answer(arguments, run, containsItself(arguments));
     }
     return 0;
 }

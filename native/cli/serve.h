@@ -3,7 +3,7 @@
 /// `nurbs-atlas serve`: the command line kept running for a host (the Blender add-on) that
 /// reads many CAD files. Loading Open CASCADE's libraries costs a new process about 65 ms,
 /// more than reading a small file; a server pays it once, and runs each request in a fork
-/// of itself, so a file that crashes Open CASCADE takes down only that fork.
+/// (or a job that contains itself), so a file that crashes Open CASCADE takes down only that fork.
 ///
 /// Protocol on stdin/stdout, one request at a time: a request is one line, the command's
 /// arguments separated by tabs (no tab or newline inside an argument); the answer is a line
@@ -16,8 +16,10 @@
 
 namespace nurbs_atlas::cli {
 
-/// Serves requests until stdin closes; `run(arguments)` runs one in the fork and returns its
-/// exit code. Returns 0.
-int serve(const std::function<int(const std::vector<std::string>&)>& run);
+/// Serves requests until stdin closes; `run(arguments)` runs one and returns its exit code:
+/// in a fork, or, where `containsItself(arguments)` (a job that forks for its risky part,
+/// runContained), in the server with its stdout discarded and its stderr kept. Returns 0.
+int serve(const std::function<int(const std::vector<std::string>&)>& run,
+          const std::function<bool(const std::vector<std::string>&)>& containsItself);
 
 }  // namespace nurbs_atlas::cli
