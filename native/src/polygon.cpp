@@ -30,18 +30,22 @@ Box2 regionBox(const Region2& region) {
     return b;
 }
 
+namespace {
+
+/// Whether edge a–b crosses the ray from p towards +x (the even-odd test's step).
+bool crossesRay(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& p) {
+    if ((a.y() > p.y()) == (b.y() > p.y())) return false;
+    return p.x() < a.x() + (p.y() - a.y()) / (b.y() - a.y()) * (b.x() - a.x());
+}
+
+}  // namespace
+
 bool insideRegion(const Region2& region, const Eigen::Vector2d& p) {
     bool in = false;
     for (const auto& l : region) {
         const std::size_t n = l.size();
-        for (std::size_t i = 0, j = n - 1; i < n; j = i++) {
-            const auto& a = l[i];
-            const auto& b = l[j];
-            if ((a.y() > p.y()) != (b.y() > p.y())) {
-                const double x = a.x() + (p.y() - a.y()) / (b.y() - a.y()) * (b.x() - a.x());
-                if (p.x() < x) in = !in;
-            }
-        }
+        for (std::size_t i = 0, j = n - 1; i < n; j = i++)
+            if (crossesRay(l[i], l[j], p)) in = !in;
     }
     return in;
 }
@@ -119,15 +123,9 @@ public:
         if (p.y() < box.lo.y() || p.y() > box.hi.y()) return false;
         const int y = std::clamp(static_cast<int>((p.y() - box.lo.y()) * scale_.y()), 0, ny_ - 1);
         bool in = false;
-        for (int e : rows_[y]) {
-            // insideRegion walks each loop's edges from a vertex to the one before it.
-            const Eigen::Vector2d& a = edges[e].b;
-            const Eigen::Vector2d& b = edges[e].a;
-            if ((a.y() > p.y()) != (b.y() > p.y())) {
-                const double x = a.x() + (p.y() - a.y()) / (b.y() - a.y()) * (b.x() - a.x());
-                if (p.x() < x) in = !in;
-            }
-        }
+        // insideRegion walks each loop's edges from a vertex to the one before it.
+        for (int e : rows_[y])
+            if (crossesRay(edges[e].b, edges[e].a, p)) in = !in;
         return in;
     }
 

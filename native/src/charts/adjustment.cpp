@@ -94,19 +94,19 @@ Adjusted adjustTextures(const AdjustContext& ac, const std::vector<char>& active
         const int nc = T.countU * T.countV;
         std::vector<Eigen::Triplet<double>> trip;
         std::vector<std::pair<int, double>> row;
-        for (int r = 0; r < ms; ++r) {
-            const Spring& sp = g.springs[R.sewn[r].first];
-            const Eigen::Vector2d uv = R.sewn[r].second ? sp.uvA : sp.uvB;
-            rationalBasisRow(T, uv.x(), uv.y(), row);
+        auto addRow = [&](int r) {
             for (const auto& [col, v] : row) trip.emplace_back(r, col, v);
+            row.clear();
+        };
+        for (int r = 0; r < ms; ++r) {
+            ac.rows->appendRow(R.sewn[r].first, R.sewn[r].second, 0, 1.0, row);
+            addRow(r);
         }
         // Rows Δ(uvA) − Δ(uvB) = 0 across a self seam.
         for (int r = ms; r < m; ++r) {
-            const Spring& sp = g.springs[R.self[r - ms]];
-            rationalBasisRow(T, sp.uvA.x(), sp.uvA.y(), row);
-            for (const auto& [col, v] : row) trip.emplace_back(r, col, v);
-            rationalBasisRow(T, sp.uvB.x(), sp.uvB.y(), row);
-            for (const auto& [col, v] : row) trip.emplace_back(r, col, -v);
+            ac.rows->appendRow(R.self[r - ms], true, 0, 1.0, row);
+            ac.rows->appendRow(R.self[r - ms], false, 0, -1.0, row);
+            addRow(r);
         }
         R.B.resize(m, nc);
         R.B.setFromTriplets(trip.begin(), trip.end());
