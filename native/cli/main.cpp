@@ -779,11 +779,13 @@ bool containedCommand(const std::string& command, const std::vector<std::string>
 #endif
     return false;
 }
-bool containedCommand(const std::vector<std::string>& arguments) {
-    std::vector<char*> v = {const_cast<char*>("nurbs-atlas")};
+/// A server request as a command line: `program`, then `arguments` (which it points into),
+/// then a null.
+std::vector<char*> commandLine(char* program, const std::vector<std::string>& arguments) {
+    std::vector<char*> v = {program};
     for (const auto& x : arguments) v.push_back(const_cast<char*>(x.c_str()));
-    const Args a = parse(static_cast<int>(v.size()), v.data());
-    return containedCommand(a.command, a.positional);
+    v.push_back(nullptr);
+    return v;
 }
 int reported(const std::function<int()>& f);
 int dispatch(const Args& args, int argc, char** argv);
@@ -804,18 +806,22 @@ int main(int argc, char** argv) {
 #endif
     const Args args = parse(argc, argv);
     if (args.command == "serve")
-        return cli::serve([&](const std::vector<std::string>& arguments) {
-            std::vector<char*> v = {argv[0]};
-            for (const auto& x : arguments) v.push_back(const_cast<char*>(x.c_str()));
-            v.push_back(nullptr);
-            const int n = static_cast<int>(v.size()) - 1;
-            const Args request = parse(n, v.data());
-            if (request.command == "serve") {
-                std::cerr << "nurbs-atlas: serve: a request cannot be another server\n";
-                return 2;
-            }
-            return runArgs(request, n, v.data());
-        }, [](const std::vector<std::string>& arguments) { return containedCommand(arguments); });
+        return cli::serve(
+            [&](const std::vector<std::string>& arguments) {
+                std::vector<char*> v = commandLine(argv[0], arguments);
+                const int n = static_cast<int>(v.size()) - 1;
+                const Args request = parse(n, v.data());
+                if (request.command == "serve") {
+                    std::cerr << "nurbs-atlas: serve: a request cannot be another server\n";
+                    return 2;
+                }
+                return runArgs(request, n, v.data());
+            },
+            [&](const std::vector<std::string>& arguments) {
+                std::vector<char*> v = commandLine(argv[0], arguments);
+                const Args request = parse(static_cast<int>(v.size()) - 1, v.data());
+                return containedCommand(request.command, request.positional);
+            });
     return runArgs(args, argc, argv);
 }
 
