@@ -93,14 +93,23 @@ def read_mesh(path):
     return out
 
 
+def _stop_if(name, start, timeout, cancelled):
+    """CadReadError when the read was cancelled or has run past its time limit."""
+    if cancelled is not None and cancelled():
+        raise CadReadError(f"{name}: reading cancelled")
+    if timeout and time.monotonic() - start > timeout:
+        raise CadReadError(f"{name}: the reader took longer than {timeout:g} s and was stopped")
+
+
 class _Server:
     """The reader kept running (``nurbs-atlas serve``, native/cli/serve.h): it loads Open
-    CASCADE once, and each request runs in a fork of it, so a read costs no process start.
-    Killed with every request it was running when one is cancelled or overruns its time
-    limit (its own session, so the whole group goes); started again for the next."""
+    CASCADE once, and each read's work runs in a child of it, so a read costs no process
+    start. Killed with every request it was running when one is cancelled or overruns its
+    time limit (its own session, so the whole group goes); started again for the next."""
 
     def __init__(self):
         self.process = None
+        self.command = None
         self.lock = threading.Lock()
 
     def start(self, command):
@@ -152,10 +161,7 @@ class _Server:
                             self.stop()
                             return None
                         data += chunk
-                    if cancelled is not None and cancelled():
-                        raise CadReadError(f"{name}: reading cancelled")
-                    if timeout and time.monotonic() - start > timeout:
-                        raise CadReadError(f"{name}: the reader took longer than {timeout:g} s and was stopped")
+                    _stop_if(name, start, timeout, cancelled)
             except BaseException:
                 self.stop()
                 raise
@@ -195,10 +201,7 @@ def _run_alone(argv, name, timeout, cancelled, poll):
                 if not data:
                     break  # the child has exited (or closed its stderr): wait for it below
                 chunks.append(data)
-            if cancelled is not None and cancelled():
-                raise CadReadError(f"{name}: reading cancelled")
-            if timeout and time.monotonic() - start > timeout:
-                raise CadReadError(f"{name}: the reader took longer than {timeout:g} s and was stopped")
+            _stop_if(name, start, timeout, cancelled)
         code = child.wait()
     except BaseException:
         child.kill()
