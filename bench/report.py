@@ -171,6 +171,13 @@ def _overlaps(row):
     return f"{row['overlaps_within']}/{row['overlaps_between']}"
 
 
+def _table_section(title, intro, columns):
+    """The lines that open a report section holding one table: its heading, a paragraph
+    (or none) and the table's header row and rule."""
+    return (["", f"## {title}", ""] + ([intro, ""] if intro else []) +
+            ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)])
+
+
 def markdown(bench):
     mach = bench["machine"]
     lines = [
@@ -273,21 +280,24 @@ def markdown(bench):
                              f"{p['flipped']} | {_f(p['seconds']['flatten'], 2)} | {_f(p['seconds']['total'], 2)} | "
                              f"{_f(m['ours']['seconds']['total'], 2)} |")
     if bench.get("cad_import"):
-        lines += ["", "## CAD import in a child process (best of three)", "",
-                  "The add-on reads a CAD file with `nurbs-atlas read-cad` in a child process, so that Open CASCADE's "
-                  "faults on a damaged file cannot take Blender down; against the same work in Blender's process:", "",
-                  "| model | in-process (s) | child process (s) | overhead |", "|---|---|---|---|"]
+        lines += _table_section(
+            "CAD import in a child process (best of three)",
+            "The add-on reads a CAD file through its reader server (`nurbs-atlas serve`: each read's work in a "
+            "contained child process), so that Open CASCADE's faults on a damaged file cannot take Blender down; "
+            "against the same work in Blender's process:",
+            ("model", "in-process (s)", "child process (s)", "overhead"))
         for r in bench["cad_import"]:
             lines.append(f"| {r['model']} | {_f(r['in_process'], 3)} | {_f(r['child'], 3)} | "
                          f"{100 * r['overhead']:+.0f} % |")
     dense_rows = [m for m in bench["models"] if "dense" in m]
     if dense_rows:
-        lines += ["", f"## Where an artist paints: a tessellation of at least {bench['paint_triangles']:,} triangles", "",
-                  "The same model tessellated for painting; ours is the atlas (which does not depend on the mesh) plus "
-                  "its texture NURBS evaluated at the mesh's vertices, Blender's is its unwrap of that mesh plus Pack "
-                  "Islands (angle based with seams at our charts, and Smart UV Project).", "",
-                  "| model | triangles | ours (s) | ours L2 | ABF + pack (s) | ABF L2 | Smart UV + pack (s) | Smart UV islands "
-                  "| Smart UV L2 | ours against ABF |", "|---|---|---|---|---|---|---|---|---|---|"]
+        lines += _table_section(
+            f"Where an artist paints: a tessellation of at least {bench['paint_triangles']:,} triangles",
+            "The same model tessellated for painting; ours is the atlas (which does not depend on the mesh) plus "
+            "its texture NURBS evaluated at the mesh's vertices, Blender's is its unwrap of that mesh plus Pack "
+            "Islands (angle based with seams at our charts, and Smart UV Project).",
+            ("model", "triangles", "ours (s)", "ours L2", "ABF + pack (s)", "ABF L2", "Smart UV + pack (s)",
+             "Smart UV islands", "Smart UV L2", "ours against ABF"))
         for m in dense_rows:
             d = m["dense"]
             o, a, sm = d["ours"], d["blender_abf"], d["blender_smart"]
@@ -297,11 +307,11 @@ def markdown(bench):
                          f"{a['seconds']:.2f} | {_f(a['l2_stretch'], 4)} | {sm['seconds']:.2f} | {sm['charts']} | "
                          f"{_f(sm['l2_stretch'], 4)} | {versus} |")
     if bench.get("solvers"):
-        lines += ["", "## Flattening solvers on the teapot (`nurbs-atlas bench-flatten`, one core)", "",
-                  "Newton's time is the best of three runs, the paper solver's of one. Where both end in folded local "
-                  "minima (fold prevention off), which one is lower depends on the path each takes.", "",
-                  "| mode | paper (ms/patch) | Newton mean / median (ms/patch) | speed-up | Newton's energy ≤ paper's |",
-                  "|---|---|---|---|---|"]
+        lines += _table_section(
+            "Flattening solvers on the teapot (`nurbs-atlas bench-flatten`, one core)",
+            "Newton's time is the best of three runs, the paper solver's of one. Where both end in folded local "
+            "minima (fold prevention off), which one is lower depends on the path each takes.",
+            ("mode", "paper (ms/patch)", "Newton mean / median (ms/patch)", "speed-up", "Newton's energy ≤ paper's"))
         for r in bench["solvers"]:
             lines.append(f"| {r['mode']} | {r['paper_ms']:.0f} | {r['newton_ms']:.2f} / {r['newton_median_ms']:.2f} | "
                          f"{r['speedup']:.0f}× | {r['newton_lower']}/{r['patches']} |")
@@ -344,8 +354,8 @@ def markdown(bench):
         lines.append("Fitted exponents per stage: " + ", ".join(f"{k} {v:.2f}" for k, v in sc["exponent_stage"].items()))
     cn = bench.get("cancel")
     if cn and cn["rows"]:
-        lines += ["", f"## Cancellation (`sheet:{cn['patches']}`, cancelled at several moments, one run each)", "",
-                  "| cancelled at (s) | stage | returned after (ms) | raised Cancelled |", "|---|---|---|---|"]
+        lines += _table_section(f"Cancellation (`sheet:{cn['patches']}`, cancelled at several moments, one run each)",
+                                None, ("cancelled at (s)", "stage", "returned after (ms)", "raised Cancelled"))
         for r in cn["rows"]:
             if "latency" in r:
                 lines.append(f"| {r['at']:.2f} | {r['stage']} | {r['latency'] * 1e3:.0f} | {r['cancelled']} |")
