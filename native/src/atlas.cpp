@@ -46,7 +46,10 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
     stage("fitting");
     t = Clock::now();
     std::vector<FitResult> fits(n);
-    parallelFor(n, threads, context, [&](int p) { fits[p] = fitTextureSurface(model.patches[p], flats[p], options.fit); });
+    parallelFor(n, threads, context, [&](int p) {
+        fits[p] = fitTextureSurface(model.patches[p], flats[p], options.fit);
+        refineFolded(model.patches[p], options.flatten, options.fit, flats[p], fits[p]);
+    });
     if (context) context->throwIfCancelled();
     out.seconds.fit = since(t);
     if (context) context->advance(n);
