@@ -1,6 +1,6 @@
 """Every CAD model in ../shared/data/models through Blender, as a user would: File ›
-Import › CAD model, then Generate Atlas. Skipped (and said so) where ../shared is absent;
-the embedded parts of test_cad.py cover the same paths everywhere.
+Import › CAD model, then Generate Atlas. Fails where ../shared is absent (CI always has
+it); the embedded parts of test_cad.py cover the same paths without it.
 
 Per model it checks that the face count is Open CASCADE's (faces read, whole or in the
 pieces of a closed face, + skipped faces),
@@ -30,18 +30,10 @@ nat = native()
 MODELS = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", "..", "shared", "data", "models"))
 
 # Known shortfalls with the add-on's defaults (weak strictness along +Z): overlapping
-# triangle pairs within charts, flipped triangles and faces skipped. These may not get worse;
-# a model not listed must be clean.
-KNOWN = {
-    # Faces still skipped, each reported with its reason. With closed faces cut into quarter
-    # turns, two of Open CASCADE's mesh triangles count: abc's is a needle (two nodes 4e-4 mm
-    # apart) at a cut of face 70, overlapping its sewn neighbour by 1e-4 of its own tiny area;
-    # trj3's has its three nodes on one boundary edge of face 17's fourth piece, so no area in
-    # (u,v) and a UV sign that is noise.
-    "bug32596_abc_0_13.step": {"overlaps": 1, "flipped": 0, "skipped": 3},
-    "nist_ctc_02_asme1_ap242-e2.stp": {"overlaps": 0, "flipped": 0, "skipped": 1},
-    "trj3_s1-id-203.stp": {"overlaps": 0, "flipped": 1, "skipped": 2},
-}
+# triangle pairs within charts, flipped triangles and faces skipped, per model. These may
+# not get worse; a model not listed must be clean. None is listed: every face of every
+# shared model reads, and every atlas is clean.
+KNOWN = {}
 # Edges of the imported mesh that two triangles run the same way (faces wound against each
 # other) with every face wound by its B-rep orientation: these files keep some, which may not
 # grow; every other model must have none. trj3's are where two bodies touch (foot_front's faces
@@ -110,8 +102,7 @@ c = harness.Checks()
 table = []
 names = sorted(n for n in os.listdir(MODELS) if os.path.splitext(n)[1].lower() in (".stp", ".step", ".igs", ".iges")) \
     if os.path.isdir(MODELS) else []
-if not names:
-    print(f"SKIPPED: {MODELS} not found (the embedded parts of test_cad.py cover these paths)")
+c.check(bool(names), f"the shared CAD models in {MODELS} (CI always has ../shared)")
 for name in names:
     c.run(run_model, name, table)
 for row in table:

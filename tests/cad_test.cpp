@@ -14,6 +14,7 @@
 #include "nurbs_atlas/cad.h"
 #include "nurbs_atlas/pattern.h"
 #include "nurbs_atlas/seams.h"
+#include "nurbs_atlas/texture_fit.h"
 #include "pattern_checks.h"
 
 using namespace nurbs_atlas;
@@ -432,6 +433,38 @@ TEST_CASE("small shared CAD models give clean atlases", "[cad][shared]") {
         checkSharedCad(name);
 }
 
+// abc's faces 4, 12 and 66, NIST's face 54 and trj3's faces 41 and 42 were skipped (trims
+// crossing near a vertex, curves moved a period across a pole, a pole walked backwards,
+// pcurves the NURBS conversion broke on periodic B-splines); the soapbox's faces 61, 62, 65
+// and 66, with a slot narrower than a grid cell, folded (L2 up to 1.99).
+TEST_CASE("shared CAD models: every face reads, and the faces that were skipped or folded flatten within 5 %",
+          "[cad][shared]") {
+    const std::vector<std::pair<const char*, std::set<int>>> cases = {
+        {"bug32596_abc_0_13.step", {4, 12, 66}},
+        {"nist_ctc_02_asme1_ap242-e2.stp", {54}},
+        {"trj3_s1-id-203.stp", {41, 42}},
+        {"ec_soapbox-A.stp", {61, 62, 65, 66}}};
+    for (const auto& [name, faces] : cases) {
+        const CadImport cad = readCad(fixtures::sharedModel(name));
+        INFO(name << ": " << cad.skipped.size() << " skipped"
+                  << (cad.skipped.empty() ? "" : ", first " + cad.skipped[0].reason));
+        CHECK(cad.skipped.empty());
+        Model some;
+        for (const Patch& p : cad.model.patches)
+            if (faces.count(p.sourceId)) some.patches.push_back(p);
+        std::set<int> seen;
+        for (const Patch& p : some.patches) seen.insert(p.sourceId);
+        CHECK(seen == faces);
+        const ModelTexture t = textureModel(some);
+        for (std::size_t i = 0; i < some.patches.size(); ++i) {
+            INFO(some.patches[i].name << ": L2 " << t.patches[i].metrics.l2Stretch << ", "
+                                      << t.patches[i].metrics.foldovers << " folded samples");
+            CHECK(t.patches[i].metrics.l2Stretch <= 1.05);
+            CHECK(t.patches[i].metrics.foldovers == 0);
+        }
+    }
+}
+
 // Face 105 (patch 104) has a collapsed edge at u = 0; Open CASCADE's mesh puts a sliver
 // triangle next to it (3D area 3e-4 in a part 200 long) whose UV image, 2e-11 in area,
 // comes out reversed although the texture keeps its orientation on every quadrature node and
@@ -516,6 +549,96 @@ TEST_CASE("regression: a trim gap along a pole is joined by a line along the pol
     detail::tidyTrims(q, false, false, 0, 1, 0, 1, 0.0);
     REQUIRE(q.trims[0].curves.size() == 4);
     CHECK(q.trims[0].curves[3].points.back() == Eigen::Vector2d(0.2, 0));
+}
+
+namespace {
+
+/// The fuselage-nose fixture of the test above: its edge u = 0 is one point (a pole).
+Patch nosePatch() {
+    return fixtures::patchOf(fixtures::bicubic([](double u, double v) {
+        const double a = 0.5 * M_PI * v;
+        return Eigen::Vector3d(u * std::cos(a), u * std::sin(a), 0.3 * u);
+    }), "nose");
+}
+
+NurbsCurve2 lineCurve(Eigen::Vector2d a, Eigen::Vector2d b) {
+    NurbsCurve2 c;
+    c.order = 2;
+    c.knots = {0, 0, 1, 1};
+    c.points = {a, b};
+    return c;
+}
+
+}  // namespace
+
+TEST_CASE("regression: tidyTrims turns a pole edge walked backwards", "[cad]") {
+    // abc's face 12, whose curves were moved a period along a pole, is in the shared-model
+    // test ("every face reads"): loops made up here to show it were mended by the loop's
+    // centring by chance.
+    TrimLoop loop;
+    loop.outer = true;
+    // NIST's face 54 (a sphere's lune): its wire walked the pole edge from the end it
+    // should arrive at, so the loop ran back and forth along the pole and crossed itself.
+    Patch q = nosePatch();
+    loop.curves = {lineCurve({0, 0}, {1, 0}), lineCurve({1, 0}, {1, 1}), lineCurve({1, 1}, {0, 1}),
+                   lineCurve({0, 0}, {0, 1})};
+    q.trims = {loop};
+    detail::tidyTrims(q, false, false, 0, 1, 0, 1, 0.0);
+    REQUIRE(q.trims[0].curves.size() == 4);
+    CHECK(q.trims[0].curves[3].points.front() == Eigen::Vector2d(0, 1));
+    CHECK(q.trims[0].curves[3].points.back() == Eigen::Vector2d(0, 0));
+    CHECK(validatePatch(q, 0).empty());
+}
+
+TEST_CASE("regression: two trim curves crossing just before their shared vertex, within tolerance, are cut there",
+          "[cad]") {
+    // abc's faces 4 and 66 were skipped ("its edges cross at ..."): two pcurves nearly
+    // tangent at their vertex cross 0.24 mm before it, an ear 2 µm wide. Here an arch
+    // comes down to the vertex (1, 0) just right of the side going up from it, having
+    // crossed it at v ≈ 0.125: an ear 0.125 long and at most 0.003 wide.
+    Patch p = fixtures::patchOf(fixtures::bicubic([](double u, double v) { return Eigen::Vector3d(u, v, 0.0); }),
+                                "square");
+    const NurbsCurve2 arch = NurbsCurve2::polyline({{0.5, 0}, {0.7, 0.6}, {0.977, 0.2}, {0.998, 0.05}, {1, 0}});
+    TrimLoop loop;
+    loop.outer = true;
+    loop.curves = {lineCurve({0, 0}, {0.5, 0}), arch, lineCurve({1, 0}, {0.9, 1}), lineCurve({0.9, 1}, {0, 1}),
+                   lineCurve({0, 1}, {0, 0})};
+    p.trims = {loop};
+    REQUIRE_FALSE(validatePatch(p, 0).empty());  // the ear crosses
+    Patch narrow = p;
+    detail::tidyTrims(p, false, false, 0, 1, 0, 1, 0.01);  // the face's tolerance covers the ear
+    INFO((validatePatch(p, 0).empty() ? "valid" : validatePatch(p, 0).front().message()));
+    CHECK(validatePatch(p, 0).empty());
+    const Eigen::Vector2d corner = p.trims[0].curves[1].points.back();
+    CHECK(corner == p.trims[0].curves[2].points.front());
+    CHECK(corner.y() == Approx(0.125).margin(0.01));  // the crossing: u = 1 - 0.1 v there
+    CHECK(corner.x() == Approx(1.0 - 0.1 * corner.y()).margin(1e-6));
+    // An ear wider than the tolerance is left to the validation, which refuses it.
+    detail::tidyTrims(narrow, false, false, 0, 1, 0, 1, 1e-9);
+    CHECK(narrow.trims[0].curves[1].points.back() == Eigen::Vector2d(1, 0));
+    CHECK_FALSE(validatePatch(narrow, 0).empty());
+}
+
+TEST_CASE("a sphere's lune wider than the flattening welds at a pole is cut around its poles", "[cad]") {
+    // trj3's face 41 (half a sphere between two meridians, pole to pole) flattened whole
+    // with L2 1.063 and L∞ 14 at its poles; in two pieces each is within 1.005.
+    for (const auto& [degrees, pieces] : std::vector<std::pair<double, std::size_t>>{{184.0, 2}, {100.0, 1}}) {
+        const std::string path = tempPath("lune_" + std::to_string(static_cast<int>(degrees)) + ".brep");
+        detail::writeCadSphereLune(path, degrees);
+        const CadImport cad = readCad(path);
+        INFO(degrees << " degrees: " << cad.model.patches.size() << " pieces");
+        REQUIRE(cad.skipped.empty());
+        CHECK(cad.model.patches.size() == pieces);
+        const AtlasResult atlas = buildAtlas(cad.model);
+        double total = 0.0;
+        for (const AtlasPatch& ap : atlas.patches) {
+            CHECK(ap.metrics.l2Stretch <= 1.05);
+            CHECK(ap.metrics.foldovers == 0);
+            total += ap.metrics.area3D;
+        }
+        CHECK(total == Approx(2.0 * degrees * M_PI / 180.0 * 100.0).epsilon(1e-3));  // 2θr²
+        std::filesystem::remove(path);
+    }
 }
 
 TEST_CASE("regression: seam pcurves broken by the NURBS conversion are rebuilt, every face reads", "[cad]") {

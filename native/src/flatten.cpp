@@ -80,9 +80,6 @@ double energyOf(const std::vector<Spring>& springs, const std::vector<Eigen::Vec
     return e;
 }
 
-/// The widest turn around a pole (radians) at which its grid row is welded to one point.
-constexpr double kWeldPoleAngle = 2.0 * M_PI / 3.0;
-
 /// Grid over the domain, or over the outer trim loop's bounding box; active cells.
 void sampleGrid(const Patch& patch, const FlattenOptions& opt, FlattenResult& r) {
     const NurbsSurface& s = patch.surface;

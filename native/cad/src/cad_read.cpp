@@ -1,10 +1,13 @@
 #include "nurbs_atlas/cad.h"
+#include "nurbs_atlas/flatten.h"
 
 #include <BRepAlgoAPI_Cut.hxx>
 #include <BRepBuilderAPI_NurbsConvert.hxx>
 #include <BRepAdaptor_Curve.hxx>
 #include <BRepAdaptor_Surface.hxx>
 #include <GeomProjLib.hxx>
+#include <GeomAPI_ProjectPointOnCurve.hxx>
+#include <BRepLib.hxx>
 #include <Geom_Surface.hxx>
 #include <Geom2d_Curve.hxx>
 #include <TopTools_MapOfShape.hxx>
@@ -20,6 +23,7 @@
 #include <gp_Trsf.hxx>
 #include <gp_Ax3.hxx>
 #include <Geom_ToroidalSurface.hxx>
+#include <Geom_SphericalSurface.hxx>
 #include <gp_Ax2.hxx>
 #include <TopoDS_Edge.hxx>
 #include <BRepMesh_IncrementalMesh.hxx>
@@ -48,6 +52,7 @@
 #include <STEPControl_Reader.hxx>
 #include <Standard_Failure.hxx>
 #include <TColStd_Array1OfReal.hxx>
+#include <TColStd_Array1OfInteger.hxx>
 #include <TColStd_Array2OfReal.hxx>
 #include <TColgp_Array1OfPnt2d.hxx>
 #include <TColgp_Array2OfPnt.hxx>
@@ -223,21 +228,37 @@ NurbsCurve2 toCurve(const Handle(Geom2d_BSplineCurve) & bc) {
     return c;
 }
 
+/// Whether the isocurve at w across `alongU` (v = w when alongU, u = w otherwise) is one
+/// point over [a0, a1] to `tolerance`, at 9 points: an edge of the domain at a pole.
+bool collapsedAt(const PointFunction& s, bool alongU, double w, double a0, double a1, double tolerance) {
+    const Eigen::Vector3d p0 = alongU ? s(a0, w) : s(w, a0);
+    for (int k = 1; k <= 8; ++k) {
+        const double t = a0 + (a1 - a0) * k / 8.0;
+        if (((alongU ? s(t, w) : s(w, t)) - p0).norm() > tolerance) return false;
+    }
+    return true;
+}
+
+PointFunction pointsOf(const NurbsSurface& s) {
+    return [&s](double u, double v) { return s.evaluatePoint(u, v); };
+}
+
 /// Whether pcurve `pc` on [f, l] lies on the edge: the face's surface at the pcurve
 /// meets the edge's 3D curve at 17 evenly spaced parameters, within `tol`.
 bool pcurveFits(const Handle(Geom2d_Curve)& pc, double f, double l, const BRepAdaptor_Curve& c3,
                 const BRepAdaptor_Surface& surf, double tol) {
     if (pc.IsNull()) return false;
-    // In a direction that does not close, the pcurve spans no more than the surface's
-    // domain (2 % slack, as tidyTrims allows; where it lies is left to tidyTrims, which
-    // moves pcurves a period away back): near a cone's apex, where every u is one point
-    // in 3D, the conversion's pcurves swing across the whole domain — a degree-9 one on
-    // a half cone (NIST face 133) has poles from u = 0.09 to 6.2 and evaluates nearly
-    // inside, but not quite.
+    // The pcurve's poles span no more than the surface's domain, closed or not (2 % slack,
+    // as tidyTrims allows; where it lies is left to tidyTrims, which moves pcurves a
+    // period away back): near a cone's apex, where every u is one point in 3D, the
+    // conversion's pcurves swing across the whole domain — a degree-9 one on a half cone
+    // (NIST face 133) has poles from u = 0.09 to 6.2 and evaluates nearly inside, but not
+    // quite — and on a periodic surface they may wind back and forth over several
+    // periods while every sample lands on the edge (trj3's face 41: poles from u = -1.7
+    // to 7.2 on a period of 2.2).
     const double u0 = surf.FirstUParameter(), u1 = surf.LastUParameter(), v0 = surf.FirstVParameter(),
                  v1 = surf.LastVParameter();
     const double slack = 2e-2 * std::hypot(u1 - u0, v1 - v0);
-    const bool openU = !surf.IsUClosed() && !surf.IsUPeriodic(), openV = !surf.IsVClosed() && !surf.IsVPeriodic();
     Bnd_Box2d span;
     if (auto bs = Handle(Geom2d_BSplineCurve)::DownCast(pc))
         for (int i = 1; i <= bs->NbPoles(); ++i) span.Add(bs->Pole(i));
@@ -249,7 +270,25 @@ bool pcurveFits(const Handle(Geom2d_Curve)& pc, double f, double l, const BRepAd
     }
     double xa, ya, xb, yb;
     span.Get(xa, ya, xb, yb);
-    return !(openU && xb - xa > u1 - u0 + slack) && !(openV && yb - ya > v1 - v0 + slack);
+    return !(xb - xa > u1 - u0 + slack) && !(yb - ya > v1 - v0 + slack);
+}
+
+/// Whether pcurve `pc` on [a, b] lies on the 3D curve `c` (from c(f) to c(l)) in any
+/// parametrisation: the surface at 17 points of the pcurve within `tol` of the curve, and
+/// the pcurve's ends at the curve's ends.
+bool liesOnEdge(const Handle(Geom2d_Curve)& pc, double a, double b, const Handle(Geom_Curve)& c, double f, double l,
+                const BRepAdaptor_Surface& surf, double tol) {
+    if (pc.IsNull() || c.IsNull() || !(b > a)) return false;
+    auto at = [&](double t) {
+        const gp_Pnt2d q = pc->Value(t);
+        return surf.Value(q.X(), q.Y());
+    };
+    if (at(a).Distance(c->Value(f)) > tol || at(b).Distance(c->Value(l)) > tol) return false;
+    for (int k = 1; k < 16; ++k) {
+        GeomAPI_ProjectPointOnCurve onCurve(at(a + (b - a) * k / 16.0), c, f, l);
+        if (onCurve.NbPoints() == 0 || onCurve.LowerDistance() > tol) return false;
+    }
+    return true;
 }
 
 /// Open CASCADE's NURBS conversion (7.6) breaks some pcurves: on faces of periodic
@@ -260,9 +299,13 @@ bool pcurveFits(const Handle(Geom2d_Curve)& pc, double f, double l, const BRepAd
 /// — a seam's from its other pcurve, moved by the period, else by projecting the edge
 /// onto the surface — in the shape itself, so the mesher sees the same trims as we do.
 /// Returns the number of edges rebuilt.
-int repairPcurves(const TopoDS_Face& face, const TopoDS_Face& original, const TopTools_DataMapOfShapeShape& originalEdge,
+int repairPcurves(const TopoDS_Face& orientedFace, const TopoDS_Face& original, const TopTools_DataMapOfShapeShape& originalEdge,
                   double modelSize) {
     int repaired = 0;
+    // Read and written on the face taken forward: BRep_Tool picks a seam's pcurve by the
+    // edge's orientation composed with the face's, BRep_Builder stores them by the edge's
+    // alone.
+    const TopoDS_Face face = TopoDS::Face(orientedFace.Oriented(TopAbs_FORWARD));
     BRepAdaptor_Surface surf(face, Standard_False);
     Handle(Geom_Surface) S = BRep_Tool::Surface(face);  // with the face's location applied
     if (S.IsNull()) return 0;
@@ -278,18 +321,25 @@ int repairPcurves(const TopoDS_Face& face, const TopoDS_Face& original, const To
         Handle(Geom_Curve) C = BRep_Tool::Curve(edge, f3, l3);  // located
         if (C.IsNull()) continue;
         const BRepAdaptor_Curve c3(edge);
-        const double tol = std::max(10.0 * BRep_Tool::Tolerance(edge), 1e-6 * modelSize);
+        // The file's tolerance of the edge: the conversion raises an edge's tolerance to
+        // whatever its broken pcurve misses by (trj3's face 41: 1e-7 became 3.2).
+        const double fileTolerance = originalEdge.IsBound(edge) ? BRep_Tool::Tolerance(TopoDS::Edge(originalEdge.Find(edge)))
+                                                                : BRep_Tool::Tolerance(edge);
+        const double tol = std::max(10.0 * fileTolerance, 1e-6 * modelSize);
+        // The file's own pcurve of the edge on the file's face (null where unknown).
+        auto filePcurve = [&](double& a, double& b) -> Handle(Geom2d_Curve) {
+            if (!originalEdge.IsBound(edge) || original.IsNull()) return nullptr;
+            const TopoDS_Edge e0 = TopoDS::Edge(originalEdge.Find(edge).Oriented(edge.Orientation()));
+            return BRep_Tool::CurveOnSurface(e0, TopoDS::Face(original.Oriented(TopAbs_FORWARD)), a, b);
+        };
         // A new pcurve: the file's own, where it fits the converted surface too (a cone's
         // generator u = π is u = π on its rational B-spline), else the edge projected.
         auto project = [&]() -> Handle(Geom2d_Curve) {
-            if (originalEdge.IsBound(edge) && !original.IsNull()) {
-                double a, b;
-                const TopoDS_Edge e0 = TopoDS::Edge(originalEdge.Find(edge).Oriented(edge.Orientation()));
-                Handle(Geom2d_Curve) pc = BRep_Tool::CurveOnSurface(e0, original, a, b);
-                if (!pc.IsNull() && std::abs(a - f3) < 1e-9 * (1.0 + std::abs(f3)) && std::abs(b - l3) < 1e-9 * (1.0 + std::abs(l3)) &&
-                    pcurveFits(pc, f3, l3, c3, surf, tol))
-                    return pc;
-            }
+            double a = 0.0, b = 0.0;
+            const Handle(Geom2d_Curve) pc = filePcurve(a, b);
+            if (!pc.IsNull() && std::abs(a - f3) < 1e-9 * (1.0 + std::abs(f3)) &&
+                std::abs(b - l3) < 1e-9 * (1.0 + std::abs(l3)) && pcurveFits(pc, f3, l3, c3, surf, tol))
+                return pc;
             try {
                 return GeomProjLib::Curve2d(C, f3, l3, S);
             } catch (const Standard_Failure&) {
@@ -333,11 +383,46 @@ int repairPcurves(const TopoDS_Face& face, const TopoDS_Face& original, const To
         } else {
             double a, b;
             Handle(Geom2d_Curve) pc = BRep_Tool::CurveOnSurface(edge, face, a, b);
-            if (pcurveFits(pc, a, b, c3, surf, tol)) continue;
-            Handle(Geom2d_Curve) proj = project();
-            if (!pcurveFits(proj, f3, l3, c3, surf, tol)) continue;
-            builder.UpdateEdge(edge, proj, face, BRep_Tool::Tolerance(edge));
-            builder.Range(edge, face, f3, l3);
+            const bool fits = pcurveFits(pc, a, b, c3, surf, tol);
+            // The file's own pcurve, where it lies on the edge on the converted surface (in
+            // any parametrisation).
+            double a0 = 0.0, b0 = 0.0;
+            Handle(Geom2d_Curve) own = filePcurve(a0, b0);
+            if (!liesOnEdge(own, a0, b0, C, f3, l3, surf, tol)) own.Nullify();
+            // A converted pcurve may fit in 3D and still run elsewhere in (u,v) than the
+            // file's: along a pole, where every parameter is one point (trj3's face 41: from
+            // (4, 2) along the pole to the file's (3.53, 2) and down its meridian), leaving a
+            // sliver of domain the face does not have. Ends compared up to whole periods.
+            auto runsElsewhere = [&]() {
+                const double span = std::hypot(su1 - su0, sv1 - sv0);
+                auto apart = [&](const gp_Pnt2d& p, const gp_Pnt2d& q) {
+                    double du = p.X() - q.X(), dv = p.Y() - q.Y();
+                    if (closedU) du -= std::round(du / (su1 - su0)) * (su1 - su0);
+                    if (closedV) dv -= std::round(dv / (sv1 - sv0)) * (sv1 - sv0);
+                    return std::hypot(du, dv) > 1e-6 * span;
+                };
+                return apart(pc->Value(a), own->Value(a0)) || apart(pc->Value(b), own->Value(b0));
+            };
+            if (fits && (own.IsNull() || !runsElsewhere())) continue;
+            if (!fits) {
+                Handle(Geom2d_Curve) proj = project();
+                if (pcurveFits(proj, f3, l3, c3, surf, tol)) {
+                    builder.UpdateEdge(edge, proj, face, BRep_Tool::Tolerance(edge));
+                    builder.Range(edge, face, f3, l3);
+                    ++repaired;
+                    continue;
+                }
+            }
+            // The file's pcurve may lie on the edge without running with its 3D curve
+            // (trj3's face 41: on the edge everywhere, 0.025 mm from it at equal
+            // parameters, though the file says 1e-7): installed as it is, then made to run
+            // with the 3D curve by Open CASCADE's SameParameter, which widens the edge's
+            // tolerance to what that reaches.
+            if (own.IsNull()) continue;
+            builder.UpdateEdge(edge, own, face, BRep_Tool::Tolerance(edge));
+            builder.Range(edge, face, a0, b0);
+            builder.SameParameter(edge, Standard_False);
+            BRepLib::SameParameter(edge, tol);
             ++repaired;
         }
     }
@@ -375,6 +460,135 @@ Handle(Geom_BSplineSurface) faceSurface(const TopoDS_Face& face, std::string& wh
 
 }  // namespace
 
+namespace {
+
+/// `c` as Open CASCADE's curve.
+Handle(Geom2d_BSplineCurve) toOcc(const NurbsCurve2& c) {
+    std::vector<double> knots;
+    std::vector<int> mults;
+    for (double k : c.knots) {
+        if (!knots.empty() && k == knots.back()) ++mults.back();
+        else {
+            knots.push_back(k);
+            mults.push_back(1);
+        }
+    }
+    TColgp_Array1OfPnt2d poles(1, c.count());
+    TColStd_Array1OfReal weights(1, c.count()), kn(1, static_cast<int>(knots.size()));
+    TColStd_Array1OfInteger mu(1, static_cast<int>(knots.size()));
+    for (int i = 0; i < c.count(); ++i) {
+        poles(i + 1) = gp_Pnt2d(c.points[i].x(), c.points[i].y());
+        weights(i + 1) = c.weights.empty() ? 1.0 : c.weights[i];
+    }
+    for (std::size_t i = 0; i < knots.size(); ++i) {
+        kn(static_cast<int>(i) + 1) = knots[i];
+        mu(static_cast<int>(i) + 1) = mults[i];
+    }
+    return c.weights.empty() ? new Geom2d_BSplineCurve(poles, kn, mu, c.order - 1)
+                             : new Geom2d_BSplineCurve(poles, weights, kn, mu, c.order - 1);
+}
+
+/// `c` on [a, b] of its parameters.
+NurbsCurve2 segmentOf(const NurbsCurve2& c, double a, double b) {
+    Handle(Geom2d_BSplineCurve) bc = toOcc(c);
+    bc->Segment(a, b);
+    return toCurve(bc);
+}
+
+/// A curve sampled at 32 points per control point: parameters and points.
+struct CurveSamples {
+    std::vector<double> t;
+    std::vector<Eigen::Vector2d> q;
+    explicit CurveSamples(const NurbsCurve2& c) {
+        const auto d = c.domain();
+        const int n = 32 * std::max(1, c.count());
+        for (int i = 0; i <= n; ++i) {
+            t.push_back(d[0] + (d[1] - d[0]) * i / n);
+            q.push_back(c.evaluatePoint(t.back()));
+        }
+    }
+    int segments() const { return static_cast<int>(q.size()) - 1; }
+};
+
+/// Where the polylines `a` and `b` (a ending where b starts) cross, the crossing farthest
+/// from that shared end along a: the segments' indices and the crossing's parameters.
+/// Runs of 16 segments are compared segment by segment only where their boxes meet.
+struct EarCrossing {
+    int i = -1, j = -1;
+    double atA = 0.0, atB = 0.0;
+};
+std::optional<EarCrossing> farthestCrossing(const CurveSamples& a, const CurveSamples& b) {
+    constexpr int kRun = 16;
+    auto boxes = [](const CurveSamples& c) {
+        std::vector<Eigen::AlignedBox2d> out;
+        for (int i = 0; i < c.segments(); i += kRun) {
+            Eigen::AlignedBox2d box;
+            for (int k = i; k <= std::min(c.segments(), i + kRun); ++k) box.extend(c.q[k]);
+            out.push_back(box);
+        }
+        return out;
+    };
+    auto cross = [](const Eigen::Vector2d& u, const Eigen::Vector2d& v) { return u.x() * v.y() - u.y() * v.x(); };
+    const std::vector<Eigen::AlignedBox2d> boxA = boxes(a), boxB = boxes(b);
+    const int na = a.segments(), nb = b.segments();
+    std::optional<EarCrossing> best;
+    auto compare = [&](int i, int j) {
+        if (i == na - 1 && j == 0) return;  // the shared end itself
+        const Eigen::Vector2d d1 = a.q[i + 1] - a.q[i], d2 = b.q[j + 1] - b.q[j], w = b.q[j] - a.q[i];
+        const double den = cross(d1, d2);
+        if (den == 0.0) return;
+        const double s = cross(w, d2) / den, r = cross(w, d1) / den;
+        if (s <= 0.0 || s >= 1.0 || r <= 0.0 || r >= 1.0) return;
+        if (!best || i < best->i)
+            best = EarCrossing{i, j, a.t[i] + s * (a.t[i + 1] - a.t[i]), b.t[j] + r * (b.t[j + 1] - b.t[j])};
+    };
+    for (int ri = 0; ri < static_cast<int>(boxA.size()); ++ri)
+        for (int rj = 0; rj < static_cast<int>(boxB.size()); ++rj)
+            if (boxA[ri].intersects(boxB[rj]))
+                for (int i = ri * kRun; i < std::min(na, (ri + 1) * kRun); ++i)
+                    for (int j = rj * kRun; j < std::min(nb, (rj + 1) * kRun); ++j) compare(i, j);
+    return best;
+}
+
+/// Two curves of a loop, `a` ending where `b` starts, that cross before that shared end
+/// (abc's faces 4 and 66: two pcurves nearly tangent at their vertex cross 0.24 mm before
+/// it, leaving an ear 2 µm wide) are cut at the crossing, the ear dropped — where the ear
+/// is no wider in 3D than `width` and holds less than half of either curve. Returns
+/// whether it cut.
+bool cutEar(NurbsCurve2& a, NurbsCurve2& b, const NurbsSurface& surface, double width) {
+    const CurveSamples sa(a), sb(b);
+    const std::optional<EarCrossing> x = farthestCrossing(sa, sb);
+    if (!x) return false;
+    const auto da = a.domain(), db = b.domain();
+    if (x->atA - da[0] < 0.5 * (da[1] - da[0]) || db[1] - x->atB < 0.5 * (db[1] - db[0])) return false;
+    // The ear's width: every sample of each side within `width` of the other side in 3D.
+    auto side = [&](const CurveSamples& c, int from, int to) {
+        std::vector<Eigen::Vector3d> p;
+        for (int i = from; i <= to; ++i) p.push_back(surface.evaluatePoint(c.q[i].x(), c.q[i].y()));
+        return p;
+    };
+    const std::vector<Eigen::Vector3d> earA = side(sa, x->i, sa.segments()), earB = side(sb, 0, x->j + 1);
+    auto within = [&](const std::vector<Eigen::Vector3d>& from, const std::vector<Eigen::Vector3d>& to) {
+        for (const Eigen::Vector3d& p : from) {
+            double nearest = INFINITY;
+            for (std::size_t k = 0; k + 1 < to.size(); ++k) {
+                const Eigen::Vector3d e = to[k + 1] - to[k];
+                const double f = e.squaredNorm() > 0.0 ? std::clamp((p - to[k]).dot(e) / e.squaredNorm(), 0.0, 1.0) : 0.0;
+                nearest = std::min(nearest, (to[k] + f * e - p).norm());
+            }
+            if (nearest > width) return false;
+        }
+        return true;
+    };
+    if (!within(earA, earB) || !within(earB, earA)) return false;
+    a = segmentOf(a, da[0], x->atA);
+    b = segmentOf(b, x->atB, db[1]);
+    b.points.front() = a.points.back();
+    return true;
+}
+
+}  // namespace
+
 namespace detail {
 
 /// Puts the trims of a face on a closed surface together: each curve of a loop is
@@ -401,23 +615,50 @@ void tidyTrims(Patch& patch, bool closedU, bool closedV, double u0, double u1, d
         for (double& k : c.knots) k = a + b - k;
     };
     // Edges of the domain the surface collapses to a point (a sphere's poles).
-    auto collapsed = [&](bool alongU, double at) {
-        const Eigen::Vector3d p0 = alongU ? patch.surface.evaluatePoint(u0, at) : patch.surface.evaluatePoint(at, v0);
-        const double tiny = 1e-9 * controlDiagonal(patch.surface);
-        for (int k = 1; k <= 8; ++k) {
-            const Eigen::Vector3d q = alongU ? patch.surface.evaluatePoint(u0 + pu * k / 8.0, at)
-                                             : patch.surface.evaluatePoint(at, v0 + pv * k / 8.0);
-            if ((q - p0).norm() > tiny) return false;
-        }
-        return true;
+    const PointFunction surfaceAt = pointsOf(patch.surface);
+    const double tiny = 1e-9 * controlDiagonal(patch.surface);
+    auto collapsed = [&](bool alongU, double w) {
+        return collapsedAt(surfaceAt, alongU, w, alongU ? u0 : v0, alongU ? u1 : v1, tiny);
     };
     const bool poleV0 = collapsed(true, v0), poleV1 = collapsed(true, v1);
     const bool poleU0 = collapsed(false, u0), poleU1 = collapsed(false, u1);
+    // Whether a and b lie on one collapsed edge of the domain (a period away counts where
+    // the other direction closes): a gap between them runs along the pole, where every
+    // parameter is one point, so it is no reason to move a curve by periods.
+    auto onPole = [&](double x, double at, bool pole, double period, bool closed) {
+        if (!pole) return false;
+        const double d = x - at;
+        return std::abs(closed ? d - std::round(d / period) * period : d) < 1e-9 * period;
+    };
+    auto alongPoleU = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {  // at v = v0 or v1
+        return (onPole(a.y(), v0, poleV0, pv, closedV) && onPole(b.y(), v0, poleV0, pv, closedV)) ||
+               (onPole(a.y(), v1, poleV1, pv, closedV) && onPole(b.y(), v1, poleV1, pv, closedV));
+    };
+    auto alongPoleV = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {  // at u = u0 or u1
+        return (onPole(a.x(), u0, poleU0, pu, closedU) && onPole(b.x(), u0, poleU0, pu, closedU)) ||
+               (onPole(a.x(), u1, poleU1, pu, closedU) && onPole(b.x(), u1, poleU1, pu, closedU));
+    };
+    // Whether a curve lies on a collapsed edge of the domain (a pole edge of the B-rep).
+    auto poleCurve = [&](const NurbsCurve2& c) {
+        auto all = [&](auto on) { return std::all_of(c.points.begin(), c.points.end(), on); };
+        return all([&](const Eigen::Vector2d& q) { return alongPoleU(q, c.points.front()); }) ||
+               all([&](const Eigen::Vector2d& q) { return alongPoleV(q, c.points.front()); });
+    };
     for (auto& loop : patch.trims) {
+        // A pole edge the wire runs against the loop (it ends where the previous curve
+        // ends: NIST's face 54, a sphere's lune, walked its pole backwards and crossed
+        // itself along it) is turned round.
+        for (std::size_t k = 1; k < loop.curves.size(); ++k) {
+            NurbsCurve2& c = loop.curves[k];
+            const Eigen::Vector2d a = loop.curves[k - 1].points.back();
+            if (poleCurve(c) && (c.points.back() - a).norm() < (c.points.front() - a).norm()) reverseCurve(c);
+        }
         auto chain = [&]() {
             for (std::size_t k = 1; k < loop.curves.size(); ++k) {
-                const Eigen::Vector2d gap = loop.curves[k - 1].points.back() - loop.curves[k].points.front();
-                const Eigen::Vector2d d = periods(gap);
+                const Eigen::Vector2d a = loop.curves[k - 1].points.back(), b = loop.curves[k].points.front();
+                Eigen::Vector2d d = periods(a - b);
+                if (alongPoleU(a, b)) d.x() = 0.0;
+                if (alongPoleV(a, b)) d.y() = 0.0;
                 if (d.norm() > 0.0) shiftCurve(loop.curves[k], d);
             }
         };
@@ -484,6 +725,8 @@ void tidyTrims(Patch& patch, bool closedU, bool closedV, double u0, double u1, d
             }
         }
         loop.curves = std::move(joined);
+        for (std::size_t k = 0; k < loop.curves.size() && loop.curves.size() > 2; ++k)
+            cutEar(loop.curves[k], loop.curves[(k + 1) % loop.curves.size()], patch.surface, tol3);
         // Only curves that leave the domain: a curve inside may well have control points
         // outside (a rational arc's middle one), and moving those would bend it.
         auto leaves = [&](const NurbsCurve2& c) {
@@ -588,15 +831,32 @@ public:
         };
         const ParameterBox box{myUSplitValues->First(), myUSplitValues->Last(), myVSplitValues->First(),
                                myVSplitValues->Last()};
-        if (!closedOver(at, true, box, tolerance) && !closedOver(at, false, box, tolerance)) return;
         std::vector<double> knotsU, knotsV;
         if (auto bs = Handle(Geom_BSplineSurface)::DownCast(g)) {
             for (int i = 1; i <= bs->NbUKnots(); ++i) knotsU.push_back(bs->UKnot(i));
             for (int i = 1; i <= bs->NbVKnots(); ++i) knotsV.push_back(bs->VKnot(i));
         }
+        const bool closed = closedOver(at, true, box, tolerance) || closedOver(at, false, box, tolerance);
+        // An open face is cut only around a pole it runs around wider than the flattening
+        // welds at one point, and only where its meridians (away from the pole) turn more
+        // than a quarter turn too — doubly curved that far: trj3's face 41, half a sphere
+        // between two meridians, L2 1.063 whole, 1.004 in two —, into pieces within the
+        // weld. A cone's generators are straight: NIST's cones and domes flatten whole.
+        const int aroundPole = static_cast<int>(std::lround(2.0 * M_PI / kWeldPoleAngle));
+        auto pole = [&](bool alongU, double w) {  // the box's edge at w, across alongU, one point
+            return collapsedAt(at, alongU, w, alongU ? box.u0 : box.v0, alongU ? box.u1 : box.v1, tolerance);
+        };
+        std::vector<double> cuts[2];  // along u, along v
+        for (bool alongU : {true, false}) {
+            if (closed) cuts[!alongU] = turnSplits(at, alongU, box, 4, alongU ? knotsU : knotsV);
+            else if ((alongU ? pole(true, box.v0) || pole(true, box.v1) : pole(false, box.u0) || pole(false, box.u1)) &&
+                     !turnSplits(at, !alongU, box, 4, alongU ? knotsV : knotsU).empty())
+                cuts[!alongU] = turnSplits(at, alongU, box, aroundPole, alongU ? knotsU : knotsV);
+        }
+        if (cuts[0].empty() && cuts[1].empty()) return;
         for (bool alongU : {true, false}) {
             Handle(TColStd_HSequenceOfReal) values = new TColStd_HSequenceOfReal;
-            for (double t : turnSplits(at, alongU, box, 4, alongU ? knotsU : knotsV)) values->Append(t);
+            for (double t : cuts[!alongU]) values->Append(t);
             if (alongU) SetUSplitValues(values);
             else SetVSplitValues(values);
         }
@@ -610,10 +870,13 @@ struct ClosedSplit {
 
 /// The shape with every closed face of `faces` that read (`read[fi]`, 1-based) and is
 /// not to be kept whole cut into pieces; nothing when no face is cut, or when Open
-/// CASCADE fails (the faces stay whole).
+/// CASCADE fails (the faces stay whole). `periodic[fi]`: the file's own surface of the face
+/// closes or is periodic (a sphere, a torus, a periodic B-spline), though the face's
+/// converted one may not.
 std::optional<ClosedSplit> splitClosedFaces(const TopoDS_Shape& shape, const std::vector<TopoDS_Face>& faces,
                                             const std::vector<std::optional<Patch>>& read,
-                                            const std::vector<bool>& keepWhole, double modelSize) {
+                                            const std::vector<bool>& keepWhole, const std::vector<bool>& periodic,
+                                            double modelSize) {
     Handle(TurnSplitSurface) tool = new TurnSplitSurface;
     tool->tolerance = 1e-7 * modelSize;
     std::set<const Geom_Surface*> kept;  // surfaces of faces kept whole (faces may share one)
@@ -622,12 +885,15 @@ std::optional<ClosedSplit> splitClosedFaces(const TopoDS_Shape& shape, const std
         const Geom_Surface* g = BRep_Tool::Surface(faces[k], loc).get();
         if (keepWhole[k + 1]) kept.insert(g);
     }
+    // Faces that may be cut: those of closed or periodic surfaces. (Open faces of other
+    // surfaces around a pole — trj3's face 45, L2 1.036 whole — cut there, gave Open
+    // CASCADE's mesh slivers at the pole: 3 overlapping pairs and a flipped triangle.)
     for (std::size_t k = 0; k < faces.size(); ++k) {
         if (!read[k + 1] || keepWhole[k + 1]) continue;
         TopLoc_Location loc;
         const Handle(Geom_Surface) g = BRep_Tool::Surface(faces[k], loc);
-        if (!g.IsNull() && (g->IsUClosed() || g->IsVClosed() || g->IsUPeriodic() || g->IsVPeriodic() ||
-                            closedDirection(read[k + 1]->surface, true, 1e-6) ||
+        if (!g.IsNull() && (periodic[k + 1] || g->IsUClosed() || g->IsVClosed() || g->IsUPeriodic() ||
+                            g->IsVPeriodic() || closedDirection(read[k + 1]->surface, true, 1e-6) ||
                             closedDirection(read[k + 1]->surface, false, 1e-6)))
             if (!kept.count(g.get())) tool->surfaces.insert(g.get());
     }
@@ -933,8 +1199,14 @@ CadImport readCad(const std::string& path) {
     std::vector<std::optional<Patch>> patchOfEntry(whole.begin() + 1, whole.end());
     // A face whose pieces do not all read is kept whole, and the others are cut again.
     std::vector<bool> keepWhole(faces.Extent() + 1, false);
+    std::vector<bool> periodicInFile(faces.Extent() + 1, false);
+    for (int fi = 1; fi <= faces.Extent(); ++fi) {
+        Handle(Geom_Surface) g = BRep_Tool::Surface(TopoDS::Face(faces(fi)));
+        if (auto t = Handle(Geom_RectangularTrimmedSurface)::DownCast(g)) g = t->BasisSurface();
+        periodicInFile[fi] = !g.IsNull() && (g->IsUClosed() || g->IsVClosed() || g->IsUPeriodic() || g->IsVPeriodic());
+    }
     for (int attempt = 0; attempt <= faces.Extent(); ++attempt) {
-        const auto split = splitClosedFaces(nurbs, cadShape->faces, whole, keepWhole, modelSize);
+        const auto split = splitClosedFaces(nurbs, cadShape->faces, whole, keepWhole, periodicInFile, modelSize);
         if (!split) break;
         std::vector<TopoDS_Face> e2;
         std::vector<int> f2;
@@ -1242,6 +1514,13 @@ void detail::writeCadTorus(const std::string& path, int periodsU, int periodsV) 
         Handle(Geom_ToroidalSurface) torus = new Geom_ToroidalSurface(gp_Ax3(gp_Pnt(0, 0, 0), gp_Dir(0, 0, 1)), 12.0, 4.0);
         const double u0 = 2.0 * M_PI * periodsU, v0 = 2.0 * M_PI * periodsV;
         return BRepBuilderAPI_MakeFace(torus, u0, u0 + 2.0 * M_PI, v0, v0 + 2.0 * M_PI, 1e-7).Face();
+    });
+}
+
+void detail::writeCadSphereLune(const std::string& path, double degrees) {
+    writeBuilt(path, "the sphere's lune", [&]() -> TopoDS_Shape {
+        Handle(Geom_SphericalSurface) sphere = new Geom_SphericalSurface(gp_Ax3(gp_Pnt(0, 0, 0), gp_Dir(0, 0, 1)), 10.0);
+        return BRepBuilderAPI_MakeFace(sphere, 0.0, degrees * M_PI / 180.0, -0.5 * M_PI, 0.5 * M_PI, 1e-7).Face();
     });
 }
 

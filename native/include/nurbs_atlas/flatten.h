@@ -4,6 +4,7 @@
 /// patch's parameter domain, springs on grid edges and cell diagonals with rest
 /// length = 3D distance, energy E = Σ (‖t_i − t_j‖ / ‖p_i − p_j‖ − 1)².
 
+#include <cmath>
 #include <vector>
 
 #include "nurbs_atlas/model.h"
@@ -12,6 +13,11 @@
 namespace nurbs_atlas {
 
 enum class Diagonals { None = 0, One = 1, Two = 2 };
+
+/// The widest turn around a pole (radians) at which the flattening welds the pole's grid
+/// row to one point; around a wider pole the row is left apart and opens into a short
+/// edge. The CAD reader cuts open faces that run wider around a pole into pieces within it.
+constexpr double kWeldPoleAngle = 2.0 * M_PI / 3.0;
 
 enum class FlattenSolver {
     /// Default: Newton with Eigen's sparse LDLᵀ (one symbolic factorisation per patch,

@@ -94,6 +94,10 @@ void writeCadPartWithBrokenSeams(const std::string& path);
 /// — its pcurves whole periods away from where a reader would put them — written by the
 /// path's extension.
 void writeCadTorus(const std::string& path, int periodsU, int periodsV);
+
+/// One face of a sphere (radius 10) between two meridians `degrees` apart, from pole to
+/// pole, written by the path's extension.
+void writeCadSphereLune(const std::string& path, double degrees);
 }  // namespace detail
 
 }  // namespace nurbs_atlas
