@@ -48,7 +48,7 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
     std::vector<FitResult> fits(n);
     parallelFor(n, threads, context, [&](int p) {
         fits[p] = fitTextureSurface(model.patches[p], flats[p], options.fit);
-        refineFolded(model.patches[p], options.flatten, options.fit, flats[p], fits[p]);
+        refineStretched(model.patches[p], options.flatten, options.fit, flats[p], fits[p]);
     });
     if (context) context->throwIfCancelled();
     out.seconds.fit = since(t);

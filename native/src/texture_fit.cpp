@@ -154,8 +154,13 @@ FitResult fitTextureSurface(const Patch& patch, const FlattenResult& flat, const
 
 namespace nurbs_atlas {
 
-bool refineFolded(const Patch& patch, const FlattenOptions& flatten, const FitOptions& fit, FlattenResult& flat,
-                  FitResult& result) {
+bool refineStretched(const Patch& patch, const FlattenOptions& flatten, const FitOptions& fit, FlattenResult& flat,
+                     FitResult& result) {
+    // The paper's solver is kept as published. Only a trimmed patch: what a finer grid
+    // mends is a trim narrower than a cell; an untrimmed patch that stretches (a closed
+    // sphere flattened whole) does so at any grid, and would pay three finer flattenings
+    // for nothing.
+    if (flatten.solver != FlattenSolver::Newton || !patch.isTrimmed()) return false;
     // One quadrature cell per knot span (at least 32 per direction): enough to see a
     // texture that misses the flattening by more than the 5 % asked of every patch.
     auto measure = [&](const FitResult& f, double orientation) {
@@ -166,12 +171,6 @@ bool refineFolded(const Patch& patch, const FlattenOptions& flatten, const FitOp
     auto worse = [](const DistortionMetrics& a, const DistortionMetrics& b) {
         return a.foldovers > b.foldovers || (a.foldovers == b.foldovers && a.l2Stretch > b.l2Stretch);
     };
-    // The paper's solver is kept as published (its fold-free mode on the demo: 119 s and two
-    // folded grid cells on the finer grids).
-    // Only a trimmed patch: what a finer grid mends is a trim narrower than a cell; an
-    // untrimmed patch that stretches (Blender's closed sphere flattened whole) does so at any
-    // grid, and would pay three finer flattenings for nothing (30 s on the sphere).
-    if (flatten.solver != FlattenSolver::Newton || !patch.isTrimmed()) return false;
     DistortionMetrics best = measure(result, flat.orientation);
     if (best.l2Stretch <= kRefineStretch) return false;
     bool replaced = false;
@@ -202,7 +201,7 @@ ModelTexture textureModel(const Model& model, const FlattenOptions& flatten, con
         PatchTexture& p = out.patches[i];
         p.flat = std::move(flats[i]);
         p.fit = fitTextureSurface(model.patches[i], p.flat, fit);
-        refineFolded(model.patches[i], flatten, fit, p.flat, p.fit);
+        refineStretched(model.patches[i], flatten, fit, p.flat, p.fit);
         DistortionAccumulator acc;
         accumulateContinuous(model.patches[i], p.fit.texture, acc, 4, p.flat.orientation);
         p.metrics = acc.finish();

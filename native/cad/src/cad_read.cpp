@@ -254,8 +254,7 @@ bool pcurveFits(const Handle(Geom2d_Curve)& pc, double f, double l, const BRepAd
     // conversion's pcurves swing across the whole domain — a degree-9 one on a half cone
     // (NIST face 133) has poles from u = 0.09 to 6.2 and evaluates nearly inside, but not
     // quite — and on a periodic surface they may wind back and forth over several
-    // periods while every sample lands on the edge (trj3's face 41: poles from u = -1.7
-    // to 7.2 on a period of 2.2).
+    // periods while every sample lands on the edge (trj3's face 41).
     const double u0 = surf.FirstUParameter(), u1 = surf.LastUParameter(), v0 = surf.FirstVParameter(),
                  v1 = surf.LastVParameter();
     const double slack = 2e-2 * std::hypot(u1 - u0, v1 - v0);
@@ -322,7 +321,7 @@ int repairPcurves(const TopoDS_Face& orientedFace, const TopoDS_Face& original, 
         if (C.IsNull()) continue;
         const BRepAdaptor_Curve c3(edge);
         // The file's tolerance of the edge: the conversion raises an edge's tolerance to
-        // whatever its broken pcurve misses by (trj3's face 41: 1e-7 became 3.2).
+        // whatever its broken pcurve misses by (trj3's face 41), which would pass it.
         const double fileTolerance = originalEdge.IsBound(edge) ? BRep_Tool::Tolerance(TopoDS::Edge(originalEdge.Find(edge)))
                                                                 : BRep_Tool::Tolerance(edge);
         const double tol = std::max(10.0 * fileTolerance, 1e-6 * modelSize);
@@ -390,9 +389,9 @@ int repairPcurves(const TopoDS_Face& orientedFace, const TopoDS_Face& original, 
             Handle(Geom2d_Curve) own = filePcurve(a0, b0);
             if (!liesOnEdge(own, a0, b0, C, f3, l3, surf, tol)) own.Nullify();
             // A converted pcurve may fit in 3D and still run elsewhere in (u,v) than the
-            // file's: along a pole, where every parameter is one point (trj3's face 41: from
-            // (4, 2) along the pole to the file's (3.53, 2) and down its meridian), leaving a
-            // sliver of domain the face does not have. Ends compared up to whole periods.
+            // file's: along a pole, where every parameter is one point (trj3's face 41),
+            // leaving a sliver of domain the face does not have. Ends compared up to whole
+            // periods.
             auto runsElsewhere = [&]() {
                 const double span = std::hypot(su1 - su0, sv1 - sv0);
                 auto apart = [&](const gp_Pnt2d& p, const gp_Pnt2d& q) {
@@ -413,11 +412,10 @@ int repairPcurves(const TopoDS_Face& orientedFace, const TopoDS_Face& original, 
                     continue;
                 }
             }
-            // The file's pcurve may lie on the edge without running with its 3D curve
-            // (trj3's face 41: on the edge everywhere, 0.025 mm from it at equal
-            // parameters, though the file says 1e-7): installed as it is, then made to run
-            // with the 3D curve by Open CASCADE's SameParameter, which widens the edge's
-            // tolerance to what that reaches.
+            // The file's pcurve may lie on the edge without running with its 3D curve at
+            // equal parameters, whatever the file's tolerance says (trj3's face 41):
+            // installed as it is, then made to run with the 3D curve by Open CASCADE's
+            // SameParameter, which widens the edge's tolerance to what that reaches.
             if (own.IsNull()) continue;
             builder.UpdateEdge(edge, own, face, BRep_Tool::Tolerance(edge));
             builder.Range(edge, face, a0, b0);
@@ -551,10 +549,11 @@ std::optional<EarCrossing> farthestCrossing(const CurveSamples& a, const CurveSa
 }
 
 /// Two curves of a loop, `a` ending where `b` starts, that cross before that shared end
-/// (abc's faces 4 and 66: two pcurves nearly tangent at their vertex cross 0.24 mm before
-/// it, leaving an ear 2 µm wide) are cut at the crossing, the ear dropped — where the ear
-/// is no wider in 3D than `width` and holds less than half of either curve. Returns
-/// whether it cut.
+/// (two pcurves nearly tangent at their vertex: abc's faces 4 and 66) are cut at the
+/// crossing, the ear dropped — where the ear is no wider in 3D than `width` and holds less
+/// than half of either curve. The validation's own allowance for ears goes by their extent
+/// in (u,v), not their width, so such a long thin ear is refused there. Returns whether it
+/// cut.
 bool cutEar(NurbsCurve2& a, NurbsCurve2& b, const NurbsSurface& surface, double width) {
     const CurveSamples sa(a), sb(b);
     const std::optional<EarCrossing> x = farthestCrossing(sa, sb);
@@ -839,9 +838,10 @@ public:
         const bool closed = closedOver(at, true, box, tolerance) || closedOver(at, false, box, tolerance);
         // An open face is cut only around a pole it runs around wider than the flattening
         // welds at one point, and only where its meridians (away from the pole) turn more
-        // than a quarter turn too — doubly curved that far: trj3's face 41, half a sphere
-        // between two meridians, L2 1.063 whole, 1.004 in two —, into pieces within the
-        // weld. A cone's generators are straight: NIST's cones and domes flatten whole.
+        // than a quarter turn too — doubly curved that far, as half a sphere between two
+        // meridians, it does not flatten well whole —, into pieces within the weld. A
+        // cone's generators are straight: cones and domes flatten whole
+        // (docs/closed-faces.md).
         const int aroundPole = static_cast<int>(std::lround(2.0 * M_PI / kWeldPoleAngle));
         auto pole = [&](bool alongU, double w) {  // the box's edge at w, across alongU, one point
             return collapsedAt(at, alongU, w, alongU ? box.u0 : box.v0, alongU ? box.u1 : box.v1, tolerance);
@@ -885,9 +885,9 @@ std::optional<ClosedSplit> splitClosedFaces(const TopoDS_Shape& shape, const std
         const Geom_Surface* g = BRep_Tool::Surface(faces[k], loc).get();
         if (keepWhole[k + 1]) kept.insert(g);
     }
-    // Faces that may be cut: those of closed or periodic surfaces. (Open faces of other
-    // surfaces around a pole — trj3's face 45, L2 1.036 whole — cut there, gave Open
-    // CASCADE's mesh slivers at the pole: 3 overlapping pairs and a flipped triangle.)
+    // Faces that may be cut: those of closed or periodic surfaces. Open faces of other
+    // surfaces are not cut around a pole: Open CASCADE meshes such a cut with slivers at
+    // the pole (docs/closed-faces.md).
     for (std::size_t k = 0; k < faces.size(); ++k) {
         if (!read[k + 1] || keepWhole[k + 1]) continue;
         TopLoc_Location loc;

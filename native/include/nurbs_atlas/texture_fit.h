@@ -40,19 +40,18 @@ struct FitResult {
 /// Fits the texture NURBS to `flat` (the flattened samples of `patch`).
 FitResult fitTextureSurface(const Patch& patch, const FlattenResult& flat, const FitOptions& options = {});
 
-/// The L2 stretch of a patch's own texture above which refineFolded() tries finer grids.
+/// The L2 stretch of a patch's own texture above which refineStretched() tries finer grids.
 constexpr double kRefineStretch = 1.05;
 
 /// Where the texture fitted on `flat` stretches beyond kRefineStretch (a slot or strip of
-/// the trim narrower than a grid cell: the soapbox's face 61, L2 1.28 with 35 folded
-/// samples on 16 cells, 1.002 on 64), flattens and fits `patch` again on grids 2, 4 and 8
-/// times as fine (at most 512 cells; a finer grid is not always better — face 65 folds
-/// worse on 32 cells than on 16, and not at all on 128) until one is within it, and keeps
-/// the result with the fewest folded samples, then the least stretch; for trimmed patches
-/// and the default solver only (the paper's stays as published). Returns whether `flat` and `result` were
-/// replaced.
-bool refineFolded(const Patch& patch, const FlattenOptions& flatten, const FitOptions& fit, FlattenResult& flat,
-                  FitResult& result);
+/// the trim narrower than a grid cell, between whose samples the fit is free to fold),
+/// flattens and fits `patch` again on grids 2, 4 and 8 times as fine (at most 512 cells;
+/// a finer grid is not always better, hence the sequence) until one is within it, and
+/// keeps the result with the fewest folded samples, then the least stretch; for trimmed
+/// patches and the default solver only (the paper's stays as published). Returns whether
+/// `flat` and `result` were replaced.
+bool refineStretched(const Patch& patch, const FlattenOptions& flatten, const FitOptions& fit, FlattenResult& flat,
+                     FitResult& result);
 
 /// One patch flattened, its texture NURBS fitted, and the continuous distortion of that texture.
 struct PatchTexture {
