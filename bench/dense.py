@@ -43,7 +43,7 @@ def run(bpy, nat, entry, model, atlas, mesh, our_layout, sewn, margin):
 
     dense = dense_mesh(nat, entry, model, mesh)
     t0 = time.perf_counter()
-    tris, uvs = our_layout(nat, model, atlas, dense)
+    dense, tris, uvs = our_layout(nat, model, atlas, dense, entry.kind)
     seconds_uv = time.perf_counter() - t0
     tri_patch = np.asarray(dense["triangle_patch"], dtype=np.int32)
     ob_mesh = build_mesh(bpy, entry.name + " dense", dense["positions"], dense["parameters"], uvs, tris, tri_patch)

@@ -75,16 +75,19 @@ def enable_addon(addon_dir):
     return native()
 
 
-def our_layout(nat, model, atlas, mesh):
-    """Our UVs on the mesh: each vertex's patch texture NURBS at its (u,v); triangles of
-    mirrored patches wound the other way, as the add-on writes them."""
+def our_layout(nat, model, atlas, mesh, kind):
+    """(mesh, triangles, UVs): a CAD mesh refined where its triangles would not carry the
+    texture (grids stay), each vertex's UV its patch texture NURBS at its (u,v), triangles of mirrored
+    patches wound the other way — as the add-on writes them."""
     from nurbs_atlas.blender_io.mesh_out import wound_triangles
 
     textures = atlas.texture_set()
+    if kind == "cad":
+        mesh = {k: np.asarray(v) for k, v in textures.refine(mesh, model).items()}
     tris = wound_triangles(np.asarray(mesh["triangles"], dtype=np.int64), np.asarray(mesh["triangle_patch"]),
                            textures.orientation())
     uvs = textures.evaluate(np.asarray(mesh["vertex_patch"], dtype=np.int32), np.asarray(mesh["parameters"]))
-    return tris, uvs
+    return mesh, tris, uvs
 
 
 def sewn_pairs(atlas):
@@ -142,7 +145,7 @@ def run_model(bpy, nat, entry, args, pictures):
     atlas = nat.build_atlas(model, strictness="NONE")
     summary = atlas.summary
     t0 = time.perf_counter()
-    tris, uvs = our_layout(nat, model, atlas, mesh)
+    mesh, tris, uvs = our_layout(nat, model, atlas, mesh, entry.kind)
     seconds_uv = time.perf_counter() - t0
     chart = np.asarray(atlas.patch_chart)
     tri_patch = np.asarray(mesh["triangle_patch"], dtype=np.int32)

@@ -4,6 +4,7 @@ add_library(nurbs_atlas_core STATIC
   src/model.cpp
   src/shapes.cpp
   src/tessellate.cpp
+  src/mesh_refine.cpp
   src/json.cpp
   src/run_context.cpp
   src/flatten.cpp

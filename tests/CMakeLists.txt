@@ -4,6 +4,7 @@ add_executable(nurbs_atlas_tests
   main_test.cpp
   nurbs_test.cpp
   model_test.cpp
+  tessellate_test.cpp
   flatten_test.cpp
   metrics_test.cpp
   io_bpt_test.cpp

@@ -6,11 +6,13 @@
 #include <Eigen/SVD>
 #include <catch2/catch.hpp>
 #include <filesystem>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
 #include "nurbs_atlas/atlas.h"
 #include "nurbs_atlas/shapes.h"
+#include "nurbs_atlas/tessellate.h"
 
 namespace fixtures {
 
@@ -209,6 +211,44 @@ inline bool sameAtlasWithOneAndTwoThreads(const Model& model, const AtlasOptions
     for (std::size_t p = 0; p < a.patches.size(); ++p)
         if (a.patches[p].texture.points != b.patches[p].texture.points) return false;
     return true;
+}
+
+/// The largest ratio (either way) between a triangle's singular values — of its own map from
+/// 3D to UV — and texture `tex`'s at its centroid, by SVDs of the two maps; 1 is exact
+/// agreement, infinity a triangle collapsed in 3D.
+inline double textureDisagreement(const Tessellation& t, int k, const NurbsSurface& s, const TextureSurface& tex) {
+    const auto& T = t.triangles[k];
+    Eigen::Matrix<double, 3, 2> E;
+    Eigen::Matrix2d F;
+    std::array<Eigen::Vector2d, 3> uv;
+    for (int c = 0; c < 3; ++c) uv[c] = tex.evaluatePoint(t.parameters[T[c]].x(), t.parameters[T[c]].y());
+    E << t.positions[T[1]] - t.positions[T[0]], t.positions[T[2]] - t.positions[T[0]];
+    F << uv[1] - uv[0], uv[2] - uv[0];
+    if (!(E.col(0).cross(E.col(1)).norm() > 0.0)) return std::numeric_limits<double>::infinity();
+    // Each map in an orthonormal frame of its plane (the triangle's; the tangent plane).
+    auto inFrame = [](const Eigen::Matrix<double, 3, 2>& A) {
+        const Eigen::Vector3d x = A.col(0).normalized();
+        const Eigen::Vector3d y = (A.col(1) - A.col(1).dot(x) * x).normalized();
+        Eigen::Matrix2d L;
+        L << A.col(0).dot(x), A.col(1).dot(x), 0.0, A.col(1).dot(y);
+        return L;
+    };
+    const Eigen::Vector2d triangle = Eigen::JacobiSVD<Eigen::Matrix2d>(F * inFrame(E).inverse()).singularValues();
+    const Eigen::Vector2d c = (t.parameters[T[0]] + t.parameters[T[1]] + t.parameters[T[2]]) / 3.0;
+    const SurfacePoint S = s.evaluate(c.x(), c.y(), 1);
+    const SurfacePointT<2> X = tex.evaluate(c.x(), c.y(), 1);
+    Eigen::Matrix<double, 3, 2> JS;
+    JS << S.du, S.dv;
+    Eigen::Matrix2d JT;
+    JT << X.du, X.dv;
+    const Eigen::Vector2d texture = Eigen::JacobiSVD<Eigen::Matrix2d>(JT * inFrame(JS).inverse()).singularValues();
+    // Turned over: the UVs wind against what the texture does to the (u,v) there.
+    const Eigen::Vector2d d1 = t.parameters[T[1]] - t.parameters[T[0]], d2 = t.parameters[T[2]] - t.parameters[T[0]];
+    if (F.determinant() * (d1.x() * d2.y() - d1.y() * d2.x()) * JT.determinant() < 0.0)
+        return std::numeric_limits<double>::infinity();
+    double worst = 1.0;
+    for (int i = 0; i < 2; ++i) worst = std::max({worst, triangle[i] / texture[i], texture[i] / triangle[i]});
+    return worst;
 }
 
 }  // namespace fixtures

@@ -106,7 +106,7 @@ TEST_CASE("the cube: irregular vertices refined, the limit within the fit's boun
     AtlasOptions o;
     o.charts.threshold = 0.3;
     const AtlasResult atlas = buildAtlas(sm.model, o);
-    const UvCheck c = checkAtlasMesh(atlas, atlasMeshOf(tessellateUniform(sm.model, subdivisionSegments(sm, 3)), atlas));
+    const UvCheck c = checkAtlasMesh(atlas, atlasMeshOf(tessellateUniform(sm.model, subdivisionSegments(sm, 3)), sm.model, atlas));
     INFO("charts " << atlas.charts.size() << ", L2 " << atlas.overall.l2Stretch << ", overlaps " << c.overlapsWithinCharts
                    << ", flipped " << c.flipped << ", gap " << c.maxSeamGap);
     CHECK(atlas.charts.size() < 6);
@@ -125,7 +125,7 @@ TEST_CASE("an open grid: free boundary edges, exact interior, one sewn atlas", "
     CHECK(free == 10);  // every face but the two inner ones touches the boundary
     CHECK(limitError(grid, sm) < 1e-6);
     const AtlasResult atlas = buildAtlas(sm.model);
-    const UvCheck c = checkAtlasMesh(atlas, atlasMeshOf(tessellateUniform(sm.model, 8), atlas));
+    const UvCheck c = checkAtlasMesh(atlas, atlasMeshOf(tessellateUniform(sm.model, 8), sm.model, atlas));
     CHECK(c.overlapsWithinCharts == 0);
     CHECK(c.overlapsBetweenCharts == 0);
     CHECK(c.flipped == 0);
@@ -139,7 +139,7 @@ TEST_CASE("UVs at one limit point are the same at subdivision levels 1, 2 and 3"
     double worst = 0.0;
     int shared = 0;
     for (int level : {1, 2, 3}) {
-        const AtlasMesh m = atlasMeshOf(tessellateUniform(sm.model, subdivisionSegments(sm, level)), atlas);
+        const AtlasMesh m = atlasMeshOf(tessellateUniform(sm.model, subdivisionSegments(sm, level)), sm.model, atlas);
         for (std::size_t v = 0; v < m.mesh.positions.size(); ++v) {
             const auto key = std::make_tuple(m.mesh.vertexPatch[v], std::lround(m.mesh.parameters[v].x() * 4096),
                                              std::lround(m.mesh.parameters[v].y() * 4096));

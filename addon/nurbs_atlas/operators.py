@@ -238,10 +238,16 @@ def _problem_messages(problems, sources):
 
 
 def _atlas_mesh(name, model_data, grps, textures, patch_chart, resolution, deflection):
-    """A new atlas Mesh: each group tessellated its way (core.groups), every vertex's UV
+    """A new atlas Mesh: each group tessellated its way (core.groups), CAD meshes refined where
+    their triangles would not carry the texture (TextureSet.refine), every vertex's UV
     its patch's texture NURBS at its (u,v), triangles wound counter-clockwise in UV, each
     face's chart (the sewing pattern's piece) in "nurbs_chart"."""
     t = groups.tessellate(model_data, grps, resolution, deflection, cad_timeout=preferences.cad_time_limit())
+    # Open CASCADE's slivers along curved borders, whose triangles would not carry the
+    # texture, flipped or split; grids (splines, subdivision levels) stay as they are.
+    cad_patches = [i for g in grps if g["kind"] == "cad" for i in g["patches"]]
+    if cad_patches:
+        t = textures.refine(t, model_store.model_from_data(model_data), patches=cad_patches)
     tris = wound_triangles(t["triangles"], t["triangle_patch"], textures.orientation())
     uvs = textures.evaluate(t["vertex_patch"].astype(np.int32), t["parameters"])
     return build_mesh(bpy, name, t["positions"], t["parameters"], uvs, tris, t["triangle_patch"],

@@ -479,11 +479,12 @@ int runAtlas(const Args& a) {
     AtlasMesh mesh;
 #ifdef NURBS_ATLAS_HAS_CAD
     if (cad) {
-        // Open CASCADE's trimmed, watertight mesh; UVs from the texture NURBS at its (u,v).
-        mesh = atlasMeshOf(tessellateCad(*cad, 1e-3), atlas);
+        // Open CASCADE's trimmed, watertight mesh, refined to carry the texture; UVs from the
+        // texture NURBS at its (u,v).
+        mesh = atlasMeshOf(tessellateCad(*cad, 1e-3), model, atlas, true);
     } else
 #endif
-        mesh = !subdSegments.empty() ? atlasMeshOf(tessellateUniform(model, subdSegments), atlas)
+        mesh = !subdSegments.empty() ? atlasMeshOf(tessellateUniform(model, subdSegments), model, atlas)
                               : atlasMesh(model, atlas, intOption(a, "resolution", 8, 1, 256));
     const UvCheck check = checkAtlasMesh(atlas, mesh);
     writeFile(out / "atlas.json", atlasJson(model, atlas));

@@ -290,6 +290,35 @@ py::dict meshDict(const Tessellation& t, const std::vector<Eigen::Vector2d>& uvs
 
 /// The chart of each patch of a stored atlas, after checking there is one texture and
 /// one chart per patch of the model.
+/// A mesh dict (as meshDict writes, without "uvs") read back, every array's shape checked.
+Tessellation tessellationFrom(const py::dict& d) {
+    const DArray pos = d["positions"].cast<DArray>(), par = d["parameters"].cast<DArray>();
+    const IArray vp = d["vertex_patch"].cast<IArray>(), tri = d["triangles"].cast<IArray>(),
+                 tp = d["triangle_patch"].cast<IArray>();
+    const py::ssize_t n = requireShape(pos, "positions", -1, 3);
+    requireShape(par, "parameters", n, 2);
+    if (vp.ndim() != 1 || vp.shape(0) != n) shapeError("vertex_patch", "(" + std::to_string(n) + ",)", vp);
+    if (tri.ndim() != 2 || tri.shape(1) != 3) shapeError("triangles", "(m, 3)", tri);
+    const py::ssize_t nt = tri.shape(0);
+    if (tp.ndim() != 1 || tp.shape(0) != nt) shapeError("triangle_patch", "(" + std::to_string(nt) + ",)", tp);
+    Tessellation t;
+    for (py::ssize_t i = 0; i < n; ++i) {
+        t.positions.emplace_back(pos.at(i, 0), pos.at(i, 1), pos.at(i, 2));
+        t.parameters.emplace_back(par.at(i, 0), par.at(i, 1));
+        t.vertexPatch.push_back(vp.at(i));
+    }
+    for (py::ssize_t k = 0; k < nt; ++k) {
+        std::array<int, 3> f{tri.at(k, 0), tri.at(k, 1), tri.at(k, 2)};
+        for (int v : f)
+            if (v < 0 || v >= n)
+                throw InvalidInput({Problem{-1, {}, "triangles[" + std::to_string(k) + "]",
+                                            "vertex indices in [0, " + std::to_string(n) + ")", std::to_string(v)}});
+        t.triangles.push_back(f);
+        t.trianglePatch.push_back(tp.at(k));
+    }
+    return t;
+}
+
 std::vector<int> chartsPerPatch(const Model& model, const TextureSet& textures, const IArray& patchChart) {
     const std::size_t n = model.patches.size();
     if (textures.textures.size() != n)
@@ -703,6 +732,23 @@ PYBIND11_MODULE(_native, m) {
                  return evaluateTextures(t.textures, patch, uv);
              },
              py::arg("patch"), py::arg("uv"), "Atlas UVs (n, 2) of n (patch, (u,v)) samples.")
+        .def("refine", [](const TextureSet& t, const py::dict& mesh, const Model& model, double tolerance,
+                          const std::vector<int>& patches) {
+                 Tessellation m = tessellationFrom(mesh);
+                 {
+                     py::gil_scoped_release release;
+                     TextureRefineOptions o;
+                     o.tolerance = tolerance;
+                     o.patches = patches;
+                     refineForTexture(m, model, t.textures, o);
+                 }
+                 return meshDict(m, {});
+             },
+             py::arg("mesh"), py::arg("model"), py::arg("tolerance") = TextureRefineOptions{}.tolerance,
+             py::arg("patches") = std::vector<int>{},
+             "The mesh (a tessellate() dict of `model`) with edges flipped or split where a triangle's map into "
+             "these textures differs from theirs by more than `tolerance` in a singular value (refineForTexture), "
+             "in the given patches (all when empty); new vertices appended.")
         .def("orientation", [](const TextureSet& t) {
             IArray o(static_cast<py::ssize_t>(t.orientation.size()));
             std::copy(t.orientation.begin(), t.orientation.end(), o.mutable_data());

@@ -184,12 +184,20 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
 }
 
 AtlasMesh atlasMesh(const Model& model, const AtlasResult& atlas, int samplesPerSpan) {
-    return atlasMeshOf(tessellateGrid(model, samplesPerSpan), atlas);
+    return atlasMeshOf(tessellateGrid(model, samplesPerSpan), model, atlas);
 }
 
-AtlasMesh atlasMeshOf(Tessellation mesh, const AtlasResult& atlas) {
+std::vector<TextureSurface> textureSurfaces(const AtlasResult& atlas) {
+    std::vector<TextureSurface> textures;
+    textures.reserve(atlas.patches.size());
+    for (const auto& p : atlas.patches) textures.push_back(p.texture);
+    return textures;
+}
+
+AtlasMesh atlasMeshOf(Tessellation mesh, const Model& model, const AtlasResult& atlas, bool followTexture) {
     AtlasMesh m;
     m.mesh = std::move(mesh);
+    if (followTexture) refineForTexture(m.mesh, model, textureSurfaces(atlas));
     m.uvs.resize(m.mesh.positions.size());
     for (std::size_t v = 0; v < m.uvs.size(); ++v)
         m.uvs[v] = atlas.patches[m.mesh.vertexPatch[v]].texture.evaluatePoint(m.mesh.parameters[v].x(),

@@ -125,6 +125,7 @@ Tessellation gridTessellation(const Model& model, const Params& params) {
         kept.triangles.push_back(t);
     }
     kept.trianglePatch = std::move(out.trianglePatch);
+    dropCollapsed(kept);
     return kept;
 }
 

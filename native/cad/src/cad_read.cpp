@@ -1438,6 +1438,7 @@ Tessellation meshFaces(const CadShape& cs, const Model& model, double relativeDe
             }
         }
     }
+    dropCollapsed(t);
     return t;
 }
 

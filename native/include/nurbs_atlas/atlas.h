@@ -83,9 +83,14 @@ struct AtlasMesh {
 };
 AtlasMesh atlasMesh(const Model& model, const AtlasResult& atlas, int samplesPerSpan);
 
-/// The same on any tessellation with (u,v) per vertex — Open CASCADE's trimmed mesh of
-/// a CAD model, for one: UVs from the texture NURBS, triangles wound by orientation.
-AtlasMesh atlasMeshOf(Tessellation mesh, const AtlasResult& atlas);
+/// The same on any tessellation of `model` with (u,v) per vertex — Open CASCADE's trimmed
+/// mesh of a CAD model, for one: UVs from the texture NURBS, triangles wound by orientation;
+/// with `followTexture`, refined first where its triangles would not carry the texture
+/// (refineForTexture: a mesher's slivers). Grids (atlasMesh) keep their structure.
+AtlasMesh atlasMeshOf(Tessellation mesh, const Model& model, const AtlasResult& atlas, bool followTexture = false);
+
+/// The atlas's texture NURBS, one per patch (what refineForTexture takes).
+std::vector<TextureSurface> textureSurfaces(const AtlasResult& atlas);
 
 /// checkUvLayout on an atlas mesh, measuring seam gaps only between patch pairs
 /// whose seams are all sewn.
