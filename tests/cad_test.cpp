@@ -489,6 +489,28 @@ double meshL2(const AtlasMesh& m, int p) {
     return a3 > 0.0 && a2 > 0.0 ? std::sqrt(sum / a3 / (a2 / a3)) : 1.0;
 }
 
+/// Border edges of a patch (used by one of its triangles) that no other border shares at the
+/// same two points: the mesh's open edges (free edges of the model, or cracks).
+long openEdges(const Tessellation& t) {
+    std::map<std::array<int, 3>, int> uses;  // (patch, a, b) with a < b
+    for (std::size_t k = 0; k < t.triangles.size(); ++k)
+        for (int c = 0; c < 3; ++c) {
+            const int a = t.triangles[k][c], b = t.triangles[k][(c + 1) % 3];
+            ++uses[{t.trianglePatch[k], std::min(a, b), std::max(a, b)}];
+        }
+    std::map<std::array<double, 6>, int> sides;
+    for (const auto& [e, n] : uses) {
+        if (n != 1) continue;
+        std::array<double, 3> p{t.positions[e[1]].x(), t.positions[e[1]].y(), t.positions[e[1]].z()},
+            q{t.positions[e[2]].x(), t.positions[e[2]].y(), t.positions[e[2]].z()};
+        if (q < p) std::swap(p, q);
+        ++sides[{p[0], p[1], p[2], q[0], q[1], q[2]}];
+    }
+    long open = 0;
+    for (const auto& [k, n] : sides) open += n == 1;
+    return open;
+}
+
 }  // namespace
 
 // Open CASCADE's mesh leaves slivers along curved borders, triangles whose border chord
@@ -502,7 +524,10 @@ TEST_CASE("shared CAD models: the atlas mesh carries its texture's quality on ev
                              "trj4_k1_geo-ac-214.stp"}) {
         const CadImport cad = readCad(fixtures::sharedModel(name));
         const AtlasResult atlas = buildAtlas(cad.model);
-        const AtlasMesh m = atlasMeshOf(tessellateCad(cad, 1e-3), cad.model, atlas, true);
+        const Tessellation raw = tessellateCad(cad, 1e-3);
+        const AtlasMesh m = atlasMeshOf(raw, cad.model, atlas, true);
+        // Borders between faces are split on both sides at one point: no new open edge.
+        CHECK(openEdges(m.mesh) <= openEdges(raw));
         int far = 0, collapsed = 0;
         for (std::size_t k = 0; k < m.mesh.triangles.size(); ++k) {
             const int p = m.mesh.trianglePatch[k];
@@ -513,17 +538,17 @@ TEST_CASE("shared CAD models: the atlas mesh carries its texture's quality on ev
         }
         INFO(name << ": " << m.mesh.triangles.size() << " triangles, " << far << " more than 2x from the texture, "
                   << collapsed << " collapsed or turned over");
-        // Left (issue 19, item 8): triangles whose only long edge is a border shared with
-        // another face (the soapbox's strips 0.15 wide, Ventilator's face 88; splitting such
-        // an edge needs the edge curve itself), and Open CASCADE's slivers between border
-        // nodes 1e-5 apart (cornetta's faces 18 and 90).
+        // Left (issue 19, item 8): abc's four on its faces whose texture folds, Ventilator's
+        // three on face 88 (no single flip or split improves them), and Open CASCADE's slivers
+        // between border nodes 1e-5 apart: cornetta's five (faces 18 and 90, and face 105's
+        // reversed one next to its collapsed edge), one each on NIST and trj3.
         CHECK(far + collapsed <= 5);
         for (std::size_t p = 0; p < cad.model.patches.size(); ++p) {
             const DistortionMetrics& c = atlas.patches[p].metrics;
             if (c.foldovers > 0) continue;  // a texture that folds is the flattening's shortfall, not the mesh's
             INFO(cad.model.patches[p].name << ": mesh L2 " << meshL2(m, static_cast<int>(p)) << ", texture L2 "
                                            << c.l2Stretch);
-            // The issue asks 1 %; Ventilator's face 88 and a few strips reach 2.8 % (above).
+            // The issue asks 1 %; Ventilator's face 88 reaches 2.6 % (above).
             CHECK(meshL2(m, static_cast<int>(p)) <= 1.03 * c.l2Stretch);
         }
     }

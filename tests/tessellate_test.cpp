@@ -174,7 +174,7 @@ TEST_CASE("refinement: a strip bent across its length ends with every triangle a
         CHECK((t.positions[v] - p.surface.evaluatePoint(t.parameters[v].x(), t.parameters[v].y())).norm() < 1e-12);
 }
 
-TEST_CASE("refinement: a border between two patches stays as it is, the same on any thread count",
+TEST_CASE("refinement: a border between two patches is split on both sides at one point, on any thread count",
           "[tessellate][refine]") {
     const BentStrip strip;
     Model m;
@@ -208,9 +208,10 @@ TEST_CASE("refinement: a border between two patches stays as it is, the same on 
     CHECK(one.triangles == two.triangles);
     CHECK(one.positions == two.positions);
     CHECK(one.parameters == two.parameters);
-    // The shared border keeps its edges on both sides (no crack), the free ones were split.
-    CHECK(along(borderEdges(one, 0), y) == shared);
-    CHECK(along(borderEdges(one, 1), y) == shared);
+    // The shared border was split, at the same points on both sides (no crack); so were the free ones.
+    const auto lower = along(borderEdges(one, 0), y), upper = along(borderEdges(one, 1), y);
+    CHECK(lower.size() > shared.size());
+    CHECK(lower == upper);
     CHECK(along(borderEdges(one, 0), 0.0).size() > along(borderEdges(t, 0), 0.0).size());
     for (int patch = 0; patch < 2; ++patch) CHECK(uvArea(one, patch) == Approx(0.5).epsilon(1e-12));
 }

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <map>
+#include <memory>
 #include <numeric>
 #include <unordered_map>
 
@@ -65,13 +67,72 @@ struct Op {
     int t1, t2, i, j, k, l;
     Eigen::Vector2d mid = Eigen::Vector2d::Zero();    ///< the new vertex's (u,v) (splits)
     Eigen::Vector3d point = Eigen::Vector3d::Zero();  ///< and its position
+    bool across = false;     ///< a border split another patch's split of the same edge asked for
+};
+
+/// Where a border node lies on its patch's trim curves: samples of every curve (8 per knot
+/// span) and Newton's step from the nearest, so that a border edge can be split on the
+/// edge itself rather than on its chord.
+class TrimLocator {
+public:
+    explicit TrimLocator(const Patch& patch) {
+        for (const TrimLoop& loop : patch.trims)
+            for (const NurbsCurve2& c : loop.curves) {
+                const int index = static_cast<int>(curves_.size());
+                curves_.push_back(&c);
+                const auto d = c.domain();
+                std::vector<double> ts;
+                for (int k = c.order - 1; k <= c.count(); ++k)
+                    if (ts.empty() || c.knots[k] > ts.back()) ts.push_back(c.knots[k]);
+                for (std::size_t k = 0; k + 1 < ts.size(); ++k)
+                    for (int s = 0; s < 8; ++s) {
+                        const double t = ts[k] + (ts[k + 1] - ts[k]) * s / 8.0;
+                        samples_.push_back({index, t, c.evaluatePoint(t)});
+                    }
+                samples_.push_back({index, d[1], c.evaluatePoint(d[1])});
+            }
+    }
+    bool empty() const { return curves_.empty(); }
+
+    /// The curve and parameter of the trim point nearest to `uv`; the distance to it.
+    double locate(const Eigen::Vector2d& uv, int& curve, double& t) const {
+        double best = std::numeric_limits<double>::infinity();
+        for (const Sample& s : samples_) {
+            const double d = (s.p - uv).squaredNorm();
+            if (d < best) {
+                best = d;
+                curve = s.curve;
+                t = s.t;
+            }
+        }
+        if (curves_.empty()) return best;
+        const NurbsCurve2& c = *curves_[curve];
+        const auto d = c.domain();
+        for (int it = 0; it < 6; ++it) {
+            const auto [p, dp] = c.evaluate(t);
+            const double dd = dp.squaredNorm();
+            if (!(dd > 0.0)) break;
+            t = std::clamp(t - (p - uv).dot(dp) / dd, d[0], d[1]);
+        }
+        return (c.evaluatePoint(t) - uv).norm();
+    }
+    Eigen::Vector2d at(int curve, double t) const { return curves_[curve]->evaluatePoint(t); }
+
+private:
+    struct Sample {
+        int curve;
+        double t;
+        Eigen::Vector2d p;
+    };
+    std::vector<const NurbsCurve2*> curves_;
+    std::vector<Sample> samples_;
 };
 
 /// One patch's triangles, refined in place; vertices local to the patch.
 class PatchRefiner {
 public:
-    PatchRefiner(const NurbsSurface& surface, const TextureSurface& texture, double tolerance)
-        : surface_(surface), texture_(texture), limit_(std::log1p(tolerance)) {}
+    PatchRefiner(const Patch& patch, const TextureSurface& texture, double tolerance)
+        : patch_(patch), surface_(patch.surface), texture_(texture), limit_(std::log1p(tolerance)) {}
 
     std::vector<Eigen::Vector3d> pos;
     std::vector<Eigen::Vector2d> par, uv;
@@ -109,7 +170,8 @@ public:
                 const auto it = edges_.find(key(i, j));
                 const Eigen::Vector2d mid = 0.5 * (par[i] + par[j]);
                 if (it != edges_.end() && it->second.count == 1) {
-                    // A border edge: split here alone (the driver keeps it only on a free edge).
+                    // A border edge: the driver moves the split onto the edge and to the other
+                    // sides, or keeps it alone only on a free edge.
                     const Eigen::Vector3d m = surface_.evaluatePoint(mid.x(), mid.y());
                     const Eigen::Vector2d mu = texture_.evaluatePoint(mid.x(), mid.y());
                     if (!properAt(i, mid, k) || !properAt2(mid, j, k)) continue;
@@ -157,6 +219,67 @@ public:
         }
     }
 
+    /// Where the border edge (a, b) of this patch runs between its two nodes: the (u,v) on its
+    /// trim curve at the point nearest to `target` (or halfway along the curve when `target`
+    /// is null), for an edge that lies on one trim curve; false otherwise. An untrimmed
+    /// patch's border is its domain's, straight in (u,v): the chord's midpoint.
+    bool onEdge(int a, int b, const Eigen::Vector3d* target, Eigen::Vector2d& at) {
+        if (!patch_.isTrimmed()) {
+            at = 0.5 * (par[a] + par[b]);
+            return true;
+        }
+        if (!trims_) trims_ = std::make_unique<TrimLocator>(patch_);
+        int ca = -1, cb = -1;
+        double ta = 0.0, tb = 0.0;
+        const double reach = 1e-6 * (1.0 + par[a].norm() + par[b].norm());
+        if (trims_->locate(par[a], ca, ta) > reach || trims_->locate(par[b], cb, tb) > reach || ca != cb) return false;
+        if (!target) {
+            at = trims_->at(ca, 0.5 * (ta + tb));
+            return true;
+        }
+        // Golden section along the curve between the nodes for the point nearest to the target.
+        double lo = std::min(ta, tb), hi = std::max(ta, tb);
+        const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+        auto dist = [&](double t) {
+            const Eigen::Vector2d q = trims_->at(ca, t);
+            return (surface_.evaluatePoint(q.x(), q.y()) - *target).squaredNorm();
+        };
+        double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo), f1 = dist(x1), f2 = dist(x2);
+        for (int it = 0; it < 40; ++it) {
+            if (f1 < f2) {
+                hi = x2;
+                x2 = x1;
+                f2 = f1;
+                x1 = hi - g * (hi - lo);
+                f1 = dist(x1);
+            } else {
+                lo = x1;
+                x1 = x2;
+                f1 = f2;
+                x2 = lo + g * (hi - lo);
+                f2 = dist(x2);
+            }
+        }
+        at = trims_->at(ca, 0.5 * (lo + hi));
+        return true;
+    }
+
+    Eigen::Vector3d surfaceAt(const Eigen::Vector2d& q) const { return surface_.evaluatePoint(q.x(), q.y()); }
+
+    /// Splitting triangle t's border edge (a, b) at `mid` keeps both halves proper in (u,v).
+    bool properSplit(int t, int a, int b, const Eigen::Vector2d& mid) const {
+        int k;
+        return startAt(tris[t], a, b, k) && properAt(a, mid, k) && properAt2(mid, b, k);
+    }
+    /// ... and t is not taken this round.
+    bool canTake(int t, int a, int b, const Eigen::Vector2d& mid) const { return !busy[t] && properSplit(t, a, b, mid); }
+    void take(int t, int a, int b, const Eigen::Vector2d& mid, const Eigen::Vector3d& point) {
+        int k = -1;
+        startAt(tris[t], a, b, k);
+        busy[t] = 1;
+        ops.push_back(Op{Op::BorderSplit, t, -1, a, b, k, -1, mid, point, true});
+    }
+
     /// Applies the round's ops; false when nothing changed.
     bool apply() {
         std::vector<int> changed;
@@ -200,8 +323,10 @@ public:
     }
 
 private:
+    const Patch& patch_;
     const NurbsSurface& surface_;
     const TextureSurface& texture_;
+    std::unique_ptr<TrimLocator> trims_;
     const double limit_;
     std::vector<double> bad_;
 
@@ -282,7 +407,7 @@ int refineForTexture(Tessellation& mesh, const Model& model, const std::vector<T
     // Each patch on its own vertices: `global[p][v]` is local vertex v's index in the mesh.
     std::vector<PatchRefiner> refiners;
     refiners.reserve(n);
-    for (int p = 0; p < n; ++p) refiners.emplace_back(model.patches[p].surface, textures[p], options.tolerance);
+    for (int p = 0; p < n; ++p) refiners.emplace_back(model.patches[p], textures[p], options.tolerance);
     std::vector<std::vector<int>> global(n);
     parallelFor(n, options.threads, nullptr, [&](int p) {
         PatchRefiner& r = refiners[p];
@@ -309,9 +434,10 @@ int refineForTexture(Tessellation& mesh, const Model& model, const std::vector<T
         lo = lo.cwiseMin(x);
         hi = hi.cwiseMax(x);
     }
-    // Borders nearer than this may be one edge of the model: the distance at which the CAD
-    // mesh welds its faces' nodes.
-    const double near = mesh.positions.empty() ? 1.0 : std::max(1e-3 * (hi - lo).norm(), 1e-300);
+    // Borders nearer than this may be one edge of the model: a few times the distance at
+    // which the CAD mesh welds its faces' nodes, which is also its chords' deviation from
+    // the surface (one side's chord passes that far from the other side's node on the edge).
+    const double near = mesh.positions.empty() ? 1.0 : std::max(4e-3 * (hi - lo).norm(), 1e-300);
     bool anyChange = false;
     for (int round = 0; round < options.rounds; ++round) {
         parallelFor(n, options.threads, nullptr, [&](int p) {
@@ -321,13 +447,30 @@ int refineForTexture(Tessellation& mesh, const Model& model, const std::vector<T
         for (const PatchRefiner& r : refiners)
             for (const Op& op : r.ops) border = border || op.kind == Op::BorderSplit;
         if (border) {
-            // A border edge is split only where no other border comes near its ends (an open
-            // model's free edge). Along another patch's border, or the other side of a closed
-            // face's seam, the new vertex would lie on neither the edge curve nor the other
-            // side's mesh: a crack in 3D, and UVs pushed into the other side's.
-            std::unordered_map<std::uint64_t, std::vector<std::pair<int, int>>> grid;
+            // Border edges that are one edge of the model end at the same welded points: the
+            // CAD mesh's faces on an edge, and both sides of a closed face's seam.
+            using PointKey = std::array<double, 6>;
+            auto edgeKey = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+                const bool swap = std::lexicographical_compare(b.data(), b.data() + 3, a.data(), a.data() + 3);
+                const Eigen::Vector3d& x = swap ? b : a;
+                const Eigen::Vector3d& y = swap ? a : b;
+                return PointKey{x.x(), x.y(), x.z(), y.x(), y.y(), y.z()};
+            };
+            struct Side {
+                int patch, tri, a, b;
+            };
+            std::map<PointKey, std::vector<Side>> sides;
+            // Border edges on a grid of cells 2 `near` wide: an edge with no welded other side may
+            // still run along another border (welded nowhere, or at other nodes); split alone it
+            // would open a crack there and push its UVs into the other side's. It is split
+            // alone only where no other border comes near it (a free edge).
+            struct Segment {
+                int patch, a, b;
+            };
+            std::vector<Segment> segments;
+            std::unordered_map<std::uint64_t, std::vector<int>> grid;
             auto cellOf = [&](const Eigen::Vector3d& x) {
-                const Eigen::Vector3d c = ((x - lo) / near).array().floor();
+                const Eigen::Vector3d c = ((x - lo) / (2.0 * near)).array().floor();
                 return std::array<std::int64_t, 3>{static_cast<std::int64_t>(c.x()), static_cast<std::int64_t>(c.y()),
                                                    static_cast<std::int64_t>(c.z())};
             };
@@ -336,23 +479,92 @@ int refineForTexture(Tessellation& mesh, const Model& model, const std::vector<T
                        (static_cast<std::uint64_t>(c[1] & 0x1fffff) << 21) | static_cast<std::uint64_t>(c[2] & 0x1fffff);
             };
             for (int p = 0; p < n; ++p)
-                refiners[p].forBorderEdges([&](int, int a, int) { grid[cellKey(cellOf(refiners[p].pos[a]))].emplace_back(p, a); });
-            auto otherBorderNear = [&](int p, int v) {
-                const Eigen::Vector3d& x = refiners[p].pos[v];
+                refiners[p].forBorderEdges([&](int t, int a, int b) {
+                    sides[edgeKey(refiners[p].pos[a], refiners[p].pos[b])].push_back({p, t, a, b});
+                    const int id = static_cast<int>(segments.size());
+                    segments.push_back({p, a, b});
+                    // The cells of its points `near` apart: a point within `near` of the segment
+                    // is within 1.5 `near` of one of them, so in a cell next to that one's.
+                    const Eigen::Vector3d &pa = refiners[p].pos[a], &pb = refiners[p].pos[b];
+                    const int steps = 1 + static_cast<int>((pb - pa).norm() / near);
+                    std::vector<std::uint64_t> cells;
+                    for (int k = 0; k <= steps; ++k)
+                        cells.push_back(cellKey(cellOf(pa + (pb - pa) * (static_cast<double>(k) / steps))));
+                    std::sort(cells.begin(), cells.end());
+                    cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
+                    for (std::uint64_t c : cells) grid[c].push_back(id);
+                });
+            // Another border than (p's edge a–b and its neighbours at a and b) within `near` of x.
+            auto otherBorderNear = [&](int p, int a, int b, const Eigen::Vector3d& x) {
                 const auto c = cellOf(x);
-                for (int dx = -1; dx <= 1; ++dx)
-                    for (int dy = -1; dy <= 1; ++dy)
-                        for (int dz = -1; dz <= 1; ++dz) {
+                std::vector<int> ids;
+                for (std::int64_t dx = -1; dx <= 1; ++dx)
+                    for (std::int64_t dy = -1; dy <= 1; ++dy)
+                        for (std::int64_t dz = -1; dz <= 1; ++dz) {
                             const auto it = grid.find(cellKey({c[0] + dx, c[1] + dy, c[2] + dz}));
-                            if (it == grid.end()) continue;
-                            for (const auto& [q, w] : it->second)
-                                if ((q != p || w != v) && (refiners[q].pos[w] - x).norm() <= near) return true;
+                            if (it != grid.end()) ids.insert(ids.end(), it->second.begin(), it->second.end());
                         }
+                for (int id : ids) {
+                    const Segment& s = segments[id];
+                    if (s.patch == p && (s.a == a || s.b == a || s.a == b || s.b == b)) continue;
+                    const Eigen::Vector3d &u = refiners[s.patch].pos[s.a], &w = refiners[s.patch].pos[s.b];
+                    const Eigen::Vector3d d = w - u;
+                    const double dd = d.squaredNorm();
+                    const double f = dd > 0.0 ? std::clamp((x - u).dot(d) / dd, 0.0, 1.0) : 0.0;
+                    if ((u + f * d - x).norm() <= near) return true;
+                }
                 return false;
             };
-            for (int p = 0; p < n; ++p)
-                for (Op& op : refiners[p].ops)
-                    if (op.kind == Op::BorderSplit && (otherBorderNear(p, op.i) || otherBorderNear(p, op.j))) op.t2 = -2;
+            // In patch order, each border split with other sides is moved onto the edge itself
+            // (halfway along this side's trim curve, the nearest point of each other side's),
+            // all sides at one point; it is given up where a side cannot take it this round.
+            for (int p = 0; p < n; ++p) {
+                PatchRefiner& r = refiners[p];
+                for (std::size_t o = 0, own = r.ops.size(); o < own; ++o) {
+                    const Op op = r.ops[o];  // a copy: the other side may be this patch, whose ops grow
+                    if (op.kind != Op::BorderSplit || op.across) continue;
+                    std::vector<Side> across;
+                    for (const Side& s : sides[edgeKey(r.pos[op.i], r.pos[op.j])])
+                        if (!(s.patch == p && s.tri == op.t1)) across.push_back(s);
+                    bool ok = true;
+                    Eigen::Vector2d mid = op.mid;
+                    Eigen::Vector3d point = op.point;
+                    std::vector<Eigen::Vector2d> at(across.size());
+                    if (across.empty()) {
+                        // Where the model's topology is known, only a patch with an edge no other
+                        // patch shares has free borders at all.
+                        ok = (!model.topologyKnown || model.patches[p].freeEdges) &&
+                             !otherBorderNear(p, op.i, op.j, r.pos[op.i]) && !otherBorderNear(p, op.i, op.j, r.pos[op.j]) &&
+                             !otherBorderNear(p, op.i, op.j, op.point);
+                    } else {
+                        // Each side's point between its nodes (not round a closed curve the other way).
+                        auto between = [](const PatchRefiner& q, int a, int b, const Eigen::Vector2d& m) {
+                            const Eigen::Vector3d x = q.surfaceAt(m);
+                            return (m - 0.5 * (q.par[a] + q.par[b])).norm() <= 0.5 * (q.par[a] - q.par[b]).norm() &&
+                                   (x - 0.5 * (q.pos[a] + q.pos[b])).norm() <= 0.5 * (q.pos[a] - q.pos[b]).norm();
+                        };
+                        ok = r.onEdge(op.i, op.j, nullptr, mid) && between(r, op.i, op.j, mid) &&
+                             r.properSplit(op.t1, op.i, op.j, mid);
+                        if (ok) point = r.surfaceAt(mid);
+                        for (std::size_t k = 0; ok && k < across.size(); ++k) {
+                            PatchRefiner& q = refiners[across[k].patch];
+                            ok = q.onEdge(across[k].a, across[k].b, &point, at[k]) &&
+                                 between(q, across[k].a, across[k].b, at[k]) &&
+                                 (q.surfaceAt(at[k]) - point).norm() <= near &&
+                                 q.canTake(across[k].tri, across[k].a, across[k].b, at[k]);
+                        }
+                    }
+                    if (!ok) {
+                        r.ops[o].t2 = -2;  // given up: its triangle is free for a split from across
+                        r.busy[op.t1] = 0;
+                        continue;
+                    }
+                    r.ops[o].mid = mid;
+                    r.ops[o].point = point;
+                    for (std::size_t k = 0; k < across.size(); ++k)
+                        refiners[across[k].patch].take(across[k].tri, across[k].a, across[k].b, at[k], point);
+                }
+            }
             for (PatchRefiner& r : refiners)
                 r.ops.erase(std::remove_if(r.ops.begin(), r.ops.end(), [](const Op& op) { return op.t2 == -2; }),
                             r.ops.end());

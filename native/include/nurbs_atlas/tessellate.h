@@ -59,10 +59,11 @@ struct TextureRefineOptions {
 /// mesher leaves along a curved border, three border nodes whose triangle bends out of
 /// the surface while its UVs lie flat), one of its edges is flipped or split at its (u,v)
 /// midpoint, the new vertex on the patch — whichever leaves the triangles it makes agree
-/// best, if better than before. Border edges are split only where no other border comes
-/// near (a free edge), so meshes stay watertight. `textures[p]` is patch p's texture
-/// NURBS. New vertices are appended; returns how many. Patches in parallel, the same
-/// result on any thread count.
+/// best, if better than before. A border edge welded to other sides (faces on one CAD
+/// edge, a closed face's seam) is split on its trim curves, every side at one point; one
+/// without is split only where no other border comes near (a free edge): meshes stay
+/// watertight. `textures[p]` is patch p's texture NURBS. New vertices are appended;
+/// returns how many. Patches in parallel, the same result on any thread count.
 int refineForTexture(Tessellation& mesh, const Model& model, const std::vector<TextureSurface>& textures,
                      const TextureRefineOptions& options = {});
 
