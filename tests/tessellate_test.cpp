@@ -214,6 +214,20 @@ TEST_CASE("refinement: a border between two patches is split on both sides at on
     CHECK(lower == upper);
     CHECK(along(borderEdges(one, 0), 0.0).size() > along(borderEdges(t, 0), 0.0).size());
     for (int patch = 0; patch < 2; ++patch) CHECK(uvArea(one, patch) == Approx(0.5).epsilon(1e-12));
+
+    // Refining the lower patch only leaves the upper one exactly as it was, and so the
+    // border they share, which the upper one does not take a split of.
+    Tessellation lowerOnly = t;
+    o.patches = {0};
+    refineForTexture(lowerOnly, m, {tex, tex}, o);
+    std::vector<std::array<int, 3>> upperBefore, upperAfter;
+    for (std::size_t k = 0; k < t.triangles.size(); ++k)
+        if (t.trianglePatch[k] == 1) upperBefore.push_back(t.triangles[k]);
+    for (std::size_t k = 0; k < lowerOnly.triangles.size(); ++k)
+        if (lowerOnly.trianglePatch[k] == 1) upperAfter.push_back(lowerOnly.triangles[k]);
+    CHECK(upperAfter == upperBefore);
+    CHECK(along(borderEdges(lowerOnly, 0), y) == shared);
+    CHECK(along(borderEdges(lowerOnly, 0), 0.0).size() > along(borderEdges(t, 0), 0.0).size());
 }
 
 TEST_CASE("refinement leaves a mesh that already carries its texture exactly as it was", "[tessellate][refine]") {

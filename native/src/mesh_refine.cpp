@@ -9,7 +9,6 @@
 #include <limits>
 #include <map>
 #include <memory>
-#include <numeric>
 #include <unordered_map>
 
 #include "nurbs_atlas/errors.h"
@@ -92,8 +91,6 @@ public:
                 samples_.push_back({index, d[1], c.evaluatePoint(d[1])});
             }
     }
-    bool empty() const { return curves_.empty(); }
-
     /// The curve and parameter of the trim point nearest to `uv`; the distance to it.
     double locate(const Eigen::Vector2d& uv, int& curve, double& t) const {
         double best = std::numeric_limits<double>::infinity();
@@ -140,14 +137,18 @@ public:
     std::vector<char> busy;  ///< triangles an op of this round changes
     std::vector<Op> ops;
 
-    void start() {
-        bad_.resize(tris.size());
-        for (std::size_t t = 0; t < tris.size(); ++t) bad_[t] = badness(tris[t]);
+    void start(bool active) {
+        bad_.assign(tris.size(), 0.0);
+        if (active)
+            for (std::size_t t = 0; t < tris.size(); ++t) bad_[t] = badness(tris[t]);
     }
 
     /// This round's ops: for each bad triangle, worst first, the flip or split of one of its
     /// edges that leaves the triangles it makes least bad, when that is better than now.
-    void propose() {
+    /// `active` false: a patch left as it is (not asked for), whose edges are still known so
+    /// that the patches beside it see its borders, and which takes no split from them.
+    void propose(bool active) {
+        frozen_ = !active;
         edges_.clear();
         for (std::size_t t = 0; t < tris.size(); ++t)
             for (int s = 0; s < 3; ++s) {
@@ -161,6 +162,7 @@ public:
         std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return bad_[a] > bad_[b]; });
         busy.assign(tris.size(), 0);
         ops.clear();
+        if (frozen_) return;
         for (int t : order) {
             if (busy[t]) continue;
             Op best{};
@@ -272,7 +274,9 @@ public:
         return startAt(tris[t], a, b, k) && properAt(a, mid, k) && properAt2(mid, b, k);
     }
     /// ... and t is not taken this round.
-    bool canTake(int t, int a, int b, const Eigen::Vector2d& mid) const { return !busy[t] && properSplit(t, a, b, mid); }
+    bool canTake(int t, int a, int b, const Eigen::Vector2d& mid) const {
+        return !frozen_ && !busy[t] && properSplit(t, a, b, mid);
+    }
     void take(int t, int a, int b, const Eigen::Vector2d& mid, const Eigen::Vector3d& point) {
         int k = -1;
         startAt(tris[t], a, b, k);
@@ -327,6 +331,7 @@ private:
     const NurbsSurface& surface_;
     const TextureSurface& texture_;
     std::unique_ptr<TrimLocator> trims_;
+    bool frozen_ = false;
     const double limit_;
     std::vector<double> bad_;
 
@@ -385,6 +390,136 @@ private:
     bool properAt2(const Eigen::Vector2d& m, int b, int c) const { return properUv(m, par[b], par[c]); }
 };
 
+/// The round's border splits settled across patches: one with welded other sides moved onto
+/// the edge and given to them (all or none), one without kept only on a free edge.
+/// `lo` and `near`: the mesh's lowest corner and the distance within which borders may be
+/// one edge of the model.
+void settleBorderSplits(std::vector<PatchRefiner>& refiners, const Model& model, const Eigen::Vector3d& lo,
+                        double near) {
+    const int n = static_cast<int>(refiners.size());
+    // Border edges that are one edge of the model end at the same welded points: the
+    // CAD mesh's faces on an edge, and both sides of a closed face's seam.
+    using PointKey = std::array<double, 6>;
+    auto edgeKey = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+        const bool swap = std::lexicographical_compare(b.data(), b.data() + 3, a.data(), a.data() + 3);
+        const Eigen::Vector3d& x = swap ? b : a;
+        const Eigen::Vector3d& y = swap ? a : b;
+        return PointKey{x.x(), x.y(), x.z(), y.x(), y.y(), y.z()};
+    };
+    struct Side {
+        int patch, tri, a, b;
+    };
+    std::map<PointKey, std::vector<Side>> sides;
+    // Border edges on a grid of cells 2 `near` wide: an edge with no welded other side may
+    // still run along another border (welded nowhere, or at other nodes); split alone it
+    // would open a crack there and push its UVs into the other side's. It is split
+    // alone only where no other border comes near it (a free edge).
+    struct Segment {
+        int patch, a, b;
+    };
+    std::vector<Segment> segments;
+    std::unordered_map<std::uint64_t, std::vector<int>> grid;
+    auto cellOf = [&](const Eigen::Vector3d& x) {
+        const Eigen::Vector3d c = ((x - lo) / (2.0 * near)).array().floor();
+        return std::array<std::int64_t, 3>{static_cast<std::int64_t>(c.x()), static_cast<std::int64_t>(c.y()),
+                                           static_cast<std::int64_t>(c.z())};
+    };
+    auto cellKey = [](const std::array<std::int64_t, 3>& c) {
+        return (static_cast<std::uint64_t>(c[0] & 0x1fffff) << 42) |
+               (static_cast<std::uint64_t>(c[1] & 0x1fffff) << 21) | static_cast<std::uint64_t>(c[2] & 0x1fffff);
+    };
+    for (int p = 0; p < n; ++p)
+        refiners[p].forBorderEdges([&](int t, int a, int b) {
+            sides[edgeKey(refiners[p].pos[a], refiners[p].pos[b])].push_back({p, t, a, b});
+            const int id = static_cast<int>(segments.size());
+            segments.push_back({p, a, b});
+            // The cells of its points `near` apart: a point within `near` of the segment
+            // is within 1.5 `near` of one of them, so in a cell next to that one's.
+            const Eigen::Vector3d &pa = refiners[p].pos[a], &pb = refiners[p].pos[b];
+            const int steps = 1 + static_cast<int>((pb - pa).norm() / near);
+            std::vector<std::uint64_t> cells;
+            for (int k = 0; k <= steps; ++k)
+                cells.push_back(cellKey(cellOf(pa + (pb - pa) * (static_cast<double>(k) / steps))));
+            std::sort(cells.begin(), cells.end());
+            cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
+            for (std::uint64_t c : cells) grid[c].push_back(id);
+        });
+    // Another border than (p's edge a–b and its neighbours at a and b) within `near` of x.
+    auto otherBorderNear = [&](int p, int a, int b, const Eigen::Vector3d& x) {
+        const auto c = cellOf(x);
+        std::vector<int> ids;
+        for (std::int64_t dx = -1; dx <= 1; ++dx)
+            for (std::int64_t dy = -1; dy <= 1; ++dy)
+                for (std::int64_t dz = -1; dz <= 1; ++dz) {
+                    const auto it = grid.find(cellKey({c[0] + dx, c[1] + dy, c[2] + dz}));
+                    if (it != grid.end()) ids.insert(ids.end(), it->second.begin(), it->second.end());
+                }
+        for (int id : ids) {
+            const Segment& s = segments[id];
+            if (s.patch == p && (s.a == a || s.b == a || s.a == b || s.b == b)) continue;
+            const Eigen::Vector3d &u = refiners[s.patch].pos[s.a], &w = refiners[s.patch].pos[s.b];
+            const Eigen::Vector3d d = w - u;
+            const double dd = d.squaredNorm();
+            const double f = dd > 0.0 ? std::clamp((x - u).dot(d) / dd, 0.0, 1.0) : 0.0;
+            if ((u + f * d - x).norm() <= near) return true;
+        }
+        return false;
+    };
+    // In patch order, each border split with other sides is moved onto the edge itself
+    // (halfway along this side's trim curve, the nearest point of each other side's),
+    // all sides at one point; it is given up where a side cannot take it this round.
+    for (int p = 0; p < n; ++p) {
+        PatchRefiner& r = refiners[p];
+        for (std::size_t o = 0, own = r.ops.size(); o < own; ++o) {
+            const Op op = r.ops[o];  // a copy: the other side may be this patch, whose ops grow
+            if (op.kind != Op::BorderSplit || op.across) continue;
+            std::vector<Side> across;
+            for (const Side& s : sides[edgeKey(r.pos[op.i], r.pos[op.j])])
+                if (!(s.patch == p && s.tri == op.t1)) across.push_back(s);
+            bool ok = true;
+            Eigen::Vector2d mid = op.mid;
+            Eigen::Vector3d point = op.point;
+            std::vector<Eigen::Vector2d> at(across.size());
+            if (across.empty()) {
+                // Where the model's topology is known, only a patch with an edge no other
+                // patch shares has free borders at all.
+                ok = (!model.topologyKnown || model.patches[p].freeEdges) &&
+                     !otherBorderNear(p, op.i, op.j, r.pos[op.i]) && !otherBorderNear(p, op.i, op.j, r.pos[op.j]) &&
+                     !otherBorderNear(p, op.i, op.j, op.point);
+            } else {
+                // Each side's point between its nodes (not round a closed curve the other way).
+                auto between = [](const PatchRefiner& q, int a, int b, const Eigen::Vector2d& m) {
+                    const Eigen::Vector3d x = q.surfaceAt(m);
+                    return (m - 0.5 * (q.par[a] + q.par[b])).norm() <= 0.5 * (q.par[a] - q.par[b]).norm() &&
+                           (x - 0.5 * (q.pos[a] + q.pos[b])).norm() <= 0.5 * (q.pos[a] - q.pos[b]).norm();
+                };
+                ok = r.onEdge(op.i, op.j, nullptr, mid) && between(r, op.i, op.j, mid) &&
+                     r.properSplit(op.t1, op.i, op.j, mid);
+                if (ok) point = r.surfaceAt(mid);
+                for (std::size_t k = 0; ok && k < across.size(); ++k) {
+                    PatchRefiner& q = refiners[across[k].patch];
+                    ok = q.onEdge(across[k].a, across[k].b, &point, at[k]) &&
+                         between(q, across[k].a, across[k].b, at[k]) &&
+                         (q.surfaceAt(at[k]) - point).norm() <= near &&
+                         q.canTake(across[k].tri, across[k].a, across[k].b, at[k]);
+                }
+            }
+            if (!ok) {
+                r.ops[o].t2 = -2;  // given up: its triangle is free for a split from across
+                r.busy[op.t1] = 0;
+                continue;
+            }
+            r.ops[o].mid = mid;
+            r.ops[o].point = point;
+            for (std::size_t k = 0; k < across.size(); ++k)
+                refiners[across[k].patch].take(across[k].tri, across[k].a, across[k].b, at[k], point);
+        }
+    }
+    for (PatchRefiner& r : refiners)
+        r.ops.erase(std::remove_if(r.ops.begin(), r.ops.end(), [](const Op& op) { return op.t2 == -2; }),
+                    r.ops.end());
+}
+
 }  // namespace
 
 int refineForTexture(Tessellation& mesh, const Model& model, const std::vector<TextureSurface>& textures,
@@ -427,7 +562,7 @@ int refineForTexture(Tessellation& mesh, const Model& model, const std::vector<T
             }
             r.tris.push_back(tri);
         }
-        r.start();
+        r.start(selected[p]);
     });
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::max()), hi = -lo;
     for (const Eigen::Vector3d& x : mesh.positions) {
@@ -440,135 +575,11 @@ int refineForTexture(Tessellation& mesh, const Model& model, const std::vector<T
     const double near = mesh.positions.empty() ? 1.0 : std::max(4e-3 * (hi - lo).norm(), 1e-300);
     bool anyChange = false;
     for (int round = 0; round < options.rounds; ++round) {
-        parallelFor(n, options.threads, nullptr, [&](int p) {
-            if (selected[p]) refiners[p].propose();
-        });
+        parallelFor(n, options.threads, nullptr, [&](int p) { refiners[p].propose(selected[p]); });
         bool border = false;
         for (const PatchRefiner& r : refiners)
             for (const Op& op : r.ops) border = border || op.kind == Op::BorderSplit;
-        if (border) {
-            // Border edges that are one edge of the model end at the same welded points: the
-            // CAD mesh's faces on an edge, and both sides of a closed face's seam.
-            using PointKey = std::array<double, 6>;
-            auto edgeKey = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-                const bool swap = std::lexicographical_compare(b.data(), b.data() + 3, a.data(), a.data() + 3);
-                const Eigen::Vector3d& x = swap ? b : a;
-                const Eigen::Vector3d& y = swap ? a : b;
-                return PointKey{x.x(), x.y(), x.z(), y.x(), y.y(), y.z()};
-            };
-            struct Side {
-                int patch, tri, a, b;
-            };
-            std::map<PointKey, std::vector<Side>> sides;
-            // Border edges on a grid of cells 2 `near` wide: an edge with no welded other side may
-            // still run along another border (welded nowhere, or at other nodes); split alone it
-            // would open a crack there and push its UVs into the other side's. It is split
-            // alone only where no other border comes near it (a free edge).
-            struct Segment {
-                int patch, a, b;
-            };
-            std::vector<Segment> segments;
-            std::unordered_map<std::uint64_t, std::vector<int>> grid;
-            auto cellOf = [&](const Eigen::Vector3d& x) {
-                const Eigen::Vector3d c = ((x - lo) / (2.0 * near)).array().floor();
-                return std::array<std::int64_t, 3>{static_cast<std::int64_t>(c.x()), static_cast<std::int64_t>(c.y()),
-                                                   static_cast<std::int64_t>(c.z())};
-            };
-            auto cellKey = [](const std::array<std::int64_t, 3>& c) {
-                return (static_cast<std::uint64_t>(c[0] & 0x1fffff) << 42) |
-                       (static_cast<std::uint64_t>(c[1] & 0x1fffff) << 21) | static_cast<std::uint64_t>(c[2] & 0x1fffff);
-            };
-            for (int p = 0; p < n; ++p)
-                refiners[p].forBorderEdges([&](int t, int a, int b) {
-                    sides[edgeKey(refiners[p].pos[a], refiners[p].pos[b])].push_back({p, t, a, b});
-                    const int id = static_cast<int>(segments.size());
-                    segments.push_back({p, a, b});
-                    // The cells of its points `near` apart: a point within `near` of the segment
-                    // is within 1.5 `near` of one of them, so in a cell next to that one's.
-                    const Eigen::Vector3d &pa = refiners[p].pos[a], &pb = refiners[p].pos[b];
-                    const int steps = 1 + static_cast<int>((pb - pa).norm() / near);
-                    std::vector<std::uint64_t> cells;
-                    for (int k = 0; k <= steps; ++k)
-                        cells.push_back(cellKey(cellOf(pa + (pb - pa) * (static_cast<double>(k) / steps))));
-                    std::sort(cells.begin(), cells.end());
-                    cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
-                    for (std::uint64_t c : cells) grid[c].push_back(id);
-                });
-            // Another border than (p's edge a–b and its neighbours at a and b) within `near` of x.
-            auto otherBorderNear = [&](int p, int a, int b, const Eigen::Vector3d& x) {
-                const auto c = cellOf(x);
-                std::vector<int> ids;
-                for (std::int64_t dx = -1; dx <= 1; ++dx)
-                    for (std::int64_t dy = -1; dy <= 1; ++dy)
-                        for (std::int64_t dz = -1; dz <= 1; ++dz) {
-                            const auto it = grid.find(cellKey({c[0] + dx, c[1] + dy, c[2] + dz}));
-                            if (it != grid.end()) ids.insert(ids.end(), it->second.begin(), it->second.end());
-                        }
-                for (int id : ids) {
-                    const Segment& s = segments[id];
-                    if (s.patch == p && (s.a == a || s.b == a || s.a == b || s.b == b)) continue;
-                    const Eigen::Vector3d &u = refiners[s.patch].pos[s.a], &w = refiners[s.patch].pos[s.b];
-                    const Eigen::Vector3d d = w - u;
-                    const double dd = d.squaredNorm();
-                    const double f = dd > 0.0 ? std::clamp((x - u).dot(d) / dd, 0.0, 1.0) : 0.0;
-                    if ((u + f * d - x).norm() <= near) return true;
-                }
-                return false;
-            };
-            // In patch order, each border split with other sides is moved onto the edge itself
-            // (halfway along this side's trim curve, the nearest point of each other side's),
-            // all sides at one point; it is given up where a side cannot take it this round.
-            for (int p = 0; p < n; ++p) {
-                PatchRefiner& r = refiners[p];
-                for (std::size_t o = 0, own = r.ops.size(); o < own; ++o) {
-                    const Op op = r.ops[o];  // a copy: the other side may be this patch, whose ops grow
-                    if (op.kind != Op::BorderSplit || op.across) continue;
-                    std::vector<Side> across;
-                    for (const Side& s : sides[edgeKey(r.pos[op.i], r.pos[op.j])])
-                        if (!(s.patch == p && s.tri == op.t1)) across.push_back(s);
-                    bool ok = true;
-                    Eigen::Vector2d mid = op.mid;
-                    Eigen::Vector3d point = op.point;
-                    std::vector<Eigen::Vector2d> at(across.size());
-                    if (across.empty()) {
-                        // Where the model's topology is known, only a patch with an edge no other
-                        // patch shares has free borders at all.
-                        ok = (!model.topologyKnown || model.patches[p].freeEdges) &&
-                             !otherBorderNear(p, op.i, op.j, r.pos[op.i]) && !otherBorderNear(p, op.i, op.j, r.pos[op.j]) &&
-                             !otherBorderNear(p, op.i, op.j, op.point);
-                    } else {
-                        // Each side's point between its nodes (not round a closed curve the other way).
-                        auto between = [](const PatchRefiner& q, int a, int b, const Eigen::Vector2d& m) {
-                            const Eigen::Vector3d x = q.surfaceAt(m);
-                            return (m - 0.5 * (q.par[a] + q.par[b])).norm() <= 0.5 * (q.par[a] - q.par[b]).norm() &&
-                                   (x - 0.5 * (q.pos[a] + q.pos[b])).norm() <= 0.5 * (q.pos[a] - q.pos[b]).norm();
-                        };
-                        ok = r.onEdge(op.i, op.j, nullptr, mid) && between(r, op.i, op.j, mid) &&
-                             r.properSplit(op.t1, op.i, op.j, mid);
-                        if (ok) point = r.surfaceAt(mid);
-                        for (std::size_t k = 0; ok && k < across.size(); ++k) {
-                            PatchRefiner& q = refiners[across[k].patch];
-                            ok = q.onEdge(across[k].a, across[k].b, &point, at[k]) &&
-                                 between(q, across[k].a, across[k].b, at[k]) &&
-                                 (q.surfaceAt(at[k]) - point).norm() <= near &&
-                                 q.canTake(across[k].tri, across[k].a, across[k].b, at[k]);
-                        }
-                    }
-                    if (!ok) {
-                        r.ops[o].t2 = -2;  // given up: its triangle is free for a split from across
-                        r.busy[op.t1] = 0;
-                        continue;
-                    }
-                    r.ops[o].mid = mid;
-                    r.ops[o].point = point;
-                    for (std::size_t k = 0; k < across.size(); ++k)
-                        refiners[across[k].patch].take(across[k].tri, across[k].a, across[k].b, at[k], point);
-                }
-            }
-            for (PatchRefiner& r : refiners)
-                r.ops.erase(std::remove_if(r.ops.begin(), r.ops.end(), [](const Op& op) { return op.t2 == -2; }),
-                            r.ops.end());
-        }
+        if (border) settleBorderSplits(refiners, model, lo, near);
         std::vector<char> changed(n, 0);
         parallelFor(n, options.threads, nullptr, [&](int p) { changed[p] = refiners[p].apply(); });
         if (std::find(changed.begin(), changed.end(), 1) == changed.end()) break;
