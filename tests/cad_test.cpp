@@ -511,46 +511,60 @@ long openEdges(const Tessellation& t) {
     return open;
 }
 
-}  // namespace
-
 // Open CASCADE's mesh leaves slivers along curved borders, triangles whose border chord
 // stands out of the surface where the texture lies flat, fans of triangles collapsed at
 // poles, and faces whose triangles stretch 3 % more than their texture. The atlas mesh is
 // refined (refineForTexture) until its triangles carry the texture.
-TEST_CASE("shared CAD models: the atlas mesh carries its texture's quality on every face", "[cad][shared][refine]") {
-    for (const char* name : {"Ventilator.stp", "bug27693_cornetta-step.stp", "bug28366_fuselage.stp",
-                             "bug32596_abc_0_13.step", "ec_soapbox-A.stp", "ec_turbine-A.stp",
-                             "nist_ctc_02_asme1_ap242-e2.stp", "occ22470.igs", "trj3_s1-id-203.stp",
-                             "trj4_k1_geo-ac-214.stp"}) {
-        const CadImport cad = readCad(fixtures::sharedModel(name));
-        const AtlasResult atlas = buildAtlas(cad.model);
-        const Tessellation raw = tessellateCad(cad, 1e-3);
-        const AtlasMesh m = atlasMeshOf(raw, cad.model, atlas, true);
-        // Borders between faces are split on both sides at one point: no new open edge.
-        CHECK(openEdges(m.mesh) <= openEdges(raw));
-        int far = 0, collapsed = 0;
-        for (std::size_t k = 0; k < m.mesh.triangles.size(); ++k) {
-            const int p = m.mesh.trianglePatch[k];
-            const double d = fixtures::textureDisagreement(m.mesh, static_cast<int>(k), cad.model.patches[p].surface,
-                                                           atlas.patches[p].texture);
-            if (std::isinf(d)) ++collapsed;
-            else if (d > 2.0) ++far;
-        }
-        INFO(name << ": " << m.mesh.triangles.size() << " triangles, " << far << " more than 2x from the texture, "
-                  << collapsed << " collapsed or turned over");
-        // Left (issue 19, item 8): abc's four on its faces whose texture folds, Ventilator's
-        // three on face 88 (no single flip or split improves them), and Open CASCADE's slivers
-        // between border nodes 1e-5 apart: cornetta's five (faces 18 and 90, and face 105's
-        // reversed one next to its collapsed edge), one each on NIST and trj3.
-        CHECK(far + collapsed <= 5);
-        for (std::size_t p = 0; p < cad.model.patches.size(); ++p) {
-            const DistortionMetrics& c = atlas.patches[p].metrics;
-            if (c.foldovers > 0) continue;  // a texture that folds is the flattening's shortfall, not the mesh's
-            INFO(cad.model.patches[p].name << ": mesh L2 " << meshL2(m, static_cast<int>(p)) << ", texture L2 "
-                                           << c.l2Stretch);
-            // The issue asks 1 %; Ventilator's face 88 reaches 2.6 % (above).
-            CHECK(meshL2(m, static_cast<int>(p)) <= 1.03 * c.l2Stretch);
-        }
+void checkRefinedMesh(const char* name) {
+    const CadImport cad = readCad(fixtures::sharedModel(name));
+    const AtlasResult atlas = buildAtlas(cad.model);
+    const Tessellation raw = tessellateCad(cad, 1e-3);
+    const AtlasMesh m = atlasMeshOf(raw, cad.model, atlas, true);
+    // Borders between faces are split on both sides at one point: no new open edge.
+    CHECK(openEdges(m.mesh) <= openEdges(raw));
+    int far = 0, collapsed = 0;
+    for (std::size_t k = 0; k < m.mesh.triangles.size(); ++k) {
+        const int p = m.mesh.trianglePatch[k];
+        const double d = fixtures::textureDisagreement(m.mesh, static_cast<int>(k), cad.model.patches[p].surface,
+                                                       atlas.patches[p].texture);
+        if (std::isinf(d)) ++collapsed;
+        else if (d > 2.0) ++far;
+    }
+    INFO(name << ": " << m.mesh.triangles.size() << " triangles, " << far << " more than 2x from the texture, "
+              << collapsed << " collapsed or turned over");
+    // Left (issue 19, item 8): abc's four on its faces whose texture folds, Ventilator's
+    // three on face 88 (no single flip or split improves them), and Open CASCADE's slivers
+    // between border nodes 1e-5 apart: cornetta's five (faces 18 and 90, and face 105's
+    // reversed one next to its collapsed edge), one each on NIST and trj3.
+    CHECK(far + collapsed <= 5);
+    for (std::size_t p = 0; p < cad.model.patches.size(); ++p) {
+        const DistortionMetrics& c = atlas.patches[p].metrics;
+        if (c.foldovers > 0) continue;  // a texture that folds is the flattening's shortfall, not the mesh's
+        INFO(cad.model.patches[p].name << ": mesh L2 " << meshL2(m, static_cast<int>(p)) << ", texture L2 "
+                                       << c.l2Stretch);
+        // The issue asks 1 %; Ventilator's face 88 reaches 2.6 % (above).
+        CHECK(meshL2(m, static_cast<int>(p)) <= 1.03 * c.l2Stretch);
+    }
+}
+
+}  // namespace
+
+// The small shared files run under the sanitizers too; the large ones in the release build only.
+TEST_CASE("small shared CAD models: the atlas mesh carries its texture's quality on every face",
+          "[cad][shared][refine]") {
+    for (const char* name : {"bug28366_fuselage.stp", "occ22470.igs", "trj4_k1_geo-ac-214.stp"}) {
+        INFO(name);
+        checkRefinedMesh(name);
+    }
+}
+
+TEST_CASE("large shared CAD models: the atlas mesh carries its texture's quality on every face",
+          "[cad][shared][refine]") {
+    for (const char* name : {"Ventilator.stp", "bug27693_cornetta-step.stp", "bug32596_abc_0_13.step",
+                             "ec_soapbox-A.stp", "ec_turbine-A.stp", "nist_ctc_02_asme1_ap242-e2.stp",
+                             "trj3_s1-id-203.stp"}) {
+        INFO(name);
+        checkRefinedMesh(name);
     }
 }
 
