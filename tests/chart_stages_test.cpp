@@ -89,6 +89,54 @@ TEST_CASE("checks: a patch's share outside the tolerance and its fold-overs, on 
     }
 }
 
+// Growing retries a failed join once the tolerance reaches what it needs: for a patch
+// beyond the tolerance (its own flattening leaves more than 5 % outside), that is the
+// least later tolerance at which the test passes, not "unknown".
+TEST_CASE("checks: each patch's least passing tolerance, beyond the tolerance or not", "[charts][stages]") {
+    Model m;
+    m.patches = {flatSquare(0.0, "left"), flatSquare(1.0, "right")};
+    const SeamGraph g = buildSeams(m);
+    const ChartOptions opt;
+    const detail::ChartInputs in{m, g, opt, 1, nullptr};
+    detail::RigidPlacement rigid;
+    // Flattened with a stretch of 1.08: deviation 0.08 everywhere, beyond t = 0.01.
+    rigid.local = {scaledTexture(m.patches[0], 1.08), scaledTexture(m.patches[1], 1.08, 1.0)};
+    rigid.rows = detail::springRows(g, rigid.local);
+    rigid.incident.assign(2, {});
+    rigid.active.assign(g.springs.size(), 1);
+    ChartResult out = freshResult(g);
+    detail::ChartChecks checks(in, rigid, out.placements, out.stats);
+    checks.setTolerance(0.01, {0.02, 0.05, 0.1, 0.2});
+    REQUIRE(out.stats.patchesBeyondTolerance == 2);
+    std::vector<double> need;
+    auto test = [&](double stretch) {
+        const std::vector<TextureSurface> tex = {scaledTexture(m.patches[0], stretch),
+                                                 scaledTexture(m.patches[1], stretch, stretch)};
+        return checks.broken(tex, {{0, 1}}, &need);
+    };
+    SECTION("a texture that deforms less than the patch's own flattening passes now") {
+        CHECK(test(1.07) == std::vector<char>{0, 0});
+        CHECK(need == std::vector<double>{0.01, 0.01});
+    }
+    SECTION("one that deforms more fails until a tolerance the ordinary test passes (0.12 within 0.2)") {
+        CHECK(test(1.12) == std::vector<char>{1, 1});
+        CHECK(need[0] == 0.2);
+        CHECK(need[1] == 0.2);
+    }
+    SECTION("beyond every later tolerance: never") {
+        CHECK(test(1.3) == std::vector<char>{1, 1});
+        CHECK(std::isinf(need[0]));
+    }
+    SECTION("not beyond: the least later tolerance within which it keeps 95 % of its area") {
+        checks.setTolerance(0.1, {0.2, 0.5});
+        REQUIRE(out.stats.patchesBeyondTolerance == 0);
+        CHECK(test(1.3) == std::vector<char>{1, 1});
+        CHECK(need[0] == 0.5);
+        CHECK(test(1.05) == std::vector<char>{0, 0});
+        CHECK(need[0] == 0.1);
+    }
+}
+
 TEST_CASE("checks: outlines that overlap count, outlines that touch along a seam do not", "[charts][stages]") {
     Model m;
     m.patches = {flatSquare(0.0, "left"), flatSquare(1.0, "right")};

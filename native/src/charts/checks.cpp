@@ -279,11 +279,7 @@ std::vector<char> ChartChecks::broken(const std::vector<TextureSurface>& tex, co
         // a later tolerance reaches the level the patch passes the ordinary test with the same
         // textures: a join that passes now passes at every later tolerance.
         bool within = beyond ? h.outside2 <= kOutsideShare : h.outside <= kOutsideShare;
-        if (beyond)
-            for (double s : levels_) {
-                if (!(s < healthy_[p].within95)) break;
-                within = within && h.outsideAt(s) <= healthy_[p].outsideAt(s) + kBeyondSlack;
-            }
+        if (beyond) within = within && keepsOwnShare(p, h, 0);
         broken[p] = h.foldovers > healthy_[p].foldovers || !within;
         // Fold-overs at the reported quadrature's nodes too: sewing can fold a tiny region
         // of extreme stretch (next to a pole) between the samples, where they show nothing.
@@ -293,9 +289,30 @@ std::vector<char> ChartChecks::broken(const std::vector<TextureSurface>& tex, co
             folds = exactFolds(p, tex[p]) > ownFolds_[p];
             broken[p] = folds;
         }
-        if (need) (*need)[p] = folds ? kNever : beyond && !within ? 0.0 : h.within95;
+        if (need) (*need)[p] = folds ? kNever : within ? t : leastPassing(p, h);
     });
     return broken;
+}
+
+bool ChartChecks::keepsOwnShare(int p, const PatchHealth& h, std::size_t from) const {
+    const PatchHealth& own = healthy_[p];
+    for (std::size_t j = from; j < levels_.size() && levels_[j] < own.within95; ++j)
+        if (!(h.outsideAt(levels_[j]) <= own.outsideAt(levels_[j]) + kBeyondSlack)) return false;
+    return true;
+}
+
+// The test of broken() at each later tolerance in turn, from the textures' deviations: a
+// patch beyond the current tolerance may be within a later one (its own flattening keeps it
+// on all but kOutsideShare of its area there), where the ordinary test applies.
+double ChartChecks::leastPassing(int p, const PatchHealth& h) const {
+    const PatchHealth& own = healthy_[p];
+    for (std::size_t j = 1; j < levels_.size(); ++j) {
+        const double s = levels_[j];
+        const bool beyond = own.outsideAt(s) > kOutsideShare;
+        if (beyond ? h.outsideAt(own.within95) <= kOutsideShare && keepsOwnShare(p, h, j) : h.outsideAt(s) <= kOutsideShare)
+            return s;
+    }
+    return std::numeric_limits<double>::infinity();
 }
 
 // Outlines of two sewn patches have a vertex at every spring point of their seam on both

@@ -1,5 +1,6 @@
 // Stage 5 of buildCharts: charts grown from single patches, seam by seam (stages.h).
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <thread>
@@ -65,6 +66,12 @@ struct Trial {
     std::vector<std::pair<int, TextureSurface>> saved;  ///< what the trial moved, as it was
     bool ok = false;
     double least = 0.0;  ///< the least tolerance at which it could have passed
+    /// The patches whose textures and sewn springs decide the trial's relaxation, adjustment,
+    /// tolerance and fold tests (its window and the fixed ends of the window's springs), with
+    /// their versions when it ran.
+    std::vector<std::pair<int, long>> deps;
+    /// Where it failed on an overlap: the pairs of patches that overlapped.
+    std::vector<std::pair<int, int>> overlaps;
 };
 
 /// What one trial running beside others needs of its own.
@@ -99,6 +106,7 @@ public:
             memberOf_[p] = {p};
         }
         version_.assign(n_, 0);
+        patchVersion_.assign(n_, 0);
         failed_.resize(g_.seams.size());
         const int workers = in.threads > 0 ? in.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
         batchSize_ = static_cast<std::size_t>(4 * workers);
@@ -131,11 +139,7 @@ public:
             const double r = ladder[i];
             checks_.setTolerance(r, std::vector<double>(ladder.begin() + static_cast<long>(i) + 1, ladder.end()));
             pass(order, betweenCharts,
-                 [&](int k, int X, int Y) {
-                     if (X == Y) return false;
-                     const Failed& f = failed_[k];
-                     return !(f.x == X && f.y == Y && f.vx == version_[X] && f.vy == version_[Y] && !(f.need <= r));
-                 },
+                 [&](int k, int X, int Y) { return X != Y && (failed_[k].need <= r || !repeats(failed_[k], X, Y)); },
                  [&](int) {
                      if (i == 0 && context) context->advance();
                  });
@@ -156,7 +160,26 @@ private:
         int x = -1, y = -1;
         long vx = -1, vy = -1;
         double need = 0.0;
+        std::vector<std::pair<int, long>> deps;
+        std::vector<std::array<long, 4>> overlaps;  ///< (p, q, version of p, version of q)
     };
+
+    /// Whether seam k's trial between charts X and Y now would repeat its last failed one (at
+    /// a tolerance it needs no more than). The trial moves chart Y rigidly and relaxes its
+    /// window; what it tests depends only on its patches (Trial::deps), and where it found an
+    /// overlap, on the overlapping pair: while none of them has changed since it repeats,
+    /// however the two charts have grown elsewhere. It needs the same chart labels too (a chart
+    /// that takes a new label has moved).
+    bool repeats(const Failed& f, int X, int Y) const {
+        if (f.x != X || f.y != Y) return false;
+        if (f.vx == version_[X] && f.vy == version_[Y]) return true;
+        const bool same = std::all_of(f.deps.begin(), f.deps.end(),
+                                      [&](const auto& d) { return patchVersion_[d.first] == d.second; });
+        if (!same || f.overlaps.empty()) return same;
+        return std::any_of(f.overlaps.begin(), f.overlaps.end(), [&](const auto& o) {
+            return patchVersion_[o[0]] == o[2] && patchVersion_[o[1]] == o[3];
+        });
+    }
 
     /// One pass over `order`. Trials run in batches of seams that come next in the order and
     /// touch disjoint charts; a seam that touches a chart an earlier seam of the batch may
@@ -221,7 +244,14 @@ private:
         const std::vector<int> window = windowOf(sm, inWindow);
         for (int p : window)
             if (X == Y || compOf_[p] != Y) t.saved.emplace_back(p, grown[p]);
-        relaxChart(g_, S_.rows, window, springsOf(window, inWindow), energy_, orientation_, bound_, RelaxOptions{}, grown);
+        const std::vector<int> springs = springsOf(window, inWindow);
+        for (int p : window) t.deps.emplace_back(p, patchVersion_[p]);
+        for (int s : springs)
+            for (int p : {g_.springs[s].a, g_.springs[s].b})
+                if (!inWindow[p]) t.deps.emplace_back(p, patchVersion_[p]);
+        std::sort(t.deps.begin(), t.deps.end());
+        t.deps.erase(std::unique(t.deps.begin(), t.deps.end()), t.deps.end());
+        relaxChart(g_, S_.rows, window, springs, energy_, orientation_, bound_, RelaxOptions{}, grown);
         // The tolerance is tested first on the relaxed window: closing its last gaps moves the
         // control points by about those gaps and does not bring back a window that missed it,
         // so a trial that fails here costs no adjustment. What passes is closed and tested
@@ -238,7 +268,8 @@ private:
             test(true);
         }
         if (t.ok && in_.opt.removeOverlaps) {
-            t.ok = !overlapsNear(t.grp, inWindow, Y, X != Y);
+            t.overlaps = overlapsNear(t.grp, inWindow, Y, X != Y);
+            t.ok = t.overlaps.empty();
             if (!t.ok) t.least = std::numeric_limits<double>::infinity();
         }
         for (int p : window) inWindow[p] = 0;
@@ -248,13 +279,20 @@ private:
     void commit(Trial& t) {
         ++out_.stats.trials;
         if (t.ok) {
+            // What the join changed: the patches it moved or relaxed, and the two the seam's
+            // springs now join.
+            for (const auto& [p, tex] : t.saved) ++patchVersion_[p];
+            ++patchVersion_[g_.seams[t.k].a];
+            ++patchVersion_[g_.seams[t.k].b];
             for (int p : memberOf_[t.Y]) compOf_[p] = t.X;
             if (t.X != t.Y) memberOf_[t.Y].clear();
             memberOf_[t.X] = std::move(t.grp);
             ++version_[t.X];
             return;
         }
-        failed_[t.k] = {t.X, t.Y, version_[t.X], version_[t.Y], t.least};
+        Failed& f = failed_[t.k];
+        f = {t.X, t.Y, version_[t.X], version_[t.Y], t.least, std::move(t.deps), {}};
+        for (const auto& [p, q] : t.overlaps) f.overlaps.push_back({p, q, patchVersion_[p], patchVersion_[q]});
         out_.seamStates[t.k] = SeamState::CutSegmentation;
         for (int id : g_.seams[t.k].springs) S_.active[id] = 0;
         for (auto& [p, tex] : t.saved) grown[p] = std::move(tex);
@@ -316,10 +354,10 @@ private:
         return springs;
     }
 
-    /// Whether a patch of the window, or of chart Y, overlaps another patch of `grp` (the
-    /// charts X and Y) that the trial may have moved against it (the control points' box of a
-    /// texture holds it, so only pairs whose boxes meet are outlined).
-    bool overlapsNear(const std::vector<int>& grp, const std::vector<char>& window, int Y, bool yMoved) const {
+    /// The pairs where a patch of the window, or of chart Y, overlaps another patch of `grp`
+    /// (the charts X and Y) that the trial may have moved against it (the control points' box
+    /// of a texture holds it, so only pairs whose boxes meet are outlined).
+    std::vector<std::pair<int, int>> overlapsNear(const std::vector<int>& grp, const std::vector<char>& window, int Y, bool yMoved) const {
         const int m = static_cast<int>(grp.size());
         std::vector<Box2> hull(m);
         for (int i = 0; i < m; ++i) hull[i] = hullOf(grown[grp[i]]);
@@ -342,7 +380,7 @@ private:
                 }
             }
         }
-        return !checks_.overlapping(grown, pairs).empty();
+        return checks_.overlapping(grown, pairs);
     }
 
     const ChartInputs& in_;
@@ -358,6 +396,7 @@ private:
     std::vector<int> compOf_;          ///< per patch: its chart, labelled by its lowest patch
     std::vector<std::vector<int>> memberOf_;  ///< per chart label: its patches, sorted
     std::vector<long> version_;
+    std::vector<long> patchVersion_;  ///< per patch: how many joins have changed its texture or its sewn springs
     std::vector<Failed> failed_;
     std::size_t batchSize_ = 1;
     std::vector<Scratch> scratch_;

@@ -174,9 +174,8 @@ public:
     /// its own flattening keeps on all but kOutsideShare of its area, and at the tolerance and
     /// each later one below that level at most kBeyondSlack more of its area outside than its
     /// own flattening: a join that passes passes at every later tolerance too. With `need`,
-    /// per patch of the groups the least tolerance at which its test passes with the same
-    /// textures: its level on all but kOutsideShare of its area, infinite where it folds, 0
-    /// (unknown) for a patch beyond the tolerance that fails. Without `exactFoldTest` only the
+    /// per patch of the groups the least of the tolerance and the later ones at which its test
+    /// passes with the same textures, infinite where it folds or passes at none. Without `exactFoldTest` only the
     /// samples are tested for fold-overs (a quick first test; the quadrature's nodes cost more).
     std::vector<char> broken(const std::vector<TextureSurface>& tex, const std::vector<std::vector<int>>& groups,
                              std::vector<double>* need = nullptr, bool exactFoldTest = true);
@@ -191,6 +190,12 @@ public:
 
 private:
     double band(const std::vector<TextureSurface>& tex, int p, int q) const;
+    /// Whether patch p, beyond the tolerance, keeps at each of levels_[from..] below its own
+    /// 95 % level at most kBeyondSlack more of its area outside than its own flattening.
+    bool keepsOwnShare(int p, const PatchHealth& h, std::size_t from) const;
+    /// The least later tolerance (levels_[1..]) at which patch p, failing the test now with
+    /// deviations h, passes it; infinite if none.
+    double leastPassing(int p, const PatchHealth& h) const;
     /// Fold-overs of texture `t` of patch p at the nodes of the quadrature the atlas reports
     /// (accumulateContinuous, 4 cells per span): the same count, from the texture alone.
     long exactFolds(int p, const TextureSurface& t);
