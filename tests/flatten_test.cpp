@@ -359,3 +359,43 @@ TEST_CASE("regression: a pole cell of zero area is not counted as a fold-over", 
     CHECK(r.energy < 1e-20);
     CHECK(r.foldovers == 0);
 }
+
+// refineStretched flattens a patch again on finer grids; each starts from the last.
+TEST_CASE("a finer grid started from a coarser flattening reaches the same energy in fewer steps", "[flatten]") {
+    for (Patch p : {patchOf(torusPatch(), "torus"), patchOf(saddle(), "saddle"), demoModel().patches[5]}) {
+        for (bool reversed : {false, true}) {
+            p.reversed = reversed;
+            INFO(p.name << (reversed ? " reversed" : ""));
+            FlattenOptions coarse, fine;
+            coarse.gridCells = 16;
+            fine.gridCells = 32;
+            const FlattenResult c = flattenPatch(p, coarse);
+            const FlattenResult cold = flattenPatch(p, fine), warm = flattenPatch(p, fine, c);
+            REQUIRE(cold.converged);
+            CHECK(warm.converged);
+            CHECK(warm.foldovers == 0);
+            CHECK(warm.orientation == cold.orientation);
+            CHECK(warm.energy == Approx(cold.energy).epsilon(1e-6).margin(1e-12));
+            CHECK(warm.iterations <= cold.iterations);
+            if (p.name == "torus") CHECK(warm.iterations < cold.iterations);
+            // Where the two grids share a vertex the start is the coarser flattening itself:
+            // the result stays near it, not in a mirror or a turn of it.
+            double far = 0.0;
+            for (int j = 0; j <= 16; ++j)
+                for (int i = 0; i <= 16; ++i) {
+                    const int vc = j * 17 + i, vf = 2 * j * 33 + 2 * i;
+                    if (c.active[vc] && warm.active[vf]) far = std::max(far, (warm.flat[vf] - c.flat[vc]).norm());
+                }
+            CHECK(far < 0.05);
+        }
+    }
+    // A grid over another domain is not a start: the patch starts as on its own.
+    Patch q = patchOf(saddle(), "quarter");
+    TrimLoop loop;
+    loop.curves.push_back(NurbsCurve2::polyline({{0, 0}, {0.5, 0}, {0.5, 0.5}, {0, 0.5}, {0, 0}}));
+    q.trims.push_back(loop);
+    FlattenOptions fine;
+    fine.gridCells = 32;
+    const FlattenResult own = flattenPatch(q, fine), other = flattenPatch(q, fine, flattenPatch(patchOf(saddle(), "s")));
+    CHECK(other.flat == own.flat);
+}

@@ -890,22 +890,61 @@ int autoGridCells(const NurbsSurface& s, int requested, bool alongU) {
     return std::clamp(count + 4, 16, 128);
 }
 
-FlattenResult flattenPatch(const Patch& patch, const FlattenOptions& opt) {
+namespace {
+
+/// Every kept vertex of grid `r` where the flattening `coarse` of the same domain puts it:
+/// bilinear within the coarse cell holding it, which must be kept. Empty if one is not.
+std::vector<Eigen::Vector2d> interpolatedStart(const FlattenResult& coarse, const FlattenResult& r) {
+    // A coarser flattening that folds would hand its folds on: fold prevention keeps what starts positive.
+    if (coarse.foldovers > 0 || coarse.cellsU < 1 || coarse.cellsV < 1 || coarse.flat.size() != coarse.params.size()) return {};
+    const Eigen::Vector2d lo = coarse.params.front(), hi = coarse.params.back();
+    if (!(hi.x() > lo.x() && hi.y() > lo.y()) || (r.params.front() - lo).norm() > 1e-12 * (hi - lo).norm() ||
+        (r.params.back() - hi).norm() > 1e-12 * (hi - lo).norm())
+        return {};
+    std::vector<Eigen::Vector2d> t(r.params.size(), Eigen::Vector2d::Zero());
+    for (std::size_t v = 0; v < r.params.size(); ++v) {
+        if (!r.active[v]) continue;
+        const double x = (r.params[v].x() - lo.x()) / (hi.x() - lo.x()) * coarse.cellsU;
+        const double y = (r.params[v].y() - lo.y()) / (hi.y() - lo.y()) * coarse.cellsV;
+        // A vertex on a coarse grid line lies in the cells on either side: take a kept one.
+        bool found = false;
+        for (int di = 0; di < 2 && !found; ++di)
+            for (int dj = 0; dj < 2 && !found; ++dj) {
+                const int i = std::clamp(static_cast<int>(std::floor(x - 1e-9)) + di, 0, coarse.cellsU - 1);
+                const int j = std::clamp(static_cast<int>(std::floor(y - 1e-9)) + dj, 0, coarse.cellsV - 1);
+                if (!(x >= i - 1e-9 && x <= i + 1 + 1e-9 && y >= j - 1e-9 && y <= j + 1 + 1e-9)) continue;
+                if (!coarse.activeCell[j * coarse.cellsU + i]) continue;
+                const double a = std::clamp(x - i, 0.0, 1.0), b = std::clamp(y - j, 0.0, 1.0);
+                t[v] = (1 - a) * (1 - b) * coarse.flat[vid(coarse, i, j)] + a * (1 - b) * coarse.flat[vid(coarse, i + 1, j)] +
+                       (1 - a) * b * coarse.flat[vid(coarse, i, j + 1)] + a * b * coarse.flat[vid(coarse, i + 1, j + 1)];
+                found = true;
+            }
+        if (!found) return {};
+    }
+    for (std::size_t v = 0; v < t.size(); ++v) t[v] = t[r.weld[v]];
+    return t;
+}
+
+FlattenResult flattenPatchFrom(const Patch& patch, const FlattenOptions& opt, const FlattenResult* coarser) {
     const auto start = std::chrono::steady_clock::now();
     FlattenResult r;
     sampleGrid(patch, opt, r);
     const std::vector<Spring> springs = buildSprings(r, opt.diagonals, opt.zeroLength, &r.droppedSprings);
     r.springs = static_cast<int>(springs.size());
-    std::vector<Eigen::Vector2d> t = startParameterisation(r);
+    r.orientation = patch.reversed ? -1.0 : 1.0;
+    std::vector<Eigen::Vector2d> t;
     Network net;
     if (opt.solver == FlattenSolver::Newton) {
         buildNetwork(r, springs, net);
-        t = conformalStart(r, springs, net, t);
+        if (coarser) t = interpolatedStart(*coarser, r);  // already oriented as the coarser one
     }
-    // A reversed patch is seen from the other side: mirror, so the chart is counter-clockwise from there.
-    r.orientation = patch.reversed ? -1.0 : 1.0;
-    if (patch.reversed)
-        for (auto& q : t) q.x() = -q.x();
+    if (t.empty()) {
+        t = startParameterisation(r);
+        if (opt.solver == FlattenSolver::Newton) t = conformalStart(r, springs, net, t);
+        // A reversed patch is seen from the other side: mirror, so the chart is counter-clockwise from there.
+        if (patch.reversed)
+            for (auto& q : t) q.x() = -q.x();
+    }
     r.startEnergy = energyOf(springs, t);
     if (opt.solver == FlattenSolver::Paper)
         solvePaper(springs, t, opt, r);
@@ -916,6 +955,14 @@ FlattenResult flattenPatch(const Patch& patch, const FlattenOptions& opt) {
     r.foldovers = countFlipped(r, r.flat, r.orientation);
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return r;
+}
+
+}  // namespace
+
+FlattenResult flattenPatch(const Patch& patch, const FlattenOptions& opt) { return flattenPatchFrom(patch, opt, nullptr); }
+
+FlattenResult flattenPatch(const Patch& patch, const FlattenOptions& opt, const FlattenResult& coarser) {
+    return flattenPatchFrom(patch, opt, &coarser);
 }
 
 std::vector<FlattenResult> flattenModel(const Model& model, const FlattenOptions& options, RunContext* context) {

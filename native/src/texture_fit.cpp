@@ -175,12 +175,14 @@ bool refineStretched(const Patch& patch, const FlattenOptions& flatten, const Fi
     if (best.l2Stretch <= kRefineStretch) return false;
     bool replaced = false;
     const int cells = std::max(flat.cellsU, flat.cellsV);
+    FlattenResult previous = flat;
     for (int factor : {2, 4, 8}) {
         FlattenOptions finer = flatten;
         finer.gridCells = std::min(512, factor * cells);
-        FlattenResult f = flattenPatch(patch, finer);
+        FlattenResult f = flattenPatch(patch, finer, previous);  // each grid starts from the last
         FitResult r = fitTextureSurface(patch, f, fit);
         const DistortionMetrics m = measure(r, f.orientation);
+        previous = f;
         if (worse(best, m)) {
             best = m;
             flat = std::move(f);

@@ -81,6 +81,11 @@ struct FlattenResult {
 /// (S_u × S_v, or its opposite for a reversed patch), it is counter-clockwise.
 /// Precondition: the patch validates.
 FlattenResult flattenPatch(const Patch& patch, const FlattenOptions& options = {});
+/// The same on a finer grid, Newton starting from `coarser` (a flattening of the same
+/// patch on a grid of the same domain): each new vertex where the coarser flattening puts
+/// it, bilinearly within its cell. Where a new kept vertex falls in no kept cell of the
+/// coarser grid (or for the paper's solver), it starts as flattenPatch does.
+FlattenResult flattenPatch(const Patch& patch, const FlattenOptions& options, const FlattenResult& coarser);
 
 /// Every patch, in parallel on context.threads() workers; identical results for
 /// any thread count. Validates the model first (InvalidInput).
