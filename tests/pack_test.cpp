@@ -213,3 +213,50 @@ TEST_CASE("regression: strip packing of long pieces on a narrow strip keeps its 
     CHECK(r.length >= 2e4 + 5.0 - 1e-6);  // one above the other, the gap between
     CHECK(r.length <= 2e4 + 5.0 + 4 * 1e4 / 2e4 + 1e-6);  // within a few cells of 1e4 / 20,000
 }
+
+// Each chart is tested with its margin against the others as they are: the closest charts
+// end up one margin apart (and a raster cell or two), not one margin on each side.
+TEST_CASE("packing: the raster placement keeps charts one margin apart, not two", "[pack]") {
+    const auto charts = lShapes(24);
+    PackOptions o;
+    o.method = PackMethod::Free;
+    o.textureSize = 1024;
+    o.marginPixels = 8;
+    const double margin = 8.0 / 1024;
+    const PackResult r = packCharts(charts, o);
+    double closest = 1e300;
+    for (int i = 0; i < 24; ++i)
+        for (int j = i + 1; j < 24; ++j) closest = std::min(closest, gapBetween(charts[i], charts[j], r, i, j));
+    INFO("closest " << closest / margin << " margins, efficiency " << r.efficiency);
+    CHECK(closest >= 0.999 * margin);
+    CHECK(closest <= 1.7 * margin);  // two margins apart it was 2.45
+}
+
+// A strip longer than the square the charts would fill sets its side by its length along an
+// axis; with strictness none it lies along the diagonal and the rest fill the corners.
+TEST_CASE("atlas packing: a long strip goes along the diagonal where charts turn freely", "[pack]") {
+    Model m;
+    m.patches.push_back(fixtures::patchOf(
+        fixtures::bicubic([](double u, double v) { return Eigen::Vector3d(10.0 * u, 0.5 * v, 0.0); }), "strip"));
+    for (int k = 0; k < 12; ++k)
+        m.patches.push_back(fixtures::patchOf(fixtures::bicubic([k](double u, double v) {
+                                                  return Eigen::Vector3d(3.0 * (k % 4) + u, 5.0 + 3.0 * (k / 4) + v, 0.0);
+                                              }),
+                                              "square " + std::to_string(k)));
+    AtlasOptions o;
+    o.charts.strictness = Strictness::None;
+    const AtlasResult a = buildAtlas(m, o);
+    REQUIRE(a.charts.size() == 13);
+    const TextureSurface& t = a.patches[0].texture;
+    const Eigen::Vector2d along = t.evaluatePoint(1.0, 0.5) - t.evaluatePoint(0.0, 0.5);
+    const double angle = std::atan2(std::abs(along.y()), std::abs(along.x())) * 180.0 / M_PI;
+    INFO("strip at " << angle << " degrees, efficiency " << a.packingEfficiency);
+    CHECK(std::abs(angle - 45.0) < 3.0);
+    // Along an axis the square's side is at least the strip's length: 17 / 10² of it used.
+    CHECK(a.packingEfficiency > 0.25);
+    // Aligned to a main direction (strictness weak), charts keep their turn.
+    o.charts.strictness = Strictness::Weak;
+    const AtlasResult w = buildAtlas(m, o);
+    const Eigen::Vector2d wa = w.patches[0].texture.evaluatePoint(1.0, 0.5) - w.patches[0].texture.evaluatePoint(0.0, 0.5);
+    CHECK(std::min(std::abs(wa.x()), std::abs(wa.y())) < 0.05 * wa.norm());
+}

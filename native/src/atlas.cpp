@@ -14,6 +14,74 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
+std::vector<ChartOutline> turnedOutlines(const std::vector<ChartOutline>& outlines, const std::vector<double>& angle) {
+    std::vector<ChartOutline> out = outlines;
+    for (std::size_t k = 0; k < out.size(); ++k) {
+        const double c = std::cos(angle[k]), s = std::sin(angle[k]);
+        for (auto& l : out[k].loops)
+            for (auto& x : l) x = Eigen::Vector2d(c * x.x() - s * x.y(), s * x.x() + c * x.y());
+    }
+    return out;
+}
+
+/// Packs the charts as they are and, where they may turn freely (strictness none), also
+/// each turned to the angle of its smallest bounding box (3° steps over a quarter turn),
+/// and then any long strip that would set the square's side by its length laid along the
+/// diagonal, where it needs that length over √2 only and the others fill the corners
+/// beside it. The packings run side by side; the tightest is kept (the first of equals),
+/// with each chart's turn in `angle`.
+PackResult packTurned(const std::vector<ChartOutline>& outlines, const PackOptions& po, int threads,
+                      RunContext* context, std::vector<double>& angle) {
+    const int nc = static_cast<int>(outlines.size());
+    std::vector<std::vector<double>> turns = {std::vector<double>(nc, 0.0)};
+    if (po.allowRotation) {
+        std::vector<double> boxAngle(nc, 0.0);
+        parallelFor(nc, threads, context, [&](int k) {
+            double bestArea = 1e300;
+            for (int step = 0; step < 30; ++step) {
+                const double a = step * (M_PI / 2) / 30;
+                const double c = std::cos(a), s = std::sin(a);
+                detail::Box2 b;
+                for (const auto& l : outlines[k].loops)
+                    for (const auto& x : l) b.add(Eigen::Vector2d(c * x.x() - s * x.y(), s * x.x() + c * x.y()));
+                const double area = (b.hi - b.lo).prod();
+                if (area < bestArea * (1 - 1e-9)) {
+                    bestArea = area;
+                    boxAngle[k] = a;
+                }
+            }
+        });
+        turns.push_back(boxAngle);
+        // The square a packing of usual density needs; a strip longer than 0.8 of it and
+        // narrower than 0.3 of its length goes along the diagonal.
+        double total = 0.0;
+        for (const auto& o : outlines) total += o.area;
+        const double side = std::sqrt(total / 0.65);
+        const std::vector<ChartOutline> boxed = turnedOutlines(outlines, boxAngle);
+        std::vector<double> diagonal = boxAngle;
+        bool any = false;
+        for (int k = 0; k < nc; ++k) {
+            detail::Box2 b;
+            for (const auto& l : boxed[k].loops)
+                for (const auto& x : l) b.add(x);
+            const Eigen::Vector2d size = b.hi - b.lo;
+            if (size.maxCoeff() > 0.8 * side && size.minCoeff() < 0.3 * size.maxCoeff()) {
+                diagonal[k] += M_PI / 4;
+                any = true;
+            }
+        }
+        if (any) turns.push_back(diagonal);
+    }
+    std::vector<PackResult> packed(turns.size());
+    parallelFor(static_cast<int>(turns.size()), threads, context,
+                [&](int i) { packed[i] = packCharts(turnedOutlines(outlines, turns[i]), po, context); });
+    std::size_t best = 0;
+    for (std::size_t i = 1; i < packed.size(); ++i)
+        if (packed[i].efficiency > packed[best].efficiency) best = i;
+    angle = turns[best];
+    return std::move(packed[best]);
+}
+
 }  // namespace
 
 AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunContext* context) {
@@ -85,42 +153,12 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
         }
         outlines[k].area += std::abs(patchArea);
     }
-    // With strictness none a chart may turn freely: each is also tried turned to the
-    // angle of its smallest bounding box (3° steps over a quarter turn); the tighter
-    // of the two packings is kept.
     PackOptions po = options.pack;
     po.textureSize = options.textureSize;
     po.marginPixels = options.marginPixels;
     po.allowRotation = po.allowRotation && options.charts.strictness == Strictness::None;
     std::vector<double> preTurn(nc, 0.0);
-    PackResult packed = packCharts(outlines, po, context);
-    if (po.allowRotation) {
-        std::vector<ChartOutline> turned = outlines;
-        std::vector<double> angle(nc, 0.0);
-        parallelFor(nc, threads, context, [&](int k) {
-            double bestArea = 1e300;
-            for (int step = 0; step < 30; ++step) {
-                const double a = step * (3.14159265358979323846 / 2) / 30;
-                const double c = std::cos(a), s = std::sin(a);
-                detail::Box2 b;
-                for (const auto& l : outlines[k].loops)
-                    for (const auto& x : l) b.add(Eigen::Vector2d(c * x.x() - s * x.y(), s * x.x() + c * x.y()));
-                const double area = (b.hi - b.lo).prod();
-                if (area < bestArea * (1 - 1e-9)) {
-                    bestArea = area;
-                    angle[k] = a;
-                }
-            }
-            const double c = std::cos(angle[k]), s = std::sin(angle[k]);
-            for (auto& l : turned[k].loops)
-                for (auto& x : l) x = Eigen::Vector2d(c * x.x() - s * x.y(), s * x.x() + c * x.y());
-        });
-        PackResult other = packCharts(turned, po, context);
-        if (other.efficiency > packed.efficiency) {
-            packed = std::move(other);
-            preTurn = angle;
-        }
-    }
+    PackResult packed = packTurned(outlines, po, threads, context, preTurn);
     out.atlasScale = packed.scale;
     out.charts.resize(nc);
     for (int k = 0; k < nc; ++k) {

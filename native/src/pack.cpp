@@ -231,22 +231,25 @@ struct Canvas {
         }
         return true;
     }
-    /// The smallest x' >= x where the mask fits at row y, or -1 if none below `width`.
+    /// The smallest x' >= x where the mask fits at row y, or -1 if none below `width`. Each
+    /// step moves x just past one occupied span that blocks it (no x in between can fit),
+    /// so which blocking row is found first does not change the answer: the row that
+    /// blocked last is tested first, as it most often blocks again.
     int fitFrom(const Mask& m, int x, int y, int width) {
-        while (x + m.width <= width) {
-            int next = x;
-            for (int r = 0; r < m.height && next == x; ++r) {
-                const auto& occ = row(y + r);
-                for (const auto& sp : m.rows[r]) {
-                    const int a = x + sp.first, b = x + sp.second;
-                    auto it = std::lower_bound(occ.begin(), occ.end(), std::make_pair(b, 0));
-                    if (it != occ.begin()) {
-                        const auto& o = *(it - 1);
-                        if (o.second > a) next = std::max(next, x + (o.second - a));
-                    }
-                    if (next != x) break;
-                }
+        int hot = 0;
+        auto blocked = [&](int r, int x0) {
+            const auto& occ = row(y + r);
+            for (const auto& sp : m.rows[r]) {
+                const int a = x0 + sp.first, b = x0 + sp.second;
+                auto it = std::lower_bound(occ.begin(), occ.end(), std::make_pair(b, 0));
+                if (it != occ.begin() && (it - 1)->second > a) return x0 + ((it - 1)->second - a);
             }
+            return x0;
+        };
+        while (x + m.width <= width) {
+            int next = blocked(hot, x);
+            for (int r = 0; r < m.height && next == x; ++r)
+                if (r != hot && (next = blocked(r, x)) != x) hot = r;
             if (next == x) return x;
             x = next;
         }
@@ -312,6 +315,7 @@ detail::Box2 turnedBox(const ChartOutline& chart, int q) {
 /// and that margin is still the requested fraction of the side.
 struct RasterBest {
     double side = 1e300;
+    bool tall = false;  ///< its charts span less across than up (the square's side is their height)
     std::vector<PackedChart> charts;
 
     void offer(const std::vector<ChartOutline>& outlines, const std::vector<PackedChart>& placed, int margin,
@@ -329,11 +333,24 @@ struct RasterBest {
         if (wantMargin && margin * cell < marginFraction * s * (1 - 1e-12)) return;
         if (s < side) {
             side = s;
+            tall = used.hi.y() - used.lo.y() > 1.02 * (used.hi.x() - used.lo.x());
             charts = placed;
             for (auto& c : charts) c.offset += Eigen::Vector2d::Constant(pad) - used.lo;
         }
     }
 };
+
+/// Where the tightest packing so far is taller than wide (a long chart sets its side), its
+/// square leaves a strip empty beside it: the raster is widened to that side, and a little
+/// less, so the other charts spread into it.
+template <class Attempt>
+void fillSquare(const RasterBest& best, const Attempt& attempt) {
+    for (int round = 0; round < 2 && !best.charts.empty() && best.tall; ++round) {
+        const double side = best.side;
+        for (double f : {1.0, 0.95, 0.9}) attempt(f * side);
+        if (!(best.side < side)) break;
+    }
+}
 
 /// Scales placed charts of square side `side` into the unit square.
 PackResult finishPacking(const std::vector<ChartOutline>& outlines, std::vector<PackedChart> placed, double side,
@@ -365,8 +382,8 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
     std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return area[a] > area[b]; });
     const double side0 = std::sqrt(total / 0.65);
     RasterBest best;
-    for (double widthFactor : {0.8, 0.9, 1.0, 1.1, 1.25}) {
-        const double cell = side0 * widthFactor / res;
+    auto attempt = [&](double width) {
+        const double cell = width / res;
         Canvas canvas(res);
         std::vector<PackedChart> placed(n);
         bool failed = false;
@@ -387,14 +404,17 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
                 failed = true;
                 break;
             }
-            canvas.place(bm, bx, by);
+            // The chart itself is placed, without its margin: a chart tested against it with
+            // its own margin keeps one margin away (not two).
             const detail::Box2 b = boxOf(k, bq);
+            canvas.place(maskOf(charts[k], bq, b.lo, cell, 0), bx + margin, by + margin);
             placed[k].quarterTurns = bq;
             placed[k].offset = Eigen::Vector2d((bx + margin) * cell, (by + margin) * cell) - b.lo;
         }
-        if (failed) continue;
-        best.offer(charts, placed, margin, cell, marginFraction, options.marginPixels > 0);
-    }
+        if (!failed) best.offer(charts, placed, margin, cell, marginFraction, options.marginPixels > 0);
+    };
+    for (double widthFactor : {0.8, 0.9, 1.0, 1.1, 1.25}) attempt(side0 * widthFactor);
+    fillSquare(best, attempt);
     if (best.charts.empty()) return PackResult{};  // efficiency 0: never chosen
     return finishPacking(charts, best.charts, best.side, total);
 }
@@ -418,6 +438,20 @@ PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions
         PackOptions o = options;  // nothing fitted the raster: shelves
         o.method = PackMethod::Boxes;
         return packCharts(charts, o, context);
+    }
+    // Charts dropped anywhere in the free space (holes under overhangs included) pack
+    // tighter than on the horizon; its search visits every raster row for each chart,
+    // quadratic in their number: past kFreePackingCharts the horizon, where many small
+    // charts interlock anyway. Shelves too, for a few large charts of awkward shape; the
+    // tightest is kept.
+    if (options.method == PackMethod::Horizon && n <= kFreePackingCharts) {
+        PackResult free = packFree(charts, options, area, total, context);
+        if (!free.charts.empty()) {
+            PackOptions o = options;
+            o.method = PackMethod::Boxes;
+            PackResult boxes = packCharts(charts, o, context);
+            return boxes.efficiency > free.efficiency ? boxes : free;
+        }
     }
     auto boxOf = [&](int k, int q) { return turnedBox(charts[k], q); };
     const double marginFraction = static_cast<double>(options.marginPixels) / std::max(1, options.textureSize);
@@ -507,9 +541,12 @@ PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions
                 int y = 0;
                 for (int i = 0; i < bestP.width; ++i)
                     if (bestP.top[i] >= bestP.bottom[i]) y = std::max(y, horizon[bestX + i] - bestP.bottom[i]);
-                for (int i = 0; i < bestP.width; ++i)
-                    if (bestP.top[i] >= bestP.bottom[i]) horizon[bestX + i] = std::max(horizon[bestX + i], y + bestP.top[i]);
+                // The horizon rises by the chart itself, without its margin (see packFree).
                 const detail::Box2 b = boxOf(k, bestQ);
+                const Profile own = profileOf(charts[k], bestQ, b.lo, cell, 0);
+                for (int i = 0; i < own.width; ++i)
+                    if (own.top[i] >= own.bottom[i] && bestX + margin + i < W)
+                        horizon[bestX + margin + i] = std::max(horizon[bestX + margin + i], y + own.top[i]);
                 placed[k].quarterTurns = bestQ;
                 // Column 0 of the profile (after its -margin start) sits at raster column bestX.
                 placed[k].offset = Eigen::Vector2d((bestX + margin) * cell, y * cell) - b.lo;
@@ -526,14 +563,6 @@ PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions
         out = finishPacking(charts, best.charts, best.side, total);
     }
     if (options.method == PackMethod::Horizon) {
-        // Charts dropped anywhere in the free space (holes under overhangs included),
-        // and shelves for a few large charts of awkward shape: keep the tightest. The free
-        // placement searches every raster row for each chart, quadratic in their number:
-        // past kFreePackingCharts the horizon alone, where many small charts interlock anyway.
-        if (n <= kFreePackingCharts) {
-            PackResult free = packFree(charts, options, area, total, context);
-            if (free.efficiency > out.efficiency) out = std::move(free);
-        }
         PackOptions o = options;
         o.method = PackMethod::Boxes;
         PackResult boxes = packCharts(charts, o, context);

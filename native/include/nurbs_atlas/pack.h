@@ -18,9 +18,9 @@ namespace nurbs_atlas {
 
 class RunContext;
 
-/// Horizon (the default) runs free placement (up to 400 charts: its search is quadratic
-/// in their number), the horizon and shelves and keeps the tightest; Free and Boxes run
-/// one alone.
+/// Horizon (the default) runs free placement up to 400 charts (its search is quadratic in
+/// their number), the horizon beyond, and shelves, and keeps the tighter; Free and Boxes
+/// run one alone.
 enum class PackMethod { Boxes = 0, Horizon = 1, Free = 2 };
 
 struct PackOptions {
