@@ -3,13 +3,16 @@
 /// Packing charts into the unit square (paper §6 and beyond).
 ///  * `Boxes`: the paper's — the charts' bounding boxes sorted by height on shelves,
 ///    the shelf width chosen to keep the atlas square and small (Sander et al. 2001).
-///  * `Horizon` (default): Lévy et al. 2002 on the charts' real outlines — each chart
-///    drops onto the horizon (the top profile of what is packed) where it ends lowest,
-///    on a raster, so charts interlock instead of boxing; several atlas widths are
-///    tried, and the shelf packing too, and the tightest result is kept.
+///  * `Free`: the charts' real outlines on a raster, largest first, each where it ends
+///    lowest (then leftmost) anywhere in the free cells — under other charts' overhangs and
+///    inside rings too; several atlas widths are tried, and one as wide as the square where
+///    a long chart makes the packing taller than wide.
+///  * `Horizon` (default): `Free` up to 400 charts, past that Lévy et al. 2002 — each
+///    chart drops onto the horizon (the top profile of what is packed); the shelf packing
+///    too, and the tighter result is kept.
 /// 90° rotations are tried only when allowed (alignment strictness none), so a main
 /// texture direction stays up. A margin in pixels of the target texture keeps filtering
-/// from bleeding between charts.
+/// from bleeding between charts: each chart is tested with it against the others as placed.
 #include <vector>
 
 #include <Eigen/Core>

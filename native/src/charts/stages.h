@@ -175,8 +175,9 @@ public:
     /// each later one below that level at most kBeyondSlack more of its area outside than its
     /// own flattening: a join that passes passes at every later tolerance too. With `need`,
     /// per patch of the groups the least of the tolerance and the later ones at which its test
-    /// passes with the same textures, infinite where it folds or passes at none. Without `exactFoldTest` only the
-    /// samples are tested for fold-overs (a quick first test; the quadrature's nodes cost more).
+    /// passes with the same textures, infinite where it folds or passes at none. Without
+    /// `exactFoldTest` only the samples are tested for fold-overs (a quick first test; the
+    /// quadrature's nodes cost more).
     std::vector<char> broken(const std::vector<TextureSurface>& tex, const std::vector<std::vector<int>>& groups,
                              std::vector<double>* need = nullptr, bool exactFoldTest = true);
     /// Of the `candidates` (pairs of patches of one chart), those whose outlines overlap in
