@@ -14,12 +14,17 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
+/// x turned counter-clockwise by the angle whose cosine and sine are c and s.
+Eigen::Vector2d turned(const Eigen::Vector2d& x, double c, double s) {
+    return {c * x.x() - s * x.y(), s * x.x() + c * x.y()};
+}
+
 std::vector<ChartOutline> turnedOutlines(const std::vector<ChartOutline>& outlines, const std::vector<double>& angle) {
     std::vector<ChartOutline> out = outlines;
     for (std::size_t k = 0; k < out.size(); ++k) {
         const double c = std::cos(angle[k]), s = std::sin(angle[k]);
         for (auto& l : out[k].loops)
-            for (auto& x : l) x = Eigen::Vector2d(c * x.x() - s * x.y(), s * x.x() + c * x.y());
+            for (auto& x : l) x = turned(x, c, s);
     }
     return out;
 }
@@ -36,6 +41,7 @@ PackResult packTurned(const std::vector<ChartOutline>& outlines, const PackOptio
     std::vector<std::vector<double>> turns = {std::vector<double>(nc, 0.0)};
     if (po.allowRotation) {
         std::vector<double> boxAngle(nc, 0.0);
+        std::vector<Eigen::Vector2d> boxSize(nc, Eigen::Vector2d::Zero());
         parallelFor(nc, threads, context, [&](int k) {
             double bestArea = 1e300;
             for (int step = 0; step < 30; ++step) {
@@ -43,11 +49,12 @@ PackResult packTurned(const std::vector<ChartOutline>& outlines, const PackOptio
                 const double c = std::cos(a), s = std::sin(a);
                 detail::Box2 b;
                 for (const auto& l : outlines[k].loops)
-                    for (const auto& x : l) b.add(Eigen::Vector2d(c * x.x() - s * x.y(), s * x.x() + c * x.y()));
+                    for (const auto& x : l) b.add(turned(x, c, s));
                 const double area = (b.hi - b.lo).prod();
                 if (area < bestArea * (1 - 1e-9)) {
                     bestArea = area;
                     boxAngle[k] = a;
+                    boxSize[k] = b.hi - b.lo;
                 }
             }
         });
@@ -57,14 +64,10 @@ PackResult packTurned(const std::vector<ChartOutline>& outlines, const PackOptio
         double total = 0.0;
         for (const auto& o : outlines) total += o.area;
         const double side = std::sqrt(total / 0.65);
-        const std::vector<ChartOutline> boxed = turnedOutlines(outlines, boxAngle);
         std::vector<double> diagonal = boxAngle;
         bool any = false;
         for (int k = 0; k < nc; ++k) {
-            detail::Box2 b;
-            for (const auto& l : boxed[k].loops)
-                for (const auto& x : l) b.add(x);
-            const Eigen::Vector2d size = b.hi - b.lo;
+            const Eigen::Vector2d& size = boxSize[k];
             if (size.maxCoeff() > 0.8 * side && size.minCoeff() < 0.3 * size.maxCoeff()) {
                 diagonal[k] += M_PI / 4;
                 any = true;
@@ -176,7 +179,7 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
         ap.texture = charts.textures[p];
         const double c = std::cos(preTurn[k]), sn = std::sin(preTurn[k]);
         for (auto& x : ap.texture.points)
-            x = packedPoint(packed, k, Eigen::Vector2d(c * x.x() - sn * x.y(), sn * x.x() + c * x.y()));
+            x = packedPoint(packed, k, turned(x, c, sn));
         ap.chart = k;
         ap.orientation = charts.placements[p].orientation;
         ap.flattenEnergy = flats[p].energy;
