@@ -167,8 +167,7 @@ def test_closed_faces(c):
     # along a generator from the apex turn the wrong way: one of 0.9 px² whose 3D area is
     # 8e-12, and slivers whose three corners lie on one line in 3D (area 4e-12) and in UV,
     # where Blender's 32-bit UVs round their sign either way: how many turn over depends on
-    # where the packing puts the chart (1 flipped and 5 overlapping pairs before the packer
-    # kept charts one margin apart, 3 and 12 after). The sphere's poles are clean. May not grow.
+    # where the packing puts the chart. The sphere's poles are clean. May not grow.
     print(f"KNOWN SHORTFALL closed faces in Blender: {chk}")
     c.check(chk["overlaps_between_charts"] == 0 and chk["overlaps_within_charts"] <= 12 and chk["flipped"] <= 3
             and chk["max_seam_gap"] <= 1e-3, f"no worse than known at the apex: {chk}")

@@ -229,7 +229,7 @@ TEST_CASE("packing: the raster placement keeps charts one margin apart, not two"
         for (int j = i + 1; j < 24; ++j) closest = std::min(closest, gapBetween(charts[i], charts[j], r, i, j));
     INFO("closest " << closest / margin << " margins, efficiency " << r.efficiency);
     CHECK(closest >= 0.999 * margin);
-    CHECK(closest <= 1.7 * margin);  // two margins apart it was 2.45
+    CHECK(closest <= 1.7 * margin);  // charts dilated on both sides would sit two margins apart
 }
 
 // A strip longer than the square the charts would fill sets its side by its length along an
