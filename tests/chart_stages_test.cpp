@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <string>
 
 #include "charts/stages.h"
 #include "fixtures.h"
@@ -168,6 +169,34 @@ TEST_CASE("checks: outlines that overlap count, outlines that touch along a seam
     // Apart: their boxes do not meet.
     const std::vector<TextureSurface> apart = {rigid.local[0], scaledTexture(m.patches[1], 1.0, 0.5)};
     CHECK(checks.overlapping(apart, pair).empty());
+}
+
+TEST_CASE("checks: overlaps sought up to a limit are the first ones in the candidates' order", "[charts][stages]") {
+    // Twelve unit squares three apart (no seams); the textures of 1 and 7 are moved half onto
+    // those of 0 and 6. Of twelve candidate pairs (more than one step of the search), (6, 7)
+    // comes fourth and (0, 1) eleventh.
+    Model m;
+    for (int i = 0; i < 12; ++i) m.patches.push_back(flatSquare(3.0 * i, "square " + std::to_string(i)));
+    const SeamGraph g = buildSeams(m);
+    REQUIRE(g.seams.empty());
+    const ChartOptions opt;
+    const detail::ChartInputs in{m, g, opt, 2, nullptr};
+    detail::RigidPlacement rigid;
+    for (const Patch& p : m.patches) rigid.local.push_back(scaledTexture(p, 1.0));
+    rigid.rows = detail::springRows(g, rigid.local);
+    rigid.incident.assign(m.patches.size(), {});
+    ChartResult out = freshResult(g);
+    const detail::ChartChecks checks(in, rigid, out.placements, out.stats);
+    std::vector<TextureSurface> tex = rigid.local;
+    tex[1] = scaledTexture(m.patches[1], 1.0, -2.5);
+    tex[7] = scaledTexture(m.patches[7], 1.0, -2.5);
+    const std::vector<std::pair<int, int>> candidates = {{2, 3}, {4, 5}, {8, 9}, {6, 7}, {2, 4},  {3, 5},
+                                                         {8, 10}, {9, 11}, {2, 5}, {3, 4}, {0, 1}, {4, 8}};
+    using Pairs = std::vector<std::pair<int, int>>;
+    CHECK(checks.overlapping(tex, candidates) == Pairs{{6, 7}, {0, 1}});
+    CHECK(checks.overlapping(tex, candidates, 1) == Pairs{{6, 7}});
+    CHECK(checks.overlapping(tex, candidates, 2) == Pairs{{6, 7}, {0, 1}});
+    CHECK(checks.overlapping(rigid.local, candidates, 1).empty());
 }
 
 TEST_CASE("the charts are the components of the sewn seams", "[charts][stages]") {

@@ -333,7 +333,8 @@ double ChartChecks::band(const std::vector<TextureSurface>& tex, int p, int q) c
 }
 
 std::vector<std::pair<int, int>> ChartChecks::overlapping(const std::vector<TextureSurface>& tex,
-                                                        const std::vector<std::pair<int, int>>& candidates) const {
+                                                        const std::vector<std::pair<int, int>>& candidates,
+                                                        std::size_t limit) const {
     const SeamGraph& g = in_.g;
     std::vector<int> patches;
     for (const auto& [p, q] : candidates) patches.insert(patches.end(), {p, q});
@@ -344,23 +345,42 @@ std::vector<std::pair<int, int>> ChartChecks::overlapping(const std::vector<Text
     std::vector<Region2> region(m);
     std::vector<double> area(m);
     std::vector<Box2> box(m);
-    parallelFor(m, in_.threads, in_.context, [&](int i) {
-        const int p = patches[i];
-        region[i] = outlineRegion(g.boundaries[p], tex[p], springPoints_[p]);
-        area[i] = std::abs(regionArea(region[i]));
-        box[i] = regionBox(region[i]);
-    });
+    std::vector<char> outlined(m, 0);
     std::vector<char> bad(candidates.size(), 0);
-    parallelFor(static_cast<int>(candidates.size()), in_.threads, in_.context, [&](int k) {
-        const auto [p, q] = candidates[k];
-        const auto i = at(p), j = at(q);
-        if (!box[i].overlaps(box[j])) return;
-        bad[k] = intersectionArea(region[i], region[j], band(tex, p, q)) >
-                 in_.opt.overlapTolerance * std::min(area[i], area[j]);
-    });
     std::vector<std::pair<int, int>> out;
-    for (std::size_t k = 0; k < candidates.size(); ++k)
-        if (bad[k]) out.push_back(candidates[k]);
+    // In steps of a few candidates where only the first `limit` overlaps are wanted (a trial
+    // that fails on an overlap usually overlaps early: its last overlaps come first), each
+    // step outlining only the patches it needs; the candidates of a step in parallel.
+    const std::size_t step = limit < candidates.size() ? 8 : std::max<std::size_t>(candidates.size(), 1);
+    std::vector<int> need;
+    for (std::size_t from = 0; from < candidates.size() && out.size() < limit; from += step) {
+        const std::size_t to = std::min(candidates.size(), from + step);
+        need.clear();
+        for (std::size_t k = from; k < to; ++k)
+            for (int p : {candidates[k].first, candidates[k].second}) {
+                const auto i = at(p);
+                if (!outlined[i]) {
+                    outlined[i] = 1;
+                    need.push_back(static_cast<int>(i));
+                }
+            }
+        parallelFor(static_cast<int>(need.size()), in_.threads, in_.context, [&](int n) {
+            const int i = need[n], p = patches[i];
+            region[i] = outlineRegion(g.boundaries[p], tex[p], springPoints_[p]);
+            area[i] = std::abs(regionArea(region[i]));
+            box[i] = regionBox(region[i]);
+        });
+        parallelFor(static_cast<int>(to - from), in_.threads, in_.context, [&](int n) {
+            const std::size_t k = from + n;
+            const auto [p, q] = candidates[k];
+            const auto i = at(p), j = at(q);
+            if (!box[i].overlaps(box[j])) return;
+            bad[k] = intersectionArea(region[i], region[j], band(tex, p, q)) >
+                     in_.opt.overlapTolerance * std::min(area[i], area[j]);
+        });
+        for (std::size_t k = from; k < to && out.size() < limit; ++k)
+            if (bad[k]) out.push_back(candidates[k]);
+    }
     return out;
 }
 

@@ -70,7 +70,7 @@ struct Trial {
     /// tolerance and fold tests (its window and the fixed ends of the window's springs), with
     /// their versions when it ran.
     std::vector<std::pair<int, long>> deps;
-    /// Where it failed on an overlap: the pairs of patches that overlapped.
+    /// Where it failed on an overlap: a pair of patches that overlapped.
     std::vector<std::pair<int, int>> overlaps;
 };
 
@@ -268,7 +268,7 @@ private:
             test(true);
         }
         if (t.ok && in_.opt.removeOverlaps) {
-            t.overlaps = overlapsNear(t.grp, inWindow, Y, X != Y);
+            t.overlaps = overlapsNear(t.grp, inWindow, Y, X != Y, failed_[t.k]);
             t.ok = t.overlaps.empty();
             if (!t.ok) t.least = std::numeric_limits<double>::infinity();
         }
@@ -354,10 +354,12 @@ private:
         return springs;
     }
 
-    /// The pairs where a patch of the window, or of chart Y, overlaps another patch of `grp`
-    /// (the charts X and Y) that the trial may have moved against it (the control points' box
-    /// of a texture holds it, so only pairs whose boxes meet are outlined).
-    std::vector<std::pair<int, int>> overlapsNear(const std::vector<int>& grp, const std::vector<char>& window, int Y, bool yMoved) const {
+    /// The first pair found where a patch of the window, or of chart Y, overlaps another patch
+    /// of `grp` (the charts X and Y) that the trial may have moved against it, or none (the
+    /// control points' box of a texture holds it, so only pairs whose boxes meet are
+    /// outlined). The pairs that overlapped in the seam's last failed trial are tested first.
+    std::vector<std::pair<int, int>> overlapsNear(const std::vector<int>& grp, const std::vector<char>& window, int Y,
+                                                  bool yMoved, const Failed& last) const {
         const int m = static_cast<int>(grp.size());
         std::vector<Box2> hull(m);
         for (int i = 0; i < m; ++i) hull[i] = hullOf(grown[grp[i]]);
@@ -380,7 +382,12 @@ private:
                 }
             }
         }
-        return checks_.overlapping(grown, pairs);
+        std::stable_partition(pairs.begin(), pairs.end(), [&](const std::pair<int, int>& pq) {
+            return std::any_of(last.overlaps.begin(), last.overlaps.end(), [&](const auto& o) {
+                return (o[0] == pq.first && o[1] == pq.second) || (o[0] == pq.second && o[1] == pq.first);
+            });
+        });
+        return checks_.overlapping(grown, pairs, 1);
     }
 
     const ChartInputs& in_;

@@ -13,6 +13,7 @@
 #include <Eigen/SparseCholesky>
 
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <utility>
 #include <vector>
@@ -183,8 +184,11 @@ public:
     /// Of the `candidates` (pairs of patches of one chart), those whose outlines overlap in
     /// `tex`: the exact intersection area of the trimmed outlines, two outlines counting as
     /// one seam within the band of their widest sewn gap. Only the candidates are outlined.
+    /// With `limit`, only the first `limit` overlapping candidates (in their order) are
+    /// sought, and only the patches of the candidates tested before they are found outlined.
     std::vector<std::pair<int, int>> overlapping(const std::vector<TextureSurface>& tex,
-                                                 const std::vector<std::pair<int, int>>& candidates) const;
+                                                 const std::vector<std::pair<int, int>>& candidates,
+                                                 std::size_t limit = std::numeric_limits<std::size_t>::max()) const;
     /// Pairs of one chart whose outlines overlap in `tex`; only the given charts are measured.
     std::vector<std::pair<int, int>> overlapsWithin(const std::vector<TextureSurface>& tex,
                                                     const std::vector<std::vector<int>>& charts) const;
