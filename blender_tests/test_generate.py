@@ -243,6 +243,50 @@ def test_paint_bake_undo(c):
             f"undo restores the objects: {sorted(o.name for o in bpy.data.objects)}")
 
 
+def test_udim_tiles(c):
+    """tiles = 3: a tiled image of three filled tiles on the material, every chart inside one tile
+    at one texel density, the tiles' layouts saved as Blender names UDIM files."""
+    cyl, patch, bent = scene_with_surfaces()
+    result = bpy.ops.nurbs_atlas.generate(threshold=0.02, texture_size=128, margin=2, resolution=6, tiles=3)
+    c.check(result == {'FINISHED'}, f"generate with 3 tiles: {result}")
+    ob = bpy.data.objects.get(f"{cyl.name} Atlas")
+    if ob is None:
+        return
+    image = ob.active_material.node_tree.nodes.active.image
+    c.check(image.source == 'TILED' and [t.number for t in image.tiles] == [1001, 1002, 1003],
+            f"a tiled image 1001-1003: {image.source}, {[t.number for t in image.tiles]}")
+    c.check(all(tuple(t.size) == (128, 128) for t in image.tiles), f"every tile has pixels: {[tuple(t.size) for t in image.tiles]}")
+    _, _, uv = read_corners(ob.data)
+    c.check(uv[:, 0].min() >= 0.0 and uv[:, 0].max() <= 3.0 and uv[:, 1].min() >= 0.0 and uv[:, 1].max() <= 1.0,
+            f"UVs within the three tiles: u {uv[:, 0].min():.3f}..{uv[:, 0].max():.3f}, v {uv[:, 1].min():.3f}..{uv[:, 1].max():.3f}")
+    # Every chart's corners in one tile, a margin (2 px of 128) from its edges.
+    face_chart = np.empty(len(ob.data.polygons), dtype=np.int32)
+    ob.data.attributes["nurbs_chart"].data.foreach_get("value", face_chart)
+    corner_face = np.repeat(np.arange(len(ob.data.polygons)), [len(p.vertices) for p in ob.data.polygons])
+    corner_chart = face_chart[corner_face]
+    tiles_used = set()
+    inside = True
+    for k in np.unique(corner_chart):
+        u = uv[corner_chart == k, 0]
+        tile = int(np.floor(u.min()))
+        tiles_used.add(tile)
+        inside &= bool(u.max() - tile <= 1.0 - 1.0 / 128 and u.min() - tile >= 1.0 / 128)
+    c.check(inside, "every chart lies inside one tile, clear of its edges")
+    c.check(len(tiles_used) >= 2, f"the charts spread over the tiles: {sorted(tiles_used)}")
+    chk = harness.atlas_uv_check(ob)
+    c.check(chk["overlaps_between_charts"] == 0 and chk["overlaps_within_charts"] == 0 and chk["flipped"] == 0,
+            f"clean UVs over the tiles: {chk}")
+    s = bpy.context.scene.nurbs_atlas
+    c.check("over 3 UDIM tiles" in s.last_message, f"the report names the tiles: {s.last_message}")
+    folder = os.path.join(args.out, "udim")
+    os.makedirs(folder, exist_ok=True)
+    image.filepath_raw = os.path.join(folder, "atlas.<UDIM>.png")
+    image.file_format = 'PNG'
+    image.save()
+    c.check(sorted(os.listdir(folder)) == ["atlas.1001.png", "atlas.1002.png", "atlas.1003.png"],
+            f"saved as UDIM files: {sorted(os.listdir(folder))}")
+
+
 def test_pattern_true_size(c):
     """A flat 100 mm wide patch is 100 mm ± 0.5 % wide in the SVG, and the SVG parses as XML."""
     import xml.etree.ElementTree as ET
@@ -301,6 +345,6 @@ def test_pattern_true_size(c):
 
 c = harness.Checks()
 for t in (test_generate, test_failed_run_changes_nothing, test_defaults_from_preferences, test_primitives,
-          test_paint_bake_undo, test_pattern_true_size):
+          test_paint_bake_undo, test_udim_tiles, test_pattern_true_size):
     c.run(t)
 c.finish()

@@ -68,6 +68,12 @@ foreach(model demo box cylinder)
 endforeach()
 add_test(NAME cli_atlas_bad_strictness COMMAND nurbs-atlas atlas demo --strictness hard)
 set_tests_properties(cli_atlas_bad_strictness PROPERTIES WILL_FAIL TRUE)
+# Over three UDIM tiles: a clean atlas and one layout per tile.
+add_test(NAME cli_atlas_tiles COMMAND nurbs-atlas atlas demo --tiles 3 --out ${CMAKE_BINARY_DIR}/test_out/atlas_tiles)
+set_tests_properties(cli_atlas_tiles PROPERTIES
+  PASS_REGULAR_EXPRESSION "overlaps within charts 0, between charts 0, flipped 0,.*atlas[.]1001[.]png.*atlas[.]1002[.]png.*atlas[.]1003[.]png")
+add_test(NAME cli_atlas_bad_tiles COMMAND nurbs-atlas atlas demo --tiles 0)
+set_tests_properties(cli_atlas_bad_tiles PROPERTIES WILL_FAIL TRUE)
 # The sewing pattern from the command line: nested on a roll, SVG and DXF.
 add_test(NAME cli_pattern_demo COMMAND nurbs-atlas pattern demo --roll-width 6000 --seam-allowance 10 --strictness strong
          --out ${CMAKE_BINARY_DIR}/test_out/pattern_demo)

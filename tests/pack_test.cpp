@@ -260,3 +260,54 @@ TEST_CASE("atlas packing: a long strip goes along the diagonal where charts turn
     const Eigen::Vector2d wa = w.patches[0].texture.evaluatePoint(1.0, 0.5) - w.patches[0].texture.evaluatePoint(0.0, 0.5);
     CHECK(std::min(std::abs(wa.x()), std::abs(wa.y())) < 0.05 * wa.norm());
 }
+
+TEST_CASE("UDIM tiles: each chart inside one tile, a margin from its edges and from the others, at one scale", "[pack]") {
+    // Many charts, none near a tile's size: the tiles' area, not the largest chart, sets their side.
+    const auto charts = lShapes(160);
+    double total = 0.0;
+    for (const auto& c : charts) total += c.area;
+    PackOptions one;
+    one.textureSize = 512;
+    one.marginPixels = 4;
+    const double margin = 4.0 / 512;
+    const PackResult single = packCharts(charts, one);
+    for (int tiles : {4, 12})
+        for (bool rotate : {false, true}) {
+            PackOptions o = one;
+            o.tiles = tiles;
+            o.allowRotation = rotate;
+            const PackResult r = packCharts(charts, o);
+            INFO("tiles " << tiles << " rotate " << rotate << " efficiency " << r.efficiency);
+            std::vector<int> used(tiles, 0);
+            for (std::size_t i = 0; i < charts.size(); ++i) {
+                const int t = r.charts[i].tile;
+                REQUIRE(t >= 0);
+                REQUIRE(t < tiles);
+                ++used[t];
+                if (!rotate) CHECK(r.charts[i].quarterTurns == 0);
+                const Eigen::Vector2d corner(t % kTilesPerRow, t / kTilesPerRow);
+                for (const auto& l : charts[i].loops)
+                    for (const auto& p : l) {
+                        const Eigen::Vector2d q = packedPoint(r, static_cast<int>(i), p) - corner;
+                        CHECK(q.minCoeff() >= 0.999 * margin);
+                        CHECK(q.maxCoeff() <= 1.0 - 0.999 * margin);
+                    }
+                for (std::size_t j = i + 1; j < charts.size(); ++j)  // (in two tiles: two margins apart, above)
+                    if (r.charts[j].tile == t)
+                        CHECK(gapBetween(charts[i], charts[j], r, static_cast<int>(i), static_cast<int>(j)) >= 0.999 * margin);
+            }
+            // Every tile takes charts (they fill the tiles' bottoms side by side first; a tile
+            // stays empty only where the largest chart sets the tiles' side).
+            CHECK(std::count(used.begin(), used.end(), 0) == 0);
+            CHECK(r.efficiency == Approx(total * r.scale * r.scale / tiles).epsilon(1e-9));
+            CHECK(r.efficiency > 0.2);
+            // One scale for all, and more texels than one tile gives: 4 tiles at least 1.6× the
+            // density (2× at the same efficiency), 12 at least 2.5×.
+            CHECK(r.scale > (tiles == 4 ? 1.6 : 2.5) * single.scale);
+        }
+    PackOptions bad = one;
+    for (int tiles : {0, kMaxTiles + 1}) {
+        bad.tiles = tiles;
+        CHECK_THROWS_AS(packCharts(charts, bad), std::invalid_argument);
+    }
+}

@@ -296,7 +296,7 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
 
     def _options(self):
         return dict(strictness=self.strictness, direction=tuple(self.direction), threshold=self.threshold,
-                    grid_cells=self.grid_cells, texture_size=self.texture_size, margin=self.margin)
+                    grid_cells=self.grid_cells, texture_size=self.texture_size, margin=self.margin, tiles=self.tiles)
 
     # -- stages ------------------------------------------------------------------------------------
     def _prepare(self, context):
@@ -367,7 +367,7 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
             if attr is not None:
                 me.attributes.remove(attr)
             me.attributes.new(CHART_ATTRIBUTE, 'INT', 'FACE').data.foreach_set("value", face_chart)
-            image = make_image(bpy, f"{ob.name} Atlas", self.texture_size)
+            image = make_image(bpy, f"{ob.name} Atlas", self.texture_size, self.tiles)
             if len(me.materials) == 0:
                 me.materials.append(make_material(bpy, f"{ob.name} Atlas", image))
             else:
@@ -399,7 +399,7 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
             mesh = _atlas_mesh(name, ex.data, ex.groups, textures, atlas.patch_chart, self.resolution,
                                self.deflection)
             made.append(("meshes", mesh))
-            image = make_image(bpy, name, self.texture_size)
+            image = make_image(bpy, name, self.texture_size, self.tiles)
             made.append(("images", image))
             mat = make_material(bpy, name, image)
             made.append(("materials", mat))
@@ -458,9 +458,16 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
         s.last_message = (f"{summary['patches']} patches → {summary['charts']} charts, "
                           f"L2 {s.last_l2:.4f}, L∞ {s.last_linf:.2f}, within {s.last_threshold:.0%}: "
                           f"area {s.last_within_area:.1%}, angles {s.last_within_angle:.1%}, "
-                          f"packing {s.last_packing:.2f}, {s.last_texel_density:.2f} px/mm, "
+                          f"packing {s.last_packing:.2f}"
+                          + (f" over {self.tiles} UDIM tiles" if self.tiles > 1 else "")
+                          + f", {s.last_texel_density:.2f} px/mm, "
                           f"{s.last_seconds:.2f} s")
         self.report({'INFO'}, f"{name}: {s.last_message}")
+        empty = sorted(set(range(1001, 1001 + self.tiles)) - set(summary["chart_udim"]))
+        if empty:
+            self.report({'WARNING'}, f"{name}: UDIM tiles {', '.join(map(str, empty))} hold no chart (every tile is as "
+                                     "large as the largest chart needs): fewer tiles, or a smaller threshold for "
+                                     "smaller charts, fills them")
         # A patch stretched over 2 is named, with what may avoid it.
         l2 = [atlas.patch_metrics(p)["l2_stretch"] for p in range(summary["patches"])]
         labels = [_patch_label(ex, p) for p in range(len(l2))]

@@ -24,7 +24,7 @@ def option_property(name, update=None):
 
 # The options of a tessellation, and of a whole atlas, in the sidebar's order.
 TESSELLATION_OPTIONS = ("resolution", "deflection", "subd_level")
-ATLAS_OPTIONS = ("strictness", "direction", "threshold", "grid_cells", "texture_size", "margin") + TESSELLATION_OPTIONS
+ATLAS_OPTIONS = ("strictness", "direction", "threshold", "grid_cells", "texture_size", "margin", "tiles") + TESSELLATION_OPTIONS
 
 
 class TessellationOptions:
@@ -45,6 +45,7 @@ class AtlasOptions(TessellationOptions):
     grid_cells: option_property("grid_cells")
     texture_size: option_property("texture_size")
     margin: option_property("margin")
+    tiles: option_property("tiles")
 
 
 # The options whose defaults the add-on preferences hold. A scene follows the preferences

@@ -66,11 +66,13 @@ const char* kUsage =
     "                                    the texture atlas: flatten, fit, sew into charts, pack;\n"
     "        [--threshold X] [--strictness none|weak|strong] [--direction X,Y,Z]\n"
     "        [--grid N] [--threads N] [--resolution N] [--texture-size N] [--margin PX]\n"
-    "        [--pack horizon|boxes] [--no-split]\n"
+    "        [--pack horizon|boxes] [--tiles N] [--no-split]\n"
     "                                    --subd: the mesh's Catmull-Clark limit surface through\n"
     "                                    OpenSubdiv, atlas.obj at subdivision level L (default 3)\n"
     "                                    writes atlas.json, atlas.obj (vt = texture NURBS), atlas.svg\n"
-    "                                    and atlas.png (the layout), pattern.svg (the sewing pattern\n"
+    "                                    and atlas.png (the layout; with --tiles N > 1 the charts spread\n"
+    "                                    over N UDIM tiles, one atlas.1001.png ... per tile),\n"
+    "                                    pattern.svg (the sewing pattern\n"
     "                                    at true size) and checks the UVs independently\n"
     "  pattern MODEL|demo|... --out DIR [--format svg,dxf] [--roll-width MM] [--gap MM]\n"
     "        [--seam-allowance MM] [--unit-mm MM] [atlas options]\n"
@@ -354,6 +356,7 @@ AtlasOptions atlasOptions(const Args& a) {
         else if (s != "horizon") throw std::invalid_argument("--pack: expected horizon or boxes, found '" + s + "'");
     }
     o.textureSize = intOption(a, "texture-size", o.textureSize, 16, 65536);
+    o.pack.tiles = intOption(a, "tiles", o.pack.tiles, 1, kMaxTiles);
     o.marginPixels = intOption(a, "margin", o.marginPixels, 0, 1024);
     return o;
 }
@@ -369,10 +372,14 @@ PatternOptions patternOptions(const Args& a, const AtlasOptions& atlas) {
 }
 
 std::string layoutSvg(const AtlasResult& atlas) {
-    const double px = 1024.0;
+    const double px = 1024.0;  // per tile
+    const int cols = std::min(atlas.tiles, kTilesPerRow), rows = (atlas.tiles + kTilesPerRow - 1) / kTilesPerRow;
     std::ostringstream s;
-    s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << px << "\" height=\"" << px << "\" viewBox=\"0 0 "
-      << px << " " << px << "\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\" stroke=\"black\"/>\n";
+    s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << px * cols << "\" height=\"" << px * rows
+      << "\" viewBox=\"0 0 " << px * cols << " " << px * rows << "\">\n";
+    for (int t = 0; t < atlas.tiles; ++t)
+        s << "<rect x=\"" << px * (t % kTilesPerRow) << "\" y=\"" << px * (rows - 1 - t / kTilesPerRow) << "\" width=\""
+          << px << "\" height=\"" << px << "\" fill=\"white\" stroke=\"black\"/>\n";
     for (std::size_t p = 0; p < atlas.patches.size(); ++p) {
         const int chart = atlas.patches[p].chart;
         const int hue = (chart * 137) % 360;
@@ -380,7 +387,7 @@ std::string layoutSvg(const AtlasResult& atlas) {
             s << "<polygon fill=\"hsl(" << hue << ",60%,75%)\" fill-opacity=\"0.8\" stroke=\"black\" stroke-width=\"0.5\" points=\"";
             for (const auto& v : loop.vertices) {
                 const Eigen::Vector2d t = atlas.patches[p].texture.evaluatePoint(v.uv.x(), v.uv.y());
-                s << t.x() * px << "," << (1.0 - t.y()) * px << " ";
+                s << t.x() * px << "," << (rows - t.y()) * px << " ";
             }
             s << "\"/>\n";
         }
@@ -490,7 +497,13 @@ int runAtlas(const Args& a) {
     writeFile(out / "atlas.json", atlasJson(model, atlas));
     writeFile(out / "atlas.obj", toObj(mesh.mesh, model, &mesh.uvs));
     writeFile(out / "atlas.svg", layoutSvg(atlas));
-    writeFile(out / "atlas.png", layoutPng(atlas, 1024));
+    // One layout per UDIM tile, named as Blender names a tiled image's files.
+    std::vector<std::string> written = {"atlas.json", "atlas.obj", "atlas.svg"};
+    for (int t = 0; t < atlas.tiles; ++t) {
+        written.push_back(atlas.tiles == 1 ? "atlas.png" : "atlas." + std::to_string(1001 + t) + ".png");
+        writeFile(out / written.back(), layoutPng(atlas, 1024, t));
+    }
+    written.push_back("pattern.svg");
     writeFile(out / "pattern.svg", sewingPatternSvg(model, atlas, patternOptions(a, opt)));
     const auto& m = atlas.overall;
     std::printf("%zu patches -> %zu charts (%d seams: %d cut by deformation, %d by overlap, %d by orientation, %d by adjustment) in %.3f s\n",
@@ -514,7 +527,7 @@ int runAtlas(const Args& a) {
                 "adjust %.3f, pack %.3f s\n",
                 atlas.seconds.flatten, atlas.seconds.fit, atlas.seconds.seams, atlas.seconds.placement,
                 atlas.seconds.segmentation, atlas.seconds.overlap, atlas.seconds.adjust, atlas.seconds.pack);
-    for (const char* f : {"atlas.json", "atlas.obj", "atlas.svg", "atlas.png", "pattern.svg"}) std::cout << "  " << (out / f).string() << "\n";
+    for (const std::string& f : written) std::cout << "  " << (out / f).string() << "\n";
     return 0;
 }
 

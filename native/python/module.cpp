@@ -342,6 +342,10 @@ py::dict atlasSummary(const AtlasResult& a) {
     d["charts"] = a.charts.size();
     d["seams"] = a.seams.seams.size();
     d["packing_efficiency"] = a.packingEfficiency;
+    d["tiles"] = a.tiles;
+    py::list udim;
+    for (const auto& c : a.charts) udim.append(1001 + c.tile);
+    d["chart_udim"] = udim;
     d["metrics"] = metricsDict(a.overall);
     py::dict within;
     within["threshold"] = a.withinTolerance.threshold;
@@ -830,8 +834,15 @@ PYBIND11_MODULE(_native, m) {
         })
         .def("pattern_svg", [](const AtlasResult& a, const Model& model) { return sewingPatternSvg(model, a); },
              py::arg("model"), "The sewing pattern at true size (mm) as SVG text.")
-        .def("layout_png", [](const AtlasResult& a, int size) { return py::bytes(layoutPng(a, size)); },
-             py::arg("size") = 1024, "The atlas layout as PNG bytes.");
+        .def_property_readonly("tiles", [](const AtlasResult& a) { return a.tiles; })
+        .def("layout_png",
+             [](const AtlasResult& a, int size, int udim) {
+                 if (udim < 1001 || udim > 1000 + a.tiles)
+                     throw InvalidInput({Problem{-1, {}, "udim", "a tile of the atlas, 1001 to " + std::to_string(1000 + a.tiles),
+                                                 std::to_string(udim)}});
+                 return py::bytes(layoutPng(a, size, udim - 1001));
+             },
+             py::arg("size") = 1024, py::arg("udim") = 1001, "The atlas layout (of one UDIM tile) as PNG bytes.");
 
     m.def("layout_png",
           [](const Model& model, const TextureSet& textures, const IArray& patchChart, int size) {
@@ -958,7 +969,7 @@ PYBIND11_MODULE(_native, m) {
     m.def("build_atlas",
           [](const Model& model, const std::string& strictness, const std::array<double, 3>& direction, double threshold,
              int gridCells, int textureSize, int margin, int threads, RunContext* context, const std::string& solver,
-             int diagonals, const std::string& pack) {
+             int diagonals, const std::string& pack, int tiles) {
               AtlasOptions o;
               // The paper solver as published (no fold prevention): solver='paper' is the
               // published algorithm's choice.
@@ -978,8 +989,12 @@ PYBIND11_MODULE(_native, m) {
                   throw InvalidInput({Problem{-1, {}, "grid_cells", "0 (automatic) to 512", std::to_string(gridCells)}});
               if (textureSize < 16) throw InvalidInput({Problem{-1, {}, "texture_size", "at least 16", std::to_string(textureSize)}});
               if (margin < 0) throw InvalidInput({Problem{-1, {}, "margin", "0 or more pixels", std::to_string(margin)}});
+              if (tiles < 1 || tiles > kMaxTiles)
+                  throw InvalidInput({Problem{-1, {}, "tiles", "1 to " + std::to_string(kMaxTiles) + " UDIM tiles",
+                                              std::to_string(tiles)}});
               o.textureSize = textureSize;
               o.marginPixels = margin;
+              o.pack.tiles = tiles;
               AtlasResult a;
               {
                   py::gil_scoped_release release;
@@ -991,10 +1006,12 @@ PYBIND11_MODULE(_native, m) {
           py::arg("model"), py::arg("strictness") = "NONE", py::arg("direction") = std::array<double, 3>{0, 0, 1},
           py::arg("threshold") = 0.1, py::arg("grid_cells") = 16, py::arg("texture_size") = 2048, py::arg("margin") = 4,
           py::arg("threads") = 0, py::arg("context") = nullptr, py::arg("solver") = "newton", py::arg("diagonals") = 2,
-          py::arg("pack") = "horizon",
+          py::arg("pack") = "horizon", py::arg("tiles") = 1,
           "The whole pipeline (flatten, fit, seams, charts, pack), GIL released; ValueError for bad input naming the "
           "patch and field, Cancelled when the context was cancelled. solver='paper' (the paper solver as published, "
-          "without fold prevention), diagonals=1 and pack='boxes' give the published algorithm's choices.");
+          "without fold prevention), diagonals=1 and pack='boxes' give the published algorithm's choices. tiles > 1 "
+          "spreads the charts over that many UDIM tiles (1001, 1002, ... in rows of ten) at one texel density, "
+          "texture_size being one tile's.");
     m.def("wavy_sheet", &wavySheet, py::arg("patches"),
           "A generated model of exactly `patches` bicubic patches (a wavy sheet, every seventh with a hole): the "
           "benchmark's scaling model, also the CLI's sheet:N.");

@@ -63,7 +63,7 @@ PackResult packTurned(const std::vector<ChartOutline>& outlines, const PackOptio
         // narrower than 0.3 of its length goes along the diagonal.
         double total = 0.0;
         for (const auto& o : outlines) total += o.area;
-        const double side = std::sqrt(total / 0.65);
+        const double side = std::sqrt(total / (0.65 * std::max(1, po.tiles)));
         std::vector<double> diagonal = boxAngle;
         bool any = false;
         for (int k = 0; k < nc; ++k) {
@@ -163,12 +163,15 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
     std::vector<double> preTurn(nc, 0.0);
     PackResult packed = packTurned(outlines, po, threads, context, preTurn);
     out.atlasScale = packed.scale;
+    out.textureSize = po.textureSize;
+    out.tiles = std::max(1, po.tiles);
     out.charts.resize(nc);
     for (int k = 0; k < nc; ++k) {
         out.charts[k].patches = charts.charts[k];
         out.charts[k].lo = packed.charts[k].lo;
         out.charts[k].hi = packed.charts[k].hi;
         out.charts[k].quarterTurns = packed.charts[k].quarterTurns;
+        out.charts[k].tile = packed.charts[k].tile;
         out.charts[k].area = outlines[k].area * packed.scale * packed.scale;
     }
     out.packingEfficiency = packed.efficiency;
@@ -271,7 +274,8 @@ std::string atlasJson(const Model& model, const AtlasResult& a) {
     JsonWriter w;
     w.beginObject().field("patches", model.patches.size()).field("charts", a.charts.size())
         .field("seams", a.seams.seams.size()).field("springs", a.seams.springs.size())
-        .field("packing_efficiency", a.packingEfficiency).field("atlas_scale", a.atlasScale);
+        .field("packing_efficiency", a.packingEfficiency).field("atlas_scale", a.atlasScale)
+        .field("texture_size", a.textureSize).field("tiles", a.tiles).field("texels_per_mm", a.texelsPerMm(model));
     const ChartStats& s = a.chartStats;
     w.key("chart_stats").beginObject().field("segmentation_cuts", s.cuts).field("trials", s.trials).field("overlap_cuts", s.overlapCuts)
         .field("orientation_cuts", s.orientationCuts).field("adjustment_cuts", s.adjustmentCuts)
@@ -296,7 +300,8 @@ std::string atlasJson(const Model& model, const AtlasResult& a) {
     for (const auto& c : a.charts) {
         w.beginObject().key("patches").beginArray();
         for (int p : c.patches) w.value(p);
-        w.endArray().key("box").array({c.lo.x(), c.lo.y(), c.hi.x(), c.hi.y()}).field("area", c.area).endObject();
+        w.endArray().key("box").array({c.lo.x(), c.lo.y(), c.hi.x(), c.hi.y()}).field("area", c.area)
+            .field("udim", 1001 + c.tile).endObject();
     }
     w.endArray();
     w.key("seam_list").beginArray();

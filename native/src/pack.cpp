@@ -4,7 +4,10 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <numeric>
+#include <stdexcept>
+#include <string>
 
 #include "nurbs_atlas/run_context.h"
 #include "polygon.h"
@@ -211,8 +214,9 @@ Mask maskOf(const ChartOutline& outline, int q, const Eigen::Vector2d& lo, doubl
 
 /// Occupied cells per canvas row, as sorted disjoint spans.
 struct Canvas {
-    explicit Canvas(int w) : width(w) {}
+    explicit Canvas(int w, int h = std::numeric_limits<int>::max()) : width(w), height(h) {}
     int width;
+    int height;  ///< rows a mask may reach (the top of the atlas where it is fixed)
     std::vector<std::vector<std::pair<int, int>>> rows;
     std::vector<int> freeRun;  ///< per row, the longest free run of cells (rows past the end: all free)
     const std::vector<std::pair<int, int>>& row(int y) {
@@ -261,6 +265,7 @@ struct Canvas {
     bool improve(const Mask& m, long& key, int& x, int& y) {
         if (m.width > width) return false;
         for (int row = 0;; ++row) {
+            if (row + m.height > height) return false;
             if (key >= 0 && static_cast<long>(row + m.height) * (width + 1) > key) return false;
             if (!mayFit(m, row)) continue;
             const int column = fitFrom(m, 0, row, width);
@@ -272,6 +277,14 @@ struct Canvas {
             y = row;
             return true;
         }
+    }
+    /// Marks the cells [x0, x1) × [y0, y1) occupied.
+    void block(int x0, int x1, int y0, int y1) {
+        Mask m;
+        m.width = x1 - x0;
+        m.height = y1 - y0;
+        m.rows.assign(m.height, {{0, m.width}});
+        place(m, x0, y0);
     }
     void place(const Mask& m, int x, int y) {
         for (int r = 0; r < m.height; ++r) {
@@ -419,6 +432,87 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
     return finishPacking(charts, best.charts, best.side, total);
 }
 
+/// UDIM tiles: free placement (as packFree) on a raster of `tiles` squares, in rows of
+/// kTilesPerRow, at one scale for all. The cells on the borders
+/// between tiles are occupied from the start, so no chart crosses one, and every chart
+/// keeps a margin from its tile's edges; the charts fill the tiles from the bottom up side
+/// by side. The tile side is the smallest (to 1 %) at which every chart finds a place.
+PackResult packTiles(const std::vector<ChartOutline>& charts, const PackOptions& options, double total,
+                     const RunContext* context) {
+    const int n = static_cast<int>(charts.size());
+    const int tiles = options.tiles;
+    const int cols = std::min(tiles, kTilesPerRow), tileRows = (tiles + kTilesPerRow - 1) / kTilesPerRow;
+    const double marginFraction = static_cast<double>(options.marginPixels) / std::max(1, options.textureSize);
+    // Each tile holds about 1/tiles of the charts, each chart sqrt(tiles) times larger in it
+    // than in one square: as many cells per chart as the single square's raster gives it.
+    const int res = std::max(128, static_cast<int>(std::lround(std::max(64, options.resolution) / std::sqrt(tiles))));
+    const int margin = options.marginPixels > 0 ? std::max(1, static_cast<int>(std::ceil(marginFraction * res * 1.2))) : 0;
+    const int turns = options.allowRotation ? 4 : 1;
+    // No tile smaller than the largest chart (at its best quarter turn) with its margins.
+    std::vector<double> extent(n, 1e300);
+    double least = std::sqrt(total / tiles);
+    for (int k = 0; k < n; ++k) {
+        for (int q = 0; q < turns; ++q) {
+            const detail::Box2 b = turnedBox(charts[k], q);
+            extent[k] = std::min(extent[k], std::max(b.hi.x() - b.lo.x(), b.hi.y() - b.lo.y()));
+        }
+        least = std::max(least, extent[k] * res / std::max(1, res - 2 * margin - 2));
+    }
+    // Largest first, and longest first: where a few long charts set the tile's side, the
+    // small ones placed before them take the bottoms of every tile and leave them no room.
+    std::vector<std::vector<int>> orders(2, std::vector<int>(n));
+    for (auto& order : orders) std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(orders[0].begin(), orders[0].end(), [&](int a, int b) { return charts[a].area > charts[b].area; });
+    std::stable_sort(orders[1].begin(), orders[1].end(), [&](int a, int b) { return extent[a] > extent[b]; });
+    std::vector<PackedChart> placed(n);
+    auto attemptIn = [&](double side, const std::vector<int>& order) {
+        const double cell = side / res;
+        Canvas canvas(cols * res, tileRows * res);
+        for (int c = 1; c < cols; ++c) canvas.block(c * res, c * res + 1, 0, tileRows * res);
+        for (int r = 1; r < tileRows; ++r) canvas.block(0, cols * res, r * res, r * res + 1);
+        if (const int last = tiles - (tileRows - 1) * kTilesPerRow; last < cols)
+            canvas.block(last * res, cols * res, (tileRows - 1) * res, tileRows * res);
+        for (int k : order) {
+            if (context) context->throwIfCancelled();
+            long bestKey = -1;
+            int bx = 0, by = 0, bq = 0;
+            for (int q = 0; q < turns; ++q) {
+                const detail::Box2 b = turnedBox(charts[k], q);
+                if (canvas.improve(maskOf(charts[k], q, b.lo, cell, margin), bestKey, bx, by)) bq = q;
+            }
+            if (bestKey < 0) return false;
+            const detail::Box2 b = turnedBox(charts[k], bq);
+            canvas.place(maskOf(charts[k], bq, b.lo, cell, 0), bx + margin, by + margin);
+            placed[k].quarterTurns = bq;
+            placed[k].offset = Eigen::Vector2d((bx + margin) * cell, (by + margin) * cell) - b.lo;
+            placed[k].tile = (bx + margin) / res + kTilesPerRow * ((by + margin) / res);
+        }
+        return true;
+    };
+    auto attempt = [&](double side) { return attemptIn(side, orders[0]) || attemptIn(side, orders[1]); };
+    // Grown by 8 % until everything fits, then halved down to 1 % between the last misfit
+    // and the fit; the last fitting attempt is kept.
+    double fits = least, misses = 0.0;
+    for (int i = 0; i < 60 && !attempt(fits); ++i) {
+        misses = fits;
+        fits *= 1.08;
+    }
+    if (misses == 0.0) misses = fits / 1.08;
+    std::vector<PackedChart> kept = placed;
+    while (fits > 1.01 * misses) {
+        const double mid = 0.5 * (fits + misses);
+        if (attempt(mid)) {
+            fits = mid;
+            kept = placed;
+        } else {
+            misses = mid;
+        }
+    }
+    PackResult r = finishPacking(charts, std::move(kept), fits, total);
+    r.efficiency /= tiles;
+    return r;
+}
+
 PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions& options, const RunContext* context) {
     constexpr int kFreePackingCharts = 400;
     if (context) context->throwIfCancelled();
@@ -432,6 +526,10 @@ PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions
         area[k] = charts[k].area;
         total += area[k];
     }
+    if (options.tiles < 1 || options.tiles > kMaxTiles)
+        throw std::invalid_argument("pack.tiles: expected 1 to " + std::to_string(kMaxTiles) + " UDIM tiles, found " +
+                                    std::to_string(options.tiles));
+    if (options.tiles > 1) return packTiles(charts, options, total, context);
     if (options.method == PackMethod::Free) {
         PackResult free = packFree(charts, options, area, total, context);
         if (!free.charts.empty()) return free;

@@ -287,25 +287,27 @@ std::string sewingPatternSvg(const Model& model, const AtlasResult& atlas, const
     return patternSvg(buildPattern(model, atlas, options), options);
 }
 
-std::string layoutPng(const AtlasResult& atlas, int size) {
+std::string layoutPng(const AtlasResult& atlas, int size, int tile) {
     std::vector<TextureSurface> textures;
     std::vector<int> chart;
     for (const auto& p : atlas.patches) {
         textures.push_back(p.texture);
         chart.push_back(p.chart);
     }
-    return layoutPng(atlas.seams.boundaries, textures, chart, size);
+    return layoutPng(atlas.seams.boundaries, textures, chart, size, tile);
 }
 
 std::string layoutPng(const std::vector<PatchBoundary>& boundaries, const std::vector<TextureSurface>& textures,
-                      const std::vector<int>& patchChart, int size) {
+                      const std::vector<int>& patchChart, int size, int tile) {
     size = std::clamp(size, 16, 8192);
     detail::Image img(size, size);
+    const Eigen::Vector2d corner(tile % kTilesPerRow, tile / kTilesPerRow);
     for (std::size_t p = 0; p < textures.size(); ++p) {
         detail::Region2 region;
         for (const auto& loop : boundaries[p].loops) {
             detail::Loop2 l;
-            for (const auto& v : loop.vertices) l.push_back(textures[p].evaluatePoint(v.uv.x(), v.uv.y()) * size);
+            for (const auto& v : loop.vertices)
+                l.push_back((textures[p].evaluatePoint(v.uv.x(), v.uv.y()) - corner) * size);
             region.push_back(std::move(l));
         }
         img.fill(region, detail::chartColour(patchChart[p], 1.0));

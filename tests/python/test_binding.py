@@ -171,6 +171,21 @@ class Binding(unittest.TestCase):
                 self.assertTrue(0.0 <= shares[0] and shares[-1] <= 1.0)
                 self.assertAlmostEqual(shares[2], within[key], places=12)
 
+    def test_build_atlas_udim_tiles(self):
+        model = nat.demo_model()
+        atlas = nat.build_atlas(model, tiles=2, texture_size=256)
+        summary = atlas.summary
+        self.assertEqual(atlas.tiles, 2)
+        self.assertEqual(sorted(set(summary["chart_udim"])), [1001, 1002])
+        mesh = atlas.mesh(model, 4)
+        uv = mesh["uvs"]
+        self.assertTrue(uv[:, 0].min() >= 0.0 and uv[:, 0].max() <= 2.0 and uv[:, 1].max() <= 1.0)
+        for udim in (1001, 1002):
+            self.assertEqual(atlas.layout_png(64, udim)[:8], b"\x89PNG\r\n\x1a\n")
+        with self.assertRaises(ValueError) as e:
+            atlas.layout_png(64, 1003)
+        self.assertIn("udim", str(e.exception))
+
     def test_build_atlas_bad_options_and_cancel(self):
         model = nat.demo_model()
         with self.assertRaises(ValueError) as e:
@@ -178,6 +193,10 @@ class Binding(unittest.TestCase):
         self.assertIn("strictness", str(e.exception))
         with self.assertRaises(ValueError):
             nat.build_atlas(model, threshold=0.0)
+        for tiles in (0, 101):
+            with self.assertRaises(ValueError) as e:
+                nat.build_atlas(model, tiles=tiles)
+            self.assertIn("tiles", str(e.exception))
         ctx = nat.RunContext(1)
         ctx.cancel()
         with self.assertRaises(nat.Cancelled):

@@ -14,6 +14,7 @@ DEFAULTS = {
     "grid_cells": 16,  # flattening grid cells per direction
     "texture_size": 2048,  # px
     "margin": 4,  # px between charts
+    "tiles": 1,  # UDIM tiles the charts spread over (1: the 0-1 square)
     "resolution": 8,  # tessellation samples per knot span
     "deflection": 1e-3,  # Open CASCADE's mesh deflection for CAD models, fraction of the model size
     "subd_level": -1,  # subdivision level of a mesh's atlas; -1: its Subdivision Surface modifier's (2 without)
@@ -24,6 +25,7 @@ RANGES = {
     "grid_cells": (2, 128),
     "texture_size": (64, 16384),
     "margin": (0, 64),
+    "tiles": (1, 100),
     "resolution": (1, 64),
     "deflection": (1e-5, 0.1),
     "subd_level": (-1, 6),
@@ -37,8 +39,10 @@ SPECS = {
                   "The deformation every chart keeps on 95 % of its surface (0.1: area and angles within 10 %); "
                   "larger gives fewer, larger charts", "factor"),
     "grid_cells": ("Grid Cells", "Cells per direction of the grid each patch is flattened on", "int"),
-    "texture_size": ("Texture Size", "Width and height of the atlas image", "pixel"),
+    "texture_size": ("Texture Size", "Width and height of the atlas image (of each tile)", "pixel"),
     "margin": ("Margin", "Space between charts in the atlas", "pixel"),
+    "tiles": ("UDIM Tiles", "Tiles the charts spread over at one texel density, each chart inside one: 1 is the "
+              "0-1 square; N makes a tiled image of N tiles (1001, 1002, ... in rows of ten) to paint across", "int"),
     "resolution": ("Resolution", "Tessellation samples per knot span (NURBS splines)", "int"),
     "deflection": ("CAD Deflection", "Mesh deflection of imported CAD models, fraction of the model size", "float"),
     "subd_level": ("Subdivision Level", "Level of a mesh's atlas (its limit surface at 2^L x 2^L per face); "

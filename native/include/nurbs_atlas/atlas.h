@@ -27,7 +27,7 @@ struct AtlasTimings {
 };
 
 struct AtlasPatch {
-    TextureSurface texture;      ///< final texture NURBS: (u,v) → atlas coordinates in [0,1]²
+    TextureSurface texture;      ///< final texture NURBS: (u,v) → atlas coordinates in [0,1]² (or its UDIM tile)
     int chart = -1;
     int orientation = 1;         ///< sign of det J_T relative to (u,v): triangles are wound with it
     DistortionMetrics metrics;   ///< continuous, of the final texture
@@ -43,6 +43,7 @@ struct AtlasChart {
     Eigen::Vector2d lo = Eigen::Vector2d::Zero(), hi = Eigen::Vector2d::Zero();  ///< box in the atlas
     double area = 0.0;           ///< area of its patches' outlines in the atlas
     int quarterTurns = 0;        ///< the packing's counter-clockwise quarter turns
+    int tile = 0;                ///< its UDIM tile (0: 1001, the unit square; see PackOptions::tiles)
 };
 
 struct AtlasResult {
@@ -67,6 +68,11 @@ struct AtlasResult {
     } withinTolerance;
     double packingEfficiency = 0.0;///< Σ chart area / atlas area
     double atlasScale = 0.0;       ///< atlas units per model unit
+    int textureSize = 0;           ///< pixels of one tile's image it was packed for
+    int tiles = 1;                 ///< UDIM tiles it spans (PackOptions::tiles)
+    /// Texels per millimetre of the surface, the same on every chart (textureSize ×
+    /// atlasScale over the model unit in mm): two atlases at one density match.
+    double texelsPerMm(const Model& model) const { return textureSize * atlasScale / (1000.0 * model.metresPerUnit); }
     AtlasTimings seconds;
 };
 

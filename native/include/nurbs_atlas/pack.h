@@ -32,7 +32,17 @@ struct PackOptions {
     int textureSize = 2048;     ///< pixels of the square target image
     int marginPixels = 4;       ///< gap between charts (and to the border: half of it)
     int resolution = 512;       ///< horizon raster cells across the atlas (finer: tighter, slower)
+    /// UDIM tiles: 1 is the unit square; N > 1 spreads the charts over N unit tiles in rows
+    /// of kTilesPerRow (tile i at [i mod 10, i mod 10 + 1] × [i div 10, i div 10 + 1]: UDIM
+    /// number 1001 + i) at one scale, each chart inside one tile with its margin from the
+    /// tile's edges (free placement whatever the method; `textureSize` is one tile's).
+    int tiles = 1;
 };
+
+/// UDIM tiles per row (Blender's numbering: 1001 … 1010, then 1011 above 1001), and the
+/// most an atlas spreads over.
+constexpr int kTilesPerRow = 10;
+constexpr int kMaxTiles = 100;
 
 /// One chart: its outline loops in chart space (any orientation: only their extremes
 /// are used) and its area (patches of one chart may be mirrored relative to (u,v), so
@@ -45,13 +55,14 @@ struct ChartOutline {
 struct PackedChart {
     int quarterTurns = 0;                       ///< counter-clockwise, applied first
     Eigen::Vector2d offset = Eigen::Vector2d::Zero();  ///< then added (chart units)
-    Eigen::Vector2d lo, hi;                     ///< box in the atlas [0,1]²
+    Eigen::Vector2d lo, hi;                     ///< box in the atlas [0,1]² (or in its tile)
+    int tile = 0;                               ///< the UDIM tile it lies in (0: 1001)
 };
 
 struct PackResult {
     std::vector<PackedChart> charts;
     double scale = 1.0;        ///< atlas units per chart unit (after the offset)
-    double efficiency = 0.0;   ///< Σ chart area / atlas area
+    double efficiency = 0.0;   ///< Σ chart area / atlas area (of all its tiles)
 };
 
 /// The atlas position of chart-space point p of chart k: scale · (rot(k) p + offset).

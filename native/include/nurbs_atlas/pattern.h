@@ -111,11 +111,11 @@ std::string patternJson(const Pattern& pattern);
 std::string sewingPatternSvg(const Model& model, const AtlasResult& atlas, const PatternOptions& options = {});
 
 /// The atlas layout as an RGB PNG of size × size pixels: each chart in its colour,
-/// patch borders darker.
-std::string layoutPng(const AtlasResult& atlas, int size = 1024);
+/// patch borders darker; of a tiled atlas, UDIM tile `tile` (0: 1001, the unit square).
+std::string layoutPng(const AtlasResult& atlas, int size = 1024, int tile = 0);
 
 /// The same from the parts of a stored atlas: each patch's boundary, final texture and chart.
 std::string layoutPng(const std::vector<PatchBoundary>& boundaries, const std::vector<TextureSurface>& textures,
-                      const std::vector<int>& patchChart, int size = 1024);
+                      const std::vector<int>& patchChart, int size = 1024, int tile = 0);
 
 }  // namespace nurbs_atlas
