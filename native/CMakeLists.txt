@@ -23,6 +23,7 @@ add_library(nurbs_atlas_core STATIC
   src/charts/relax.cpp
   src/charts/segmentation.cpp
   src/atlas.cpp
+  src/options.cpp
   src/pack.cpp
   src/pattern.cpp
   src/pattern_write.cpp

@@ -12,6 +12,7 @@ add_executable(nurbs_atlas_tests
   chart_stages_test.cpp
   charts_test.cpp
   pack_test.cpp
+  options_test.cpp
   pattern_test.cpp
   fuzz_regression_test.cpp
 )

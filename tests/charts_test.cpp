@@ -197,8 +197,8 @@ TEST_CASE("the atlas is identical with one and with two threads", "[charts][atla
 TEST_CASE("the atlas fits the unit square with its margin, and its texture is the packed chart", "[charts][atlas]") {
     const Model m = demoModel();
     AtlasOptions o;
-    o.textureSize = 1024;
-    o.marginPixels = 8;
+    o.pack.textureSize = 1024;
+    o.pack.marginPixels = 8;
     const AtlasResult a = buildAtlas(m, o);
     const double margin = 8.0 / 1024;
     for (std::size_t p = 0; p < m.patches.size(); ++p)

@@ -39,6 +39,7 @@
 #include "nurbs_atlas/pattern.h"
 #include "nurbs_atlas/json.h"
 #include "nurbs_atlas/metrics.h"
+#include "nurbs_atlas/options.h"
 #include "nurbs_atlas/model_io.h"
 #include "nurbs_atlas/texture_fit.h"
 #include "nurbs_atlas/shapes.h"
@@ -156,9 +157,19 @@ double doubleOption(const Args& a, const std::string& name, double fallback, dou
         if (used != it->second.size() || !(v >= lo && v <= hi)) throw std::out_of_range("range");
         return v;
     } catch (const std::exception&) {
-        throw std::invalid_argument("--" + name + ": expected a number from " + std::to_string(lo) + " to " +
-                                    std::to_string(hi) + ", found '" + it->second + "'");
+        std::ostringstream expected;
+        expected << "a number from " << lo << " to " << hi;
+        throw std::invalid_argument("--" + name + ": expected " + expected.str() + ", found '" + it->second + "'");
     }
+}
+
+/// An atlas option by its name in the core's table (options.h), given as --name with dashes.
+double rangedOption(const Args& a, const std::string& name, double fallback) {
+    const OptionRange& r = atlasOptionRange(name);
+    std::string flag = name;
+    std::replace(flag.begin(), flag.end(), '_', '-');
+    return r.whole ? intOption(a, flag, static_cast<int>(fallback), static_cast<int>(r.lo), static_cast<int>(r.hi))
+                   : doubleOption(a, flag, fallback, r.lo, r.hi);
 }
 
 void writeFile(const fs::path& path, const std::string& text) {
@@ -197,13 +208,10 @@ Model readModel(const std::string& path) {
 
 FlattenOptions flattenOptions(const Args& a) {
     FlattenOptions o;
-    o.gridCells = intOption(a, "grid", 16, 0, 512);
+    const OptionRange& grid = atlasOptionRange("grid_cells");
+    o.gridCells = intOption(a, "grid", 16, static_cast<int>(grid.lo), static_cast<int>(grid.hi));
     o.diagonals = static_cast<Diagonals>(intOption(a, "diagonals", 2, 0, 2));
-    if (a.options.count("solver")) {
-        const std::string s = a.options.at("solver");
-        if (s == "paper") o.solver = FlattenSolver::Paper;
-        else if (s != "newton") throw std::invalid_argument("--solver: expected newton or paper, found '" + s + "'");
-    }
+    if (a.options.count("solver")) o.solver = parseSolver(a.options.at("solver"));
     o.preventFoldovers = !a.options.count("allow-foldovers");
     return o;
 }
@@ -333,14 +341,8 @@ int runBenchFlatten(const Args& a) {
 AtlasOptions atlasOptions(const Args& a) {
     AtlasOptions o;
     o.flatten = flattenOptions(a);
-    o.charts.threshold = doubleOption(a, "threshold", o.charts.threshold, 0.0, 1e6);
-    if (a.options.count("strictness")) {
-        const std::string s = a.options.at("strictness");
-        if (s == "none") o.charts.strictness = Strictness::None;
-        else if (s == "weak") o.charts.strictness = Strictness::Weak;
-        else if (s == "strong") o.charts.strictness = Strictness::Strong;
-        else throw std::invalid_argument("--strictness: expected none, weak or strong, found '" + s + "'");
-    }
+    o.charts.threshold = rangedOption(a, "threshold", o.charts.threshold);
+    if (a.options.count("strictness")) o.charts.strictness = parseStrictness(a.options.at("strictness"));
     if (a.options.count("direction")) {
         const std::string s = a.options.at("direction");
         Eigen::Vector3d d;
@@ -350,14 +352,10 @@ AtlasOptions atlasOptions(const Args& a) {
             throw std::invalid_argument("--direction: expected a non-zero vector X,Y,Z, found '" + s + "'");
         o.charts.direction = d;
     }
-    if (a.options.count("pack")) {
-        const std::string s = a.options.at("pack");
-        if (s == "boxes") o.pack.method = PackMethod::Boxes;
-        else if (s != "horizon") throw std::invalid_argument("--pack: expected horizon or boxes, found '" + s + "'");
-    }
-    o.textureSize = intOption(a, "texture-size", o.textureSize, 16, 65536);
-    o.pack.tiles = intOption(a, "tiles", o.pack.tiles, 1, kMaxTiles);
-    o.marginPixels = intOption(a, "margin", o.marginPixels, 0, 1024);
+    if (a.options.count("pack")) o.pack.method = parsePackMethod(a.options.at("pack"));
+    o.pack.textureSize = static_cast<int>(rangedOption(a, "texture_size", o.pack.textureSize));
+    o.pack.tiles = static_cast<int>(rangedOption(a, "tiles", o.pack.tiles));
+    o.pack.marginPixels = static_cast<int>(rangedOption(a, "margin", o.pack.marginPixels));
     return o;
 }
 
@@ -369,31 +367,6 @@ PatternOptions patternOptions(const Args& a, const AtlasOptions& atlas) {
     o.gapMm = doubleOption(a, "gap", o.gapMm, 0.0, 1e4);
     o.seamAllowanceMm = doubleOption(a, "seam-allowance", 0.0, 0.0, 1e4);
     return o;
-}
-
-std::string layoutSvg(const AtlasResult& atlas) {
-    const double px = 1024.0;  // per tile
-    const int cols = std::min(atlas.tiles, kTilesPerRow), rows = (atlas.tiles + kTilesPerRow - 1) / kTilesPerRow;
-    std::ostringstream s;
-    s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << px * cols << "\" height=\"" << px * rows
-      << "\" viewBox=\"0 0 " << px * cols << " " << px * rows << "\">\n";
-    for (int t = 0; t < atlas.tiles; ++t)
-        s << "<rect x=\"" << px * (t % kTilesPerRow) << "\" y=\"" << px * (rows - 1 - t / kTilesPerRow) << "\" width=\""
-          << px << "\" height=\"" << px << "\" fill=\"white\" stroke=\"black\"/>\n";
-    for (std::size_t p = 0; p < atlas.patches.size(); ++p) {
-        const int chart = atlas.patches[p].chart;
-        const int hue = (chart * 137) % 360;
-        for (const auto& loop : atlas.seams.boundaries[p].loops) {
-            s << "<polygon fill=\"hsl(" << hue << ",60%,75%)\" fill-opacity=\"0.8\" stroke=\"black\" stroke-width=\"0.5\" points=\"";
-            for (const auto& v : loop.vertices) {
-                const Eigen::Vector2d t = atlas.patches[p].texture.evaluatePoint(v.uv.x(), v.uv.y());
-                s << t.x() * px << "," << (rows - t.y()) * px << " ";
-            }
-            s << "\"/>\n";
-        }
-    }
-    s << "</svg>\n";
-    return s.str();
 }
 
 /// The model of `atlas` and `pattern`: a file, an embedded model, or a subdivision mesh.

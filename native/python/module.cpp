@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "nurbs_atlas/atlas.h"
+#include "nurbs_atlas/options.h"
 #include "nurbs_atlas/io_bpt.h"
 #ifdef NURBS_ATLAS_HAS_CAD
 #include "nurbs_atlas/cad.h"
@@ -181,9 +182,7 @@ DArray points2(const std::vector<Eigen::Vector2d>& pts, int rows, int cols) {
 FlattenOptions flattenOptionsFrom(int gridCells, const std::string& solver, int diagonals, bool preventFoldovers) {
     FlattenOptions o;
     o.gridCells = gridCells;
-    if (solver == "paper") o.solver = FlattenSolver::Paper;
-    else if (solver != "newton")
-        throw InvalidInput({Problem{-1, {}, "solver", "'newton' or 'paper'", "'" + solver + "'"}});
+    o.solver = parseSolver(solver);
     if (diagonals < 0 || diagonals > 2) throw InvalidInput({Problem{-1, {}, "diagonals", "0, 1 or 2", std::to_string(diagonals)}});
     o.diagonals = static_cast<Diagonals>(diagonals);
     o.preventFoldovers = preventFoldovers;
@@ -327,13 +326,6 @@ std::vector<int> chartsPerPatch(const Model& model, const TextureSet& textures, 
     if (patchChart.ndim() != 1 || static_cast<std::size_t>(patchChart.shape(0)) != n)
         shapeError("patch_chart", "(" + std::to_string(n) + ",)", patchChart);
     return std::vector<int>(patchChart.data(), patchChart.data() + n);
-}
-
-Strictness strictnessFrom(const std::string& s) {
-    if (s == "NONE" || s == "none") return Strictness::None;
-    if (s == "WEAK" || s == "weak") return Strictness::Weak;
-    if (s == "STRONG" || s == "strong") return Strictness::Strong;
-    throw InvalidInput({Problem{-1, {}, "strictness", "'NONE', 'WEAK' or 'STRONG'", "'" + s + "'"}});
 }
 
 py::dict atlasSummary(const AtlasResult& a) {
@@ -888,7 +880,7 @@ PYBIND11_MODULE(_native, m) {
               check("seam_allowance", seamAllowance, "an allowance in mm from 0 to 1e6");
               if (!problems.empty()) throw InvalidInput(std::move(problems));
               PatternOptions o;
-              o.strictness = strictnessFrom(strictness);
+              o.strictness = parseStrictness(strictness);
               o.direction = Eigen::Vector3d(direction[0], direction[1], direction[2]);
               o.rollWidthMm = rollWidth;
               o.gapMm = gap;
@@ -973,27 +965,14 @@ PYBIND11_MODULE(_native, m) {
               AtlasOptions o;
               // The paper solver as published (no fold prevention): solver='paper' is the
               // published algorithm's choice.
-              o.flatten = flattenOptionsFrom(gridCells, solver, diagonals, solver != "paper");
-              if (pack == "boxes") o.pack.method = PackMethod::Boxes;
-              else if (pack != "horizon")
-                  throw InvalidInput({Problem{-1, {}, "pack", "horizon or boxes", "'" + pack + "'"}});
-              o.charts.strictness = strictnessFrom(strictness);
+              // Ranges are checked once, by buildAtlas (options.h).
+              o.flatten = flattenOptionsFrom(gridCells, solver, diagonals, parseSolver(solver) != FlattenSolver::Paper);
+              o.pack.method = parsePackMethod(pack);
+              o.charts.strictness = parseStrictness(strictness);
               o.charts.direction = Eigen::Vector3d(direction[0], direction[1], direction[2]);
-              if (!o.charts.direction.allFinite())
-                  throw InvalidInput({Problem{-1, {}, "direction", "a finite 3D vector", "a non-finite one"}});
-              if (!(threshold > 0.0) || !std::isfinite(threshold))
-                  throw InvalidInput({Problem{-1, {}, "threshold", "a positive tolerance (0.1: 10 % deformation)",
-                                              std::to_string(threshold)}});
               o.charts.threshold = threshold;
-              if (gridCells < 0 || gridCells > 512)
-                  throw InvalidInput({Problem{-1, {}, "grid_cells", "0 (automatic) to 512", std::to_string(gridCells)}});
-              if (textureSize < 16) throw InvalidInput({Problem{-1, {}, "texture_size", "at least 16", std::to_string(textureSize)}});
-              if (margin < 0) throw InvalidInput({Problem{-1, {}, "margin", "0 or more pixels", std::to_string(margin)}});
-              if (tiles < 1 || tiles > kMaxTiles)
-                  throw InvalidInput({Problem{-1, {}, "tiles", "1 to " + std::to_string(kMaxTiles) + " UDIM tiles",
-                                              std::to_string(tiles)}});
-              o.textureSize = textureSize;
-              o.marginPixels = margin;
+              o.pack.textureSize = textureSize;
+              o.pack.marginPixels = margin;
               o.pack.tiles = tiles;
               AtlasResult a;
               {
@@ -1012,6 +991,19 @@ PYBIND11_MODULE(_native, m) {
           "without fold prevention), diagonals=1 and pack='boxes' give the published algorithm's choices. tiles > 1 "
           "spreads the charts over that many UDIM tiles (1001, 1002, ... in rows of ten) at one texel density, "
           "texture_size being one tile's.");
+    m.def("atlas_option_ranges",
+          [] {
+              py::dict d;
+              for (const OptionRange& r : atlasOptionRanges()) {
+                  py::dict e;
+                  e["min"] = r.whole ? py::object(py::int_(static_cast<long>(r.lo))) : py::object(py::float_(r.lo));
+                  e["max"] = r.whole ? py::object(py::int_(static_cast<long>(r.hi))) : py::object(py::float_(r.hi));
+                  e["meaning"] = r.meaning;
+                  d[r.name] = e;
+              }
+              return d;
+          },
+          "The numeric atlas options and the values build_atlas takes: name -> {min, max, meaning}.");
     m.def("wavy_sheet", &wavySheet, py::arg("patches"),
           "A generated model of exactly `patches` bicubic patches (a wavy sheet, every seventh with a hole): the "
           "benchmark's scaling model, also the CLI's sheet:N.");

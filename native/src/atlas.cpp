@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "nurbs_atlas/json.h"
+#include "nurbs_atlas/options.h"
 #include "polygon.h"
 
 namespace nurbs_atlas {
@@ -90,6 +91,7 @@ PackResult packTurned(const std::vector<ChartOutline>& outlines, const PackOptio
 AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunContext* context) {
     const auto start = Clock::now();
     validateOrThrow(model);
+    checkOptionsOrThrow(options);
     const int n = static_cast<int>(model.patches.size());
     const int threads = context ? context->threads() : 0;
     AtlasResult out;
@@ -157,8 +159,6 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
         outlines[k].area += std::abs(patchArea);
     }
     PackOptions po = options.pack;
-    po.textureSize = options.textureSize;
-    po.marginPixels = options.marginPixels;
     po.allowRotation = po.allowRotation && options.charts.strictness == Strictness::None;
     std::vector<double> preTurn(nc, 0.0);
     PackResult packed = packTurned(outlines, po, threads, context, preTurn);

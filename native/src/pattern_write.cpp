@@ -318,4 +318,29 @@ std::string layoutPng(const std::vector<PatchBoundary>& boundaries, const std::v
     return img.png();
 }
 
+std::string layoutSvg(const AtlasResult& atlas) {
+    const double px = 1024.0;  // per tile
+    const int cols = std::min(atlas.tiles, kTilesPerRow), rows = (atlas.tiles + kTilesPerRow - 1) / kTilesPerRow;
+    std::ostringstream s;
+    s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << px * cols << "\" height=\"" << px * rows
+      << "\" viewBox=\"0 0 " << px * cols << " " << px * rows << "\">\n";
+    for (int t = 0; t < atlas.tiles; ++t)
+        s << "<rect x=\"" << px * (t % kTilesPerRow) << "\" y=\"" << px * (rows - 1 - t / kTilesPerRow) << "\" width=\""
+          << px << "\" height=\"" << px << "\" fill=\"white\" stroke=\"black\"/>\n";
+    for (std::size_t p = 0; p < atlas.patches.size(); ++p) {
+        const int chart = atlas.patches[p].chart;
+        const int hue = (chart * 137) % 360;
+        for (const auto& loop : atlas.seams.boundaries[p].loops) {
+            s << "<polygon fill=\"hsl(" << hue << ",60%,75%)\" fill-opacity=\"0.8\" stroke=\"black\" stroke-width=\"0.5\" points=\"";
+            for (const auto& v : loop.vertices) {
+                const Eigen::Vector2d t = atlas.patches[p].texture.evaluatePoint(v.uv.x(), v.uv.y());
+                s << t.x() * px << "," << (rows - t.y()) * px << " ";
+            }
+            s << "\"/>\n";
+        }
+    }
+    s << "</svg>\n";
+    return s.str();
+}
+
 }  // namespace nurbs_atlas

@@ -4,6 +4,8 @@ Run with /usr/bin/python3 tests/python/test_core.py (PYTHONPATH=addon)."""
 import unittest
 
 from nurbs_atlas.core import figures
+from nurbs_atlas.core.native import native
+from nurbs_atlas.core.options import DEFAULTS, RANGES
 
 
 class StretchWarnings(unittest.TestCase):
@@ -26,6 +28,22 @@ class StretchWarnings(unittest.TestCase):
         none = figures.stretch_warnings([3.0], ["a"], "NONE")[0]
         self.assertNotIn("strictness None", none)
         self.assertIn("grid cells", none)
+
+
+class OptionRanges(unittest.TestCase):
+    """The add-on's sliders stay inside what the core accepts (its one table, options.h): a
+    value the add-on offers is never refused by build_atlas."""
+
+    def test_within_the_core(self):
+        core = native().atlas_option_ranges()
+        self.assertEqual(sorted(core), ["grid_cells", "margin", "texture_size", "threshold", "tiles"])
+        for name, (lo, hi) in RANGES.items():
+            if name not in core:
+                continue  # tessellation options: the add-on's own
+            self.assertGreaterEqual(lo, core[name]["min"], name)
+            self.assertLessEqual(hi, core[name]["max"], name)
+            self.assertTrue(lo <= DEFAULTS[name] <= hi, name)
+        self.assertTrue(set(core) <= set(RANGES))
 
 
 if __name__ == "__main__":

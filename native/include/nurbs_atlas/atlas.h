@@ -16,9 +16,7 @@ struct AtlasOptions {
     FitOptions fit;
     SeamOptions seams;
     ChartOptions charts;
-    PackOptions pack;        ///< method and rotations (rotations only with strictness none); size and margin below
-    int textureSize = 2048;  ///< target image size in pixels (square)
-    int marginPixels = 4;    ///< gap between charts, in pixels of that image
+    PackOptions pack;  ///< method, image size, margin, tiles; rotations only with strictness none
 };
 
 struct AtlasTimings {

@@ -110,6 +110,10 @@ std::string patternJson(const Pattern& pattern);
 /// sewingPatternSvg(...) = patternSvg(buildPattern(...)).
 std::string sewingPatternSvg(const Model& model, const AtlasResult& atlas, const PatternOptions& options = {});
 
+/// The atlas layout as SVG, 1024 px per tile: each patch's outline filled in its chart's
+/// colour, every UDIM tile's square outlined.
+std::string layoutSvg(const AtlasResult& atlas);
+
 /// The atlas layout as an RGB PNG of size × size pixels: each chart in its colour,
 /// patch borders darker; of a tiled atlas, UDIM tile `tile` (0: 1001, the unit square).
 std::string layoutPng(const AtlasResult& atlas, int size = 1024, int tile = 0);
