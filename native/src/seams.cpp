@@ -235,15 +235,12 @@ Spring springOf(int a, const Contact& c, const BoundaryVertex& v, int seam) {
 
 using detail::UnionFind;
 
-}  // namespace
-
-SeamGraph buildSeams(const Model& model, const SeamOptions& options, RunContext* context) {
-    SeamGraph g;
+/// The graph's sizes and tolerances (each patch's own: a scene of small and large objects,
+/// or a model in metres or in microns, is sewn and sampled alike) and every patch's boundary.
+void measureBoundaries(const Model& model, const SeamOptions& options, int threads, RunContext* context, SeamGraph& g) {
     const int n = static_cast<int>(model.patches.size());
     g.modelSize = modelDiagonal(model);
     const double size = g.modelSize > 0.0 ? g.modelSize : 1.0;
-    // Tolerances follow each patch's size, so a scene of small and large objects
-    // (or a model in metres or in microns) is sewn and sampled alike everywhere.
     g.patchSize.resize(n);
     g.chordTolerances.resize(n);
     double largest = 0.0;
@@ -254,13 +251,21 @@ SeamGraph buildSeams(const Model& model, const SeamOptions& options, RunContext*
     }
     g.tolerance = options.sewTolerance * largest;
     g.boundaries.resize(n);
-    const int threads = context ? context->threads() : 0;
     parallelFor(n, threads, context, [&](int p) {
         g.boundaries[p] = patchBoundary(model.patches[p], g.chordTolerances[p], options.sewTolerance * g.patchSize[p], options);
     });
+}
 
-    // Index every non-degenerate segment.
+/// Every non-degenerate boundary segment, in a hash grid padded by the largest tolerance.
+struct SegmentIndex {
     std::vector<SegmentRef> segments;
+    SegmentGrid grid{1.0};
+};
+
+SegmentIndex indexSegments(const SeamGraph& g) {
+    const int n = static_cast<int>(g.boundaries.size());
+    SegmentIndex out;
+    std::vector<SegmentRef>& segments = out.segments;
     double total = 0.0;
     for (int p = 0; p < n; ++p)
         for (int L = 0; L < static_cast<int>(g.boundaries[p].loops.size()); ++L) {
@@ -276,127 +281,145 @@ SeamGraph buildSeams(const Model& model, const SeamOptions& options, RunContext*
     for (double c : g.chordTolerances) maxChord = std::max(maxChord, c);
     const double pad = g.tolerance + maxChord;
     const double cell = std::max(4.0 * pad, segments.empty() ? 1.0 : 2.0 * total / segments.size());
-    SegmentGrid grid(cell);
+    out.grid = SegmentGrid(cell);
+    SegmentGrid& grid = out.grid;
     for (int id = 0; id < static_cast<int>(segments.size()); ++id) {
         const auto& r = segments[id];
         const auto& loop = g.boundaries[r.patch].loops[r.loop];
         const int m = static_cast<int>(loop.vertices.size());
         grid.insert(loop.vertices[r.segment].point, loop.vertices[(r.segment + 1) % m].point, pad, id);
     }
+    return out;
+}
 
-    // Contacts of every boundary vertex, per patch in parallel.
-    std::vector<std::vector<Contact>> contacts(n);
-    parallelFor(n, threads, context, [&](int a) {
-        const auto& ba = g.boundaries[a];
-        const auto du = model.patches[a].surface.domainU(), dv = model.patches[a].surface.domainV();
-        std::vector<int> bestSeg;
-        std::vector<double> bestDist;
-        for (int L = 0; L < static_cast<int>(ba.loops.size()); ++L)
-            for (int k = 0; k < static_cast<int>(ba.loops[L].vertices.size()); ++k) {
-                const BoundaryVertex& v = ba.loops[L].vertices[k];
-                if (v.degenerate) continue;
-                const auto* cands = grid.at(v.point);
-                if (!cands) continue;
-                // Closest segment per partner patch (candidates come in patch order).
-                std::vector<std::pair<int, int>> best;  // (patch, segment id)
-                std::vector<double> bestD;
-                for (int id : *cands) {
-                    const SegmentRef& r = segments[id];
-                    if (!model.adjacent(a, r.patch)) continue;  // the topology says they do not meet
-                    const auto& lb = g.boundaries[r.patch].loops[r.loop];
-                    const int m = static_cast<int>(lb.vertices.size());
-                    double s;
-                    const double d = pointSegment(v.point, lb.vertices[r.segment].point,
-                                                  lb.vertices[(r.segment + 1) % m].point, s);
-                    // Sewn within sewTolerance of the larger patch, plus b's chordal error here.
-                    // The B-rep's own edge tolerance where it says the two share an edge.
-                    const double tolAB = std::max(options.sewTolerance * std::max(g.patchSize[a], g.patchSize[r.patch]),
-                                                  model.adjacencyToleranceOf(a, r.patch));
-                    if (d > tolAB + g.chordTolerances[r.patch]) continue;
-                    if (r.patch == a) {
-                        // A patch meets itself only away from this vertex in the domain:
-                        // not on the segments at the vertex, and at the closest point of
-                        // the segment at least a quarter of the domain away in u or in v
-                        // (a closed surface's seam is a whole period away). Regression: the
-                        // segment's start was compared, so a vertex in the middle of a long
-                        // straight edge found itself there.
-                        const int mk = static_cast<int>(ba.loops[L].vertices.size());
-                        if (r.loop == L && (r.segment == k || r.segment == (k + mk - 1) % mk)) continue;
-                        const Eigen::Vector2d uvs =
-                            (1.0 - s) * lb.vertices[r.segment].uv + s * lb.vertices[(r.segment + 1) % m].uv;
-                        if (std::abs(uvs.x() - v.uv.x()) < 0.25 * (du[1] - du[0]) &&
-                            std::abs(uvs.y() - v.uv.y()) < 0.25 * (dv[1] - dv[0]))
-                            continue;
-                    }
-                    auto it = std::find_if(best.begin(), best.end(), [&](auto& x) { return x.first == r.patch; });
-                    if (it == best.end()) {
-                        best.emplace_back(r.patch, id);
-                        bestD.push_back(d);
-                    } else if (d < bestD[it - best.begin()] ||
-                               (d == bestD[it - best.begin()] && id < it->second)) {
-                        bestD[it - best.begin()] = d;
-                        it->second = id;
-                    }
+/// Contact `ct` (its partner side) of boundary vertex `v` of patch a with patch b's boundary
+/// segment r: the closest point on b's exact boundary curve (Gauss–Newton within the segment
+/// and its neighbours), or false where that lies farther than the sewing tolerance.
+bool projectOnto(const SeamGraph& g, const Model& model, const SeamOptions& options, int a, int b, const SegmentRef& r,
+                 const BoundaryVertex& v, Contact& ct) {
+    const auto& lb = g.boundaries[b].loops[r.loop];
+    const BoundarySegment& seg = lb.segments[r.segment];
+    const NurbsCurve2& c = g.boundaries[b].curves[seg.curve];
+    const NurbsSurface& sb = model.patches[b].surface;
+    const int m = static_cast<int>(lb.vertices.size());
+    double s;
+    pointSegment(v.point, lb.vertices[r.segment].point, lb.vertices[(r.segment + 1) % m].point, s);
+    // Gauss–Newton on the exact boundary curve, within the segment and its neighbours.
+    const double lo = std::min(seg.t0, seg.t1), hi = std::max(seg.t0, seg.t1);
+    const auto dom = c.domain();
+    const double tmin = std::max(dom[0], lo - (hi - lo)), tmax = std::min(dom[1], hi + (hi - lo));
+    double t = seg.t0 + s * (seg.t1 - seg.t0);
+    Eigen::Vector3d P;
+    Eigen::Vector2d uv;
+    for (int it = 0; it < 8; ++it) {
+        const auto cu = c.evaluate(t);
+        uv = cu[0];
+        const SurfacePoint sp = sb.evaluate(uv.x(), uv.y(), 1);
+        P = sp.p;
+        const Eigen::Vector3d d = sp.du * cu[1].x() + sp.dv * cu[1].y();
+        const double dd = d.squaredNorm();
+        if (!(dd > 0.0)) break;
+        const double step = (P - v.point).dot(d) / dd;
+        const double tn = std::clamp(t - step, tmin, tmax);
+        if (std::abs(tn - t) <= 1e-15 * (std::abs(t) + 1.0)) break;
+        t = tn;
+    }
+    uv = c.evaluatePoint(t);
+    P = sb.evaluatePoint(uv.x(), uv.y());
+    if ((P - v.point).norm() > options.sewTolerance * std::max(g.patchSize[a], g.patchSize[b])) return false;
+    ct.b = b;
+    ct.loopB = r.loop;
+    ct.segmentB = r.segment;
+    ct.uvB = uv;
+    ct.normalB = robustNormal(sb, uv);
+    const Eigen::Vector3d dir = lb.vertices[(r.segment + 1) % m].point - lb.vertices[r.segment].point;
+    ct.tangentB = dir.norm() > 0.0 ? Eigen::Vector3d(dir.normalized()) : Eigen::Vector3d::Zero();
+    return true;
+}
+
+/// Every contact of patch a's boundary vertices with the boundaries of the patches it may
+/// meet: per vertex, the closest segment of each partner within its tolerance, projected
+/// onto the partner's exact boundary. A patch meets itself only away from the vertex.
+std::vector<Contact> contactsOf(const SeamGraph& g, const Model& model, const SeamOptions& options,
+                                const SegmentIndex& index, int a) {
+    const std::vector<SegmentRef>& segments = index.segments;
+    const SegmentGrid& grid = index.grid;
+    std::vector<Contact> out;
+    const auto& ba = g.boundaries[a];
+    const auto du = model.patches[a].surface.domainU(), dv = model.patches[a].surface.domainV();
+    for (int L = 0; L < static_cast<int>(ba.loops.size()); ++L)
+        for (int k = 0; k < static_cast<int>(ba.loops[L].vertices.size()); ++k) {
+            const BoundaryVertex& v = ba.loops[L].vertices[k];
+            if (v.degenerate) continue;
+            const auto* cands = grid.at(v.point);
+            if (!cands) continue;
+            // Closest segment per partner patch (candidates come in patch order).
+            std::vector<std::pair<int, int>> best;  // (patch, segment id)
+            std::vector<double> bestD;
+            for (int id : *cands) {
+                const SegmentRef& r = segments[id];
+                if (!model.adjacent(a, r.patch)) continue;  // the topology says they do not meet
+                const auto& lb = g.boundaries[r.patch].loops[r.loop];
+                const int m = static_cast<int>(lb.vertices.size());
+                double s;
+                const double d = pointSegment(v.point, lb.vertices[r.segment].point,
+                                              lb.vertices[(r.segment + 1) % m].point, s);
+                // Sewn within sewTolerance of the larger patch, plus b's chordal error here.
+                // The B-rep's own edge tolerance where it says the two share an edge.
+                const double tolAB = std::max(options.sewTolerance * std::max(g.patchSize[a], g.patchSize[r.patch]),
+                                              model.adjacencyToleranceOf(a, r.patch));
+                if (d > tolAB + g.chordTolerances[r.patch]) continue;
+                if (r.patch == a) {
+                    // A patch meets itself only away from this vertex in the domain:
+                    // not on the segments at the vertex, and at the closest point of
+                    // the segment at least a quarter of the domain away in u or in v
+                    // (a closed surface's seam is a whole period away; the segment's start
+                    // would not do: a vertex in the middle of a long straight edge is near
+                    // its own edge's start in 3D and far from it in the domain).
+                    const int mk = static_cast<int>(ba.loops[L].vertices.size());
+                    if (r.loop == L && (r.segment == k || r.segment == (k + mk - 1) % mk)) continue;
+                    const Eigen::Vector2d uvs =
+                        (1.0 - s) * lb.vertices[r.segment].uv + s * lb.vertices[(r.segment + 1) % m].uv;
+                    if (std::abs(uvs.x() - v.uv.x()) < 0.25 * (du[1] - du[0]) &&
+                        std::abs(uvs.y() - v.uv.y()) < 0.25 * (dv[1] - dv[0]))
+                        continue;
                 }
-                std::sort(best.begin(), best.end());
-                for (const auto& [b, id] : best) {
-                    const SegmentRef& r = segments[id];
-                    const auto& lb = g.boundaries[b].loops[r.loop];
-                    const BoundarySegment& seg = lb.segments[r.segment];
-                    const NurbsCurve2& c = g.boundaries[b].curves[seg.curve];
-                    const NurbsSurface& sb = model.patches[b].surface;
-                    const int m = static_cast<int>(lb.vertices.size());
-                    double s;
-                    pointSegment(v.point, lb.vertices[r.segment].point, lb.vertices[(r.segment + 1) % m].point, s);
-                    // Gauss–Newton on the exact boundary curve, within the segment and its neighbours.
-                    const double lo = std::min(seg.t0, seg.t1), hi = std::max(seg.t0, seg.t1);
-                    const auto dom = c.domain();
-                    const double tmin = std::max(dom[0], lo - (hi - lo)), tmax = std::min(dom[1], hi + (hi - lo));
-                    double t = seg.t0 + s * (seg.t1 - seg.t0);
-                    Eigen::Vector3d P;
-                    Eigen::Vector2d uv;
-                    for (int it = 0; it < 8; ++it) {
-                        const auto cu = c.evaluate(t);
-                        uv = cu[0];
-                        const SurfacePoint sp = sb.evaluate(uv.x(), uv.y(), 1);
-                        P = sp.p;
-                        const Eigen::Vector3d d = sp.du * cu[1].x() + sp.dv * cu[1].y();
-                        const double dd = d.squaredNorm();
-                        if (!(dd > 0.0)) break;
-                        const double step = (P - v.point).dot(d) / dd;
-                        const double tn = std::clamp(t - step, tmin, tmax);
-                        if (std::abs(tn - t) <= 1e-15 * (std::abs(t) + 1.0)) break;
-                        t = tn;
-                    }
-                    uv = c.evaluatePoint(t);
-                    P = sb.evaluatePoint(uv.x(), uv.y());
-                    if ((P - v.point).norm() > options.sewTolerance * std::max(g.patchSize[a], g.patchSize[b])) continue;
-                    Contact ct;
-                    ct.vertexLoop = L;
-                    ct.vertex = k;
-                    ct.b = b;
-                    ct.loopB = r.loop;
-                    ct.segmentB = r.segment;
-                    ct.uvB = uv;
-                    ct.normalB = robustNormal(sb, uv);
-                    const Eigen::Vector3d dir = lb.vertices[(r.segment + 1) % m].point - lb.vertices[r.segment].point;
-                    ct.tangentB = dir.norm() > 0.0 ? Eigen::Vector3d(dir.normalized()) : Eigen::Vector3d::Zero();
-                    contacts[a].push_back(ct);
+                auto it = std::find_if(best.begin(), best.end(), [&](auto& x) { return x.first == r.patch; });
+                if (it == best.end()) {
+                    best.emplace_back(r.patch, id);
+                    bestD.push_back(d);
+                } else if (d < bestD[it - best.begin()] ||
+                           (d == bestD[it - best.begin()] && id < it->second)) {
+                    bestD[it - best.begin()] = d;
+                    it->second = id;
                 }
             }
-    });
-    if (context) context->throwIfCancelled();
+            std::sort(best.begin(), best.end());
+            for (const auto& [b, id] : best) {
+                Contact ct;
+                if (projectOnto(g, model, options, a, b, segments[id], v, ct)) {
+                    ct.vertexLoop = L;
+                    ct.vertex = k;
+                    out.push_back(ct);
+                }
+            }
+        }
+    return out;
+}
 
-    // Runs: consecutive vertices of one loop in contact with the same partner (cyclically).
-    struct Run {
-        int a, b, loop;
-        std::vector<int> contacts;  // indices into contacts[a]
-    };
+/// Consecutive vertices of one loop in contact with the same partner (cyclically).
+struct Run {
+    int a, b, loop;
+    std::vector<int> contacts;  // indices into contacts[a]
+};
+
+/// The runs of every patch's contacts; `selfPatches` gets the patches whose loops touch
+/// themselves at two vertices or more (a closed surface's seam), ascending.
+std::vector<Run> runsOf(const SeamGraph& g, const std::vector<std::vector<Contact>>& contacts,
+                        std::vector<int>& selfPatches) {
+    const int n = static_cast<int>(contacts.size());
     std::vector<Run> runs;
-    std::vector<std::vector<int>> contactRun(n);  // per patch, per contact: run index or -1
-    std::vector<std::pair<int, int>> selfPairs;   // (patch, loop) that touch themselves
     for (int a = 0; a < n; ++a) {
-        contactRun[a].assign(contacts[a].size(), -1);
         const auto& ba = g.boundaries[a];
         for (int L = 0; L < static_cast<int>(ba.loops.size()); ++L) {
             const int m = static_cast<int>(ba.loops[L].vertices.size());
@@ -413,7 +436,7 @@ SeamGraph buildSeams(const Model& model, const SeamOptions& options, RunContext*
                 if (b == a) {
                     int count = 0;
                     for (int x : at) count += x >= 0;
-                    if (count >= 2) selfPairs.emplace_back(a, L);
+                    if (count >= 2) selfPatches.push_back(a);
                     continue;
                 }
                 // Start after a gap so that a run wrapping past vertex 0 stays whole.
@@ -423,8 +446,6 @@ SeamGraph buildSeams(const Model& model, const SeamOptions& options, RunContext*
                 std::vector<int> cur;
                 auto flush = [&]() {
                     if (cur.size() >= 2) {
-                        const int id = static_cast<int>(runs.size());
-                        for (int ci : cur) contactRun[a][ci] = id;
                         runs.push_back({a, b, L, cur});
                     }
                     cur.clear();
@@ -440,8 +461,17 @@ SeamGraph buildSeams(const Model& model, const SeamOptions& options, RunContext*
             }
         }
     }
-    // Runs of the two sides that share boundary are one seam.
+    std::sort(selfPatches.begin(), selfPatches.end());
+    selfPatches.erase(std::unique(selfPatches.begin(), selfPatches.end()), selfPatches.end());
+    return runs;
+}
+
+/// The seams: runs of the two sides that share boundary are one seam (union–find over the
+/// vertices each run's contacts land between), each contact a spring weighted by the
+/// boundary length it stands for along its run.
+void sewRuns(const std::vector<Run>& runs, const std::vector<std::vector<Contact>>& contacts, SeamGraph& g) {
     UnionFind uf(static_cast<int>(runs.size()));
+    const int n = static_cast<int>(contacts.size());
     std::vector<std::unordered_map<long long, int>> vertexRun(n);  // (loop, vertex, partner) -> run
     auto vkey = [](int loop, int vertex, int partner) {
         return (static_cast<long long>(loop) << 40) ^ (static_cast<long long>(vertex) << 20) ^ partner;
@@ -503,6 +533,11 @@ SeamGraph buildSeams(const Model& model, const SeamOptions& options, RunContext*
             g.springs.push_back(sp);
         }
     }
+}
+
+/// Each seam's relative orientation (agreeing sides run their shared boundary oppositely),
+/// its springs' normal agreement and weights, its weight, mean normal agreement and length.
+void weighSeams(SeamGraph& g) {
     for (Seam& s : g.seams) {
         double tangent = 0.0, lengthA = 0.0, lengthB = 0.0, dot = 0.0;
         for (int id : s.springs) {
@@ -526,12 +561,11 @@ SeamGraph buildSeams(const Model& model, const SeamOptions& options, RunContext*
         s.normalDot = wl > 0.0 ? dot / wl : 1.0;
         s.length = std::max(lengthA, lengthB);
     }
-    std::vector<int> selfPatches;
-    for (const auto& pl : selfPairs) selfPatches.push_back(pl.first);
-    std::sort(selfPatches.begin(), selfPatches.end());
-    selfPatches.erase(std::unique(selfPatches.begin(), selfPatches.end()), selfPatches.end());
-    // A self seam keeps its point pairs as springs (a == b): never sewn, but the
-    // adjustment moves both sides alike so that the cut does not open or overlap.
+}
+
+/// A self seam keeps its point pairs as springs (a == b): never sewn, but the adjustment
+/// moves both sides alike so that the cut does not open or overlap.
+void addSelfSeams(const std::vector<int>& selfPatches, const std::vector<std::vector<Contact>>& contacts, SeamGraph& g) {
     for (int p : selfPatches) {
         Seam s;
         s.a = s.b = p;
@@ -548,6 +582,24 @@ SeamGraph buildSeams(const Model& model, const SeamOptions& options, RunContext*
         }
         g.seams.push_back(s);
     }
+}
+
+}  // namespace
+
+SeamGraph buildSeams(const Model& model, const SeamOptions& options, RunContext* context) {
+    SeamGraph g;
+    const int n = static_cast<int>(model.patches.size());
+    const int threads = context ? context->threads() : 0;
+    measureBoundaries(model, options, threads, context, g);
+    const SegmentIndex index = indexSegments(g);
+    std::vector<std::vector<Contact>> contacts(n);
+    parallelFor(n, threads, context, [&](int a) { contacts[a] = contactsOf(g, model, options, index, a); });
+    if (context) context->throwIfCancelled();
+    std::vector<int> selfPatches;
+    const std::vector<Run> runs = runsOf(g, contacts, selfPatches);
+    sewRuns(runs, contacts, g);
+    weighSeams(g);
+    addSelfSeams(selfPatches, contacts, g);
     return g;
 }
 

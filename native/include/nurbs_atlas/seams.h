@@ -32,7 +32,7 @@ struct BoundaryVertex {
     Eigen::Vector2d uv;          ///< on the patch's domain
     Eigen::Vector3d point;       ///< S(uv)
     Eigen::Vector3d normal;      ///< unit S_u × S_v (taken just inside where the surface is singular)
-    Eigen::Vector3d tangent;     ///< unit 3D direction of the loop at this vertex
+    Eigen::Vector3d tangent = Eigen::Vector3d::Zero();  ///< unit 3D direction of the loop at this vertex
     double length = 0.0;         ///< quadrature weight: half the 3D length of the two adjacent edges
     int curve = 0;               ///< index into PatchBoundary::curves
     double t = 0.0;              ///< parameter on that curve
