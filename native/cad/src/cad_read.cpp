@@ -940,19 +940,21 @@ std::optional<ClosedSplit> splitClosedFaces(const TopoDS_Shape& shape, const std
     }
 }
 
-}  // namespace
+/// Millimetres: the STEP and IGES readers convert to them; a BRep has no unit and is taken
+/// in millimetres like the others.
+constexpr double kMetresPerUnit = 0.001;
 
-CadImport readCad(const std::string& path) {
-    CadImport out;
+/// The file's shape as Open CASCADE reads it, with the document's faces and their styles
+/// (names, colours) and the format in `out`; fails naming the file for anything it cannot
+/// read.
+TopoDS_Shape loadShape(const std::string& path, CadImport& out, TopTools_IndexedMapOfShape& styledFaces,
+                       std::vector<FaceStyle>& styles) {
     if (!std::filesystem::exists(path)) fail(path, "an existing CAD file", "no such file");
     if (std::filesystem::is_directory(path)) fail(path, "a CAD file", "a directory");
     if (std::filesystem::file_size(path) == 0) fail(path, "a CAD file", "an empty file (0 bytes)");
     const std::string e = lower(std::filesystem::path(path).extension().string());
     CaptureMessages messages;
     TopoDS_Shape shape;
-    TopTools_IndexedMapOfShape styledFaces;  // faces of the document's shape, with their styles
-    std::vector<FaceStyle> styles;
-    double metresPerUnit = 0.001;  // the readers convert to millimetres
     try {
         if (e == ".step" || e == ".stp" || e == ".iges" || e == ".igs") {
             const bool step = e == ".step" || e == ".stp";
@@ -981,7 +983,6 @@ CadImport readCad(const std::string& path) {
             BRep_Builder builder;
             if (!BRepTools::Read(shape, path.c_str(), builder))
                 fail(path, "a BRep file Open CASCADE can read", readError(messages));
-            metresPerUnit = 0.001;  // BRep has no unit; taken as millimetres like the others
         } else {
             fail(path, "a .step, .stp, .iges, .igs or .brep file", "extension '" + e + "'");
         }
@@ -989,61 +990,191 @@ CadImport readCad(const std::string& path) {
         fail(path, "a CAD file Open CASCADE can read", std::string("Open CASCADE failed: ") + f.GetMessageString());
     }
     if (shape.IsNull()) fail(path, "a " + out.format + " file with faces", "nothing transferred (e.g. a tessellated-only file)");
-    // Every face as NURBS (analytic faces converted; pcurves become B-splines too).
-    TopoDS_Shape nurbs = shape;
+    return shape;
+}
+
+/// Every face as NURBS (analytic faces converted; pcurves become B-splines too): the
+/// converted shape, and the converter where it ran (faces are converted one by one later
+/// where it did not).
+struct NurbsShape {
+    TopoDS_Shape shape;
     std::unique_ptr<BRepBuilderAPI_NurbsConvert> conv;
+};
+
+NurbsShape convertToNurbs(const TopoDS_Shape& shape) {
+    NurbsShape out;
+    out.shape = shape;
     try {
-        conv = std::make_unique<BRepBuilderAPI_NurbsConvert>(shape, Standard_True);
-        if (conv->IsDone()) nurbs = conv->Shape();
-        else conv.reset();
+        out.conv = std::make_unique<BRepBuilderAPI_NurbsConvert>(shape, Standard_True);
+        if (out.conv->IsDone()) out.shape = out.conv->Shape();
+        else out.conv.reset();
     } catch (const Standard_Failure&) {
-        conv.reset();  // keep the original shape: faces are converted one by one below
+        out.conv.reset();  // keep the original shape
     }
-    TopTools_IndexedMapOfShape faces;
-    TopExp::MapShapes(shape, TopAbs_FACE, faces);
-    out.faces = faces.Extent();
-    if (out.faces == 0) fail(path, "a " + out.format + " file with faces", "no face");
-    auto cadShape = std::make_shared<CadShape>();
-    cadShape->shape = nurbs;
+    return out;
+}
+
+/// The converted face of each of the file's faces (1-based `faces`, 0-based result),
+/// oriented as the file's face in its shell (ModifiedShape gives it forward): the pcurves'
+/// directions and the kept side follow from it.
+std::vector<TopoDS_Face> convertedFaces(const NurbsShape& n, const TopTools_IndexedMapOfShape& faces) {
+    std::vector<TopoDS_Face> out;
     for (int fi = 1; fi <= faces.Extent(); ++fi) {
         TopoDS_Shape f = faces(fi);
         try {
-            // The converted face, oriented as the file's face in its shell (ModifiedShape
-            // gives it forward): the pcurves' directions and the kept side follow from it.
-            if (conv) f = conv->ModifiedShape(f).Oriented(faces(fi).Orientation());
+            if (n.conv) f = n.conv->ModifiedShape(f).Oriented(faces(fi).Orientation());
         } catch (const Standard_Failure&) {
         }
-        cadShape->faces.push_back(TopoDS::Face(f));
+        out.push_back(TopoDS::Face(f));
     }
-    // For repairPcurves: the model's size, and which of the file's edges each converted one is.
-    Bnd_Box box;
-    BRepBndLib::Add(nurbs, box);
-    const double modelSize = box.IsVoid() ? 1.0 : std::sqrt(box.SquareExtent());
+    return out;
+}
+
+/// For repairPcurves: which of the file's edges each converted one is.
+TopTools_DataMapOfShapeShape originalEdges(const TopoDS_Shape& shape, const NurbsShape& n) {
     TopTools_DataMapOfShapeShape originalEdge;
-    if (conv) {
-        TopTools_IndexedMapOfShape edges;
-        TopExp::MapShapes(shape, TopAbs_EDGE, edges);
-        for (int k = 1; k <= edges.Extent(); ++k) {
-            try {
-                const TopoDS_Shape e = conv->ModifiedShape(edges(k));
-                if (!e.IsNull() && !originalEdge.IsBound(e)) originalEdge.Bind(e, edges(k));
-            } catch (const Standard_Failure&) {
-            }
+    if (!n.conv) return originalEdge;
+    TopTools_IndexedMapOfShape edges;
+    TopExp::MapShapes(shape, TopAbs_EDGE, edges);
+    for (int k = 1; k <= edges.Extent(); ++k) {
+        try {
+            const TopoDS_Shape e = n.conv->ModifiedShape(edges(k));
+            if (!e.IsNull() && !originalEdge.IsBound(e)) originalEdge.Bind(e, edges(k));
+        } catch (const Standard_Failure&) {
         }
     }
-    out.model.metresPerUnit = metresPerUnit;
-    // One face (or a piece of one) as a patch, or nothing with the reason. `entry` is its
-    // place in the cut shape's faces (1-based; -1 for a face of the file itself, as
-    // Patch::shapeFace), `piece` what its name says of the piece; with
-    // `repair`, pcurves the NURBS conversion broke are rebuilt (repairPcurves) and the
-    // face read once more.
-    auto readFace = [&](const TopoDS_Face& face, int fi, int entry, const std::string& piece, bool repair,
-                        std::string& why) -> std::optional<Patch> {
+    return originalEdge;
+}
+
+/// One trim loop of `face` from its wire: the pcurves in the order the wire explorer walks
+/// them, or, where it stops short (a pcurve ending short of its vertex at a pole), the
+/// wire's edges chained by where their ends are in 3D.
+TrimLoop wireLoop(const TopoDS_Face& face, const TopoDS_Wire& wire, bool outer, const NurbsSurface& surface) {
+    TrimLoop loop;
+    loop.outer = outer;
+    // An edge collapsed to a point (a pole) is kept where it runs in (u,v), so
+    // it keeps the loop from jumping a period there; `poles = false` leaves
+    // them out (tidyTrims then joins the ends along the pole).
+    auto curveOf = [&](const TopoDS_Edge& edge, TopAbs_Orientation orientation, NurbsCurve2& out, bool poles) {
+        if (!poles && BRep_Tool::Degenerated(edge)) return false;
+        double a, b;
+        Handle(Geom2d_Curve) pc = BRep_Tool::CurveOnSurface(edge, face, a, b);
+        if (pc.IsNull()) return false;
+        if (BRep_Tool::Degenerated(edge) && std::abs(b - a) < 1e-12) return false;
+        if (!pc->IsPeriodic()) {  // parameters a hair outside the curve's range occur
+            a = std::max(a, pc->FirstParameter());
+            b = std::min(b, pc->LastParameter());
+        }
+        if (!(b > a)) return false;
+        Handle(Geom2d_BSplineCurve) bc =
+            Geom2dConvert::CurveToBSplineCurve(new Geom2d_TrimmedCurve(pc, a, b));
+        if (orientation == TopAbs_REVERSED) bc->Reverse();
+        out = toCurve(bc);
+        return true;
+    };
+    int edges = 0, explored = 0;
+    for (TopoDS_Iterator it(wire); it.More(); it.Next()) ++edges;
+    for (BRepTools_WireExplorer ex(wire, face); ex.More(); ex.Next()) {
+        NurbsCurve2 c;
+        ++explored;
+        // The way the explorer walks the edge (from the vertex it arrived at,
+        // which mends wires whose edges say otherwise); where both ends of a
+        // curve are one vertex (every edge of a full torus) that says nothing,
+        // and the edge's own orientation in the wire does. Poles keep the
+        // explorer's way: tidyTrims joins what they leave open along the pole.
+        TopoDS_Vertex first, last;
+        TopExp::Vertices(ex.Current(), first, last);
+        const bool loopEdge = !first.IsNull() && first.IsSame(last) && !BRep_Tool::Degenerated(ex.Current());
+        const TopAbs_Orientation way = loopEdge ? ex.Current().Orientation() : ex.Orientation();
+        if (curveOf(ex.Current(), way, c, true)) loop.curves.push_back(std::move(c));
+    }
+    if (explored < edges) {
+        // The explorer stops where a wire does not connect in (u,v) (a pcurve
+        // ending short of its vertex at a pole): chain the wire's edges by where
+        // their ends are in 3D instead (in (u,v) among those at one point), poles
+        // left out (at a pole every end is at one point).
+        std::vector<NurbsCurve2> rest;
+        for (TopoDS_Iterator it(wire); it.More(); it.Next()) {
+            NurbsCurve2 c;
+            if (curveOf(TopoDS::Edge(it.Value()), it.Value().Orientation(), c, false)) rest.push_back(std::move(c));
+        }
+        const double same = 1e-7 * controlDiagonal(surface);
+        loop.curves.clear();
+        if (!rest.empty()) {
+            loop.curves.push_back(std::move(rest.front()));
+            rest.erase(rest.begin());
+        }
+        while (!rest.empty()) {
+            const Eigen::Vector2d end = loop.curves.back().points.back();
+            const Eigen::Vector3d at = surface.evaluatePoint(end.x(), end.y());
+            std::size_t best = 0;
+            double best3 = 1e300, best2 = 1e300;
+            for (std::size_t k = 0; k < rest.size(); ++k) {
+                const Eigen::Vector2d st = rest[k].points.front();
+                const double d3 = (surface.evaluatePoint(st.x(), st.y()) - at).norm(), d2 = (st - end).norm();
+                if (d3 < best3 - same || (d3 <= best3 + same && d2 < best2)) {
+                    best = k;
+                    best3 = std::min(d3, best3);
+                    best2 = d2;
+                }
+            }
+            loop.curves.push_back(std::move(rest[best]));
+            rest.erase(rest.begin() + static_cast<long>(best));
+        }
+    }
+    return loop;
+}
+
+/// Pcurves of a closed face may lie a period away from the (now open) domain: moved onto
+/// it (tidyTrims); a face whose trim is then its whole domain is left untrimmed.
+void tidyFaceTrims(Patch& patch, const TopoDS_Face& face, bool closedU, bool closedV, double u0, double u1, double v0,
+                   double v1) {
+    double faceTolerance = 0.0;  // the largest tolerance of the face's vertices
+    for (TopExp_Explorer vx(face, TopAbs_VERTEX); vx.More(); vx.Next())
+        faceTolerance = std::max(faceTolerance, BRep_Tool::Tolerance(TopoDS::Vertex(vx.Current())));
+    detail::tidyTrims(patch, closedU, closedV, u0, u1, v0, v1, faceTolerance);
+    Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e300), hi = -lo;
+    for (const auto& l : patch.trims)
+        for (const auto& c : l.curves)
+            for (const auto& p : c.points) {
+                lo = lo.cwiseMin(p);
+                hi = hi.cwiseMax(p);
+            }
+    // A face whose trim is its whole domain is untrimmed: one loop spanning the
+    // domain, every curve of it lying on one edge of the domain (a trapezoid
+    // spans the domain too, with slanted sides).
+    const double du = 1e-7 * (u1 - u0), dv = 1e-7 * (v1 - v0);
+    auto onDomainEdge = [&](const NurbsCurve2& c) {
+        auto all = [&](auto pred) { return std::all_of(c.points.begin(), c.points.end(), pred); };
+        return all([&](const Eigen::Vector2d& q) { return std::abs(q.x() - u0) < du; }) ||
+               all([&](const Eigen::Vector2d& q) { return std::abs(q.x() - u1) < du; }) ||
+               all([&](const Eigen::Vector2d& q) { return std::abs(q.y() - v0) < dv; }) ||
+               all([&](const Eigen::Vector2d& q) { return std::abs(q.y() - v1) < dv; });
+    };
+    if (patch.trims.size() == 1 && std::abs(lo.x() - u0) < du && std::abs(hi.x() - u1) < du &&
+        std::abs(lo.y() - v0) < dv && std::abs(hi.y() - v1) < dv &&
+        std::all_of(patch.trims[0].curves.begin(), patch.trims[0].curves.end(), onDomainEdge))
+        patch.trims.clear();
+}
+
+/// Reads one face (or a piece of one) as a patch, or nothing with the reason.
+class FaceReader {
+public:
+    FaceReader(const TopTools_IndexedMapOfShape& faces, const TopTools_IndexedMapOfShape& styledFaces,
+               const std::vector<FaceStyle>& styles, const TopTools_DataMapOfShapeShape& originalEdge, double modelSize,
+               CadImport& out)
+        : faces_(faces), styledFaces_(styledFaces), styles_(styles), originalEdge_(originalEdge), modelSize_(modelSize),
+          out_(out) {}
+
+    /// `entry` is its place in the cut shape's faces (1-based; -1 for a face of the file
+    /// itself, as Patch::shapeFace), `piece` what its name says of the piece. A face that
+    /// does not validate gets its pcurves checked against its edges and, with `repair`,
+    /// rebuilt where the NURBS conversion broke them (repairPcurves), and is read once more.
+    std::optional<Patch> read(const TopoDS_Face& face, int fi, int entry, const std::string& piece, bool repair,
+                              std::string& why) const {
         try {
             Handle(Geom_BSplineSurface) bs = faceSurface(face, why);
             if (bs.IsNull()) return std::nullopt;
-            // A face that does not validate gets its pcurves checked against its edges and
-            // rebuilt where broken (repairPcurves), and is read once more.
             Patch patch;
             std::vector<Problem> problems;
             for (int attempt = 0;; ++attempt) {
@@ -1052,129 +1183,21 @@ CadImport readCad(const std::string& path) {
                 // Closed as Open CASCADE says, or as the converted surface evaluates (to 1e-6).
                 const bool closedU = bs->IsUClosed() || closedDirection(patch.surface, true, 1e-6);
                 const bool closedV = bs->IsVClosed() || closedDirection(patch.surface, false, 1e-6);
-                patch.name = "face " + std::to_string(fi) + piece;
-                const int si = styledFaces.IsEmpty() ? 0 : styledFaces.FindIndex(faces(fi));
-                if (si > 0) {
-                    if (!styles[si].name.empty()) patch.name = styles[si].name + " / " + patch.name;
-                    patch.hasColour = styles[si].hasColour;
-                    patch.colour = styles[si].colour;
-                }
-                patch.sourceId = fi;
-                patch.shapeFace = entry;
-                patch.reversed = face.Orientation() == TopAbs_REVERSED;
+                describe(patch, face, fi, entry, piece);
                 double u0, u1, v0, v1;
                 bs->Bounds(u0, u1, v0, v1);
                 const TopoDS_Wire outer = BRepTools::OuterWire(face);
                 for (TopExp_Explorer w(face, TopAbs_WIRE); w.More(); w.Next()) {
                     const TopoDS_Wire wire = TopoDS::Wire(w.Current());
-                    TrimLoop loop;
-                    loop.outer = wire.IsSame(outer);
-                    // An edge collapsed to a point (a pole) is kept where it runs in (u,v), so
-                    // it keeps the loop from jumping a period there; `poles = false` leaves
-                    // them out (tidyTrims then joins the ends along the pole).
-                    auto curveOf = [&](const TopoDS_Edge& edge, TopAbs_Orientation orientation, NurbsCurve2& out, bool poles) {
-                        if (!poles && BRep_Tool::Degenerated(edge)) return false;
-                        double a, b;
-                        Handle(Geom2d_Curve) pc = BRep_Tool::CurveOnSurface(edge, face, a, b);
-                        if (pc.IsNull()) return false;
-                        if (BRep_Tool::Degenerated(edge) && std::abs(b - a) < 1e-12) return false;
-                        if (!pc->IsPeriodic()) {  // parameters a hair outside the curve's range occur
-                            a = std::max(a, pc->FirstParameter());
-                            b = std::min(b, pc->LastParameter());
-                        }
-                        if (!(b > a)) return false;
-                        Handle(Geom2d_BSplineCurve) bc =
-                            Geom2dConvert::CurveToBSplineCurve(new Geom2d_TrimmedCurve(pc, a, b));
-                        if (orientation == TopAbs_REVERSED) bc->Reverse();
-                        out = toCurve(bc);
-                        return true;
-                    };
-                    int edges = 0, explored = 0;
-                    for (TopoDS_Iterator it(wire); it.More(); it.Next()) ++edges;
-                    for (BRepTools_WireExplorer ex(wire, face); ex.More(); ex.Next()) {
-                        NurbsCurve2 c;
-                        ++explored;
-                        // The way the explorer walks the edge (from the vertex it arrived at,
-                        // which mends wires whose edges say otherwise); where both ends of a
-                        // curve are one vertex (every edge of a full torus) that says nothing,
-                        // and the edge's own orientation in the wire does. Poles keep the
-                        // explorer's way: tidyTrims joins what they leave open along the pole.
-                        TopoDS_Vertex first, last;
-                        TopExp::Vertices(ex.Current(), first, last);
-                        const bool loopEdge = !first.IsNull() && first.IsSame(last) && !BRep_Tool::Degenerated(ex.Current());
-                        const TopAbs_Orientation way = loopEdge ? ex.Current().Orientation() : ex.Orientation();
-                        if (curveOf(ex.Current(), way, c, true)) loop.curves.push_back(std::move(c));
-                    }
-                    if (explored < edges) {
-                        // The explorer stops where a wire does not connect in (u,v) (a pcurve
-                        // ending short of its vertex at a pole): chain the wire's edges by where
-                        // their ends are in 3D instead (in (u,v) among those at one point), poles
-                        // left out (at a pole every end is at one point).
-                        std::vector<NurbsCurve2> rest;
-                        for (TopoDS_Iterator it(wire); it.More(); it.Next()) {
-                            NurbsCurve2 c;
-                            if (curveOf(TopoDS::Edge(it.Value()), it.Value().Orientation(), c, false)) rest.push_back(std::move(c));
-                        }
-                        const double same = 1e-7 * controlDiagonal(patch.surface);
-                        loop.curves.clear();
-                        if (!rest.empty()) {
-                            loop.curves.push_back(std::move(rest.front()));
-                            rest.erase(rest.begin());
-                        }
-                        while (!rest.empty()) {
-                            const Eigen::Vector2d end = loop.curves.back().points.back();
-                            const Eigen::Vector3d at = patch.surface.evaluatePoint(end.x(), end.y());
-                            std::size_t best = 0;
-                            double best3 = 1e300, best2 = 1e300;
-                            for (std::size_t k = 0; k < rest.size(); ++k) {
-                                const Eigen::Vector2d st = rest[k].points.front();
-                                const double d3 = (patch.surface.evaluatePoint(st.x(), st.y()) - at).norm(), d2 = (st - end).norm();
-                                if (d3 < best3 - same || (d3 <= best3 + same && d2 < best2)) {
-                                    best = k;
-                                    best3 = std::min(d3, best3);
-                                    best2 = d2;
-                                }
-                            }
-                            loop.curves.push_back(std::move(rest[best]));
-                            rest.erase(rest.begin() + static_cast<long>(best));
-                        }
-                    }
+                    TrimLoop loop = wireLoop(face, wire, wire.IsSame(outer), patch.surface);
                     if (!loop.curves.empty()) patch.trims.push_back(std::move(loop));
                 }
-                // Pcurves of a closed face may lie a period away from the (now open) domain.
-                if (!patch.trims.empty()) {
-                    double faceTolerance = 0.0;  // the largest tolerance of the face's vertices
-                    for (TopExp_Explorer vx(face, TopAbs_VERTEX); vx.More(); vx.Next())
-                        faceTolerance = std::max(faceTolerance, BRep_Tool::Tolerance(TopoDS::Vertex(vx.Current())));
-                    detail::tidyTrims(patch, closedU, closedV, u0, u1, v0, v1, faceTolerance);
-                    Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e300), hi = -lo;
-                    for (const auto& l : patch.trims)
-                        for (const auto& c : l.curves)
-                            for (const auto& p : c.points) {
-                                lo = lo.cwiseMin(p);
-                                hi = hi.cwiseMax(p);
-                            }
-                    // A face whose trim is its whole domain is untrimmed: one loop spanning the
-                    // domain, every curve of it lying on one edge of the domain (a trapezoid
-                    // spans the domain too, with slanted sides).
-                    const double du = 1e-7 * (u1 - u0), dv = 1e-7 * (v1 - v0);
-                    auto onDomainEdge = [&](const NurbsCurve2& c) {
-                        auto all = [&](auto pred) { return std::all_of(c.points.begin(), c.points.end(), pred); };
-                        return all([&](const Eigen::Vector2d& q) { return std::abs(q.x() - u0) < du; }) ||
-                               all([&](const Eigen::Vector2d& q) { return std::abs(q.x() - u1) < du; }) ||
-                               all([&](const Eigen::Vector2d& q) { return std::abs(q.y() - v0) < dv; }) ||
-                               all([&](const Eigen::Vector2d& q) { return std::abs(q.y() - v1) < dv; });
-                    };
-                    if (patch.trims.size() == 1 && std::abs(lo.x() - u0) < du && std::abs(hi.x() - u1) < du &&
-                        std::abs(lo.y() - v0) < dv && std::abs(hi.y() - v1) < dv &&
-                        std::all_of(patch.trims[0].curves.begin(), patch.trims[0].curves.end(), onDomainEdge))
-                        patch.trims.clear();
-                }
-                problems = validatePatch(patch, static_cast<int>(out.model.patches.size()));
+                if (!patch.trims.empty()) tidyFaceTrims(patch, face, closedU, closedV, u0, u1, v0, v1);
+                problems = validatePatch(patch, static_cast<int>(out_.model.patches.size()));
                 if (problems.empty() || attempt > 0) break;
-                const int rebuilt = repair ? repairPcurves(face, TopoDS::Face(faces(fi)), originalEdge, modelSize) : 0;
+                const int rebuilt = repair ? repairPcurves(face, TopoDS::Face(faces_(fi)), originalEdge_, modelSize_) : 0;
                 if (rebuilt == 0) break;
-                out.repairedPcurves += rebuilt;
+                out_.repairedPcurves += rebuilt;
             }
             if (!problems.empty()) {
                 why = problems.front().message();
@@ -1185,19 +1208,51 @@ CadImport readCad(const std::string& path) {
             why = std::string("Open CASCADE failed: ") + f.GetMessageString();
             return std::nullopt;
         }
-    };
-    std::vector<std::optional<Patch>> whole(faces.Extent() + 1);
-    std::vector<std::string> skippedWhy(faces.Extent() + 1);
-    for (int fi = 1; fi <= faces.Extent(); ++fi)
-        whole[fi] = readFace(cadShape->faces[fi - 1], fi, -1, "", true, skippedWhy[fi]);
-    // Closed faces (a full sphere, torus, cylinder, cone) cut in the shape itself, so that
-    // the mesher meets the cuts as edges, each piece the face's own NURBS on its part of
-    // the domain (same (u,v)); pieces read like faces.
-    std::vector<TopoDS_Face> entries(cadShape->faces);  // what is meshed: faces, or their pieces
+    }
+
+private:
+    /// Its name (the document's, with the face number and the piece), colour and place.
+    void describe(Patch& patch, const TopoDS_Face& face, int fi, int entry, const std::string& piece) const {
+        patch.name = "face " + std::to_string(fi) + piece;
+        const int si = styledFaces_.IsEmpty() ? 0 : styledFaces_.FindIndex(faces_(fi));
+        if (si > 0) {
+            if (!styles_[si].name.empty()) patch.name = styles_[si].name + " / " + patch.name;
+            patch.hasColour = styles_[si].hasColour;
+            patch.colour = styles_[si].colour;
+        }
+        patch.sourceId = fi;
+        patch.shapeFace = entry;
+        patch.reversed = face.Orientation() == TopAbs_REVERSED;
+    }
+
+    const TopTools_IndexedMapOfShape& faces_;
+    const TopTools_IndexedMapOfShape& styledFaces_;
+    const std::vector<FaceStyle>& styles_;
+    const TopTools_DataMapOfShapeShape& originalEdge_;
+    double modelSize_;
+    CadImport& out_;
+};
+
+/// What is meshed: the faces, or their pieces where closed faces were cut.
+struct Entries {
+    TopoDS_Shape shape;
+    std::vector<TopoDS_Face> faces;
+    std::vector<int> faceOf;                   ///< per entry: its face of the file (1-based)
+    std::vector<std::optional<Patch>> patchOf;  ///< per entry: its patch, or none (skipped)
+};
+
+/// Closed faces (a full sphere, torus, cylinder, cone) cut in the shape itself, so that the
+/// mesher meets the cuts as edges, each piece the face's own NURBS on its part of the domain
+/// (same (u,v)); pieces read like faces. A face whose pieces do not all read is kept whole,
+/// and the others are cut again.
+Entries cutClosedFaces(const TopoDS_Shape& nurbsShape, const std::vector<TopoDS_Face>& converted,
+                       const TopTools_IndexedMapOfShape& faces, const std::vector<std::optional<Patch>>& whole,
+                       double modelSize, const FaceReader& reader, CadImport& out) {
+    TopoDS_Shape nurbs = nurbsShape;
+    std::vector<TopoDS_Face> entries(converted);
     std::vector<int> faceOfEntry(faces.Extent());
     for (int fi = 1; fi <= faces.Extent(); ++fi) faceOfEntry[fi - 1] = fi;
     std::vector<std::optional<Patch>> patchOfEntry(whole.begin() + 1, whole.end());
-    // A face whose pieces do not all read is kept whole, and the others are cut again.
     std::vector<bool> keepWhole(faces.Extent() + 1, false);
     std::vector<bool> periodicInFile(faces.Extent() + 1, false);
     for (int fi = 1; fi <= faces.Extent(); ++fi) {
@@ -1206,7 +1261,7 @@ CadImport readCad(const std::string& path) {
         periodicInFile[fi] = !g.IsNull() && (g->IsUClosed() || g->IsVClosed() || g->IsUPeriodic() || g->IsVPeriodic());
     }
     for (int attempt = 0; attempt <= faces.Extent(); ++attempt) {
-        const auto split = splitClosedFaces(nurbs, cadShape->faces, whole, keepWhole, periodicInFile, modelSize);
+        const auto split = splitClosedFaces(nurbs, converted, whole, keepWhole, periodicInFile, modelSize);
         if (!split) break;
         std::vector<TopoDS_Face> e2;
         std::vector<int> f2;
@@ -1225,7 +1280,7 @@ CadImport readCad(const std::string& path) {
                 const std::string name = pieces.size() > 1
                     ? " [" + std::to_string(j + 1) + "/" + std::to_string(pieces.size()) + "]" : "";
                 std::string why;
-                p2.push_back(readFace(pieces[j], fi, static_cast<int>(e2.size()), name, true, why));
+                p2.push_back(reader.read(pieces[j], fi, static_cast<int>(e2.size()), name, true, why));
                 if (!p2.back()) {
                     failed = fi;
                     out.splitNotes.push_back("face " + std::to_string(fi) + " kept whole: its piece " +
@@ -1245,10 +1300,16 @@ CadImport readCad(const std::string& path) {
         out.splitFaces = faceSplits;
         break;
     }
-    for (int fi = 1; fi <= faces.Extent(); ++fi)
-        if (!whole[fi]) out.skipped.push_back({fi, skippedWhy[fi]});
-    cadShape->shape = nurbs;
-    cadShape->faces = entries;
+    return {nurbs, std::move(entries), std::move(faceOfEntry), std::move(patchOfEntry)};
+}
+
+/// The entries' patches into `out.model`, and its topology: faces that share an edge (an
+/// edge met twice by one face is its seam), within the edge's tolerance.
+void addPatches(Entries& e, CadImport& out) {
+    const TopoDS_Shape& nurbs = e.shape;
+    const std::vector<TopoDS_Face>& entries = e.faces;
+    const std::vector<int>& faceOfEntry = e.faceOf;
+    std::vector<std::optional<Patch>>& patchOfEntry = e.patchOf;
     std::vector<int> patchOf(entries.size() + 1, -1);  // entry (1-based) -> patch
     TopTools_IndexedMapOfShape converted;              // entry face -> entry index
     std::set<int> trimmed;  // faces with a trimmed patch (a face or one of its pieces)
@@ -1260,7 +1321,6 @@ CadImport readCad(const std::string& path) {
         out.model.patches.push_back(std::move(*patchOfEntry[k]));
     }
     out.trimmedFaces = static_cast<int>(trimmed.size());
-    // Topology: faces that share an edge (an edge met twice by one face is its seam).
     TopTools_IndexedDataMapOfShapeListOfShape edgeFaces;
     TopExp::MapShapesAndAncestors(nurbs, TopAbs_EDGE, TopAbs_FACE, edgeFaces);
     out.model.topologyKnown = true;
@@ -1286,6 +1346,37 @@ CadImport readCad(const std::string& path) {
         for (std::size_t a = 0; a < ps.size(); ++a)
             for (std::size_t b = a + 1; b < ps.size(); ++b) out.model.addAdjacency(ps[a], ps[b], 2.0 * tol);
     }
+}
+
+}  // namespace
+
+CadImport readCad(const std::string& path) {
+    CadImport out;
+    TopTools_IndexedMapOfShape styledFaces;  // faces of the document's shape, with their styles
+    std::vector<FaceStyle> styles;
+    const TopoDS_Shape shape = loadShape(path, out, styledFaces, styles);
+    const NurbsShape nurbs = convertToNurbs(shape);
+    TopTools_IndexedMapOfShape faces;
+    TopExp::MapShapes(shape, TopAbs_FACE, faces);
+    out.faces = faces.Extent();
+    if (out.faces == 0) fail(path, "a " + out.format + " file with faces", "no face");
+    const std::vector<TopoDS_Face> converted = convertedFaces(nurbs, faces);
+    Bnd_Box box;
+    BRepBndLib::Add(nurbs.shape, box);
+    const double modelSize = box.IsVoid() ? 1.0 : std::sqrt(box.SquareExtent());
+    const TopTools_DataMapOfShapeShape originalEdge = originalEdges(shape, nurbs);
+    out.model.metresPerUnit = kMetresPerUnit;
+    const FaceReader reader(faces, styledFaces, styles, originalEdge, modelSize, out);
+    std::vector<std::optional<Patch>> whole(faces.Extent() + 1);
+    std::vector<std::string> skippedWhy(faces.Extent() + 1);
+    for (int fi = 1; fi <= faces.Extent(); ++fi) whole[fi] = reader.read(converted[fi - 1], fi, -1, "", true, skippedWhy[fi]);
+    Entries entries = cutClosedFaces(nurbs.shape, converted, faces, whole, modelSize, reader, out);
+    for (int fi = 1; fi <= faces.Extent(); ++fi)
+        if (!whole[fi]) out.skipped.push_back({fi, skippedWhy[fi]});
+    auto cadShape = std::make_shared<CadShape>();
+    cadShape->shape = entries.shape;
+    cadShape->faces = entries.faces;
+    addPatches(entries, out);
     out.shape = cadShape;
     return out;
 }
