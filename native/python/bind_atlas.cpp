@@ -139,9 +139,8 @@ py::dict atlasSummary(const AtlasResult& a) {
     return d;
 }
 
-}  // namespace
-
-void bindAtlas(py::module_& m) {
+/// RunContext and the stored atlas's TextureSet.
+void bindContextAndTextures(py::module_& m) {
     py::class_<RunContext>(m, "RunContext",
                            "Progress and cancellation of a long call: pass it in, poll progress, call cancel() from "
                            "another thread; the call then raises nurbs_atlas._native.Cancelled.")
@@ -189,6 +188,10 @@ void bindAtlas(py::module_& m) {
             return out;
         });
 
+}
+
+/// The atlas (Atlas) and its layout pictures.
+void bindAtlasResult(py::module_& m) {
     py::class_<AtlasResult>(m, "Atlas", "A texture atlas of a model: charts of whole patches, a texture NURBS per patch.")
         .def_property_readonly("summary", &atlasSummary)
         .def_property_readonly("charts", [](const AtlasResult& a) {
@@ -282,6 +285,10 @@ void bindAtlas(py::module_& m) {
           },
           py::arg("model"), py::arg("textures"), py::arg("patch_chart"), py::arg("size") = 1024,
           "The layout of a stored atlas as PNG bytes.");
+}
+
+/// The sewing pattern of a stored atlas, and the independent UV check of any mesh.
+void bindPatternAndCheck(py::module_& m) {
     py::class_<Pattern>(m, "Pattern", "A sewing pattern: every chart as a piece at true size (mm), maybe nested on a roll.")
         .def_property_readonly("pieces", [](const Pattern& p) { return p.pieces.size(); })
         .def_property_readonly("nested", [](const Pattern& p) { return p.nested; })
@@ -375,6 +382,10 @@ void bindAtlas(py::module_& m) {
           "The independent UV check of any triangle mesh: overlapping triangle pairs within and between charts, flipped "
           "triangles (counter-clockwise expected), UV gaps where two patches of one chart meet in 3D along an edge "
           "(only between the patch pairs of measure_pairs (k, 2) when given: the sewn ones).");
+}
+
+/// build_atlas and the ranges of its options.
+void bindBuild(py::module_& m) {
     m.def("build_atlas",
           [](const Model& model, const std::string& strictness, const std::array<double, 3>& direction, double threshold,
              int gridCells, int textureSize, int margin, int threads, RunContext* context, const std::string& solver,
@@ -421,6 +432,15 @@ void bindAtlas(py::module_& m) {
               return d;
           },
           "The numeric atlas options and the values build_atlas takes: name -> {min, max, meaning}.");
+}
+
+}  // namespace
+
+void bindAtlas(py::module_& m) {
+    bindContextAndTextures(m);
+    bindAtlasResult(m);
+    bindPatternAndCheck(m);
+    bindBuild(m);
 }
 
 }  // namespace nurbs_atlas::binding

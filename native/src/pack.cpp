@@ -785,4 +785,74 @@ StripResult packStrip(const std::vector<std::vector<ChartOutline>>& candidates, 
     return best;
 }
 
+Eigen::Vector2d turned(const Eigen::Vector2d& x, double c, double s) {
+    return {c * x.x() - s * x.y(), s * x.x() + c * x.y()};
+}
+
+
+namespace {
+
+std::vector<ChartOutline> turnedOutlines(const std::vector<ChartOutline>& outlines, const std::vector<double>& angle) {
+    std::vector<ChartOutline> out = outlines;
+    for (std::size_t k = 0; k < out.size(); ++k) {
+        const double c = std::cos(angle[k]), s = std::sin(angle[k]);
+        for (auto& l : out[k].loops)
+            for (auto& x : l) x = turned(x, c, s);
+    }
+    return out;
+}
+
+}  // namespace
+
+PackResult packTurned(const std::vector<ChartOutline>& outlines, const PackOptions& po, int threads,
+                      RunContext* context, std::vector<double>& angle) {
+    const int nc = static_cast<int>(outlines.size());
+    std::vector<std::vector<double>> turns = {std::vector<double>(nc, 0.0)};
+    if (po.allowRotation) {
+        std::vector<double> boxAngle(nc, 0.0);
+        std::vector<Eigen::Vector2d> boxSize(nc, Eigen::Vector2d::Zero());
+        parallelFor(nc, threads, context, [&](int k) {
+            double bestArea = 1e300;
+            for (int step = 0; step < 30; ++step) {
+                const double a = step * (M_PI / 2) / 30;
+                const double c = std::cos(a), s = std::sin(a);
+                detail::Box2 b;
+                for (const auto& l : outlines[k].loops)
+                    for (const auto& x : l) b.add(turned(x, c, s));
+                const double area = (b.hi - b.lo).prod();
+                if (area < bestArea * (1 - 1e-9)) {
+                    bestArea = area;
+                    boxAngle[k] = a;
+                    boxSize[k] = b.hi - b.lo;
+                }
+            }
+        });
+        turns.push_back(boxAngle);
+        // The square a packing of usual density needs; a strip longer than 0.8 of it and
+        // narrower than 0.3 of its length goes along the diagonal.
+        double total = 0.0;
+        for (const auto& o : outlines) total += o.area;
+        const double side = std::sqrt(total / (0.65 * std::max(1, po.tiles)));
+        std::vector<double> diagonal = boxAngle;
+        bool any = false;
+        for (int k = 0; k < nc; ++k) {
+            const Eigen::Vector2d& size = boxSize[k];
+            if (size.maxCoeff() > 0.8 * side && size.minCoeff() < 0.3 * size.maxCoeff()) {
+                diagonal[k] += M_PI / 4;
+                any = true;
+            }
+        }
+        if (any) turns.push_back(diagonal);
+    }
+    std::vector<PackResult> packed(turns.size());
+    parallelFor(static_cast<int>(turns.size()), threads, context,
+                [&](int i) { packed[i] = packCharts(turnedOutlines(outlines, turns[i]), po, context); });
+    std::size_t best = 0;
+    for (std::size_t i = 1; i < packed.size(); ++i)
+        if (packed[i].efficiency > packed[best].efficiency) best = i;
+    angle = turns[best];
+    return std::move(packed[best]);
+}
+
+
 }  // namespace nurbs_atlas

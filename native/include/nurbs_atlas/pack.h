@@ -72,6 +72,19 @@ Eigen::Vector2d packedPoint(const PackResult& r, int chart, const Eigen::Vector2
 PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions& options = {},
                       const RunContext* context = nullptr);
 
+/// x turned counter-clockwise by the angle whose cosine and sine are c and s.
+Eigen::Vector2d turned(const Eigen::Vector2d& x, double c, double s);
+
+/// Packs the charts as they are and, where they may turn freely (strictness none), also
+/// each turned to the angle of its smallest bounding box (3° steps over a quarter turn),
+/// and then any long strip that would set the square's side by its length laid along the
+/// diagonal, where it needs that length over √2 only and the others fill the corners
+/// beside it. The packings run side by side; the tightest is kept (the first of equals),
+/// with each chart's turn (before the packing's own quarter turns) in `angle`. The variants
+/// run on `threads` workers.
+PackResult packTurned(const std::vector<ChartOutline>& outlines, const PackOptions& options, int threads,
+                      RunContext* context, std::vector<double>& angle);
+
 /// Nesting on a strip of fixed width and open length (a material roll, in the caller's
 /// units): the same raster and bottom-left placement as `Free` above, pieces largest
 /// first, each offered in one or more orientations (its outlines already turned: the
