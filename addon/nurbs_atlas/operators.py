@@ -355,8 +355,16 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
 
     def _write_in_place(self, targets):
         """The UV layer (and the chart of each face) onto the source meshes; an image to paint, and
-        a material where the mesh has none. Returns the first mesh object."""
-        for ob, loops, uv, face_chart in targets:
+        a material where the mesh has none. Returns the first mesh object. The images are made
+        first: where one cannot be made, nothing of the meshes has changed."""
+        images = []
+        try:
+            for ob, _, _, _ in targets:
+                images.append(make_image(bpy, f"{ob.name} Atlas", self.texture_size, self.tiles))
+        except Exception:
+            _remove_blocks([("images", image) for image in images])
+            raise
+        for (ob, loops, uv, face_chart), image in zip(targets, images):
             me = ob.data
             values = np.zeros((len(me.loops), 2), dtype=np.float32)
             values[loops] = uv
@@ -367,7 +375,6 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
             if attr is not None:
                 me.attributes.remove(attr)
             me.attributes.new(CHART_ATTRIBUTE, 'INT', 'FACE').data.foreach_set("value", face_chart)
-            image = make_image(bpy, f"{ob.name} Atlas", self.texture_size, self.tiles)
             if len(me.materials) == 0:
                 me.materials.append(make_material(bpy, f"{ob.name} Atlas", image))
             else:
