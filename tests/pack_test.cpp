@@ -309,5 +309,6 @@ TEST_CASE("UDIM tiles: each chart inside one tile, a margin from its edges and f
     for (int tiles : {0, kMaxTiles + 1}) {
         bad.tiles = tiles;
         CHECK_THROWS_AS(packCharts(charts, bad), std::invalid_argument);
+        CHECK_THROWS_AS(packCharts({}, bad), std::invalid_argument);  // refused with no charts too
     }
 }

@@ -493,7 +493,11 @@ PackResult packTiles(const std::vector<ChartOutline>& charts, const PackOptions&
     // Grown by 8 % until everything fits, then halved down to 1 % between the last misfit
     // and the fit; the last fitting attempt is kept.
     double fits = least, misses = 0.0;
-    for (int i = 0; i < 60 && !attempt(fits); ++i) {
+    for (int i = 0;; ++i) {
+        if (attempt(fits)) break;
+        // Every chart fits a tile of `least` on its own: 60 growths (×100) fail only on an
+        // outline with no size, which validation keeps out of the model.
+        if (i == 60) throw std::runtime_error("packing into UDIM tiles: the charts fit no tile up to 100 times their size");
         misses = fits;
         fits *= 1.08;
     }
@@ -515,6 +519,9 @@ PackResult packTiles(const std::vector<ChartOutline>& charts, const PackOptions&
 
 PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions& options, const RunContext* context) {
     constexpr int kFreePackingCharts = 400;
+    if (options.tiles < 1 || options.tiles > kMaxTiles)
+        throw std::invalid_argument("pack.tiles: expected 1 to " + std::to_string(kMaxTiles) + " UDIM tiles, found " +
+                                    std::to_string(options.tiles));
     if (context) context->throwIfCancelled();
     PackResult out;
     const int n = static_cast<int>(charts.size());
@@ -526,9 +533,6 @@ PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions
         area[k] = charts[k].area;
         total += area[k];
     }
-    if (options.tiles < 1 || options.tiles > kMaxTiles)
-        throw std::invalid_argument("pack.tiles: expected 1 to " + std::to_string(kMaxTiles) + " UDIM tiles, found " +
-                                    std::to_string(options.tiles));
     if (options.tiles > 1) return packTiles(charts, options, total, context);
     if (options.method == PackMethod::Free) {
         PackResult free = packFree(charts, options, area, total, context);
