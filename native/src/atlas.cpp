@@ -93,7 +93,7 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
     PackResult packed = packTurned(outlines, po, threads, context, preTurn);
     out.atlasScale = packed.scale;
     out.textureSize = po.textureSize;
-    out.tiles = std::max(1, po.tiles);
+    out.tiles = po.tiles;
     out.charts.resize(nc);
     for (int k = 0; k < nc; ++k) {
         out.charts[k].patches = charts.charts[k];

@@ -3,8 +3,9 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
-#include <sstream>
 #include <stdexcept>
+
+#include "format.h"
 
 namespace nurbs_atlas {
 namespace {
@@ -12,12 +13,6 @@ namespace {
 std::string lower(std::string s) {
     std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
     return s;
-}
-
-std::string number(double v) {
-    std::ostringstream s;
-    s << v;
-    return s.str();
 }
 
 /// The index of `s` (lower-cased) in `names`; InvalidInput naming `field` and the choices otherwise.
@@ -56,9 +51,9 @@ std::vector<Problem> checkOptions(const AtlasOptions& o) {
         const OptionRange& r = atlasOptionRange(name);
         if (!(v >= r.lo && v <= r.hi) || (r.whole && v != std::floor(v)))
             out.push_back(Problem{-1, {}, name,
-                                  std::string(r.whole ? "a whole number" : "a number") + " from " + number(r.lo) + " to " +
-                                      number(r.hi) + " (" + r.meaning + ")",
-                                  number(v)});
+                                  std::string(r.whole ? "a whole number" : "a number") + " from " + detail::num(r.lo) + " to " +
+                                      detail::num(r.hi) + " (" + r.meaning + ")",
+                                  detail::num(v)});
     };
     check("threshold", o.charts.threshold);
     check("grid_cells", o.flatten.gridCells);
@@ -67,9 +62,9 @@ std::vector<Problem> checkOptions(const AtlasOptions& o) {
     check("tiles", o.pack.tiles);
     // The direction matters only where the strictness keeps it.
     if (!o.charts.direction.allFinite() || (o.charts.strictness != Strictness::None && o.charts.direction.norm() == 0.0))
-        out.push_back(Problem{-1, {}, "direction", "a finite, non-zero 3D vector", "(" + number(o.charts.direction.x()) +
-                                                                                      ", " + number(o.charts.direction.y()) +
-                                                                                      ", " + number(o.charts.direction.z()) + ")"});
+        out.push_back(Problem{-1, {}, "direction", "a finite, non-zero 3D vector", "(" + detail::num(o.charts.direction.x()) +
+                                                                                      ", " + detail::num(o.charts.direction.y()) +
+                                                                                      ", " + detail::num(o.charts.direction.z()) + ")"});
     return out;
 }
 

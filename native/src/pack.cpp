@@ -380,15 +380,46 @@ PackResult finishPacking(const std::vector<ChartOutline>& outlines, std::vector<
     return r;
 }
 
+/// The margin as a fraction of the texture's side.
+double marginFractionOf(const PackOptions& o) {
+    return static_cast<double>(o.marginPixels) / std::max(1, o.textureSize);
+}
+
+/// The margin in cells of a raster `res` cells across the texture: a fifth more than its
+/// pixels and at least one cell, so that rounding to cells never brings charts closer.
+int marginCells(const PackOptions& o, int res) {
+    return o.marginPixels > 0 ? std::max(1, static_cast<int>(std::ceil(marginFractionOf(o) * res * 1.2))) : 0;
+}
+
+/// Places `chart` where it ends lowest (then leftmost) in the free cells of `canvas`, at the
+/// best of `turns` quarter turns: tested with its margin against the charts as placed, and
+/// placed itself without it, so that neighbours keep one margin apart (not two). Sets its
+/// turn and offset and the raster cell of its turned box's corner; false where it fits
+/// nowhere.
+bool placeLowest(Canvas& canvas, const ChartOutline& chart, int turns, double cell, int margin, PackedChart& out,
+                 int& cellX, int& cellY) {
+    long bestKey = -1;
+    int bx = 0, by = 0, bq = 0;
+    for (int q = 0; q < turns; ++q)
+        if (canvas.improve(maskOf(chart, q, turnedBox(chart, q).lo, cell, margin), bestKey, bx, by)) bq = q;
+    if (bestKey < 0) return false;
+    const detail::Box2 b = turnedBox(chart, bq);
+    cellX = bx + margin;
+    cellY = by + margin;
+    canvas.place(maskOf(chart, bq, b.lo, cell, 0), cellX, cellY);
+    out.quarterTurns = bq;
+    out.offset = Eigen::Vector2d(cellX * cell, cellY * cell) - b.lo;
+    return true;
+}
+
 /// Bottom-left placement anywhere in the free cells of a raster (charts largest first):
 /// a chart may sit in the hole under another's overhang, which the horizon cannot reach.
 PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& options,
                     const std::vector<double>& area, double total, const RunContext* context) {
     const int n = static_cast<int>(charts.size());
-    auto boxOf = [&](int k, int q) { return turnedBox(charts[k], q); };
-    const double marginFraction = static_cast<double>(options.marginPixels) / std::max(1, options.textureSize);
+    const double marginFraction = marginFractionOf(options);
     const int res = std::max(64, options.resolution);
-    const int margin = options.marginPixels > 0 ? std::max(1, static_cast<int>(std::ceil(marginFraction * res * 1.2))) : 0;
+    const int margin = marginCells(options, res);
     const int turns = options.allowRotation ? 4 : 1;
     std::vector<int> order(n);
     std::iota(order.begin(), order.end(), 0);
@@ -402,27 +433,11 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
         bool failed = false;
         for (int k : order) {
             if (context) context->throwIfCancelled();
-            long bestKey = -1;
-            int bx = 0, by = 0, bq = 0;
-            Mask bm;
-            for (int q = 0; q < turns; ++q) {
-                const detail::Box2 b = boxOf(k, q);
-                Mask m = maskOf(charts[k], q, b.lo, cell, margin);
-                if (canvas.improve(m, bestKey, bx, by)) {
-                    bq = q;
-                    bm = std::move(m);
-                }
-            }
-            if (bestKey < 0) {
+            int x = 0, y = 0;
+            if (!placeLowest(canvas, charts[k], turns, cell, margin, placed[k], x, y)) {
                 failed = true;
                 break;
             }
-            // The chart itself is placed, without its margin: a chart tested against it with
-            // its own margin keeps one margin away (not two).
-            const detail::Box2 b = boxOf(k, bq);
-            canvas.place(maskOf(charts[k], bq, b.lo, cell, 0), bx + margin, by + margin);
-            placed[k].quarterTurns = bq;
-            placed[k].offset = Eigen::Vector2d((bx + margin) * cell, (by + margin) * cell) - b.lo;
         }
         if (!failed) best.offer(charts, placed, margin, cell, marginFraction, options.marginPixels > 0);
     };
@@ -433,20 +448,18 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
 }
 
 /// UDIM tiles: free placement (as packFree) on a raster of `tiles` squares, in rows of
-/// kTilesPerRow, at one scale for all. The cells on the borders
-/// between tiles are occupied from the start, so no chart crosses one, and every chart
-/// keeps a margin from its tile's edges; the charts fill the tiles from the bottom up side
-/// by side. The tile side is the smallest (to 1 %) at which every chart finds a place.
+/// kTilesPerRow, at one scale for all. The cells on the borders between tiles are occupied
+/// from the start, so no chart crosses one, and every chart keeps a margin from its tile's
+/// edges; the charts fill the tiles from the bottom up side by side. The tile side is the smallest (to 1 %) at which every chart finds a place.
 PackResult packTiles(const std::vector<ChartOutline>& charts, const PackOptions& options, double total,
                      const RunContext* context) {
     const int n = static_cast<int>(charts.size());
     const int tiles = options.tiles;
     const int cols = std::min(tiles, kTilesPerRow), tileRows = (tiles + kTilesPerRow - 1) / kTilesPerRow;
-    const double marginFraction = static_cast<double>(options.marginPixels) / std::max(1, options.textureSize);
     // Each tile holds about 1/tiles of the charts, each chart sqrt(tiles) times larger in it
     // than in one square: as many cells per chart as the single square's raster gives it.
     const int res = std::max(128, static_cast<int>(std::lround(std::max(64, options.resolution) / std::sqrt(tiles))));
-    const int margin = options.marginPixels > 0 ? std::max(1, static_cast<int>(std::ceil(marginFraction * res * 1.2))) : 0;
+    const int margin = marginCells(options, res);
     const int turns = options.allowRotation ? 4 : 1;
     // No tile smaller than the largest chart (at its best quarter turn) with its margins.
     std::vector<double> extent(n, 1e300);
@@ -474,18 +487,9 @@ PackResult packTiles(const std::vector<ChartOutline>& charts, const PackOptions&
             canvas.block(last * res, cols * res, (tileRows - 1) * res, tileRows * res);
         for (int k : order) {
             if (context) context->throwIfCancelled();
-            long bestKey = -1;
-            int bx = 0, by = 0, bq = 0;
-            for (int q = 0; q < turns; ++q) {
-                const detail::Box2 b = turnedBox(charts[k], q);
-                if (canvas.improve(maskOf(charts[k], q, b.lo, cell, margin), bestKey, bx, by)) bq = q;
-            }
-            if (bestKey < 0) return false;
-            const detail::Box2 b = turnedBox(charts[k], bq);
-            canvas.place(maskOf(charts[k], bq, b.lo, cell, 0), bx + margin, by + margin);
-            placed[k].quarterTurns = bq;
-            placed[k].offset = Eigen::Vector2d((bx + margin) * cell, (by + margin) * cell) - b.lo;
-            placed[k].tile = (bx + margin) / res + kTilesPerRow * ((by + margin) / res);
+            int x = 0, y = 0;
+            if (!placeLowest(canvas, charts[k], turns, cell, margin, placed[k], x, y)) return false;
+            placed[k].tile = x / res + kTilesPerRow * (y / res);
         }
         return true;
     };
@@ -556,7 +560,7 @@ PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions
         }
     }
     auto boxOf = [&](int k, int q) { return turnedBox(charts[k], q); };
-    const double marginFraction = static_cast<double>(options.marginPixels) / std::max(1, options.textureSize);
+    const double marginFraction = marginFractionOf(options);
     double boxArea = 0.0;
     std::vector<detail::Box2> box0(n);
     for (int k = 0; k < n; ++k) {
@@ -604,9 +608,7 @@ PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions
         const int turns = options.allowRotation ? 4 : 1;
         for (double widthFactor : {0.7, 0.85, 1.0, 1.15, 1.3, 1.5, 1.8}) {
             const double cell = side0 * widthFactor / res;
-            const int margin = options.marginPixels > 0
-                                   ? std::max(1, static_cast<int>(std::ceil(marginFraction * res * 1.2)))
-                                   : 0;
+            const int margin = marginCells(options, res);
             const int W = res;
             std::vector<int> horizon(W, 0);
             std::vector<PackedChart> placed(n);
@@ -793,7 +795,6 @@ Eigen::Vector2d turned(const Eigen::Vector2d& x, double c, double s) {
     return {c * x.x() - s * x.y(), s * x.x() + c * x.y()};
 }
 
-
 namespace {
 
 std::vector<ChartOutline> turnedOutlines(const std::vector<ChartOutline>& outlines, const std::vector<double>& angle) {
@@ -857,6 +858,5 @@ PackResult packTurned(const std::vector<ChartOutline>& outlines, const PackOptio
     angle = turns[best];
     return std::move(packed[best]);
 }
-
 
 }  // namespace nurbs_atlas
