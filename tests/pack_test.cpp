@@ -312,3 +312,34 @@ TEST_CASE("UDIM tiles: each chart inside one tile, a margin from its edges and f
         CHECK_THROWS_AS(packCharts({}, bad), std::invalid_argument);  // refused with no charts too
     }
 }
+
+TEST_CASE("packing: small charts land inside a ring's hole, the ring's box sets the side", "[pack]") {
+    // A thin square ring (outer 10, hole 9.2) and four 4 x 4 squares, each larger in area
+    // than the ring: placed largest area first the squares leave the ring no room around
+    // them; placed largest box first the ring goes down first and the squares fill its hole.
+    std::vector<ChartOutline> charts(5);
+    charts[0].loops = {{{0, 0}, {10, 0}, {10, 10}, {0, 10}}, {{0.4, 0.4}, {0.4, 9.6}, {9.6, 9.6}, {9.6, 0.4}}};
+    charts[0].area = 100 - 9.2 * 9.2;
+    for (int k = 1; k < 5; ++k) {
+        charts[k].loops = {{{0, 0}, {4, 0}, {4, 4}, {0, 4}}};
+        charts[k].area = 16;
+    }
+    PackOptions o;
+    o.textureSize = 1024;
+    o.marginPixels = 4;
+    const PackResult r = packCharts(charts, o);
+    const double margin = 4.0 / 1024;
+    const Eigen::Vector2d holeLo = packedPoint(r, 0, {0.4, 0.4}), holeHi = packedPoint(r, 0, {9.6, 9.6});
+    const Eigen::Vector2d lo = holeLo.cwiseMin(holeHi), hi = holeLo.cwiseMax(holeHi);
+    for (int k = 1; k < 5; ++k) {
+        INFO("square " << k << " at " << r.charts[k].lo.transpose() << " .. " << r.charts[k].hi.transpose()
+                       << ", hole " << lo.transpose() << " .. " << hi.transpose());
+        CHECK((r.charts[k].lo.array() >= lo.array() + 0.999 * margin).all());
+        CHECK((r.charts[k].hi.array() <= hi.array() - 0.999 * margin).all());
+        for (int j = 0; j < 5; ++j)
+            if (j != k) CHECK(gapBetween(charts[k], charts[j], r, k, j) >= 0.999 * margin);
+    }
+    // The square's side is the ring's with half a raster margin around it.
+    CHECK(1.0 / r.scale < 10 * 1.02);
+    CHECK(r.efficiency == Approx((100 - 9.2 * 9.2 + 64) / 100).epsilon(0.04));
+}

@@ -238,7 +238,8 @@ struct Canvas {
     /// The smallest x' >= x where the mask fits at row y, or -1 if none below `width`. Each
     /// step moves x just past one occupied span that blocks it (no x in between can fit),
     /// so which blocking row is found first does not change the answer: the row that
-    /// blocked last is tested first, as it most often blocks again.
+    /// blocked last is tested first, as it most often blocks again, then the rows with the
+    /// longest spans.
     int fitFrom(const Mask& m, int x, int y, int width) {
         int hot = 0;
         auto blocked = [&](int r, int x0) {
@@ -252,8 +253,8 @@ struct Canvas {
         };
         while (x + m.width <= width) {
             int next = blocked(hot, x);
-            for (int r = 0; r < m.height && next == x; ++r)
-                if (r != hot && (next = blocked(r, x)) != x) hot = r;
+            for (int i = 0; i < m.height && next == x; ++i)
+                if (const int r = m.widestFirst[i]; r != hot && (next = blocked(r, x)) != x) hot = r;
             if (next == x) return x;
             x = next;
         }
@@ -421,14 +422,31 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
     const int res = std::max(64, options.resolution);
     const int margin = marginCells(options, res);
     const int turns = options.allowRotation ? 4 : 1;
-    std::vector<int> order(n);
-    std::iota(order.begin(), order.end(), 0);
-    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return area[a] > area[b]; });
+    // Two orders, the tighter kept: largest area first, and largest box first, which places
+    // rings and long strips before the small charts that fit their holes and the gaps beside them.
+    std::vector<std::vector<int>> orders(2, std::vector<int>(n));
+    std::vector<double> boxArea(n);
+    for (int k = 0; k < n; ++k) {
+        const detail::Box2 b = turnedBox(charts[k], 0);
+        boxArea[k] = (b.hi - b.lo).prod();
+    }
+    for (auto& order : orders) std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(orders[0].begin(), orders[0].end(), [&](int a, int b) { return area[a] > area[b]; });
+    std::stable_sort(orders[1].begin(), orders[1].end(), [&](int a, int b) { return boxArea[a] > boxArea[b]; });
+    if (orders[1] == orders[0]) orders.pop_back();
     const double side0 = std::sqrt(total / 0.65);
     RasterBest best;
-    auto attempt = [&](double width) {
+    auto attemptIn = [&](const std::vector<int>& order, double width) {
         const double cell = width / res;
-        Canvas canvas(res);
+        // A placement is kept only where its square's side (the highest box corner: the first
+        // chart sits at the margin) beats the best so far and the margin is still its share
+        // of that side (RasterBest::offer): a chart reaching past either ends the attempt.
+        double bound = best.charts.empty() ? 1e300 : best.side;
+        if (options.marginPixels > 0) bound = std::min(bound, margin * cell / marginFraction);
+        bound *= 1 + 1e-9;
+        // Rows past the bound (with a cell to spare) are not searched.
+        const double rows = std::ceil(bound / cell) + margin + 2;
+        Canvas canvas(res, rows < 1e9 ? static_cast<int>(rows) : std::numeric_limits<int>::max());
         std::vector<PackedChart> placed(n);
         bool failed = false;
         for (int k : order) {
@@ -438,11 +456,19 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
                 failed = true;
                 break;
             }
+            const detail::Box2 b = turnedBox(charts[k], placed[k].quarterTurns);
+            if ((b.hi + placed[k].offset).maxCoeff() > bound) {
+                failed = true;
+                break;
+            }
         }
         if (!failed) best.offer(charts, placed, margin, cell, marginFraction, options.marginPixels > 0);
     };
-    for (double widthFactor : {0.8, 0.9, 1.0, 1.1, 1.25}) attempt(side0 * widthFactor);
-    fillSquare(best, attempt);
+    for (const auto& order : orders) {
+        auto attempt = [&](double width) { attemptIn(order, width); };
+        for (double widthFactor : {0.8, 0.9, 1.0, 1.1, 1.25}) attempt(side0 * widthFactor);
+        fillSquare(best, attempt);
+    }
     if (best.charts.empty()) return PackResult{};  // efficiency 0: never chosen
     return finishPacking(charts, best.charts, best.side, total);
 }
