@@ -170,6 +170,26 @@ TEST_CASE("the embedded part as IGES reads like the BRep", "[cad]") {
     std::filesystem::remove(iges);
 }
 
+TEST_CASE("regression: the revolved part as STEP reads, where Open CASCADE cannot bound a converted pcurve", "[cad]") {
+    // Written as STEP and read back, the knob's converted faces have a B-spline pcurve whose
+    // bounds Open CASCADE computes by throwing Standard_RangeError: uncaught (it is no
+    // std::exception) it ended the reader, and the file was reported as damaged.
+    const std::string path = tempPath("knob.step");
+    writeCadRevolvedPart(path);
+    const CadImport cad = readCad(path);
+    INFO(cad.faces << " faces, " << cad.skipped.size() << " skipped, " << cad.repairedPcurves << " pcurves rebuilt");
+    CHECK(cad.format == "STEP");
+    CHECK(cad.faces == 15);
+    CHECK(cad.repairedPcurves > 0);
+    // Shortfall: one seam face's rebuilt seam pcurve still leaves a gap (skipped, said why).
+    CHECK(facesRead(cad) >= cad.faces - 1);
+    for (const auto& [face, why] : cad.skipped) CHECK(!why.empty());
+    AtlasResult atlas = buildAtlas(cad.model);
+    const UvCheck c = checkAtlasMesh(atlas, atlasMeshOf(tessellateCad(cad, 1e-3), cad.model, atlas, true));
+    checkCleanAtlas(atlas, c, cad.model.patches.size());
+    std::filesystem::remove(path);
+}
+
 TEST_CASE("the revolved part: periodic faces, cut-outs, trims that span their domain, a clean atlas", "[cad]") {
     const std::string path = tempPath("knob.brep");
     writeCadRevolvedPart(path);

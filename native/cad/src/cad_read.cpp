@@ -193,6 +193,36 @@ std::string lower(std::string s) {
     throw InvalidInput({Problem{-1, {}, path, expected, found}});
 }
 
+/// The diagonal of the shape's bounding box (1 for an empty one). Open CASCADE cannot bound
+/// every face: its bounds of a B-spline pcurve throw (Standard_RangeError) on some faces of
+/// valid files; such a face adds its vertices and its 3D edges instead.
+double shapeSize(const TopoDS_Shape& shape) {
+    Bnd_Box box;
+    try {
+        BRepBndLib::Add(shape, box);
+    } catch (const Standard_Failure&) {
+        box.SetVoid();
+        for (TopExp_Explorer f(shape, TopAbs_FACE); f.More(); f.Next()) {
+            Bnd_Box fb;
+            try {
+                BRepBndLib::Add(f.Current(), fb);
+            } catch (const Standard_Failure&) {
+                fb.SetVoid();
+                for (TopExp_Explorer e(f.Current(), TopAbs_EDGE); e.More(); e.Next()) {
+                    try {
+                        BRepBndLib::Add(e.Current(), fb);
+                    } catch (const Standard_Failure&) {
+                        for (TopExp_Explorer v(e.Current(), TopAbs_VERTEX); v.More(); v.Next())
+                            fb.Add(BRep_Tool::Pnt(TopoDS::Vertex(v.Current())));
+                    }
+                }
+            }
+            box.Add(fb);
+        }
+    }
+    return box.IsVoid() ? 1.0 : std::sqrt(box.SquareExtent());
+}
+
 NurbsSurface toSurface(const Handle(Geom_BSplineSurface) & bs) {
     NurbsSurface s;
     s.orderU = bs->UDegree() + 1;
@@ -1178,23 +1208,32 @@ public:
             Patch patch;
             std::vector<Problem> problems;
             for (int attempt = 0;; ++attempt) {
-                patch = Patch();
-                patch.surface = toSurface(bs);
-                // Closed as Open CASCADE says, or as the converted surface evaluates (to 1e-6).
-                const bool closedU = bs->IsUClosed() || closedDirection(patch.surface, true, 1e-6);
-                const bool closedV = bs->IsVClosed() || closedDirection(patch.surface, false, 1e-6);
-                describe(patch, face, fi, entry, piece);
-                double u0, u1, v0, v1;
-                bs->Bounds(u0, u1, v0, v1);
-                const TopoDS_Wire outer = BRepTools::OuterWire(face);
-                for (TopExp_Explorer w(face, TopAbs_WIRE); w.More(); w.Next()) {
-                    const TopoDS_Wire wire = TopoDS::Wire(w.Current());
-                    TrimLoop loop = wireLoop(face, wire, wire.IsSame(outer), patch.surface);
-                    if (!loop.curves.empty()) patch.trims.push_back(std::move(loop));
+                bool failed = false;
+                try {
+                    patch = Patch();
+                    patch.surface = toSurface(bs);
+                    // Closed as Open CASCADE says, or as the converted surface evaluates (to 1e-6).
+                    const bool closedU = bs->IsUClosed() || closedDirection(patch.surface, true, 1e-6);
+                    const bool closedV = bs->IsVClosed() || closedDirection(patch.surface, false, 1e-6);
+                    describe(patch, face, fi, entry, piece);
+                    double u0, u1, v0, v1;
+                    bs->Bounds(u0, u1, v0, v1);
+                    const TopoDS_Wire outer = BRepTools::OuterWire(face);
+                    for (TopExp_Explorer w(face, TopAbs_WIRE); w.More(); w.Next()) {
+                        const TopoDS_Wire wire = TopoDS::Wire(w.Current());
+                        TrimLoop loop = wireLoop(face, wire, wire.IsSame(outer), patch.surface);
+                        if (!loop.curves.empty()) patch.trims.push_back(std::move(loop));
+                    }
+                    if (!patch.trims.empty()) tidyFaceTrims(patch, face, closedU, closedV, u0, u1, v0, v1);
+                    problems = validatePatch(patch, static_cast<int>(out_.model.patches.size()));
+                } catch (const Standard_Failure&) {
+                    // A pcurve Open CASCADE cannot work with (its bounds throw on a B-spline
+                    // pcurve the NURBS conversion of a STEP face broke): repaired like one that
+                    // misses its edge, then read once more.
+                    if (attempt > 0 || !repair) throw;
+                    failed = true;
                 }
-                if (!patch.trims.empty()) tidyFaceTrims(patch, face, closedU, closedV, u0, u1, v0, v1);
-                problems = validatePatch(patch, static_cast<int>(out_.model.patches.size()));
-                if (problems.empty() || attempt > 0) break;
+                if ((problems.empty() && !failed) || attempt > 0) break;
                 const int rebuilt = repair ? repairPcurves(face, TopoDS::Face(faces_(fi)), originalEdge_, modelSize_) : 0;
                 if (rebuilt == 0) break;
                 out_.repairedPcurves += rebuilt;
@@ -1350,7 +1389,9 @@ void addPatches(Entries& e, CadImport& out) {
 
 }  // namespace
 
-CadImport readCad(const std::string& path) {
+namespace {
+
+CadImport readCadSteps(const std::string& path) {
     CadImport out;
     TopTools_IndexedMapOfShape styledFaces;  // faces of the document's shape, with their styles
     std::vector<FaceStyle> styles;
@@ -1361,9 +1402,7 @@ CadImport readCad(const std::string& path) {
     out.faces = faces.Extent();
     if (out.faces == 0) fail(path, "a " + out.format + " file with faces", "no face");
     const std::vector<TopoDS_Face> converted = convertedFaces(nurbs, faces);
-    Bnd_Box box;
-    BRepBndLib::Add(nurbs.shape, box);
-    const double modelSize = box.IsVoid() ? 1.0 : std::sqrt(box.SquareExtent());
+    const double modelSize = shapeSize(nurbs.shape);
     const TopTools_DataMapOfShapeShape originalEdge = originalEdges(shape, nurbs);
     out.model.metresPerUnit = kMetresPerUnit;
     const FaceReader reader(faces, styledFaces, styles, originalEdge, modelSize, out);
@@ -1379,6 +1418,18 @@ CadImport readCad(const std::string& path) {
     addPatches(entries, out);
     out.shape = cadShape;
     return out;
+}
+
+}  // namespace
+
+/// Every Open CASCADE failure a step does not handle itself becomes an error naming the file
+/// (a Standard_Failure is no std::exception: uncaught, it would end the process).
+CadImport readCad(const std::string& path) {
+    try {
+        return readCadSteps(path);
+    } catch (const Standard_Failure& f) {
+        fail(path, "a model Open CASCADE reads to the end", std::string("Open CASCADE failed: ") + f.GetMessageString());
+    }
 }
 
 namespace {
@@ -1434,12 +1485,10 @@ void writeCadDemoPart(const std::string& path) {
 
 namespace {
 
-Tessellation meshFaces(const CadShape& cs, const Model& model, double relativeDeflection) {
+Tessellation meshFacesSteps(const CadShape& cs, const Model& model, double relativeDeflection) {
     Tessellation t;
     const TopoDS_Shape& shape = cs.shape;
-    Bnd_Box box;
-    BRepBndLib::Add(shape, box);
-    const double diag = box.IsVoid() ? 1.0 : std::sqrt(box.SquareExtent());
+    const double diag = shapeSize(shape);
     BRepMesh_IncrementalMesh mesher(shape, relativeDeflection * diag, Standard_False, 0.5, Standard_True);
     const int nFaces = static_cast<int>(cs.faces.size());
     std::vector<int> patchOfFace(nFaces + 1, -1);
@@ -1531,6 +1580,15 @@ Tessellation meshFaces(const CadShape& cs, const Model& model, double relativeDe
     }
     dropCollapsed(t);
     return t;
+}
+
+Tessellation meshFaces(const CadShape& cs, const Model& model, double relativeDeflection) {
+    try {
+        return meshFacesSteps(cs, model, relativeDeflection);
+    } catch (const Standard_Failure& f) {
+        throw InvalidInput({Problem{-1, {}, "mesh", "faces Open CASCADE can mesh",
+                                    std::string("Open CASCADE failed: ") + f.GetMessageString()}});
+    }
 }
 
 }  // namespace
