@@ -81,7 +81,7 @@ def run_model(c, name, table):
     row = {"model": name, "faces": cad.faces, "trimmed": cad.trimmed_faces, "skipped": len(cad.skipped),
            "charts": fig["charts"], "l2": round(fig["l2_stretch"], 4), "linf": round(fig["linf_stretch"], 2),
            "packing": round(fig["packing_efficiency"], 3), "overlaps_within": chk["overlaps_within_charts"],
-           "overlaps_between": chk["overlaps_between_charts"], "flipped": chk["flipped"],
+           "overlaps_between": chk["overlaps_between_charts"], "flipped": chk["flipped"], "zero_uv_area": chk["zero_area"],
            "seam_gap": chk["max_seam_gap"], "import_s": round(t_import, 2), "generate_s": round(t_generate, 2),
            "triangles": chk["triangles"]}
     table.append(row)

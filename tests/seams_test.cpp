@@ -121,6 +121,17 @@ TEST_CASE("the UV check finds overlaps and flips, and not touching triangles", "
     const std::vector<std::array<int, 3>> t2 = {{0, 1, 2}, {3, 5, 4}, {6, 8, 7}};  // the 2nd and 3rd wound backwards
     c = checkUvLayout(p2, uv2, t2, {0, 1, 2}, {0, 1, 2}, {1, 1, 1});
     CHECK(c.flipped == 1);  // 3e-4 of the mean area: counted; 3e-7 of it: a sliver
+    // Regression: a triangle with surface area whose UVs lie on one line within single-precision
+    // rounding (trj3's patch 43 in Blender: UV area -1e-10 over edges of 0.006 at u = 0.65)
+    // has no orientation there: zero UV area, not flipped. 1e-6 across is still a triangle.
+    for (const double across : {-2e-9, 2e-9, -1e-6}) {
+        const std::vector<Eigen::Vector3d> p3 = {{0, 0, 0}, {1, 0, 0}, {0.5, 0.1, 0}};
+        const std::vector<Eigen::Vector2d> uv3 = {{0.647, 0.46}, {0.659, 0.47}, {0.653, 0.465 + across}};
+        c = checkUvLayout(p3, uv3, {{0, 1, 2}}, {0}, {0}, {1});
+        INFO("UV height " << across);
+        CHECK(c.zeroArea == (std::abs(across) < 1e-8 ? 1 : 0));
+        CHECK(c.flipped == (across == -1e-6 ? 1 : 0));
+    }
 }
 
 TEST_CASE("seams: a cylinder of four patches has four smooth seams, a closed patch a self seam", "[charts][seams]") {

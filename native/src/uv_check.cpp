@@ -76,7 +76,14 @@ UvCheck checkUvLayout(const std::vector<Eigen::Vector3d>& positions, const std::
         if (!(area3[t] > degenerate3)) continue;
         const auto& T = triangles[t];
         const double a = 0.5 * cross(uvs[T[1]] - uvs[T[0]], uvs[T[2]] - uvs[T[0]]);
-        if (a == 0.0) ++r.zeroArea;
+        // An area within what rounding its corners to single precision (Blender's UV layers)
+        // can change has no orientation: zero (a triangle that collapses in UV).
+        double perimeter = 0.0, magnitude = 1.0;
+        for (int k = 0; k < 3; ++k) {
+            perimeter += (uvs[T[(k + 1) % 3]] - uvs[T[k]]).norm();
+            magnitude = std::max(magnitude, uvs[T[k]].cwiseAbs().maxCoeff());
+        }
+        if (std::abs(a) <= 0.5 * perimeter * magnitude * 0x1p-23) ++r.zeroArea;
         else if (a * patchSign[trianglePatch[t]] < 0.0) ++r.flipped;
     }
     // Overlaps: a uniform grid over UV space, cell ~ mean triangle size.

@@ -17,7 +17,7 @@ struct UvCheck {
     long overlapsWithinCharts = 0;   ///< triangle pairs of one chart whose UV interiors overlap
     long overlapsBetweenCharts = 0;  ///< pairs of different charts
     long flipped = 0;                ///< UV orientation against the expected sign (triangles with surface area)
-    long zeroArea = 0;               ///< UV area zero while the surface area is not
+    long zeroArea = 0;               ///< UV area zero (within single-precision rounding) while the surface area is not
     /// Vertex pairs of different patches in one chart at one 3D point on a mesh edge
     /// both patches have (they meet along an edge there, not only at a corner),
     /// leaving out points where one patch has several vertices (a pole or collapsed edge).
