@@ -71,7 +71,8 @@ def main():
         textures = atlas.texture_set()
         tris = wound_triangles(mesh["triangles"].astype(np.int64), mesh["triangle_patch"], textures.orientation())
         uvs = textures.evaluate(mesh["vertex_patch"].astype(np.int32), mesh["parameters"])
-        me = build_mesh(bpy, name, mesh["positions"], mesh["parameters"], uvs, tris, mesh["triangle_patch"].astype(np.int32))
+        me = build_mesh(bpy, name, mesh["positions"], mesh["parameters"], uvs, tris, mesh["triangle_patch"].astype(np.int32),
+                        patch_chart=atlas.patch_chart)
         ob = bpy.data.objects.new(name, me)
         bpy.context.scene.collection.objects.link(ob)
         ours = efficiency(me, "NURBS Atlas")
@@ -89,12 +90,16 @@ def main():
         seconds = time.perf_counter() - t0
         bpy.ops.object.mode_set(mode='OBJECT')
         theirs = efficiency(me, "NURBS Atlas")
+        # The pieces Blender moved on their own: a chart it split comes apart into several.
+        _, welded, corner_uv = blender_uv.corner_arrays(me)
+        moved = int(measure.islands(welded, corner_uv, 1e-5).max()) + 1
         row = {"model": name, "patches": model.patch_count, "charts": atlas.summary["charts"], "islands": islands,
+               "islands_packed": moved,
                "ours": ours,
                "ours_reported": atlas.summary["packing_efficiency"], "ours_seconds": atlas.summary["seconds"]["pack"],
                "blender": theirs, "blender_seconds": seconds}
         rows.append(row)
-        print(f"{name}: {row['charts']} charts ({islands} UV islands), ours {ours:.3f} ({row['ours_seconds']:.2f} s), "
+        print(f"{name}: {row['charts']} charts ({islands} UV islands, {moved} packed by Blender), ours {ours:.3f} ({row['ours_seconds']:.2f} s), "
               f"Blender {bpy.app.version_string} {theirs:.3f} ({seconds:.2f} s)", flush=True)
         bpy.data.objects.remove(ob)
         bpy.data.meshes.remove(me)
@@ -104,12 +109,13 @@ def main():
     lines = [f"# Packing: ours against Blender {bpy.app.version_string}'s Pack Islands on the same charts", "",
              "Pack Islands: exact shapes (concave), any rotation, margin 4/2048 as a fraction, on our atlas's UV "
              "layer as the add-on writes it. Efficiency: the charts' UV area over the square of the layout's "
-             "larger side. Blender packs UV islands: where a chart's mesh is not joined across a sewn seam it "
-             "gets more islands than we have charts, and packs smaller pieces.", "",
-             "| model | patches | charts | UV islands | ours | ours (s) | Blender | Blender (s) |",
-             "|---|---|---|---|---|---|---|---|"]
+             "larger side. Blender packs UV islands (faces joined by equal UVs); the add-on gives a sewn seam's "
+             "two sides one UV, so each chart is one island: *islands packed* counts the pieces Blender moved, "
+             "the same as the charts where it packed our charts whole.", "",
+             "| model | patches | charts | UV islands | islands packed | ours | ours (s) | Blender | Blender (s) |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r['model']} | {r['patches']} | {r['charts']} | {r['islands']} | {r['ours']:.3f} | {r['ours_seconds']:.2f} | "
+        lines.append(f"| {r['model']} | {r['patches']} | {r['charts']} | {r['islands']} | {r['islands_packed']} | {r['ours']:.3f} | {r['ours_seconds']:.2f} | "
                      f"{r['blender']:.3f} | {r['blender_seconds']:.2f} |")
     med = lambda k: float(np.median([r[k] for r in rows])) if rows else 0.0  # noqa: E731
     lines += ["", f"Median: ours {med('ours'):.3f}, Blender {med('blender'):.3f}; ours at least Blender's on "

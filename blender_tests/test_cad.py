@@ -109,6 +109,65 @@ def test_revolved_part(c):
         c.check(_open_edges(atlas.data) == 0, "watertight")
 
 
+def _pieces(mesh):
+    """Faces of a triangle mesh joined across every edge whose UVs agree at both ends: the UV
+    islands as Blender's own operators take them (equal UVs)."""
+    nl = len(mesh.loops)
+    uv = np.empty(2 * nl, dtype=np.float32)
+    mesh.uv_layers["NURBS Atlas"].data.foreach_get("uv", uv)
+    uv = uv.reshape(-1, 2).astype(np.float64)
+    vert = np.empty(nl, dtype=np.int64)
+    mesh.loops.foreach_get("vertex_index", vert)
+    nt = nl // 3
+    a, b = np.arange(nl), (np.arange(nl) // 3) * 3 + (np.arange(nl) + 1) % 3  # corner, next corner
+    lo, hi = np.minimum(vert[a], vert[b]), np.maximum(vert[a], vert[b])
+    order = np.lexsort((hi, lo))
+    same = (lo[order][1:] == lo[order][:-1]) & (hi[order][1:] == hi[order][:-1])
+    h1, h2 = order[:-1][same], order[1:][same]
+    def uv_at(h, v):
+        return np.where((vert[a[h]] == v)[:, None], uv[a[h]], uv[b[h]])
+    agree = ((np.abs(uv_at(h1, lo[h1]) - uv_at(h2, lo[h1])).max(axis=1) <= 1e-6)
+             & (np.abs(uv_at(h1, hi[h1]) - uv_at(h2, hi[h1])).max(axis=1) <= 1e-6))
+    f1, f2 = h1[agree] // 3, h2[agree] // 3
+    label = np.arange(nt)
+    while True:  # smallest label over joined faces, with pointer jumping
+        m = np.minimum(label[f1], label[f2])
+        new = label.copy()
+        np.minimum.at(new, f1, m)
+        np.minimum.at(new, f2, m)
+        new = new[new]
+        if np.array_equal(new, label):
+            return len(np.unique(label))
+        label = new
+
+
+def test_charts_are_uv_islands(c):
+    """Each chart of a CAD atlas is one UV island in Blender: the sides of a sewn seam carry one
+    UV, so Pack Islands moves every chart whole (it packed pieces of charts apart where the
+    sides differed by the CAD mesh's parameter tolerance)."""
+    _, ob = _imported(c, "knob.brep", nat.write_cad_revolved_part)
+    if ob is None:
+        return
+    atlas = _clean_atlas(c, ob, 256)
+    if atlas is None:
+        return
+    me = atlas.data
+    chart = np.empty(len(me.polygons), dtype=np.int32)
+    me.attributes["nurbs_chart"].data.foreach_get("value", chart)
+    charts = len(np.unique(chart))
+    c.check(_pieces(me) == charts, f"one UV island per chart: {_pieces(me)} islands, {charts} charts")
+    for o in bpy.context.view_layer.objects:
+        o.select_set(o == atlas)
+    bpy.context.view_layer.objects.active = atlas
+    bpy.ops.object.mode_set(mode='EDIT')
+    bpy.ops.mesh.select_all(action='SELECT')
+    bpy.context.scene.tool_settings.use_uv_select_sync = True
+    c.check(bpy.ops.uv.pack_islands(rotate=True, margin=0.002) == {'FINISHED'}, "Pack Islands ran")
+    bpy.ops.object.mode_set(mode='OBJECT')
+    c.check(_pieces(atlas.data) == charts, f"Pack Islands moved every chart whole: {_pieces(atlas.data)} pieces, "
+            f"{charts} charts")
+
+
 def _imported(c, name, write):
     """An embedded model written by `write` as `name` and imported into an empty scene:
     (path, the imported object or None)."""
@@ -238,7 +297,7 @@ def test_threshold_preference_decides(c):
 
 
 c = harness.Checks()
-for t in (test_import_and_generate, test_revolved_part, test_closed_faces, test_threshold_preference_decides,
-          test_bad_files):
+for t in (test_import_and_generate, test_revolved_part, test_charts_are_uv_islands, test_closed_faces,
+          test_threshold_preference_decides, test_bad_files):
     c.run(t)
 c.finish()

@@ -9,7 +9,7 @@ from . import preferences
 from .blender_io import subd_in
 from .blender_io.extract import extract_surfaces
 from .blender_io.material import make_image, make_material, use_nodes
-from .blender_io.mesh_out import CHART_ATTRIBUTE, PATCH_ATTRIBUTE, UV_LAYER, build_mesh, wound_triangles
+from .blender_io.mesh_out import CHART_ATTRIBUTE, PATCH_ATTRIBUTE, UV_LAYER, build_mesh, join_sewn_corners, wound_triangles
 from .core import cad_process, figures, groups, model_store
 from .core.native import NativeUnavailable, native
 from .properties import ATLAS_OPTIONS, AtlasOptions, TessellationOptions, option_property, scene_settings
@@ -350,7 +350,9 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
                 return None
             face_chart = np.empty(len(sizes), dtype=np.int32)
             face_chart[arrays["face_order"]] = corner_chart[starts]
-            targets.append((ob, arrays["face_loops"], textures.evaluate(patch.astype(np.int32), uv), face_chart))
+            corner_uv = join_sewn_corners(arrays["face_vertices"], corner_chart,
+                                          textures.evaluate(patch.astype(np.int32), uv), sizes)
+            targets.append((ob, arrays["face_loops"], corner_uv, face_chart))
         return targets
 
     def _write_in_place(self, targets):

@@ -35,11 +35,65 @@ def weld(positions, triangles, tolerance):
     return positions[first], new_tris[keep], keep
 
 
+# Corners of one vertex in one chart whose UVs lie this close (in the unit square: 0.06
+# texels at 2048 px) are the two sides of a sewn seam, apart only by the CAD mesh's own
+# parameter tolerance (its vertices carry each face's pcurve parameters); cut seams open
+# wider than this but at their very ends. Blender joins UV islands only on equal UVs.
+SEWN_UV_TOLERANCE = 3e-5
+
+
+def _signed_areas(uv, face_sizes):
+    """The signed UV area of each face whose corners come in order, `face_sizes` per face."""
+    sizes = np.asarray(face_sizes, dtype=np.int64)
+    starts = np.cumsum(sizes) - sizes
+    following = np.arange(len(uv)) + 1
+    following[starts + sizes - 1] = starts
+    cross = uv[:, 0] * uv[following, 1] - uv[following, 0] * uv[:, 1]
+    return 0.5 * np.add.reduceat(cross, starts) if len(starts) else np.zeros(0)
+
+
+def join_sewn_corners(corner_vertex, corner_chart, corner_uv, face_sizes, tolerance=SEWN_UV_TOLERANCE):
+    """The corner UVs with the corners of each vertex in each chart that lie within
+    `tolerance` of one another given one UV (the first corner's), so that a chart is one
+    UV island in Blender (Select Linked, Pack Islands); corners apart by more (the sides
+    of a cut) keep their own. Up to four groups of corners per vertex and chart. The
+    corners come face by face (`face_sizes` each); a face that the move would turn over
+    or collapse (a sliver a few 1e-5 across) keeps its own UVs."""
+    original = np.asarray(corner_uv, dtype=np.float64)
+    uv = np.array(original, copy=True)
+    n = len(uv)
+    if n == 0:
+        return uv
+    order = np.lexsort((np.arange(n), corner_chart, corner_vertex))
+    v, c, u = np.asarray(corner_vertex)[order], np.asarray(corner_chart)[order], uv[order]
+    first = np.r_[True, (v[1:] != v[:-1]) | (c[1:] != c[:-1])]
+    group = np.cumsum(first) - 1
+    pending = np.ones(n, dtype=bool)
+    reference = np.empty(group[-1] + 1, dtype=np.int64)
+    for _ in range(4):
+        idx = np.flatnonzero(pending)
+        if idx.size == 0:
+            break
+        g = group[idx]
+        lead = idx[np.r_[True, g[1:] != g[:-1]]]  # each group's first corner still pending
+        reference[group[lead]] = lead
+        ref = reference[g]
+        close = np.linalg.norm(u[idx] - u[ref], axis=1) <= tolerance
+        u[idx[close]] = u[ref[close]]
+        pending[idx[close]] = False
+    uv[order] = u
+    before, after = _signed_areas(original, face_sizes), _signed_areas(uv, face_sizes)
+    turned = np.repeat((before != 0) & (np.sign(after) != np.sign(before)), np.asarray(face_sizes, dtype=np.int64))
+    uv[turned] = original[turned]
+    return uv
+
+
 def build_mesh(bpy, name, positions, parameters, uvs, triangles, triangle_patch, uv_layer=True, patch_chart=None):
     """A new Mesh: `positions` (n,3), per-vertex `parameters` (u,v) and `uvs` (n,2),
     `triangles` (m,3) already wound, `triangle_patch` (m,); with `patch_chart` (the chart of
-    each patch) the "nurbs_chart" face attribute. Vertices at one 3D point are welded; UVs
-    and (u,v) are per face corner, so welding loses nothing."""
+    each patch) the "nurbs_chart" face attribute, and the UVs of a sewn seam's two sides made
+    one (join_sewn_corners). Vertices at one 3D point are welded; UVs and (u,v) are per face
+    corner, so welding loses nothing."""
     positions = np.asarray(positions, dtype=np.float64)
     triangles = np.asarray(triangles, dtype=np.int64)
     corner_uv = np.asarray(uvs if uvs is not None else parameters, dtype=np.float64)[triangles].reshape(-1, 2)
@@ -49,6 +103,9 @@ def build_mesh(bpy, name, positions, parameters, uvs, triangles, triangle_patch,
     corner_keep = np.repeat(keep, 3)
     corner_uv, corner_param = corner_uv[corner_keep], corner_param[corner_keep]
     patch = np.asarray(triangle_patch, dtype=np.int32)[keep]
+    if patch_chart is not None and uv_layer:
+        corner_uv = join_sewn_corners(tris.reshape(-1), np.asarray(patch_chart)[np.repeat(patch, 3)], corner_uv,
+                                      np.full(len(tris), 3))
 
     mesh = bpy.data.meshes.new(name)
     nt = len(tris)
