@@ -17,8 +17,9 @@ export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
 cd "$root/build-san"
 # Whole-model runs of code the smaller tests already drive under the sanitizers run in the
 # release build only: the threshold sweeps (several atlases per model), the teapot's 32 patches
-# through both flattening solvers, and the large shared CAD models as atlases, refined meshes and patterns (the
-# embedded parts and the small shared files cover the same code here). Slowed down by the
+# through both flattening solvers, and the shared CAD models read face by face and the large ones as
+# atlases, refined meshes and patterns (the embedded parts and the small shared files cover the
+# same code here). Slowed down by the
 # sanitizers they cost minutes each.
 /usr/bin/ctest -j "$(nproc)" --output-on-failure --no-tests=error \
-      -E "threshold decides the charts|chart count never rises with the threshold|no fold-over at any threshold|fold-free Newton reaches the fold-free paper solver|a shared CAD model as a sewing pattern|large shared CAD models|cornetta:" "$@"
+      -E "shared CAD models: every face reads|threshold decides the charts|chart count never rises with the threshold|no fold-over at any threshold|fold-free Newton reaches the fold-free paper solver|a shared CAD model as a sewing pattern|large shared CAD models|cornetta:" "$@"

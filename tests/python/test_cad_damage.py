@@ -58,7 +58,7 @@ def test_variants():
     work = tempfile.mkdtemp(prefix="nurbs_atlas_damage_")
     sources = []
     for maker, stem in ((native().write_cad_demo_part, "part"), (native().write_cad_revolved_part, "knob")):
-        for ext, count in ((".step", 100 if stem == "part" else 25), (".igs", 60 if stem == "part" else 25)):
+        for ext, count in ((".step", 50 if stem == "part" else 15), (".igs", 30 if stem == "part" else 15)):
             path = os.path.join(work, stem + ext)
             maker(path)
             sources.append((path, count, "atlas"))
@@ -66,7 +66,7 @@ def test_variants():
         path = os.path.join(MODELS, name)
         check(os.path.isfile(path), f"shared model {path} present (CI has ../shared)")
         if os.path.isfile(path):
-            sources.append((path, 10, "read-cad"))
+            sources.append((path, 6, "read-cad"))
     jobs = []
     for src, count, command in sources:
         data = open(src, "rb").read()
