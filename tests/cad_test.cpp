@@ -485,6 +485,31 @@ TEST_CASE("shared CAD models: every face reads, and the faces that were skipped 
     }
 }
 
+TEST_CASE("regression: faces Open CASCADE's mesher leaves without triangles are meshed on their own grid",
+          "[cad][shared]") {
+    // trj3: the closed faces kept whole (39, 48, 108, 117) and three quarter-turn pieces got
+    // no triangulation and were holes in the mesh (the atlas mesh's UV area 0.48 for charts of 0.57).
+    const CadImport cad = readCad(fixtures::sharedModel("trj3_s1-id-203.stp"));
+    const Tessellation t = tessellateCad(cad, 1e-3);
+    const int n = static_cast<int>(cad.model.patches.size());
+    std::vector<double> meshArea(n, 0.0);
+    for (std::size_t k = 0; k < t.triangles.size(); ++k) {
+        const auto& T = t.triangles[k];
+        meshArea[t.trianglePatch[k]] +=
+            0.5 * (t.positions[T[1]] - t.positions[T[0]]).cross(t.positions[T[2]] - t.positions[T[0]]).norm();
+    }
+    const ModelTexture tex = textureModel(cad.model);
+    int empty = 0;
+    double ours = 0.0, theirs = 0.0;
+    for (int p = 0; p < n; ++p) {
+        empty += meshArea[p] == 0.0;
+        ours += meshArea[p];
+        theirs += tex.patches[p].metrics.area3D;
+    }
+    CHECK(empty == 0);
+    CHECK(ours == Approx(theirs).epsilon(0.01));
+}
+
 namespace {
 
 /// Patch p's stretch on the triangles of `m` (Sander's L2, σ scaled by the patch's UV area

@@ -1,5 +1,6 @@
 #include "nurbs_atlas/cad.h"
 #include "nurbs_atlas/flatten.h"
+#include "nurbs_atlas/tessellate.h"
 
 #include <BRepAlgoAPI_Cut.hxx>
 #include <BRepBuilderAPI_NurbsConvert.hxx>
@@ -1485,6 +1486,8 @@ void writeCadDemoPart(const std::string& path) {
 
 namespace {
 
+constexpr int kUnmeshedSamplesPerSpan = 8;
+
 Tessellation meshFacesSteps(const CadShape& cs, const Model& model, double relativeDeflection) {
     Tessellation t;
     const TopoDS_Shape& shape = cs.shape;
@@ -1502,13 +1505,19 @@ Tessellation meshFacesSteps(const CadShape& cs, const Model& model, double relat
         patchOfFace[fi] = static_cast<int>(p);
     }
     std::vector<int> faceBase(nFaces + 1, -1);  // first vertex of each meshed face
+    Model unmeshed;  // the patches whose face Open CASCADE left without a triangulation
+    std::vector<int> unmeshedPatch;
     for (int fi = 1; fi <= nFaces; ++fi) {
         const int patch = patchOfFace[fi];
         if (patch < 0) continue;
         const TopoDS_Face& face = cs.faces[fi - 1];
         TopLoc_Location loc;
         Handle(Poly_Triangulation) tri = BRep_Tool::Triangulation(face, loc);
-        if (tri.IsNull() || !tri->HasUVNodes()) continue;
+        if (tri.IsNull() || !tri->HasUVNodes()) {
+            unmeshed.patches.push_back(model.patches[patch]);
+            unmeshedPatch.push_back(patch);
+            continue;
+        }
         const int base = static_cast<int>(t.positions.size());
         faceBase[fi] = base;
         const NurbsSurface& s = model.patches[patch].surface;
@@ -1529,6 +1538,18 @@ Tessellation meshFacesSteps(const CadShape& cs, const Model& model, double relat
             t.triangles.push_back({base + a - 1, base + b - 1, base + c - 1});
             t.trianglePatch.push_back(patch);
         }
+    }
+    // A face Open CASCADE's mesher gives no triangles (trj3's faces whose closed pieces did
+    // not read, kept whole) would be a hole in the model: its patch is meshed on its own
+    // trimmed grid instead (tessellateGrid), not joined to its neighbours' nodes.
+    if (!unmeshed.patches.empty()) {
+        const Tessellation g = tessellateGrid(unmeshed, kUnmeshedSamplesPerSpan);
+        const int base = static_cast<int>(t.positions.size());
+        t.positions.insert(t.positions.end(), g.positions.begin(), g.positions.end());
+        t.parameters.insert(t.parameters.end(), g.parameters.begin(), g.parameters.end());
+        for (int vp : g.vertexPatch) t.vertexPatch.push_back(unmeshedPatch[vp]);
+        for (const auto& tri : g.triangles) t.triangles.push_back({base + tri[0], base + tri[1], base + tri[2]});
+        for (int tp : g.trianglePatch) t.trianglePatch.push_back(unmeshedPatch[tp]);
     }
     // Watertight: the faces on one edge share its mesh nodes (Open CASCADE's polygons on
     // the triangulations, in the edge's order). Each face evaluated its own surface there,
