@@ -9,7 +9,8 @@ from . import preferences
 from .blender_io import subd_in
 from .blender_io.extract import extract_surfaces
 from .blender_io.material import make_image, make_material, use_nodes
-from .blender_io.mesh_out import CHART_ATTRIBUTE, PATCH_ATTRIBUTE, UV_LAYER, build_mesh, join_sewn_corners, wound_triangles
+from .blender_io.mesh_out import (CHART_ATTRIBUTE, PATCH_ATTRIBUTE, UV_LAYER, build_mesh, join_sewn_corners,
+                                   wound_triangles)
 from .core import cad_process, figures, groups, model_store
 from .core.native import NativeUnavailable, native
 from .properties import ATLAS_OPTIONS, AtlasOptions, TessellationOptions, option_property, scene_settings
