@@ -279,6 +279,11 @@ PointFunction pointsOf(const NurbsSurface& s) {
 bool pcurveFits(const Handle(Geom2d_Curve)& pc, double f, double l, const BRepAdaptor_Curve& c3,
                 const BRepAdaptor_Surface& surf, double tol) {
     if (pc.IsNull()) return false;
+    // A pcurve whose own range does not hold the edge's is cut short where it is read (its
+    // values past the range are extrapolation): the knob written as STEP has a seam pcurve
+    // converted onto a range that misses the edge's, which left its face's loop open.
+    const double hair = 1e-9 * (1.0 + std::abs(f) + std::abs(l));
+    if (!pc->IsPeriodic() && (pc->FirstParameter() > f + hair || pc->LastParameter() < l - hair)) return false;
     // The pcurve's poles span no more than the surface's domain, closed or not (2 % slack,
     // as tidyTrims allows; where it lies is left to tidyTrims, which moves pcurves a
     // period away back): near a cone's apex, where every u is one point in 3D, the
