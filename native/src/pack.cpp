@@ -25,6 +25,15 @@ Eigen::Vector2d turn(const Eigen::Vector2d& p, int q) {
     }
 }
 
+/// The indices 0..n-1 by `key(k)`, largest first (ties keep their order).
+template <class Key>
+std::vector<int> largestFirst(int n, const Key& key) {
+    std::vector<int> order(n);
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return key(a) > key(b); });
+    return order;
+}
+
 struct Item {
     Eigen::Vector2d lo, hi;  // box after the turn
     double area = 0.0;
@@ -206,9 +215,7 @@ Mask maskOf(const ChartOutline& outline, int q, const Eigen::Vector2d& lo, doubl
     m.widest.assign(m.height, 0);
     for (int r = 0; r < m.height; ++r)
         for (const auto& sp : m.rows[r]) m.widest[r] = std::max(m.widest[r], sp.second - sp.first);
-    m.widestFirst.resize(m.height);
-    std::iota(m.widestFirst.begin(), m.widestFirst.end(), 0);
-    std::stable_sort(m.widestFirst.begin(), m.widestFirst.end(), [&](int a, int b) { return m.widest[a] > m.widest[b]; });
+    m.widestFirst = largestFirst(m.height, [&](int r) { return m.widest[r]; });
     return m;
 }
 
@@ -424,15 +431,13 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
     const int turns = options.allowRotation ? 4 : 1;
     // Two orders, the tighter kept: largest area first, and largest box first, which places
     // rings and long strips before the small charts that fit their holes and the gaps beside them.
-    std::vector<std::vector<int>> orders(2, std::vector<int>(n));
     std::vector<double> boxArea(n);
     for (int k = 0; k < n; ++k) {
         const detail::Box2 b = turnedBox(charts[k], 0);
         boxArea[k] = (b.hi - b.lo).prod();
     }
-    for (auto& order : orders) std::iota(order.begin(), order.end(), 0);
-    std::stable_sort(orders[0].begin(), orders[0].end(), [&](int a, int b) { return area[a] > area[b]; });
-    std::stable_sort(orders[1].begin(), orders[1].end(), [&](int a, int b) { return boxArea[a] > boxArea[b]; });
+    std::vector<std::vector<int>> orders = {largestFirst(n, [&](int k) { return area[k]; }),
+                                            largestFirst(n, [&](int k) { return boxArea[k]; })};
     if (orders[1] == orders[0]) orders.pop_back();
     const double side0 = std::sqrt(total / 0.65);
     RasterBest best;
@@ -499,10 +504,8 @@ PackResult packTiles(const std::vector<ChartOutline>& charts, const PackOptions&
     }
     // Largest first, and longest first: where a few long charts set the tile's side, the
     // small ones placed before them take the bottoms of every tile and leave them no room.
-    std::vector<std::vector<int>> orders(2, std::vector<int>(n));
-    for (auto& order : orders) std::iota(order.begin(), order.end(), 0);
-    std::stable_sort(orders[0].begin(), orders[0].end(), [&](int a, int b) { return charts[a].area > charts[b].area; });
-    std::stable_sort(orders[1].begin(), orders[1].end(), [&](int a, int b) { return extent[a] > extent[b]; });
+    const std::vector<std::vector<int>> orders = {largestFirst(n, [&](int k) { return charts[k].area; }),
+                                                  largestFirst(n, [&](int k) { return extent[k]; })};
     std::vector<PackedChart> placed(n);
     auto attemptIn = [&](double side, const std::vector<int>& order) {
         const double cell = side / res;
@@ -600,9 +603,7 @@ PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions
             size[k] = box0[k].hi - box0[k].lo;
             widest = std::max(widest, size[k].x());
         }
-        std::vector<int> order(n);
-        std::iota(order.begin(), order.end(), 0);
-        std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return size[a].y() > size[b].y(); });
+        const std::vector<int> order = largestFirst(n, [&](int k) { return size[k].y(); });
         // The gap is marginFraction of the final side, which depends on the gap: iterate.
         double gap = marginFraction * std::sqrt(std::max(boxArea, 1e-300)), bestSide = 1e300;
         Shelves best;
@@ -628,9 +629,7 @@ PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions
         const double side0 = std::sqrt(total / 0.6);
         const int res = std::max(64, options.resolution);
         RasterBest best;
-        std::vector<int> order(n);
-        std::iota(order.begin(), order.end(), 0);
-        std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return area[a] > area[b]; });
+        const std::vector<int> order = largestFirst(n, [&](int k) { return area[k]; });
         const int turns = options.allowRotation ? 4 : 1;
         for (double widthFactor : {0.7, 0.85, 1.0, 1.15, 1.3, 1.5, 1.8}) {
             const double cell = side0 * widthFactor / res;
@@ -752,12 +751,8 @@ StripResult packStrip(const std::vector<std::vector<ChartOutline>>& candidates, 
             narrow[k] = std::min(narrow[k], b.hi.x() - b.lo.x());
         }
     std::vector<std::vector<int>> orders;
-    for (const std::vector<double>* key : {&area, &longest, &narrow}) {
-        std::vector<int> order(n);
-        std::iota(order.begin(), order.end(), 0);
-        std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return (*key)[a] > (*key)[b]; });
-        orders.push_back(std::move(order));
-    }
+    for (const std::vector<double>* key : {&area, &longest, &narrow})
+        orders.push_back(largestFirst(n, [&](int k) { return (*key)[k]; }));
     // And the area order shuffled a little, a fixed seed: pieces of about the same size
     // change places (each swap with a later one within a window of four).
     std::uint64_t seed = 0x9e3779b97f4a7c15ull;
