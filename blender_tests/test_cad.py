@@ -12,7 +12,10 @@ import bpy
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(__file__))
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "bench"))
+import blender_uv  # noqa: E402
 import harness  # noqa: E402
+import measure  # noqa: E402
 
 args = harness.setup()
 from nurbs_atlas.blender_io.mesh_out import PARAM_ATTRIBUTE, PATCH_ATTRIBUTE, read_corners  # noqa: E402
@@ -110,35 +113,10 @@ def test_revolved_part(c):
 
 
 def _pieces(mesh):
-    """Faces of a triangle mesh joined across every edge whose UVs agree at both ends: the UV
-    islands as Blender's own operators take them (equal UVs)."""
-    nl = len(mesh.loops)
-    uv = np.empty(2 * nl, dtype=np.float32)
-    mesh.uv_layers["NURBS Atlas"].data.foreach_get("uv", uv)
-    uv = uv.reshape(-1, 2).astype(np.float64)
-    vert = np.empty(nl, dtype=np.int64)
-    mesh.loops.foreach_get("vertex_index", vert)
-    nt = nl // 3
-    a, b = np.arange(nl), (np.arange(nl) // 3) * 3 + (np.arange(nl) + 1) % 3  # corner, next corner
-    lo, hi = np.minimum(vert[a], vert[b]), np.maximum(vert[a], vert[b])
-    order = np.lexsort((hi, lo))
-    same = (lo[order][1:] == lo[order][:-1]) & (hi[order][1:] == hi[order][:-1])
-    h1, h2 = order[:-1][same], order[1:][same]
-    def uv_at(h, v):
-        return np.where((vert[a[h]] == v)[:, None], uv[a[h]], uv[b[h]])
-    agree = ((np.abs(uv_at(h1, lo[h1]) - uv_at(h2, lo[h1])).max(axis=1) <= 1e-6)
-             & (np.abs(uv_at(h1, hi[h1]) - uv_at(h2, hi[h1])).max(axis=1) <= 1e-6))
-    f1, f2 = h1[agree] // 3, h2[agree] // 3
-    label = np.arange(nt)
-    while True:  # smallest label over joined faces, with pointer jumping
-        m = np.minimum(label[f1], label[f2])
-        new = label.copy()
-        np.minimum.at(new, f1, m)
-        np.minimum.at(new, f2, m)
-        new = new[new]
-        if np.array_equal(new, label):
-            return len(np.unique(label))
-        label = new
+    """UV islands as Blender's own operators take them: faces joined across every edge whose
+    UVs agree at both ends (the benchmark's measure, to 1e-6)."""
+    _, triangles, corner_uv = blender_uv.corner_arrays(mesh)
+    return int(measure.islands(triangles, corner_uv, 1e-6).max()) + 1
 
 
 def test_charts_are_uv_islands(c):
