@@ -2,6 +2,7 @@
 // whose answers are known without running the rest of the pipeline.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -210,4 +211,53 @@ TEST_CASE("the charts are the components of the sewn seams", "[charts][stages]")
     CHECK(detail::sewnComponents(g, states) == std::vector<std::vector<int>>{{0, 1}, {2, 3}});
     states.assign(g.seams.size(), SeamState::Sewn);
     CHECK(detail::sewnComponents(g, states) == std::vector<std::vector<int>>{{0, 1, 2, 3}});
+}
+
+TEST_CASE("relaxation: a seam's summed terms are the sum of its springs' outer products", "[charts][stages]") {
+    // Σ r rᵀ over a seam's springs, r its spring's residual row on the two patches' control
+    // points (side a's row, minus side b's), against the blocks SeamTerms sums once.
+    auto check = [](const Model& m) {
+        const SeamGraph g = buildSeams(m);
+        REQUIRE(!g.seams.empty());
+        std::vector<TextureSurface> tex;
+        for (const Patch& p : m.patches) tex.push_back(scaledTexture(p, 1.0));
+        const detail::SpringRows rows = detail::springRows(g, tex);
+        const detail::SeamTerms terms(g, rows);
+        for (std::size_t k = 0; k < g.seams.size(); ++k) {
+            const Seam& sm = g.seams[k];
+            const int na = tex[sm.a].countU * tex[sm.a].countV, nb = tex[sm.b].countU * tex[sm.b].countV;
+            const int N = sm.a == sm.b ? na : na + nb;
+            Eigen::MatrixXd direct = Eigen::MatrixXd::Zero(N, N), summed = Eigen::MatrixXd::Zero(N, N);
+            for (int s : sm.springs) {
+                const Spring& sp = g.springs[s];
+                Eigen::VectorXd r = Eigen::VectorXd::Zero(N);
+                std::vector<std::pair<int, double>> row;
+                rows.appendRow(s, true, sp.a == sm.a ? 0 : na, 1.0, row);
+                rows.appendRow(s, false, sm.a == sm.b || sp.b == sm.a ? 0 : na, -1.0, row);
+                for (const auto& [i, v] : row) r[i] += v;
+                direct += r * r.transpose();
+            }
+            const detail::SeamTerms::Blocks& b = terms.of(static_cast<int>(k));
+            for (const auto& e : b.aa) summed(e.row, e.col) += e.value;
+            for (const auto& e : b.bb) summed(na + e.row, na + e.col) += e.value;
+            for (const auto& e : b.ab) {
+                summed(e.row, na + e.col) += e.value;
+                summed(na + e.col, e.row) += e.value;
+            }
+            CHECK(direct.norm() > 0.0);
+            CHECK((direct - summed).cwiseAbs().maxCoeff() <= 1e-14 * direct.cwiseAbs().maxCoeff());
+        }
+    };
+    SECTION("two patches side by side") {
+        Model m;
+        m.patches = {flatSquare(0.0, "left"), flatSquare(1.0, "right")};
+        check(m);
+    }
+    SECTION("a cylinder in two patches (two seams) and in one (a seam of a patch with itself)") {
+        check(cylinderPatches(0.5, 1.0, 2));
+        const Model one = cylinderPatches(0.5, 1.0, 1);
+        const SeamGraph g = buildSeams(one);
+        REQUIRE(std::any_of(g.seams.begin(), g.seams.end(), [](const Seam& s) { return s.a == s.b; }));
+        check(one);
+    }
 }

@@ -18,6 +18,9 @@ constexpr double kPi = 3.14159265358979323846;
 /// samples do not reach (a trimmed-away part of the domain).
 constexpr double kTie = 1e4, kSmooth = 1e-4, kDiagonal = 1e-8;
 
+/// Control points of a relaxation, one row each: the local step reads and writes them by row.
+using Points = Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor>;
+
 /// Values and first derivatives of the rational basis at (u,v): control point indices with
 /// R, ∂R/∂u and ∂R/∂v.
 void rationalBasisDerivatives(const NurbsSurfaceT<2>& s, double u, double v, std::vector<int>& index,
@@ -119,25 +122,25 @@ RigidEnergy rigidEnergy(const Patch& patch, const NurbsSurfaceT<2>& texture, int
             const Eigen::Matrix2d Gi = G.inverse();
             rationalBasisDerivatives(texture, u, v, index, ru, rv);
             RigidSample smp;
-            smp.index = index;
+            smp.first = static_cast<int>(E.index.size());
+            smp.count = static_cast<int>(index.size());
             smp.weight = dA * cellArea;
-            for (std::size_t k = 0; k < index.size(); ++k) {
-                smp.c0.push_back(ru[k] * Gi(0, 0) + rv[k] * Gi(1, 0));
-                smp.c1.push_back(ru[k] * Gi(0, 1) + rv[k] * Gi(1, 1));
-            }
             Eigen::Matrix2d M = Eigen::Matrix2d::Zero();
             for (std::size_t k = 0; k < index.size(); ++k) {
+                const Eigen::Vector2d c(ru[k] * Gi(0, 0) + rv[k] * Gi(1, 0), ru[k] * Gi(0, 1) + rv[k] * Gi(1, 1));
+                E.index.push_back(index[k]);
+                E.coeff.push_back(c);
                 const Eigen::Vector2d x = texture.points[index[k]];
-                M.col(0) += smp.c0[k] * x;
-                M.col(1) += smp.c1[k] * x;
+                M.col(0) += c.x() * x;
+                M.col(1) += c.y() * x;
             }
             smp.ownAngle = nearestRotation(M, orientation);
+            const Eigen::Vector2d* c = E.coeff.data() + smp.first;
             for (std::size_t a = 0; a < index.size(); ++a)
                 for (std::size_t b = 0; b < index.size(); ++b)
-                    trip.emplace_back(index[a], index[b],
-                                      smp.weight * (smp.c0[a] * smp.c0[b] + smp.c1[a] * smp.c1[b]));
+                    trip.emplace_back(index[a], index[b], smp.weight * c[a].dot(c[b]));
             E.area += smp.weight;
-            E.samples.push_back(std::move(smp));
+            E.samples.push_back(smp);
         }
     E.A.resize(E.count, E.count);
     E.A.setFromTriplets(trip.begin(), trip.end());
@@ -214,9 +217,68 @@ Eigen::SparseMatrix<double> patchBlocks(const std::vector<int>& group, const std
 
 }  // namespace
 
-bool relaxChart(const SeamGraph& g, const SpringRows& rows, const std::vector<int>& group, const std::vector<int>& springs,
-                const std::vector<RigidEnergy>& energy, const std::vector<int>& orientation,
-                const RotationBound& bound, const RelaxOptions& opt, std::vector<NurbsSurfaceT<2>>& textures) {
+SeamTerms::SeamTerms(const SeamGraph& g, const SpringRows& rows)
+    : g_(g), rows_(rows), blocks_(g.seams.size()), once_(std::make_unique<std::once_flag[]>(g.seams.size())) {}
+
+const SeamTerms::Blocks& SeamTerms::of(int k) const {
+    std::call_once(once_[k], [&]() {
+        const Seam& sm = g_.seams[k];
+        const bool self = sm.a == sm.b;
+        // Each spring's rows on its seam's sides a and b (a self seam: one row, rA − rB).
+        std::vector<std::vector<std::pair<int, double>>> ra(sm.springs.size()), rb(sm.springs.size());
+        for (std::size_t i = 0; i < sm.springs.size(); ++i) {
+            const int s = sm.springs[i];
+            const bool aFirst = g_.springs[s].a == sm.a;
+            rows_.appendRow(s, aFirst, 0, 1.0, ra[i]);
+            rows_.appendRow(s, !aFirst, 0, self ? -1.0 : 1.0, self ? ra[i] : rb[i]);
+        }
+        // The points the rows reach, numbered locally, and the sums dense on them.
+        auto reached = [](const std::vector<std::vector<std::pair<int, double>>>& r) {
+            std::vector<int> at;
+            for (const auto& row : r)
+                for (const auto& e : row) at.push_back(e.first);
+            std::sort(at.begin(), at.end());
+            at.erase(std::unique(at.begin(), at.end()), at.end());
+            return at;
+        };
+        const std::vector<int> atA = reached(ra), atB = reached(rb);
+        const std::size_t na = atA.size(), nb = atB.size();
+        auto local = [](const std::vector<int>& at, int i) {
+            return static_cast<std::size_t>(std::lower_bound(at.begin(), at.end(), i) - at.begin());
+        };
+        std::vector<double> aa(na * na, 0.0), bb(nb * nb, 0.0), ab(na * nb, 0.0);  // column-major
+        std::vector<std::pair<std::size_t, double>> la, lb;
+        for (std::size_t i = 0; i < sm.springs.size(); ++i) {
+            la.clear();
+            lb.clear();
+            for (const auto& [j, v] : ra[i]) la.emplace_back(local(atA, j), v);
+            for (const auto& [j, v] : rb[i]) lb.emplace_back(local(atB, j), v);
+            for (const auto& [c, u] : la)
+                for (const auto& [r, v] : la) aa[c * na + r] += u * v;
+            for (const auto& [c, u] : lb) {
+                for (const auto& [r, v] : lb) bb[c * nb + r] += u * v;
+                for (const auto& [r, v] : la) ab[c * na + r] -= v * u;
+            }
+        }
+        auto emit = [](const std::vector<double>& d, const std::vector<int>& rowsAt, const std::vector<int>& colsAt,
+                       std::vector<Entry>& to) {
+            const std::size_t nr = rowsAt.size();
+            for (std::size_t c = 0; c < colsAt.size(); ++c)
+                for (std::size_t r = 0; r < nr; ++r)
+                    if (d[c * nr + r] != 0.0) to.push_back({rowsAt[r], colsAt[c], d[c * nr + r]});
+        };
+        Blocks& b = blocks_[k];
+        emit(aa, atA, atA, b.aa);
+        emit(bb, atB, atB, b.bb);
+        emit(ab, atA, atB, b.ab);
+    });
+    return blocks_[k];
+}
+
+bool relaxChart(const SeamGraph& g, const SpringRows& rows, const SeamTerms& terms, const std::vector<int>& group,
+                const std::vector<int>& springs, const std::vector<RigidEnergy>& energy,
+                const std::vector<int>& orientation, const RotationBound& bound, const RelaxOptions& opt,
+                std::vector<NurbsSurfaceT<2>>& textures) {
     std::vector<int> offset(textures.size(), -1);
     int N = 0;
     for (int p : group) {
@@ -232,61 +294,70 @@ bool relaxChart(const SeamGraph& g, const SpringRows& rows, const std::vector<in
     if (!(area > 0.0)) return false;
     const double meanDiag = std::max(trace / N, 1e-300);
     // Springs: κ |T_a(uvA) − T_b(uvB)|², κ per spring in units of the energy's diagonal. An
-    // end on a patch outside the group is a fixed point. The springs' rows B (one per spring,
-    // on its moving ends) enter as κ BᵀB by a sparse product: a spring's 2 × 16 basis values
-    // would otherwise be 1,024 triplets to sort, per spring and per trial.
-    std::vector<std::pair<int, double>> ra;
-    std::vector<Eigen::Triplet<double>> brows;
-    std::vector<std::pair<int, Eigen::Vector2d>> springRhs;
+    // end on a patch outside the group is a fixed point: its seam's block on the moving side
+    // enters the matrix, and the fixed end's position the right-hand side.
     const double w = opt.seamStiffness * meanDiag;
-    int nb = 0;
+    std::vector<std::pair<int, double>> ra;
+    std::vector<std::pair<int, Eigen::Vector2d>> springRhs;
+    std::vector<int> seams;
     for (int s : springs) {
         const Spring& sp = g.springs[s];
+        seams.push_back(sp.seam);
         const bool movesA = offset[sp.a] >= 0, movesB = offset[sp.b] >= 0;
-        if (!movesA && !movesB) continue;
-        Eigen::Vector2d fixed = Eigen::Vector2d::Zero();  // the residual's constant part
+        if (movesA == movesB) continue;
         ra.clear();
-        if (movesA) rows.appendRow(s, true, offset[sp.a], 1.0, ra);
-        else fixed += rows.at(textures[sp.a], s, true);
-        if (movesB) rows.appendRow(s, false, offset[sp.b], -1.0, ra);
-        else fixed -= rows.at(textures[sp.b], s, false);
-        for (const auto& [c, v] : ra) {
-            brows.emplace_back(nb, c, v);
-            if (!(movesA && movesB)) springRhs.emplace_back(c, -w * v * fixed);
-        }
-        ++nb;
+        const Eigen::Vector2d fixed = movesA ? Eigen::Vector2d(rows.at(textures[sp.b], s, false))
+                                             : Eigen::Vector2d(rows.at(textures[sp.a], s, true));
+        rows.appendRow(s, movesA, movesA ? offset[sp.a] : offset[sp.b], 1.0, ra);
+        for (const auto& [c, v] : ra) springRhs.emplace_back(c, w * v * fixed);
     }
-    Eigen::SparseMatrix<double> Bs(nb, N);
-    Bs.setFromTriplets(brows.begin(), brows.end());
-    const Eigen::SparseMatrix<double> A =
-        patchBlocks(group, offset, N, energy, meanDiag) + w * Eigen::SparseMatrix<double>(Bs.transpose() * Bs);
+    std::sort(seams.begin(), seams.end());
+    seams.erase(std::unique(seams.begin(), seams.end()), seams.end());
+    std::vector<Eigen::Triplet<double>> trip;
+    for (int k : seams) {
+        const Seam& sm = g.seams[k];
+        const SeamTerms::Blocks& blocks = terms.of(k);
+        const int oa = offset[sm.a], ob = offset[sm.b];
+        if (oa >= 0)
+            for (const auto& e : blocks.aa) trip.emplace_back(oa + e.row, oa + e.col, e.value);
+        if (sm.a == sm.b) continue;
+        if (ob >= 0)
+            for (const auto& e : blocks.bb) trip.emplace_back(ob + e.row, ob + e.col, e.value);
+        if (oa >= 0 && ob >= 0)
+            for (const auto& e : blocks.ab) {
+                trip.emplace_back(oa + e.row, ob + e.col, e.value);
+                trip.emplace_back(ob + e.col, oa + e.row, e.value);
+            }
+    }
+    Eigen::SparseMatrix<double> sewn(N, N);
+    sewn.setFromTriplets(trip.begin(), trip.end());
+    const Eigen::SparseMatrix<double> A = patchBlocks(group, offset, N, energy, meanDiag) + w * sewn;
     Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(A);
     if (ldlt.info() != Eigen::Success) return false;
 
     // The right-hand side's constant part: the smoothness and diagonal terms hold the
     // displacement, so they pull towards where the points are; the fixed spring ends.
-    Eigen::MatrixXd P0(N, 2);
+    Points P0(N, 2);
     for (int p : group)
         for (int k = 0; k < energy[p].count; ++k) P0.row(offset[p] + k) = textures[p].points[k].transpose();
-    Eigen::MatrixXd regRhs(N, 2);
+    Points regRhs(N, 2);
     for (int p : group) {
         const RigidEnergy& E = energy[p];
         const auto block = P0.middleRows(offset[p], E.count);
         regRhs.middleRows(offset[p], E.count) = meanDiag * (kSmooth * (E.smooth * block) + kDiagonal * block);
     }
     for (const auto& [i, x] : springRhs) regRhs.row(i) += x.transpose();
-    Eigen::MatrixXd P = P0;
+    Points P = P0;
     for (int it = 0; it < opt.iterations; ++it) {
-        Eigen::MatrixXd B = regRhs;
+        Points B = regRhs;
         for (int p : group) {
             const int o = offset[p];
-            for (const RigidSample& smp : energy[p].samples) {
+            const RigidEnergy& E = energy[p];
+            for (const RigidSample& smp : E.samples) {
+                const int* index = E.index.data() + smp.first;
+                const Eigen::Vector2d* c = E.coeff.data() + smp.first;
                 Eigen::Matrix2d M = Eigen::Matrix2d::Zero();
-                for (std::size_t k = 0; k < smp.index.size(); ++k) {
-                    const Eigen::Vector2d x = P.row(o + smp.index[k]).transpose();
-                    M.col(0) += smp.c0[k] * x;
-                    M.col(1) += smp.c1[k] * x;
-                }
+                for (int k = 0; k < smp.count; ++k) M.noalias() += P.row(o + index[k]).transpose() * c[k].transpose();
                 Eigen::Matrix2d Q;
                 if (bound.alpha[p] < kPi) {
                     // The patch's turn from its own flattening here, within the alignment's bound.
@@ -297,8 +368,8 @@ bool relaxChart(const SeamGraph& g, const SpringRows& rows, const std::vector<in
                 } else {
                     Q = nearestRotationMatrix(M, orientation[p]);
                 }
-                for (std::size_t k = 0; k < smp.index.size(); ++k)
-                    B.row(o + smp.index[k]) += smp.weight * (smp.c0[k] * Q.col(0) + smp.c1[k] * Q.col(1)).transpose();
+                const Eigen::Matrix2d WQ = smp.weight * Q;
+                for (int k = 0; k < smp.count; ++k) B.row(o + index[k]).noalias() += (WQ * c[k]).transpose();
             }
         }
         P = ldlt.solve(B);

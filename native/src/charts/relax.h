@@ -13,6 +13,8 @@
 // across the sewn seams instead of piling up next to them, and the gaps the rigid
 // placement leaves are closed up to 1/κ of what the patches would have to stretch.
 #include <array>
+#include <memory>
+#include <mutex>
 #include <utility>
 #include <vector>
 
@@ -24,10 +26,10 @@
 namespace nurbs_atlas::detail {
 
 /// One quadrature point of a patch's energy: the two columns of D = [∂R/∂u ∂R/∂v] G⁻¹ on
-/// the control points `index`, and its surface area.
+/// its control points (RigidEnergy::index and ::coeff from `first`, `count` of them), and its
+/// surface area.
 struct RigidSample {
-    std::vector<int> index;
-    std::vector<double> c0, c1;
+    int first = 0, count = 0;
     double weight = 0.0;
     double ownAngle = 0.0;  ///< angle of the rotation nearest to the energy's own texture here
 };
@@ -36,6 +38,8 @@ struct RigidSample {
 struct RigidEnergy {
     int count = 0;                    ///< control points of the texture
     std::vector<RigidSample> samples;
+    std::vector<int> index;               ///< the samples' control points, one run per sample
+    std::vector<Eigen::Vector2d> coeff;   ///< with D's two columns there
     Eigen::SparseMatrix<double> A;    ///< Σ w D Dᵀ (count × count)
     Eigen::SparseMatrix<double> tie;     ///< TᵀT of the rows T that keep a pole one point
     Eigen::SparseMatrix<double> smooth;  ///< DᵀD of the smoothness rows D (differenceMatrix)
@@ -75,6 +79,33 @@ struct SpringRows {
 /// The rows of every spring of `g` in `textures` (one per patch).
 SpringRows springRows(const SeamGraph& g, const std::vector<NurbsSurfaceT<2>>& textures);
 
+/// Per seam, its springs' part of a relaxation's matrix without κ: Σ r rᵀ over the springs'
+/// rows r, in blocks on the control points of its two patches. Summed over the seam once,
+/// a trial adds a few hundred entries per seam instead of each spring's (order²)² products
+/// (a spring inside a trimmed face's domain has a full row of order² entries). Each seam's
+/// blocks are made the first time a relaxation needs them, once, whichever thread asks.
+class SeamTerms {
+public:
+    struct Entry {
+        int row, col;
+        double value;
+    };
+    /// Patches a < b of the seam: aa on a's points, bb on b's, ab with rows on a and columns
+    /// on b (ba is its transpose). A self seam has only aa, of its rows rA − rB.
+    struct Blocks {
+        std::vector<Entry> aa, ab, bb;
+    };
+
+    SeamTerms(const SeamGraph& g, const SpringRows& rows);
+    const Blocks& of(int seam) const;
+
+private:
+    const SeamGraph& g_;
+    const SpringRows& rows_;
+    mutable std::vector<Blocks> blocks_;
+    mutable std::unique_ptr<std::once_flag[]> once_;
+};
+
 /// Per patch, the rotation the alignment allows (§5.2): the local rotations of the chart
 /// turn each patch's own texture by θ0 ± α at most (α ≥ π: free).
 struct RotationBound {
@@ -91,7 +122,9 @@ struct RelaxOptions {
 /// `springs` of `g`; a spring's end on a patch outside the group is held where it is.
 /// `orientation` per patch: +1 where the texture keeps the surface's orientation, −1 where
 /// it mirrors it. Returns false (textures unchanged) when the system cannot be solved.
-bool relaxChart(const SeamGraph& g, const SpringRows& rows, const std::vector<int>& group, const std::vector<int>& springs,
+/// `terms` are `rows`' SeamTerms; `springs` hold every spring of each seam they touch.
+bool relaxChart(const SeamGraph& g, const SpringRows& rows, const SeamTerms& terms, const std::vector<int>& group,
+                const std::vector<int>& springs,
                 const std::vector<RigidEnergy>& energy, const std::vector<int>& orientation,
                 const RotationBound& bound, const RelaxOptions& opt, std::vector<NurbsSurfaceT<2>>& textures);
 

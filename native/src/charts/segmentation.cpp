@@ -87,7 +87,7 @@ class Grower {
 public:
     Grower(const ChartInputs& in, const AdjustContext& actx, RigidPlacement& S, ChartChecks& checks, ChartResult& out)
         : in_(in), g_(in.g), actx_(actx), S_(S), checks_(checks), out_(out), n_(static_cast<int>(in.model.patches.size())),
-          bound_{S.theta0, S.alpha} {
+          bound_{S.theta0, S.alpha}, terms_(in.g, S.rows) {
         grown.resize(n_);
         energy_.resize(n_);
         orientation_.resize(n_);
@@ -251,7 +251,7 @@ private:
                 if (!inWindow[p]) t.deps.emplace_back(p, patchVersion_[p]);
         std::sort(t.deps.begin(), t.deps.end());
         t.deps.erase(std::unique(t.deps.begin(), t.deps.end()), t.deps.end());
-        relaxChart(g_, S_.rows, window, springs, energy_, orientation_, bound_, RelaxOptions{}, grown);
+        relaxChart(g_, S_.rows, terms_, window, springs, energy_, orientation_, bound_, RelaxOptions{}, grown);
         // The tolerance is tested first on the relaxed window: closing its last gaps moves the
         // control points by about those gaps and does not bring back a window that missed it,
         // so a trial that fails here costs no adjustment. What passes is closed and tested
@@ -398,6 +398,7 @@ private:
     ChartResult& out_;
     const int n_;
     const RotationBound bound_;
+    const SeamTerms terms_;  ///< per seam, its springs' part of a relaxation
     std::vector<RigidEnergy> energy_;  ///< per patch, independent of where it lies
     std::vector<int> orientation_;     ///< per patch, as placed
     std::vector<int> compOf_;          ///< per patch: its chart, labelled by its lowest patch
