@@ -18,7 +18,10 @@ import harness  # noqa: E402
 
 CASES = ["nan", "inf", "weight_zero", "weight_negative", "all_invalid", "point", "line", "scale_tiny",
          "scale_huge", "duplicate", "cad_rejected", "empty_mesh", "mesh_nan", "trim_open", "trim_self_intersecting",
-         "trim_crossing_hole", "patches_10000"]
+         "trim_crossing_hole", "patches_many"]
+# Patches in the many-objects case: 2,500 keeps the test to seconds; the benchmark runs
+# 10,000 through the same pipeline (sheet:10000). NURBS_ATLAS_MANY_PATCHES sets another count.
+MANY = int(os.environ.get("NURBS_ATLAS_MANY_PATCHES", "2500"))
 
 
 def _case_arg():
@@ -216,23 +219,23 @@ def run_case(c, name):
             hole = [at(0.5, 0.3), at(0.5, 0.7), at(0.8, 0.7), at(0.8, 0.3), at(0.5, 0.3)]  # clockwise
             p["trims"] = [{"outer": True, "curves": [_polyline(outer)]}, {"outer": False, "curves": [_polyline(hole)]}]
         _cad_knob_with_trims(crossing_hole)
-    elif name == "patches_10000":
+    elif name == "patches_many":
         import resource
         import time
 
         t0 = time.perf_counter()
-        _sheet_objects(10000)
+        _sheet_objects(MANY)
         t1 = time.perf_counter()
         before = _counts()
         result = bpy.ops.nurbs_atlas.generate(texture_size=2048, resolution=2)
         t2 = time.perf_counter()
         peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-        c.check(result == {'FINISHED'}, f"10,000 patches: an atlas ({result})")
+        c.check(result == {'FINISHED'}, f"{MANY} patches: an atlas ({result})")
         atlas = bpy.context.view_layer.objects.active
         chk = harness.atlas_uv_check(atlas)
-        c.check(chk["overlaps_between_charts"] == 0 and chk["flipped"] == 0, f"10,000 patches: a valid atlas: {chk}")
-        c.check(len(bpy.data.objects) == before[0] + 1, "10,000 patches: one atlas object added")
-        print(f"{name}: atlas written: 10,000 objects built in {t1 - t0:.1f} s, generate {t2 - t1:.1f} s, "
+        c.check(chk["overlaps_between_charts"] == 0 and chk["flipped"] == 0, f"{MANY} patches: a valid atlas: {chk}")
+        c.check(len(bpy.data.objects) == before[0] + 1, f"{MANY} patches: one atlas object added")
+        print(f"{name}: atlas written: {MANY} objects built in {t1 - t0:.1f} s, generate {t2 - t1:.1f} s, "
               f"Blender's peak memory {peak:.0f} MB, {chk}")
         return
     _run_generate(c, name)

@@ -19,7 +19,7 @@ cd "$root/build-san"
 # release build only: the threshold sweeps (several atlases per model), the teapot's 32 patches
 # through both flattening solvers, and the shared CAD models read face by face and the large ones as
 # atlases, refined meshes and patterns (the embedded parts and the small shared files cover the
-# same code here). Slowed down by the
-# sanitizers they cost minutes each.
+# same code here), and the small shared models' atlases and meshes (trj3 among them: its faces
+# meshed on their own grid too). Slowed down by the sanitizers they cost minutes each.
 /usr/bin/ctest -j "$(nproc)" --output-on-failure --no-tests=error \
-      -E "shared CAD models: every face reads|threshold decides the charts|chart count never rises with the threshold|no fold-over at any threshold|fold-free Newton reaches the fold-free paper solver|a shared CAD model as a sewing pattern|large shared CAD models|cornetta:" "$@"
+      -E "shared CAD models: every face reads|threshold decides the charts|chart count never rises with the threshold|no fold-over at any threshold|fold-free Newton reaches the fold-free paper solver|a shared CAD model as a sewing pattern|large shared CAD models|small shared CAD models|faces Open CASCADE's mesher leaves without triangles|cornetta:" "$@"
