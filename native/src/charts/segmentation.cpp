@@ -254,8 +254,9 @@ private:
         relaxChart(g_, S_.rows, terms_, window, springs, energy_, orientation_, bound_, RelaxOptions{}, grown);
         // The tolerance is tested first on the relaxed window: closing its last gaps moves the
         // control points by about those gaps and does not bring back a window that missed it,
-        // so a trial that fails here costs no adjustment. What passes is closed and tested
-        // again, fold-overs at the quadrature's nodes too.
+        // so a trial that fails here costs no adjustment. What passes is closed, tested for
+        // overlaps (where most trials that get this far fail) and then again for the
+        // tolerance, fold-overs at the quadrature's nodes too (the costlier test).
         auto test = [&](bool exact) {
             const std::vector<char> bad = checks_.broken(grown, {window}, &sc.need, exact);
             t.ok = std::none_of(window.begin(), window.end(), [&](int p) { return bad[p] != 0; });
@@ -263,15 +264,13 @@ private:
             for (int p : window) t.least = std::max(t.least, sc.need[p]);
         };
         test(false);
-        if (t.ok) {
-            adjustTextures(actx_, S_.active, grown, {window}, kTrialTolerance, kTrialRounds, grown);
-            test(true);
-        }
+        if (t.ok) adjustTextures(actx_, S_.active, grown, {window}, kTrialTolerance, kTrialRounds, grown);
         if (t.ok && in_.opt.removeOverlaps) {
             t.overlaps = overlapsNear(t.grp, inWindow, Y, X != Y, failed_[t.k]);
             t.ok = t.overlaps.empty();
             if (!t.ok) t.least = std::numeric_limits<double>::infinity();
         }
+        if (t.ok) test(true);
         for (int p : window) inWindow[p] = 0;
     }
 
