@@ -567,75 +567,130 @@ double addBarrier(const Network& net, int k, int corner, const std::vector<Eigen
 /// With the barrier the solver sees a collapsing cell coming and slides along
 /// instead of stopping against it; a step can never flip a guarded triangle, whose
 /// barrier is infinite there. The energy reported is the springs' alone.
-void solveNewton(const std::vector<Spring>& springs, Network& net, std::vector<Eigen::Vector2d>& t,
-                 const FlattenOptions& opt, FlattenResult& r, double orientation) {
-    const int n = net.n;
-    if (n == 0) {
-        r.converged = true;
-        return;
+class NewtonSolver {
+public:
+    NewtonSolver(const std::vector<Spring>& springs, Network& net, std::vector<Eigen::Vector2d>& t,
+                 const FlattenOptions& opt, double orientation)
+        : springs_(springs), net_(net), t_(t), opt_(opt), orientation_(orientation), n_(net.n), index_(net.index),
+          guarded_(opt.preventFoldovers ? guardedCorners(net.cells, t, orientation) : std::vector<std::pair<int, int>>{}),
+          projected_(net.H.nonZeros()), negative_(net.H.nonZeros()), g_(2 * n_), step_(2 * n_), curvature_(2 * n_),
+          trial_(t.size()) {
+        // Per spring: the slots of its a-a block (00, 01, 11), b-b block, and a-b block
+        // (00, 01, 10, 11). A spring's 2×2 blocks are symmetric, so which of (a, b) and
+        // (b, a) is stored does not matter.
+        slots_.resize(springs.size());
+        for (std::size_t k = 0; k < springs.size(); ++k) {
+            const int ia = 2 * index_[springs[k].a], ib = 2 * index_[springs[k].b];
+            Slots& q = slots_[k];
+            q.aa[0] = net.slot(ia, ia), q.aa[1] = net.slot(ia, ia + 1), q.aa[2] = net.slot(ia + 1, ia + 1);
+            q.bb[0] = net.slot(ib, ib), q.bb[1] = net.slot(ib, ib + 1), q.bb[2] = net.slot(ib + 1, ib + 1);
+            for (int x = 0; x < 2; ++x)
+                for (int y = 0; y < 2; ++y) q.ab[2 * x + y] = net.slot(ia + x, ib + y);
+        }
+        E_ = energy(t);
+        floorE_ = 1e-26 * static_cast<double>(springs.size());
+        for (const Spring& s : springs) meanRest_ += s.rest / static_cast<double>(springs.size());
     }
-    const std::vector<int>& index = net.index;
-    const int maxIt = opt.maxIterations > 0 ? opt.maxIterations : 100;
-    // (cell, corner) under the barrier
-    const std::vector<std::pair<int, int>> guarded =
-        opt.preventFoldovers ? guardedCorners(net.cells, t, orientation) : std::vector<std::pair<int, int>>{};
-    auto energy = [&](const std::vector<Eigen::Vector2d>& x) {
-        double e = energyOf(springs, x);
-        for (const auto& [k, c] : guarded) e += barrierOf(cornerArea(net.cells[k], c, x, orientation)).x();
-        return e;
-    };
-    // Per spring: the slots of its a-a block (00, 01, 11), b-b block, and a-b block
-    // (00, 01, 10, 11). A spring's 2×2 blocks are symmetric, so which of (a, b) and
-    // (b, a) is stored does not matter.
+
+    void run(FlattenResult& r) {
+        const int maxIt = opt_.maxIterations > 0 ? opt_.maxIterations : 100;
+        int waitFull = 0, backoff = 1;
+        bool chord = false;  // the LDLᵀ holds the true Hessian's factorisation from the last, full step
+        for (int it = 0; it < maxIt; ++it) {
+            if (E_ <= floorE_) {
+                r.converged = true;
+                break;
+            }
+            const double diagSum = assemble();
+            const double Ebefore = E_;
+            if (chord) {
+                const Chord c = chordStep();
+                if (c == Chord::Converged) {
+                    r.converged = true;
+                    break;
+                }
+                if (c == Chord::Taken) {
+                    r.iterations = it + 1;
+                    if (Ebefore - E_ <= opt_.tolerance * E_) {
+                        r.converged = true;
+                        break;
+                    }
+                    continue;
+                }
+                chord = false;
+            }
+            bool full = false, haveCurvature = false, fullStep = false;
+            const bool tryFull = it > 0 && waitFull == 0;
+            if (waitFull > 0) --waitFull;
+            if (tryFull) factorTrue(diagSum, full, haveCurvature);
+            bool accepted = projectedStep(full, diagSum, fullStep);
+            bool curvatureWon = false;
+            if (haveCurvature && curvatureStep(Ebefore)) {
+                curvatureWon = accepted = true;
+                fullStep = false;
+            }
+            if (tryFull) {
+                if (full || curvatureWon) {
+                    backoff = 1;
+                } else {
+                    waitFull = backoff;
+                    backoff = std::min(2 * backoff, kMaxBackoff);
+                }
+            }
+            if (!accepted) {
+                r.converged = true;  // no descent direction left: a stationary point to working precision
+                break;
+            }
+            r.iterations = it + 1;
+            lambdaScale_ = std::max(lambdaScale_ * 0.1, 1e-12);
+            if (Ebefore - E_ <= opt_.tolerance * E_) {
+                r.converged = true;
+                break;
+            }
+            chord = fullStep && Ebefore - E_ <= kChordDecrease * E_;
+        }
+        r.energy = energyOf(springs_, t_);
+    }
+
+private:
     struct Slots {
         int aa[3], bb[3], ab[4];
     };
-    std::vector<Slots> slots(springs.size());
-    for (std::size_t k = 0; k < springs.size(); ++k) {
-        const int ia = 2 * index[springs[k].a], ib = 2 * index[springs[k].b];
-        Slots& q = slots[k];
-        q.aa[0] = net.slot(ia, ia), q.aa[1] = net.slot(ia, ia + 1), q.aa[2] = net.slot(ia + 1, ia + 1);
-        q.bb[0] = net.slot(ib, ib), q.bb[1] = net.slot(ib, ib + 1), q.bb[2] = net.slot(ib + 1, ib + 1);
-        for (int x = 0; x < 2; ++x)
-            for (int y = 0; y < 2; ++y) q.ab[2 * x + y] = net.slot(ia + x, ib + y);
+    enum class Chord { Converged, Taken, Refused };
+
+    /// The springs' energy and the barrier's.
+    double energy(const std::vector<Eigen::Vector2d>& x) const {
+        double e = energyOf(springs_, x);
+        for (const auto& [k, c] : guarded_) e += barrierOf(cornerArea(net_.cells[k], c, x, orientation_)).x();
+        return e;
     }
-    Eigen::SparseMatrix<double>& H = net.H;
-    Ldlt& ldlt = net.ldlt;
-    std::vector<double> projected(H.nonZeros()), negative(H.nonZeros());
-    Eigen::VectorXd g(2 * n), step(2 * n), curvature(2 * n);
-    double E = energy(t);
-    double lambdaScale = 1e-9;
-    const double floorE = 1e-26 * static_cast<double>(springs.size());
-    double meanRest = 0.0;
-    for (const Spring& s : springs) meanRest += s.rest / static_cast<double>(springs.size());
-    std::vector<Eigen::Vector2d> trial(t.size()), before;
-    auto moved = [&](const std::vector<Eigen::Vector2d>& from, const Eigen::VectorXd& dir, double alpha) {
-        for (std::size_t v = 0; v < t.size(); ++v)
-            trial[v] = index[v] >= 0 ? Eigen::Vector2d(from[v] + alpha * dir.segment<2>(2 * index[v])) : from[v];
-        return energy(trial);
-    };
-    int waitFull = 0, backoff = 1;
-    bool chord = false;  // ldlt holds the true Hessian's factorisation from the last, full step
-    for (int it = 0; it < maxIt; ++it) {
-        if (E <= floorE) {
-            r.converged = true;
-            break;
-        }
-        std::fill(projected.begin(), projected.end(), 0.0);
-        std::fill(negative.begin(), negative.end(), 0.0);
-        g.setZero();
+
+    /// The energy at `from` moved by alpha × dir, which is left in trial_.
+    double moved(const std::vector<Eigen::Vector2d>& from, const Eigen::VectorXd& dir, double alpha) {
+        for (std::size_t v = 0; v < t_.size(); ++v)
+            trial_[v] = index_[v] >= 0 ? Eigen::Vector2d(from[v] + alpha * dir.segment<2>(2 * index_[v])) : from[v];
+        return energy(trial_);
+    }
+
+    /// The gradient g_ and the Hessian's parts at t_: projected_ (positive semi-definite)
+    /// and negative_ (the curvature across compressed springs, the barrier's indefinite
+    /// part), in the slots of H. Returns the sum of the projected diagonal.
+    double assemble() {
+        std::fill(projected_.begin(), projected_.end(), 0.0);
+        std::fill(negative_.begin(), negative_.end(), 0.0);
+        g_.setZero();
         double diagSum = 0.0;
-        for (std::size_t k = 0; k < springs.size(); ++k) {
-            const Spring& s = springs[k];
-            const Eigen::Vector2d d = t[s.a] - t[s.b];
+        for (std::size_t k = 0; k < springs_.size(); ++k) {
+            const Spring& s = springs_[k];
+            const Eigen::Vector2d d = t_[s.a] - t_[s.b];
             const double len = d.norm();
             const double res = len / s.rest - 1.0;
             Eigen::Matrix2d B, across = Eigen::Matrix2d::Zero();
             if (len > 1e-14 * s.rest) {
                 const Eigen::Vector2d dh = d / len;
                 const Eigen::Vector2d grad = 2.0 * res * dh / s.rest;
-                g.segment<2>(2 * index[s.a]) += grad;
-                g.segment<2>(2 * index[s.b]) -= grad;
+                g_.segment<2>(2 * index_[s.a]) += grad;
+                g_.segment<2>(2 * index_[s.b]) -= grad;
                 const Eigen::Matrix2d P = dh * dh.transpose();
                 B = 2.0 / (s.rest * s.rest) * P;
                 across = 2.0 * res / (s.rest * len) * (Eigen::Matrix2d::Identity() - P);
@@ -644,7 +699,7 @@ void solveNewton(const std::vector<Spring>& springs, Network& net, std::vector<E
                 B = 2.0 / (s.rest * s.rest) * Eigen::Matrix2d::Identity();
             }
             diagSum += 2.0 * B.trace();
-            const Slots& q = slots[k];
+            const Slots& q = slots_[k];
             auto add = [&q](std::vector<double>& to, const Eigen::Matrix2d& M) {
                 const double distinct[3] = {M(0, 0), M(0, 1), M(1, 1)};
                 for (int e = 0; e < 3; ++e) {
@@ -654,141 +709,144 @@ void solveNewton(const std::vector<Spring>& springs, Network& net, std::vector<E
                 for (int x = 0; x < 2; ++x)
                     for (int y = 0; y < 2; ++y) to[q.ab[2 * x + y]] -= M(x, y);
             };
-            add(projected, B);
-            if (res < 0.0) add(negative, across);
+            add(projected_, B);
+            if (res < 0.0) add(negative_, across);
         }
-        for (const auto& [k, corner] : guarded)
-            diagSum += addBarrier(net, k, corner, t, orientation, g, projected, negative);
-        const double Ebefore = E;
-        if (chord) {
-            // Close to a minimum the last factorisation of the true Hessian still serves:
-            // a full step with it (simplified Newton) costs a solve, not a factorisation.
-            // On the teapot it is mostly the last step, which only confirms convergence.
-            step = -ldlt.solve(g);
-            const double slope = g.dot(step);
-            if (slope <= 0.0 && -0.5 * slope <= opt.tolerance * E) {
-                // Its predicted gain (half the Newton decrement) is below the tolerance:
-                // converged, where the energy's rounding would make any line search fail.
-                r.converged = true;
-                break;
-            }
-            const double Et = slope < 0.0 ? moved(t, step, 1.0) : INFINITY;
-            if (Et <= E + 1e-4 * slope) {
-                t.swap(trial);
-                E = Et;
-                r.iterations = it + 1;
-                if (Ebefore - E <= opt.tolerance * E) {
-                    r.converged = true;
-                    break;
-                }
-                continue;
-            }
-            chord = false;
+        for (const auto& [k, corner] : guarded_)
+            diagSum += addBarrier(net_, k, corner, t_, orientation_, g_, projected_, negative_);
+        return diagSum;
+    }
+
+    /// Close to a minimum the last factorisation of the true Hessian still serves: a full
+    /// step with it (simplified Newton) costs a solve, not a factorisation. On the teapot it
+    /// is mostly the last step, which only confirms convergence.
+    Chord chordStep() {
+        step_ = -net_.ldlt.solve(g_);
+        const double slope = g_.dot(step_);
+        if (slope <= 0.0 && -0.5 * slope <= opt_.tolerance * E_) {
+            // Its predicted gain (half the Newton decrement) is below the tolerance:
+            // converged, where the energy's rounding would make any line search fail.
+            return Chord::Converged;
         }
-        bool accepted = false, full = false, haveCurvature = false, fullStep = false;
-        const bool tryFull = it > 0 && waitFull == 0;
-        if (waitFull > 0) --waitFull;
-        if (tryFull) {
-            std::copy(projected.begin(), projected.end(), H.valuePtr());
-            for (std::size_t k = 0; k < negative.size(); ++k) H.valuePtr()[k] += negative[k];
-            // A Levenberg term well above rounding: the rigid motions are exact null modes,
-            // and at 1e-12 their pivots came out slightly negative near convergence, so the
-            // true Hessian was refused there and the steps fell back to linear convergence.
-            for (int k = 0; k < 2 * n; ++k) H.valuePtr()[net.diagonal[k]] += kFullDamping * diagSum / (2.0 * n);
-            ldlt.factorize(H);
-            if (ldlt.info() == Eigen::Success) {
-                Eigen::Index k;
-                const double dmin = ldlt.vectorD().minCoeff(&k);
-                full = dmin > 0.0;
-                if (dmin < -1e-9 * ldlt.vectorD().maxCoeff()) {
-                    Eigen::VectorXd y = Eigen::VectorXd::Unit(2 * n, k);
-                    ldlt.matrixU().solveInPlace(y);  // no permutation: H is assembled in elimination order
-                    curvature = y;
-                    if (g.dot(curvature) > 0.0) curvature = -curvature;
-                    haveCurvature = curvature.allFinite();
-                    if (haveCurvature) before = t;
-                }
-            }
+        const double Et = slope < 0.0 ? moved(t_, step_, 1.0) : INFINITY;
+        if (!(Et <= E_ + 1e-4 * slope)) return Chord::Refused;
+        t_.swap(trial_);
+        E_ = Et;
+        return Chord::Taken;
+    }
+
+    /// Factorises the true Hessian: `full` where it is positive definite; where it is
+    /// indefinite, a direction of negative curvature (curvature_, `haveCurvature`) from the
+    /// most negative pivot, and t_ kept in before_ to search along it from.
+    void factorTrue(double diagSum, bool& full, bool& haveCurvature) {
+        Eigen::SparseMatrix<double>& H = net_.H;
+        Ldlt& ldlt = net_.ldlt;
+        std::copy(projected_.begin(), projected_.end(), H.valuePtr());
+        for (std::size_t k = 0; k < negative_.size(); ++k) H.valuePtr()[k] += negative_[k];
+        // A Levenberg term well above rounding: the rigid motions are exact null modes,
+        // and at 1e-12 their pivots came out slightly negative near convergence, so the
+        // true Hessian was refused there and the steps fell back to linear convergence.
+        for (int k = 0; k < 2 * n_; ++k) H.valuePtr()[net_.diagonal[k]] += kFullDamping * diagSum / (2.0 * n_);
+        ldlt.factorize(H);
+        if (ldlt.info() != Eigen::Success) return;
+        Eigen::Index k;
+        const double dmin = ldlt.vectorD().minCoeff(&k);
+        full = dmin > 0.0;
+        if (dmin < -1e-9 * ldlt.vectorD().maxCoeff()) {
+            Eigen::VectorXd y = Eigen::VectorXd::Unit(2 * n_, k);
+            ldlt.matrixU().solveInPlace(y);  // no permutation: H is assembled in elimination order
+            curvature_ = y;
+            if (g_.dot(curvature_) > 0.0) curvature_ = -curvature_;
+            haveCurvature = curvature_.allFinite();
+            if (haveCurvature) before_ = t_;
         }
-        bool curvatureWon = false;
-        for (int attempt = 0; attempt < 8 && !accepted; ++attempt) {
+    }
+
+    /// A step along the true Hessian's direction (where `full`, first) or the projected
+    /// Hessian's with a Levenberg term raised until a backtracking line search finds descent;
+    /// whether one was taken, and (`fullStep`) whether it was the true Hessian's whole step.
+    bool projectedStep(bool full, double diagSum, bool& fullStep) {
+        Eigen::SparseMatrix<double>& H = net_.H;
+        Ldlt& ldlt = net_.ldlt;
+        for (int attempt = 0; attempt < 8; ++attempt) {
             if (!full || attempt > 0) {
-                std::copy(projected.begin(), projected.end(), H.valuePtr());
-                for (int k = 0; k < 2 * n; ++k) H.valuePtr()[net.diagonal[k]] += lambdaScale * diagSum / (2.0 * n);
+                std::copy(projected_.begin(), projected_.end(), H.valuePtr());
+                for (int k = 0; k < 2 * n_; ++k) H.valuePtr()[net_.diagonal[k]] += lambdaScale_ * diagSum / (2.0 * n_);
                 ldlt.factorize(H);
                 if (ldlt.info() != Eigen::Success) {
-                    lambdaScale *= 100.0;
+                    lambdaScale_ *= 100.0;
                     continue;
                 }
             }
-            step = -ldlt.solve(g);
-            const double slope = g.dot(step);
+            step_ = -ldlt.solve(g_);
+            const double slope = g_.dot(step_);
             if (!(slope < 0.0)) {
-                lambdaScale *= 100.0;
+                lambdaScale_ *= 100.0;
                 continue;
             }
             double alpha = 1.0;
             for (int ls = 0; ls < 30; ++ls, alpha *= 0.5) {
-                const double Et = moved(t, step, alpha);
-                if (!(Et <= E + 1e-4 * alpha * slope)) continue;
-                t.swap(trial);
-                accepted = true;
+                const double Et = moved(t_, step_, alpha);
+                if (!(Et <= E_ + 1e-4 * alpha * slope)) continue;
+                t_.swap(trial_);
                 fullStep = full && attempt == 0 && ls == 0;
-                E = Et;
-                break;
+                E_ = Et;
+                return true;
             }
-            if (!accepted) lambdaScale *= 100.0;
+            lambdaScale_ *= 100.0;
         }
-        if (haveCurvature) {
-            // Along the curvature direction from where this step began: from a tenth of the
-            // mean spring length at the farthest-moving vertex, doubled while the energy
-            // falls (or halved until it falls).
-            double maxMove = 0.0;
-            for (int v = 0; v < n; ++v) maxMove = std::max(maxMove, curvature.segment<2>(2 * v).norm());
-            double alpha = 0.1 * meanRest / maxMove, bestE = moved(before, curvature, alpha), bestAlpha = alpha;
-            if (bestE < Ebefore) {
-                for (int m = 0; m < 12; ++m) {
-                    const double e = moved(before, curvature, 2.0 * bestAlpha);
-                    if (!(e < bestE)) break;
-                    bestE = e;
-                    bestAlpha *= 2.0;
-                }
-            } else {
-                for (int m = 0; m < 12 && !(bestE < Ebefore); ++m) {
-                    bestAlpha *= 0.5;
-                    bestE = moved(before, curvature, bestAlpha);
-                }
-            }
-            curvatureWon = bestE < E;
-            if (curvatureWon) {
-                moved(before, curvature, bestAlpha);
-                t.swap(trial);
-                E = bestE;
-                accepted = true;
-                fullStep = false;
-            }
-        }
-        if (tryFull) {
-            if (full || curvatureWon) {
-                backoff = 1;
-            } else {
-                waitFull = backoff;
-                backoff = std::min(2 * backoff, kMaxBackoff);
-            }
-        }
-        if (!accepted) {
-            r.converged = true;  // no descent direction left: a stationary point to working precision
-            break;
-        }
-        r.iterations = it + 1;
-        lambdaScale = std::max(lambdaScale * 0.1, 1e-12);
-        if (Ebefore - E <= opt.tolerance * E) {
-            r.converged = true;
-            break;
-        }
-        chord = fullStep && Ebefore - E <= kChordDecrease * E;
+        return false;
     }
-    r.energy = energyOf(springs, t);
+
+    /// Along the curvature direction from where this step began: from a tenth of the mean
+    /// spring length at the farthest-moving vertex, doubled while the energy falls (or halved
+    /// until it falls below `Ebefore`); taken where it ends lower than the step taken.
+    bool curvatureStep(double Ebefore) {
+        double maxMove = 0.0;
+        for (int v = 0; v < n_; ++v) maxMove = std::max(maxMove, curvature_.segment<2>(2 * v).norm());
+        double alpha = 0.1 * meanRest_ / maxMove, bestE = moved(before_, curvature_, alpha), bestAlpha = alpha;
+        if (bestE < Ebefore) {
+            for (int m = 0; m < 12; ++m) {
+                const double e = moved(before_, curvature_, 2.0 * bestAlpha);
+                if (!(e < bestE)) break;
+                bestE = e;
+                bestAlpha *= 2.0;
+            }
+        } else {
+            for (int m = 0; m < 12 && !(bestE < Ebefore); ++m) {
+                bestAlpha *= 0.5;
+                bestE = moved(before_, curvature_, bestAlpha);
+            }
+        }
+        if (!(bestE < E_)) return false;
+        moved(before_, curvature_, bestAlpha);
+        t_.swap(trial_);
+        E_ = bestE;
+        return true;
+    }
+
+    const std::vector<Spring>& springs_;
+    Network& net_;
+    std::vector<Eigen::Vector2d>& t_;
+    const FlattenOptions& opt_;
+    const double orientation_;
+    const int n_;
+    const std::vector<int>& index_;
+    const std::vector<std::pair<int, int>> guarded_;  ///< (cell, corner) under the barrier
+    std::vector<Slots> slots_;
+    std::vector<double> projected_, negative_;
+    Eigen::VectorXd g_, step_, curvature_;
+    double E_ = 0.0, lambdaScale_ = 1e-9, floorE_ = 0.0, meanRest_ = 0.0;
+    std::vector<Eigen::Vector2d> trial_, before_;
+};
+
+void solveNewton(const std::vector<Spring>& springs, Network& net, std::vector<Eigen::Vector2d>& t,
+                 const FlattenOptions& opt, FlattenResult& r, double orientation) {
+    if (net.n == 0) {
+        r.converged = true;
+        return;
+    }
+    NewtonSolver(springs, net, t, opt, orientation).run(r);
 }
 
 /// The published solver: Gauss–Seidel over the vertices, each moved to the

@@ -622,6 +622,179 @@ bool cutEar(NurbsCurve2& a, NurbsCurve2& b, const NurbsSurface& surface, double 
     return true;
 }
 
+/// A face's domain as tidyTrims sees it: its periods where it closes, and the edges the
+/// surface collapses to a point (a sphere's poles).
+struct TrimDomain {
+    double u0, u1, v0, v1, pu, pv;
+    bool closedU, closedV;
+    bool poleU0 = false, poleU1 = false, poleV0 = false, poleV1 = false;
+
+    /// d rounded to whole periods in each closed direction (0 in an open one).
+    Eigen::Vector2d periods(const Eigen::Vector2d& d) const {
+        return Eigen::Vector2d(closedU ? std::round(d.x() / pu) * pu : 0.0, closedV ? std::round(d.y() / pv) * pv : 0.0);
+    }
+    /// Whether a and b lie on one collapsed edge v = v0 or v1 (a period away counts where v
+    /// closes): a gap between them runs along the pole, where every parameter is one point,
+    /// so it is no reason to move a curve by periods.
+    bool alongPoleU(const Eigen::Vector2d& a, const Eigen::Vector2d& b) const {
+        return (onPole(a.y(), v0, poleV0, pv, closedV) && onPole(b.y(), v0, poleV0, pv, closedV)) ||
+               (onPole(a.y(), v1, poleV1, pv, closedV) && onPole(b.y(), v1, poleV1, pv, closedV));
+    }
+    /// The same on a collapsed edge u = u0 or u1.
+    bool alongPoleV(const Eigen::Vector2d& a, const Eigen::Vector2d& b) const {
+        return (onPole(a.x(), u0, poleU0, pu, closedU) && onPole(b.x(), u0, poleU0, pu, closedU)) ||
+               (onPole(a.x(), u1, poleU1, pu, closedU) && onPole(b.x(), u1, poleU1, pu, closedU));
+    }
+    /// Whether a curve lies on a collapsed edge of the domain (a pole edge of the B-rep).
+    bool poleCurve(const NurbsCurve2& c) const {
+        auto all = [&](auto on) { return std::all_of(c.points.begin(), c.points.end(), on); };
+        return all([&](const Eigen::Vector2d& q) { return alongPoleU(q, c.points.front()); }) ||
+               all([&](const Eigen::Vector2d& q) { return alongPoleV(q, c.points.front()); });
+    }
+
+private:
+    static bool onPole(double x, double at, bool pole, double period, bool closed) {
+        if (!pole) return false;
+        const double d = x - at;
+        return std::abs(closed ? d - std::round(d / period) * period : d) < 1e-9 * period;
+    }
+};
+
+void shiftCurve(NurbsCurve2& c, const Eigen::Vector2d& d) {
+    for (auto& p : c.points) p += d;
+}
+
+void reverseCurve(NurbsCurve2& c) {
+    const double a = c.knots.front(), b = c.knots.back();
+    std::reverse(c.points.begin(), c.points.end());
+    std::reverse(c.weights.begin(), c.weights.end());
+    std::reverse(c.knots.begin(), c.knots.end());
+    for (double& k : c.knots) k = a + b - k;
+}
+
+/// Chains a loop's curves: each moved by whole periods to start where the previous one
+/// ended (not along a pole), after turning round any pole edge the wire runs against the
+/// loop (NIST's face 54, a sphere's lune, walked its pole backwards and crossed itself
+/// along it); a loop that then closes only a whole number of periods away has a curve
+/// running the wrong way round the surface (one circle of a cylinder band): the curve that
+/// spans half that jump is turned, and the loop chained again.
+void chainLoop(TrimLoop& loop, const TrimDomain& D, double tol) {
+    for (std::size_t k = 1; k < loop.curves.size(); ++k) {
+        NurbsCurve2& c = loop.curves[k];
+        const Eigen::Vector2d a = loop.curves[k - 1].points.back();
+        if (D.poleCurve(c) && (c.points.back() - a).norm() < (c.points.front() - a).norm()) reverseCurve(c);
+    }
+    auto chain = [&]() {
+        for (std::size_t k = 1; k < loop.curves.size(); ++k) {
+            const Eigen::Vector2d a = loop.curves[k - 1].points.back(), b = loop.curves[k].points.front();
+            Eigen::Vector2d d = D.periods(a - b);
+            if (D.alongPoleU(a, b)) d.x() = 0.0;
+            if (D.alongPoleV(a, b)) d.y() = 0.0;
+            if (d.norm() > 0.0) shiftCurve(loop.curves[k], d);
+        }
+    };
+    chain();
+    if (loop.curves.empty()) return;
+    const Eigen::Vector2d jump = loop.curves.back().points.back() - loop.curves.front().points.front();
+    if (jump.norm() > tol && (jump - D.periods(jump)).norm() <= tol)
+        for (auto& c : loop.curves)
+            if ((c.points.back() - c.points.front() - 0.5 * jump).norm() <= tol) {
+                reverseCurve(c);
+                chain();
+                break;
+            }
+}
+
+/// Moves the loop by whole periods so that the centre of its control points' box lies in
+/// the domain.
+void moveIntoDomain(TrimLoop& loop, const TrimDomain& D) {
+    Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e300), hi = -lo;
+    for (const auto& c : loop.curves)
+        for (const auto& p : c.points) {
+            lo = lo.cwiseMin(p);
+            hi = hi.cwiseMax(p);
+        }
+    const Eigen::Vector2d centre = 0.5 * (lo + hi);
+    Eigen::Vector2d d(D.closedU ? -std::floor((centre.x() - D.u0) / D.pu) * D.pu : 0.0,
+                      D.closedV ? -std::floor((centre.y() - D.v0) / D.pv) * D.pv : 0.0);
+    if (d.norm() > 0.0)
+        for (auto& c : loop.curves) shiftCurve(c, d);
+}
+
+/// Closes small gaps between a loop's curves (the next curve's start wins), and ears where
+/// neighbouring curves cross just before their vertex (cutEar). A gap wider than `tol` in
+/// (u,v) is closed too where it is one point in 3D (within `tol3`): the B-rep's own tolerance
+/// at the face's vertices (sloppy files put it there, and Open CASCADE accepts the face), or
+/// 1e-5 of the patch's size (a surface compressed near a pole, whose pcurves disagree in
+/// parameters only). Where the gap runs along an edge the surface collapses (a pole), the two
+/// ends are joined by a line along it instead: moving the end there would bend the curve's
+/// last span across the domain (the fuselage's nose: a quadratic from (1,1) bent to (0,0)
+/// instead of (0,1)), and the mesher, which follows the file, would put nodes where the trim
+/// says there is no surface.
+void closeGaps(TrimLoop& loop, const NurbsSurface& surface, double tol, double tol3) {
+    auto onePoint = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+        for (int k = 0; k <= 8; ++k) {  // the whole segment, not only its ends
+            const Eigen::Vector2d m = a + (b - a) * (k / 8.0);
+            if ((surface.evaluatePoint(m.x(), m.y()) - surface.evaluatePoint(a.x(), a.y())).norm() > tol3) return false;
+        }
+        return true;
+    };
+    std::vector<NurbsCurve2> joined;
+    for (std::size_t k = 0; k < loop.curves.size(); ++k) {
+        NurbsCurve2 c = loop.curves[k];
+        const NurbsCurve2& next = loop.curves[(k + 1) % loop.curves.size()];
+        const Eigen::Vector2d a = c.points.back(), b = next.points.front();
+        const bool small = (a - b).norm() <= tol;
+        const bool samePoint =
+            !small && (surface.evaluatePoint(a.x(), a.y()) - surface.evaluatePoint(b.x(), b.y())).norm() <= tol3;
+        if (small || (samePoint && !onePoint(a, b))) c.points.back() = b;
+        joined.push_back(std::move(c));
+        if (samePoint && onePoint(a, b)) {
+            NurbsCurve2 line;
+            line.order = 2;
+            line.knots = {0.0, 0.0, 1.0, 1.0};
+            line.points = {a, b};
+            joined.push_back(std::move(line));
+        }
+    }
+    loop.curves = std::move(joined);
+    for (std::size_t k = 0; k < loop.curves.size() && loop.curves.size() > 2; ++k)
+        cutEar(loop.curves[k], loop.curves[(k + 1) % loop.curves.size()], surface, tol3);
+}
+
+/// Pulls control points onto the domain: on an edge the surface collapses (a pole) however
+/// far off, since every u there is one point (the curve stays on the pole); elsewhere up to
+/// `overshoot` outside, and only on curves that leave the domain (a curve inside may well
+/// have control points outside, a rational arc's middle one, and moving those would bend it).
+void pullOntoDomain(TrimLoop& loop, const TrimDomain& D, double overshoot) {
+    auto leaves = [&](const NurbsCurve2& c) {
+        const auto dom = c.domain();
+        const int samples = 8 * std::max(1, c.count());
+        const double eu = 1e-12 * D.pu, ev = 1e-12 * D.pv;
+        for (int i = 0; i <= samples; ++i) {
+            const Eigen::Vector2d q = c.evaluatePoint(dom[0] + (dom[1] - dom[0]) * i / samples);
+            if (q.x() < D.u0 - eu || q.x() > D.u1 + eu || q.y() < D.v0 - ev || q.y() > D.v1 + ev) return true;
+        }
+        return false;
+    };
+    for (auto& c : loop.curves)
+        for (auto& p : c.points) {
+            const double su = 1e-9 * D.pu, sv = 1e-9 * D.pv;
+            if ((std::abs(p.y() - D.v0) < sv && D.poleV0) || (std::abs(p.y() - D.v1) < sv && D.poleV1))
+                p.x() = std::clamp(p.x(), D.u0, D.u1);
+            if ((std::abs(p.x() - D.u0) < su && D.poleU0) || (std::abs(p.x() - D.u1) < su && D.poleU1))
+                p.y() = std::clamp(p.y(), D.v0, D.v1);
+        }
+    for (auto& c : loop.curves)
+        if (leaves(c))
+            for (auto& p : c.points) {
+                if (p.x() < D.u0 && p.x() > D.u0 - overshoot) p.x() = D.u0;
+                if (p.x() > D.u1 && p.x() < D.u1 + overshoot) p.x() = D.u1;
+                if (p.y() < D.v0 && p.y() > D.v0 - overshoot) p.y() = D.v0;
+                if (p.y() > D.v1 && p.y() < D.v1 + overshoot) p.y() = D.v1;
+            }
+}
+
 }  // namespace
 
 namespace detail {
@@ -633,165 +806,25 @@ namespace detail {
 /// end at their end control points, so this closes them exactly — and control points
 /// up to 2 % outside the domain are pulled onto it.
 void tidyTrims(Patch& patch, bool closedU, bool closedV, double u0, double u1, double v0, double v1, double faceTolerance) {
-    const double pu = u1 - u0, pv = v1 - v0, tol = 1e-3 * std::hypot(pu, pv);
+    TrimDomain D{u0, u1, v0, v1, u1 - u0, v1 - v0, closedU, closedV};
+    const double tol = 1e-3 * std::hypot(D.pu, D.pv);
     // Pcurves reach past the surface's domain by up to about 1 % in real files.
-    const double overshoot = 2e-2 * std::hypot(pu, pv);
-    auto shiftCurve = [](NurbsCurve2& c, const Eigen::Vector2d& d) {
-        for (auto& p : c.points) p += d;
-    };
-    auto periods = [&](const Eigen::Vector2d& d) {
-        return Eigen::Vector2d(closedU ? std::round(d.x() / pu) * pu : 0.0, closedV ? std::round(d.y() / pv) * pv : 0.0);
-    };
-    auto reverseCurve = [](NurbsCurve2& c) {
-        const double a = c.knots.front(), b = c.knots.back();
-        std::reverse(c.points.begin(), c.points.end());
-        std::reverse(c.weights.begin(), c.weights.end());
-        std::reverse(c.knots.begin(), c.knots.end());
-        for (double& k : c.knots) k = a + b - k;
-    };
-    // Edges of the domain the surface collapses to a point (a sphere's poles).
+    const double overshoot = 2e-2 * std::hypot(D.pu, D.pv);
     const PointFunction surfaceAt = pointsOf(patch.surface);
     const double tiny = 1e-9 * controlDiagonal(patch.surface);
     auto collapsed = [&](bool alongU, double w) {
         return collapsedAt(surfaceAt, alongU, w, alongU ? u0 : v0, alongU ? u1 : v1, tiny);
     };
-    const bool poleV0 = collapsed(true, v0), poleV1 = collapsed(true, v1);
-    const bool poleU0 = collapsed(false, u0), poleU1 = collapsed(false, u1);
-    // Whether a and b lie on one collapsed edge of the domain (a period away counts where
-    // the other direction closes): a gap between them runs along the pole, where every
-    // parameter is one point, so it is no reason to move a curve by periods.
-    auto onPole = [&](double x, double at, bool pole, double period, bool closed) {
-        if (!pole) return false;
-        const double d = x - at;
-        return std::abs(closed ? d - std::round(d / period) * period : d) < 1e-9 * period;
-    };
-    auto alongPoleU = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {  // at v = v0 or v1
-        return (onPole(a.y(), v0, poleV0, pv, closedV) && onPole(b.y(), v0, poleV0, pv, closedV)) ||
-               (onPole(a.y(), v1, poleV1, pv, closedV) && onPole(b.y(), v1, poleV1, pv, closedV));
-    };
-    auto alongPoleV = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {  // at u = u0 or u1
-        return (onPole(a.x(), u0, poleU0, pu, closedU) && onPole(b.x(), u0, poleU0, pu, closedU)) ||
-               (onPole(a.x(), u1, poleU1, pu, closedU) && onPole(b.x(), u1, poleU1, pu, closedU));
-    };
-    // Whether a curve lies on a collapsed edge of the domain (a pole edge of the B-rep).
-    auto poleCurve = [&](const NurbsCurve2& c) {
-        auto all = [&](auto on) { return std::all_of(c.points.begin(), c.points.end(), on); };
-        return all([&](const Eigen::Vector2d& q) { return alongPoleU(q, c.points.front()); }) ||
-               all([&](const Eigen::Vector2d& q) { return alongPoleV(q, c.points.front()); });
-    };
+    D.poleV0 = collapsed(true, v0);
+    D.poleV1 = collapsed(true, v1);
+    D.poleU0 = collapsed(false, u0);
+    D.poleU1 = collapsed(false, u1);
+    const double tol3 = std::max(1e-5 * controlDiagonal(patch.surface), 2.0 * faceTolerance);
     for (auto& loop : patch.trims) {
-        // A pole edge the wire runs against the loop (it ends where the previous curve
-        // ends: NIST's face 54, a sphere's lune, walked its pole backwards and crossed
-        // itself along it) is turned round.
-        for (std::size_t k = 1; k < loop.curves.size(); ++k) {
-            NurbsCurve2& c = loop.curves[k];
-            const Eigen::Vector2d a = loop.curves[k - 1].points.back();
-            if (poleCurve(c) && (c.points.back() - a).norm() < (c.points.front() - a).norm()) reverseCurve(c);
-        }
-        auto chain = [&]() {
-            for (std::size_t k = 1; k < loop.curves.size(); ++k) {
-                const Eigen::Vector2d a = loop.curves[k - 1].points.back(), b = loop.curves[k].points.front();
-                Eigen::Vector2d d = periods(a - b);
-                if (alongPoleU(a, b)) d.x() = 0.0;
-                if (alongPoleV(a, b)) d.y() = 0.0;
-                if (d.norm() > 0.0) shiftCurve(loop.curves[k], d);
-            }
-        };
-        chain();
-        // A loop that closes only a whole number of periods away has a curve running the
-        // wrong way round the surface (one circle of a cylinder band): turn the curve
-        // that spans half that jump, and chain again.
-        if (!loop.curves.empty()) {
-            const Eigen::Vector2d jump = loop.curves.back().points.back() - loop.curves.front().points.front();
-            if (jump.norm() > tol && (jump - periods(jump)).norm() <= tol)
-                for (auto& c : loop.curves)
-                    if ((c.points.back() - c.points.front() - 0.5 * jump).norm() <= tol) {
-                        reverseCurve(c);
-                        chain();
-                        break;
-                    }
-        }
-        Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e300), hi = -lo;
-        for (const auto& c : loop.curves)
-            for (const auto& p : c.points) {
-                lo = lo.cwiseMin(p);
-                hi = hi.cwiseMax(p);
-            }
-        const Eigen::Vector2d centre = 0.5 * (lo + hi);
-        Eigen::Vector2d d(closedU ? -std::floor((centre.x() - u0) / pu) * pu : 0.0,
-                          closedV ? -std::floor((centre.y() - v0) / pv) * pv : 0.0);
-        if (d.norm() > 0.0)
-            for (auto& c : loop.curves) shiftCurve(c, d);
-        // Close small gaps (the next curve's start wins) and pull slight overshoots in.
-        // A gap wider in (u,v) is closed too where it is one point in 3D: within the
-        // B-rep's own tolerance at the face's vertices (sloppy files put it there, and
-        // Open CASCADE accepts the face), or 1e-5 of the patch's size (a surface
-        // compressed near a pole, whose pcurves disagree in parameters only).
-        // Where the gap runs along an edge the surface collapses (a pole), the two ends are
-        // joined by a line along it instead: moving the end there would bend the curve's
-        // last span across the domain (the fuselage's nose: a quadratic from (1,1) bent to
-        // (0,0) instead of (0,1)), and the mesher, which follows the file, would put nodes
-        // where the trim says there is no surface.
-        const double tol3 = std::max(1e-5 * controlDiagonal(patch.surface), 2.0 * faceTolerance);
-        auto onePoint = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-            for (int k = 0; k <= 8; ++k) {  // the whole segment, not only its ends
-                const Eigen::Vector2d m = a + (b - a) * (k / 8.0);
-                if ((patch.surface.evaluatePoint(m.x(), m.y()) - patch.surface.evaluatePoint(a.x(), a.y())).norm() > tol3)
-                    return false;
-            }
-            return true;
-        };
-        std::vector<NurbsCurve2> joined;
-        for (std::size_t k = 0; k < loop.curves.size(); ++k) {
-            NurbsCurve2 c = loop.curves[k];
-            const NurbsCurve2& next = loop.curves[(k + 1) % loop.curves.size()];
-            const Eigen::Vector2d a = c.points.back(), b = next.points.front();
-            const bool small = (a - b).norm() <= tol;
-            const bool samePoint =
-                !small && (patch.surface.evaluatePoint(a.x(), a.y()) - patch.surface.evaluatePoint(b.x(), b.y())).norm() <= tol3;
-            if (small || (samePoint && !onePoint(a, b))) c.points.back() = b;
-            joined.push_back(std::move(c));
-            if (samePoint && onePoint(a, b)) {
-                NurbsCurve2 line;
-                line.order = 2;
-                line.knots = {0.0, 0.0, 1.0, 1.0};
-                line.points = {a, b};
-                joined.push_back(std::move(line));
-            }
-        }
-        loop.curves = std::move(joined);
-        for (std::size_t k = 0; k < loop.curves.size() && loop.curves.size() > 2; ++k)
-            cutEar(loop.curves[k], loop.curves[(k + 1) % loop.curves.size()], patch.surface, tol3);
-        // Only curves that leave the domain: a curve inside may well have control points
-        // outside (a rational arc's middle one), and moving those would bend it.
-        auto leaves = [&](const NurbsCurve2& c) {
-            const auto dom = c.domain();
-            const int samples = 8 * std::max(1, c.count());
-            const double eu = 1e-12 * pu, ev = 1e-12 * pv;
-            for (int i = 0; i <= samples; ++i) {
-                const Eigen::Vector2d q = c.evaluatePoint(dom[0] + (dom[1] - dom[0]) * i / samples);
-                if (q.x() < u0 - eu || q.x() > u1 + eu || q.y() < v0 - ev || q.y() > v1 + ev) return true;
-            }
-            return false;
-        };
-        // Along an edge the surface collapses (a pole), every u is one point: control points
-        // on it are moved onto the domain however far off (the curve stays on the pole).
-        for (auto& c : loop.curves)
-            for (auto& p : c.points) {
-                const double su = 1e-9 * pu, sv = 1e-9 * pv;
-                if ((std::abs(p.y() - v0) < sv && poleV0) || (std::abs(p.y() - v1) < sv && poleV1))
-                    p.x() = std::clamp(p.x(), u0, u1);
-                if ((std::abs(p.x() - u0) < su && poleU0) || (std::abs(p.x() - u1) < su && poleU1))
-                    p.y() = std::clamp(p.y(), v0, v1);
-            }
-        for (auto& c : loop.curves)
-            if (leaves(c))
-                for (auto& p : c.points) {
-                    if (p.x() < u0 && p.x() > u0 - overshoot) p.x() = u0;
-                    if (p.x() > u1 && p.x() < u1 + overshoot) p.x() = u1;
-                    if (p.y() < v0 && p.y() > v0 - overshoot) p.y() = v0;
-                    if (p.y() > v1 && p.y() < v1 + overshoot) p.y() = v1;
-                }
+        chainLoop(loop, D, tol);
+        moveIntoDomain(loop, D);
+        closeGaps(loop, patch.surface, tol, tol3);
+        pullOntoDomain(loop, D, overshoot);
     }
 }
 
