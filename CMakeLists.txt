@@ -66,10 +66,12 @@ if(NURBS_ATLAS_FUZZ)
 endif()
 
 # The nesting benchmark against libnest2d (libnest2d-dev, header-only, with libnlopt-cxx-dev):
-# built when both are there. Debian's Libnest2DConfig.cmake rejects its own Findclipper (a
-# name mismatch), so the headers are used directly with the definitions it would set.
+# built when both are there (the sanitizer build leaves it out: no test runs it). Debian's
+# Libnest2DConfig.cmake rejects its own Findclipper (a name mismatch), so the headers are used
+# directly with the definitions it would set.
+option(NURBS_ATLAS_BENCH_NESTING "Build the nesting benchmark against libnest2d" ON)
 pkg_check_modules(nlopt_cxx QUIET IMPORTED_TARGET nlopt_cxx)
-if(nlopt_cxx_FOUND AND EXISTS /usr/include/libnest2d/libnest2d.hpp)
+if(NURBS_ATLAS_BENCH_NESTING AND nlopt_cxx_FOUND AND EXISTS /usr/include/libnest2d/libnest2d.hpp)
   add_executable(nurbs-atlas-bench-nesting bench/nesting.cpp)
   target_compile_definitions(nurbs-atlas-bench-nesting PRIVATE
     LIBNEST2D_THREADING_std LIBNEST2D_GEOMETRIES_clipper LIBNEST2D_OPTIMIZER_nlopt)

@@ -7,7 +7,7 @@ set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 flags="-O1 -g -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined"
 /usr/bin/cmake -S "$root" -B "$root/build-san" -G Ninja -DCMAKE_BUILD_TYPE=Debug \
-      -DNURBS_ATLAS_PYTHON=OFF -DNURBS_ATLAS_BLENDER_TESTS=OFF \
+      -DNURBS_ATLAS_PYTHON=OFF -DNURBS_ATLAS_BLENDER_TESTS=OFF -DNURBS_ATLAS_BENCH_NESTING=OFF \
       "-DCMAKE_CXX_FLAGS=$flags" "-DCMAKE_EXE_LINKER_FLAGS=-fsanitize=address,undefined" \
       >"$root/build-san.log" 2>&1 || { cat "$root/build-san.log"; exit 1; }
 /usr/bin/cmake --build "$root/build-san" -j "$(nproc)" >>"$root/build-san.log" 2>&1 || { tail -n 60 "$root/build-san.log"; exit 1; }
