@@ -11,6 +11,7 @@ add_library(nurbs_atlas_core STATIC
   src/texture_fit.cpp
   src/metrics.cpp
   src/io_bpt.cpp
+  src/io_blender.cpp
   src/model_io.cpp
   src/polygon.cpp
   src/seams.cpp

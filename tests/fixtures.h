@@ -11,6 +11,7 @@
 #include <string>
 
 #include "nurbs_atlas/atlas.h"
+#include "nurbs_atlas/io_blender.h"
 #include "nurbs_atlas/shapes.h"
 #include "nurbs_atlas/tessellate.h"
 

@@ -5,6 +5,7 @@
 #include <random>
 
 #include "grid_eval.h"
+#include "nurbs_atlas/io_blender.h"
 #include "nurbs_atlas/shapes.h"
 
 using namespace nurbs_atlas;

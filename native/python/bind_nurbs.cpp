@@ -3,6 +3,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "nurbs_atlas/io_blender.h"
 #include "nurbs_atlas/nurbs.h"
 #include "nurbs_atlas/tessellate.h"
 

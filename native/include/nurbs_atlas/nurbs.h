@@ -1,8 +1,7 @@
 #pragma once
 /// \file nurbs.h
 /// Rational B-spline (NURBS) surfaces and 2D curves: evaluation with first and
-/// second derivatives, Blender's knot rule and the conversion of Blender spline
-/// data to an equivalent open surface.
+/// second derivatives. Blender's knot rule and its splines: io_blender.h.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -121,38 +120,5 @@ struct NurbsCurve2 {
     /// A polyline (order 2) through the given points with chord-length knots.
     static NurbsCurve2 polyline(const std::vector<Eigen::Vector2d>& pts);
 };
-
-// ---------------------------------------------------------------------------
-// Blender
-
-/// Blender 3.4.1's knot vector for a spline direction (`calcknots`), including
-/// the extra knots of a cyclic direction. Size count + order (+ order-1 cyclic).
-std::vector<double> blenderKnotVector(int count, int order, bool cyclic, bool endpoint, bool bezier);
-
-/// Blender's own validity rule for one direction; empty when valid, else the reason.
-std::string blenderDirectionProblem(int count, int order, bool cyclic, bool endpoint, bool bezier);
-
-/// One Blender NURBS spline as Python reads it: `points` are (x, y, z, w) with
-/// Euclidean xyz and weight w, u fastest (`points[j*countU + i]`).
-struct BlenderSpline {
-    int countU = 0, countV = 0;
-    int orderU = 4, orderV = 4;
-    bool cyclicU = false, cyclicV = false;
-    bool endpointU = false, endpointV = false;
-    bool bezierU = false, bezierV = false;
-    std::vector<Eigen::Vector4d> points;
-};
-
-/// The open (non-periodic) surface that evaluates exactly as Blender evaluates
-/// the spline over its domain: a cyclic direction gets its first order-1 control
-/// points repeated at the end. Throws InvalidInput (field names prefixed by
-/// `name`) for a spline Blender itself calls invalid or for bad numbers.
-NurbsSurface surfaceFromBlender(const BlenderSpline& spline, const std::string& name = "spline");
-
-/// The parameters at which Blender's `to_mesh()` samples one direction:
-/// N = count * resolution values from the domain start, step (t1-t0)/(N-1), or
-/// (t1-t0)/N when cyclic.
-std::vector<double> blenderTessellationParameters(int count, int order, bool cyclic, bool endpoint,
-                                                  bool bezier, int resolution);
 
 }  // namespace nurbs_atlas
