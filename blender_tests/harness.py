@@ -48,8 +48,8 @@ def atlas_uv_check(ob):
     # Seam gaps only between patches sewn along a seam (and cut along none), as the atlas says.
     measure = None
     if "seam_pairs" in data:
-        sewn = {tuple(sorted(p)) for p, st in zip(data["seam_pairs"], data["seam_states"]) if st == 0}
-        cut = {tuple(sorted(p)) for p, st in zip(data["seam_pairs"], data["seam_states"]) if st != 0}
+        sewn = {tuple(sorted(p)) for p, st in zip(data["seam_pairs"], data["seam_states"]) if st in (0, "sewn")}
+        cut = {tuple(sorted(p)) for p, st in zip(data["seam_pairs"], data["seam_states"]) if st not in (0, "sewn")}
         measure = np.array(sorted(sewn - cut), dtype=np.int32).reshape(-1, 2)
     return native().uv_check(co.reshape(-1, 3).astype(np.float64)[vi], uv.astype(np.float64),
                              np.arange(len(vi), dtype=np.int32).reshape(-1, 3), patch_of[::3].astype(np.int32), chart,

@@ -257,9 +257,9 @@ void bindAtlasResult(py::module_& m) {
         .def_property_readonly("atlas_scale", [](const AtlasResult& a) { return a.atlasScale; })
         .def_property_readonly("seam_states", [](const AtlasResult& a) {
             py::list out;
-            for (SeamState st : a.seamStates) out.append(static_cast<int>(st));
+            for (SeamState st : a.seamStates) out.append(seamStateName(st));
             return out;
-        })
+        }, "Per seam its state, as seams[k][\"state\"] names it (\"sewn\", \"cut (deformation)\", ...).")
         .def("pattern_svg", [](const AtlasResult& a, const Model& model) { return sewingPatternSvg(model, a); },
              py::arg("model"), "The sewing pattern at true size (mm) as SVG text.")
         .def_property_readonly("tiles", [](const AtlasResult& a) { return a.tiles; })
@@ -306,7 +306,7 @@ void bindPatternAndCheck(py::module_& m) {
         .def("to_json", [](const Pattern& p) { return patternJson(p); });
 
     m.def("sewing_pattern",
-          [](const Model& model, const TextureSet& textures, const IArray& patchChart, const std::vector<int>& seamStates,
+          [](const Model& model, const TextureSet& textures, const IArray& patchChart, const py::sequence& seamStates,
              double atlasScale, const std::string& strictness, const std::array<double, 3>& direction,
              double rollWidth, double gap, double seamAllowance) {
               const std::vector<int> chart = chartsPerPatch(model, textures, patchChart);
@@ -318,6 +318,27 @@ void bindPatternAndCheck(py::module_& m) {
               check("roll_width", rollWidth, "0 (no nesting) or a width in mm up to 1e6");
               check("gap", gap, "a gap in mm from 0 to 1e6");
               check("seam_allowance", seamAllowance, "an allowance in mm from 0 to 1e6");
+              // Per seam its state by name (AtlasResult.seam_states), or as the number atlases stored
+              // before names were kept (0 sewn, 1 to 5 the cuts).
+              std::vector<SeamState> states;
+              for (std::size_t k = 0; k < seamStates.size(); ++k) {
+                  const py::object x = seamStates[k];
+                  SeamState s = SeamState::Sewn;
+                  if (py::isinstance<py::str>(x)) {
+                      if (!parseSeamState(x.cast<std::string>(), s))
+                          problems.push_back(Problem{-1, {}, "seam_states[" + std::to_string(k) + "]",
+                                                     "a seam state (\"sewn\", \"cut (deformation)\", \"cut (overlap)\", "
+                                                     "\"cut (orientation)\", \"cut (self)\", \"cut (adjustment)\")",
+                                                     "'" + x.cast<std::string>() + "'"});
+                  } else if (py::isinstance<py::int_>(x) && x.cast<long long>() >= 0 && x.cast<long long>() <= 5) {
+                      s = static_cast<SeamState>(x.cast<int>());
+                  } else {
+                      problems.push_back(Problem{-1, {}, "seam_states[" + std::to_string(k) + "]",
+                                                 "a seam state's name, or its number 0 to 5",
+                                                 py::repr(x).cast<std::string>()});
+                  }
+                  states.push_back(s);
+              }
               if (!problems.empty()) throw InvalidInput(std::move(problems));
               PatternOptions o;
               o.strictness = parseStrictness(strictness);
@@ -327,11 +348,9 @@ void bindPatternAndCheck(py::module_& m) {
               o.seamAllowanceMm = seamAllowance;
               py::gil_scoped_release release;
               const SeamGraph g = buildSeams(model);
-              if (g.seams.size() != seamStates.size())
+              if (g.seams.size() != states.size())
                   throw InvalidInput({Problem{-1, {}, "seam_states", std::to_string(g.seams.size()) +
-                                              " states (the model's seams)", std::to_string(seamStates.size())}});
-              std::vector<SeamState> states;
-              for (int v : seamStates) states.push_back(static_cast<SeamState>(std::clamp(v, 0, 5)));
+                                              " states (the model's seams)", std::to_string(states.size())}});
               return buildPattern(model, g, states, textures.textures, chart, atlasScale, o);
           },
           py::arg("model"), py::arg("textures"), py::arg("patch_chart"), py::arg("seam_states"), py::arg("atlas_scale"),

@@ -145,6 +145,20 @@ class Binding(unittest.TestCase):
             self.assertIn("LWPOLYLINE", open(os.path.join(d, "p.dxf"), encoding="ascii").read())
             with self.assertRaises(RuntimeError):
                 pattern.write_dxf(os.path.join(d, "missing", "p.dxf"))
+        # One representation of a seam's state: the names of atlas.seams; a stored atlas's
+        # numbers (0 sewn, 1 to 5 the cuts, as they were kept before) give the same pattern.
+        self.assertEqual(atlas.seam_states, [s["state"] for s in atlas.seams])
+        self.assertIn("sewn", atlas.seam_states)
+        names = ["sewn", "cut (deformation)", "cut (overlap)", "cut (orientation)", "cut (self)", "cut (adjustment)"]
+        numbers = [names.index(s) for s in atlas.seam_states]
+        by_number = nat.sewing_pattern(model, textures, atlas.patch_chart, numbers, atlas.atlas_scale,
+                                       strictness="STRONG", roll_width=1e4, gap=5, seam_allowance=10)
+        self.assertEqual(by_number.svg(), pattern.svg())
+        for wrong in ("stitched", 7, 1.5):
+            with self.assertRaises(ValueError) as e:
+                nat.sewing_pattern(model, textures, atlas.patch_chart, [wrong] + atlas.seam_states[1:],
+                                   atlas.atlas_scale)
+            self.assertIn("seam_states[0]", str(e.exception))
         for bad in ({"roll_width": -1.0}, {"gap": float("nan")}, {"seam_allowance": float("inf")}):
             with self.assertRaises(ValueError) as e:
                 nat.sewing_pattern(model, textures, atlas.patch_chart, atlas.seam_states, atlas.atlas_scale, **bad)

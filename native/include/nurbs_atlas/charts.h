@@ -70,6 +70,8 @@ enum class SeamState {
     CutAdjustment = 5,    ///< closing its gap would fold a patch, deform it beyond the tolerance or overlap two
 };
 const char* seamStateName(SeamState s);
+/// The state a seamStateName names; false (s unchanged) for any other text.
+bool parseSeamState(const std::string& name, SeamState& s);
 
 struct PatchPlacement {
     double rotation = 0.0;            ///< radians, applied after the mirror (the rigid placement)

@@ -21,6 +21,16 @@ const char* seamStateName(SeamState s) {
     return "?";
 }
 
+bool parseSeamState(const std::string& name, SeamState& s) {
+    for (SeamState t : {SeamState::Sewn, SeamState::CutSegmentation, SeamState::CutOverlap, SeamState::CutOrientation,
+                        SeamState::CutSelf, SeamState::CutAdjustment})
+        if (name == seamStateName(t)) {
+            s = t;
+            return true;
+        }
+    return false;
+}
+
 namespace detail {
 
 std::vector<std::vector<int>> sewnComponents(const SeamGraph& g, const std::vector<SeamState>& states) {
