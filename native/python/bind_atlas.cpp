@@ -318,8 +318,8 @@ void bindPatternAndCheck(py::module_& m) {
               check("roll_width", rollWidth, "0 (no nesting) or a width in mm up to 1e6");
               check("gap", gap, "a gap in mm from 0 to 1e6");
               check("seam_allowance", seamAllowance, "an allowance in mm from 0 to 1e6");
-              // Per seam its state by name (AtlasResult.seam_states), or as the number atlases stored
-              // before names were kept (0 sewn, 1 to 5 the cuts).
+              // Per seam its state by name (AtlasResult.seam_states), or by its number (SeamState's
+              // values: 0 sewn, 1 to 5 the cuts), as an atlas stored in a .blend file may hold it.
               std::vector<SeamState> states;
               for (std::size_t k = 0; k < seamStates.size(); ++k) {
                   const py::object x = seamStates[k];

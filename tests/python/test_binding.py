@@ -145,8 +145,8 @@ class Binding(unittest.TestCase):
             self.assertIn("LWPOLYLINE", open(os.path.join(d, "p.dxf"), encoding="ascii").read())
             with self.assertRaises(RuntimeError):
                 pattern.write_dxf(os.path.join(d, "missing", "p.dxf"))
-        # One representation of a seam's state: the names of atlas.seams; a stored atlas's
-        # numbers (0 sewn, 1 to 5 the cuts, as they were kept before) give the same pattern.
+        # One representation of a seam's state: the names of atlas.seams; the numbers a stored
+        # atlas may hold (SeamState's values: 0 sewn, 1 to 5 the cuts) give the same pattern.
         self.assertEqual(atlas.seam_states, [s["state"] for s in atlas.seams])
         self.assertIn("sewn", atlas.seam_states)
         names = ["sewn", "cut (deformation)", "cut (overlap)", "cut (orientation)", "cut (self)", "cut (adjustment)"]
