@@ -320,6 +320,10 @@ void bindPatternAndCheck(py::module_& m) {
               check("seam_allowance", seamAllowance, "an allowance in mm from 0 to 1e6");
               // Per seam its state by name (AtlasResult.seam_states), or by its number (SeamState's
               // values: 0 sewn, 1 to 5 the cuts), as an atlas stored in a .blend file may hold it.
+              const int last = static_cast<int>(SeamState::CutAdjustment);
+              std::string names;
+              for (int v = 0; v <= last; ++v)
+                  names += std::string(v ? ", " : "") + "\"" + seamStateName(static_cast<SeamState>(v)) + "\"";
               std::vector<SeamState> states;
               for (std::size_t k = 0; k < seamStates.size(); ++k) {
                   const py::object x = seamStates[k];
@@ -327,14 +331,13 @@ void bindPatternAndCheck(py::module_& m) {
                   if (py::isinstance<py::str>(x)) {
                       if (!parseSeamState(x.cast<std::string>(), s))
                           problems.push_back(Problem{-1, {}, "seam_states[" + std::to_string(k) + "]",
-                                                     "a seam state (\"sewn\", \"cut (deformation)\", \"cut (overlap)\", "
-                                                     "\"cut (orientation)\", \"cut (self)\", \"cut (adjustment)\")",
+                                                     "a seam state (" + names + ")",
                                                      "'" + x.cast<std::string>() + "'"});
-                  } else if (py::isinstance<py::int_>(x) && x.cast<long long>() >= 0 && x.cast<long long>() <= 5) {
+                  } else if (py::isinstance<py::int_>(x) && x.cast<long long>() >= 0 && x.cast<long long>() <= last) {
                       s = static_cast<SeamState>(x.cast<int>());
                   } else {
                       problems.push_back(Problem{-1, {}, "seam_states[" + std::to_string(k) + "]",
-                                                 "a seam state's name, or its number 0 to 5",
+                                                 "a seam state's name, or its number 0 to " + std::to_string(last),
                                                  py::repr(x).cast<std::string>()});
                   }
                   states.push_back(s);

@@ -747,9 +747,10 @@ void closeGaps(TrimLoop& loop, const NurbsSurface& surface, double tol, double t
         const bool small = (a - b).norm() <= tol;
         const bool samePoint =
             !small && (surface.evaluatePoint(a.x(), a.y()) - surface.evaluatePoint(b.x(), b.y())).norm() <= tol3;
-        if (small || (samePoint && !onePoint(a, b))) c.points.back() = b;
+        const bool alongPole = samePoint && onePoint(a, b);
+        if (small || (samePoint && !alongPole)) c.points.back() = b;
         joined.push_back(std::move(c));
-        if (samePoint && onePoint(a, b)) {
+        if (alongPole) {
             NurbsCurve2 line;
             line.order = 2;
             line.knots = {0.0, 0.0, 1.0, 1.0};
