@@ -197,17 +197,10 @@ def test_closed_faces(c):
         c.check(False, "an atlas of the closed faces")
         return
     chk = harness.atlas_uv_check(atlas)
-    # Known shortfall, at the cone's apex with the add-on's defaults (weak strictness along
-    # +Z; the command line's default is clean): the sewn pieces' apex points in UV lie apart
-    # by their seams' last gaps (an apex carries no spring), so a few of Open CASCADE's tiny
-    # triangles there overlap their neighbour's by more than 5 % of their area, and slivers
-    # along a generator from the apex turn the wrong way: one of 0.9 px² whose 3D area is
-    # 8e-12, and slivers whose three corners lie on one line in 3D (area 4e-12) and in UV,
-    # where Blender's 32-bit UVs round their sign either way: how many turn over depends on
-    # where the packing puts the chart. The sphere's poles are clean. May not grow.
-    print(f"KNOWN SHORTFALL closed faces in Blender: {chk}")
-    c.check(chk["overlaps_between_charts"] == 0 and chk["overlaps_within_charts"] <= 12 and chk["flipped"] <= 3
-            and chk["max_seam_gap"] <= 1e-3, f"no worse than known at the apex: {chk}")
+    # Open CASCADE meshes the cone with slivers along generators from the apex (three corners
+    # on one line in 3D, not in (u,v)): refined away, they leave nothing flipped or overlapping.
+    c.check(chk["overlaps_within_charts"] == 0 and chk["overlaps_between_charts"] == 0 and chk["flipped"] == 0
+            and chk["zero_area"] == 0 and chk["max_seam_gap"] <= 1e-3, f"clean UVs, also at the apex: {chk}")
     c.check(_uv_error(atlas) < 1e-5, f"every UV is its patch's texture NURBS at its (u,v): {_uv_error(atlas)}")
 
 

@@ -3,6 +3,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <set>
@@ -228,6 +229,63 @@ TEST_CASE("refinement: a border between two patches is split on both sides at on
     CHECK(upperAfter == upperBefore);
     CHECK(along(borderEdges(lowerOnly, 0), y) == shared);
     CHECK(along(borderEdges(lowerOnly, 0), 0.0).size() > along(borderEdges(t, 0), 0.0).size());
+}
+
+TEST_CASE("refinement: a sliver whose corners lie on a cone's generator is flipped away, its neighbour split at "
+          "its middle corner", "[tessellate][refine]") {
+    // A flat cone: the apex at the origin for v = 0 (both corners there: an edge collapsed to
+    // a point), the base from (-1, 2) to (1, 2) at v = 1; its texture the plan view, so that
+    // every proper triangle carries it exactly. Generators are the lines u = const.
+    Model m;
+    Patch p;
+    p.name = "flat cone";
+    p.surface = bilinearSurface({0, 0, 0}, {0, 0, 0}, {-1, 2, 0}, {1, 2, 0});
+    m.patches.push_back(p);
+    TextureSurface tex;
+    tex.orderU = tex.orderV = 2;
+    tex.countU = tex.countV = 2;
+    tex.knotsU = tex.knotsV = {0, 0, 1, 1};
+    tex.points = {{0, 0}, {0, 0}, {-1, 2}, {1, 2}};
+    // As Open CASCADE meshes a cone: apex nodes at several u, and a triangle (X, B, A) whose
+    // corners A and B lie on the generator u = 0.5 and X at the apex: on one line in 3D,
+    // though not in (u,v).
+    Tessellation t;
+    const std::vector<Eigen::Vector2d> uv{{0.0, 0.0}, {0.6, 0.0}, {1.0, 0.0}, {0.5, 0.5}, {0.5, 1.0}, {0.0, 1.0}, {1.0, 1.0}};
+    for (const Eigen::Vector2d& q : uv) {
+        t.parameters.push_back(q);
+        t.positions.push_back(p.surface.evaluatePoint(q.x(), q.y()));
+        t.vertexPatch.push_back(0);
+    }
+    enum { XL, X, XR, A, B, L, R };
+    t.triangles = {{X, B, A}, {XL, X, A}, {XL, A, L}, {A, B, L}, {X, R, B}, {X, XR, R}};
+    t.trianglePatch.assign(t.triangles.size(), 0);
+    auto area3 = [&](const std::array<int, 3>& T) {
+        return 0.5 * (t.positions[T[1]] - t.positions[T[0]]).cross(t.positions[T[2]] - t.positions[T[0]]).norm();
+    };
+    REQUIRE(area3(t.triangles[0]) < 1e-15);  // the sliver
+    REQUIRE(uvArea(t, 0) == Approx(1.0));
+
+    CHECK(refineForTexture(t, m, {tex}) == 0);  // a flip: no vertex added
+    REQUIRE(t.triangles.size() == 6);
+    std::set<std::array<int, 3>> got;
+    double area = 0.0;
+    for (const auto& T : t.triangles) {
+        const Eigen::Vector2d x = t.parameters[T[1]] - t.parameters[T[0]], y = t.parameters[T[2]] - t.parameters[T[0]];
+        CHECK(x.x() * y.y() - x.y() * y.x() > 0.0);  // counter-clockwise in (u,v)
+        area += area3(T);
+        // Every triangle with surface under it, but the two at the apex whose edge collapses.
+        const bool pole = (T[0] == XL || T[1] == XL || T[2] == XL || T[0] == XR || T[1] == XR || T[2] == XR) &&
+                          (T[0] == X || T[1] == X || T[2] == X);
+        if (!pole) CHECK(area3(T) > 1e-3);
+        std::array<int, 3> r = T;
+        std::rotate(r.begin(), std::min_element(r.begin(), r.end()), r.end());
+        got.insert(r);
+    }
+    // The flip of the sliver's longest edge X–B: (X, R, B) split at A into (X, R, A) and (A, R, B).
+    CHECK(got.count({X, R, A}) == 1);
+    CHECK(got.count({A, R, B}) == 1);
+    CHECK(area == Approx(2.0).epsilon(1e-12));  // the cone's triangle, (base 2 × height 2) / 2
+    CHECK(uvArea(t, 0) == Approx(1.0).epsilon(1e-12));
 }
 
 TEST_CASE("refinement leaves a mesh that already carries its texture exactly as it was", "[tessellate][refine]") {

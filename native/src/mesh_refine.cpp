@@ -167,7 +167,14 @@ public:
             if (busy[t]) continue;
             Op best{};
             double bestBad = std::numeric_limits<double>::infinity();
+            // A sliver changes along its longest edge only: its flip joins the middle corner to
+            // the corner across (the neighbour split there), or its split. A change of either
+            // short edge would lay a new triangle over the neighbour's region in 3D.
+            const int only = sliver(pos[tris[t][0]], pos[tris[t][1]], pos[tris[t][2]])
+                                 ? (middleCorner(tris[t]) + 1) % 3
+                                 : -1;
             for (int s = 0; s < 3; ++s) {
+                if (only >= 0 && s != only) continue;
                 const int i = tris[t][s], j = tris[t][(s + 1) % 3], k = tris[t][(s + 2) % 3];
                 const auto it = edges_.find(key(i, j));
                 const Eigen::Vector2d mid = 0.5 * (par[i] + par[j]);
@@ -356,15 +363,17 @@ private:
     }
 
     /// How far a triangle's map into the texture is from the texture's at its centroid:
-    /// the largest |log| ratio of singular values, infinite when its UVs turn over; 0 where
-    /// it cannot be judged (collapsed in 3D, or the texture degenerate there, as at a pole).
+    /// the largest |log| ratio of singular values, infinite when its UVs turn over or when
+    /// its three corners lie on one line in 3D (a sliver); 0 where it cannot be judged (an
+    /// edge collapsed to a point, as at a pole, or the texture degenerate there).
     double badnessOf(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, const Eigen::Vector3d& p2,
                      const Eigen::Vector2d& q0, const Eigen::Vector2d& q1, const Eigen::Vector2d& q2,
                      const std::array<Eigen::Vector2d, 3>& w) const {
         const Eigen::Vector3d e1 = p1 - p0, e2 = p2 - p0;
         const Eigen::Vector2d f1 = q1 - q0, f2 = q2 - q0;
         double s1, s2, c1, c2;
-        if (!singularValues(e1.dot(e1), e1.dot(e2), e2.dot(e2), f1.dot(f1), f1.dot(f2), f2.dot(f2), s1, s2)) return 0.0;
+        if (!singularValues(e1.dot(e1), e1.dot(e2), e2.dot(e2), f1.dot(f1), f1.dot(f2), f2.dot(f2), s1, s2))
+            return sliver(p0, p1, p2) ? std::numeric_limits<double>::infinity() : 0.0;
         const Eigen::Vector2d c = (w[0] + w[1] + w[2]) / 3.0;
         const SurfacePoint S = surface_.evaluate(c.x(), c.y(), 1);
         const SurfacePointT<2> T = texture_.evaluate(c.x(), c.y(), 1);
@@ -375,6 +384,29 @@ private:
         if (cross2(f1, f2) * cross2(T.du, T.dv) * cross2(w[1] - w[0], w[2] - w[0]) < 0.0 || !(s2 > 0.0))
             return std::numeric_limits<double>::infinity();
         return std::max(std::abs(std::log(s1 / c1)), std::abs(std::log(s2 / c2)));
+    }
+    /// Three corners on one line in 3D, none two at one point (that is a pole's edge): a
+    /// sliver such as a mesher leaves along a cone's generator, its middle corner on its
+    /// longest edge. It covers no surface, yet its UVs (the texture's at three (u,v) that do
+    /// not lie on one line) span texels, turned either way, over its neighbours'. "On one
+    /// line" is singularValues' test of a collapsed domain pair.
+    static bool sliver(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, const Eigen::Vector3d& p2) {
+        const double a = (p1 - p0).squaredNorm(), b = (p2 - p1).squaredNorm(), c = (p0 - p2).squaredNorm();
+        const double g12 = (p1 - p0).dot(p2 - p0);
+        return !(a * c - g12 * g12 > 1e-20 * (a + c) * (a + c)) && std::min({a, b, c}) > 1e-18 * std::max({a, b, c});
+    }
+    /// The corner of sliver t that lies between the other two: the corner across its longest edge.
+    int middleCorner(const Triangle& t) const {
+        int best = 0;
+        double longest = -1.0;
+        for (int s = 0; s < 3; ++s) {
+            const double l = (pos[t[(s + 1) % 3]] - pos[t[(s + 2) % 3]]).squaredNorm();
+            if (l > longest) {
+                longest = l;
+                best = s;
+            }
+        }
+        return best;
     }
     double badness(const Triangle& t) const {
         return badnessOf(pos[t[0]], pos[t[1]], pos[t[2]], uv[t[0]], uv[t[1]], uv[t[2]], {par[t[0]], par[t[1]], par[t[2]]});
