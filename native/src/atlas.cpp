@@ -47,12 +47,7 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
 
     stage("fitting");
     t = Clock::now();
-    std::vector<FitResult> fits(n);
-    parallelFor(n, threads, context, [&](int p) {
-        fits[p] = fitTextureSurface(model.patches[p], flats[p], options.fit);
-        refineStretched(model.patches[p], options.flatten, options.fit, flats[p], fits[p]);
-    });
-    if (context) context->throwIfCancelled();
+    const std::vector<FitResult> fits = fitTextures(model, flats, options.flatten, options.fit, context);
     out.seconds.fit = since(t);
     if (context) context->advance(n);
 

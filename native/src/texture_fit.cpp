@@ -194,16 +194,28 @@ bool refineStretched(const Patch& patch, const FlattenOptions& flatten, const Fi
     return replaced;
 }
 
+std::vector<FitResult> fitTextures(const Model& model, std::vector<FlattenResult>& flats, const FlattenOptions& flatten,
+                                   const FitOptions& fit, RunContext* context) {
+    const int n = static_cast<int>(flats.size());
+    std::vector<FitResult> fits(n);
+    parallelFor(n, context ? context->threads() : 0, context, [&](int p) {
+        fits[p] = fitTextureSurface(model.patches[p], flats[p], fit);
+        refineStretched(model.patches[p], flatten, fit, flats[p], fits[p]);
+    });
+    if (context) context->throwIfCancelled();
+    return fits;
+}
+
 ModelTexture textureModel(const Model& model, const FlattenOptions& flatten, const FitOptions& fit, RunContext* context) {
     std::vector<FlattenResult> flats = flattenModel(model, flatten, context);
+    std::vector<FitResult> fits = fitTextures(model, flats, flatten, fit, context);
     ModelTexture out;
     out.patches.resize(flats.size());
     std::vector<DistortionSummary> summary(flats.size());
     parallelFor(static_cast<int>(flats.size()), context ? context->threads() : 0, context, [&](int i) {
         PatchTexture& p = out.patches[i];
         p.flat = std::move(flats[i]);
-        p.fit = fitTextureSurface(model.patches[i], p.flat, fit);
-        refineStretched(model.patches[i], flatten, fit, p.flat, p.fit);
+        p.fit = std::move(fits[i]);
         DistortionAccumulator acc;
         accumulateContinuous(model.patches[i], p.fit.texture, acc, 4, p.flat.orientation);
         p.metrics = acc.finish();

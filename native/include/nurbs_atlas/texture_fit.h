@@ -53,6 +53,13 @@ constexpr double kRefineStretch = 1.05;
 bool refineStretched(const Patch& patch, const FlattenOptions& flatten, const FitOptions& fit, FlattenResult& flat,
                      FitResult& result);
 
+/// Every patch's texture NURBS fitted to its flattening `flats[p]` (fitTextureSurface), and
+/// refined where it stretches (refineStretched, which may replace `flats[p]`): the fitting
+/// stage of the atlas and of textureModel, in parallel on context.threads() workers; the
+/// same result for any thread count.
+std::vector<FitResult> fitTextures(const Model& model, std::vector<FlattenResult>& flats, const FlattenOptions& flatten,
+                                   const FitOptions& fit, RunContext* context = nullptr);
+
 /// One patch flattened, its texture NURBS fitted, and the continuous distortion of that texture.
 struct PatchTexture {
     FlattenResult flat;
