@@ -65,7 +65,7 @@ if(NURBS_ATLAS_PYTHON)
   # The extension lands inside the add-on package, so addon/ is Blender's add-on folder as it is.
   # One source per area of the binding; the CAD and subdivision areas only with their libraries.
   pybind11_add_module(_native MODULE python/module.cpp python/numpy_interop.cpp python/bind_nurbs.cpp
-                      python/bind_model.cpp python/bind_flatten.cpp python/bind_atlas.cpp)
+                      python/bind_model.cpp python/bind_options.cpp python/bind_flatten.cpp python/bind_atlas.cpp)
   target_link_libraries(_native PRIVATE nurbs_atlas_core)
   if(NURBS_ATLAS_CAD)
     target_sources(_native PRIVATE python/bind_cad.cpp)

@@ -406,8 +406,19 @@ void bindPatternAndCheck(py::module_& m) {
           "(only between the patch pairs of measure_pairs (k, 2) when given: the sewn ones).");
 }
 
+/// The whole pipeline with the GIL released, on `context` or a context of its own.
+AtlasResult runAtlas(const Model& model, const AtlasOptions& o, int threads, RunContext* context) {
+    py::gil_scoped_release release;
+    RunContext own(threads);
+    return buildAtlas(model, o, context ? context : &own);  // ranges checked once, there (options.h)
+}
+
 /// build_atlas and the ranges of its options.
 void bindBuild(py::module_& m) {
+    m.def("build_atlas", &runAtlas, py::arg("model"), py::arg("options"), py::arg("threads") = 0,
+          py::arg("context") = nullptr,
+          "The whole pipeline with every option (AtlasOptions), GIL released; ValueError for bad input naming the "
+          "patch and field (or the option), Cancelled when the context was cancelled.");
     m.def("build_atlas",
           [](const Model& model, const std::string& strictness, const std::array<double, 3>& direction, double threshold,
              int gridCells, int textureSize, int margin, int threads, RunContext* context, const std::string& solver,
@@ -415,7 +426,6 @@ void bindBuild(py::module_& m) {
               AtlasOptions o;
               // The paper solver as published (no fold prevention): solver='paper' is the
               // published algorithm's choice.
-              // Ranges are checked once, by buildAtlas (options.h).
               o.flatten = flattenOptionsFrom(gridCells, solver, diagonals, parseSolver(solver) != FlattenSolver::Paper);
               o.pack.method = parsePackMethod(pack);
               o.charts.strictness = parseStrictness(strictness);
@@ -424,19 +434,14 @@ void bindBuild(py::module_& m) {
               o.pack.textureSize = textureSize;
               o.pack.marginPixels = margin;
               o.pack.tiles = tiles;
-              AtlasResult a;
-              {
-                  py::gil_scoped_release release;
-                  RunContext own(threads);
-                  a = buildAtlas(model, o, context ? context : &own);
-              }
-              return a;
+              return runAtlas(model, o, threads, context);
           },
           py::arg("model"), py::arg("strictness") = "NONE", py::arg("direction") = std::array<double, 3>{0, 0, 1},
           py::arg("threshold") = 0.1, py::arg("grid_cells") = 16, py::arg("texture_size") = 2048, py::arg("margin") = 4,
           py::arg("threads") = 0, py::arg("context") = nullptr, py::arg("solver") = "newton", py::arg("diagonals") = 2,
           py::arg("pack") = "horizon", py::arg("tiles") = 1,
-          "The whole pipeline (flatten, fit, seams, charts, pack), GIL released; ValueError for bad input naming the "
+          "The whole pipeline (flatten, fit, seams, charts, pack) with the options an artist turns, by name "
+          "(AtlasOptions for the rest), GIL released; ValueError for bad input naming the "
           "patch and field, Cancelled when the context was cancelled. solver='paper' (the paper solver as published, "
           "without fold prevention), diagonals=1 and pack='boxes' give the published algorithm's choices. tiles > 1 "
           "spreads the charts over that many UDIM tiles (1001, 1002, ... in rows of ten) at one texel density, "

@@ -26,6 +26,7 @@ FlattenOptions flattenOptionsFrom(int gridCells, const std::string& solver, int 
 void bindNurbs(py::module_& m);    ///< Surface, Curve2, Blender's knot rule
 void bindModel(py::module_& m);    ///< Model, embedded models, readers of .bpt, tessellations
 void bindCad(py::module_& m);      ///< CadImport, read_cad (only where Open CASCADE is built)
+void bindOptions(py::module_& m);  ///< the stages' options as classes, their enums
 void bindFlatten(py::module_& m);  ///< flatten, mesh_distortion
 void bindAtlas(py::module_& m);    ///< RunContext, TextureSet, Atlas, Pattern, build_atlas, uv_check
 void bindSubd(py::module_& m);     ///< subdivision surfaces (only where OpenSubdiv is built)

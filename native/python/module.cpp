@@ -16,6 +16,7 @@ PYBIND11_MODULE(_native, m) {
 #ifdef NURBS_ATLAS_HAS_CAD
     bindCad(m);
 #endif
+    bindOptions(m);
     bindFlatten(m);
     bindAtlas(m);
 #ifdef NURBS_ATLAS_HAS_SUBD

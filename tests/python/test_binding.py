@@ -200,6 +200,43 @@ class Binding(unittest.TestCase):
             atlas.layout_png(64, 1003)
         self.assertIn("udim", str(e.exception))
 
+    def test_build_atlas_with_options(self):
+        # Every stage's options as classes: the same atlas as the keywords give, nested
+        # fields changed in place, and fields only the classes reach taking effect.
+        model = nat.demo_model()
+        o = nat.AtlasOptions()
+        o.charts.strictness = nat.Strictness.NONE
+        o.charts.threshold = 0.3
+        o.charts.direction = (0.0, 1.0, 0.0)
+        o.pack.texture_size = 512
+        self.assertEqual(o.charts.threshold, 0.3)
+        self.assertTrue(np.array_equal(o.charts.direction, [0.0, 1.0, 0.0]))
+        self.assertEqual(o.problems(), [])
+        by_options = nat.build_atlas(model, o, threads=1)
+        by_keywords = nat.build_atlas(model, strictness="none", threshold=0.3, direction=(0, 1, 0), texture_size=512,
+                                      threads=1)
+        self.assertEqual(by_options.charts, by_keywords.charts)
+        self.assertEqual(by_options.seam_states, by_keywords.seam_states)
+        for a, b in zip(by_options.texture_set().to_list(), by_keywords.texture_set().to_list()):
+            self.assertTrue(np.array_equal(a["points"], b["points"]))
+        # A field no keyword reaches: the paper's identical knots instead of knots inserted
+        # where the patch's own cannot follow its flattening.
+        inserted = lambda atlas: sum(len(t["knots_u"]) + len(t["knots_v"]) for t in atlas.texture_set().to_list())
+        own = sum(len(model.surface(i).knots_u) + len(model.surface(i).knots_v) for i in range(model.patch_count))
+        o.fit.refine = False
+        self.assertEqual(inserted(nat.build_atlas(model, o, threads=1)), own)
+        self.assertGreater(inserted(by_options), own)
+        # Out of range: named by problems() and refused by build_atlas.
+        o.charts.threshold = 0.0
+        o.pack.tiles = 0
+        problems = o.problems()
+        self.assertEqual(len(problems), 2)
+        self.assertTrue(problems[0].startswith("threshold") and problems[1].startswith("tiles"), problems)
+        with self.assertRaises(ValueError) as e:
+            nat.build_atlas(model, o)
+        self.assertIn("threshold", str(e.exception))
+        self.assertIn("tiles", str(e.exception))
+
     def test_build_atlas_bad_options_and_cancel(self):
         model = nat.demo_model()
         with self.assertRaises(ValueError) as e:
