@@ -14,7 +14,7 @@ sys.path.insert(0, os.path.dirname(__file__))
 import harness  # noqa: E402
 
 args = harness.setup()
-from nurbs_atlas.blender_io.extract import extract_surfaces, spline_points_world  # noqa: E402
+from nurbs_atlas.blender_io.extract import Source, extract_surfaces, spline_points_world  # noqa: E402
 
 
 def test_preferences(c):
@@ -65,7 +65,7 @@ def test_extraction(c):
     sp.points.foreach_set("co", co)
     ex = extract_surfaces([a, b])
     c.check(ex.model.patch_count == 2, f"two patches kept, got {ex.model.patch_count}")
-    c.check(ex.sources == [(a.name, 0), (b.name, 0)], f"sources {ex.sources}")
+    c.check(ex.sources == [Source(a.name, 0), Source(b.name, 0)], f"sources {ex.sources}")
     kinds = {(s.object_name, s.spline_index): s for s in ex.skipped}
     hidden = kinds.get((b.name, 1))
     c.check(hidden is not None and hidden.kind == "hidden", f"hidden spline reported: {ex.skipped}")

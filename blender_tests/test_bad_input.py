@@ -91,7 +91,7 @@ def _cad_knob_with_trims(edit):
     import json
 
     from nurbs_atlas.core.native import native
-    from nurbs_atlas.operators import CAD_KEY
+    from nurbs_atlas.blender_io.sources import CAD_KEY
 
     path = os.path.join(args.out, "knob.brep")
     native().write_cad_revolved_part(path)

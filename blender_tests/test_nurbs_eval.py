@@ -50,8 +50,8 @@ def randomise(ob, flags, rng):
 def ours(ob, ex):
     """World-space vertices in Blender's to_mesh() order, from our evaluation."""
     chunks = []
-    for (name, index), k in zip(ex.sources, range(ex.model.patch_count)):
-        sp = ob.data.splines[index]
+    for source, k in zip(ex.sources, range(ex.model.patch_count)):
+        sp = ob.data.splines[source.index]
         tu = nat.tessellation_parameters(sp.point_count_u, sp.order_u, sp.use_cyclic_u, sp.use_endpoint_u,
                                          sp.use_bezier_u, sp.resolution_u)
         tv = nat.tessellation_parameters(sp.point_count_v, sp.order_v, sp.use_cyclic_v, sp.use_endpoint_v,

@@ -1,3 +1,7 @@
+"""The operators: Check, Generate Atlas, Retessellate, Export Sewing Pattern and the CAD
+import. What they read and write in Blender lives in blender_io/, what needs no Blender in
+core/; the operators run them and report."""
+
 import json
 import os
 import threading
@@ -6,122 +10,15 @@ import bpy
 import numpy as np
 
 from . import preferences
-from .blender_io import subd_in
+from .blender_io import subd_in, units
 from .blender_io.extract import extract_surfaces
-from .blender_io.material import make_image, make_material, use_nodes
-from .blender_io.mesh_out import (CHART_ATTRIBUTE, PATCH_ATTRIBUTE, UV_LAYER, build_mesh, join_sewn_corners,
-                                   wound_triangles)
+from .blender_io.material import face_colour_materials, make_image, make_material
+from .blender_io.mesh_out import CHART_ATTRIBUTE, UV_LAYER, build_mesh, join_sewn_corners, wound_triangles
+from .blender_io.sources import (BREP_KEY, CAD_KEY, MESH_SURFACES, STORE_KEY, generation_input, is_atlas, is_source,
+                                 patch_label, problem_messages, sources_model)
 from .core import cad_process, figures, groups, model_store
 from .core.native import NativeUnavailable, native
-from .properties import ATLAS_OPTIONS, AtlasOptions, TessellationOptions, option_property, scene_settings
-
-STORE_KEY = "nurbs_atlas"  # custom property on the atlas object: model + texture NURBS (JSON)
-CAD_KEY = "nurbs_atlas_model"  # custom property on an imported CAD object: its exact trimmed NURBS (JSON)
-
-
-def _is_cad_object(ob):
-    return ob.type == 'MESH' and CAD_KEY in ob
-
-
-BREP_KEY = "nurbs_atlas_brep"  # custom property on an imported CAD object: its faces as BRep text
-
-
-def _is_subd_object(ob):
-    """A plain mesh (not an imported CAD model, not an atlas we wrote): its subdivision limit."""
-    return ob.type == 'MESH' and CAD_KEY not in ob and STORE_KEY not in ob
-
-
-def _is_source(ob):
-    return ob.type == 'SURFACE' or _is_cad_object(ob) or _is_subd_object(ob)
-
-
-def _is_atlas(ob):
-    return ob.type == 'MESH' and STORE_KEY in ob
-
-
-def _atlas_sources(ob):
-    """The objects an atlas was made from that are still in the file, by the names it keeps."""
-    try:
-        names = {s[0] for s in json.loads(ob[STORE_KEY]).get("sources", [])}
-    except (ValueError, TypeError, IndexError):
-        return []
-    return [o for o in bpy.data.objects if o.name in names and _is_source(o)]
-
-
-def _generation_input(context):
-    """(sources, atlases to replace): the selected sources; or, with no source selected, the
-    sources of the selected atlases, each atlas made again from them."""
-    selected = list(context.selected_objects)
-    sources = [ob for ob in selected if _is_source(ob)]
-    if sources:
-        return sources, []
-    atlases = [ob for ob in selected if _is_atlas(ob)]
-    found = []
-    for ob in atlases:
-        found.extend(o for o in _atlas_sources(ob) if o not in found)
-    return found, (atlases if found else [])
-
-
-def _cad_part(ob):
-    """A selected CAD object as a part of core.groups.merge(), in world space."""
-    stored = json.loads(ob[CAD_KEY])
-    m = np.array(ob.matrix_world, dtype=np.float64)
-    for p in stored["patches"]:
-        pts = np.asarray(p["points"], dtype=np.float64)
-        p["points"] = (pts @ m[:3, :3].T + m[:3, 3]).tolist()
-        # A mirroring transform turns the kept side.
-        if np.linalg.det(m[:3, :3]) < 0:
-            p["reversed"] = not p["reversed"]
-    stretch = float(np.linalg.norm(m[:3, :3], axis=0).max())  # edge tolerances: the largest scale
-    for pair in stored.get("adjacency", []):
-        pair[2:] = [t * stretch for t in pair[2:]]
-    return {"kind": "cad", "object": ob.name, "data": stored, "brep": ob.get(BREP_KEY)}
-
-
-MESH_SURFACES = [
-    ('AUTO', "Auto", "A mesh with a Subdivision Surface modifier: its limit surface; without: its own faces"),
-    ('FACES', "Faces", "The mesh's own faces, as they are (no subdivision)"),
-    ('LIMIT', "Limit Surface", "The mesh's Catmull-Clark limit surface, as a Subdivision Surface modifier would make it"),
-]
-
-
-def _subd_part(ob, level, surface='AUTO'):
-    """A selected mesh as a part: its limit surface (world space), shown at `level`, or at
-    its Subdivision Surface modifier's viewport level when `level` is None; or (surface
-    'FACES', or 'AUTO' without such a modifier) its own faces, shown as they are."""
-    mod = subd_in.subd_modifier(ob)
-    faceted = surface == 'FACES' or (surface == 'AUTO' and mod is None)
-    data, info = subd_in.subd_part(ob, faceted=faceted)
-    own = 0 if faceted else (mod.levels if mod is not None else 2)
-    corners = [i for i, k in enumerate(info["corner"]) if k >= 0]  # patches of non-quad faces
-    return {"kind": "subd", "object": ob.name, "data": data, "level": own if level is None else level,
-            "corners": corners, "fit_error": info["max_fit_error"], "faceted": faceted}
-
-
-def _sources_model(objects, split=False, subd_level=None, mesh_surface='AUTO'):
-    """SURFACE objects, imported CAD objects and plain meshes (their subdivision limit
-    surface) among the selection as one model (world transforms applied), with per patch
-    (object name, spline, face or base face) and the groups of core.groups. With `split`,
-    closed splines are first cut into pieces of at most a quarter turn (closed CAD faces
-    came in cut by the same rule, in the shape Open CASCADE meshes)."""
-    ex = extract_surfaces(objects)
-    if split and ex.model.patch_count and not ex.model.validate():
-        model, origin = native().split_closed_patches(ex.model, 4)
-        ex.model = model
-        ex.sources = [ex.sources[i] for i in origin]
-    parts = []
-    for ob in objects:
-        if _is_cad_object(ob):
-            parts.append(_cad_part(ob))
-        elif _is_subd_object(ob):
-            parts.append(_subd_part(ob, subd_level, mesh_surface))
-    data, ex.groups = groups.merge(model_store.model_to_data(ex.model), parts)
-    for part in parts:  # (object, index, kind): named by the patch's own name in messages
-        ex.sources.extend((part["object"], p["source_id"], part["kind"]) for p in part["data"]["patches"])
-    if parts:
-        ex.model = model_store.model_from_data(data)
-    ex.data = data
-    return ex
+from .properties import ATLAS_OPTIONS, AtlasOptions, TessellationOptions, option_property, scene_option, scene_settings
 
 
 class NURBS_ATLAS_OT_check(bpy.types.Operator):
@@ -148,7 +45,7 @@ class NURBS_ATLAS_OT_check(bpy.types.Operator):
         for s in ex.skipped:
             self.report({'WARNING'}, s.message())
         problems = ex.model.validate()
-        for msg in _problem_messages(problems, ex.sources):
+        for msg in problem_messages(problems, ex.sources):
             self.report({'WARNING'}, msg)
         settings.last_patches = ex.model.patch_count
         settings.last_skipped = len(ex.skipped)
@@ -184,7 +81,7 @@ def _why_not(cls, message):
 
 def _active_atlas(cls, context):
     ob = context.active_object
-    if ob is not None and _is_atlas(ob):
+    if ob is not None and is_atlas(ob):
         return True
     _why_not(cls, "Make an atlas (Generate Atlas) the active object")
     return False
@@ -215,27 +112,6 @@ def _start_in_background(op, context, key, work):
     op._timer = wm.event_timer_add(0.1, window=context.window)
     wm.progress_begin(0, 100)
     wm.modal_handler_add(op)
-
-
-def _patch_label(ex, p):
-    """A patch as the user knows it: its object and spline, or (a CAD face, a mesh's patch)
-    its own name."""
-    source = ex.sources[p] if 0 <= p < len(ex.sources) else ("?", -1)
-    if len(source) < 3:
-        return f"{source[0]!r} spline {source[1]}"
-    return f"{source[0]!r} {ex.model.patch_name(p) or f'patch {source[1]}'}"
-
-
-def _problem_messages(problems, sources):
-    """One line per problem naming the object and the spline, or (a CAD face, a mesh's
-    patch) the patch's own name, then field, expected and found."""
-    out = []
-    for p in problems:
-        source = sources[p["patch"]] if 0 <= p["patch"] < len(sources) else ("?", -1)
-        o, i = source[0], source[1]
-        where = f"spline {i}" if len(source) < 3 else (p.get("patch_name") or f"patch {i}")
-        out.append(f"{o!r} {where}: {p['field']}: expected {p['expected']}, found {p['found']}")
-    return out
 
 
 def _atlas_mesh(name, model_data, grps, textures, patch_chart, resolution, deflection):
@@ -281,19 +157,20 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
             return False
         # A selected atlas passes too: Generate on it makes it again from its sources, and
         # the redo panel (which polls with the new atlas selected) stays open.
-        if any(_is_source(ob) or _is_atlas(ob) for ob in context.selected_objects):
+        if any(is_source(ob) or is_atlas(ob) for ob in context.selected_objects):
             return True
         _why_not(cls, "Select NURBS surfaces, an imported CAD model, a mesh or an atlas")
         return False
 
     # -- options ---------------------------------------------------------------------------------
     def _take_defaults(self, context):
-        """Options the caller did not give come from the scene's settings (the sidebar),
-        which follow the add-on preferences until the scene is given values of its own."""
-        scene = scene_settings(context.scene, preferences.get(context))
+        """Every option by the one rule (core.options.option_value): the caller's argument,
+        else the scene's own value (the sidebar), else the add-on preference."""
+        prefs = preferences.get(context)
+        scene = scene_settings(context.scene, prefs)
         for name in ATLAS_OPTIONS:
-            if not self.properties.is_property_set(name):
-                setattr(self, name, getattr(scene, name))
+            given = getattr(self, name) if self.properties.is_property_set(name) else None
+            setattr(self, name, scene_option(scene, prefs, name, given))
 
     def _options(self):
         return dict(strictness=self.strictness, direction=tuple(self.direction), threshold=self.threshold,
@@ -302,7 +179,7 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
     # -- stages ------------------------------------------------------------------------------------
     def _prepare(self, context):
         """The model of the selected surfaces, or None after reporting why not."""
-        sources, self._replaces = _generation_input(context)
+        sources, self._replaces = generation_input(bpy, context.selected_objects)
         self._replaces = [ob.name for ob in self._replaces]
         if not sources:
             self.report({'ERROR'}, "none of the selected atlases' source objects is in the file any more")
@@ -310,10 +187,10 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
         for ob in sources:  # a mesh in Edit Mode: its edits, not the mesh as it was on entering
             if ob.mode == 'EDIT':
                 ob.update_from_editmode()
-        ex = _sources_model(sources, split=True, subd_level=self.subd_level if self.subd_level >= 0 else None,
+        ex = sources_model(sources, split=True, subd_level=self.subd_level if self.subd_level >= 0 else None,
                             mesh_surface=self.mesh_surface)
         ex.objects = sources
-        ex.model.metres_per_unit = context.scene.unit_settings.scale_length  # for the true-size pattern
+        ex.model.metres_per_unit = units.metres_per_unit(context.scene)  # for the true-size pattern
         ex.data["metres_per_unit"] = ex.model.metres_per_unit
         for s in ex.skipped:
             self.report({'WARNING'}, s.message())
@@ -323,7 +200,7 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
             return None
         problems = ex.model.validate()
         if problems:
-            for msg in _problem_messages(problems, ex.sources):
+            for msg in problem_messages(problems, ex.sources):
                 self.report({'ERROR'}, msg)
             return None
         return ex
@@ -420,7 +297,7 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
             ob[STORE_KEY] = model_store.store(
                 ex.model, textures, resolution=self.resolution, deflection=self.deflection, groups=ex.groups,
                 options=self._options(),
-                sources=[list(s) for s in ex.sources], charts=atlas.charts, seam_states=atlas.seam_states,
+                sources=[s.to_list() for s in ex.sources], charts=atlas.charts, seam_states=atlas.seam_states,
                 seam_pairs=[[s["a"], s["b"]] for s in atlas.seams],
                 atlas_scale=atlas.atlas_scale,
                 figures={"patches": summary["patches"], "charts": summary["charts"],
@@ -462,8 +339,7 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
         s.last_within_angle = within["angle"]
         s.last_area_levels = [level["area"] for level in within["levels"]]
         s.last_angle_levels = [level["angle"] for level in within["levels"]]
-        # Pixels per model unit over millimetres per model unit.
-        s.last_texel_density = self.texture_size * atlas.atlas_scale / (1000.0 * ex.model.metres_per_unit)
+        s.last_texel_density = atlas.texels_per_mm(ex.model)
         s.last_seconds = summary["seconds"]["total"]
         s.last_message = (f"{summary['patches']} patches → {summary['charts']} charts, "
                           f"L2 {s.last_l2:.4f}, L∞ {s.last_linf:.2f}, within {s.last_threshold:.0%}: "
@@ -480,7 +356,7 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
                                      "smaller charts, fills them")
         # A patch stretched over 2 is named, with what may avoid it.
         l2 = [atlas.patch_metrics(p)["l2_stretch"] for p in range(summary["patches"])]
-        labels = [_patch_label(ex, p) for p in range(len(l2))]
+        labels = [patch_label(ex, p) for p in range(len(l2))]
         for message in figures.stretch_warnings(l2, labels, self.strictness):
             self.report({'WARNING'}, message)
         return ob
@@ -759,14 +635,8 @@ class IMPORT_SCENE_OT_nurbs_atlas_cad(bpy.types.Operator):
             self.report({'ERROR'}, f"{os.path.basename(path)}: no usable face")
             return {'CANCELLED'}
         t = cad.mesh
-        # The file is in millimetres; the scene in its own units.
-        factor = 0.001 / context.scene.unit_settings.scale_length
         colours = [tuple(p["colour"]) if p.get("colour") else None for p in data["patches"]]
-        for p in data["patches"]:
-            p["points"] = (np.asarray(p["points"], dtype=np.float64) * factor).tolist()
-        for pair in data.get("adjacency", []):
-            pair[2:] = [t * factor for t in pair[2:]]  # edge tolerances are lengths too
-        data["metres_per_unit"] = context.scene.unit_settings.scale_length
+        factor = units.cad_into_scene(data, context.scene)
         name = os.path.splitext(os.path.basename(path))[0]
         made = []
         try:
@@ -781,7 +651,7 @@ class IMPORT_SCENE_OT_nurbs_atlas_cad(bpy.types.Operator):
             ob[CAD_KEY] = json.dumps(data)
             ob[BREP_KEY] = cad.brep.decode("ascii")
             ob["nurbs_atlas_source"] = path
-            for mat in _face_colour_materials(mesh, name, colours):
+            for mat in face_colour_materials(bpy, mesh, name, colours):
                 made.append(("materials", mat))
             context.collection.objects.link(ob)
         except Exception:
@@ -792,36 +662,6 @@ class IMPORT_SCENE_OT_nurbs_atlas_cad(bpy.types.Operator):
         self.report({'INFO'}, f"{name}: {cad.faces} faces ({cad.trimmed_faces} trimmed), "
                               f"{len(cad.skipped)} skipped{split}, {len(mesh.polygons)} triangles")
         return {'FINISHED'}
-
-
-def _face_colour_materials(mesh, name, colours):
-    """The file's face colours (per patch (r, g, b) or None) as materials: one per distinct
-    colour, assigned per triangle (faces without a colour keep the first slot's default).
-    Returns the new ones."""
-    distinct = sorted({c for c in colours if c is not None})
-    if not distinct:
-        return []
-    made = []
-    slot = {}
-    if any(c is None for c in colours):
-        mat = bpy.data.materials.new(f"{name} (no colour)")
-        made.append(mat)
-        mesh.materials.append(mat)
-    for c in distinct:
-        mat = bpy.data.materials.new(f"{name} #{''.join(f'{round(255 * x):02x}' for x in c)}")
-        mat.diffuse_color = (*c, 1.0)
-        use_nodes(bpy, mat)
-        bsdf = mat.node_tree.nodes.get("Principled BSDF")
-        if bsdf is not None:
-            bsdf.inputs["Base Color"].default_value = (*c, 1.0)
-        made.append(mat)
-        slot[c] = len(mesh.materials)
-        mesh.materials.append(mat)
-    patch_slot = np.array([slot.get(c, 0) for c in colours], dtype=np.int32)
-    face_patch = np.empty(len(mesh.polygons), dtype=np.int32)
-    mesh.attributes[PATCH_ATTRIBUTE].data.foreach_get("value", face_patch)
-    mesh.polygons.foreach_set("material_index", patch_slot[face_patch])
-    return made
 
 
 def menu_import(self, context):

@@ -1,7 +1,8 @@
 import bpy
 
 from .core import cad_process
-from .properties import PREFERENCE_OPTIONS, follow_preferences, option_property
+from .core.options import PREFERENCE_OPTIONS
+from .properties import follow_preferences, option_property
 
 
 def _changed(name):

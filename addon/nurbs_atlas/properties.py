@@ -1,6 +1,6 @@
 import bpy
 
-from .core.options import DEFAULTS, RANGES, SPECS, STRICTNESS_ITEMS
+from .core.options import DEFAULTS, PREFERENCE_OPTIONS, RANGES, SPECS, STRICTNESS_ITEMS, option_value
 
 
 def option_property(name, update=None):
@@ -48,10 +48,9 @@ class AtlasOptions(TessellationOptions):
     tiles: option_property("tiles")
 
 
-# The options whose defaults the add-on preferences hold. A scene follows the preferences
-# in each of them until its own value is changed in the sidebar (or by a script); the
-# sidebar shows the value Generate uses, an operator argument wins over both.
-PREFERENCE_OPTIONS = ("strictness", "threshold", "grid_cells")
+# A scene shows, in each option the preferences hold (PREFERENCE_OPTIONS), the preference
+# until its own value is changed in the sidebar (or by a script): the sidebar shows the value
+# Generate takes (core.options.option_value, the one rule).
 
 _following = [False]  # True while follow_preferences writes: not the user's own change
 
@@ -63,8 +62,16 @@ def _scene_option_changed(name):
     return update
 
 
+def scene_option(s, prefs, name, argument=None):
+    """The value option `name` takes with scene settings `s`, add-on preferences `prefs`
+    (or None) and, when given, an operator's `argument` (core.options.option_value)."""
+    return option_value(name, argument=argument, scene=getattr(s, name), scene_own=s.get("own_" + name, False),
+                        preference=getattr(prefs, name) if prefs is not None and name in PREFERENCE_OPTIONS else None)
+
+
 def follow_preferences(prefs, scenes, names=PREFERENCE_OPTIONS):
-    """Copies the preferences' `names` into every scene's settings that has no value of its own."""
+    """Shows in every scene's settings the value its `names` take now: the preference where
+    the scene has no value of its own."""
     if prefs is None:
         return
     _following[0] = True
@@ -74,8 +81,9 @@ def follow_preferences(prefs, scenes, names=PREFERENCE_OPTIONS):
             if s is None:
                 continue
             for name in names:
-                if not s.get("own_" + name, False) and getattr(s, name) != getattr(prefs, name):
-                    setattr(s, name, getattr(prefs, name))
+                value = scene_option(s, prefs, name)
+                if getattr(s, name) != value:
+                    setattr(s, name, value)
     finally:
         _following[0] = False
 

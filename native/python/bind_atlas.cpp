@@ -255,6 +255,8 @@ void bindAtlasResult(py::module_& m) {
              py::arg("model"), py::arg("samples_per_span") = 8, "The independent UV check on a tessellation.")
         .def("to_json", [](const AtlasResult& a, const Model& model) { return atlasJson(model, a); })
         .def_property_readonly("atlas_scale", [](const AtlasResult& a) { return a.atlasScale; })
+        .def("texels_per_mm", &AtlasResult::texelsPerMm, py::arg("model"),
+             "Texture pixels per millimetre of the surface, the same on every chart (at the model's metres_per_unit).")
         .def_property_readonly("seam_states", [](const AtlasResult& a) {
             py::list out;
             for (SeamState st : a.seamStates) out.append(seamStateName(st));

@@ -5,7 +5,7 @@ import unittest
 
 from nurbs_atlas.core import figures
 from nurbs_atlas.core.native import native
-from nurbs_atlas.core.options import DEFAULTS, RANGES
+from nurbs_atlas.core.options import DEFAULTS, PREFERENCE_OPTIONS, RANGES, option_value
 
 
 class StretchWarnings(unittest.TestCase):
@@ -44,6 +44,31 @@ class OptionRanges(unittest.TestCase):
             self.assertLessEqual(hi, core[name]["max"], name)
             self.assertTrue(lo <= DEFAULTS[name] <= hi, name)
         self.assertTrue(set(core) <= set(RANGES))
+
+
+class OptionPrecedence(unittest.TestCase):
+    """One rule for which value an option takes: the operator's argument, then the scene's
+    own value, then the add-on preference (for the options it holds), then the scene's."""
+
+    def test_argument_first(self):
+        self.assertEqual(option_value("threshold", argument=0.5, scene=0.2, scene_own=True, preference=0.3), 0.5)
+
+    def test_then_the_scene_where_it_has_its_own(self):
+        self.assertEqual(option_value("threshold", scene=0.2, scene_own=True, preference=0.3), 0.2)
+
+    def test_then_the_preference(self):
+        self.assertEqual(option_value("threshold", scene=0.2, scene_own=False, preference=0.3), 0.3)
+        self.assertEqual(option_value("strictness", scene="WEAK", preference="NONE"), "NONE")
+
+    def test_the_scene_for_what_the_preferences_do_not_hold(self):
+        self.assertNotIn("texture_size", PREFERENCE_OPTIONS)
+        self.assertEqual(option_value("texture_size", scene=1024, preference=4096), 1024)
+        self.assertEqual(option_value("margin"), DEFAULTS["margin"])
+
+    def test_an_argument_equal_to_the_default_still_wins(self):
+        # Given is given: a script asking for 0.1 gets 0.1 whatever the preference says.
+        self.assertEqual(option_value("threshold", argument=DEFAULTS["threshold"], preference=0.3),
+                         DEFAULTS["threshold"])
 
 
 if __name__ == "__main__":

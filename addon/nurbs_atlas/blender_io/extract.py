@@ -19,10 +19,28 @@ class Skipped:
         return f"{self.object_name!r} spline {self.spline_index}: skipped ({self.kind}): {self.reason}"
 
 
+@dataclass(frozen=True)
+class Source:
+    """Where a patch came from: its object and its spline ("spline"), or its face of a CAD
+    model ("cad") or base face of a mesh ("subd"). An atlas stores it as a list, [object,
+    index] for a spline and [object, index, kind] otherwise."""
+
+    object: str
+    index: int
+    kind: str = "spline"
+
+    def to_list(self):
+        return [self.object, self.index] if self.kind == "spline" else [self.object, self.index, self.kind]
+
+    @classmethod
+    def from_list(cls, s):
+        return cls(str(s[0]), int(s[1]), str(s[2]) if len(s) > 2 else "spline")
+
+
 @dataclass
 class Extraction:
     model: object  # _native.Model
-    sources: list = field(default_factory=list)  # per patch: (object name, spline index)
+    sources: list = field(default_factory=list)  # per patch: its Source
     skipped: list = field(default_factory=list)  # [Skipped]
 
 
@@ -100,5 +118,5 @@ def extract_surfaces(objects):
                 continue
             model.add_patch(surface, name=name, source_id=len(result.sources),
                             reversed=blender_front_is_reversed(ob.matrix_world))
-            result.sources.append((ob.name, index))
+            result.sources.append(Source(ob.name, index))
     return result

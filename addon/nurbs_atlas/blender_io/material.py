@@ -1,7 +1,10 @@
 """The image to paint on and a material wired to it (Image Texture → Principled BSDF
-Base Color, UVs from the "NURBS Atlas" layer), so that Texture Paint works at once."""
+Base Color, UVs from the "NURBS Atlas" layer), so that Texture Paint works at once; an
+imported CAD model's face colours as materials."""
 
-from .mesh_out import UV_LAYER
+import numpy as np
+
+from .mesh_out import PATCH_ATTRIBUTE, UV_LAYER
 
 
 GREY = (0.8, 0.8, 0.8, 1.0)
@@ -51,3 +54,33 @@ def make_material(bpy, name, image):
     links.new(tex.outputs['Color'], bsdf.inputs['Base Color'])
     nodes.active = tex  # Texture Paint paints the active image node
     return mat
+
+
+def face_colour_materials(bpy, mesh, name, colours):
+    """The file's face colours (per patch (r, g, b) or None) as materials: one per distinct
+    colour, assigned per triangle by its patch (faces without a colour keep the first
+    slot's default). Returns the new ones."""
+    distinct = sorted({c for c in colours if c is not None})
+    if not distinct:
+        return []
+    made = []
+    slot = {}
+    if any(c is None for c in colours):
+        mat = bpy.data.materials.new(f"{name} (no colour)")
+        made.append(mat)
+        mesh.materials.append(mat)
+    for c in distinct:
+        mat = bpy.data.materials.new(f"{name} #{''.join(f'{round(255 * x):02x}' for x in c)}")
+        mat.diffuse_color = (*c, 1.0)
+        use_nodes(bpy, mat)
+        bsdf = mat.node_tree.nodes.get("Principled BSDF")
+        if bsdf is not None:
+            bsdf.inputs["Base Color"].default_value = (*c, 1.0)
+        made.append(mat)
+        slot[c] = len(mesh.materials)
+        mesh.materials.append(mat)
+    patch_slot = np.array([slot.get(c, 0) for c in colours], dtype=np.int32)
+    face_patch = np.empty(len(mesh.polygons), dtype=np.int32)
+    mesh.attributes[PATCH_ATTRIBUTE].data.foreach_get("value", face_patch)
+    mesh.polygons.foreach_set("material_index", patch_slot[face_patch])
+    return made

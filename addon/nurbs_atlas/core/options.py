@@ -48,3 +48,22 @@ SPECS = {
     "subd_level": ("Subdivision Level", "Level of a mesh's atlas (its limit surface at 2^L x 2^L per face); "
                    "-1: the Subdivision Surface modifier's viewport level, 2 without one", "int"),
 }
+
+# The options whose defaults the add-on preferences hold (the two knobs users turn, and the
+# grid); the others default to DEFAULTS.
+PREFERENCE_OPTIONS = ("strictness", "threshold", "grid_cells")
+
+
+def option_value(name, argument=None, scene=None, scene_own=False, preference=None):
+    """The value atlas option `name` takes, by one rule for every route: the operator's
+    argument when one is given (a script, the redo panel); else the scene's value where the
+    scene has one of its own (changed in the sidebar or by a script); else, for the options
+    the preferences hold, the add-on preference; else the scene's value (its default).
+    None stands for "not given" (no option takes None as a value)."""
+    if argument is not None:
+        return argument
+    if scene_own and scene is not None:
+        return scene
+    if name in PREFERENCE_OPTIONS and preference is not None:
+        return preference
+    return scene if scene is not None else DEFAULTS[name]
