@@ -6,7 +6,6 @@
 
 #include "nurbs_atlas/json.h"
 #include "nurbs_atlas/options.h"
-#include "polygon.h"
 
 namespace nurbs_atlas {
 
@@ -69,19 +68,9 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
     // Pack the charts (chart space is model units) into [0,1]².
     t = Clock::now();
     const int nc = static_cast<int>(charts.charts.size());
-    std::vector<ChartOutline> outlines(nc);
-    for (int p = 0; p < n; ++p) {
-        const int k = charts.placements[p].chart;
-        double patchArea = 0.0;  // signed over the patch's loops (holes subtract), then its size
-        for (const auto& loop : out.seams.boundaries[p].loops) {
-            std::vector<Eigen::Vector2d> l;
-            l.reserve(loop.vertices.size());
-            for (const auto& v : loop.vertices) l.push_back(charts.textures[p].evaluatePoint(v.uv.x(), v.uv.y()));
-            patchArea += detail::signedArea(l);
-            outlines[k].loops.push_back(std::move(l));
-        }
-        outlines[k].area += std::abs(patchArea);
-    }
+    std::vector<int> chartOf(n);
+    for (int p = 0; p < n; ++p) chartOf[p] = charts.placements[p].chart;
+    const std::vector<ChartOutline> outlines = chartOutlines(charts.textures, out.seams.boundaries, chartOf, nc);
     PackOptions po = options.pack;
     po.allowRotation = po.allowRotation && options.charts.strictness == Strictness::None;
     std::vector<double> preTurn(nc, 0.0);

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "nurbs_atlas/run_context.h"
+#include "nurbs_atlas/seams.h"
 #include "polygon.h"
 
 namespace nurbs_atlas {
@@ -878,6 +879,25 @@ PackResult packTurned(const std::vector<ChartOutline>& outlines, const PackOptio
         if (packed[i].efficiency > packed[best].efficiency) best = i;
     angle = turns[best];
     return std::move(packed[best]);
+}
+
+std::vector<ChartOutline> chartOutlines(const std::vector<TextureSurface>& textures,
+                                        const std::vector<PatchBoundary>& boundaries, const std::vector<int>& chartOf,
+                                        int charts) {
+    std::vector<ChartOutline> outlines(charts);
+    for (std::size_t p = 0; p < textures.size(); ++p) {
+        ChartOutline& o = outlines[chartOf[p]];
+        double patchArea = 0.0;  // signed over the patch's loops (holes subtract), then its size
+        for (const auto& loop : boundaries[p].loops) {
+            std::vector<Eigen::Vector2d> l;
+            l.reserve(loop.vertices.size());
+            for (const auto& v : loop.vertices) l.push_back(textures[p].evaluatePoint(v.uv.x(), v.uv.y()));
+            patchArea += detail::signedArea(l);
+            o.loops.push_back(std::move(l));
+        }
+        o.area += std::abs(patchArea);
+    }
+    return outlines;
 }
 
 }  // namespace nurbs_atlas

@@ -17,9 +17,12 @@
 
 #include <Eigen/Core>
 
+#include "nurbs_atlas/nurbs.h"
+
 namespace nurbs_atlas {
 
 class RunContext;
+struct PatchBoundary;  // seams.h
 
 /// Horizon (the default) runs free placement up to 400 charts (its search is quadratic in
 /// their number), the horizon beyond, and shelves, and keeps the tighter; Free and Boxes
@@ -51,6 +54,13 @@ struct ChartOutline {
     std::vector<std::vector<Eigen::Vector2d>> loops;
     double area = 0.0;
 };
+
+/// Each chart's outline in chart space: the boundary loops of its patches (`boundaries[p]`,
+/// in (u,v)) through their textures, and its area (each patch's: its loops' signed areas,
+/// holes subtracting, taken as a size). `chartOf[p]`: patch p's chart, 0 … charts − 1.
+std::vector<ChartOutline> chartOutlines(const std::vector<TextureSurface>& textures,
+                                        const std::vector<PatchBoundary>& boundaries, const std::vector<int>& chartOf,
+                                        int charts);
 
 struct PackedChart {
     int quarterTurns = 0;                       ///< counter-clockwise, applied first
