@@ -171,6 +171,12 @@ if(NURBS_ATLAS_BLENDER_TESTS)
                    --python ${PROJECT_SOURCE_DIR}/blender_tests/window/test_paint.py -- --addon-dir ${PROJECT_SOURCE_DIR}/addon)
   set_tests_properties(blender_window_paint PROPERTIES LABELS blender TIMEOUT 600
                        ENVIRONMENT "BLENDER_USER_CONFIG=${CMAKE_BINARY_DIR}/test_out/window_config;BLENDER_USER_SCRIPTS=${CMAKE_BINARY_DIR}/test_out/window_scripts")
+  # Esc from the window: events simulated (the window then ignores the virtual screen's input).
+  add_test(NAME blender_window_cancel
+           COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x900x24" ${BLENDER_EXECUTABLE} --factory-startup --enable-event-simulate
+                   --python ${PROJECT_SOURCE_DIR}/blender_tests/window/test_cancel.py -- --addon-dir ${PROJECT_SOURCE_DIR}/addon)
+  set_tests_properties(blender_window_cancel PROPERTIES LABELS blender TIMEOUT 600
+                       ENVIRONMENT "BLENDER_USER_CONFIG=${CMAKE_BINARY_DIR}/test_out/window_cancel_config;BLENDER_USER_SCRIPTS=${CMAKE_BINARY_DIR}/test_out/window_cancel_scripts")
 endif()
 
 if(NURBS_ATLAS_BLENDER_TESTS AND NURBS_ATLAS_PYTHON)

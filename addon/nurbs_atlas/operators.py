@@ -114,6 +114,31 @@ def _start_in_background(op, context, key, work):
     wm.modal_handler_add(op)
 
 
+class _BackgroundJob:
+    """A modal operator whose work runs in a worker thread (_start_in_background). Stopped,
+    by Esc or by Blender (cancel), it waits for the worker, ends the job and makes nothing."""
+
+    def _stop_work(self):
+        raise NotImplementedError
+
+    def _end(self, context):
+        wm = context.window_manager
+        wm.event_timer_remove(self._timer)
+        wm.progress_end()
+        if context.workspace is not None:
+            context.workspace.status_text_set(None)
+
+    def _stop(self, context):
+        self._stop_work()
+        self._thread.join()
+        self._end(context)
+
+    def cancel(self, context):
+        """Blender ends the job from outside (a file opened, the window closed): the work
+        stops too and nothing is made."""
+        self._stop(context)
+
+
 def _atlas_mesh(name, model_data, grps, textures, patch_chart, resolution, deflection):
     """A new atlas Mesh: each group tessellated its way (core.groups), CAD meshes refined where
     their triangles would not carry the texture (TextureSet.refine), every vertex's UV
@@ -131,7 +156,7 @@ def _atlas_mesh(name, model_data, grps, textures, patch_chart, resolution, defle
                       patch_chart=patch_chart)
 
 
-class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
+class NURBS_ATLAS_OT_generate(_BackgroundJob, AtlasOptions, bpy.types.Operator):
     """Build a texture atlas of the selected NURBS surfaces, imported CAD models and meshes (their subdivision limit surface): a mesh with "NURBS Atlas" UVs, an image and a material ready for Texture Paint"""
 
     bl_idname = "nurbs_atlas.generate"
@@ -405,27 +430,17 @@ class NURBS_ATLAS_OT_generate(AtlasOptions, bpy.types.Operator):
         context.workspace.status_text_set(f"NURBS Atlas: {RUNNING['atlas'][0]} {pct} % (Esc to cancel)")
         _redraw_panels(context)
 
-    def _end(self, context):
-        wm = context.window_manager
-        wm.event_timer_remove(self._timer)
-        wm.progress_end()
-        RUNNING.pop("atlas", None)
-        if context.workspace is not None:
-            context.workspace.status_text_set(None)
-        _redraw_panels(context)
-
-    def cancel(self, context):
-        """Blender ends the run from outside (a file opened, the window closed): the work
-        stops too and nothing is made."""
+    def _stop_work(self):
         self._ctx.cancel()
-        self._thread.join()
-        self._end(context)
+
+    def _end(self, context):
+        super()._end(context)
+        RUNNING.pop("atlas", None)
+        _redraw_panels(context)
 
     def modal(self, context, event):
         if event.type == 'ESC':
-            self._ctx.cancel()
-            self._thread.join()
-            self._end(context)
+            self._stop(context)
             self.report({'WARNING'}, "atlas cancelled; nothing was changed")
             return {'CANCELLED'}
         if event.type != 'TIMER':
@@ -559,7 +574,7 @@ class NURBS_ATLAS_OT_export_pattern(bpy.types.Operator):
         return {'FINISHED'}
 
 
-class IMPORT_SCENE_OT_nurbs_atlas_cad(bpy.types.Operator):
+class IMPORT_SCENE_OT_nurbs_atlas_cad(_BackgroundJob, bpy.types.Operator):
     """Import a CAD model (STEP, IGES, BRep) keeping its exact trimmed NURBS: a mesh from Open CASCADE's mesher with the nurbs_patch and nurbs_uv attributes; Generate Atlas works on it"""
 
     bl_idname = "import_scene.nurbs_atlas_cad"
@@ -588,31 +603,19 @@ class IMPORT_SCENE_OT_nurbs_atlas_cad(bpy.types.Operator):
                 self.report({'ERROR'}, str(exc))
                 return {'CANCELLED'}
             return self._finish_import(context, cad)
-        self._stop = threading.Event()
+        self._stopping = threading.Event()
         limit = preferences.cad_time_limit(context)
         _start_in_background(self, context, "cad", lambda: cad_process.read_cad(
-            self._path, self.deflection, timeout=limit, cancelled=self._stop.is_set))
+            self._path, self.deflection, timeout=limit, cancelled=self._stopping.is_set))
         context.workspace.status_text_set(f"NURBS Atlas: reading {os.path.basename(self._path)} (Esc to stop)")
         return {'RUNNING_MODAL'}
 
-    def _end(self, context):
-        context.window_manager.event_timer_remove(self._timer)
-        context.window_manager.progress_end()
-        if context.workspace is not None:
-            context.workspace.status_text_set(None)
-
-    def cancel(self, context):
-        """Blender ends the import from outside (a file opened, the window closed): the
-        reader is stopped and nothing is made."""
-        self._stop.set()
-        self._thread.join()
-        self._end(context)
+    def _stop_work(self):
+        self._stopping.set()
 
     def modal(self, context, event):
         if event.type == 'ESC':
-            self._stop.set()
-            self._thread.join()
-            self._end(context)
+            self._stop(context)
             self.report({'WARNING'}, f"{os.path.basename(self._path)}: import cancelled; nothing was changed")
             return {'CANCELLED'}
         if event.type != 'TIMER' or self._thread.is_alive():
