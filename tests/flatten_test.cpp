@@ -339,6 +339,59 @@ TEST_CASE("the texture NURBS keeps the patch's orders, knots and weights", "[fit
     CHECK(f.maxError < 1e-6);
 }
 
+TEST_CASE("the fit inserts knots in both directions where the patch's own cannot follow its flattening", "[fit]") {
+    // A torus piece: rational quadratic arcs both ways, whose arc-length parameterisation is
+    // not rational of degree 2, so its own knots miss the flattening in u and in v.
+    const Patch p = patchOf(torusPatch(), "torus");
+    const FlattenResult flat = flattenPatch(p);
+    FitOptions own;
+    own.refine = false;
+    const FitResult plain = fitTextureSurface(p, flat, own), refined = fitTextureSurface(p, flat);
+    CHECK(plain.insertedKnotsU + plain.insertedKnotsV == 0);
+    CHECK(plain.texture.knotsU == p.surface.knotsU);
+    CHECK(plain.texture.knotsV == p.surface.knotsV);
+    REQUIRE(plain.maxError > FitOptions{}.tolerance);  // the patch's own knots do not reach the target
+    CHECK(refined.insertedKnotsU > 0);
+    CHECK(refined.insertedKnotsV > 0);
+    INFO("own knots " << plain.maxError << ", refined " << refined.maxError << " (" << refined.insertedKnotsU << " + "
+                      << refined.insertedKnotsV << " knots)");
+    // Its rounds halve the spans that miss the target: the error falls by orders of
+    // magnitude (0.019 to 7.4e-5 here), ending within twice the target after the last round.
+    CHECK(refined.maxError < 0.01 * plain.maxError);
+    CHECK(refined.maxError <= 2.0 * FitOptions{}.tolerance);
+    // The patch's orders, and a superset of its knots (each as often), on the same rational
+    // denominator: the texture's weights are the patch's under the inserted knots.
+    CHECK(refined.texture.orderU == p.surface.orderU);
+    CHECK(refined.texture.orderV == p.surface.orderV);
+    CHECK(refined.texture.knotsU.size() == p.surface.knotsU.size() + refined.insertedKnotsU);
+    CHECK(refined.texture.knotsV.size() == p.surface.knotsV.size() + refined.insertedKnotsV);
+    for (bool alongU : {true, false}) {
+        const auto& own = alongU ? p.surface.knotsU : p.surface.knotsV;
+        const auto& got = alongU ? refined.texture.knotsU : refined.texture.knotsV;
+        for (double k : own)
+            CHECK(std::count(got.begin(), got.end(), k) >= std::count(own.begin(), own.end(), k));
+    }
+    // Σ N N w of both: with control points 1/w a NURBS evaluates to 1 / Σ N N w.
+    auto reciprocal = [](NurbsSurface s) {
+        for (std::size_t k = 0; k < s.points.size(); ++k) s.points[k] = Eigen::Vector3d(1.0 / s.weights[k], 0, 0);
+        return s;
+    };
+    NurbsSurface grown = p.surface;
+    grown.knotsU = refined.texture.knotsU;
+    grown.knotsV = refined.texture.knotsV;
+    grown.countU = refined.texture.countU;
+    grown.countV = refined.texture.countV;
+    grown.weights = refined.texture.weights;
+    grown.points.assign(grown.weights.size(), Eigen::Vector3d::Zero());
+    const NurbsSurface a = reciprocal(p.surface), b = reciprocal(grown);
+    const auto du = p.surface.domainU(), dv = p.surface.domainV();
+    for (double u : {0.1, 0.37, 0.5, 0.81})
+        for (double v : {0.05, 0.44, 0.93}) {
+            const double uu = du[0] + u * (du[1] - du[0]), vv = dv[0] + v * (dv[1] - dv[0]);
+            CHECK(b.evaluatePoint(uu, vv).x() == Approx(a.evaluatePoint(uu, vv).x()).epsilon(1e-12));
+        }
+}
+
 TEST_CASE("the Newton solver reaches the paper solver's energy on the fixtures", "[flatten]") {
     FlattenOptions paper, newton;
     paper.solver = FlattenSolver::Paper;
