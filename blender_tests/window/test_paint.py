@@ -9,7 +9,6 @@ that tile's texels only. Run as: blender --factory-startup --python test_paint.p
 
 import os
 import sys
-import traceback
 
 import bpy
 import numpy as np
@@ -23,23 +22,10 @@ ADDON = os.path.abspath(argv[argv.index("--addon-dir") + 1]) if "--addon-dir" in
 sys.path.insert(0, ADDON)
 import addon_utils  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from window_run import check, fail, run, view3d  # noqa: E402
+
 SIZE = 256
-results = {"passed": 0, "failed": []}
-
-
-def check(ok, what):
-    if ok:
-        results["passed"] += 1
-    else:
-        results["failed"].append(what)
-        print("FAIL:", what, flush=True)
-
-
-def view3d():
-    win = bpy.context.window_manager.windows[0]
-    area = next(a for a in win.screen.areas if a.type == 'VIEW_3D')
-    region = next(r for r in area.regions if r.type == 'WINDOW')
-    return win, area, region
 
 
 def texels_of(uv_tri, size):
@@ -267,25 +253,8 @@ def cases():
             else:
                 paint_case(kind, src)
         except Exception:
-            traceback.print_exc()
-            results["failed"].append(f"{kind}: {traceback.format_exc()}")
+            fail(kind)
         yield
 
 
-steps = cases()
-
-
-def tick():
-    try:
-        next(steps)
-        return 0.1
-    except StopIteration:
-        pass
-    except Exception:
-        traceback.print_exc()
-        results["failed"].append(traceback.format_exc())
-    print(f"{results['passed']} passed, {len(results['failed'])} failed", flush=True)
-    os._exit(1 if results["failed"] else 0)
-
-
-bpy.app.timers.register(tick, first_interval=1.0, persistent=True)
+run(cases())
