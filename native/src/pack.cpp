@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <memory>
+#include <map>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -405,17 +407,27 @@ int marginCells(const PackOptions& o, int res) {
 /// placed itself without it, so that neighbours keep one margin apart (not two). Sets its
 /// turn and offset and the raster cell of its turned box's corner; false where it fits
 /// nowhere.
-bool placeLowest(Canvas& canvas, const ChartOutline& chart, int turns, double cell, int margin, PackedChart& out,
-                 int& cellX, int& cellY) {
+/// A chart's masks at one cell size, made when first asked for: with the margin per quarter
+/// turn (to test) and without (to place).
+struct ChartMasks {
+    std::array<std::unique_ptr<Mask>, 4> tested, placed;
+    const Mask& get(std::unique_ptr<Mask>& slot, const ChartOutline& chart, int q, double cell, int margin) {
+        if (!slot) slot = std::make_unique<Mask>(maskOf(chart, q, turnedBox(chart, q).lo, cell, margin));
+        return *slot;
+    }
+};
+
+bool placeLowest(Canvas& canvas, const ChartOutline& chart, int turns, double cell, int margin, ChartMasks& masks,
+                 PackedChart& out, int& cellX, int& cellY) {
     long bestKey = -1;
     int bx = 0, by = 0, bq = 0;
     for (int q = 0; q < turns; ++q)
-        if (canvas.improve(maskOf(chart, q, turnedBox(chart, q).lo, cell, margin), bestKey, bx, by)) bq = q;
+        if (canvas.improve(masks.get(masks.tested[q], chart, q, cell, margin), bestKey, bx, by)) bq = q;
     if (bestKey < 0) return false;
     const detail::Box2 b = turnedBox(chart, bq);
     cellX = bx + margin;
     cellY = by + margin;
-    canvas.place(maskOf(chart, bq, b.lo, cell, 0), cellX, cellY);
+    canvas.place(masks.get(masks.placed[bq], chart, bq, cell, 0), cellX, cellY);
     out.quarterTurns = bq;
     out.offset = Eigen::Vector2d(cellX * cell, cellY * cell) - b.lo;
     return true;
@@ -442,8 +454,15 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
     if (orders[1] == orders[0]) orders.pop_back();
     const double side0 = std::sqrt(total / 0.65);
     RasterBest best;
+    // Both orders try the same widths: each chart's masks at a width are made once, where
+    // that stays small (up to kCachedCharts charts; beyond, per attempt).
+    constexpr int kCachedCharts = 100;
+    std::map<double, std::vector<ChartMasks>> cached;
     auto attemptIn = [&](const std::vector<int>& order, double width) {
         const double cell = width / res;
+        std::vector<ChartMasks> own;
+        std::vector<ChartMasks>& masks = n <= kCachedCharts ? cached[cell] : own;
+        if (masks.empty()) masks.resize(n);
         // A placement is kept only where its square's side (the highest box corner: the first
         // chart sits at the margin) beats the best so far and the margin is still its share
         // of that side (RasterBest::offer): a chart reaching past either ends the attempt.
@@ -458,7 +477,7 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
         for (int k : order) {
             if (context) context->throwIfCancelled();
             int x = 0, y = 0;
-            if (!placeLowest(canvas, charts[k], turns, cell, margin, placed[k], x, y)) {
+            if (!placeLowest(canvas, charts[k], turns, cell, margin, masks[k], placed[k], x, y)) {
                 failed = true;
                 break;
             }
@@ -508,8 +527,16 @@ PackResult packTiles(const std::vector<ChartOutline>& charts, const PackOptions&
     const std::vector<std::vector<int>> orders = {largestFirst(n, [&](int k) { return charts[k].area; }),
                                                   largestFirst(n, [&](int k) { return extent[k]; })};
     std::vector<PackedChart> placed(n);
+    // The two orders of one side share the charts' masks at its cell size.
+    double maskSide = -1.0;
+    std::vector<ChartMasks> masks;
     auto attemptIn = [&](double side, const std::vector<int>& order) {
         const double cell = side / res;
+        if (side != maskSide) {
+            masks.clear();
+            masks.resize(n);
+            maskSide = side;
+        }
         Canvas canvas(cols * res, tileRows * res);
         for (int c = 1; c < cols; ++c) canvas.block(c * res, c * res + 1, 0, tileRows * res);
         for (int r = 1; r < tileRows; ++r) canvas.block(0, cols * res, r * res, r * res + 1);
@@ -518,7 +545,7 @@ PackResult packTiles(const std::vector<ChartOutline>& charts, const PackOptions&
         for (int k : order) {
             if (context) context->throwIfCancelled();
             int x = 0, y = 0;
-            if (!placeLowest(canvas, charts[k], turns, cell, margin, placed[k], x, y)) return false;
+            if (!placeLowest(canvas, charts[k], turns, cell, margin, masks[k], placed[k], x, y)) return false;
             placed[k].tile = x / res + kTilesPerRow * (y / res);
         }
         return true;
