@@ -5,8 +5,8 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
-#include <memory>
 #include <map>
+#include <memory>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -402,11 +402,6 @@ int marginCells(const PackOptions& o, int res) {
     return o.marginPixels > 0 ? std::max(1, static_cast<int>(std::ceil(marginFractionOf(o) * res * 1.2))) : 0;
 }
 
-/// Places `chart` where it ends lowest (then leftmost) in the free cells of `canvas`, at the
-/// best of `turns` quarter turns: tested with its margin against the charts as placed, and
-/// placed itself without it, so that neighbours keep one margin apart (not two). Sets its
-/// turn and offset and the raster cell of its turned box's corner; false where it fits
-/// nowhere.
 /// A chart's masks at one cell size, made when first asked for: with the margin per quarter
 /// turn (to test) and without (to place).
 struct ChartMasks {
@@ -417,6 +412,11 @@ struct ChartMasks {
     }
 };
 
+/// Places `chart` where it ends lowest (then leftmost) in the free cells of `canvas`, at the
+/// best of `turns` quarter turns: tested with its margin against the charts as placed, and
+/// placed itself without it, so that neighbours keep one margin apart (not two). Sets its
+/// turn and offset and the raster cell of its turned box's corner; false where it fits
+/// nowhere. `masks`: the chart's at this cell size, made here where missing.
 bool placeLowest(Canvas& canvas, const ChartOutline& chart, int turns, double cell, int margin, ChartMasks& masks,
                  PackedChart& out, int& cellX, int& cellY) {
     long bestKey = -1;
