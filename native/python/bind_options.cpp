@@ -32,12 +32,18 @@ void bindEnums(py::module_& m) {
         .value("TWO", Diagonals::Two);
 }
 
-/// "Name(field=repr, ...)" of a bound options object.
-std::string fieldsRepr(const char* name, const py::object& self, std::initializer_list<const char*> fields) {
-    std::string out = std::string(name) + "(";
+/// "Name(field=repr, ...)" of a bound options object: its fields (the properties its class
+/// binds, in the order bound), so that a field bound is a field shown.
+std::string optionsRepr(const py::object& self) {
+    const py::handle type = self.get_type();
+    const py::object property = py::module_::import("builtins").attr("property");
+    std::string out = type.attr("__name__").cast<std::string>() + "(";
     bool first = true;
-    for (const char* f : fields) {
-        out += (first ? "" : ", ") + std::string(f) + "=" + py::repr(self.attr(f)).cast<std::string>();
+    for (const auto item : type.attr("__dict__").attr("items")()) {
+        const py::tuple kv = item.cast<py::tuple>();
+        if (!py::isinstance(kv[1], property)) continue;
+        const std::string name = kv[0].cast<std::string>();
+        out += (first ? "" : ", ") + name + "=" + py::repr(self.attr(name.c_str())).cast<std::string>();
         first = false;
     }
     return out + ")";
@@ -56,10 +62,7 @@ void bindStageOptions(py::module_& m) {
                        "springs shorter than this x the grid's diagonal are dropped (poles, collapsed edges)")
         .def_readwrite("prevent_foldovers", &FlattenOptions::preventFoldovers,
                        "no cell of the fold-free start may fold; False: the paper's energy alone")
-        .def("__repr__", [](const py::object& s) {
-            return fieldsRepr("FlattenOptions", s, {"grid_cells", "diagonals", "solver", "max_iterations",
-                                                                    "tolerance", "zero_length", "prevent_foldovers"});
-        });
+        .def("__repr__", &optionsRepr);
     py::class_<FitOptions>(m, "FitOptions", "How each patch's texture NURBS is fitted to its flattening (texture_fit.h).")
         .def(py::init<>())
         .def_readwrite("smoothness", &FitOptions::smoothness, "weight of the smoothness rows, relative to the data's")
@@ -67,9 +70,7 @@ void bindStageOptions(py::module_& m) {
                        "insert knots where the patch's own cannot follow the flattening; False: the paper's identical knots")
         .def_readwrite("tolerance", &FitOptions::tolerance, "target largest fit error / size of the flattening")
         .def_readwrite("max_rounds", &FitOptions::maxRounds, "refinement rounds")
-        .def("__repr__", [](const py::object& s) {
-            return fieldsRepr("FitOptions", s, {"smoothness", "refine", "tolerance", "max_rounds"});
-        });
+        .def("__repr__", &optionsRepr);
     py::class_<SeamOptions>(m, "SeamOptions", "How the patches' borders are sewn into seams (seams.h).")
         .def(py::init<>())
         .def_readwrite("sew_tolerance", &SeamOptions::sewTolerance,
@@ -79,10 +80,7 @@ void bindStageOptions(py::module_& m) {
         .def_readwrite("samples_per_span", &SeamOptions::samplesPerSpan, "first segments per knot span of a border curve")
         .def_readwrite("max_refinement", &SeamOptions::maxRefinement,
                        "bisections of a segment that misses the chordal tolerance")
-        .def("__repr__", [](const py::object& s) {
-            return fieldsRepr("SeamOptions", s,
-                                           {"sew_tolerance", "chord_tolerance", "samples_per_span", "max_refinement"});
-        });
+        .def("__repr__", &optionsRepr);
     py::class_<ChartOptions>(m, "ChartOptions", "How patches are sewn into charts (charts.h).")
         .def(py::init<>())
         .def_readwrite("strictness", &ChartOptions::strictness, "alignment strictness")
@@ -98,11 +96,7 @@ void bindStageOptions(py::module_& m) {
                        "weight of the adjustment's smoothness rows relative to its data rows")
         .def_readwrite("relax_tolerance", &ChartOptions::relaxTolerance,
                        "a patch that moves less than this x its size is settled")
-        .def("__repr__", [](const py::object& s) {
-            return fieldsRepr("ChartOptions", s,
-                                            {"strictness", "direction", "threshold", "remove_overlaps", "overlap_tolerance",
-                                             "adjust_rounds", "adjust_tolerance", "adjust_smoothness", "relax_tolerance"});
-        });
+        .def("__repr__", &optionsRepr);
     py::class_<PackOptions>(m, "PackOptions", "How the charts are packed into the atlas (pack.h).")
         .def(py::init<>())
         .def_readwrite("method", &PackOptions::method, "the packer")
@@ -111,10 +105,7 @@ void bindStageOptions(py::module_& m) {
         .def_readwrite("margin", &PackOptions::marginPixels, "pixels between charts (half of it to the border)")
         .def_readwrite("resolution", &PackOptions::resolution, "raster cells across the atlas (finer: tighter, slower)")
         .def_readwrite("tiles", &PackOptions::tiles, "UDIM tiles (1: the 0-1 square)")
-        .def("__repr__", [](const py::object& s) {
-            return fieldsRepr("PackOptions", s,
-                                           {"method", "allow_rotation", "texture_size", "margin", "resolution", "tiles"});
-        });
+        .def("__repr__", &optionsRepr);
 }
 
 }  // namespace
@@ -137,9 +128,7 @@ void bindOptions(py::module_& m) {
                  return out;
              },
              "Every option outside its range (atlas_option_ranges), one message each; empty when build_atlas takes them.")
-        .def("__repr__", [](const py::object& s) {
-            return fieldsRepr("AtlasOptions", s, {"flatten", "fit", "seams", "charts", "pack"});
-        });
+        .def("__repr__", &optionsRepr);
 }
 
 }  // namespace nurbs_atlas::binding

@@ -212,6 +212,13 @@ class Binding(unittest.TestCase):
         self.assertEqual(o.charts.threshold, 0.3)
         self.assertTrue(np.array_equal(o.charts.direction, [0.0, 1.0, 0.0]))
         self.assertEqual(o.problems(), [])
+        # print() shows every field of every stage, as set.
+        for stage in ("flatten", "fit", "seams", "charts", "pack"):
+            fields = [k for k, v in vars(type(getattr(o, stage))).items() if isinstance(v, property)]
+            self.assertTrue(fields)
+            for f in fields:
+                self.assertIn(f"{f}=", repr(getattr(o, stage)))
+        self.assertIn("threshold=0.3", repr(o))
         by_options = nat.build_atlas(model, o, threads=1)
         by_keywords = nat.build_atlas(model, strictness="none", threshold=0.3, direction=(0, 1, 0), texture_size=512,
                                       threads=1)
