@@ -122,12 +122,9 @@ void bindOptions(py::module_& m) {
         .def_readwrite("seams", &AtlasOptions::seams)
         .def_readwrite("charts", &AtlasOptions::charts)
         .def_readwrite("pack", &AtlasOptions::pack)
-        .def("problems", [](const AtlasOptions& o) {
-                 std::vector<std::string> out;
-                 for (const Problem& p : checkOptions(o)) out.push_back(p.message());
-                 return out;
-             },
-             "Every option outside its range (atlas_option_ranges), one message each; empty when build_atlas takes them.")
+        .def("problems", [](const AtlasOptions& o) { return problemList(checkOptions(o)); },
+             "Every option outside its range (atlas_option_ranges), as Model.validate gives problems (field, expected, "
+             "found, message); empty when build_atlas takes them.")
         .def("__repr__", &optionsRepr);
 }
 

@@ -237,8 +237,9 @@ class Binding(unittest.TestCase):
         o.charts.threshold = 0.0
         o.pack.tiles = 0
         problems = o.problems()
-        self.assertEqual(len(problems), 2)
-        self.assertTrue(problems[0].startswith("threshold") and problems[1].startswith("tiles"), problems)
+        self.assertEqual([p["field"] for p in problems], ["threshold", "tiles"], problems)
+        self.assertEqual([p["found"] for p in problems], ["0", "0"], problems)
+        self.assertTrue(problems[0]["message"].startswith("threshold: expected"), problems)
         with self.assertRaises(ValueError) as e:
             nat.build_atlas(model, o)
         self.assertIn("threshold", str(e.exception))
