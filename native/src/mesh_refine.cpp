@@ -42,13 +42,18 @@ namespace {
 
 double cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
 
+/// Whether an edge pair with Gram matrix G collapses: its two edges on one line, to rounding.
+bool collapsedPair(double g11, double g12, double g22) {
+    return !(g11 * g22 - g12 * g12 > 1e-20 * (g11 + g22) * (g11 + g22));
+}
+
 /// Singular values (s1 ≥ s2) of a linear map between planes given by the Gram matrices of
 /// two edge pairs, G in the domain and M in the image: the square roots of the eigenvalues
 /// of G⁻¹M. False when G is singular (the domain pair collapses).
 bool singularValues(double g11, double g12, double g22, double m11, double m12, double m22, double& s1,
                     double& s2) {
+    if (collapsedPair(g11, g12, g22)) return false;
     const double detG = g11 * g22 - g12 * g12;
-    if (!(detG > 1e-20 * (g11 + g22) * (g11 + g22))) return false;
     const double tr = (g22 * m11 - 2.0 * g12 * m12 + g11 * m22) / detG;
     const double det = std::max(m11 * m22 - m12 * m12, 0.0) / detG;
     const double l1 = 0.5 * tr + std::sqrt(std::max(0.25 * tr * tr - det, 0.0));
@@ -388,12 +393,10 @@ private:
     /// Three corners on one line in 3D, none two at one point (that is a pole's edge): a
     /// sliver such as a mesher leaves along a cone's generator, its middle corner on its
     /// longest edge. It covers no surface, yet its UVs (the texture's at three (u,v) that do
-    /// not lie on one line) span texels, turned either way, over its neighbours'. "On one
-    /// line" is singularValues' test of a collapsed domain pair.
+    /// not lie on one line) span texels, turned either way, over its neighbours'.
     static bool sliver(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, const Eigen::Vector3d& p2) {
         const double a = (p1 - p0).squaredNorm(), b = (p2 - p1).squaredNorm(), c = (p0 - p2).squaredNorm();
-        const double g12 = (p1 - p0).dot(p2 - p0);
-        return !(a * c - g12 * g12 > 1e-20 * (a + c) * (a + c)) && std::min({a, b, c}) > 1e-18 * std::max({a, b, c});
+        return collapsedPair(a, (p1 - p0).dot(p2 - p0), c) && std::min({a, b, c}) > 1e-18 * std::max({a, b, c});
     }
     /// The corner of sliver t that lies between the other two: the corner across its longest edge.
     int middleCorner(const Triangle& t) const {

@@ -116,23 +116,26 @@ def sources_model(objects, split=False, subd_level=None, mesh_surface='AUTO'):
     return ex
 
 
-def patch_label(ex, p):
+def source_label(source, name=None):
     """A patch as the user knows it: its object and spline, or (a CAD face, a mesh's patch)
-    its own name."""
+    its own `name`, or its number there."""
+    if source.kind == "spline":
+        return f"{source.object!r} spline {source.index}"
+    return f"{source.object!r} {name or f'patch {source.index}'}"
+
+
+def patch_label(ex, p):
+    """Patch p of extraction `ex` as the user knows it (source_label)."""
     if not 0 <= p < len(ex.sources):
         return f"'?' patch {p}"
-    s = ex.sources[p]
-    if s.kind == "spline":
-        return f"{s.object!r} spline {s.index}"
-    return f"{s.object!r} {ex.model.patch_name(p) or f'patch {s.index}'}"
+    return source_label(ex.sources[p], ex.model.patch_name(p))
 
 
 def problem_messages(problems, sources):
-    """One line per problem naming the object and the spline, or (a CAD face, a mesh's
-    patch) the patch's own name, then field, expected and found."""
+    """One line per problem: the patch as the user knows it (source_label), then field,
+    expected and found."""
     out = []
     for p in problems:
         s = sources[p["patch"]] if 0 <= p["patch"] < len(sources) else Source("?", -1)
-        where = f"spline {s.index}" if s.kind == "spline" else (p.get("patch_name") or f"patch {s.index}")
-        out.append(f"{s.object!r} {where}: {p['field']}: expected {p['expected']}, found {p['found']}")
+        out.append(f"{source_label(s, p.get('patch_name'))}: {p['field']}: expected {p['expected']}, found {p['found']}")
     return out
