@@ -5,8 +5,10 @@
 # (tests/sanitizers/lsan.supp); nothing of ours is.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
-flags="-O1 -g -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined"
-/usr/bin/cmake -S "$root" -B "$root/build-san" -G Ninja -DCMAKE_BUILD_TYPE=Debug \
+# Line tables only (-g1): the sanitizers' stack traces name file and line; full debug information
+# would cost a third more compile time.
+flags="-O1 -g1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined"
+/usr/bin/cmake -S "$root" -B "$root/build-san" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG=-g1 \
       -DNURBS_ATLAS_PYTHON=OFF -DNURBS_ATLAS_BLENDER_TESTS=OFF -DNURBS_ATLAS_BENCH_NESTING=OFF \
       "-DCMAKE_CXX_FLAGS=$flags" "-DCMAKE_EXE_LINKER_FLAGS=-fsanitize=address,undefined" \
       >"$root/build-san.log" 2>&1 || { cat "$root/build-san.log"; exit 1; }

@@ -1,7 +1,10 @@
 include(Catch)
 
+# Catch2's runner, compiled once for the three test programs (it is the costliest file to compile).
+add_library(nurbs_atlas_catch_main OBJECT main_test.cpp)
+target_link_libraries(nurbs_atlas_catch_main PUBLIC Catch2::Catch2)
+
 add_executable(nurbs_atlas_tests
-  main_test.cpp
   nurbs_test.cpp
   model_test.cpp
   tessellate_test.cpp
@@ -19,14 +22,14 @@ add_executable(nurbs_atlas_tests
 target_compile_definitions(nurbs_atlas_tests PRIVATE NURBS_ATLAS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # White-box tests of internal helpers (polygon areas, the chart stages) include native/src.
 target_include_directories(nurbs_atlas_tests PRIVATE ${PROJECT_SOURCE_DIR}/native/src ${PROJECT_SOURCE_DIR}/tests)
-target_link_libraries(nurbs_atlas_tests PRIVATE nurbs_atlas_core Catch2::Catch2 PkgConfig::dxflib PkgConfig::libpng)
+target_link_libraries(nurbs_atlas_tests PRIVATE nurbs_atlas_core nurbs_atlas_catch_main PkgConfig::dxflib PkgConfig::libpng)
 target_compile_options(nurbs_atlas_tests PRIVATE ${NURBS_ATLAS_WARNINGS})
 catch_discover_tests(nurbs_atlas_tests)
 
 if(NURBS_ATLAS_CAD)
-  add_executable(nurbs_atlas_cad_tests main_test.cpp cad_test.cpp)
+  add_executable(nurbs_atlas_cad_tests cad_test.cpp)
   target_compile_definitions(nurbs_atlas_cad_tests PRIVATE NURBS_ATLAS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  target_link_libraries(nurbs_atlas_cad_tests PRIVATE nurbs_atlas_cad Catch2::Catch2 PkgConfig::dxflib)
+  target_link_libraries(nurbs_atlas_cad_tests PRIVATE nurbs_atlas_cad nurbs_atlas_catch_main PkgConfig::dxflib)
   target_include_directories(nurbs_atlas_cad_tests PRIVATE ${PROJECT_SOURCE_DIR}/native/src ${PROJECT_SOURCE_DIR}/tests)
   target_compile_options(nurbs_atlas_cad_tests PRIVATE ${NURBS_ATLAS_WARNINGS})
   catch_discover_tests(nurbs_atlas_cad_tests)
@@ -40,9 +43,9 @@ if(NURBS_ATLAS_CAD)
 endif()
 
 if(NURBS_ATLAS_SUBD)
-  add_executable(nurbs_atlas_subd_tests main_test.cpp subd_test.cpp)
+  add_executable(nurbs_atlas_subd_tests subd_test.cpp)
   target_compile_definitions(nurbs_atlas_subd_tests PRIVATE NURBS_ATLAS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  target_link_libraries(nurbs_atlas_subd_tests PRIVATE nurbs_atlas_subd Catch2::Catch2)
+  target_link_libraries(nurbs_atlas_subd_tests PRIVATE nurbs_atlas_subd nurbs_atlas_catch_main)
   target_compile_options(nurbs_atlas_subd_tests PRIVATE ${NURBS_ATLAS_WARNINGS})
   catch_discover_tests(nurbs_atlas_subd_tests)
   add_test(NAME cli_atlas_subd_cube COMMAND nurbs-atlas atlas subd-cube --out ${CMAKE_BINARY_DIR}/test_out/atlas_subd_cube)
