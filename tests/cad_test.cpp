@@ -170,7 +170,7 @@ TEST_CASE("the embedded part as IGES reads like the BRep", "[cad]") {
     std::filesystem::remove(iges);
 }
 
-TEST_CASE("regression: the revolved part as STEP reads like the BRep, its broken pcurves rebuilt", "[cad]") {
+TEST_CASE("regression: the revolved part as STEP reads like the BRep, its broken pcurves rebuilt, no needle", "[cad]") {
     // Written as STEP and read back, the knob's converted faces have B-spline pcurves whose own
     // range misses their edge's: Open CASCADE's bounds of one throw Standard_RangeError, which,
     // uncaught (it is no std::exception), ended the reader (the file reported as damaged), and a
@@ -192,15 +192,29 @@ TEST_CASE("regression: the revolved part as STEP reads like the BRep, its broken
     std::filesystem::remove(brep);
     AtlasResult atlas = buildAtlas(cad.model);
     CHECK(atlas.chartStats.overlapsWithinCharts == 0);
-    const UvCheck c = checkAtlasMesh(atlas, atlasMeshOf(tessellateCad(cad, 1e-3), cad.model, atlas, true));
+    const Tessellation mesh = tessellateCad(cad, 1e-3);
+    // Neighbouring faces' cuts used to end on their shared edge 7e-4 apart (each at one turn of
+    // its own surface): the edge's short piece made needles, one of which overlapped its
+    // neighbour in UV. Their short edges are merged away: no triangle has an edge under 1 % of
+    // its longest.
+    int needles = 0;
+    for (const auto& tri : mesh.triangles) {
+        double shortest = INFINITY, longest = 0.0;
+        for (int k = 0; k < 3; ++k) {
+            const double e = (mesh.positions[tri[k]] - mesh.positions[tri[(k + 1) % 3]]).norm();
+            shortest = std::min(shortest, e);
+            longest = std::max(longest, e);
+        }
+        needles += shortest < 0.01 * longest;
+    }
+    CHECK(needles == 0);
+    const UvCheck c = checkAtlasMesh(atlas, atlasMeshOf(mesh, cad.model, atlas, true));
     INFO("charts " << atlas.charts.size() << ", L2 " << atlas.overall.l2Stretch << ", mesh overlaps "
                    << c.overlapsWithinCharts << "/" << c.overlapsBetweenCharts << ", flipped " << c.flipped);
     CHECK(atlas.charts.size() < cad.model.patches.size());
     CHECK(atlas.overall.l2Stretch < 1.01);
     CHECK(atlas.overall.foldovers == 0);
-    // Shortfall: one pair of the mesh's triangles within a chart overlaps in UV (the charts
-    // themselves do not); the BRep's mesh has none.
-    CHECK(c.overlapsWithinCharts <= 1);
+    CHECK(c.overlapsWithinCharts == 0);
     CHECK(c.overlapsBetweenCharts == 0);
     CHECK(c.flipped == 0);
     CHECK(c.maxSeamGap <= 1e-3);

@@ -87,6 +87,8 @@
 #include <Message_PrinterToReport.hxx>
 #include <Message_Report.hxx>
 
+#include <ShapeFix_Wireframe.hxx>
+#include <BRepBuilderAPI_Copy.hxx>
 #include <ShapeUpgrade_FaceDivide.hxx>
 #include <ShapeUpgrade_WireDivide.hxx>
 #include <ShapeAnalysis_TransferParametersProj.hxx>
@@ -936,17 +938,23 @@ public:
 struct ClosedSplit {
     TopoDS_Shape shape;                           ///< the shape with its closed faces cut
     std::vector<std::vector<TopoDS_Face>> pieces;  ///< per face of the input: what it became
+    std::vector<bool> merged;  ///< per face of the input: a small edge of its pieces merged away
 };
+
+/// Edges of the cut shape shorter than this share of the model's size are merged away
+/// (splitClosedFaces).
+constexpr double kSmallCutEdge = 1e-5;
 
 /// The shape with every closed face of `faces` that read (`read[fi]`, 1-based) and is
 /// not to be kept whole cut into pieces; nothing when no face is cut, or when Open
 /// CASCADE fails (the faces stay whole). `periodic[fi]`: the file's own surface of the face
 /// closes or is periodic (a sphere, a torus, a periodic B-spline), though the face's
-/// converted one may not.
+/// converted one may not. `mergeSmallEdges`: edges shorter than kSmallCutEdge of the model
+/// merged away after the cuts.
 std::optional<ClosedSplit> splitClosedFaces(const TopoDS_Shape& shape, const std::vector<TopoDS_Face>& faces,
                                             const std::vector<std::optional<Patch>>& read,
                                             const std::vector<bool>& keepWhole, const std::vector<bool>& periodic,
-                                            double modelSize) {
+                                            double modelSize, bool mergeSmallEdges) {
     Handle(TurnSplitSurface) tool = new TurnSplitSurface;
     tool->tolerance = 1e-7 * modelSize;
     std::set<const Geom_Surface*> kept;  // surfaces of faces kept whole (faces may share one)
@@ -988,13 +996,72 @@ std::optional<ClosedSplit> splitClosedFaces(const TopoDS_Shape& shape, const std
         // made of exactly these.
         ClosedSplit out;
         const Handle(ShapeBuild_ReShape) context = divide.GetContext();
+        // Neighbouring faces cut at one turn of their own surfaces (each parametrised and
+        // converted its own way) may end their cuts on the edge between them a hair apart
+        // (7e-4 on the knob's STEP file, 1e-5 of its size): the edge keeps a piece that short,
+        // which the mesher makes a needle between the two nodes, its UVs over its neighbour's.
+        // Such edges of the cut faces' pieces are dropped, their ends merged into one vertex
+        // (and so in the neighbours that share them), where the faces kept whole beside them
+        // keep their boundaries exactly (trj3's faces 108 and 117, meshed on their own grid,
+        // stretched at a merged vertex) and no other face's edge changes (a box 0.1 µm thick
+        // keeps its sides). On a copy: the fix raises shared tolerances in place, which the
+        // shape as cut (and the next attempt's) must not see.
+        const int nf = static_cast<int>(faces.size());
+        std::vector<TopoDS_Shape> result(nf);
+        for (int k = 0; k < nf; ++k) result[k] = context->Apply(faces[k]);
+        out.merged.assign(nf, false);
+        if (mergeSmallEdges) try {
+                BRep_Builder b;
+                TopoDS_Compound divided;
+                b.MakeCompound(divided);
+                for (const TopoDS_Shape& r : result) b.Add(divided, r);
+                BRepBuilderAPI_Copy copy(divided, Standard_False);
+                // One shell (a compound's members would be fixed one by one, apart from their
+                // neighbours).
+                TopoDS_Shell cutFaces;
+                b.MakeShell(cutFaces);
+                for (int k = 0; k < nf; ++k)
+                    if (context->IsRecorded(faces[k]))
+                        for (TopExp_Explorer ex(copy.ModifiedShape(result[k]), TopAbs_FACE); ex.More(); ex.Next())
+                            b.Add(cutFaces, ex.Current());
+                ShapeFix_Wireframe small(cutFaces);
+                small.SetPrecision(kSmallCutEdge * modelSize);
+                small.ModeDropSmallEdges() = Standard_True;
+                bool merged = small.FixSmallEdges();
+                auto same = [](const TopoDS_Shape& a, const TopoDS_Shape& c, TopAbs_ShapeEnum type) {
+                    TopExp_Explorer x(a, type), y(c, type);
+                    for (; x.More() && y.More(); x.Next(), y.Next()) {
+                        const double ta = type == TopAbs_VERTEX ? BRep_Tool::Tolerance(TopoDS::Vertex(x.Current()))
+                                                                : BRep_Tool::Tolerance(TopoDS::Edge(x.Current()));
+                        const double tc = type == TopAbs_VERTEX ? BRep_Tool::Tolerance(TopoDS::Vertex(y.Current()))
+                                                                : BRep_Tool::Tolerance(TopoDS::Edge(y.Current()));
+                        if (ta != tc) return false;
+                    }
+                    return x.More() == y.More();
+                };
+                for (int k = 0; k < nf && merged; ++k) {
+                    if (context->IsRecorded(faces[k])) continue;
+                    const TopoDS_Shape c = copy.ModifiedShape(result[k]);
+                    merged = small.Context()->Apply(c).IsSame(c) && same(result[k], c, TopAbs_VERTEX) &&
+                             same(result[k], c, TopAbs_EDGE);
+                }
+                if (merged)
+                    for (int k = 0; k < nf; ++k) {
+                        const TopoDS_Shape c = copy.ModifiedShape(result[k]);
+                        for (TopExp_Explorer ex(c, TopAbs_FACE); ex.More() && !out.merged[k]; ex.Next())
+                            out.merged[k] = !small.Context()->Apply(ex.Current()).IsSame(ex.Current());
+                        result[k] = small.Context()->Apply(c);
+                    }
+            } catch (const Standard_Failure&) {
+                out.merged.assign(nf, false);  // the pieces as cut
+            }
         BRep_Builder builder;
         TopoDS_Compound all;
         builder.MakeCompound(all);
         bool any = false;
-        for (const TopoDS_Face& f : faces) {
+        for (int k = 0; k < nf; ++k) {
             std::vector<TopoDS_Face> pieces;
-            for (TopExp_Explorer ex(context->Apply(f), TopAbs_FACE); ex.More(); ex.Next()) {
+            for (TopExp_Explorer ex(result[k], TopAbs_FACE); ex.More(); ex.Next()) {
                 pieces.push_back(TopoDS::Face(ex.Current()));
                 builder.Add(all, pieces.back());
             }
@@ -1322,8 +1389,9 @@ struct Entries {
 
 /// Closed faces (a full sphere, torus, cylinder, cone) cut in the shape itself, so that the
 /// mesher meets the cuts as edges, each piece the face's own NURBS on its part of the domain
-/// (same (u,v)); pieces read like faces. A face whose pieces do not all read is kept whole,
-/// and the others are cut again.
+/// (same (u,v)); pieces read like faces. Where a piece whose small edges were merged away
+/// does not read, the faces are cut again without merging; a face whose pieces as cut do not
+/// all read is kept whole, and the others are cut again.
 Entries cutClosedFaces(const TopoDS_Shape& nurbsShape, const std::vector<TopoDS_Face>& converted,
                        const TopTools_IndexedMapOfShape& faces, const std::vector<std::optional<Patch>>& whole,
                        double modelSize, const FaceReader& reader, CadImport& out) {
@@ -1339,8 +1407,9 @@ Entries cutClosedFaces(const TopoDS_Shape& nurbsShape, const std::vector<TopoDS_
         if (auto t = Handle(Geom_RectangularTrimmedSurface)::DownCast(g)) g = t->BasisSurface();
         periodicInFile[fi] = !g.IsNull() && (g->IsUClosed() || g->IsVClosed() || g->IsUPeriodic() || g->IsVPeriodic());
     }
-    for (int attempt = 0; attempt <= faces.Extent(); ++attempt) {
-        const auto split = splitClosedFaces(nurbs, converted, whole, keepWhole, periodicInFile, modelSize);
+    bool mergeSmall = true;
+    for (int attempt = 0; attempt <= faces.Extent() + 1; ++attempt) {  // one face kept whole per attempt, one without merging
+        const auto split = splitClosedFaces(nurbs, converted, whole, keepWhole, periodicInFile, modelSize, mergeSmall);
         if (!split) break;
         std::vector<TopoDS_Face> e2;
         std::vector<int> f2;
@@ -1367,6 +1436,11 @@ Entries cutClosedFaces(const TopoDS_Shape& nurbsShape, const std::vector<TopoDS_
                                              " did not read (" + why + ")");
                 }
             }
+        }
+        if (failed && split->merged[failed - 1]) {
+            out.splitNotes.pop_back();  // perhaps not the face's own: try its pieces as cut
+            mergeSmall = false;
+            continue;
         }
         if (failed) {
             keepWhole[failed] = true;
