@@ -1045,12 +1045,21 @@ std::optional<ClosedSplit> splitClosedFaces(const TopoDS_Shape& shape, const std
                     merged = small.Context()->Apply(c).IsSame(c) && same(result[k], c, TopAbs_VERTEX) &&
                              same(result[k], c, TopAbs_EDGE);
                 }
+                // Each piece as merged, oriented as cut (the copy's pieces come out forward; a
+                // face's orientation is its outside, by which the mesh is wound).
                 if (merged)
                     for (int k = 0; k < nf; ++k) {
-                        const TopoDS_Shape c = copy.ModifiedShape(result[k]);
-                        for (TopExp_Explorer ex(c, TopAbs_FACE); ex.More() && !out.merged[k]; ex.Next())
-                            out.merged[k] = !small.Context()->Apply(ex.Current()).IsSame(ex.Current());
-                        result[k] = small.Context()->Apply(c);
+                        BRep_Builder pb;
+                        TopoDS_Compound pieces;
+                        pb.MakeCompound(pieces);
+                        TopExp_Explorer cut(result[k], TopAbs_FACE);
+                        for (TopExp_Explorer ex(copy.ModifiedShape(result[k]), TopAbs_FACE); ex.More() && cut.More();
+                             ex.Next(), cut.Next()) {
+                            const TopoDS_Shape m = small.Context()->Apply(ex.Current());
+                            out.merged[k] = out.merged[k] || !m.IsSame(ex.Current());
+                            pb.Add(pieces, m.Oriented(cut.Current().Orientation()));
+                        }
+                        result[k] = pieces;
                     }
             } catch (const Standard_Failure&) {
                 out.merged.assign(nf, false);  // the pieces as cut
