@@ -2,6 +2,7 @@
 // test itself) everywhere, and the shared CAD models where ../shared is present.
 #include <catch2/catch.hpp>
 
+#include <array>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -208,6 +209,21 @@ TEST_CASE("regression: the revolved part as STEP reads like the BRep, its broken
         needles += shortest < 0.01 * longest;
     }
     CHECK(needles == 0);
+    // Wound by each piece's orientation (its face's outside), the mesh is consistent: no edge is
+    // run twice the same way. The merge's copy had turned every piece forward (265 such edges).
+    std::map<std::pair<std::array<double, 3>, std::array<double, 3>>, int> runs;
+    auto key = [&](int v) {
+        const Eigen::Vector3d& q = mesh.positions[v];
+        return std::array<double, 3>{q.x(), q.y(), q.z()};
+    };
+    for (std::size_t k = 0; k < mesh.triangles.size(); ++k) {
+        std::array<int, 3> tri = mesh.triangles[k];
+        if (cad.model.patches[mesh.trianglePatch[k]].reversed) std::swap(tri[1], tri[2]);
+        for (int c = 0; c < 3; ++c) ++runs[{key(tri[c]), key(tri[(c + 1) % 3])}];
+    }
+    int twice = 0;
+    for (const auto& [edge, count] : runs) twice += count > 1;
+    CHECK(twice == 0);
     const UvCheck c = checkAtlasMesh(atlas, atlasMeshOf(mesh, cad.model, atlas, true));
     INFO("charts " << atlas.charts.size() << ", L2 " << atlas.overall.l2Stretch << ", mesh overlaps "
                    << c.overlapsWithinCharts << "/" << c.overlapsBetweenCharts << ", flipped " << c.flipped);
