@@ -3,6 +3,7 @@
 #include "nurbs_atlas/tessellate.h"
 
 #include <BRepAlgoAPI_Cut.hxx>
+#include <BRepBuilderAPI_Copy.hxx>
 #include <BRepBuilderAPI_NurbsConvert.hxx>
 #include <BRepAdaptor_Curve.hxx>
 #include <BRepAdaptor_Surface.hxx>
@@ -88,7 +89,6 @@
 #include <Message_Report.hxx>
 
 #include <ShapeFix_Wireframe.hxx>
-#include <BRepBuilderAPI_Copy.hxx>
 #include <ShapeUpgrade_FaceDivide.hxx>
 #include <ShapeUpgrade_WireDivide.hxx>
 #include <ShapeAnalysis_TransferParametersProj.hxx>
@@ -1016,35 +1016,34 @@ std::optional<ClosedSplit> splitClosedFaces(const TopoDS_Shape& shape, const std
                 b.MakeCompound(divided);
                 for (const TopoDS_Shape& r : result) b.Add(divided, r);
                 BRepBuilderAPI_Copy copy(divided, Standard_False);
+                std::vector<TopoDS_Shape> copied(nf);
+                for (int k = 0; k < nf; ++k) copied[k] = copy.ModifiedShape(result[k]);
                 // One shell (a compound's members would be fixed one by one, apart from their
                 // neighbours).
                 TopoDS_Shell cutFaces;
                 b.MakeShell(cutFaces);
                 for (int k = 0; k < nf; ++k)
                     if (context->IsRecorded(faces[k]))
-                        for (TopExp_Explorer ex(copy.ModifiedShape(result[k]), TopAbs_FACE); ex.More(); ex.Next())
+                        for (TopExp_Explorer ex(copied[k], TopAbs_FACE); ex.More(); ex.Next())
                             b.Add(cutFaces, ex.Current());
                 ShapeFix_Wireframe small(cutFaces);
                 small.SetPrecision(kSmallCutEdge * modelSize);
                 small.ModeDropSmallEdges() = Standard_True;
                 bool merged = small.FixSmallEdges();
-                auto same = [](const TopoDS_Shape& a, const TopoDS_Shape& c, TopAbs_ShapeEnum type) {
+                auto tolerance = [](const TopoDS_Shape& x) {
+                    return x.ShapeType() == TopAbs_VERTEX ? BRep_Tool::Tolerance(TopoDS::Vertex(x))
+                                                          : BRep_Tool::Tolerance(TopoDS::Edge(x));
+                };
+                auto same = [&](const TopoDS_Shape& a, const TopoDS_Shape& c, TopAbs_ShapeEnum type) {
                     TopExp_Explorer x(a, type), y(c, type);
-                    for (; x.More() && y.More(); x.Next(), y.Next()) {
-                        const double ta = type == TopAbs_VERTEX ? BRep_Tool::Tolerance(TopoDS::Vertex(x.Current()))
-                                                                : BRep_Tool::Tolerance(TopoDS::Edge(x.Current()));
-                        const double tc = type == TopAbs_VERTEX ? BRep_Tool::Tolerance(TopoDS::Vertex(y.Current()))
-                                                                : BRep_Tool::Tolerance(TopoDS::Edge(y.Current()));
-                        if (ta != tc) return false;
-                    }
+                    for (; x.More() && y.More(); x.Next(), y.Next())
+                        if (tolerance(x.Current()) != tolerance(y.Current())) return false;
                     return x.More() == y.More();
                 };
-                for (int k = 0; k < nf && merged; ++k) {
-                    if (context->IsRecorded(faces[k])) continue;
-                    const TopoDS_Shape c = copy.ModifiedShape(result[k]);
-                    merged = small.Context()->Apply(c).IsSame(c) && same(result[k], c, TopAbs_VERTEX) &&
-                             same(result[k], c, TopAbs_EDGE);
-                }
+                for (int k = 0; k < nf && merged; ++k)
+                    if (!context->IsRecorded(faces[k]))
+                        merged = small.Context()->Apply(copied[k]).IsSame(copied[k]) &&
+                                 same(result[k], copied[k], TopAbs_VERTEX) && same(result[k], copied[k], TopAbs_EDGE);
                 // Each piece as merged, oriented as cut (the copy's pieces come out forward; a
                 // face's orientation is its outside, by which the mesh is wound).
                 if (merged)
@@ -1053,7 +1052,7 @@ std::optional<ClosedSplit> splitClosedFaces(const TopoDS_Shape& shape, const std
                         TopoDS_Compound pieces;
                         pb.MakeCompound(pieces);
                         TopExp_Explorer cut(result[k], TopAbs_FACE);
-                        for (TopExp_Explorer ex(copy.ModifiedShape(result[k]), TopAbs_FACE); ex.More() && cut.More();
+                        for (TopExp_Explorer ex(copied[k], TopAbs_FACE); ex.More() && cut.More();
                              ex.Next(), cut.Next()) {
                             const TopoDS_Shape m = small.Context()->Apply(ex.Current());
                             out.merged[k] = out.merged[k] || !m.IsSame(ex.Current());
