@@ -997,9 +997,9 @@ std::optional<ClosedSplit> splitClosedFaces(const TopoDS_Shape& shape, const std
         ClosedSplit out;
         const Handle(ShapeBuild_ReShape) context = divide.GetContext();
         // Neighbouring faces cut at one turn of their own surfaces (each parametrised and
-        // converted its own way) may end their cuts on the edge between them a hair apart
-        // (7e-4 on the knob's STEP file, 1e-5 of its size): the edge keeps a piece that short,
-        // which the mesher makes a needle between the two nodes, its UVs over its neighbour's.
+        // converted its own way) may end their cuts on the edge between them a hair apart (the
+        // knob written as STEP): the edge keeps a piece that short, which the mesher makes a
+        // needle between the two nodes, its UVs over its neighbour's.
         // Such edges of the cut faces' pieces are dropped, their ends merged into one vertex
         // (and so in the neighbours that share them), where the faces kept whole beside them
         // keep their boundaries exactly (trj3's faces 108 and 117, meshed on their own grid,
