@@ -440,7 +440,6 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
     const int n = static_cast<int>(charts.size());
     const double marginFraction = marginFractionOf(options);
     const int res = std::max(64, options.resolution);
-    const int margin = marginCells(options, res);
     const int turns = options.allowRotation ? 4 : 1;
     // Two orders, the tighter kept: largest area first, and largest box first, which places
     // rings and long strips before the small charts that fit their holes and the gaps beside them.
@@ -454,14 +453,15 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
     if (orders[1] == orders[0]) orders.pop_back();
     const double side0 = std::sqrt(total / 0.65);
     RasterBest best;
-    // Both orders try the same widths: each chart's masks at a width are made once, where
-    // that stays small (up to kCachedCharts charts; beyond, per attempt).
-    constexpr int kCachedCharts = 100;
-    std::map<double, std::vector<ChartMasks>> cached;
+    // Every width is tried on one raster cell (a res-th of the first guess at the side), so
+    // each chart is rasterised once per margin and quarter turn for all widths and both
+    // orders; the canvas is as many cells across as the width takes.
+    const double cell = side0 / res;
+    std::map<int, std::vector<ChartMasks>> cached;  // by margin in cells
     auto attemptIn = [&](const std::vector<int>& order, double width) {
-        const double cell = width / res;
-        std::vector<ChartMasks> own;
-        std::vector<ChartMasks>& masks = n <= kCachedCharts ? cached[cell] : own;
+        const int cols = std::max(8, static_cast<int>(std::lround(width / cell)));
+        const int margin = marginCells(options, cols);
+        std::vector<ChartMasks>& masks = cached[margin];
         if (masks.empty()) masks.resize(n);
         // A placement is kept only where its square's side (the highest box corner: the first
         // chart sits at the margin) beats the best so far and the margin is still its share
@@ -471,7 +471,7 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
         bound *= 1 + 1e-9;
         // Rows past the bound (with a cell to spare) are not searched.
         const double rows = std::ceil(bound / cell) + margin + 2;
-        Canvas canvas(res, rows < 1e9 ? static_cast<int>(rows) : std::numeric_limits<int>::max());
+        Canvas canvas(cols, rows < 1e9 ? static_cast<int>(rows) : std::numeric_limits<int>::max());
         std::vector<PackedChart> placed(n);
         bool failed = false;
         for (int k : order) {
