@@ -13,6 +13,8 @@
 #include "fixtures.h"
 #include "nurbs_atlas/atlas.h"
 #include "nurbs_atlas/cad.h"
+#include "nurbs_atlas/flatten.h"
+#include "nurbs_atlas/metrics.h"
 #include "nurbs_atlas/pattern.h"
 #include "nurbs_atlas/seams.h"
 #include "nurbs_atlas/texture_fit.h"
@@ -530,6 +532,36 @@ TEST_CASE("shared CAD models: every face reads, and the faces that were skipped 
             CHECK(t.patches[i].metrics.l2Stretch <= 1.05);
             CHECK(t.patches[i].metrics.foldovers == 0);
         }
+    }
+}
+
+// Their texture (order 3 × 11, one span each way) folds when fitted to the 16-cell grid's
+// samples, and to a 32-cell flattening's; fitted to the same flattening sampled finer it
+// does not, so no finer flattening is needed (they were flattened again on 64 and 128
+// cells, a second of the soapbox's 2.8).
+TEST_CASE("the soapbox's slotted faces are refitted on their own flattening, not flattened again", "[cad][shared]") {
+    const CadImport cad = readCad(fixtures::sharedModel("ec_soapbox-A.stp"));
+    Model some;
+    for (const Patch& p : cad.model.patches)
+        if (p.sourceId == 61 || p.sourceId == 62 || p.sourceId == 65 || p.sourceId == 66) some.patches.push_back(p);
+    REQUIRE(some.patches.size() == 4);
+    const FlattenOptions flatten;
+    const FitOptions fit;
+    std::vector<FlattenResult> flats = flattenModel(some, flatten);
+    std::vector<int> cells;
+    for (const FlattenResult& f : flats) cells.push_back(std::max(f.cellsU, f.cellsV));
+    const std::vector<FitResult> fits = fitTextures(some, flats, flatten, fit);
+    for (std::size_t i = 0; i < some.patches.size(); ++i) {
+        INFO(some.patches[i].name);
+        const FitResult own = fitTextureSurface(some.patches[i], flats[i], fit);
+        DistortionAccumulator before, after;
+        accumulateContinuous(some.patches[i], own.texture, before, 1, flats[i].orientation);
+        accumulateContinuous(some.patches[i], fits[i].texture, after, 1, flats[i].orientation);
+        const DistortionMetrics b = before.finish(), a = after.finish();
+        CHECK(b.foldovers > 0);  // what the refit mends
+        CHECK(a.foldovers == 0);
+        CHECK(a.l2Stretch <= 1.01);
+        CHECK(std::max(flats[i].cellsU, flats[i].cellsV) == cells[i]);
     }
 }
 

@@ -123,6 +123,47 @@ std::vector<double> spansToSplit(const TextureSurface& tex, const FlattenResult&
     return out;
 }
 
+/// Samples per direction a refit of a stretched texture takes from its flattening.
+constexpr int kDenseFitCells = 64;
+
+/// The flattening `f` sampled `k` times finer: each new vertex at its (u,v) and its flat
+/// position bilinear between its cell's corners; kept where its cell is.
+FlattenResult densified(const Patch& patch, const FlattenResult& f, int k) {
+    FlattenResult d;
+    d.cellsU = f.cellsU * k;
+    d.cellsV = f.cellsV * k;
+    const std::size_t nv = static_cast<std::size_t>(d.cellsU + 1) * (d.cellsV + 1);
+    d.params.resize(nv);
+    d.points.resize(nv);
+    d.flat.resize(nv);
+    d.active.assign(nv, 0);
+    d.activeCell.assign(static_cast<std::size_t>(d.cellsU) * d.cellsV, 0);
+    d.weld.resize(nv);
+    d.orientation = f.orientation;
+    auto at = [&](const FlattenResult& r, int i, int j) { return static_cast<std::size_t>(j) * (r.cellsU + 1) + i; };
+    for (int j = 0; j <= d.cellsV; ++j)
+        for (int i = 0; i <= d.cellsU; ++i) {
+            const int ci = std::min(i / k, f.cellsU - 1), cj = std::min(j / k, f.cellsV - 1);
+            const double a = static_cast<double>(i - ci * k) / k, b = static_cast<double>(j - cj * k) / k;
+            const std::size_t v = at(d, i, j);
+            auto mix = [&](const std::vector<Eigen::Vector2d>& x) -> Eigen::Vector2d {
+                return (1 - a) * (1 - b) * x[at(f, ci, cj)] + a * (1 - b) * x[at(f, ci + 1, cj)] +
+                       (1 - a) * b * x[at(f, ci, cj + 1)] + a * b * x[at(f, ci + 1, cj + 1)];
+            };
+            d.params[v] = mix(f.params);
+            d.flat[v] = mix(f.flat);
+            d.points[v] = patch.surface.evaluatePoint(d.params[v].x(), d.params[v].y());
+            d.weld[v] = static_cast<int>(v);
+        }
+    for (int j = 0; j < d.cellsV; ++j)
+        for (int i = 0; i < d.cellsU; ++i) {
+            if (!f.activeCell[(j / k) * f.cellsU + i / k]) continue;
+            d.activeCell[static_cast<std::size_t>(j) * d.cellsU + i] = 1;
+            for (int c = 0; c < 4; ++c) d.active[at(d, i + (c & 1), j + (c >> 1))] = 1;
+        }
+    return d;
+}
+
 }  // namespace
 
 FitResult fitTextureSurface(const Patch& patch, const FlattenResult& flat, const FitOptions& opt) {
@@ -175,6 +216,22 @@ bool refineStretched(const Patch& patch, const FlattenOptions& flatten, const Fi
     if (best.l2Stretch <= kRefineStretch) return false;
     bool replaced = false;
     const int cells = std::max(flat.cellsU, flat.cellsV);
+    // First the same flattening, sampled kDenseFitCells per direction (bilinear within its
+    // cells, fold-free where they are): a texture of high order that the grid's samples leave
+    // undetermined between them folds there (the soapbox's order 3 × 11 faces at 16 and 32
+    // samples a direction, not at 64), and more samples of the same flattening mend that for
+    // the cost of a fit, where a finer flattening costs a relaxation of its grid.
+    if (flat.foldovers == 0 && cells < kDenseFitCells) {
+        const FlattenResult dense = densified(patch, flat, (kDenseFitCells + cells - 1) / cells);
+        FitResult r = fitTextureSurface(patch, dense, fit);
+        const DistortionMetrics m = measure(r, dense.orientation);
+        if (worse(best, m)) {
+            best = m;
+            result = std::move(r);
+            replaced = true;
+        }
+        if (best.foldovers == 0 && best.l2Stretch <= kRefineStretch) return replaced;
+    }
     FlattenResult previous = flat;
     for (int factor : {2, 4, 8}) {
         FlattenOptions finer = flatten;

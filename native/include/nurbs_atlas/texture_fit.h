@@ -45,11 +45,13 @@ constexpr double kRefineStretch = 1.05;
 
 /// Where the texture fitted on `flat` stretches beyond kRefineStretch (a slot or strip of
 /// the trim narrower than a grid cell, between whose samples the fit is free to fold),
-/// flattens and fits `patch` again on grids 2, 4 and 8 times as fine (at most 512 cells;
-/// a finer grid is not always better, hence the sequence) until one is within it, and
-/// keeps the result with the fewest folded samples, then the least stretch; for trimmed
-/// patches and the default solver only (the paper's stays as published). Returns whether
-/// `flat` and `result` were replaced.
+/// fits the texture again to the same flattening sampled at least 64 times a direction
+/// (bilinear within its cells; `flat` stays as it is), and where that is not within it
+/// either, flattens and fits `patch` again on grids 2, 4 and 8 times as fine (at most 512
+/// cells; a finer grid is not always better, hence the sequence) until one is; keeps the
+/// result with the fewest folded samples, then the least stretch; for trimmed patches and
+/// the default solver only (the paper's stays as published). Returns whether `result`
+/// (and perhaps `flat`) was replaced.
 bool refineStretched(const Patch& patch, const FlattenOptions& flatten, const FitOptions& fit, FlattenResult& flat,
                      FitResult& result);
 
