@@ -261,6 +261,37 @@ TEST_CASE("atlas packing: a long strip goes along the diagonal where charts turn
     CHECK(std::min(std::abs(wa.x()), std::abs(wa.y())) < 0.05 * wa.norm());
 }
 
+TEST_CASE("packing: a chart that spans the square is turned by 45 degrees where the others fill its corners", "[pack]") {
+    // A unit square turned by 45 degrees has a box of side sqrt(2) whose four corners are
+    // right isosceles triangles of legs 1/sqrt(2); four a little smaller fit them. Square
+    // upright, the triangles go beside it: a side of at least 1.6, efficiency <= 0.67.
+    std::vector<ChartOutline> charts(5);
+    charts[0].loops = {{{0, 0}, {1, 0}, {1, 1}, {0, 1}}};
+    charts[0].area = 1.0;
+    const double leg = 0.6;
+    for (int k = 1; k < 5; ++k) {
+        charts[k].loops = {{{0, 0}, {leg, 0}, {0, leg}}};
+        charts[k].area = 0.5 * leg * leg;
+    }
+    PackOptions o;
+    o.allowRotation = true;
+    std::vector<double> angle;
+    const PackResult r = packTurned(charts, o, 2, nullptr, angle);
+    REQUIRE(angle.size() == 5);
+    const double degrees = std::fmod(std::abs(angle[0]) * 180.0 / M_PI, 90.0);
+    INFO("square at " << degrees << " degrees, efficiency " << r.efficiency);
+    CHECK(std::abs(degrees - 45.0) < 1.0);
+    CHECK(r.efficiency > 0.75);
+    // Overlap-free with the margin: independent of the packer's raster.
+    for (int i = 0; i < 5; ++i)
+        for (int j = i + 1; j < 5; ++j) {
+            std::vector<ChartOutline> turnedCharts = charts;
+            for (int k : {i, j})
+                for (auto& p : turnedCharts[k].loops[0]) p = turned(p, std::cos(angle[k]), std::sin(angle[k]));
+            CHECK(gapBetween(turnedCharts[i], turnedCharts[j], r, i, j) >= 0.9 * o.marginPixels / o.textureSize);
+        }
+}
+
 TEST_CASE("UDIM tiles: each chart inside one tile, a margin from its edges and from the others, at one scale", "[pack]") {
     // Many charts, none near a tile's size: the tiles' area, not the largest chart, sets their side.
     const auto charts = lShapes(160);

@@ -897,6 +897,17 @@ PackResult packTurned(const std::vector<ChartOutline>& outlines, const PackOptio
             }
         }
         if (any) turns.push_back(diagonal);
+        // A chart that alone spans half the square sets much of it: turned by half a quarter
+        // turn more, it leaves its corners to the others (unless the diagonal turns above
+        // did just that).
+        int lead = 0;
+        for (int k = 1; k < nc; ++k)
+            if (boxSize[k].maxCoeff() > boxSize[lead].maxCoeff()) lead = k;
+        if (boxSize[lead].maxCoeff() > 0.5 * side) {
+            std::vector<double> leadTurned = boxAngle;
+            leadTurned[lead] += M_PI / 4;
+            if (leadTurned != turns.back()) turns.push_back(std::move(leadTurned));
+        }
     }
     std::vector<PackResult> packed(turns.size());
     parallelFor(static_cast<int>(turns.size()), threads, context,
