@@ -229,10 +229,16 @@ struct Canvas {
     int height;  ///< rows a mask may reach (the top of the atlas where it is fixed)
     std::vector<std::vector<std::pair<int, int>>> rows;
     std::vector<int> freeRun;  ///< per row, the longest free run of cells (rows past the end: all free)
+    /// Per row (width + 1 entries each) and column, the first occupied column at or after it
+    /// (width: none): whether a span fits is one look-up; the row's spans are searched only
+    /// where it does not.
+    std::vector<int> nextTaken;
+    int* taken(int y) { return nextTaken.data() + static_cast<std::size_t>(y) * (width + 1); }
     const std::vector<std::pair<int, int>>& row(int y) {
         if (y >= static_cast<int>(rows.size())) {
             rows.resize(y + 1);
             freeRun.resize(y + 1, width);
+            nextTaken.resize(static_cast<std::size_t>(y + 1) * (width + 1), width);
         }
         return rows[y];
     }
@@ -253,9 +259,12 @@ struct Canvas {
     int fitFrom(const Mask& m, int x, int y, int width) {
         int hot = 0;
         auto blocked = [&](int r, int x0) {
-            const auto& occ = row(y + r);
+            if (y + r >= static_cast<int>(rows.size())) return x0;  // an empty row
+            const auto& occ = rows[y + r];
+            const int* next = taken(y + r);
             for (const auto& sp : m.rows[r]) {
                 const int a = x0 + sp.first, b = x0 + sp.second;
+                if (next[a] >= b) continue;
                 auto it = std::lower_bound(occ.begin(), occ.end(), std::make_pair(b, 0));
                 if (it != occ.begin() && (it - 1)->second > a) return x0 + ((it - 1)->second - a);
             }
@@ -301,7 +310,13 @@ struct Canvas {
         for (int r = 0; r < m.height; ++r) {
             row(y + r);
             auto& occ = rows[y + r];
-            for (const auto& sp : m.rows[r]) occ.emplace_back(x + sp.first, x + sp.second);
+            int* next = taken(y + r);
+            for (const auto& sp : m.rows[r]) {
+                const int a = x + sp.first, b = x + sp.second;
+                occ.emplace_back(a, b);
+                for (int c = a; c < std::min(b, width); ++c) next[c] = c;
+                for (int c = a - 1; c >= 0 && next[c] > c; --c) next[c] = a;
+            }
             std::sort(occ.begin(), occ.end());
             std::vector<std::pair<int, int>> merged;
             for (const auto& o : occ) {
