@@ -126,15 +126,15 @@ std::vector<double> spansToSplit(const TextureSurface& tex, const FlattenResult&
 /// Samples per direction a refit of a stretched texture takes from its flattening.
 constexpr int kDenseFitCells = 64;
 
-/// The flattening `f` sampled `k` times finer: each new vertex at its (u,v) and its flat
-/// position bilinear between its cell's corners; kept where its cell is.
-FlattenResult densified(const Patch& patch, const FlattenResult& f, int k) {
+/// The flattening `f` sampled `k` times finer, as a fit reads it (no 3D points, no springs):
+/// each new vertex's (u,v) and flat position bilinear between its cell's corners; kept
+/// where its cell is.
+FlattenResult densified(const FlattenResult& f, int k) {
     FlattenResult d;
     d.cellsU = f.cellsU * k;
     d.cellsV = f.cellsV * k;
     const std::size_t nv = static_cast<std::size_t>(d.cellsU + 1) * (d.cellsV + 1);
     d.params.resize(nv);
-    d.points.resize(nv);
     d.flat.resize(nv);
     d.active.assign(nv, 0);
     d.activeCell.assign(static_cast<std::size_t>(d.cellsU) * d.cellsV, 0);
@@ -152,7 +152,6 @@ FlattenResult densified(const Patch& patch, const FlattenResult& f, int k) {
             };
             d.params[v] = mix(f.params);
             d.flat[v] = mix(f.flat);
-            d.points[v] = patch.surface.evaluatePoint(d.params[v].x(), d.params[v].y());
             d.weld[v] = static_cast<int>(v);
         }
     for (int j = 0; j < d.cellsV; ++j)
@@ -222,7 +221,7 @@ bool refineStretched(const Patch& patch, const FlattenOptions& flatten, const Fi
     // samples a direction, not at 64), and more samples of the same flattening mend that for
     // the cost of a fit, where a finer flattening costs a relaxation of its grid.
     if (flat.foldovers == 0 && cells < kDenseFitCells) {
-        const FlattenResult dense = densified(patch, flat, (kDenseFitCells + cells - 1) / cells);
+        const FlattenResult dense = densified(flat, (kDenseFitCells + cells - 1) / cells);
         FitResult r = fitTextureSurface(patch, dense, fit);
         const DistortionMetrics m = measure(r, dense.orientation);
         if (worse(best, m)) {
