@@ -292,6 +292,36 @@ TEST_CASE("packing: a chart that spans the square is turned by 45 degrees where 
         }
 }
 
+TEST_CASE("packing: among a few charts the largest is turned every 15 degrees, the tightest kept", "[pack]") {
+    // A long bent strip (an L with a short leg) and two small squares: where the strip lies
+    // decides the square's side, and no turn of 0 or 45 degrees from its smallest box is its best.
+    std::vector<ChartOutline> charts(3);
+    charts[0].loops = {{{0, 0}, {4, 0}, {4, 0.4}, {0.4, 0.4}, {0.4, 1.6}, {0, 1.6}}};
+    charts[0].area = 4 * 0.4 + 1.2 * 0.4;
+    for (int k = 1; k < 3; ++k) {
+        charts[k].loops = {{{0, 0}, {0.5, 0}, {0.5, 0.5}, {0, 0.5}}};
+        charts[k].area = 0.25;
+    }
+    PackOptions o;
+    o.allowRotation = true;
+    std::vector<double> angle;
+    const PackResult r = packTurned(charts, o, 2, nullptr, angle);
+    double best = 0.0, at = 0.0;
+    for (int j = 0; j < 24; ++j) {
+        std::vector<ChartOutline> t = charts;
+        const double a = j * M_PI / 12;
+        for (auto& p : t[0].loops[0]) p = turned(p, std::cos(a), std::sin(a));
+        const double e = packCharts(t, o).efficiency;
+        if (e > best) {
+            best = e;
+            at = a;
+        }
+    }
+    INFO("packTurned " << r.efficiency << " at " << angle[0] * 180 / M_PI << " degrees; best single turn " << best
+                       << " at " << at * 180 / M_PI);
+    CHECK(r.efficiency >= best - 0.01);
+}
+
 TEST_CASE("UDIM tiles: each chart inside one tile, a margin from its edges and from the others, at one scale", "[pack]") {
     // Many charts, none near a tile's size: the tiles' area, not the largest chart, sets their side.
     const auto charts = lShapes(160);

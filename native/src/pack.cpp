@@ -914,14 +914,19 @@ PackResult packTurned(const std::vector<ChartOutline>& outlines, const PackOptio
         if (any) turns.push_back(diagonal);
         // A chart that alone spans half the square sets much of it: turned by half a quarter
         // turn more, it leaves its corners to the others (unless the diagonal turns above
-        // did just that).
+        // did just that). Among a few charts (kFewCharts), whose packings are cheap, its turn
+        // decides nearly all: it is tried every 15 degrees.
+        constexpr int kFewCharts = 4;
         int lead = 0;
         for (int k = 1; k < nc; ++k)
             if (boxSize[k].maxCoeff() > boxSize[lead].maxCoeff()) lead = k;
         if (boxSize[lead].maxCoeff() > 0.5 * side) {
-            std::vector<double> leadTurned = boxAngle;
-            leadTurned[lead] += M_PI / 4;
-            if (leadTurned != turns.back()) turns.push_back(std::move(leadTurned));
+            const int steps = nc <= kFewCharts ? 6 : 2;
+            for (int j = 1; j < steps; ++j) {
+                std::vector<double> leadTurned = boxAngle;
+                leadTurned[lead] += j * (M_PI / 2) / steps;
+                if (std::find(turns.begin(), turns.end(), leadTurned) == turns.end()) turns.push_back(std::move(leadTurned));
+            }
         }
     }
     std::vector<PackResult> packed(turns.size());

@@ -90,7 +90,8 @@ Eigen::Vector2d turned(const Eigen::Vector2d& x, double c, double s);
 /// and then any long strip that would set the square's side by its length laid along the
 /// diagonal, where it needs that length over √2 only and the others fill the corners
 /// beside it, and the largest chart, where it spans half the square, turned by 45° more,
-/// leaving its own corners to the others. The packings run side by side; the tightest is kept (the first of equals),
+/// leaving its own corners to the others (among at most four charts, every 15°). The
+/// packings run side by side; the tightest is kept (the first of equals),
 /// with each chart's turn (before the packing's own quarter turns) in `angle`. The variants
 /// run on `threads` workers.
 PackResult packTurned(const std::vector<ChartOutline>& outlines, const PackOptions& options, int threads,
