@@ -535,10 +535,9 @@ TEST_CASE("shared CAD models: every face reads, and the faces that were skipped 
     }
 }
 
-// Their texture (order 3 × 11, one span each way) folds when fitted to the 16-cell grid's
-// samples, and to a 32-cell flattening's; fitted to the same flattening sampled finer it
-// does not, so no finer flattening is needed (they were flattened again on 64 and 128
-// cells, a second of the soapbox's 2.8).
+// Their texture (order 3 × 11, one span each way) folds fitted to the 16-cell grid's samples
+// (and to a 32-cell flattening's), not fitted to the same flattening sampled finer: the refit
+// mends them without a finer flattening, which costs far more than a fit.
 TEST_CASE("the soapbox's slotted faces are refitted on their own flattening, not flattened again", "[cad][shared]") {
     const CadImport cad = readCad(fixtures::sharedModel("ec_soapbox-A.stp"));
     Model some;
