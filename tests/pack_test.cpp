@@ -322,6 +322,17 @@ TEST_CASE("packing: among a few charts the largest is turned every 15 degrees, t
     CHECK(r.efficiency >= best - 0.01);
 }
 
+TEST_CASE("packing no charts, turned freely or not, gives an empty packing", "[pack]") {
+    for (bool rotate : {false, true}) {
+        PackOptions o;
+        o.allowRotation = rotate;
+        std::vector<double> angle{1.0};
+        const PackResult r = packTurned({}, o, 2, nullptr, angle);
+        CHECK(r.charts.empty());
+        CHECK(angle.empty());
+    }
+}
+
 TEST_CASE("UDIM tiles: each chart inside one tile, a margin from its edges and from the others, at one scale", "[pack]") {
     // Many charts, none near a tile's size: the tiles' area, not the largest chart, sets their side.
     const auto charts = lShapes(160);

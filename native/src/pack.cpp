@@ -920,7 +920,7 @@ PackResult packTurned(const std::vector<ChartOutline>& outlines, const PackOptio
         int lead = 0;
         for (int k = 1; k < nc; ++k)
             if (boxSize[k].maxCoeff() > boxSize[lead].maxCoeff()) lead = k;
-        if (boxSize[lead].maxCoeff() > 0.5 * side) {
+        if (nc > 0 && boxSize[lead].maxCoeff() > 0.5 * side) {
             const int steps = nc <= kFewCharts ? 6 : 2;
             for (int j = 1; j < steps; ++j) {
                 std::vector<double> leadTurned = boxAngle;
