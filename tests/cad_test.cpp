@@ -212,8 +212,7 @@ TEST_CASE("regression: the revolved part as STEP reads like the BRep, its broken
     }
     CHECK(needles == 0);
     // Wound by each piece's orientation (its face's outside), the mesh is consistent: no edge is
-    // run twice the same way. The merge's copy had turned every piece forward (the knob's BRep
-    // in Blender: 265 such edges).
+    // run twice the same way (pieces of the small-edge merge's copy left forward would be).
     std::map<std::pair<std::array<double, 3>, std::array<double, 3>>, int> runs;
     auto key = [&](int v) {
         const Eigen::Vector3d& q = mesh.positions[v];

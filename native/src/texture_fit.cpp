@@ -217,9 +217,9 @@ bool refineStretched(const Patch& patch, const FlattenOptions& flatten, const Fi
     const int cells = std::max(flat.cellsU, flat.cellsV);
     // First the same flattening, sampled kDenseFitCells per direction (bilinear within its
     // cells, fold-free where they are): a texture of high order that the grid's samples leave
-    // undetermined between them folds there (the soapbox's order 3 × 11 faces at 16 and 32
-    // samples a direction, not at 64), and more samples of the same flattening mend that for
-    // the cost of a fit, where a finer flattening costs a relaxation of its grid.
+    // undetermined between them folds there, and more samples of the same flattening mend
+    // that for the cost of a fit, where a finer flattening costs a relaxation of its grid
+    // (docs/method.md, step 7).
     if (flat.foldovers == 0 && cells < kDenseFitCells) {
         const FlattenResult dense = densified(flat, (kDenseFitCells + cells - 1) / cells);
         FitResult r = fitTextureSurface(patch, dense, fit);

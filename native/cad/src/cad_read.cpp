@@ -1048,15 +1048,14 @@ std::optional<ClosedSplit> splitClosedFaces(const TopoDS_Shape& shape, const std
                 // face's orientation is its outside, by which the mesh is wound).
                 if (merged)
                     for (int k = 0; k < nf; ++k) {
-                        BRep_Builder pb;
                         TopoDS_Compound pieces;
-                        pb.MakeCompound(pieces);
+                        b.MakeCompound(pieces);
                         TopExp_Explorer cut(result[k], TopAbs_FACE);
                         for (TopExp_Explorer ex(copied[k], TopAbs_FACE); ex.More() && cut.More();
                              ex.Next(), cut.Next()) {
                             const TopoDS_Shape m = small.Context()->Apply(ex.Current());
                             out.merged[k] = out.merged[k] || !m.IsSame(ex.Current());
-                            pb.Add(pieces, m.Oriented(cut.Current().Orientation()));
+                            b.Add(pieces, m.Oriented(cut.Current().Orientation()));
                         }
                         result[k] = pieces;
                     }
