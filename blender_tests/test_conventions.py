@@ -120,7 +120,7 @@ def test_one_precedence(c):
         cyl.select_set(True)
         bpy.context.view_layer.objects.active = cyl
         panel = {name: getattr(s, name) for name in ATLAS_OPTIONS}
-        panel.update(texture_size=256, resolution=4)
+        panel.update(texture_width=256, texture_height=256, resolution=4)
         panel["direction"] = tuple(panel["direction"])
         bpy.ops.nurbs_atlas.generate(**panel)
         button = [ob for ob in atlases() if ob != scripted][-1]

@@ -287,8 +287,74 @@ def test_udim_tiles(c):
             f"saved as UDIM files: {sorted(os.listdir(folder))}")
 
 
+def test_non_square_image(c):
+    """A 512 × 128 image: the atlas's UVs take its aspect, so texels are square on the surface
+    (as many pixels per millimetre across as up, the figure the report gives); its tiles are
+    512 × 128 too."""
+    cyl, patch, bent = scene_with_surfaces()
+    c.check(bpy.ops.nurbs_atlas.generate(texture_width=512, texture_height=128, margin=4, resolution=6)
+            == {'FINISHED'}, "generate on a 512 x 128 image")
+    ob = bpy.data.objects.get(f"{cyl.name} Atlas")
+    if ob is None:
+        return
+    image = ob.active_material.node_tree.nodes.active.image
+    c.check(tuple(image.size) == (512, 128), f"the image is 512 x 128: {tuple(image.size)}")
+    me = ob.data
+    _, _, uv = read_corners(me)
+    px = uv * np.array([512.0, 128.0])
+    c.check(px.min() >= 2.0 - 1e-3 and px[:, 0].max() <= 510.0 + 1e-3 and px[:, 1].max() <= 126.0 + 1e-3,
+            f"inside the image, half the margin from its edges: {px.min(axis=0)} .. {px.max(axis=0)}")
+    co = np.empty(len(me.vertices) * 3)
+    me.vertices.foreach_get("co", co)
+    co = co.reshape(-1, 3)
+    sizes = np.array([len(p.vertices) for p in me.polygons])
+    loop_vertex = np.empty(len(me.loops), dtype=np.int64)
+    me.loops.foreach_get("vertex_index", loop_vertex)
+    starts = np.cumsum(sizes) - sizes
+    following = np.arange(len(me.loops)) + 1
+    following[starts + sizes - 1] = starts  # each face's last corner to its first
+    length = np.linalg.norm(co[loop_vertex[following]] - co[loop_vertex], axis=1) * 1000.0  # mm (1 unit = 1 m)
+    d = px[following] - px
+    keep = length > 1e-6
+    across = keep & (np.abs(d[:, 0]) > np.abs(d[:, 1]))
+    up = keep & ~across
+    ratio = np.linalg.norm(d, axis=1)[keep] / length[keep]
+    density = bpy.context.scene.nurbs_atlas.last_texel_density
+    per = [float(np.median(np.linalg.norm(d[m], axis=1) / length[m])) for m in (across, up)]
+    c.check(across.sum() > 100 and up.sum() > 100 and all(abs(r / density - 1.0) < 0.02 for r in per),
+            f"square texels: {per[0]:.4f} px/mm across, {per[1]:.4f} up, the report {density:.4f} "
+            f"(edges {across.sum()} across, {up.sum()} up; all within {ratio.min():.4f}..{ratio.max():.4f})")
+    chk = harness.atlas_uv_check(ob)
+    c.check(chk["overlaps_between_charts"] == 0 and chk["flipped"] == 0, f"clean UVs: {chk}")
+    # Tiles of the image's size.
+    cyl, patch, bent = scene_with_surfaces()
+    c.check(bpy.ops.nurbs_atlas.generate(texture_width=128, texture_height=256, margin=2, resolution=4, tiles=2)
+            == {'FINISHED'}, "generate on two 128 x 256 tiles")
+    ob = bpy.data.objects.get(f"{cyl.name} Atlas")
+    if ob is not None:
+        image = ob.active_material.node_tree.nodes.active.image
+        c.check([tuple(t.size) for t in image.tiles] == [(128, 256), (128, 256)],
+                f"two tiles of 128 x 256: {[tuple(t.size) for t in image.tiles]}")
+
+
+def piece_extent(path):
+    """The width and height in mm of the black outlines in a pattern SVG (which parses as XML)."""
+    import xml.etree.ElementTree as ET
+    root = ET.parse(path).getroot()
+    ns = "{http://www.w3.org/2000/svg}"
+    xs, ys = [], []
+    for path_el in root.iter(ns + "path"):
+        if path_el.get("stroke") != "black":
+            continue
+        nums = [float(v) for v in path_el.get("d").replace("M", " ").replace("L", " ").replace("Z", " ").split()]
+        xs += nums[0::2]
+        ys += nums[1::2]
+    return max(xs) - min(xs), max(ys) - min(ys)
+
+
 def test_pattern_true_size(c):
-    """A flat 100 mm wide patch is 100 mm ± 0.5 % wide in the SVG, and the SVG parses as XML."""
+    """A flat 100 mm wide patch is 100 mm ± 0.5 % wide in the SVG, and the SVG parses as XML,
+    from an atlas on a square image and on one four times as wide as high."""
     import xml.etree.ElementTree as ET
     bpy.ops.wm.read_homefile(use_empty=True)
     bpy.context.scene.unit_settings.scale_length = 0.001  # 1 Blender unit = 1 mm
@@ -303,23 +369,17 @@ def test_pattern_true_size(c):
     co[:, 1] = (co[:, 1] - co[:, 1].min()) / (co[:, 1].max() - co[:, 1].min()) * 60.0
     co[:, 2] = 0.0
     sp.points.foreach_set("co", co.ravel())
-    ob.select_set(True)
-    c.check(bpy.ops.nurbs_atlas.generate(resolution=4, texture_size=256) == {'FINISHED'}, "generate")
-    path = os.path.join(args.out, "pattern_100mm.svg")
-    c.check(bpy.ops.nurbs_atlas.export_pattern(filepath=path) == {'FINISHED'}, "export")
-    root = ET.parse(path).getroot()
-    ns = "{http://www.w3.org/2000/svg}"
-    xs, ys = [], []
-    for path_el in root.iter(ns + "path"):
-        if path_el.get("stroke") != "black":
-            continue
-        nums = [float(v) for v in path_el.get("d").replace("M", " ").replace("L", " ").replace("Z", " ").split()]
-        xs += nums[0::2]
-        ys += nums[1::2]
-    width, height = max(xs) - min(xs), max(ys) - min(ys)
-    longer, shorter = max(width, height), min(width, height)
-    c.check(abs(longer - 100.0) <= 0.5 and abs(shorter - 60.0) <= 0.3,
-            f"true size: the piece is {longer:.3f} × {shorter:.3f} mm (100 × 60)")
+    for size in (dict(texture_size=256), dict(texture_width=256, texture_height=64)):
+        bpy.ops.object.select_all(action='DESELECT')
+        ob.select_set(True)
+        bpy.context.view_layer.objects.active = ob
+        c.check(bpy.ops.nurbs_atlas.generate(resolution=4, hide_sources=False, **size) == {'FINISHED'}, f"generate {size}")
+        path = os.path.join(args.out, "pattern_100mm.svg")
+        c.check(bpy.ops.nurbs_atlas.export_pattern(filepath=path) == {'FINISHED'}, "export")
+        width, height = piece_extent(path)
+        longer, shorter = max(width, height), min(width, height)
+        c.check(abs(longer - 100.0) <= 0.5 and abs(shorter - 60.0) <= 0.3,
+                f"true size ({size}): the piece is {longer:.3f} × {shorter:.3f} mm (100 × 60)")
 
     # Nested on a roll with a 10 mm seam allowance, as SVG and DXF: the cut line 120 × 80 mm.
     base = os.path.join(args.out, "pattern_roll")
@@ -328,6 +388,7 @@ def test_pattern_true_size(c):
     dxf = open(base + ".dxf", encoding="ascii").read() if os.path.exists(base + ".dxf") else ""
     c.check("LWPOLYLINE" in dxf and "\nCUT\n" in dxf and "$INSUNITS" in dxf, "a DXF with the cut line in mm")
     root = ET.parse(base + ".svg").getroot()
+    ns = "{http://www.w3.org/2000/svg}"
     cut = [el for el in root.iter(ns + "path") if el.get("stroke") == "black" and not el.get("stroke-dasharray")]
     nums = [float(v) for v in cut[0].get("d").replace("M", " ").replace("L", " ").replace("Z", " ").split()]
     w, h = max(nums[0::2]) - min(nums[0::2]), max(nums[1::2]) - min(nums[1::2])
@@ -345,6 +406,6 @@ def test_pattern_true_size(c):
 
 c = harness.Checks()
 for t in (test_generate, test_failed_run_changes_nothing, test_defaults_from_preferences, test_primitives,
-          test_paint_bake_undo, test_udim_tiles, test_pattern_true_size):
+          test_paint_bake_undo, test_udim_tiles, test_non_square_image, test_pattern_true_size):
     c.run(t)
 c.finish()

@@ -197,7 +197,7 @@ TEST_CASE("the atlas is identical with one and with two threads", "[charts][atla
 TEST_CASE("the atlas fits the unit square with its margin, and its texture is the packed chart", "[charts][atlas]") {
     const Model m = demoModel();
     AtlasOptions o;
-    o.pack.textureSize = 1024;
+    o.pack.textureWidth = o.pack.textureHeight = 1024;
     o.pack.marginPixels = 8;
     const AtlasResult a = buildAtlas(m, o);
     const double margin = 8.0 / 1024;
@@ -211,6 +211,56 @@ TEST_CASE("the atlas fits the unit square with its margin, and its texture is th
     CHECK(a.packingEfficiency > 0.3);
     CHECK(a.packingEfficiency <= 1.0);
     checkMesh(m, a);
+}
+
+TEST_CASE("an atlas on a non-square image keeps square texels on the surface, and its figures", "[charts][atlas]") {
+    // The same charts on a 2048 x 512 image and a square one: the UVs take the image's
+    // aspect, so that in pixels every edge of the atlas mesh is texels_per_mm times its
+    // length on the surface in both directions, and the distortion (measured where texels
+    // are square) is the square atlas's.
+    const Model m = demoModel();
+    AtlasOptions square, wide;
+    square.pack.textureWidth = square.pack.textureHeight = 1024;
+    wide.pack.textureWidth = 2048;
+    wide.pack.textureHeight = 512;
+    const AtlasResult a = buildAtlas(m, square), b = buildAtlas(m, wide);
+    REQUIRE(b.charts.size() == a.charts.size());
+    CHECK(b.overall.l2Stretch == Approx(a.overall.l2Stretch).epsilon(1e-9));
+    CHECK(b.overall.lInfStretch == Approx(a.overall.lInfStretch).epsilon(1e-9));
+    // (the mean area distortion comes from bins 1/256 of an octave wide on the atlas's own scale)
+    CHECK(b.overall.areaMean == Approx(a.overall.areaMean).epsilon(3e-3));
+    CHECK(b.overall.angleMean == Approx(a.overall.angleMean).epsilon(1e-9));
+    CHECK(b.textureWidth == 2048);
+    CHECK(b.textureHeight == 512);
+    const AtlasMesh mesh = atlasMesh(m, b, 8);
+    const double perUnit = b.texelsPerMm(m) * 1000.0 * m.metresPerUnit;  // pixels per model unit
+    // Per direction in the image: edges running mostly across against mostly up.
+    double ratio[2] = {0, 0};
+    int count[2] = {0, 0};
+    for (const auto& t : mesh.mesh.triangles)
+        for (int e = 0; e < 3; ++e) {
+            const int i = t[e], j = t[(e + 1) % 3];
+            const double length = (mesh.mesh.positions[i] - mesh.mesh.positions[j]).norm();
+            const Eigen::Vector2d d = (mesh.uvs[i] - mesh.uvs[j]).cwiseProduct(Eigen::Vector2d(2048, 512));
+            if (length < 1e-9) continue;
+            const int dir = std::abs(d.x()) > std::abs(d.y()) ? 0 : 1;
+            ratio[dir] += d.norm() / length;
+            ++count[dir];
+        }
+    REQUIRE(count[0] > 100);
+    REQUIRE(count[1] > 100);
+    for (int dir : {0, 1}) {
+        INFO("direction " << dir << ": " << ratio[dir] / count[dir] << " px per unit, texels_per_mm says " << perUnit);
+        CHECK(ratio[dir] / count[dir] == Approx(perUnit).epsilon(0.01));
+    }
+    // Inside (u,v), half the margin in pixels of each side from the edges.
+    for (const Eigen::Vector2d& uv : mesh.uvs) {
+        CHECK(uv.x() * 2048 >= 0.5 * wide.pack.marginPixels - 1e-6);
+        CHECK(uv.y() * 512 >= 0.5 * wide.pack.marginPixels - 1e-6);
+        CHECK(uv.x() * 2048 <= 2048 - 0.5 * wide.pack.marginPixels + 1e-6);
+        CHECK(uv.y() * 512 <= 512 - 0.5 * wide.pack.marginPixels + 1e-6);
+    }
+    checkMesh(m, b);
 }
 
 TEST_CASE("buildCharts names what is wrong with its input", "[charts]") {

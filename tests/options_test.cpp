@@ -27,10 +27,11 @@ TEST_CASE("options: the defaults pass, each value out of its range is named", "[
     CHECK(fields(o) == Fields{"threshold"});
     o = {};
     o.flatten.gridCells = 513;
-    o.pack.textureSize = 8;
+    o.pack.textureWidth = 8;
+    o.pack.textureHeight = 70000;
     o.pack.marginPixels = -1;
     o.pack.tiles = kMaxTiles + 1;
-    CHECK(fields(o) == Fields{"grid_cells", "texture_size", "margin", "tiles"});
+    CHECK(fields(o) == Fields{"grid_cells", "texture_width", "texture_height", "margin", "tiles"});
     // The message says what was expected and what came.
     o = {};
     o.pack.tiles = 0;
@@ -49,20 +50,21 @@ TEST_CASE("options: the defaults pass, each value out of its range is named", "[
     for (const OptionRange& r : atlasOptionRanges()) CHECK(r.lo <= r.hi);
     o = {};
     o.charts.threshold = atlasOptionRange("threshold").hi;
-    o.pack.textureSize = static_cast<int>(atlasOptionRange("texture_size").lo);
+    o.pack.textureWidth = static_cast<int>(atlasOptionRange("texture_width").lo);
+    o.pack.textureHeight = static_cast<int>(atlasOptionRange("texture_height").hi);
     CHECK(checkOptions(o).empty());
     CHECK_THROWS_AS(atlasOptionRange("no such option"), std::out_of_range);
 }
 
 TEST_CASE("options: buildAtlas refuses options out of range before any work", "[options]") {
     AtlasOptions o;
-    o.pack.textureSize = 4;
+    o.pack.textureHeight = 4;
     try {
         buildAtlas(demoModel(), o);
         FAIL("no error");
     } catch (const InvalidInput& e) {
         REQUIRE(e.problems().size() == 1);
-        CHECK(e.problems()[0].field == "texture_size");
+        CHECK(e.problems()[0].field == "texture_height");
     }
 }
 

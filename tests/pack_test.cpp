@@ -51,7 +51,7 @@ TEST_CASE("packing: charts inside the unit square, apart by the margin, tighter 
             PackOptions o;
             o.method = method;
             o.allowRotation = rotate;
-            o.textureSize = 1024;
+            o.textureWidth = o.textureHeight = 1024;
             o.marginPixels = 8;
             const PackResult r = packCharts(charts, o);
             const double margin = 8.0 / 1024;
@@ -96,7 +96,7 @@ TEST_CASE("regression: slivers thinner than a raster cell keep their margin", "[
     PackOptions o;
     o.method = PackMethod::Free;
     o.allowRotation = false;  // lying flat, each sliver sits under the first scanline of its row
-    o.textureSize = 2048;
+    o.textureWidth = o.textureHeight = 2048;
     o.marginPixels = 4;
     const PackResult r = packCharts(charts, o);
     const double margin = 4.0 / 2048;
@@ -113,7 +113,7 @@ TEST_CASE("packing past the free placement's limit: many charts, each apart by t
     // the number of charts; 2,600 charts of a 10,000-patch model hung in it).
     const auto charts = lShapes(600);
     PackOptions o;
-    o.textureSize = 4096;
+    o.textureWidth = o.textureHeight = 4096;
     o.marginPixels = 4;
     const PackResult r = packCharts(charts, o);
     const double margin = 4.0 / 4096;
@@ -220,7 +220,7 @@ TEST_CASE("packing: the raster placement keeps charts one margin apart, not two"
     const auto charts = lShapes(24);
     PackOptions o;
     o.method = PackMethod::Free;
-    o.textureSize = 1024;
+    o.textureWidth = o.textureHeight = 1024;
     o.marginPixels = 8;
     const double margin = 8.0 / 1024;
     const PackResult r = packCharts(charts, o);
@@ -288,7 +288,7 @@ TEST_CASE("packing: a chart that spans the square is turned by 45 degrees where 
             std::vector<ChartOutline> turnedCharts = charts;
             for (int k : {i, j})
                 for (auto& p : turnedCharts[k].loops[0]) p = turned(p, std::cos(angle[k]), std::sin(angle[k]));
-            CHECK(gapBetween(turnedCharts[i], turnedCharts[j], r, i, j) >= 0.9 * o.marginPixels / o.textureSize);
+            CHECK(gapBetween(turnedCharts[i], turnedCharts[j], r, i, j) >= 0.9 * o.marginPixels / o.textureWidth);
         }
 }
 
@@ -339,7 +339,7 @@ TEST_CASE("UDIM tiles: each chart inside one tile, a margin from its edges and f
     double total = 0.0;
     for (const auto& c : charts) total += c.area;
     PackOptions one;
-    one.textureSize = 512;
+    one.textureWidth = one.textureHeight = 512;
     one.marginPixels = 4;
     const double margin = 4.0 / 512;
     const PackResult single = packCharts(charts, one);
@@ -397,7 +397,7 @@ TEST_CASE("packing: small charts land inside a ring's hole, the ring's box sets 
         charts[k].area = 16;
     }
     PackOptions o;
-    o.textureSize = 1024;
+    o.textureWidth = o.textureHeight = 1024;
     o.marginPixels = 4;
     const PackResult r = packCharts(charts, o);
     const double margin = 4.0 / 1024;
@@ -414,4 +414,78 @@ TEST_CASE("packing: small charts land inside a ring's hole, the ring's box sets 
     // The square's side is the ring's with half a raster margin around it.
     CHECK(1.0 / r.scale < 10 * 1.02);
     CHECK(r.efficiency == Approx((100 - 9.2 * 9.2 + 64) / 100).epsilon(0.04));
+}
+
+TEST_CASE("packing into a non-square texture: square texels, inside (u,v), apart by the margin in pixels", "[pack]") {
+    // On a W x H image a pixel is 1/W of u and 1/H of v: the charts are packed into a
+    // rectangle of the image's aspect and stretched onto the unit square by it, so that in
+    // pixels every chart is its own outline scaled alike in both directions.
+    const auto charts = lShapes(24);
+    for (const auto& [w, h] : {std::pair{2048, 512}, std::pair{512, 2048}, std::pair{1000, 700}})
+        for (PackMethod method : {PackMethod::Boxes, PackMethod::Horizon, PackMethod::Free})
+            for (bool rotate : {false, true})
+                for (int tiles : {1, 3}) {
+                    if (tiles > 1 && method != PackMethod::Horizon) continue;  // tiles place freely whatever the method
+                    PackOptions o;
+                    o.method = method;
+                    o.allowRotation = rotate;
+                    o.textureWidth = w;
+                    o.textureHeight = h;
+                    o.marginPixels = 6;
+                    o.tiles = tiles;
+                    const PackResult r = packCharts(charts, o);
+                    INFO(w << " x " << h << ", method " << static_cast<int>(method) << ", rotate " << rotate << ", tiles "
+                           << tiles << ", efficiency " << r.efficiency);
+                    REQUIRE(r.charts.size() == charts.size());
+                    const Eigen::Vector2d pixels(w, h);
+                    auto px = [&](int k, const Eigen::Vector2d& p) {
+                        const Eigen::Vector2d corner(r.charts[k].tile % kTilesPerRow, r.charts[k].tile / kTilesPerRow);
+                        return Eigen::Vector2d((packedPoint(r, k, p) - corner).cwiseProduct(pixels));
+                    };
+                    const double texelsPerUnit = r.scale * std::max(w, h);  // pixels per chart unit
+                    double area = 0.0;
+                    for (int i = 0; i < static_cast<int>(charts.size()); ++i) {
+                        REQUIRE(r.charts[i].tile >= 0);
+                        REQUIRE(r.charts[i].tile < tiles);
+                        const auto& loop = charts[i].loops[0];
+                        for (std::size_t k = 0; k < loop.size(); ++k) {
+                            const Eigen::Vector2d q = px(i, loop[k]);
+                            CHECK(q.x() >= 0.5 * o.marginPixels * 0.999);
+                            CHECK(q.y() >= 0.5 * o.marginPixels * 0.999);
+                            CHECK(q.x() <= w - 0.5 * o.marginPixels * 0.999);
+                            CHECK(q.y() <= h - 0.5 * o.marginPixels * 0.999);
+                            // Square texels: every edge is as many pixels long as its length says.
+                            const Eigen::Vector2d a = loop[k], b = loop[(k + 1) % loop.size()];
+                            CHECK((px(i, b) - q).norm() == Approx(texelsPerUnit * (b - a).norm()).epsilon(1e-9));
+                        }
+                        area += charts[i].area;
+                        for (int j = i + 1; j < static_cast<int>(charts.size()); ++j) {
+                            if (r.charts[j].tile != r.charts[i].tile) continue;
+                            double gap = 1e300;
+                            for (const auto& p : loop)
+                                for (std::size_t k = 0; k < charts[j].loops[0].size(); ++k)
+                                    gap = std::min(gap, pointSegment2(px(i, p), px(j, charts[j].loops[0][k]),
+                                                                      px(j, charts[j].loops[0][(k + 1) % charts[j].loops[0].size()])));
+                            CHECK(gap >= 0.999 * o.marginPixels);
+                        }
+                    }
+                    // The efficiency is the charts' share of the image's pixels.
+                    CHECK(r.efficiency == Approx(area * texelsPerUnit * texelsPerUnit / (double(w) * h * tiles)).epsilon(1e-9));
+                    // (shelves of boxes pack looser; so do wide charts that may not turn in tiles
+                    // four times as tall as wide)
+                    CHECK(r.efficiency > (tiles > 1 ? 0.15 : method == PackMethod::Boxes ? 0.28 : 0.45));
+                }
+}
+
+TEST_CASE("packing into a non-square texture fills it as tightly as a square", "[pack]") {
+    // The same charts on a 4:1 image and on a square one: a packer that kept the square
+    // and stretched it would leave three quarters of the long image empty.
+    const auto charts = lShapes(40);
+    PackOptions square, wide;
+    square.textureWidth = square.textureHeight = 1024;
+    wide.textureWidth = 2048;
+    wide.textureHeight = 512;
+    const double s = packCharts(charts, square).efficiency, l = packCharts(charts, wide).efficiency;
+    INFO("square " << s << ", 4:1 " << l);
+    CHECK(l > 0.85 * s);
 }

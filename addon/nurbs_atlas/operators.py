@@ -17,6 +17,7 @@ from .blender_io.mesh_out import CHART_ATTRIBUTE, UV_LAYER, build_mesh, join_sew
 from .blender_io.sources import (BREP_KEY, CAD_KEY, MESH_SURFACES, STORE_KEY, generation_input, is_atlas, is_source,
                                  patch_label, problem_messages, sources_model)
 from .core import cad_process, figures, groups, model_store
+from .core.options import RANGES, stored_texture_size
 from .core.native import NativeUnavailable, native
 from .properties import ATLAS_OPTIONS, AtlasOptions, TessellationOptions, option_property, scene_option, scene_settings
 
@@ -174,6 +175,11 @@ class NURBS_ATLAS_OT_generate(_BackgroundJob, AtlasOptions, bpy.types.Operator):
         name="Hide Sources", default=True,
         description="Hide the objects the atlas is made from (they stay in the file), so that the atlas, which "
                     "lies exactly on them, shows alone instead of flickering with them")
+    texture_size: bpy.props.IntProperty(
+        name="Texture Size", min=RANGES["texture_size"][0], max=RANGES["texture_size"][1], default=2048,
+        options={'HIDDEN', 'SKIP_SAVE'},
+        description="A square image of this many pixels, for scripts: texture_width and texture_height at once "
+                    "(either given itself wins)")
 
     @classmethod
     def poll(cls, context):
@@ -193,13 +199,18 @@ class NURBS_ATLAS_OT_generate(_BackgroundJob, AtlasOptions, bpy.types.Operator):
         else the scene's own value (the sidebar), else the add-on preference."""
         prefs = preferences.get(context)
         scene = scene_settings(context.scene, prefs)
+        # texture_size: a square image of that many pixels, where a side is not given itself.
+        square = self.texture_size if self.properties.is_property_set("texture_size") else None
         for name in ATLAS_OPTIONS:
             given = getattr(self, name) if self.properties.is_property_set(name) else None
+            if given is None and name in ("texture_width", "texture_height"):
+                given = square
             setattr(self, name, scene_option(scene, prefs, name, given))
 
     def _options(self):
         return dict(strictness=self.strictness, direction=tuple(self.direction), threshold=self.threshold,
-                    grid_cells=self.grid_cells, texture_size=self.texture_size, margin=self.margin, tiles=self.tiles)
+                    grid_cells=self.grid_cells, texture_width=self.texture_width, texture_height=self.texture_height,
+                    margin=self.margin, tiles=self.tiles)
 
     # -- stages ------------------------------------------------------------------------------------
     def _prepare(self, context):
@@ -265,7 +276,7 @@ class NURBS_ATLAS_OT_generate(_BackgroundJob, AtlasOptions, bpy.types.Operator):
         images = []
         try:
             for ob, _, _, _ in targets:
-                images.append(make_image(bpy, f"{ob.name} Atlas", self.texture_size, self.tiles))
+                images.append(make_image(bpy, f"{ob.name} Atlas", self.texture_width, self.texture_height, self.tiles))
         except Exception:
             _remove_blocks([("images", image) for image in images])
             raise
@@ -311,7 +322,7 @@ class NURBS_ATLAS_OT_generate(_BackgroundJob, AtlasOptions, bpy.types.Operator):
             mesh = _atlas_mesh(name, ex.data, ex.groups, textures, atlas.patch_chart, self.resolution,
                                self.deflection)
             made.append(("meshes", mesh))
-            image = make_image(bpy, name, self.texture_size, self.tiles)
+            image = make_image(bpy, name, self.texture_width, self.texture_height, self.tiles)
             made.append(("images", image))
             mat = make_material(bpy, name, image)
             made.append(("materials", mat))
@@ -554,7 +565,8 @@ class NURBS_ATLAS_OT_export_pattern(bpy.types.Operator):
             pattern = native().sewing_pattern(
                 model, textures, model_store.patch_charts(data), data["seam_states"], data["atlas_scale"],
                 strictness=options.get("strictness", "NONE"), direction=tuple(options.get("direction", (0, 0, 1))),
-                roll_width=self.roll_width, gap=self.gap, seam_allowance=self.seam_allowance)
+                roll_width=self.roll_width, gap=self.gap, seam_allowance=self.seam_allowance,
+                texture_size=stored_texture_size(options))
             if self.file_format in {'SVG', 'BOTH'}:
                 with open(base + ".svg", "w", encoding="utf-8") as f:
                     f.write(pattern.svg())

@@ -24,7 +24,8 @@ def option_property(name, update=None):
 
 # The options of a tessellation, and of a whole atlas, in the sidebar's order.
 TESSELLATION_OPTIONS = ("resolution", "deflection", "subd_level")
-ATLAS_OPTIONS = ("strictness", "direction", "threshold", "grid_cells", "texture_size", "margin", "tiles") + TESSELLATION_OPTIONS
+ATLAS_OPTIONS = ("strictness", "direction", "threshold", "grid_cells", "texture_width", "texture_height", "margin",
+                 "tiles") + TESSELLATION_OPTIONS
 
 
 class TessellationOptions:
@@ -43,7 +44,8 @@ class AtlasOptions(TessellationOptions):
     direction: option_property("direction")
     threshold: option_property("threshold")
     grid_cells: option_property("grid_cells")
-    texture_size: option_property("texture_size")
+    texture_width: option_property("texture_width")
+    texture_height: option_property("texture_height")
     margin: option_property("margin")
     tiles: option_property("tiles")
 

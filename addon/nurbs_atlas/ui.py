@@ -9,7 +9,8 @@ from .properties import ATLAS_OPTIONS, TESSELLATION_OPTIONS
 SIDEBAR_GROUPS = (
     ("Charts", (("strictness", "Strictness"), ("direction", "Direction"), ("threshold", "Threshold"),
                 ("grid_cells", "Grid Cells"))),
-    ("Texture", (("texture_size", "Size"), ("margin", "Margin"), ("tiles", "UDIM Tiles"))),
+    ("Texture", (("texture_width", "Width"), ("texture_height", "Height"), ("margin", "Margin"),
+                 ("tiles", "UDIM Tiles"))),
     ("Mesh", (("resolution", "Resolution"), ("deflection", "Deflection"), ("subd_level", "Subdivision"))),
 )
 assert sorted(n for _, opts in SIDEBAR_GROUPS for n, _ in opts) == sorted(ATLAS_OPTIONS)

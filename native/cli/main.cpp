@@ -67,11 +67,11 @@ const char* kUsage =
     "                                    the texture atlas: flatten, fit, sew into charts, pack;\n"
     "        [--threshold X] [--strictness none|weak|strong] [--direction X,Y,Z]\n"
     "        [--grid N] [--threads N] [--resolution N] [--texture-size N] [--margin PX]\n"
-    "        [--pack horizon|boxes] [--tiles N] [--no-split]\n"
+    "        [--texture-width W] [--texture-height H] [--pack horizon|boxes] [--tiles N] [--no-split]\n"
     "                                    --subd: the mesh's Catmull-Clark limit surface through\n"
     "                                    OpenSubdiv, atlas.obj at subdivision level L (default 3)\n"
     "                                    writes atlas.json, atlas.obj (vt = texture NURBS), atlas.svg\n"
-    "                                    and atlas.png (the layout; with --tiles N > 1 the charts spread\n"
+    "                                    and atlas.png (the layout, the image's aspect; with --tiles N > 1 the charts spread\n"
     "                                    over N UDIM tiles, one atlas.1001.png ... per tile),\n"
     "                                    pattern.svg (the sewing pattern\n"
     "                                    at true size) and checks the UVs independently\n"
@@ -353,7 +353,10 @@ AtlasOptions atlasOptions(const Args& a) {
         o.charts.direction = d;
     }
     if (a.options.count("pack")) o.pack.method = parsePackMethod(a.options.at("pack"));
-    o.pack.textureSize = static_cast<int>(rangedOption(a, "texture_size", o.pack.textureSize));
+    // --texture-size N: an N x N image; --texture-width and --texture-height set one side each.
+    const int size = static_cast<int>(rangedOption(a, "texture_size", o.pack.textureWidth));
+    o.pack.textureWidth = static_cast<int>(rangedOption(a, "texture_width", size));
+    o.pack.textureHeight = static_cast<int>(rangedOption(a, "texture_height", size));
     o.pack.tiles = static_cast<int>(rangedOption(a, "tiles", o.pack.tiles));
     o.pack.marginPixels = static_cast<int>(rangedOption(a, "margin", o.pack.marginPixels));
     return o;

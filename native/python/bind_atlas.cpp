@@ -90,6 +90,15 @@ std::vector<int> chartsPerPatch(const Model& model, const TextureSet& textures, 
     return std::vector<int>(patchChart.data(), patchChart.data() + n);
 }
 
+/// The image's sides over its longer one (AtlasResult::extent) of a stored atlas's
+/// texture_size (width, height in pixels); InvalidInput for a side that is not positive.
+Eigen::Vector2d imageExtent(const std::array<int, 2>& size) {
+    if (size[0] < 1 || size[1] < 1)
+        throw InvalidInput({Problem{-1, {}, "texture_size", "(width, height) in pixels, both at least 1",
+                                    "(" + std::to_string(size[0]) + ", " + std::to_string(size[1]) + ")"}});
+    return textureExtent(size[0], size[1]);
+}
+
 py::dict atlasSummary(const AtlasResult& a) {
     py::dict d;
     d["patches"] = a.patches.size();
@@ -97,6 +106,7 @@ py::dict atlasSummary(const AtlasResult& a) {
     d["seams"] = a.seams.seams.size();
     d["packing_efficiency"] = a.packingEfficiency;
     d["tiles"] = a.tiles;
+    d["texture_size"] = py::make_tuple(a.textureWidth, a.textureHeight);
     py::list udim;
     for (const auto& c : a.charts) udim.append(1001 + c.tile);
     d["chart_udim"] = udim;
@@ -254,7 +264,10 @@ void bindAtlasResult(py::module_& m) {
              },
              py::arg("model"), py::arg("samples_per_span") = 8, "The independent UV check on a tessellation.")
         .def("to_json", [](const AtlasResult& a, const Model& model) { return atlasJson(model, a); })
-        .def_property_readonly("atlas_scale", [](const AtlasResult& a) { return a.atlasScale; })
+        .def_property_readonly("atlas_scale", [](const AtlasResult& a) { return a.atlasScale; },
+                               "atlas units (the image's longer side) per model unit")
+        .def_property_readonly("texture_size", [](const AtlasResult& a) { return py::make_tuple(a.textureWidth, a.textureHeight); },
+                               "(width, height) in pixels of the image (of one tile) it was packed for")
         .def("texels_per_mm", &AtlasResult::texelsPerMm, py::arg("model"),
              "Texture pixels per millimetre of the surface, the same on every chart (at the model's metres_per_unit).")
         .def_property_readonly("seam_states", [](const AtlasResult& a) {
@@ -275,18 +288,22 @@ void bindAtlasResult(py::module_& m) {
              py::arg("size") = 1024, py::arg("udim") = 1001, "The atlas layout (of one UDIM tile) as PNG bytes.");
 
     m.def("layout_png",
-          [](const Model& model, const TextureSet& textures, const IArray& patchChart, int size) {
+          [](const Model& model, const TextureSet& textures, const IArray& patchChart, int size,
+             const std::array<int, 2>& textureSize) {
               const std::vector<int> chart = chartsPerPatch(model, textures, patchChart);
+              const Eigen::Vector2d extent = imageExtent(textureSize);
               std::string png;
               {
                   py::gil_scoped_release release;
                   const SeamGraph g = buildSeams(model);
-                  png = layoutPng(g.boundaries, textures.textures, chart, size);
+                  png = layoutPng(g.boundaries, textures.textures, chart, size, 0, extent);
               }
               return py::bytes(png);
           },
           py::arg("model"), py::arg("textures"), py::arg("patch_chart"), py::arg("size") = 1024,
-          "The layout of a stored atlas as PNG bytes.");
+          py::arg("texture_size") = std::array<int, 2>{1, 1},
+          "The layout of a stored atlas as PNG bytes, size pixels along the longer side of an image of "
+          "texture_size (width, height: its aspect).");
 }
 
 /// The sewing pattern of a stored atlas, and the independent UV check of any mesh.
@@ -310,8 +327,9 @@ void bindPatternAndCheck(py::module_& m) {
     m.def("sewing_pattern",
           [](const Model& model, const TextureSet& textures, const IArray& patchChart, const py::sequence& seamStates,
              double atlasScale, const std::string& strictness, const std::array<double, 3>& direction,
-             double rollWidth, double gap, double seamAllowance) {
+             double rollWidth, double gap, double seamAllowance, const std::array<int, 2>& textureSize) {
               const std::vector<int> chart = chartsPerPatch(model, textures, patchChart);
+              const Eigen::Vector2d extent = imageExtent(textureSize);
               std::vector<Problem> problems;
               auto check = [&](const char* field, double v, const char* expected) {
                   if (!(std::isfinite(v) && v >= 0.0 && v <= 1e6))
@@ -356,14 +374,15 @@ void bindPatternAndCheck(py::module_& m) {
               if (g.seams.size() != states.size())
                   throw InvalidInput({Problem{-1, {}, "seam_states", std::to_string(g.seams.size()) +
                                               " states (the model's seams)", std::to_string(states.size())}});
-              return buildPattern(model, g, states, textures.textures, chart, atlasScale, o);
+              return buildPattern(model, g, states, atlasUnits(textures.textures, extent), chart, atlasScale, o);
           },
           py::arg("model"), py::arg("textures"), py::arg("patch_chart"), py::arg("seam_states"), py::arg("atlas_scale"),
           py::kw_only(), py::arg("strictness") = "NONE", py::arg("direction") = std::array<double, 3>{0, 0, 1},
           py::arg("roll_width") = 0.0, py::arg("gap") = 5.0, py::arg("seam_allowance") = 0.0,
+          py::arg("texture_size") = std::array<int, 2>{1, 1},
           "The sewing pattern of a stored atlas (its seams are rebuilt from the model, deterministically): pieces at "
           "true size, nested on a roll roll_width mm wide when > 0, turned as the strictness allows, a seam allowance "
-          "in mm.");
+          "in mm. texture_size: the atlas's image (width, height) in pixels, whose aspect the textures' (u,v) carry.");
 
     m.def("uv_check",
           [](const DArray& positions, const DArray& uvs, const IArray& triangles, const IArray& trianglePatch,
@@ -424,7 +443,7 @@ void bindBuild(py::module_& m) {
     m.def("build_atlas",
           [](const Model& model, const std::string& strictness, const std::array<double, 3>& direction, double threshold,
              int gridCells, int textureSize, int margin, int threads, RunContext* context, const std::string& solver,
-             int diagonals, const std::string& pack, int tiles) {
+             int diagonals, const std::string& pack, int tiles, int textureWidth, int textureHeight) {
               AtlasOptions o;
               // The paper solver as published (no fold prevention): solver='paper' is the
               // published algorithm's choice.
@@ -433,7 +452,8 @@ void bindBuild(py::module_& m) {
               o.charts.strictness = parseStrictness(strictness);
               o.charts.direction = Eigen::Vector3d(direction[0], direction[1], direction[2]);
               o.charts.threshold = threshold;
-              o.pack.textureSize = textureSize;
+              o.pack.textureWidth = textureWidth > 0 ? textureWidth : textureSize;
+              o.pack.textureHeight = textureHeight > 0 ? textureHeight : textureSize;
               o.pack.marginPixels = margin;
               o.pack.tiles = tiles;
               return runAtlas(model, o, threads, context);
@@ -441,13 +461,14 @@ void bindBuild(py::module_& m) {
           py::arg("model"), py::arg("strictness") = "NONE", py::arg("direction") = std::array<double, 3>{0, 0, 1},
           py::arg("threshold") = 0.1, py::arg("grid_cells") = 16, py::arg("texture_size") = 2048, py::arg("margin") = 4,
           py::arg("threads") = 0, py::arg("context") = nullptr, py::arg("solver") = "newton", py::arg("diagonals") = 2,
-          py::arg("pack") = "horizon", py::arg("tiles") = 1,
+          py::arg("pack") = "horizon", py::arg("tiles") = 1, py::arg("texture_width") = 0, py::arg("texture_height") = 0,
           "The whole pipeline (flatten, fit, seams, charts, pack) with the options an artist turns, by name "
           "(AtlasOptions for the rest), GIL released; ValueError for bad input naming the "
           "patch and field, Cancelled when the context was cancelled. solver='paper' (the paper solver as published, "
           "without fold prevention), diagonals=1 and pack='boxes' give the published algorithm's choices. tiles > 1 "
           "spreads the charts over that many UDIM tiles (1001, 1002, ... in rows of ten) at one texel density, "
-          "texture_size being one tile's.");
+          "texture_size being one tile's: a square of that many pixels, or texture_width x texture_height where "
+          "given (the charts then fill (u,v) at square texels).");
     m.def("atlas_option_ranges",
           [] {
               py::dict d;

@@ -1,6 +1,8 @@
 // The binding of the options every stage takes, as classes whose fields Python reads and
 // writes (each field's meaning as its C++ comment says), so that a script reaches every
 // option buildAtlas has; build_atlas(model, options) takes them whole.
+#include <algorithm>
+
 #include <pybind11/eigen.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -101,7 +103,12 @@ void bindStageOptions(py::module_& m) {
         .def(py::init<>())
         .def_readwrite("method", &PackOptions::method, "the packer")
         .def_readwrite("allow_rotation", &PackOptions::allowRotation, "quarter turns (only with strictness none)")
-        .def_readwrite("texture_size", &PackOptions::textureSize, "pixels of the square image (of one tile)")
+        .def_readwrite("texture_width", &PackOptions::textureWidth, "pixels across the image (of one tile)")
+        .def_readwrite("texture_height", &PackOptions::textureHeight, "pixels up the image (of one tile)")
+        .def_property(
+            "texture_size", [](const PackOptions& o) { return std::max(o.textureWidth, o.textureHeight); },
+            [](PackOptions& o, int size) { o.textureWidth = o.textureHeight = size; },
+            "a square image of this many pixels (of one tile): sets both sides; reads the longer")
         .def_readwrite("margin", &PackOptions::marginPixels, "pixels between charts (half of it to the border)")
         .def_readwrite("resolution", &PackOptions::resolution, "raster cells across the atlas (finer: tighter, slower)")
         .def_readwrite("tiles", &PackOptions::tiles, "UDIM tiles (1: the 0-1 square)")

@@ -65,7 +65,7 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
 
     stage("packing");
 
-    // Pack the charts (chart space is model units) into [0,1]².
+    // Pack the charts (chart space is model units) into [0,1]², at square texels.
     t = Clock::now();
     const int nc = static_cast<int>(charts.charts.size());
     std::vector<int> chartOf(n);
@@ -76,7 +76,8 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
     std::vector<double> preTurn(nc, 0.0);
     PackResult packed = packTurned(outlines, po, threads, context, preTurn);
     out.atlasScale = packed.scale;
-    out.textureSize = po.textureSize;
+    out.textureWidth = po.textureWidth;
+    out.textureHeight = po.textureHeight;
     out.tiles = po.tiles;
     out.charts.resize(nc);
     for (int k = 0; k < nc; ++k) {
@@ -85,7 +86,7 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
         out.charts[k].hi = packed.charts[k].hi;
         out.charts[k].quarterTurns = packed.charts[k].quarterTurns;
         out.charts[k].tile = packed.charts[k].tile;
-        out.charts[k].area = outlines[k].area * packed.scale * packed.scale;
+        out.charts[k].area = outlines[k].area * packed.scale * packed.scale / packed.extent.prod();
     }
     out.packingEfficiency = packed.efficiency;
     out.patches.resize(n);
@@ -114,10 +115,14 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
     t = Clock::now();
     // Each patch's samples live only while it is measured; the model-wide figures come
     // from compact summaries (a 10,000-patch model would otherwise hold ~3 GB of samples).
+    // On a non-square image (u,v) stretches the atlas by its aspect: measured in atlas units,
+    // where texels are square.
     std::vector<DistortionSummary> summary(n);
+    const Eigen::Vector2d extent = packed.extent;
     parallelFor(n, threads, context, [&](int p) {
         DistortionAccumulator acc;
-        accumulateContinuous(model.patches[p], out.patches[p].texture, acc, 4, out.patches[p].orientation);
+        accumulateContinuous(model.patches[p], atlasUnits({out.patches[p].texture}, extent)[0], acc, 4,
+                             out.patches[p].orientation);
         out.patches[p].metrics = acc.finish();
         summary[p] = DistortionSummary(acc);
     });
@@ -142,6 +147,13 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
 
 AtlasMesh atlasMesh(const Model& model, const AtlasResult& atlas, int samplesPerSpan) {
     return atlasMeshOf(tessellateGrid(model, samplesPerSpan), model, atlas);
+}
+
+std::vector<TextureSurface> atlasUnits(std::vector<TextureSurface> textures, const Eigen::Vector2d& extent) {
+    if (extent != Eigen::Vector2d::Ones())
+        for (auto& t : textures)
+            for (auto& x : t.points) x = x.cwiseProduct(extent);
+    return textures;
 }
 
 std::vector<TextureSurface> textureSurfaces(const AtlasResult& atlas) {
@@ -188,7 +200,8 @@ std::string atlasJson(const Model& model, const AtlasResult& a) {
     w.beginObject().field("patches", model.patches.size()).field("charts", a.charts.size())
         .field("seams", a.seams.seams.size()).field("springs", a.seams.springs.size())
         .field("packing_efficiency", a.packingEfficiency).field("atlas_scale", a.atlasScale)
-        .field("texture_size", a.textureSize).field("tiles", a.tiles).field("texels_per_mm", a.texelsPerMm(model));
+        .field("texture_width", a.textureWidth).field("texture_height", a.textureHeight).field("tiles", a.tiles)
+        .field("texels_per_mm", a.texelsPerMm(model));
     const ChartStats& s = a.chartStats;
     w.key("chart_stats").beginObject().field("segmentation_cuts", s.cuts).field("trials", s.trials).field("overlap_cuts", s.overlapCuts)
         .field("orientation_cuts", s.orientationCuts).field("adjustment_cuts", s.adjustmentCuts)

@@ -32,7 +32,9 @@ const std::vector<OptionRange>& atlasOptionRanges() {
     static const std::vector<OptionRange> ranges = {
         {"threshold", 0.001, 10.0, false, "the deformation every chart keeps, 0.1 for 10 %"},
         {"grid_cells", 0, 512, true, "flattening grid cells per direction, 0 for automatic"},
-        {"texture_size", 16, 65536, true, "pixels across the atlas image, of each UDIM tile"},
+        {"texture_width", 16, 65536, true, "pixels across the atlas image, of each UDIM tile"},
+        {"texture_height", 16, 65536, true, "pixels up the atlas image, of each UDIM tile"},
+        {"texture_size", 16, 65536, true, "pixels across and up a square atlas image, of each UDIM tile"},
         {"margin", 0, 1024, true, "pixels between charts"},
         {"tiles", 1, kMaxTiles, true, "UDIM tiles"},
     };
@@ -57,7 +59,8 @@ std::vector<Problem> checkOptions(const AtlasOptions& o) {
     };
     check("threshold", o.charts.threshold);
     check("grid_cells", o.flatten.gridCells);
-    check("texture_size", o.pack.textureSize);
+    check("texture_width", o.pack.textureWidth);
+    check("texture_height", o.pack.textureHeight);
     check("margin", o.pack.marginPixels);
     check("tiles", o.pack.tiles);
     // The direction matters only where the strictness keeps it.

@@ -338,8 +338,22 @@ struct Canvas {
 
 Eigen::Vector2d packedPoint(const PackResult& r, int chart, const Eigen::Vector2d& p) {
     const PackedChart& c = r.charts[chart];
-    return r.scale * (turn(p, c.quarterTurns) + c.offset);
+    return (r.scale * (turn(p, c.quarterTurns) + c.offset)).cwiseQuotient(r.extent);
 }
+
+Eigen::Vector2d textureExtent(int width, int height) {
+    const double w = std::max(1, width), h = std::max(1, height), m = std::max(w, h);
+    return {w / m, h / m};
+}
+
+namespace {
+
+/// The atlas side (the image's longer side, in chart units) a box of size (w, h) needs.
+double sideFor(const Eigen::Vector2d& size, const Eigen::Vector2d& extent) {
+    return std::max(size.x() / extent.x(), size.y() / extent.y());
+}
+
+}  // namespace
 
 /// The box of a chart turned by q quarter turns.
 detail::Box2 turnedBox(const ChartOutline& chart, int q) {
@@ -350,11 +364,14 @@ detail::Box2 turnedBox(const ChartOutline& chart, int q) {
 }
 
 /// The best raster packing so far: a placement is offered with the raster's margin in
-/// cells; it is kept when its square side (half a margin around) is the smallest yet
-/// and that margin is still the requested fraction of the side.
+/// cells; it is kept when its atlas side (half a margin around; the longer side of the
+/// texture's rectangle, `extent`) is the smallest yet and that margin is still the
+/// requested fraction of the side.
 struct RasterBest {
+    explicit RasterBest(const Eigen::Vector2d& e) : extent(e) {}
+    Eigen::Vector2d extent;
     double side = 1e300;
-    bool tall = false;  ///< its charts span less across than up (the square's side is their height)
+    bool tall = false;  ///< its charts span less across than up (the rectangle's height sets its side)
     std::vector<PackedChart> charts;
 
     void offer(const std::vector<ChartOutline>& outlines, const std::vector<PackedChart>& placed, int margin,
@@ -366,24 +383,25 @@ struct RasterBest {
             used.add(b.hi + placed[k].offset);
         }
         const double pad = 0.5 * margin * cell;
-        const double s = std::max(used.hi.x() - used.lo.x(), used.hi.y() - used.lo.y()) + 2 * pad;
+        const Eigen::Vector2d size = used.hi - used.lo;
+        const double s = sideFor(size + Eigen::Vector2d::Constant(2 * pad), extent);
         // The margin is a fixed number of cells: it must still be the margin of the final
-        // (square) side, or this candidate is too tall for it.
+        // side, or this candidate is too tall for it.
         if (wantMargin && margin * cell < marginFraction * s * (1 - 1e-12)) return;
         if (s < side) {
             side = s;
-            tall = used.hi.y() - used.lo.y() > 1.02 * (used.hi.x() - used.lo.x());
+            tall = size.y() / extent.y() > 1.02 * size.x() / extent.x();
             charts = placed;
             for (auto& c : charts) c.offset += Eigen::Vector2d::Constant(pad) - used.lo;
         }
     }
 };
 
-/// Where the tightest packing so far is taller than wide (a long chart sets its side), its
-/// square leaves a strip empty beside it: the raster is widened to that side, and a little
-/// less, so the other charts spread into it.
+/// Where the tightest packing so far is taller than its rectangle (a long chart sets its
+/// side), the rectangle leaves a strip empty beside it: the raster is widened to that side,
+/// and a little less, so the other charts spread into it (`attempt` takes an atlas side).
 template <class Attempt>
-void fillSquare(const RasterBest& best, const Attempt& attempt) {
+void fillRectangle(const RasterBest& best, const Attempt& attempt) {
     for (int round = 0; round < 2 && !best.charts.empty() && best.tall; ++round) {
         const double side = best.side;
         for (double f : {1.0, 0.95, 0.9}) attempt(f * side);
@@ -391,27 +409,29 @@ void fillSquare(const RasterBest& best, const Attempt& attempt) {
     }
 }
 
-/// Scales placed charts of square side `side` into the unit square.
+/// Scales placed charts of atlas side `side` into the unit square of (u,v) (the texture's
+/// rectangle `extent` stretched onto it).
 PackResult finishPacking(const std::vector<ChartOutline>& outlines, std::vector<PackedChart> placed, double side,
-                         double total) {
+                         double total, const Eigen::Vector2d& extent) {
     PackResult r;
     r.charts = std::move(placed);
     r.scale = 1.0 / std::max(side, 1e-300);
+    r.extent = extent;
     for (std::size_t k = 0; k < outlines.size(); ++k) {
         const detail::Box2 b = turnedBox(outlines[k], r.charts[k].quarterTurns);
-        r.charts[k].lo = r.scale * (b.lo + r.charts[k].offset);
-        r.charts[k].hi = r.scale * (b.hi + r.charts[k].offset);
+        r.charts[k].lo = (r.scale * (b.lo + r.charts[k].offset)).cwiseQuotient(extent);
+        r.charts[k].hi = (r.scale * (b.hi + r.charts[k].offset)).cwiseQuotient(extent);
     }
-    r.efficiency = total * r.scale * r.scale;
+    r.efficiency = total * r.scale * r.scale / extent.prod();
     return r;
 }
 
-/// The margin as a fraction of the texture's side.
+/// The margin as a fraction of the texture's longer side.
 double marginFractionOf(const PackOptions& o) {
-    return static_cast<double>(o.marginPixels) / std::max(1, o.textureSize);
+    return static_cast<double>(o.marginPixels) / std::max({1, o.textureWidth, o.textureHeight});
 }
 
-/// The margin in cells of a raster `res` cells across the texture: a fifth more than its
+/// The margin in cells of a raster `res` cells across the texture's longer side: a fifth more than its
 /// pixels and at least one cell, so that rounding to cells never brings charts closer.
 int marginCells(const PackOptions& o, int res) {
     return o.marginPixels > 0 ? std::max(1, static_cast<int>(std::ceil(marginFractionOf(o) * res * 1.2))) : 0;
@@ -454,6 +474,7 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
                     const std::vector<double>& area, double total, const RunContext* context) {
     const int n = static_cast<int>(charts.size());
     const double marginFraction = marginFractionOf(options);
+    const Eigen::Vector2d extent = textureExtent(options);
     const int res = std::max(64, options.resolution);
     const int turns = options.allowRotation ? 4 : 1;
     // Two orders, the tighter kept: largest area first, and largest box first, which places
@@ -466,26 +487,26 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
     std::vector<std::vector<int>> orders = {largestFirst(n, [&](int k) { return area[k]; }),
                                             largestFirst(n, [&](int k) { return boxArea[k]; })};
     if (orders[1] == orders[0]) orders.pop_back();
-    const double side0 = std::sqrt(total / 0.65);
-    RasterBest best;
+    const double side0 = std::sqrt(total / (0.65 * extent.prod()));
+    RasterBest best(extent);
     // Every width is tried on one raster cell (a res-th of the first guess at the side), so
     // each chart is rasterised once per margin and quarter turn for all widths and both
-    // orders; the canvas is as many cells across as the width takes.
+    // orders; the canvas is as many cells across as the width (the side's share) takes.
     const double cell = side0 / res;
     std::map<int, std::vector<ChartMasks>> cached;  // by margin in cells
-    auto attemptIn = [&](const std::vector<int>& order, double width) {
-        const int cols = std::max(8, static_cast<int>(std::lround(width / cell)));
-        const int margin = marginCells(options, cols);
+    auto attemptIn = [&](const std::vector<int>& order, double side) {
+        const int cols = std::max(8, static_cast<int>(std::lround(side * extent.x() / cell)));
+        const int margin = marginCells(options, static_cast<int>(std::lround(cols / extent.x())));
         std::vector<ChartMasks>& masks = cached[margin];
         if (masks.empty()) masks.resize(n);
-        // A placement is kept only where its square's side (the highest box corner: the first
+        // A placement is kept only where its atlas side (the highest box corner: the first
         // chart sits at the margin) beats the best so far and the margin is still its share
         // of that side (RasterBest::offer): a chart reaching past either ends the attempt.
         double bound = best.charts.empty() ? 1e300 : best.side;
         if (options.marginPixels > 0) bound = std::min(bound, margin * cell / marginFraction);
         bound *= 1 + 1e-9;
         // Rows past the bound (with a cell to spare) are not searched.
-        const double rows = std::ceil(bound / cell) + margin + 2;
+        const double rows = std::ceil(bound * extent.y() / cell) + margin + 2;
         Canvas canvas(cols, rows < 1e9 ? static_cast<int>(rows) : std::numeric_limits<int>::max());
         std::vector<PackedChart> placed(n);
         bool failed = false;
@@ -497,7 +518,7 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
                 break;
             }
             const detail::Box2 b = turnedBox(charts[k], placed[k].quarterTurns);
-            if ((b.hi + placed[k].offset).maxCoeff() > bound) {
+            if (sideFor(b.hi + placed[k].offset, extent) > bound) {
                 failed = true;
                 break;
             }
@@ -505,18 +526,19 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
         if (!failed) best.offer(charts, placed, margin, cell, marginFraction, options.marginPixels > 0);
     };
     for (const auto& order : orders) {
-        auto attempt = [&](double width) { attemptIn(order, width); };
+        auto attempt = [&](double side) { attemptIn(order, side); };
         for (double widthFactor : {0.8, 0.9, 1.0, 1.1, 1.25}) attempt(side0 * widthFactor);
-        fillSquare(best, attempt);
+        fillRectangle(best, attempt);
     }
     if (best.charts.empty()) return PackResult{};  // efficiency 0: never chosen
-    return finishPacking(charts, best.charts, best.side, total);
+    return finishPacking(charts, best.charts, best.side, total, extent);
 }
 
-/// UDIM tiles: free placement (as packFree) on a raster of `tiles` squares, in rows of
-/// kTilesPerRow, at one scale for all. The cells on the borders between tiles are occupied
-/// from the start, so no chart crosses one, and every chart keeps a margin from its tile's
-/// edges; the charts fill the tiles from the bottom up side by side. The tile side is the smallest (to 1 %) at which every chart finds a place.
+/// UDIM tiles: free placement (as packFree) on a raster of `tiles` rectangles (the
+/// texture's, `extent`), in rows of kTilesPerRow, at one scale for all. The cells on the
+/// borders between tiles are occupied from the start, so no chart crosses one, and every
+/// chart keeps a margin from its tile's edges; the charts fill the tiles from the bottom up
+/// side by side. The tile side is the smallest (to 1 %) at which every chart finds a place.
 PackResult packTiles(const std::vector<ChartOutline>& charts, const PackOptions& options, double total,
                      const RunContext* context) {
     const int n = static_cast<int>(charts.size());
@@ -527,15 +549,24 @@ PackResult packTiles(const std::vector<ChartOutline>& charts, const PackOptions&
     const int res = std::max(128, static_cast<int>(std::lround(std::max(64, options.resolution) / std::sqrt(tiles))));
     const int margin = marginCells(options, res);
     const int turns = options.allowRotation ? 4 : 1;
+    // `res` cells along the texture's longer side: a tile is tileCells cells across and up,
+    // fractions where the texture is not square. The border cells (those a tile's edge
+    // crosses, or starts) are occupied, so every free cell lies inside one tile, and a tile
+    // spans whole cells nowhere but in the square.
+    const Eigen::Vector2d shape = textureExtent(options), tileCells = shape * res;
+    const int width = static_cast<int>(std::floor(cols * tileCells.x() + 1e-9));
+    const int height = static_cast<int>(std::floor(tileRows * tileCells.y() + 1e-9));
+    auto border = [](int i, double cells) { return static_cast<int>(std::floor(i * cells + 1e-9)); };
     // No tile smaller than the largest chart (at its best quarter turn) with its margins.
     std::vector<double> extent(n, 1e300);
-    double least = std::sqrt(total / tiles);
+    double least = std::sqrt(total / (tiles * shape.prod()));
     for (int k = 0; k < n; ++k) {
         for (int q = 0; q < turns; ++q) {
             const detail::Box2 b = turnedBox(charts[k], q);
-            extent[k] = std::min(extent[k], std::max(b.hi.x() - b.lo.x(), b.hi.y() - b.lo.y()));
+            extent[k] = std::min(extent[k], sideFor(b.hi - b.lo, shape));
         }
-        least = std::max(least, extent[k] * res / std::max(1, res - 2 * margin - 2));
+        // (the tile's shorter side binds: its cells less the margins and the border)
+        least = std::max(least, extent[k] * res / std::max(1.0, res - (2 * margin + 2) / shape.minCoeff()));
     }
     // Largest first, and longest first: where a few long charts set the tile's side, the
     // small ones placed before them take the bottoms of every tile and leave them no room.
@@ -552,16 +583,16 @@ PackResult packTiles(const std::vector<ChartOutline>& charts, const PackOptions&
             masks.resize(n);
             maskSide = side;
         }
-        Canvas canvas(cols * res, tileRows * res);
-        for (int c = 1; c < cols; ++c) canvas.block(c * res, c * res + 1, 0, tileRows * res);
-        for (int r = 1; r < tileRows; ++r) canvas.block(0, cols * res, r * res, r * res + 1);
+        Canvas canvas(width, height);
+        for (int c = 1; c < cols; ++c) canvas.block(border(c, tileCells.x()), border(c, tileCells.x()) + 1, 0, height);
+        for (int r = 1; r < tileRows; ++r) canvas.block(0, width, border(r, tileCells.y()), border(r, tileCells.y()) + 1);
         if (const int last = tiles - (tileRows - 1) * kTilesPerRow; last < cols)
-            canvas.block(last * res, cols * res, (tileRows - 1) * res, tileRows * res);
+            canvas.block(border(last, tileCells.x()), width, border(tileRows - 1, tileCells.y()), height);
         for (int k : order) {
             if (context) context->throwIfCancelled();
             int x = 0, y = 0;
             if (!placeLowest(canvas, charts[k], turns, cell, margin, masks[k], placed[k], x, y)) return false;
-            placed[k].tile = x / res + kTilesPerRow * (y / res);
+            placed[k].tile = static_cast<int>(x / tileCells.x()) + kTilesPerRow * static_cast<int>(y / tileCells.y());
         }
         return true;
     };
@@ -588,7 +619,7 @@ PackResult packTiles(const std::vector<ChartOutline>& charts, const PackOptions&
             misses = mid;
         }
     }
-    PackResult r = finishPacking(charts, std::move(kept), fits, total);
+    PackResult r = finishPacking(charts, std::move(kept), fits, total, shape);
     r.efficiency /= tiles;
     return r;
 }
@@ -633,6 +664,7 @@ PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions
     }
     auto boxOf = [&](int k, int q) { return turnedBox(charts[k], q); };
     const double marginFraction = marginFractionOf(options);
+    const Eigen::Vector2d extent = textureExtent(options);
     double boxArea = 0.0;
     std::vector<detail::Box2> box0(n);
     for (int k = 0; k < n; ++k) {
@@ -648,14 +680,15 @@ PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions
         }
         const std::vector<int> order = largestFirst(n, [&](int k) { return size[k].y(); });
         // The gap is marginFraction of the final side, which depends on the gap: iterate.
-        double gap = marginFraction * std::sqrt(std::max(boxArea, 1e-300)), bestSide = 1e300;
+        const double side0 = std::sqrt(std::max(boxArea, 1e-300) / extent.prod());
+        double gap = marginFraction * side0, bestSide = 1e300;
         Shelves best;
         for (int pass = 0; pass < 30; ++pass) {
             bestSide = 1e300;
             for (int f = 0; f <= 20; ++f) {
-                const double width = std::max(widest + 2 * gap, std::sqrt(boxArea) * (0.8 + 0.06 * f) + 2 * gap);
+                const double width = std::max(widest + 2 * gap, side0 * extent.x() * (0.8 + 0.06 * f) + 2 * gap);
                 Shelves s = shelves(size, order, width, gap);
-                const double side = std::max(s.width, s.height);
+                const double side = sideFor({s.width, s.height}, extent);
                 if (side < bestSide) {
                     bestSide = side;
                     best = std::move(s);
@@ -666,17 +699,18 @@ PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions
         }
         std::vector<PackedChart> placed(n);
         for (int k = 0; k < n; ++k) placed[k].offset = best.at[k] - box0[k].lo;
-        out = finishPacking(charts, std::move(placed), bestSide, total);
+        out = finishPacking(charts, std::move(placed), bestSide, total, extent);
     } else {
-        // Horizon packing on a raster whose cell is about one margin (or 1/resolution).
-        const double side0 = std::sqrt(total / 0.6);
+        // Horizon packing on a raster `res` cells across the atlas's width (first guess:
+        // `width0`, the rectangle's width at a density of 0.6).
+        const double width0 = std::sqrt(total / (0.6 * extent.prod())) * extent.x();
         const int res = std::max(64, options.resolution);
-        RasterBest best;
+        RasterBest best(extent);
         const std::vector<int> order = largestFirst(n, [&](int k) { return area[k]; });
         const int turns = options.allowRotation ? 4 : 1;
         for (double widthFactor : {0.7, 0.85, 1.0, 1.15, 1.3, 1.5, 1.8}) {
-            const double cell = side0 * widthFactor / res;
-            const int margin = marginCells(options, res);
+            const double cell = width0 * widthFactor / res;
+            const int margin = marginCells(options, static_cast<int>(std::lround(res / extent.x())));
             const int W = res;
             std::vector<int> horizon(W, 0);
             std::vector<PackedChart> placed(n);
@@ -732,7 +766,7 @@ PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions
             o.method = PackMethod::Boxes;
             return packCharts(charts, o, context);
         }
-        out = finishPacking(charts, best.charts, best.side, total);
+        out = finishPacking(charts, best.charts, best.side, total, extent);
     }
     if (options.method == PackMethod::Horizon) {
         PackOptions o = options;
@@ -897,11 +931,11 @@ PackResult packTurned(const std::vector<ChartOutline>& outlines, const PackOptio
             }
         });
         turns.push_back(boxAngle);
-        // The square a packing of usual density needs; a strip longer than 0.8 of it and
-        // narrower than 0.3 of its length goes along the diagonal.
+        // The side (the texture's longer) a packing of usual density needs; a strip longer
+        // than 0.8 of it and narrower than 0.3 of its length goes along the diagonal.
         double total = 0.0;
         for (const auto& o : outlines) total += o.area;
-        const double side = std::sqrt(total / (0.65 * std::max(1, po.tiles)));
+        const double side = std::sqrt(total / (0.65 * std::max(1, po.tiles) * textureExtent(po).prod()));
         std::vector<double> diagonal = boxAngle;
         bool any = false;
         for (int k = 0; k < nc; ++k) {

@@ -543,7 +543,8 @@ Pattern buildPattern(const Model& model, const AtlasResult& atlas, const Pattern
         textures.push_back(p.texture);
         chart.push_back(p.chart);
     }
-    return buildPattern(model, atlas.seams, atlas.seamStates, textures, chart, atlas.atlasScale, options, context);
+    return buildPattern(model, atlas.seams, atlas.seamStates, atlasUnits(textures, atlas.extent()), chart,
+                        atlas.atlasScale, options, context);
 }
 
 }  // namespace nurbs_atlas

@@ -294,20 +294,21 @@ std::string layoutPng(const AtlasResult& atlas, int size, int tile) {
         textures.push_back(p.texture);
         chart.push_back(p.chart);
     }
-    return layoutPng(atlas.seams.boundaries, textures, chart, size, tile);
+    return layoutPng(atlas.seams.boundaries, textures, chart, size, tile, atlas.extent());
 }
 
 std::string layoutPng(const std::vector<PatchBoundary>& boundaries, const std::vector<TextureSurface>& textures,
-                      const std::vector<int>& patchChart, int size, int tile) {
+                      const std::vector<int>& patchChart, int size, int tile, const Eigen::Vector2d& extent) {
     size = std::clamp(size, 16, 8192);
-    detail::Image img(size, size);
+    const Eigen::Vector2d pixels(std::max(1L, std::lround(size * extent.x())), std::max(1L, std::lround(size * extent.y())));
+    detail::Image img(static_cast<int>(pixels.x()), static_cast<int>(pixels.y()));
     const Eigen::Vector2d corner(tile % kTilesPerRow, tile / kTilesPerRow);
     for (std::size_t p = 0; p < textures.size(); ++p) {
         detail::Region2 region;
         for (const auto& loop : boundaries[p].loops) {
             detail::Loop2 l;
             for (const auto& v : loop.vertices)
-                l.push_back((textures[p].evaluatePoint(v.uv.x(), v.uv.y()) - corner) * size);
+                l.push_back((textures[p].evaluatePoint(v.uv.x(), v.uv.y()) - corner).cwiseProduct(pixels));
             region.push_back(std::move(l));
         }
         img.fill(region, detail::chartColour(patchChart[p], 1.0));
@@ -319,14 +320,14 @@ std::string layoutPng(const std::vector<PatchBoundary>& boundaries, const std::v
 }
 
 std::string layoutSvg(const AtlasResult& atlas) {
-    const double px = 1024.0;  // per tile
+    const Eigen::Vector2d px = 1024.0 * atlas.extent();  // per tile
     const int cols = std::min(atlas.tiles, kTilesPerRow), rows = (atlas.tiles + kTilesPerRow - 1) / kTilesPerRow;
     std::ostringstream s;
-    s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << px * cols << "\" height=\"" << px * rows
-      << "\" viewBox=\"0 0 " << px * cols << " " << px * rows << "\">\n";
+    s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << px.x() * cols << "\" height=\"" << px.y() * rows
+      << "\" viewBox=\"0 0 " << px.x() * cols << " " << px.y() * rows << "\">\n";
     for (int t = 0; t < atlas.tiles; ++t)
-        s << "<rect x=\"" << px * (t % kTilesPerRow) << "\" y=\"" << px * (rows - 1 - t / kTilesPerRow) << "\" width=\""
-          << px << "\" height=\"" << px << "\" fill=\"white\" stroke=\"black\"/>\n";
+        s << "<rect x=\"" << px.x() * (t % kTilesPerRow) << "\" y=\"" << px.y() * (rows - 1 - t / kTilesPerRow)
+          << "\" width=\"" << px.x() << "\" height=\"" << px.y() << "\" fill=\"white\" stroke=\"black\"/>\n";
     for (std::size_t p = 0; p < atlas.patches.size(); ++p) {
         const int chart = atlas.patches[p].chart;
         const int hue = (chart * 137) % 360;
@@ -334,7 +335,7 @@ std::string layoutSvg(const AtlasResult& atlas) {
             s << "<polygon fill=\"hsl(" << hue << ",60%,75%)\" fill-opacity=\"0.8\" stroke=\"black\" stroke-width=\"0.5\" points=\"";
             for (const auto& v : loop.vertices) {
                 const Eigen::Vector2d t = atlas.patches[p].texture.evaluatePoint(v.uv.x(), v.uv.y());
-                s << t.x() * px << "," << (rows - t.y()) * px << " ";
+                s << t.x() * px.x() << "," << (rows - t.y()) * px.y() << " ";
             }
             s << "\"/>\n";
         }

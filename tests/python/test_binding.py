@@ -1,7 +1,9 @@
 """The Python binding: numpy in and out, ValueError with the message for bad input.
 Run with Blender's Python: /usr/bin/python3 tests/python/test_binding.py (PYTHONPATH=addon)."""
 
+import json
 import math
+import struct
 import tempfile
 import os
 import unittest
@@ -199,6 +201,40 @@ class Binding(unittest.TestCase):
         with self.assertRaises(ValueError) as e:
             atlas.layout_png(64, 1003)
         self.assertIn("udim", str(e.exception))
+
+    def test_build_atlas_non_square_texture(self):
+        # A 1024 x 256 image: (u,v) takes its aspect, the figures are the square atlas's, and
+        # the stored atlas's sewing pattern (given the image's size) is the same at true size.
+        model = nat.demo_model()
+        square = nat.build_atlas(model, texture_size=512, threads=1)
+        wide = nat.build_atlas(model, texture_width=1024, texture_height=256, threads=1)
+        self.assertEqual(wide.texture_size, (1024, 256))
+        self.assertEqual(wide.summary["texture_size"], (1024, 256))
+        self.assertEqual(wide.charts, square.charts)
+        self.assertAlmostEqual(wide.summary["metrics"]["l2_stretch"], square.summary["metrics"]["l2_stretch"], places=9)
+        uv = wide.mesh(model, 4)["uvs"]
+        self.assertTrue(uv.min() >= 0.0 and uv.max() <= 1.0)
+        png = nat.layout_png(model, wide.texture_set(), wide.patch_chart, 256, texture_size=(1024, 256))
+        self.assertEqual(struct.unpack(">II", png[16:24]), (256, 64))
+        with self.assertRaises(ValueError) as e:
+            nat.layout_png(model, wide.texture_set(), wide.patch_chart, 256, texture_size=(0, 256))
+        self.assertIn("texture_size", str(e.exception))
+
+        def pattern(atlas, size):
+            return nat.sewing_pattern(model, atlas.texture_set(), atlas.patch_chart, atlas.seam_states,
+                                      atlas.atlas_scale, texture_size=size)
+        areas = lambda p: sorted(piece["area"] for piece in json.loads(p.to_json())["pieces"])
+        expected = areas(pattern(square, (512, 512)))
+        for got, want in zip(areas(pattern(wide, (1024, 256))), expected):
+            self.assertAlmostEqual(got, want, delta=1e-6 * want)
+        # Without the image's size the pattern takes (u,v) as square: its pieces come out squashed.
+        self.assertNotAlmostEqual(areas(pattern(wide, (1, 1)))[-1], expected[-1], delta=0.05 * expected[-1])
+        # One side each through the option classes; texture_size sets both.
+        o = nat.AtlasOptions()
+        o.pack.texture_size = 300
+        self.assertEqual((o.pack.texture_width, o.pack.texture_height), (300, 300))
+        o.pack.texture_height = 8
+        self.assertEqual([p["field"] for p in o.problems()], ["texture_height"])
 
     def test_build_atlas_with_options(self):
         # Every stage's options as classes: the same atlas as the keywords give, nested

@@ -5,7 +5,7 @@ import unittest
 
 from nurbs_atlas.core import figures
 from nurbs_atlas.core.native import native
-from nurbs_atlas.core.options import DEFAULTS, PREFERENCE_OPTIONS, RANGES, option_value
+from nurbs_atlas.core.options import DEFAULTS, PREFERENCE_OPTIONS, RANGES, option_value, stored_texture_size
 
 
 class StretchWarnings(unittest.TestCase):
@@ -36,14 +36,24 @@ class OptionRanges(unittest.TestCase):
 
     def test_within_the_core(self):
         core = native().atlas_option_ranges()
-        self.assertEqual(sorted(core), ["grid_cells", "margin", "texture_size", "threshold", "tiles"])
+        self.assertEqual(sorted(core), ["grid_cells", "margin", "texture_height", "texture_size", "texture_width",
+                                        "threshold", "tiles"])
         for name, (lo, hi) in RANGES.items():
             if name not in core:
                 continue  # tessellation options: the add-on's own
             self.assertGreaterEqual(lo, core[name]["min"], name)
             self.assertLessEqual(hi, core[name]["max"], name)
-            self.assertTrue(lo <= DEFAULTS[name] <= hi, name)
+            self.assertTrue(lo <= DEFAULTS.get(name, DEFAULTS["texture_width"]) <= hi, name)
         self.assertTrue(set(core) <= set(RANGES))
+
+
+class StoredTextureSize(unittest.TestCase):
+    """The image size a stored atlas's sewing pattern needs, from its stored options."""
+
+    def test_both_sides_or_one_square(self):
+        self.assertEqual(stored_texture_size({"texture_width": 1024, "texture_height": 256}), (1024, 256))
+        self.assertEqual(stored_texture_size({"texture_size": 512}), (512, 512))
+        self.assertEqual(stored_texture_size({}), (DEFAULTS["texture_width"], DEFAULTS["texture_height"]))
 
 
 class OptionPrecedence(unittest.TestCase):
@@ -61,8 +71,8 @@ class OptionPrecedence(unittest.TestCase):
         self.assertEqual(option_value("strictness", scene="WEAK", preference="NONE"), "NONE")
 
     def test_the_scene_for_what_the_preferences_do_not_hold(self):
-        self.assertNotIn("texture_size", PREFERENCE_OPTIONS)
-        self.assertEqual(option_value("texture_size", scene=1024, preference=4096), 1024)
+        self.assertNotIn("texture_width", PREFERENCE_OPTIONS)
+        self.assertEqual(option_value("texture_width", scene=1024, preference=4096), 1024)
         self.assertEqual(option_value("margin"), DEFAULTS["margin"])
 
     def test_an_argument_equal_to_the_default_still_wins(self):

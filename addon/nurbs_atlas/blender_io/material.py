@@ -10,22 +10,22 @@ from .mesh_out import PATCH_ATTRIBUTE, UV_LAYER
 GREY = (0.8, 0.8, 0.8, 1.0)
 
 
-def make_image(bpy, name, size, tiles=1):
-    """A blank image of size × size pixels to paint; with tiles > 1 a tiled (UDIM) image of
-    that many tiles, 1001 onwards, each size × size and filled (a tile without pixels
+def make_image(bpy, name, width, height, tiles=1):
+    """A blank image of width × height pixels to paint; with tiles > 1 a tiled (UDIM) image
+    of that many tiles, 1001 onwards, each width × height and filled (a tile without pixels
     cannot be painted)."""
-    image = bpy.data.images.new(name, width=size, height=size, alpha=False, tiled=tiles > 1)
+    image = bpy.data.images.new(name, width=width, height=height, alpha=False, tiled=tiles > 1)
     image.generated_type = 'BLANK'
     image.generated_color = GREY
     if tiles > 1:
         fill = dict(number=1002, count=tiles - 1, fill=True, color=GREY, generated_type='BLANK',
-                    width=size, height=size, float=False, alpha=False)
+                    width=width, height=height, float=False, alpha=False)
         if hasattr(bpy.context, "temp_override"):
             with bpy.context.temp_override(edit_image=image):
                 bpy.ops.image.tile_add(**fill)
         else:  # Blender before 3.2: a context dictionary
             bpy.ops.image.tile_add({"edit_image": image}, **fill)
-        missing = [t.number for t in image.tiles if tuple(t.size) != (size, size)]
+        missing = [t.number for t in image.tiles if tuple(t.size) != (width, height)]
         if len(image.tiles) != tiles or missing:
             bpy.data.images.remove(image)
             raise RuntimeError(f"the tiled image {name!r} could not be made: tiles {missing} have no pixels")

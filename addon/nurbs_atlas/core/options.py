@@ -12,7 +12,8 @@ DEFAULTS = {
     "direction": (0.0, 0.0, 1.0),
     "threshold": 0.10,  # deformation threshold: the tolerance every chart keeps (0.1: 10 %)
     "grid_cells": 16,  # flattening grid cells per direction
-    "texture_size": 2048,  # px
+    "texture_width": 2048,  # px
+    "texture_height": 2048,  # px
     "margin": 4,  # px between charts
     "tiles": 1,  # UDIM tiles the charts spread over (1: the 0-1 square)
     "resolution": 8,  # tessellation samples per knot span
@@ -23,7 +24,9 @@ DEFAULTS = {
 RANGES = {
     "threshold": (0.001, 10.0),
     "grid_cells": (2, 128),
-    "texture_size": (64, 16384),
+    "texture_width": (64, 16384),
+    "texture_height": (64, 16384),
+    "texture_size": (64, 16384),  # Generate's shorthand for both sides (a square)
     "margin": (0, 64),
     "tiles": (1, 100),
     "resolution": (1, 64),
@@ -39,7 +42,10 @@ SPECS = {
                   "The deformation every chart keeps on 95 % of its surface (0.1: area and angles within 10 %); "
                   "larger gives fewer, larger charts", "factor"),
     "grid_cells": ("Grid Cells", "Cells per direction of the grid each patch is flattened on", "int"),
-    "texture_size": ("Texture Size", "Width and height of the atlas image (of each tile)", "pixel"),
+    "texture_width": ("Texture Width", "Width of the atlas image (of each tile); the charts fill any aspect at "
+                      "square texels", "pixel"),
+    "texture_height": ("Texture Height", "Height of the atlas image (of each tile); the charts fill any aspect at "
+                       "square texels", "pixel"),
     "margin": ("Margin", "Space between charts in the atlas", "pixel"),
     "tiles": ("UDIM Tiles", "Tiles the charts spread over at one texel density, each chart inside one: 1 is the "
               "0-1 square; N makes a tiled image of N tiles (1001, 1002, ... in rows of ten) to paint across", "int"),
@@ -52,6 +58,13 @@ SPECS = {
 # The options whose defaults the add-on preferences hold (the two knobs users turn, and the
 # grid); the others default to DEFAULTS.
 PREFERENCE_OPTIONS = ("strictness", "threshold", "grid_cells")
+
+
+def stored_texture_size(options):
+    """(width, height) in pixels of a stored atlas's image, from its stored options: its
+    texture_width and texture_height, or one texture_size (a square) where it holds that."""
+    square = options.get("texture_size", DEFAULTS["texture_width"])
+    return (int(options.get("texture_width", square)), int(options.get("texture_height", square)))
 
 
 def option_value(name, argument=None, scene=None, scene_own=False, preference=None):

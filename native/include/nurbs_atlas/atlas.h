@@ -1,6 +1,7 @@
 #pragma once
 /// \file atlas.h
 /// The whole pipeline: flatten → fit → seams → charts → pack → measure.
+#include <algorithm>
 #include <vector>
 
 #include "nurbs_atlas/charts.h"
@@ -65,12 +66,19 @@ struct AtlasResult {
         std::vector<Level> levels;
     } withinTolerance;
     double packingEfficiency = 0.0;///< Σ chart area / atlas area
-    double atlasScale = 0.0;       ///< atlas units per model unit
-    int textureSize = 0;           ///< pixels of one tile's image it was packed for
+    /// Atlas units per model unit: an atlas unit is the image's longer side, so (u,v) is the
+    /// atlas point over textureExtent (both 1 for a square image).
+    double atlasScale = 0.0;
+    int textureWidth = 0, textureHeight = 0;  ///< pixels of one tile's image it was packed for
     int tiles = 1;                 ///< UDIM tiles it spans (PackOptions::tiles)
-    /// Texels per millimetre of the surface, the same on every chart (textureSize ×
-    /// atlasScale over the model unit in mm): two atlases at one density match.
-    double texelsPerMm(const Model& model) const { return textureSize * atlasScale / (1000.0 * model.metresPerUnit); }
+    /// The image's sides over its longer one: (u,v) times this is isotropic (square texels).
+    Eigen::Vector2d extent() const { return textureExtent(textureWidth, textureHeight); }
+    /// Texels per millimetre of the surface, the same on every chart and in both directions
+    /// (the longer side's pixels × atlasScale over the model unit in mm): two atlases at one
+    /// density match.
+    double texelsPerMm(const Model& model) const {
+        return std::max(textureWidth, textureHeight) * atlasScale / (1000.0 * model.metresPerUnit);
+    }
     AtlasTimings seconds;
 };
 
@@ -92,6 +100,10 @@ AtlasMesh atlasMesh(const Model& model, const AtlasResult& atlas, int samplesPer
 /// with `followTexture`, refined first where its triangles would not carry the texture
 /// (refineForTexture: a mesher's slivers). Grids (atlasMesh) keep their structure.
 AtlasMesh atlasMeshOf(Tessellation mesh, const Model& model, const AtlasResult& atlas, bool followTexture = false);
+
+/// Textures from (u,v) into atlas units, where texels are square: each control point times
+/// `extent` (AtlasResult::extent; a square image leaves them as they are).
+std::vector<TextureSurface> atlasUnits(std::vector<TextureSurface> textures, const Eigen::Vector2d& extent);
 
 /// The atlas's texture NURBS, one per patch (what refineForTexture takes).
 std::vector<TextureSurface> textureSurfaces(const AtlasResult& atlas);

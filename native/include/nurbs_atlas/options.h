@@ -19,7 +19,8 @@ struct OptionRange {
     const char* meaning;
 };
 
-/// threshold, grid_cells, texture_size, margin, tiles.
+/// threshold, grid_cells, texture_width, texture_height, texture_size (both at once: a
+/// square), margin, tiles.
 const std::vector<OptionRange>& atlasOptionRanges();
 /// The range of `name`; std::out_of_range for a name not in the table.
 const OptionRange& atlasOptionRange(const std::string& name);

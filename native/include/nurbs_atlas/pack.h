@@ -1,6 +1,7 @@
 #pragma once
 /// \file pack.h
-/// Packing charts into the unit square (paper §6 and beyond).
+/// Packing charts into the atlas (paper §6 and beyond): the unit square of (u,v), which a
+/// texture of any aspect fills, at square texels (see PackOptions::textureWidth).
 ///  * `Boxes`: the paper's — the charts' bounding boxes sorted by height on shelves,
 ///    the shelf width chosen to keep the atlas square and small (Sander et al. 2001).
 ///  * `Free`: the charts' real outlines on a raster, largest first, each where it ends
@@ -32,15 +33,25 @@ enum class PackMethod { Boxes = 0, Horizon = 1, Free = 2 };
 struct PackOptions {
     PackMethod method = PackMethod::Horizon;
     bool allowRotation = true;  ///< quarter turns
-    int textureSize = 2048;     ///< pixels of the square target image
+    /// Pixels of the target image (of one tile): the charts fill the unit square of (u,v) at
+    /// square texels, so on a non-square image they are packed into a rectangle of its
+    /// aspect (textureExtent) and stretched by it into (u,v).
+    int textureWidth = 2048;
+    int textureHeight = 2048;
     int marginPixels = 4;       ///< gap between charts (and to the border: half of it)
     int resolution = 512;       ///< horizon raster cells across the atlas (finer: tighter, slower)
     /// UDIM tiles: 1 is the unit square; N > 1 spreads the charts over N unit tiles in rows
     /// of kTilesPerRow (tile i at [i mod 10, i mod 10 + 1] × [i div 10, i div 10 + 1]: UDIM
     /// number 1001 + i) at one scale, each chart inside one tile with its margin from the
-    /// tile's edges (free placement whatever the method; `textureSize` is one tile's).
+    /// tile's edges (free placement whatever the method; the texture size is one tile's).
     int tiles = 1;
 };
+
+/// An image's sides over its longer one: (1, 1) for a square, (1, 0.5) for 2048 × 1024
+/// (sides below one pixel count as one). Packing space is [0, x] × [0, y] per tile, its
+/// unit the image's longer side.
+Eigen::Vector2d textureExtent(int width, int height);
+inline Eigen::Vector2d textureExtent(const PackOptions& o) { return textureExtent(o.textureWidth, o.textureHeight); }
 
 /// UDIM tiles per row (Blender's numbering: 1001 … 1010, then 1011 above 1001), and the
 /// most an atlas spreads over.
@@ -65,17 +76,18 @@ std::vector<ChartOutline> chartOutlines(const std::vector<TextureSurface>& textu
 struct PackedChart {
     int quarterTurns = 0;                       ///< counter-clockwise, applied first
     Eigen::Vector2d offset = Eigen::Vector2d::Zero();  ///< then added (chart units)
-    Eigen::Vector2d lo, hi;                     ///< box in the atlas [0,1]² (or in its tile)
+    Eigen::Vector2d lo, hi;                     ///< box in (u,v): in [0,1]² (or its tile)
     int tile = 0;                               ///< the UDIM tile it lies in (0: 1001)
 };
 
 struct PackResult {
     std::vector<PackedChart> charts;
-    double scale = 1.0;        ///< atlas units per chart unit (after the offset)
+    double scale = 1.0;        ///< atlas units (the image's longer side) per chart unit (after the offset)
+    Eigen::Vector2d extent = Eigen::Vector2d::Ones();  ///< textureExtent: atlas units per (u,v) unit
     double efficiency = 0.0;   ///< Σ chart area / atlas area (of all its tiles)
 };
 
-/// The atlas position of chart-space point p of chart k: scale · (rot(k) p + offset).
+/// The (u,v) of chart-space point p of chart k: scale · (rot(k) p + offset) / extent.
 Eigen::Vector2d packedPoint(const PackResult& r, int chart, const Eigen::Vector2d& p);
 
 /// `context`, when given, is checked for cancellation per chart placed (RunContext's Cancelled).

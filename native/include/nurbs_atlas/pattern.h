@@ -78,8 +78,9 @@ struct Pattern {
 };
 
 /// The pattern from the parts of an atlas (so that a stored atlas can be drawn again):
-/// the model, its seam graph, each seam's state, the final texture NURBS, each patch's
-/// chart and the atlas scale (atlas units per model unit). Throws InvalidInput when a
+/// the model, its seam graph, each seam's state, the final texture NURBS in atlas units
+/// (atlasUnits: square texels), each patch's chart and the atlas scale (atlas units per
+/// model unit). Throws InvalidInput when a
 /// piece is wider than the roll at every turn the strictness allows, naming the piece.
 Pattern buildPattern(const Model& model, const SeamGraph& seams, const std::vector<SeamState>& states,
                      const std::vector<TextureSurface>& textures, const std::vector<int>& patchChart,
@@ -110,16 +111,19 @@ std::string patternJson(const Pattern& pattern);
 /// sewingPatternSvg(...) = patternSvg(buildPattern(...)).
 std::string sewingPatternSvg(const Model& model, const AtlasResult& atlas, const PatternOptions& options = {});
 
-/// The atlas layout as SVG, 1024 px per tile: each patch's outline filled in its chart's
-/// colour, every UDIM tile's square outlined.
+/// The atlas layout as SVG, 1024 px along each tile's longer side (the image's aspect):
+/// each patch's outline filled in its chart's colour, every UDIM tile outlined.
 std::string layoutSvg(const AtlasResult& atlas);
 
-/// The atlas layout as an RGB PNG of size × size pixels: each chart in its colour,
-/// patch borders darker; of a tiled atlas, UDIM tile `tile` (0: 1001, the unit square).
+/// The atlas layout as an RGB PNG of the image's aspect, `size` pixels along its longer
+/// side: each chart in its colour, patch borders darker; of a tiled atlas, UDIM tile `tile`
+/// (0: 1001, the unit square).
 std::string layoutPng(const AtlasResult& atlas, int size = 1024, int tile = 0);
 
-/// The same from the parts of a stored atlas: each patch's boundary, final texture and chart.
+/// The same from the parts of a stored atlas: each patch's boundary, final texture and chart,
+/// and the image's sides over its longer one (AtlasResult::extent).
 std::string layoutPng(const std::vector<PatchBoundary>& boundaries, const std::vector<TextureSurface>& textures,
-                      const std::vector<int>& patchChart, int size = 1024, int tile = 0);
+                      const std::vector<int>& patchChart, int size = 1024, int tile = 0,
+                      const Eigen::Vector2d& extent = Eigen::Vector2d::Ones());
 
 }  // namespace nurbs_atlas
