@@ -489,3 +489,45 @@ TEST_CASE("packing into a non-square texture fills it as tightly as a square", "
     INFO("square " << s << ", 4:1 " << l);
     CHECK(l > 0.85 * s);
 }
+
+TEST_CASE("packing: the largest charts may turn by half a quarter turn each, the others by quarter turns", "[pack]") {
+    // Unit squares standing on a corner: quarter turns keep them diamonds (half their box
+    // empty); turned by 45° each lies flat. Only the kAngledCharts largest take the free
+    // angle: twelve diamonds, the first eight a little larger.
+    std::vector<ChartOutline> charts;
+    for (int k = 0; k < 12; ++k) {
+        const double r = (k < kAngledCharts ? 1.1 : 1.0) / std::sqrt(2.0);
+        ChartOutline c;
+        c.loops.push_back({{r, 0}, {0, r}, {-r, 0}, {0, -r}});
+        c.area = 2 * r * r;
+        charts.push_back(c);
+    }
+    PackOptions o;
+    o.method = PackMethod::Free;
+    o.textureWidth = o.textureHeight = 1024;
+    o.marginPixels = 4;
+    const PackResult quarter = packCharts(charts, o);
+    o.freeAngles = 2;
+    const PackResult free = packCharts(charts, o);
+    INFO("quarter turns " << quarter.efficiency << ", free angles " << free.efficiency);
+    CHECK(free.efficiency > quarter.efficiency + 0.04);  // (diamonds interlock a little: 0.60 against 0.66)
+    for (int k = 0; k < 12; ++k) {
+        CHECK(quarter.charts[k].angle == 0.0);
+        if (k >= kAngledCharts) CHECK(free.charts[k].angle == 0.0);
+    }
+    int flat = 0;
+    for (int k = 0; k < kAngledCharts; ++k) {
+        // A square turned flat: its box in (u,v) is its own area.
+        const Eigen::Vector2d size = free.charts[k].hi - free.charts[k].lo;
+        if (std::abs(free.charts[k].angle - M_PI / 4) < 1e-12) {
+            ++flat;
+            CHECK(size.prod() == Approx(charts[k].area * free.scale * free.scale).epsilon(1e-9));
+        }
+    }
+    CHECK(flat == kAngledCharts);
+    // Apart by the margin, wherever they turned; and no free angle without rotation.
+    for (int i = 0; i < 12; ++i)
+        for (int j = i + 1; j < 12; ++j) CHECK(gapBetween(charts[i], charts[j], free, i, j) >= 0.999 * 4.0 / 1024);
+    o.allowRotation = false;
+    for (const PackedChart& c : packCharts(charts, o).charts) CHECK(c.angle == 0.0);
+}

@@ -338,7 +338,8 @@ struct Canvas {
 
 Eigen::Vector2d packedPoint(const PackResult& r, int chart, const Eigen::Vector2d& p) {
     const PackedChart& c = r.charts[chart];
-    return (r.scale * (turn(p, c.quarterTurns) + c.offset)).cwiseQuotient(r.extent);
+    const Eigen::Vector2d x = c.angle == 0.0 ? p : turned(p, std::cos(c.angle), std::sin(c.angle));
+    return (r.scale * (turn(x, c.quarterTurns) + c.offset)).cwiseQuotient(r.extent);
 }
 
 Eigen::Vector2d textureExtent(int width, int height) {
@@ -363,6 +364,16 @@ detail::Box2 turnedBox(const ChartOutline& chart, int q) {
     return b;
 }
 
+/// The box of a chart as placed, before its offset: turned by its angle, then its quarter turns.
+detail::Box2 placedBox(const ChartOutline& chart, const PackedChart& c) {
+    if (c.angle == 0.0) return turnedBox(chart, c.quarterTurns);
+    const double co = std::cos(c.angle), si = std::sin(c.angle);
+    detail::Box2 b;
+    for (const auto& loop : chart.loops)
+        for (const auto& p : loop) b.add(turn(turned(p, co, si), c.quarterTurns));
+    return b;
+}
+
 /// The best raster packing so far: a placement is offered with the raster's margin in
 /// cells; it is kept when its atlas side (half a margin around; the longer side of the
 /// texture's rectangle, `extent`) is the smallest yet and that margin is still the
@@ -378,7 +389,7 @@ struct RasterBest {
                double cell, double marginFraction, bool wantMargin) {
         detail::Box2 used;
         for (std::size_t k = 0; k < outlines.size(); ++k) {
-            const detail::Box2 b = turnedBox(outlines[k], placed[k].quarterTurns);
+            const detail::Box2 b = placedBox(outlines[k], placed[k]);
             used.add(b.lo + placed[k].offset);
             used.add(b.hi + placed[k].offset);
         }
@@ -418,7 +429,7 @@ PackResult finishPacking(const std::vector<ChartOutline>& outlines, std::vector<
     r.scale = 1.0 / std::max(side, 1e-300);
     r.extent = extent;
     for (std::size_t k = 0; k < outlines.size(); ++k) {
-        const detail::Box2 b = turnedBox(outlines[k], r.charts[k].quarterTurns);
+        const detail::Box2 b = placedBox(outlines[k], r.charts[k]);
         r.charts[k].lo = (r.scale * (b.lo + r.charts[k].offset)).cwiseQuotient(extent);
         r.charts[k].hi = (r.scale * (b.hi + r.charts[k].offset)).cwiseQuotient(extent);
     }
@@ -437,33 +448,51 @@ int marginCells(const PackOptions& o, int res) {
     return o.marginPixels > 0 ? std::max(1, static_cast<int>(std::ceil(marginFractionOf(o) * res * 1.2))) : 0;
 }
 
-/// A chart's masks at one cell size, made when first asked for: with the margin per quarter
-/// turn (to test) and without (to place).
+/// A chart's masks at one cell size, made when first asked for: per view (its outline turned
+/// by a free angle, ChartViews) and quarter turn, with the margin (to test) and without (to
+/// place).
 struct ChartMasks {
-    std::array<std::unique_ptr<Mask>, 4> tested, placed;
-    const Mask& get(std::unique_ptr<Mask>& slot, const ChartOutline& chart, int q, double cell, int margin) {
-        if (!slot) slot = std::make_unique<Mask>(maskOf(chart, q, turnedBox(chart, q).lo, cell, margin));
+    std::vector<std::unique_ptr<Mask>> tested, placed;
+    const Mask& get(std::vector<std::unique_ptr<Mask>>& slots, const ChartOutline& view, int v, int q, double cell,
+                    int margin) {
+        if (slots.size() <= static_cast<std::size_t>(4 * v + q)) slots.resize(4 * v + 4);
+        std::unique_ptr<Mask>& slot = slots[4 * v + q];
+        if (!slot) slot = std::make_unique<Mask>(maskOf(view, q, turnedBox(view, q).lo, cell, margin));
         return *slot;
     }
 };
 
-/// Places `chart` where it ends lowest (then leftmost) in the free cells of `canvas`, at the
-/// best of `turns` quarter turns: tested with its margin against the charts as placed, and
-/// placed itself without it, so that neighbours keep one margin apart (not two). Sets its
-/// turn and offset and the raster cell of its turned box's corner; false where it fits
-/// nowhere. `masks`: the chart's at this cell size, made here where missing.
-bool placeLowest(Canvas& canvas, const ChartOutline& chart, int turns, double cell, int margin, ChartMasks& masks,
+/// A chart's outline at each free angle the packer may give it (view v turned by
+/// v · step; view 0 is the chart as it is).
+struct ChartViews {
+    std::vector<ChartOutline> outlines;
+    double step = 0.0;
+};
+
+/// Places a chart where it ends lowest (then leftmost) in the free cells of `canvas`, at the
+/// best of its views and `turns` quarter turns: tested with its margin against the charts
+/// as placed, and placed itself without it, so that neighbours keep one margin apart (not
+/// two). Sets its angle, turn and offset and the raster cell of its turned box's corner;
+/// false where it fits nowhere. `masks`: the chart's at this cell size, made here where
+/// missing.
+bool placeLowest(Canvas& canvas, const ChartViews& views, int turns, double cell, int margin, ChartMasks& masks,
                  PackedChart& out, int& cellX, int& cellY) {
     long bestKey = -1;
-    int bx = 0, by = 0, bq = 0;
-    for (int q = 0; q < turns; ++q)
-        if (canvas.improve(masks.get(masks.tested[q], chart, q, cell, margin), bestKey, bx, by)) bq = q;
+    int bx = 0, by = 0, bq = 0, bv = 0;
+    for (int v = 0; v < static_cast<int>(views.outlines.size()); ++v)
+        for (int q = 0; q < turns; ++q)
+            if (canvas.improve(masks.get(masks.tested, views.outlines[v], v, q, cell, margin), bestKey, bx, by)) {
+                bq = q;
+                bv = v;
+            }
     if (bestKey < 0) return false;
-    const detail::Box2 b = turnedBox(chart, bq);
+    const ChartOutline& view = views.outlines[bv];
+    const detail::Box2 b = turnedBox(view, bq);
     cellX = bx + margin;
     cellY = by + margin;
-    canvas.place(masks.get(masks.placed[bq], chart, bq, cell, 0), cellX, cellY);
+    canvas.place(masks.get(masks.placed, view, bv, bq, cell, 0), cellX, cellY);
     out.quarterTurns = bq;
+    out.angle = bv * views.step;
     out.offset = Eigen::Vector2d(cellX * cell, cellY * cell) - b.lo;
     return true;
 }
@@ -489,6 +518,23 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
     if (orders[1] == orders[0]) orders.pop_back();
     const double side0 = std::sqrt(total / (0.65 * extent.prod()));
     RasterBest best(extent);
+    // Each of the kAngledCharts largest charts (they set the layout; the others fill its
+    // gaps, where quarter turns serve) is also offered at the free angles.
+    const int angles = options.allowRotation ? std::max(1, options.freeAngles) : 1;
+    std::vector<ChartViews> views(n);
+    std::vector<int> rank(n);
+    for (int i = 0; i < n; ++i) rank[orders[0][i]] = i;
+    for (int k = 0; k < n; ++k) {
+        views[k].step = (M_PI / 2) / angles;
+        views[k].outlines.push_back(charts[k]);
+        for (int v = 1; v < angles && rank[k] < kAngledCharts; ++v) {
+            ChartOutline o = charts[k];
+            const double co = std::cos(v * views[k].step), si = std::sin(v * views[k].step);
+            for (auto& l : o.loops)
+                for (auto& x : l) x = turned(x, co, si);
+            views[k].outlines.push_back(std::move(o));
+        }
+    }
     // Every width is tried on one raster cell (a res-th of the first guess at the side), so
     // each chart is rasterised once per margin and quarter turn for all widths and both
     // orders; the canvas is as many cells across as the width (the side's share) takes.
@@ -513,11 +559,11 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
         for (int k : order) {
             if (context) context->throwIfCancelled();
             int x = 0, y = 0;
-            if (!placeLowest(canvas, charts[k], turns, cell, margin, masks[k], placed[k], x, y)) {
+            if (!placeLowest(canvas, views[k], turns, cell, margin, masks[k], placed[k], x, y)) {
                 failed = true;
                 break;
             }
-            const detail::Box2 b = turnedBox(charts[k], placed[k].quarterTurns);
+            const detail::Box2 b = placedBox(charts[k], placed[k]);
             if (sideFor(b.hi + placed[k].offset, extent) > bound) {
                 failed = true;
                 break;
@@ -573,6 +619,8 @@ PackResult packTiles(const std::vector<ChartOutline>& charts, const PackOptions&
     const std::vector<std::vector<int>> orders = {largestFirst(n, [&](int k) { return charts[k].area; }),
                                                   largestFirst(n, [&](int k) { return extent[k]; })};
     std::vector<PackedChart> placed(n);
+    std::vector<ChartViews> views(n);
+    for (int k = 0; k < n; ++k) views[k].outlines = {charts[k]};
     // The two orders of one side share the charts' masks at its cell size.
     double maskSide = -1.0;
     std::vector<ChartMasks> masks;
@@ -591,7 +639,7 @@ PackResult packTiles(const std::vector<ChartOutline>& charts, const PackOptions&
         for (int k : order) {
             if (context) context->throwIfCancelled();
             int x = 0, y = 0;
-            if (!placeLowest(canvas, charts[k], turns, cell, margin, masks[k], placed[k], x, y)) return false;
+            if (!placeLowest(canvas, views[k], turns, cell, margin, masks[k], placed[k], x, y)) return false;
             placed[k].tile = static_cast<int>(x / tileCells.x()) + kTilesPerRow * static_cast<int>(y / tileCells.y());
         }
         return true;
@@ -963,9 +1011,18 @@ PackResult packTurned(const std::vector<ChartOutline>& outlines, const PackOptio
             }
         }
     }
+    // The charts at their smallest boxes once more, the largest of them free to take half a
+    // quarter turn more each where it packs lower: that choice, made chart by chart, is
+    // tighter on some models and looser on others, so it is one more variant.
+    std::vector<PackOptions> options(turns.size(), po);
+    if (po.allowRotation && po.freeAngles == 1) {
+        turns.push_back(turns[1]);
+        options.push_back(po);
+        options.back().freeAngles = 2;
+    }
     std::vector<PackResult> packed(turns.size());
     parallelFor(static_cast<int>(turns.size()), threads, context,
-                [&](int i) { packed[i] = packCharts(turnedOutlines(outlines, turns[i]), po, context); });
+                [&](int i) { packed[i] = packCharts(turnedOutlines(outlines, turns[i]), options[i], context); });
     std::size_t best = 0;
     for (std::size_t i = 1; i < packed.size(); ++i)
         if (packed[i].efficiency > packed[best].efficiency) best = i;

@@ -40,6 +40,10 @@ struct PackOptions {
     int textureHeight = 2048;
     int marginPixels = 4;       ///< gap between charts (and to the border: half of it)
     int resolution = 512;       ///< horizon raster cells across the atlas (finer: tighter, slower)
+    /// Free placement with rotation: each of the kAngledCharts largest charts is also tried
+    /// turned by every (quarter turn / freeAngles), not only by quarter turns (1: quarter
+    /// turns alone; packTurned adds 2 as a variant of its own).
+    int freeAngles = 1;
     /// UDIM tiles: 1 is the unit square; N > 1 spreads the charts over N unit tiles in rows
     /// of kTilesPerRow (tile i at [i mod 10, i mod 10 + 1] × [i div 10, i div 10 + 1]: UDIM
     /// number 1001 + i) at one scale, each chart inside one tile with its margin from the
@@ -52,6 +56,9 @@ struct PackOptions {
 /// unit the image's longer side.
 Eigen::Vector2d textureExtent(int width, int height);
 inline Eigen::Vector2d textureExtent(const PackOptions& o) { return textureExtent(o.textureWidth, o.textureHeight); }
+
+/// The charts, largest first, that PackOptions::freeAngles turns.
+constexpr int kAngledCharts = 8;
 
 /// UDIM tiles per row (Blender's numbering: 1001 … 1010, then 1011 above 1001), and the
 /// most an atlas spreads over.
@@ -74,7 +81,8 @@ std::vector<ChartOutline> chartOutlines(const std::vector<TextureSurface>& textu
                                         int charts);
 
 struct PackedChart {
-    int quarterTurns = 0;                       ///< counter-clockwise, applied first
+    double angle = 0.0;                         ///< radians, counter-clockwise, applied first
+    int quarterTurns = 0;                       ///< counter-clockwise, applied next
     Eigen::Vector2d offset = Eigen::Vector2d::Zero();  ///< then added (chart units)
     Eigen::Vector2d lo, hi;                     ///< box in (u,v): in [0,1]² (or its tile)
     int tile = 0;                               ///< the UDIM tile it lies in (0: 1001)
@@ -87,7 +95,7 @@ struct PackResult {
     double efficiency = 0.0;   ///< Σ chart area / atlas area (of all its tiles)
 };
 
-/// The (u,v) of chart-space point p of chart k: scale · (rot(k) p + offset) / extent.
+/// The (u,v) of chart-space point p of chart k: scale · (quarter(k) angle(k) p + offset) / extent.
 Eigen::Vector2d packedPoint(const PackResult& r, int chart, const Eigen::Vector2d& p);
 
 /// `context`, when given, is checked for cancellation per chart placed (RunContext's Cancelled).
@@ -102,7 +110,8 @@ Eigen::Vector2d turned(const Eigen::Vector2d& x, double c, double s);
 /// and then any long strip that would set the square's side by its length laid along the
 /// diagonal, where it needs that length over √2 only and the others fill the corners
 /// beside it, and the largest chart, where it spans half the square, turned by 45° more,
-/// leaving its own corners to the others (among at most four charts, every 15°). The
+/// leaving its own corners to the others (among at most four charts, every 15°), and the
+/// smallest boxes again with the largest charts free to turn by 45° each (freeAngles 2). The
 /// packings run side by side; the tightest is kept (the first of equals),
 /// with each chart's turn (before the packing's own quarter turns) in `angle`. The variants
 /// run on `threads` workers.
