@@ -76,5 +76,9 @@ if(NURBS_ATLAS_BENCH_NESTING AND nlopt_cxx_FOUND AND EXISTS /usr/include/libnest
   target_compile_definitions(nurbs-atlas-bench-nesting PRIVATE
     LIBNEST2D_THREADING_std LIBNEST2D_GEOMETRIES_clipper LIBNEST2D_OPTIMIZER_nlopt)
   target_link_libraries(nurbs-atlas-bench-nesting PRIVATE nurbs_atlas_core PkgConfig::polyclipping PkgConfig::nlopt_cxx)
+  if(TARGET nurbs_atlas_cad)
+    target_link_libraries(nurbs-atlas-bench-nesting PRIVATE nurbs_atlas_cad)
+    target_compile_definitions(nurbs-atlas-bench-nesting PRIVATE NURBS_ATLAS_HAS_CAD=1)
+  endif()
   set_target_properties(nurbs-atlas-bench-nesting PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/native)
 endif()

@@ -1,10 +1,16 @@
-// The sewing pattern's nesting on a roll against libnest2d (Debian's libnest2d-dev: no-fit
-// polygon placement with NLopt, the nester Cura uses) on the same pieces, the same roll,
-// gap and turns: strip length used, yield and time. A benchmark, not a test.
+// libnest2d (Debian's libnest2d-dev: no-fit polygon placement with NLopt, the nester Cura
+// uses) against our packers on the same pieces. A benchmark, not a test.
 //
 //   nurbs-atlas-bench-nesting [--roll-width MM] [--gap MM] MODEL[:MM_PER_UNIT]...
+//     the sewing pattern nested on a roll: the same roll, gap and turns; strip length used,
+//     yield and time.
+//   nurbs-atlas-bench-nesting --atlas [--rotations N] MODEL...
+//     the atlas: the charts (strictness none) packed into the smallest square, with the
+//     atlas's margin (4 px of 2048), at N turns (default 4: quarter turns) against our
+//     packing of the same charts; packing efficiency and time.
 //
-// MODEL is a .bpt file (millimetres per unit after the colon, default 1000) or `demo`.
+// MODEL is a .bpt file (millimetres per unit after the colon, default 1000), `demo`, or a
+// CAD file (STEP, IGES, BRep) where the build has Open CASCADE.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -16,6 +22,9 @@
 #include <libnest2d/libnest2d.hpp>
 
 #include "nurbs_atlas/atlas.h"
+#ifdef NURBS_ATLAS_HAS_CAD
+#include "nurbs_atlas/cad.h"
+#endif
 #include "nurbs_atlas/io_bpt.h"
 #include "nurbs_atlas/pattern.h"
 #include "nurbs_atlas/shapes.h"
@@ -122,27 +131,135 @@ Nested libnest2dStrip(const Pattern& atlasLayout, double width, double gap, Stri
     return r;
 }
 
+Model readModel(const std::string& path) {
+    if (path == "demo") return splitClosedPatches(demoModel(), 4);
+#ifdef NURBS_ATLAS_HAS_CAD
+    if (isCadFile(path)) return readCad(path).model;
+#endif
+    return readBpt(path);
+}
+
+/// The pieces (their cut lines) as libnest2d items, turned by `turn` (radians).
+std::vector<libnest2d::Item> itemsOf(const Pattern& layout, const std::vector<double>& turn) {
+    std::vector<libnest2d::Item> items;
+    for (std::size_t k = 0; k < layout.pieces.size(); ++k) {
+        const PatternPiece& p = layout.pieces[k];
+        ClipperLib::Polygon poly;
+        std::size_t outer = 0;
+        double big = 0.0;
+        for (std::size_t j = 0; j < p.cutLine.size(); ++j) {
+            double a = 0.0;
+            const auto& l = p.cutLine[j];
+            for (std::size_t i = 0; i < l.size(); ++i) a += l[i].x() * l[(i + 1) % l.size()].y() - l[(i + 1) % l.size()].x() * l[i].y();
+            if (a > big) big = a, outer = j;
+        }
+        poly.Contour = toPath(p.cutLine[outer], turn[k], true);  // libnest2d's outer loops are clockwise
+        for (std::size_t j = 0; j < p.cutLine.size(); ++j)
+            if (j != outer) poly.Holes.push_back(toPath(p.cutLine[j], turn[k], true));
+        items.emplace_back(poly);
+    }
+    return items;
+}
+
+struct Square {
+    double efficiency = 0.0, seconds = 0.0, lastSeconds = 0.0;
+    int nests = 0;
+};
+
+/// libnest2d's smallest square for the pieces: one bin of side s, the gap `marginFraction`
+/// of s, the side halved down between a fit and a misfit to 1 % (the pieces turned by any
+/// of `rotations` steps of a full turn). Starts from `guess` (our side) and its bounds.
+Square libnest2dSquare(const Pattern& layout, double area, double guess, double marginFraction, int rotations) {
+    libnest2d::NestConfig<libnest2d::NfpPlacer, libnest2d::FirstFitSelection> cfg;
+    cfg.placer_config.rotations.clear();
+    for (int k = 0; k < rotations; ++k) cfg.placer_config.rotations.push_back(k * 2 * kPi / rotations);
+    cfg.placer_config.alignment = libnest2d::NfpPlacer::Config::Alignment::BOTTOM_LEFT;
+    cfg.placer_config.parallel = true;  // both cores, as ours
+    Square r;
+    const std::vector<double> none(layout.pieces.size(), 0.0);
+    auto fits = [&](double side) {
+        std::vector<libnest2d::Item> items = itemsOf(layout, none);
+        const auto c = static_cast<ClipperLib::cInt>(side * kUnits);
+        const auto t0 = std::chrono::steady_clock::now();
+        const std::size_t bins = libnest2d::nest(items, libnest2d::Box(libnest2d::Point(0, 0), libnest2d::Point(c, c)),
+                                                 static_cast<libnest2d::Coord>(marginFraction * side * kUnits), cfg);
+        r.lastSeconds = seconds(t0);
+        r.seconds += r.lastSeconds;
+        ++r.nests;
+        bool one = bins == 1;
+        for (const auto& it : items) one = one && it.binId() == 0;
+        return one;
+    };
+    double hi = guess, lo = std::sqrt(area);
+    while (!fits(hi)) {
+        lo = hi;
+        hi *= 1.15;
+        if (r.nests > 12) return r;  // fits nowhere near ours
+    }
+    while (hi > 1.01 * lo) {
+        const double mid = 0.5 * (lo + hi);
+        if (fits(mid)) hi = mid;
+        else lo = mid;
+    }
+    r.efficiency = area / (hi * hi);
+    return r;
+}
+
+int runAtlas(const std::vector<std::string>& models, int rotations) {
+    std::printf("| model | charts | ours: efficiency | s | libnest2d (%d turns): efficiency | s, last nest | s, all %s |\n",
+                rotations, "nests");
+    std::printf("|---|---|---|---|---|---|---|\n");
+    for (const std::string& path : models) {
+        Model model = readModel(path);
+        AtlasOptions ao;
+        ao.charts.strictness = Strictness::None;
+        const AtlasResult atlas = buildAtlas(model, ao);
+        PatternOptions po;
+        po.strictness = Strictness::None;
+        const Pattern layout = buildPattern(model, atlas, po);
+        double area = 0.0;
+        for (const PatternPiece& p : layout.pieces) area += p.cutArea;
+        // Our side in the pattern's mm: the atlas's unit square.
+        const double side = 1000.0 * model.metresPerUnit / atlas.atlasScale;
+        const double margin = static_cast<double>(ao.pack.marginPixels) / ao.pack.textureWidth;
+        const Square theirs = libnest2dSquare(layout, area, side, margin, rotations);
+        const std::string name = path.substr(path.find_last_of('/') + 1);
+        std::printf("| %s | %zu | %.3f | %.2f | %.3f%s | %.2f | %.1f (%d) |\n", name.c_str(), atlas.charts.size(),
+                    atlas.packingEfficiency, atlas.seconds.pack, theirs.efficiency,
+                    theirs.efficiency > 0 ? "" : " (not within 1.15^12 of ours)", theirs.lastSeconds, theirs.seconds,
+                    theirs.nests);
+        std::fflush(stdout);
+    }
+    return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
     double width = 900.0, gap = 5.0;
+    int rotations = 4;
+    bool atlas = false;
     std::vector<std::string> models;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--roll-width") && i + 1 < argc) width = std::stod(argv[++i]);
         else if (!std::strcmp(argv[i], "--gap") && i + 1 < argc) gap = std::stod(argv[++i]);
+        else if (!std::strcmp(argv[i], "--rotations") && i + 1 < argc) rotations = std::max(1, std::stoi(argv[++i]));
+        else if (!std::strcmp(argv[i], "--atlas")) atlas = true;
         else models.push_back(argv[i]);
     }
     if (models.empty()) {
-        std::fprintf(stderr, "usage: nurbs-atlas-bench-nesting [--roll-width MM] [--gap MM] MODEL[:MM_PER_UNIT]...\n");
+        std::fprintf(stderr, "usage: nurbs-atlas-bench-nesting [--roll-width MM] [--gap MM] MODEL[:MM_PER_UNIT]...\n"
+                             "       nurbs-atlas-bench-nesting --atlas [--rotations N] MODEL...\n");
         return 2;
     }
+    if (atlas) return runAtlas(models, rotations);
     std::printf("| model | strictness | pieces | ours: length mm | yield | s | libnest2d: length mm | yield | s |\n");
     std::printf("|---|---|---|---|---|---|---|---|---|\n");
     for (const std::string& spec : models) {
         const std::size_t colon = spec.rfind(':');
         const std::string path = colon == std::string::npos ? spec : spec.substr(0, colon);
         const double mmPerUnit = colon == std::string::npos ? 1000.0 : std::stod(spec.substr(colon + 1));
-        Model model = path == "demo" ? splitClosedPatches(demoModel(), 4) : readBpt(path);
+        Model model = readModel(path);
         model.metresPerUnit = mmPerUnit / 1000.0;
         for (Strictness s : {Strictness::Strong, Strictness::None}) {
             AtlasOptions ao;
