@@ -121,8 +121,9 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
     const Eigen::Vector2d extent = packed.extent;
     parallelFor(n, threads, context, [&](int p) {
         DistortionAccumulator acc;
-        accumulateContinuous(model.patches[p], atlasUnits({out.patches[p].texture}, extent)[0], acc, 4,
-                             out.patches[p].orientation);
+        const TextureSurface& uv = out.patches[p].texture;
+        accumulateContinuous(model.patches[p], extent == Eigen::Vector2d::Ones() ? uv : atlasUnits({uv}, extent)[0], acc,
+                             4, out.patches[p].orientation);
         out.patches[p].metrics = acc.finish();
         summary[p] = DistortionSummary(acc);
     });

@@ -95,6 +95,49 @@ DistortionMetrics DistortionAccumulator::finish() const {
     return m;
 }
 
+namespace {
+
+/// Items grouped by key, keys ascending, each group merged in the items' order: what a stable
+/// sort by key and a merge of neighbours with equal keys give, bit for bit, in one pass over
+/// a table of the keys' range where that range is short (a patch's log-ratios span a few
+/// octaves: some hundreds of keys for thousands of samples).
+template <class T, class KeyOf, class Merge>
+std::vector<T> grouped(std::vector<T> items, const KeyOf& keyOf, const Merge& merge) {
+    std::vector<T> out;
+    if (items.empty()) return out;
+    long lo = keyOf(items[0]), hi = lo;
+    for (const T& t : items) {
+        lo = std::min(lo, keyOf(t));
+        hi = std::max(hi, keyOf(t));
+    }
+    if (hi - lo > 4 * static_cast<long>(items.size()) + 1024) {
+        std::stable_sort(items.begin(), items.end(), [&](const T& a, const T& b) { return keyOf(a) < keyOf(b); });
+        for (const T& t : items) {
+            if (!out.empty() && keyOf(out.back()) == keyOf(t)) merge(out.back(), t);
+            else out.push_back(t);
+        }
+        return out;
+    }
+    std::vector<int> slot(static_cast<std::size_t>(hi - lo + 1), -1);
+    std::vector<T> table;
+    table.reserve(slot.size());
+    for (const T& t : items) {
+        int& k = slot[static_cast<std::size_t>(keyOf(t) - lo)];
+        if (k < 0) {
+            k = static_cast<int>(table.size());
+            table.push_back(t);
+        } else {
+            merge(table[k], t);
+        }
+    }
+    out.reserve(table.size());
+    for (int k : slot)
+        if (k >= 0) out.push_back(table[k]);
+    return out;
+}
+
+}  // namespace
+
 DistortionSummary::DistortionSummary(const DistortionAccumulator& acc) {
     samples_ = static_cast<long>(acc.samples_.size());
     foldovers_ = acc.foldovers_;
@@ -102,6 +145,8 @@ DistortionSummary::DistortionSummary(const DistortionAccumulator& acc) {
     Histogram angles = makeHistogram();
     std::vector<Bin> raw;
     raw.reserve(acc.samples_.size());
+    std::vector<std::pair<long, double>> rawAngles;
+    rawAngles.reserve(acc.samples_.size());
     for (const auto& s : acc.samples_) {
         area3D_ += s.area3D;
         area2D_ += s.area2D;
@@ -120,30 +165,19 @@ DistortionSummary::DistortionSummary(const DistortionAccumulator& acc) {
         sigmaMax_ = std::max(sigmaMax_, sigma);
         raw.push_back({static_cast<long>(std::floor(256.0 * std::log2(sigma))), s.area3D, sigma * s.area3D,
                        s.area3D / sigma});
+        rawAngles.emplace_back(static_cast<long>(std::floor(256.0 * std::log2(angle))), s.area3D);
     }
     angleWeights_ = angles.fraction;
-    std::vector<std::pair<long, double>> rawAngles;
-    rawAngles.reserve(raw.size());
-    for (const auto& s : acc.samples_) {
-        const double sigma = s.big * s.small;
-        if (std::isfinite(sigma) && sigma > 0.0)
-            rawAngles.emplace_back(static_cast<long>(std::floor(256.0 * std::log2(s.big / s.small))), s.area3D);
-    }
-    std::stable_sort(rawAngles.begin(), rawAngles.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-    for (const auto& a : rawAngles) {
-        if (!angleBins_.empty() && angleBins_.back().first == a.first) angleBins_.back().second += a.second;
-        else angleBins_.push_back(a);
-    }
-    std::stable_sort(raw.begin(), raw.end(), [](const Bin& a, const Bin& b) { return a.key < b.key; });
-    for (const Bin& b : raw) {
-        if (!bins_.empty() && bins_.back().key == b.key) {
-            bins_.back().area3D += b.area3D;
-            bins_.back().sigmaArea += b.sigmaArea;
-            bins_.back().areaOverSigma += b.areaOverSigma;
-        } else {
-            bins_.push_back(b);
-        }
-    }
+    angleBins_ = grouped(
+        std::move(rawAngles), [](const std::pair<long, double>& a) { return a.first; },
+        [](std::pair<long, double>& into, const std::pair<long, double>& a) { into.second += a.second; });
+    bins_ = grouped(
+        std::move(raw), [](const Bin& b) { return b.key; },
+        [](Bin& into, const Bin& b) {
+            into.area3D += b.area3D;
+            into.sigmaArea += b.sigmaArea;
+            into.areaOverSigma += b.areaOverSigma;
+        });
 }
 
 void DistortionSummary::merge(const DistortionSummary& o) {
