@@ -531,3 +531,25 @@ TEST_CASE("packing: the largest charts may turn by half a quarter turn each, the
     o.allowRotation = false;
     for (const PackedChart& c : packCharts(charts, o).charts) CHECK(c.angle == 0.0);
 }
+
+TEST_CASE("packing: neighbours one margin apart at the side reached, not a margin rounded up to two cells", "[pack]") {
+    // 100 unit squares on a 2048 px image with 4 px margins: in a 10 x 10 grid one margin
+    // between them gives at most 100 / (10 / (1 - 10 m))^2 = 0.961 (m = 4/2048), gaps of two
+    // margins 0.924; the raster's cells, which round each square up, take some 5 % more.
+    // (Two-cell margins pack these at 0.85.)
+    std::vector<ChartOutline> charts(100);
+    for (auto& c : charts) {
+        c.loops = {{{0, 0}, {1, 0}, {1, 1}, {0, 1}}};
+        c.area = 1.0;
+    }
+    PackOptions o;
+    o.method = PackMethod::Free;
+    o.allowRotation = false;
+    const PackResult r = packCharts(charts, o);
+    INFO("efficiency " << r.efficiency);
+    CHECK(r.efficiency > 0.88);
+    CHECK(r.efficiency <= 0.962);
+    const double margin = 4.0 / 2048;
+    for (int i = 0; i < 100; ++i)
+        for (int j = i + 1; j < 100; ++j) CHECK(gapBetween(charts[i], charts[j], r, i, j) >= 0.999 * margin);
+}

@@ -538,13 +538,11 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
     // Every width is tried on one raster cell (a res-th of the first guess at the side), so
     // each chart is rasterised once per margin and quarter turn for all widths and both
     // orders; the canvas is as many cells across as the width (the side's share) takes.
-    const double cell = side0 / res;
+    const double cell0 = side0 / res;
     std::map<int, std::vector<ChartMasks>> cached;  // by margin in cells
-    auto attemptIn = [&](const std::vector<int>& order, double side) {
+    auto attemptOn = [&](const std::vector<int>& order, double side, double cell, int margin,
+                         std::vector<ChartMasks>& masks) {
         const int cols = std::max(8, static_cast<int>(std::lround(side * extent.x() / cell)));
-        const int margin = marginCells(options, static_cast<int>(std::lround(cols / extent.x())));
-        std::vector<ChartMasks>& masks = cached[margin];
-        if (masks.empty()) masks.resize(n);
         // A placement is kept only where its atlas side (the highest box corner: the first
         // chart sits at the margin) beats the best so far and the margin is still its share
         // of that side (RasterBest::offer): a chart reaching past either ends the attempt.
@@ -571,10 +569,32 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
         }
         if (!failed) best.offer(charts, placed, margin, cell, marginFraction, options.marginPixels > 0);
     };
-    for (const auto& order : orders) {
-        auto attempt = [&](double side) { attemptIn(order, side); };
+    auto attemptIn = [&](const std::vector<int>& order, double side) {
+        const int cols = std::max(8, static_cast<int>(std::lround(side * extent.x() / cell0)));
+        const int margin = marginCells(options, static_cast<int>(std::lround(cols / extent.x())));
+        std::vector<ChartMasks>& masks = cached[margin];
+        if (masks.empty()) masks.resize(n);
+        attemptOn(order, side, cell0, margin, masks);
+    };
+    std::size_t bestOrder = 0;
+    for (std::size_t i = 0; i < orders.size(); ++i) {
+        auto attempt = [&](double side) {
+            const double before = best.side;
+            attemptIn(orders[i], side);
+            if (best.side < before) bestOrder = i;
+        };
         for (double widthFactor : {0.8, 0.9, 1.0, 1.1, 1.25}) attempt(side0 * widthFactor);
         fillRectangle(best, attempt);
+    }
+    // The margin is whole cells, a cell a res-th of the first guess at the side: rounded up,
+    // neighbours may lie up to twice as far apart as the margin asks. The best order is packed
+    // again on cells that make the margin a whole number of them at the best side found (no
+    // finer than before), at that side and a little narrower.
+    const int marginInCells = static_cast<int>(std::floor(marginFraction * res + 1e-9));
+    if (!best.charts.empty() && options.marginPixels > 0 && marginInCells >= 1) {
+        const double side = best.side, cell = marginFraction * side / marginInCells;
+        std::vector<ChartMasks> masks(n);
+        for (double f : {1.0, 0.95, 0.9}) attemptOn(orders[bestOrder], f * side, cell, marginInCells, masks);
     }
     if (best.charts.empty()) return PackResult{};  // efficiency 0: never chosen
     return finishPacking(charts, best.charts, best.side, total, extent);

@@ -226,7 +226,7 @@ class Binding(unittest.TestCase):
         areas = lambda p: sorted(piece["area"] for piece in json.loads(p.to_json())["pieces"])
         expected = areas(pattern(square, (512, 512)))
         for got, want in zip(areas(pattern(wide, (1024, 256))), expected):
-            self.assertAlmostEqual(got, want, delta=1e-6 * want)
+            self.assertAlmostEqual(got, want, delta=1e-4 * want)  # (outlines joined on an integer grid, placed differently)
         # Without the image's size the pattern takes (u,v) as square: its pieces come out squashed.
         self.assertNotAlmostEqual(areas(pattern(wide, (1, 1)))[-1], expected[-1], delta=0.05 * expected[-1])
         # One side each through the option classes; texture_size sets both.
