@@ -51,6 +51,23 @@ ClipperLib::Path toPath(const std::vector<Eigen::Vector2d>& loop, double turn, b
     return p;
 }
 
+/// A piece (its cut lines, the largest the outer one) as a libnest2d item, turned by `turn` (radians).
+libnest2d::Item itemOf(const PatternPiece& p, double turn) {
+    ClipperLib::Polygon poly;
+    std::size_t outer = 0;
+    double big = 0.0;
+    for (std::size_t k = 0; k < p.cutLine.size(); ++k) {
+        double a = 0.0;
+        const auto& l = p.cutLine[k];
+        for (std::size_t i = 0; i < l.size(); ++i) a += l[i].x() * l[(i + 1) % l.size()].y() - l[(i + 1) % l.size()].x() * l[i].y();
+        if (a > big) big = a, outer = k;
+    }
+    poly.Contour = toPath(p.cutLine[outer], turn, true);  // libnest2d's outer loops are clockwise
+    for (std::size_t k = 0; k < p.cutLine.size(); ++k)
+        if (k != outer) poly.Holes.push_back(toPath(p.cutLine[k], turn, true));
+    return libnest2d::Item(poly);
+}
+
 struct Nested {
     double length = 0.0, yield = 0.0, seconds = 0.0;
     bool allPlaced = true;
@@ -65,19 +82,7 @@ Nested libnest2dStrip(const Pattern& atlasLayout, double width, double gap, Stri
         // The grain along +y for strong (then 0° or 180°); any turn of 15° steps for none.
         const Eigen::Vector2d g = p.grainTo - p.grainFrom;
         const double turn = s == Strictness::None ? 0.0 : 0.5 * kPi - std::atan2(g.y(), g.x());
-        ClipperLib::Polygon poly;
-        std::size_t outer = 0;
-        double big = 0.0;
-        for (std::size_t k = 0; k < p.cutLine.size(); ++k) {
-            double a = 0.0;
-            const auto& l = p.cutLine[k];
-            for (std::size_t i = 0; i < l.size(); ++i) a += l[i].x() * l[(i + 1) % l.size()].y() - l[(i + 1) % l.size()].x() * l[i].y();
-            if (a > big) big = a, outer = k;
-        }
-        poly.Contour = toPath(p.cutLine[outer], turn, true);  // libnest2d's outer loops are clockwise
-        for (std::size_t k = 0; k < p.cutLine.size(); ++k)
-            if (k != outer) poly.Holes.push_back(toPath(p.cutLine[k], turn, true));
-        items.emplace_back(poly);
+        items.push_back(itemOf(p, turn));
         area += p.cutArea;
         const auto bb = items.back().boundingBox();
         height += (bb.maxCorner().Y - bb.minCorner().Y) / kUnits + gap;
@@ -139,28 +144,6 @@ Model readModel(const std::string& path) {
     return readBpt(path);
 }
 
-/// The pieces (their cut lines) as libnest2d items, turned by `turn` (radians).
-std::vector<libnest2d::Item> itemsOf(const Pattern& layout, const std::vector<double>& turn) {
-    std::vector<libnest2d::Item> items;
-    for (std::size_t k = 0; k < layout.pieces.size(); ++k) {
-        const PatternPiece& p = layout.pieces[k];
-        ClipperLib::Polygon poly;
-        std::size_t outer = 0;
-        double big = 0.0;
-        for (std::size_t j = 0; j < p.cutLine.size(); ++j) {
-            double a = 0.0;
-            const auto& l = p.cutLine[j];
-            for (std::size_t i = 0; i < l.size(); ++i) a += l[i].x() * l[(i + 1) % l.size()].y() - l[(i + 1) % l.size()].x() * l[i].y();
-            if (a > big) big = a, outer = j;
-        }
-        poly.Contour = toPath(p.cutLine[outer], turn[k], true);  // libnest2d's outer loops are clockwise
-        for (std::size_t j = 0; j < p.cutLine.size(); ++j)
-            if (j != outer) poly.Holes.push_back(toPath(p.cutLine[j], turn[k], true));
-        items.emplace_back(poly);
-    }
-    return items;
-}
-
 struct Square {
     double efficiency = 0.0, seconds = 0.0, lastSeconds = 0.0;
     int nests = 0;
@@ -176,9 +159,9 @@ Square libnest2dSquare(const Pattern& layout, double area, double guess, double 
     cfg.placer_config.alignment = libnest2d::NfpPlacer::Config::Alignment::BOTTOM_LEFT;
     cfg.placer_config.parallel = true;  // both cores, as ours
     Square r;
-    const std::vector<double> none(layout.pieces.size(), 0.0);
     auto fits = [&](double side) {
-        std::vector<libnest2d::Item> items = itemsOf(layout, none);
+        std::vector<libnest2d::Item> items;
+        for (const PatternPiece& p : layout.pieces) items.push_back(itemOf(p, 0.0));
         const auto c = static_cast<ClipperLib::cInt>(side * kUnits);
         const auto t0 = std::chrono::steady_clock::now();
         const std::size_t bins = libnest2d::nest(items, libnest2d::Box(libnest2d::Point(0, 0), libnest2d::Point(c, c)),

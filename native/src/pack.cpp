@@ -588,8 +588,8 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
     }
     // The margin is whole cells, a cell a res-th of the first guess at the side: rounded up,
     // neighbours may lie up to twice as far apart as the margin asks. The best order is packed
-    // again on cells that make the margin a whole number of them at the best side found (no
-    // finer than before), at that side and a little narrower.
+    // again on cells that make the margin a whole number of them at the best side found (at
+    // most `res` of them across it), at that side and a little narrower.
     const int marginInCells = static_cast<int>(std::floor(marginFraction * res + 1e-9));
     if (!best.charts.empty() && options.marginPixels > 0 && marginInCells >= 1) {
         const double side = best.side, cell = marginFraction * side / marginInCells;
