@@ -692,8 +692,21 @@ PackResult packTiles(const std::vector<ChartOutline>& charts, const PackOptions&
     return r;
 }
 
+namespace {
+
+/// The most charts Horizon places freely (packFree's search is quadratic in their number).
+constexpr int kFreePackingCharts = 400;
+
+/// Whether packCharts places `charts` charts by packFree, the one packer that turns charts by
+/// PackOptions::freeAngles.
+bool placesFreely(const PackOptions& o, int charts) {
+    return o.tiles == 1 &&
+           (o.method == PackMethod::Free || (o.method == PackMethod::Horizon && charts <= kFreePackingCharts));
+}
+
+}  // namespace
+
 PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions& options, const RunContext* context) {
-    constexpr int kFreePackingCharts = 400;
     if (options.tiles < 1 || options.tiles > kMaxTiles)
         throw std::invalid_argument("pack.tiles: expected 1 to " + std::to_string(kMaxTiles) + " UDIM tiles, found " +
                                     std::to_string(options.tiles));
@@ -1033,9 +1046,10 @@ PackResult packTurned(const std::vector<ChartOutline>& outlines, const PackOptio
     }
     // The charts at their smallest boxes once more, the largest of them free to take half a
     // quarter turn more each where it packs lower: that choice, made chart by chart, is
-    // tighter on some models and looser on others, so it is one more variant.
+    // tighter on some models and looser on others, so it is one more variant (where the
+    // charts are placed freely: the other packers would repeat the smallest boxes' packing).
     std::vector<PackOptions> options(turns.size(), po);
-    if (po.allowRotation && po.freeAngles == 1) {
+    if (po.allowRotation && po.freeAngles == 1 && placesFreely(po, nc)) {
         turns.push_back(turns[1]);
         options.push_back(po);
         options.back().freeAngles = 2;
