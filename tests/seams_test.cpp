@@ -54,6 +54,46 @@ TEST_CASE("polygon intersection area is exact and ignores touching boundaries", 
     CHECK(detail::intersectionArea(left, right, 1e-3) < 1e-6);
 }
 
+// Two walls of a box corner unfolded beside their floor (trj3's faces 94 and 95): rectangles
+// of 7.5 × 3 and 3 × 18.5 from one corner, overlapping on 3 × 3 with two sides on one line,
+// turned by an angle so that no edge is axis-aligned, their sides sampled with different
+// vertices: an area summed from boundary pieces by their distance to the other outline
+// gave 0 (or 20.7) where the outlines part.
+TEST_CASE("polygon intersection area of outlines sharing two sides from a corner", "[charts][polygon]") {
+    using detail::Loop2;
+    auto rectangle = [](double w, double h, int nw, int nh, double angle) {
+        const Eigen::Rotation2Dd R(angle);
+        const Eigen::Vector2d o(36.27, -111.09);
+        Loop2 l;
+        auto add = [&](double x, double y) { l.push_back(o + R * Eigen::Vector2d(x, y)); };
+        for (int k = 0; k < nw; ++k) add(w * k / nw, 0);
+        for (int k = 0; k < nh; ++k) add(w, h * k / nh);
+        for (int k = 0; k < nw; ++k) add(w * (nw - k) / nw, h);
+        for (int k = 0; k < nh; ++k) add(0, h * (nh - k) / nh);
+        return l;
+    };
+    for (double angle : {0.0, 0.01734, -0.3, 1.1}) {
+        INFO("angle " << angle);
+        const Loop2 floor = rectangle(7.5, 3.0, 8, 8, angle), wall = rectangle(3.0, 18.5, 8, 10, angle);
+        for (double eps : {2e-6, 7.5e-6, 1e-4}) {
+            INFO("eps " << eps);
+            // Each region shrunk by eps/2: the 3 x 3 square less a strip eps/2 along its 12.
+            CHECK(detail::intersectionArea({floor}, {wall}, eps) == Approx(9.0 - 6.0 * eps).epsilon(1e-7));
+            CHECK(detail::intersectionArea({wall}, {floor}, eps) == Approx(9.0 - 6.0 * eps).epsilon(1e-7));
+        }
+        // Touching only: the wall turned half round about the corner (one point in common),
+        // or moved below the floor (the stretch of the floor's side in common, run opposite ways).
+        Loop2 across = wall, below = wall;
+        for (auto& p : across) p = 2.0 * floor[0] - p;
+        for (auto& p : below) p -= Eigen::Rotation2Dd(angle) * Eigen::Vector2d(0.0, 18.5);
+        for (double eps : {2e-6, 1e-4}) {
+            CHECK(detail::intersectionArea({floor}, {across}, eps) == Approx(0.0).margin(1e-9));
+            CHECK(detail::intersectionArea({floor}, {below}, eps) == Approx(0.0).margin(1e-9));
+            CHECK(detail::intersectionArea({below}, {floor}, eps) == Approx(0.0).margin(1e-9));
+        }
+    }
+}
+
 // The edges are found through a grid over each outline: many-sided outlines, holes and
 // wiggly borders give the area clipping does (Sutherland-Hodgman on convex pieces, exact).
 TEST_CASE("polygon intersection area of many-sided outlines equals clipping's", "[charts][polygon]") {

@@ -1,5 +1,5 @@
 #pragma once
-// Internal: exact area computations on closed polygons in the plane (chart
+// Internal: area computations on closed polygons in the plane (chart
 // outlines). A region is a set of loops, outer loops counter-clockwise and holes
 // clockwise, so that the signed areas add up to the region's area.
 #include <vector>
@@ -30,13 +30,11 @@ Box2 regionBox(const Region2& region);
 /// Even-odd point in region.
 bool insideRegion(const Region2& region, const Eigen::Vector2d& p);
 
-/// Area of the intersection of two regions, exactly for polygons: by Green's
-/// theorem, the parts of A's boundary inside B plus the parts of B's boundary
-/// inside A. Boundary pieces closer than `eps` to the other region's boundary
-/// are shared: counted once where both run the same way, not at all where they
-/// run opposite ways (two patches touching along a seam, whose polylines follow
-/// the same curve with different vertices), so regions that only touch give 0.
-/// Either region may be mirrored (all its loops reversed).
+/// Area of the intersection of two regions (even-odd, either may be mirrored), each
+/// shrunk by eps/2: slivers narrower than `eps` between outlines that follow one seam
+/// through different vertices count nothing, so regions that only touch give 0 and a
+/// region with itself gives its area less a strip eps/2 wide along its border. Exact for
+/// polygons to 1e-9 of the regions' box (Clipper's integer grid).
 double intersectionArea(const Region2& a, const Region2& b, double eps);
 
 }  // namespace nurbs_atlas::detail
