@@ -251,6 +251,18 @@ private:
                 if (!inWindow[p]) t.deps.emplace_back(p, patchVersion_[p]);
         std::sort(t.deps.begin(), t.deps.end());
         t.deps.erase(std::unique(t.deps.begin(), t.deps.end()), t.deps.end());
+        // What lies outside the window only moves rigidly with chart Y: where such a patch of
+        // Y overlaps one of X outside the window, nothing the trial does mends it, and it
+        // fails now (the same verdict as after its relaxation, without it).
+        if (X != Y && in_.opt.removeOverlaps) {
+            t.overlaps = overlapsNear(t.grp, inWindow, Y, Pairs::Fixed, failed_[t.k]);
+            if (!t.overlaps.empty()) {
+                t.ok = false;
+                t.least = std::numeric_limits<double>::infinity();
+                for (int p : window) inWindow[p] = 0;
+                return;
+            }
+        }
         relaxChart(g_, S_.rows, terms_, window, springs, energy_, orientation_, bound_, RelaxOptions{}, grown);
         // The tolerance is tested first on the relaxed window: closing its last gaps moves the
         // control points by about those gaps and does not bring back a window that missed it,
@@ -266,7 +278,7 @@ private:
         test(false);
         if (t.ok) adjustTextures(actx_, S_.active, grown, {window}, kTrialTolerance, kTrialRounds, grown);
         if (t.ok && in_.opt.removeOverlaps) {
-            t.overlaps = overlapsNear(t.grp, inWindow, Y, X != Y, failed_[t.k]);
+            t.overlaps = overlapsNear(t.grp, inWindow, Y, Pairs::Window, failed_[t.k]);
             t.ok = t.overlaps.empty();
             if (!t.ok) t.least = std::numeric_limits<double>::infinity();
         }
@@ -357,26 +369,27 @@ private:
     /// of `grp` (the charts X and Y) that the trial may have moved against it, or none (the
     /// control points' box of a texture holds it, so only pairs whose boxes meet are
     /// outlined). The pairs that overlapped in the seam's last failed trial are tested first.
+    /// `which`: the pairs with a window patch (after the relaxation), or those of Y outside the
+    /// window with X outside it, which only Y's rigid move changes (before it: a join, X ≠ Y).
+    enum class Pairs { Window, Fixed };
     std::vector<std::pair<int, int>> overlapsNear(const std::vector<int>& grp, const std::vector<char>& window, int Y,
-                                                  bool yMoved, const Failed& last) const {
+                                                  Pairs which, const Failed& last) const {
         const int m = static_cast<int>(grp.size());
         std::vector<Box2> hull(m);
         for (int i = 0; i < m; ++i) hull[i] = hullOf(grown[grp[i]]);
-        // The pairs the trial may have changed, each once: a window patch's with any other,
-        // and (Y moved rigidly) Y's with X's: O(moved × chart), not O(chart²).
+        // The pairs the trial may have changed, each once: O(moved × chart), not O(chart²).
         std::vector<std::pair<int, int>> pairs;
         auto add = [&](int i, int j) {
             if (hull[i].overlaps(hull[j])) pairs.emplace_back(grp[i], grp[j]);
         };
         for (int i = 0; i < m; ++i) {
             const bool yi = compOf_[grp[i]] == Y;
-            if (!window[grp[i]] && !(yi && yMoved)) continue;
+            if (which == Pairs::Window ? !window[grp[i]] : window[grp[i]] || !yi) continue;
             for (int j = 0; j < m; ++j) {
                 if (j == i) continue;
-                const bool yj = compOf_[grp[j]] == Y;
-                if (window[grp[i]]) {
+                if (which == Pairs::Window) {
                     if (!window[grp[j]] || j > i) add(i, j);
-                } else if (yMoved && yi && !yj && !window[grp[j]]) {
+                } else if (compOf_[grp[j]] != Y && !window[grp[j]]) {
                     add(i, j);
                 }
             }
