@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <clipper.hpp>
 
@@ -82,13 +83,19 @@ double pathsArea(const ClipperLib::Paths& paths) {
 // erosion distributes over intersection (a disc lies in A ∩ B iff it lies in both), so this
 // is the overlap of the two regions each shrunk by eps/2, where every sliver narrower than
 // eps between two outlines that follow one seam through different vertices vanishes, and
-// a real overlap loses only a strip eps/2 wide along its border. Clipping rather than
-// summing boundary pieces by their distance to the other outline: where two outlines that
-// share a stretch part, a piece near both can be put on the wrong side (trj3's walls of a
-// box corner: 0 for an overlap of 9 mm²; the soapbox: 100× a sliver's area).
+// a real overlap loses only a strip eps/2 wide along its border. Clipping, not a sum of
+// boundary pieces judged by their distance to the other outline: where two outlines share a
+// stretch and then part, such a piece lies near both and can fall on the wrong side.
 double intersectionArea(const Region2& a, const Region2& b, double eps) {
     Box2 ba = regionBox(a), bb = regionBox(b);
     if (ba.empty() || bb.empty()) return 0.0;
+    // An outline that is not a number somewhere overlaps for all one can tell.
+    auto finite = [](const Region2& r) {
+        return std::all_of(r.begin(), r.end(), [](const Loop2& l) {
+            return std::all_of(l.begin(), l.end(), [](const Eigen::Vector2d& p) { return p.allFinite(); });
+        });
+    };
+    if (!finite(a) || !finite(b)) return std::numeric_limits<double>::infinity();
     Box2 ga = ba;
     ga.lo.array() -= eps;
     ga.hi.array() += eps;

@@ -34,7 +34,8 @@ bool insideRegion(const Region2& region, const Eigen::Vector2d& p);
 /// shrunk by eps/2: slivers narrower than `eps` between outlines that follow one seam
 /// through different vertices count nothing, so regions that only touch give 0 and a
 /// region with itself gives its area less a strip eps/2 wide along its border. Exact for
-/// polygons to 1e-9 of the regions' box (Clipper's integer grid).
+/// polygons to 1e-9 of the regions' box (Clipper's integer grid); infinite where a
+/// coordinate is not finite.
 double intersectionArea(const Region2& a, const Region2& b, double eps);
 
 }  // namespace nurbs_atlas::detail
