@@ -651,7 +651,7 @@ void checkRefinedMesh(const char* name, int allowed = 5) {
         const double d = fixtures::textureDisagreement(m.mesh, static_cast<int>(k), cad.model.patches[p].surface,
                                                        atlas.patches[p].texture);
         if (std::isinf(d)) ++collapsed;
-        else if (d > 2.0) { ++far; fprintf(stderr, "FAR %s patch %d d %g\n", name, p, d); }
+        else if (d > 2.0) ++far;
     }
     INFO(name << ": " << m.mesh.triangles.size() << " triangles, " << far << " more than 2x from the texture, "
               << collapsed << " collapsed or turned over");

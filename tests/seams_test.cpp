@@ -87,20 +87,20 @@ TEST_CASE("polygon intersection area of outlines sharing two sides from a corner
         Loop2 across = wall, below = wall;
         for (auto& p : across) p = 2.0 * floor[0] - p;
         for (auto& p : below) p -= Eigen::Rotation2Dd(angle) * Eigen::Vector2d(0.0, 18.5);
-        // A vertex that is not a number: overlapping, for all one can tell (no throw).
-        Loop2 broken = wall;
-        broken[3].x() = std::numeric_limits<double>::quiet_NaN();
-        CHECK(std::isinf(detail::intersectionArea({floor}, {broken}, 1e-6)));
         for (double eps : {2e-6, 1e-4}) {
             CHECK(detail::intersectionArea({floor}, {across}, eps) == Approx(0.0).margin(1e-9));
             CHECK(detail::intersectionArea({floor}, {below}, eps) == Approx(0.0).margin(1e-9));
             CHECK(detail::intersectionArea({below}, {floor}, eps) == Approx(0.0).margin(1e-9));
         }
+        // A vertex that is not a number: overlapping, for all one can tell (no throw).
+        Loop2 broken = wall;
+        broken[3].x() = std::numeric_limits<double>::quiet_NaN();
+        CHECK(std::isinf(detail::intersectionArea({floor}, {broken}, 1e-6)));
     }
 }
 
-// The edges are found through a grid over each outline: many-sided outlines, holes and
-// wiggly borders give the area clipping does (Sutherland-Hodgman on convex pieces, exact).
+// Many-sided outlines, holes and wiggly borders give the area that clipping convex pieces
+// by hand does (Sutherland-Hodgman, exact).
 TEST_CASE("polygon intersection area of many-sided outlines equals clipping's", "[charts][polygon]") {
     using detail::Loop2;
     using detail::Region2;
