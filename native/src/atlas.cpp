@@ -122,8 +122,10 @@ AtlasResult buildAtlas(const Model& model, const AtlasOptions& options, RunConte
     parallelFor(n, threads, context, [&](int p) {
         DistortionAccumulator acc;
         const TextureSurface& uv = out.patches[p].texture;
-        accumulateContinuous(model.patches[p], extent == Eigen::Vector2d::Ones() ? uv : atlasUnits({uv}, extent)[0], acc,
-                             4, out.patches[p].orientation);
+        const int orientation = out.patches[p].orientation;
+        // Two calls, not a conditional expression: one mixing `uv` with a new texture copies `uv`.
+        if (extent == Eigen::Vector2d::Ones()) accumulateContinuous(model.patches[p], uv, acc, 4, orientation);
+        else accumulateContinuous(model.patches[p], atlasUnits({uv}, extent)[0], acc, 4, orientation);
         out.patches[p].metrics = acc.finish();
         summary[p] = DistortionSummary(acc);
     });
