@@ -583,7 +583,10 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
             attemptIn(orders[i], side);
             if (best.side < before) bestOrder = i;
         };
-        for (double widthFactor : {0.8, 0.9, 1.0, 1.1, 1.25}) attempt(side0 * widthFactor);
+        // Widest first: a wide width packs near square at about the side a good packing has,
+        // and with that bound the narrower (taller) widths stop at their first chart above it
+        // (the narrowest first would each run to the end with no bound yet).
+        for (double widthFactor : {1.25, 1.1, 1.0, 0.9, 0.8}) attempt(side0 * widthFactor);
         fillRectangle(best, attempt);
     }
     // The margin is whole cells, a cell a res-th of the first guess at the side: rounded up,
