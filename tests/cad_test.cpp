@@ -565,8 +565,8 @@ TEST_CASE("the soapbox's slotted faces are refitted on their own flattening, not
 
 TEST_CASE("regression: faces Open CASCADE's mesher leaves without triangles are meshed on their own grid",
           "[cad][shared]") {
-    // trj3: the closed faces kept whole (39, 48, 108, 117) and three quarter-turn pieces got
-    // no triangulation and were holes in the mesh (the atlas mesh's UV area 0.48 for charts of 0.57).
+    // trj3: some of its faces and quarter-turn pieces got no triangulation and were holes in
+    // the mesh (the atlas mesh's UV area 0.48 for charts of 0.57).
     const CadImport cad = readCad(fixtures::sharedModel("trj3_s1-id-203.stp"));
     const Tessellation t = tessellateCad(cad, 1e-3);
     const int n = static_cast<int>(cad.model.patches.size());
@@ -892,6 +892,30 @@ TEST_CASE("regression: seam pcurves broken by the NURBS conversion are rebuilt, 
     CHECK(c.flipped == 0);
     std::filesystem::remove(good);
     std::filesystem::remove(bad);
+}
+
+TEST_CASE("regression: trj3's closed faces are all cut and its mesh follows their repaired seams", "[cad][shared]") {
+    // Its four faces with a seam on one side were kept whole; repaired on their own, the
+    // cut then left face 6's last piece meshed along its seam's broken pcurve (a line across
+    // the domain on its edge, which the reader took for the untrimmed domain): 47 flipped
+    // triangles. Every closed face is cut, every pcurve lying on its edge.
+    const CadImport cad = readCad(fixtures::sharedModel("trj3_s1-id-203.stp"));
+    INFO((cad.splitNotes.empty() ? "" : cad.splitNotes[0]));
+    CHECK(cad.skipped.empty());
+    CHECK(cad.splitNotes.empty());
+    CHECK(cad.splitFaces == 41);
+    AtlasResult atlas;
+    const UvCheck c = cadAtlasCheck(cad, atlas);
+    CHECK(c.flipped == 0);
+    CHECK(c.overlapsBetweenCharts == 0);
+    // The one pair left: a needle at face 42's cut, two nodes 3.3e-5 mm apart (Open CASCADE
+    // will not merge that edge), overlapping its neighbour by 4e-10 of the atlas.
+    CHECK(c.overlapsWithinCharts <= 1);
+    for (std::size_t p = 0; p < atlas.patches.size(); ++p) {
+        INFO(cad.model.patches[p].name);
+        CHECK(atlas.patches[p].metrics.l2Stretch <= 1.05);
+        CHECK(atlas.patches[p].metrics.foldovers == 0);
+    }
 }
 
 namespace {

@@ -328,6 +328,13 @@ bool liesOnEdge(const Handle(Geom2d_Curve)& pc, double a, double b, const Handle
     return true;
 }
 
+/// Whether a seam's two pcurves (on [a1, b1] and [a2, b2]) lie at one place: their middles
+/// within 1e-9 of `span`, the domain's diagonal.
+bool atOnePlace(const Handle(Geom2d_Curve)& p1, double a1, double b1, const Handle(Geom2d_Curve)& p2, double a2,
+                double b2, double span) {
+    return p1->Value(0.5 * (a1 + b1)).Distance(p2->Value(0.5 * (a2 + b2))) <= 1e-9 * span;
+}
+
 /// Open CASCADE's NURBS conversion (7.6) breaks some pcurves: on faces of periodic
 /// B-spline surfaces the second pcurve of a seam edge comes out as a line across the
 /// domain (trj3's body: (0,0) → (1,0) for (0,1) → (0,0)), and on converted cones, spheres
@@ -393,9 +400,7 @@ int repairPcurves(const TopoDS_Face& orientedFace, const TopoDS_Face& original, 
             bool ok2 = pcurveFits(p2, a2, b2, c3, surf, tol);
             // Both on the same side of the seam (turbine's cone: both at u = 0) fit in 3D
             // but leave the wire open in (u,v): the second is rebuilt.
-            if (ok1 && ok2 && p1->Value(0.5 * (a1 + b1)).Distance(p2->Value(0.5 * (a2 + b2))) <=
-                                  1e-9 * std::hypot(su1 - su0, sv1 - sv0))
-                ok2 = false;
+            if (ok1 && ok2 && atOnePlace(p1, a1, b1, p2, a2, b2, std::hypot(su1 - su0, sv1 - sv0))) ok2 = false;
             if (ok1 && ok2) continue;
             Handle(Geom2d_Curve) good = ok1 ? p1 : ok2 ? p2 : project();
             const double ga = ok1 ? a1 : ok2 ? a2 : f3, gb = ok1 ? b1 : ok2 ? b2 : l3;
@@ -463,6 +468,49 @@ int repairPcurves(const TopoDS_Face& orientedFace, const TopoDS_Face& original, 
         }
     }
     return repaired;
+}
+
+/// Whether a seam edge of the face has both its pcurves at one place (trj3's faces 39, 48,
+/// 108 and 117 after the NURBS conversion: both at u = 0): the face reads, its trims chained
+/// by whole periods, but its wire is open in (u,v), and Open CASCADE's face division then makes
+/// pieces whose wires straddle the seam.
+bool seamOnOneSide(const TopoDS_Face& orientedFace) {
+    const TopoDS_Face face = TopoDS::Face(orientedFace.Oriented(TopAbs_FORWARD));
+    Handle(Geom_Surface) S = BRep_Tool::Surface(face);
+    if (S.IsNull()) return false;
+    double su0, su1, sv0, sv1;
+    S->Bounds(su0, su1, sv0, sv1);
+    for (TopExp_Explorer ex(face, TopAbs_EDGE); ex.More(); ex.Next()) {
+        const TopoDS_Edge edge = TopoDS::Edge(ex.Current());
+        if (BRep_Tool::Degenerated(edge) || !BRep_Tool::IsClosed(edge, face)) continue;
+        double a1, b1, a2, b2;
+        Handle(Geom2d_Curve) p1 = BRep_Tool::CurveOnSurface(TopoDS::Edge(edge.Oriented(TopAbs_FORWARD)), face, a1, b1);
+        Handle(Geom2d_Curve) p2 = BRep_Tool::CurveOnSurface(TopoDS::Edge(edge.Oriented(TopAbs_REVERSED)), face, a2, b2);
+        if (!p1.IsNull() && !p2.IsNull() && atOnePlace(p1, a1, b1, p2, a2, b2, std::hypot(su1 - su0, sv1 - sv0)))
+            return true;
+    }
+    return false;
+}
+
+/// Whether a pcurve of the face lies off its edge in 3D in any parametrisation (not only at
+/// equal parameters, which edges split by the face division need not keep): trj3's face 6,
+/// whose seam's second pcurve is a line across the domain on the domain's edge, reads as
+/// untrimmed while its pieces are meshed along that line.
+bool strayPcurve(const TopoDS_Face& orientedFace, double modelSize) {
+    const TopoDS_Face face = TopoDS::Face(orientedFace.Oriented(TopAbs_FORWARD));
+    BRepAdaptor_Surface surf(face, Standard_False);
+    for (TopExp_Explorer ex(face, TopAbs_EDGE); ex.More(); ex.Next()) {
+        const TopoDS_Edge edge = TopoDS::Edge(ex.Current());
+        if (BRep_Tool::Degenerated(edge)) continue;
+        double f3, l3;
+        Handle(Geom_Curve) C = BRep_Tool::Curve(edge, f3, l3);
+        if (C.IsNull()) continue;
+        const double tol = std::max(10.0 * BRep_Tool::Tolerance(edge), 1e-6 * modelSize);
+        double a, b;
+        Handle(Geom2d_Curve) pc = BRep_Tool::CurveOnSurface(edge, face, a, b);
+        if (!liesOnEdge(pc, a, b, C, f3, l3, surf, tol)) return true;
+    }
+    return false;
 }
 
 /// The face's surface as a non-periodic B-spline, or null with a reason.
@@ -1311,9 +1359,10 @@ public:
           out_(out) {}
 
     /// `entry` is its place in the cut shape's faces (1-based; -1 for a face of the file
-    /// itself, as Patch::shapeFace), `piece` what its name says of the piece. A face that
-    /// does not validate gets its pcurves checked against its edges and, with `repair`,
-    /// rebuilt where the NURBS conversion broke them (repairPcurves), and is read once more.
+    /// itself, as Patch::shapeFace), `piece` what its name says of the piece. With `repair`, a
+    /// face with a pcurve off its edge or a seam open in (u,v) gets its pcurves rebuilt where
+    /// the NURBS conversion broke them (repairPcurves) before it is read, and a face that does
+    /// not validate gets them checked and rebuilt again and is read once more.
     std::optional<Patch> read(const TopoDS_Face& face, int fi, int entry, const std::string& piece, bool repair,
                               std::string& why) const {
         try {
@@ -1321,6 +1370,15 @@ public:
             if (bs.IsNull()) return std::nullopt;
             Patch patch;
             std::vector<Problem> problems;
+            // A face that reads may still carry a pcurve off its edge or a seam open in (u,v)
+            // (tidyTrims is lenient where Open CASCADE is not): its face division and mesher
+            // follow the shape's pcurves, so those are rebuilt before it is read.
+            if (repair) try {
+                    if (seamOnOneSide(face) || strayPcurve(face, modelSize_))
+                        out_.repairedPcurves += repairPcurves(face, TopoDS::Face(faces_(fi)), originalEdge_, modelSize_);
+                } catch (const Standard_Failure&) {
+                    // the checks below decide, as for any face
+                }
             for (int attempt = 0;; ++attempt) {
                 bool failed = false;
                 try {
