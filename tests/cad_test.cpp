@@ -894,7 +894,8 @@ TEST_CASE("regression: seam pcurves broken by the NURBS conversion are rebuilt, 
     std::filesystem::remove(bad);
 }
 
-TEST_CASE("regression: trj3's closed faces are all cut and its mesh follows their repaired seams", "[cad][shared]") {
+TEST_CASE("regression: trj3's closed faces are all cut and its mesh follows their repaired seams, clean in UV",
+          "[cad][shared]") {
     // Its four faces with a seam on one side were kept whole; repaired on their own, the
     // cut then left face 6's last piece meshed along its seam's broken pcurve (a line across
     // the domain on its edge, which the reader took for the untrimmed domain): 47 flipped
@@ -908,9 +909,9 @@ TEST_CASE("regression: trj3's closed faces are all cut and its mesh follows thei
     const UvCheck c = cadAtlasCheck(cad, atlas);
     CHECK(c.flipped == 0);
     CHECK(c.overlapsBetweenCharts == 0);
-    // The one pair left: a needle at face 42's cut, two nodes 3.3e-5 mm apart (Open CASCADE
-    // will not merge that edge), overlapping its neighbour by 4e-10 of the atlas.
-    CHECK(c.overlapsWithinCharts <= 1);
+    // Nor the needle at face 42's cut (two nodes 3.3e-5 mm apart, an edge Open CASCADE will
+    // not merge), which overlapped its neighbour by 4e-10 of the atlas: the mesh collapses it.
+    CHECK(c.overlapsWithinCharts == 0);
     for (std::size_t p = 0; p < atlas.patches.size(); ++p) {
         INFO(cad.model.patches[p].name);
         CHECK(atlas.patches[p].metrics.l2Stretch <= 1.05);

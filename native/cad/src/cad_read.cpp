@@ -2,6 +2,9 @@
 #include "nurbs_atlas/flatten.h"
 #include "nurbs_atlas/tessellate.h"
 
+#include <array>
+#include <map>
+
 #include <BRepAlgoAPI_Cut.hxx>
 #include <BRepBuilderAPI_Copy.hxx>
 #include <BRepBuilderAPI_NurbsConvert.hxx>
@@ -1666,6 +1669,35 @@ namespace {
 
 constexpr int kUnmeshedSamplesPerSpan = 8;
 
+/// Mesh edges shorter than `shortest` collapsed in 3D: the nodes at one end (in every face
+/// that has one there) move onto the other end's point, keeping their (u,v), so that
+/// dropCollapsed removes the needles such an edge makes — a piece of a B-rep edge left between
+/// two cuts that end a hair apart where Open CASCADE's merge of small edges was refused (trj3's
+/// face 42: two nodes 3.3e-5 mm apart, a needle 23 mm long whose UVs lay over its neighbour's,
+/// with no UV area in single precision). UVs do not change but for the needles removed.
+void snapShortEdges(Tessellation& t, double shortest) {
+    // Nodes by their exact point: faces on one edge share its nodes' points (the join above).
+    std::map<std::array<double, 3>, std::vector<int>> at;
+    auto key = [&](int v) {
+        const Eigen::Vector3d& q = t.positions[v];
+        return std::array<double, 3>{q.x(), q.y(), q.z()};
+    };
+    for (int v = 0; v < static_cast<int>(t.positions.size()); ++v) at[key(v)].push_back(v);
+    for (const auto& tri : t.triangles)
+        for (int c = 0; c < 3; ++c) {
+            const int i = std::max(tri[c], tri[(c + 1) % 3]), j = std::min(tri[c], tri[(c + 1) % 3]);
+            const double d = (t.positions[i] - t.positions[j]).norm();
+            if (!(d > 0.0) || !(d < shortest)) continue;
+            const auto from = at.find(key(i));
+            std::vector<int> moved = std::move(from->second);
+            at.erase(from);
+            const Eigen::Vector3d target = t.positions[j];
+            for (int v : moved) t.positions[v] = target;
+            std::vector<int>& into = at[key(j)];
+            into.insert(into.end(), moved.begin(), moved.end());
+        }
+}
+
 Tessellation meshFacesSteps(const CadShape& cs, const Model& model, double relativeDeflection) {
     Tessellation t;
     const TopoDS_Shape& shape = cs.shape;
@@ -1777,6 +1809,7 @@ Tessellation meshFacesSteps(const CadShape& cs, const Model& model, double relat
             }
         }
     }
+    snapShortEdges(t, kSmallCutEdge * (hi - lo).norm());
     dropCollapsed(t);
     return t;
 }
