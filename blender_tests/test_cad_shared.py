@@ -31,11 +31,9 @@ MODELS = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", "..", "s
 
 # Known shortfalls with the add-on's defaults (weak strictness along +Z): overlapping
 # triangle pairs within charts, flipped triangles and faces skipped, per model. These may
-# not get worse; a model not listed must be clean. Every face of every shared model reads.
-# trj3: a few of its triangles overlap others of their chart in UV (the faces Open CASCADE's
-# mesher leaves without triangles are meshed on their own trimmed grid, not conforming to their
-# neighbours; a needle at face 42's cut).
-KNOWN = {"trj3_s1-id-203.stp": {"overlaps": 6, "flipped": 0, "skipped": 0}}
+# not get worse; a model not listed must be clean. Every face of every shared model reads,
+# and every shared model is clean.
+KNOWN = {}
 # Edges of the imported mesh that two triangles run the same way (faces wound against each
 # other) with every face wound by its B-rep orientation: these files keep some, which may not
 # grow; every other model must have none. trj3's are where two bodies touch (foot_front's faces

@@ -1676,7 +1676,8 @@ constexpr int kUnmeshedSamplesPerSpan = 8;
 /// face 42: two nodes 3.3e-5 mm apart, a needle 23 mm long whose UVs lay over its neighbour's,
 /// with no UV area in single precision). UVs do not change but for the needles removed.
 void snapShortEdges(Tessellation& t, double shortest) {
-    // Nodes by their exact point: faces on one edge share its nodes' points (the join above).
+    // Nodes by their exact point: faces on one edge share its nodes' points (meshFacesSteps
+    // joins them before).
     std::map<std::array<double, 3>, std::vector<int>> at;
     auto key = [&](int v) {
         const Eigen::Vector3d& q = t.positions[v];
@@ -1749,8 +1750,8 @@ Tessellation meshFacesSteps(const CadShape& cs, const Model& model, double relat
             t.trianglePatch.push_back(patch);
         }
     }
-    // A face Open CASCADE's mesher gives no triangles (trj3's faces whose closed pieces did
-    // not read, kept whole) would be a hole in the model: its patch is meshed on its own
+    // A face Open CASCADE's mesher gives no triangles (faces and pieces of sloppy files such
+    // as trj3's) would be a hole in the model: its patch is meshed on its own
     // trimmed grid instead (tessellateGrid), not joined to its neighbours' nodes.
     if (!unmeshed.patches.empty()) {
         const Tessellation g = tessellateGrid(unmeshed, kUnmeshedSamplesPerSpan);
