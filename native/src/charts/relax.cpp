@@ -348,6 +348,9 @@ bool relaxChart(const SeamGraph& g, const SpringRows& rows, const SeamTerms& ter
     }
     for (const auto& [i, x] : springRhs) regRhs.row(i) += x.transpose();
     Points P = P0;
+    // The local/global iterations converge linearly (about 0.7 a step): they stop once no
+    // control point moves by more than opt.tolerance of the window's size.
+    const double size = (P0.colwise().maxCoeff() - P0.colwise().minCoeff()).norm();
     for (int it = 0; it < opt.iterations; ++it) {
         Points B = regRhs;
         for (int p : group) {
@@ -372,8 +375,11 @@ bool relaxChart(const SeamGraph& g, const SpringRows& rows, const SeamTerms& ter
                 for (int k = 0; k < smp.count; ++k) B.row(o + index[k]).noalias() += (WQ * c[k]).transpose();
             }
         }
-        P = ldlt.solve(B);
-        if (!P.allFinite()) return false;
+        const Points next = ldlt.solve(B);
+        if (!next.allFinite()) return false;
+        const double moved = (next - P).rowwise().norm().maxCoeff();
+        P = next;
+        if (moved < opt.tolerance * size) break;
     }
     for (int p : group) {
         NurbsSurfaceT<2>& t = textures[p];
