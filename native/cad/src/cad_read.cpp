@@ -511,6 +511,10 @@ bool strayPcurve(const TopoDS_Face& orientedFace, double modelSize) {
         const double tol = std::max(10.0 * BRep_Tool::Tolerance(edge), 1e-6 * modelSize);
         double a, b;
         Handle(Geom2d_Curve) pc = BRep_Tool::CurveOnSurface(edge, face, a, b);
+        // Running with the edge at equal parameters over the edge's own range, it lies on it:
+        // the projections of any parametrisation are needed only where it does not.
+        const bool sameRange = std::abs(a - f3) < 1e-9 * (1.0 + std::abs(f3)) && std::abs(b - l3) < 1e-9 * (1.0 + std::abs(l3));
+        if (sameRange && pcurveFits(pc, a, b, BRepAdaptor_Curve(edge), surf, tol)) continue;
         if (!liesOnEdge(pc, a, b, C, f3, l3, surf, tol)) return true;
     }
     return false;
