@@ -348,8 +348,8 @@ bool relaxChart(const SeamGraph& g, const SpringRows& rows, const SeamTerms& ter
     }
     for (const auto& [i, x] : springRhs) regRhs.row(i) += x.transpose();
     Points P = P0;
-    // The local/global iterations converge linearly (about 0.7 a step): they stop once no
-    // control point moves by more than opt.tolerance of the window's size.
+    // The local/global iterations converge linearly, slowly where the window is far from its
+    // rest: they stop once no control point moves by more than opt.tolerance of its size.
     const double size = (P0.colwise().maxCoeff() - P0.colwise().minCoeff()).norm();
     for (int it = 0; it < opt.iterations; ++it) {
         Points B = regRhs;

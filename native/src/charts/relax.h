@@ -116,9 +116,8 @@ struct RotationBound {
 struct RelaxOptions {
     int iterations = 8;  ///< local/global iterations at most
     /// They stop once an iteration moves no control point by more than this share of the
-    /// window's size (its control points' box diagonal). A trial's verdict moves with how far
-    /// its relaxation gets: at 1e-4 no shared model got more charts than with every iteration
-    /// run, at 3e-4 some did (docs/benchmark.md, Known shortfalls).
+    /// window's size (its control points' box diagonal). Tight, because a trial's verdict
+    /// moves with how far its relaxation gets (docs/benchmark.md, Known shortfalls).
     double tolerance = 1e-4;
     double seamStiffness = 100.0;  ///< κ per spring, against the energy of the surface's area
 };
