@@ -130,16 +130,73 @@ Profile profileOf(const ChartOutline& outline, int q, const Eigen::Vector2d& lo,
     return pr;
 }
 
+/// Rows of raster cells as bits, 64 to a word, column c at bit c % 64 of word c / 64.
+namespace bits {
+
+void set(std::uint64_t* row, int a, int b) {
+    for (int c = a; c < b;) {
+        const int w = c >> 6, s = c & 63, n = std::min(64 - s, b - c);
+        row[w] |= (n == 64 ? ~0ull : ((1ull << n) - 1)) << s;
+        c += n;
+    }
+}
+
+/// The first column at or after c whose bit is `value`, or `count` × 64.
+int next(const std::uint64_t* row, int count, int c, bool value) {
+    for (int w = c >> 6; w < count; ++w) {
+        std::uint64_t x = value ? row[w] : ~row[w];
+        if (w == c >> 6) x &= ~0ull << (c & 63);
+        if (x) return 64 * w + __builtin_ctzll(x);
+    }
+    return 64 * count;
+}
+
+/// row |= row shifted by `s` columns towards higher ones.
+void spreadRight(std::uint64_t* row, int count, int s) {
+    const int ws = s >> 6, bs = s & 63;
+    for (int w = count - 1; w >= ws; --w) {
+        std::uint64_t v = row[w - ws] << bs;
+        if (bs && w - ws > 0) v |= row[w - ws - 1] >> (64 - bs);
+        row[w] |= v;
+    }
+}
+
+}  // namespace bits
+
 /// A chart rasterised: per row (from the bottom of its turned box, dilated by the
-/// margin) the occupied cell spans [a, b).
+/// margin) the occupied cell spans [a, b), sorted and apart.
 struct Mask {
     int width = 0, height = 0;
-    std::vector<std::vector<std::pair<int, int>>> rows;
+    std::vector<std::pair<int, int>> spans;  ///< row r's: from start[r] to start[r + 1]
+    std::vector<int> start = {0};
     std::vector<int> widest;  ///< per row, the longest span
-    std::vector<int> widestFirst;  ///< the rows, longest span first (a misfit shows soonest)
+    std::vector<int> widestFirst;  ///< the rows, longest span first
+    /// The rows in the order that halves the gaps between those before (0, h/2, h/4, 3h/4, …):
+    /// rows far apart meet different parts of the canvas, so a misfit shows soonest.
+    std::vector<int> spread;
+
+    struct Row {
+        const std::pair<int, int>*first, *last;
+        const std::pair<int, int>* begin() const { return first; }
+        const std::pair<int, int>* end() const { return last; }
+    };
+    Row row(int r) const { return {spans.data() + start[r], spans.data() + start[r + 1]}; }
+    void endRow() {
+        int most = 0;
+        for (std::size_t k = start.back(); k < spans.size(); ++k) most = std::max(most, spans[k].second - spans[k].first);
+        widest.push_back(most);
+        start.push_back(static_cast<int>(spans.size()));
+    }
 };
 
-Mask maskOf(const ChartOutline& outline, int q, const Eigen::Vector2d& lo, double cell, int margin) {
+/// A chart's cells on a raster of `cell` from the corner of its turned box, before any
+/// margin: `words` per row, h rows of w cells (and one more, where an edge's span ends).
+struct Raster {
+    int w = 0, h = 0, words = 0;
+    std::vector<std::uint64_t> bits;
+};
+
+Raster rasterOf(const ChartOutline& outline, int q, const Eigen::Vector2d& lo, double cell) {
     double maxX = 0.0, maxY = 0.0;
     for (const auto& loop : outline.loops)
         for (const auto& p : loop) {
@@ -147,16 +204,22 @@ Mask maskOf(const ChartOutline& outline, int q, const Eigen::Vector2d& lo, doubl
             maxX = std::max(maxX, t.x());
             maxY = std::max(maxY, t.y());
         }
-    const int w = std::max(1, static_cast<int>(std::ceil(maxX / cell))), h = std::max(1, static_cast<int>(std::ceil(maxY / cell)));
-    std::vector<std::vector<std::pair<int, int>>> raw(h);
+    Raster out;
+    const int w = out.w = std::max(1, static_cast<int>(std::ceil(maxX / cell)));
+    const int h = out.h = std::max(1, static_cast<int>(std::ceil(maxY / cell)));
+    const int cols = w + 2, words = out.words = (cols + 63) / 64;
+    out.bits.assign(static_cast<std::size_t>(h) * words, 0);
+    auto cover = [&](int r, int a, int b) {
+        bits::set(out.bits.data() + static_cast<std::size_t>(r) * words, std::max(a, 0), std::min(b, cols));
+    };
     // Every edge covers the cells of its pieces in each row band it crosses: with the
     // scanlines below this is conservative — a part of the chart that no scanline
-    // crosses lies between two of them, and its own edges then cover it.
-    std::vector<std::vector<std::pair<int, int>>> edgeSpans(h);
-    // Crossings of the scanlines at three heights in each cell row (so thin parts are
-    // kept), gathered per edge over the rows it spans: linear in edges plus crossings.
+    // crosses lies between two of them, and its own edges then cover it. The scanlines
+    // cross each cell row at three heights (so thin parts are kept); their crossings are
+    // gathered per edge over the rows it spans, keyed by row and height: linear in edges
+    // plus crossings.
     const double heights[3] = {0.05, 0.5, 0.95};
-    std::vector<std::array<std::vector<double>, 3>> crossings(h);
+    std::vector<std::pair<int, double>> crossings;
     for (const auto& loop : outline.loops)
         for (std::size_t i = 0, j = loop.size() - 1; i < loop.size(); j = i++) {
             const Eigen::Vector2d a = turn(loop[j], q) - lo, b = turn(loop[i], q) - lo;
@@ -166,7 +229,7 @@ Mask maskOf(const ChartOutline& outline, int q, const Eigen::Vector2d& lo, doubl
                 for (int f = 0; f < 3; ++f) {
                     const double y = (r + heights[f]) * cell;
                     if ((b.y() > y) != (a.y() > y))
-                        crossings[r][f].push_back(b.x() + (y - b.y()) / (a.y() - b.y()) * (a.x() - b.x()));
+                        crossings.emplace_back(3 * r + f, b.x() + (y - b.y()) / (a.y() - b.y()) * (a.x() - b.x()));
                 }
             for (int r = r0; r <= r1; ++r) {
                 const double y0 = r * cell, y1 = (r + 1) * cell;
@@ -177,118 +240,104 @@ Mask maskOf(const ChartOutline& outline, int q, const Eigen::Vector2d& lo, doubl
                     xa = a.x() + (b.x() - a.x()) * ta;
                     xb = a.x() + (b.x() - a.x()) * tb;
                 }
-                edgeSpans[r].emplace_back(static_cast<int>(std::floor(std::min(xa, xb) / cell)),
-                                          static_cast<int>(std::ceil(std::max(xa, xb) / cell)) + 1);
+                cover(r, static_cast<int>(std::floor(std::min(xa, xb) / cell)),
+                      static_cast<int>(std::ceil(std::max(xa, xb) / cell)) + 1);
             }
         }
-    for (int r = 0; r < h; ++r) {
-        // Crossings of the cell row's band at three heights, so thin parts are kept.
-        std::vector<std::pair<int, int>> spans;
-        for (auto& xs : crossings[r]) {
-            std::sort(xs.begin(), xs.end());
-            for (std::size_t k = 0; k + 1 < xs.size(); k += 2)
-                spans.emplace_back(static_cast<int>(std::floor(xs[k] / cell)), static_cast<int>(std::ceil(xs[k + 1] / cell)));
-        }
-        spans.insert(spans.end(), edgeSpans[r].begin(), edgeSpans[r].end());
-        std::sort(spans.begin(), spans.end());
-        for (const auto& sp : spans) {
-            if (!raw[r].empty() && sp.first <= raw[r].back().second) raw[r].back().second = std::max(raw[r].back().second, sp.second);
-            else raw[r].push_back(sp);
-        }
+    // Each scanline's crossings in order (bucketed by scanline, each bucket sorted), inside
+    // between pairs.
+    std::vector<int> first(3 * h + 1, 0);
+    for (const auto& c : crossings) ++first[c.first + 1];
+    for (int k = 0; k < 3 * h; ++k) first[k + 1] += first[k];
+    std::vector<double> xs(crossings.size());
+    std::vector<int> fill(first.begin(), first.end() - 1);
+    for (const auto& c : crossings) xs[fill[c.first]++] = c.second;
+    for (int k = 0; k < 3 * h; ++k) {
+        std::sort(xs.begin() + first[k], xs.begin() + first[k + 1]);
+        for (int i = first[k]; i + 1 < first[k + 1]; i += 2)
+            cover(k / 3, static_cast<int>(std::floor(xs[i] / cell)), static_cast<int>(std::ceil(xs[i + 1] / cell)));
     }
-    // Dilate by the margin: spans widen, and each row takes its neighbours' spans.
+    return out;
+}
+
+/// The raster dilated by `margin` cells: each row takes its 2·margin neighbours below (the
+/// mask's rows start `margin` below the box), and each span reaches 2·margin cells further
+/// right.
+Mask maskOf(const Raster& raw, int margin) {
     Mask m;
-    m.width = w + 2 * margin;
-    m.height = h + 2 * margin;
-    m.rows.resize(m.height);
+    m.width = raw.w + 2 * margin;
+    m.height = raw.h + 2 * margin;
+    const int cols = raw.w + 2 + 2 * margin, words = (cols + 63) / 64;
+    std::vector<std::uint64_t> row(words);
+    m.spans.reserve(2 * static_cast<std::size_t>(m.height));
+    m.start.reserve(m.height + 1);
+    m.widest.reserve(m.height);
     for (int r = 0; r < m.height; ++r) {
-        std::vector<std::pair<int, int>> spans;
-        for (int d = -margin; d <= margin; ++d) {
-            const int src = r - margin + d;
-            if (src < 0 || src >= h) continue;
-            for (const auto& sp : raw[src]) spans.emplace_back(sp.first, sp.second + 2 * margin);
+        std::fill(row.begin(), row.end(), 0);
+        for (int src = std::max(0, r - 2 * margin); src <= std::min(r, raw.h - 1); ++src)
+            for (int k = 0; k < raw.words; ++k) row[k] |= raw.bits[static_cast<std::size_t>(src) * raw.words + k];
+        for (int covered = 1; covered < 2 * margin + 1;) {
+            const int s = std::min(covered, 2 * margin + 1 - covered);
+            bits::spreadRight(row.data(), words, s);
+            covered += s;
         }
-        std::sort(spans.begin(), spans.end());
-        for (const auto& sp : spans) {
-            if (!m.rows[r].empty() && sp.first <= m.rows[r].back().second)
-                m.rows[r].back().second = std::max(m.rows[r].back().second, sp.second);
-            else m.rows[r].push_back(sp);
+        for (int c = bits::next(row.data(), words, 0, true); c < cols; c = bits::next(row.data(), words, c, true)) {
+            const int end = std::min(cols, bits::next(row.data(), words, c, false));
+            m.spans.emplace_back(c, end);
+            c = end;
         }
+        m.endRow();
     }
-    m.widest.assign(m.height, 0);
-    for (int r = 0; r < m.height; ++r)
-        for (const auto& sp : m.rows[r]) m.widest[r] = std::max(m.widest[r], sp.second - sp.first);
     m.widestFirst = largestFirst(m.height, [&](int r) { return m.widest[r]; });
+    int levels = 0;
+    while ((1 << levels) < m.height) ++levels;
+    m.spread.reserve(m.height);
+    for (int i = 0; i < (1 << levels); ++i) {
+        int r = 0;  // i with its `levels` bits reversed
+        for (int b = 0; b < levels; ++b)
+            if (i >> b & 1) r |= 1 << (levels - 1 - b);
+        if (r < m.height) m.spread.push_back(r);
+    }
     return m;
 }
 
-/// Occupied cells per canvas row, as sorted disjoint spans.
+/// Occupied cells of a raster, a bit per cell. Each row keeps a sparse table: at level k the
+/// bit of column c is set where any of the 2^k cells from c on is occupied. A span [a, b)
+/// of a mask at column x then meets an occupied cell exactly where level ⌊log2(b − a)⌋ has
+/// a bit at x + a or at x + b − 2^k (the two runs of 2^k cover the span), so whether a mask
+/// fits is tested for 64 columns at once with two word reads per span and row. Written
+/// here rather than taken from a library: the test is the packer's inner loop and needs this
+/// one layout.
 struct Canvas {
-    explicit Canvas(int w, int h = std::numeric_limits<int>::max()) : width(w), height(h) {}
+    explicit Canvas(int w, int h = std::numeric_limits<int>::max())
+        : width(w), height(h), words((w + 127) / 64 + 1), levels(floorLog2(std::max(1, w)) + 1) {}
     int width;
     int height;  ///< rows a mask may reach (the top of the atlas where it is fixed)
-    std::vector<std::vector<std::pair<int, int>>> rows;
-    std::vector<int> freeRun;  ///< per row, the longest free run of cells (rows past the end: all free)
-    /// Per row (width + 1 entries each) and column, the first occupied column at or after it
-    /// (width: none): whether a span fits is one look-up; the row's spans are searched only
-    /// where it does not.
-    std::vector<int> nextTaken;
-    int* taken(int y) { return nextTaken.data() + static_cast<std::size_t>(y) * (width + 1); }
-    const std::vector<std::pair<int, int>>& row(int y) {
-        if (y >= static_cast<int>(rows.size())) {
-            rows.resize(y + 1);
-            freeRun.resize(y + 1, width);
-            nextTaken.resize(static_cast<std::size_t>(y + 1) * (width + 1), width);
-        }
-        return rows[y];
-    }
-    /// A necessary condition for the mask at row y, cheap to test: every row of it has a
-    /// free run as long as its longest span. Skips the rows a filling canvas has closed.
+
+    /// A necessary condition for the mask at row y, cheap to test: its rows with the longest
+    /// spans (kWideRows of them) have free runs as long. Skips the rows a filling canvas has
+    /// closed; testing every row would cost the mask's height where the answer is yes.
     bool mayFit(const Mask& m, int y) const {
-        for (int r : m.widestFirst) {
+        constexpr int kWideRows = 4;
+        const int n = std::min(m.height, kWideRows);
+        for (int i = 0; i < n; ++i) {
+            const int r = m.widestFirst[i];
             const int yr = y + r;
-            if (yr < static_cast<int>(freeRun.size()) && freeRun[yr] < m.widest[r]) return false;
+            if (yr < rowCount() && freeRun_[yr] < m.widest[r]) return false;
         }
         return true;
-    }
-    /// The smallest x' >= x where the mask fits at row y, or -1 if none below `width`. Each
-    /// step moves x just past one occupied span that blocks it (no x in between can fit),
-    /// so which blocking row is found first does not change the answer: the row that
-    /// blocked last is tested first, as it most often blocks again, then the rows with the
-    /// longest spans.
-    int fitFrom(const Mask& m, int x, int y, int width) {
-        int hot = 0;
-        auto blocked = [&](int r, int x0) {
-            if (y + r >= static_cast<int>(rows.size())) return x0;  // an empty row
-            const auto& occ = rows[y + r];
-            const int* next = taken(y + r);
-            for (const auto& sp : m.rows[r]) {
-                const int a = x0 + sp.first, b = x0 + sp.second;
-                if (next[a] >= b) continue;
-                auto it = std::lower_bound(occ.begin(), occ.end(), std::make_pair(b, 0));
-                if (it != occ.begin() && (it - 1)->second > a) return x0 + ((it - 1)->second - a);
-            }
-            return x0;
-        };
-        while (x + m.width <= width) {
-            int next = blocked(hot, x);
-            for (int i = 0; i < m.height && next == x; ++i)
-                if (const int r = m.widestFirst[i]; r != hot && (next = blocked(r, x)) != x) hot = r;
-            if (next == x) return x;
-            x = next;
-        }
-        return -1;
     }
     /// Bottom-left: the lowest top (then the leftmost column) at which `m` fits. When it beats
     /// `key` (top row × (width + 1) + column of the best so far; -1 for none), updates key,
     /// x and y and returns true. Rows that cannot beat `key` are not searched.
     bool improve(const Mask& m, long& key, int& x, int& y) {
         if (m.width > width) return false;
+        int hot = 0;
         for (int row = 0;; ++row) {
             if (row + m.height > height) return false;
             if (key >= 0 && static_cast<long>(row + m.height) * (width + 1) > key) return false;
             if (!mayFit(m, row)) continue;
-            const int column = fitFrom(m, 0, row, width);
+            const int column = leftmostFit(m, row, hot);
             if (column < 0) continue;
             const long k = static_cast<long>(row + m.height) * (width + 1) + column;
             if (key >= 0 && k >= key) return false;
@@ -303,35 +352,109 @@ struct Canvas {
         Mask m;
         m.width = x1 - x0;
         m.height = y1 - y0;
-        m.rows.assign(m.height, {{0, m.width}});
+        for (int r = 0; r < m.height; ++r) {
+            m.spans.emplace_back(0, m.width);
+            m.endRow();
+        }
         place(m, x0, y0);
     }
     void place(const Mask& m, int x, int y) {
         for (int r = 0; r < m.height; ++r) {
-            row(y + r);
-            auto& occ = rows[y + r];
-            int* next = taken(y + r);
-            for (const auto& sp : m.rows[r]) {
-                const int a = x + sp.first, b = x + sp.second;
-                occ.emplace_back(a, b);
-                for (int c = a; c < std::min(b, width); ++c) next[c] = c;
-                for (int c = a - 1; c >= 0 && next[c] > c; --c) next[c] = a;
+            const int yr = y + r;
+            grow(yr);
+            std::uint64_t* occ = level(yr, 0);
+            int lo = width, hi = 0;  // the columns changed
+            for (const auto& sp : m.row(r)) {
+                const int a = std::max(0, x + sp.first), b = std::min(width, x + sp.second);
+                if (a >= b) continue;
+                bits::set(occ, a, b);
+                lo = std::min(lo, a);
+                hi = std::max(hi, b);
             }
-            std::sort(occ.begin(), occ.end());
-            std::vector<std::pair<int, int>> merged;
-            for (const auto& o : occ) {
-                if (!merged.empty() && o.first <= merged.back().second) merged.back().second = std::max(merged.back().second, o.second);
-                else merged.push_back(o);
+            if (lo >= hi) continue;
+            // Level k at column c covers c … c + 2^k − 1: only the columns from lo − 2^k + 1
+            // to hi change.
+            for (int k = 1; k < levels; ++k) {
+                const std::uint64_t* below = level(yr, k - 1);
+                std::uint64_t* to = level(yr, k);
+                const int shift = 1 << (k - 1);
+                const int w0 = std::max(0, lo - 2 * shift + 1) >> 6, w1 = std::min(words - 1, (hi - 1) >> 6);
+                for (int w = w0; w <= w1; ++w) to[w] = below[w] | bitsAt(below, 64 * w + shift, words);
             }
-            occ = std::move(merged);
-            int run = 0, x0 = 0;
-            for (const auto& o : occ) {
-                run = std::max(run, o.first - x0);
-                x0 = std::max(x0, o.second);
-            }
-            freeRun[y + r] = std::max(run, width - x0);
+            freeRun_[yr] = longestFreeRun(occ);
         }
     }
+
+private:
+    static int floorLog2(int v) { return 31 - __builtin_clz(static_cast<unsigned>(v)); }
+    /// The 64 bits of a row from column `at` on (reads past `count` words are zero).
+    static std::uint64_t bitsAt(const std::uint64_t* row, int at, int count) {
+        const int w = at >> 6, s = at & 63;
+        if (w >= count) return 0;
+        const std::uint64_t lo = row[w] >> s;
+        return s == 0 || w + 1 >= count ? lo : lo | (row[w + 1] << (64 - s));
+    }
+    int rowCount() const { return static_cast<int>(freeRun_.size()); }
+    std::uint64_t* level(int y, int k) { return bits_.data() + (static_cast<std::size_t>(y) * levels + k) * words; }
+    const std::uint64_t* level(int y, int k) const {
+        return bits_.data() + (static_cast<std::size_t>(y) * levels + k) * words;
+    }
+    void grow(int y) {
+        if (y < rowCount()) return;
+        freeRun_.resize(y + 1, width);
+        bits_.resize(static_cast<std::size_t>(y + 1) * levels * words, 0);
+    }
+    int longestFreeRun(const std::uint64_t* occ) const {
+        int best = 0;
+        for (int c = 0; c < width;) {
+            const int taken = std::min(width, bits::next(occ, words, c, true));
+            best = std::max(best, taken - c);
+            if (taken >= width) break;
+            c = bits::next(occ, words, taken, false);
+        }
+        return best;
+    }
+    /// The leftmost column at which `m` fits at row y, or -1. The mask's rows are tested in
+    /// turn on the set of columns still open, each removing those where one of its spans
+    /// meets an occupied cell; it stops when none is left. `hot`: the row that closed the last
+    /// set (tested first, it most often closes the next), then the rows with the longest spans.
+    int leftmostFit(const Mask& m, int y, int& hot) {
+        const int positions = width - m.width + 1, fw = (positions + 63) / 64;
+        open_.assign(fw, ~0ull);
+        if (positions % 64) open_[fw - 1] = (1ull << (positions % 64)) - 1;
+        auto closes = [&](int r) {
+            const int yr = y + r;
+            if (yr >= rowCount()) return false;  // an empty row
+            for (const auto& [a, b] : m.row(r)) {
+                if (b <= a) continue;
+                const int k = floorLog2(b - a), tail = b - (1 << k);
+                const std::uint64_t* runs = level(yr, k);
+                std::uint64_t left = 0;
+                for (int w = 0; w < fw; ++w)
+                    if (open_[w]) {
+                        open_[w] &= ~(bitsAt(runs, 64 * w + a, words) | bitsAt(runs, 64 * w + tail, words));
+                        left |= open_[w];
+                    }
+                if (!left) return true;
+            }
+            return false;
+        };
+        if (hot < m.height && closes(hot)) return -1;
+        for (int r : m.spread)
+            if (r != hot && closes(r)) {
+                hot = r;
+                return -1;
+            }
+        for (int w = 0; w < fw; ++w)
+            if (open_[w]) return 64 * w + __builtin_ctzll(open_[w]);
+        return -1;
+    }
+
+    int words;   ///< per row and level: the width and room for the reads past it
+    int levels;  ///< of the sparse table: 1 + ⌊log2 width⌋
+    std::vector<std::uint64_t> bits_;  ///< by row, level, word
+    std::vector<int> freeRun_;  ///< per row, the longest free run of cells (rows past the end: all free)
+    std::vector<std::uint64_t> open_;  ///< leftmostFit's columns still open
 };
 
 }  // namespace
@@ -364,6 +487,19 @@ detail::Box2 turnedBox(const ChartOutline& chart, int q) {
     return b;
 }
 
+/// The box of a chart whose box is `b`, turned by q quarter turns (the same as turnedBox of
+/// the turned chart: negation is exact).
+detail::Box2 quarterBox(const detail::Box2& b, int q) {
+    detail::Box2 out;
+    switch (q & 3) {
+        case 1: out.lo = {-b.hi.y(), b.lo.x()}, out.hi = {-b.lo.y(), b.hi.x()}; break;
+        case 2: out.lo = -b.hi, out.hi = -b.lo; break;
+        case 3: out.lo = {b.lo.y(), -b.hi.x()}, out.hi = {b.hi.y(), -b.lo.x()}; break;
+        default: out = b;
+    }
+    return out;
+}
+
 /// The box of a chart as placed, before its offset: turned by its angle, then its quarter turns.
 detail::Box2 placedBox(const ChartOutline& chart, const PackedChart& c) {
     if (c.angle == 0.0) return turnedBox(chart, c.quarterTurns);
@@ -385,13 +521,13 @@ struct RasterBest {
     bool tall = false;  ///< its charts span less across than up (the rectangle's height sets its side)
     std::vector<PackedChart> charts;
 
-    void offer(const std::vector<ChartOutline>& outlines, const std::vector<PackedChart>& placed, int margin,
+    /// `boxes`: the charts' placedBox.
+    void offer(const std::vector<detail::Box2>& boxes, const std::vector<PackedChart>& placed, int margin,
                double cell, double marginFraction, bool wantMargin) {
         detail::Box2 used;
-        for (std::size_t k = 0; k < outlines.size(); ++k) {
-            const detail::Box2 b = placedBox(outlines[k], placed[k]);
-            used.add(b.lo + placed[k].offset);
-            used.add(b.hi + placed[k].offset);
+        for (std::size_t k = 0; k < boxes.size(); ++k) {
+            used.add(boxes[k].lo + placed[k].offset);
+            used.add(boxes[k].hi + placed[k].offset);
         }
         const double pad = 0.5 * margin * cell;
         const Eigen::Vector2d size = used.hi - used.lo;
@@ -448,25 +584,42 @@ int marginCells(const PackOptions& o, int res) {
     return o.marginPixels > 0 ? std::max(1, static_cast<int>(std::ceil(marginFractionOf(o) * res * 1.2))) : 0;
 }
 
-/// A chart's masks at one cell size, made when first asked for: per view (its outline turned
-/// by a free angle, ChartViews) and quarter turn, with the margin (to test) and without (to
-/// place).
-struct ChartMasks {
-    std::vector<std::unique_ptr<Mask>> tested, placed;
-    const Mask& get(std::vector<std::unique_ptr<Mask>>& slots, const ChartOutline& view, int v, int q, double cell,
-                    int margin) {
-        if (slots.size() <= static_cast<std::size_t>(4 * v + q)) slots.resize(4 * v + 4);
-        std::unique_ptr<Mask>& slot = slots[4 * v + q];
-        if (!slot) slot = std::make_unique<Mask>(maskOf(view, q, turnedBox(view, q).lo, cell, margin));
-        return *slot;
-    }
-};
-
 /// A chart's outline at each free angle the packer may give it (view v turned by
 /// v · step; view 0 is the chart as it is).
 struct ChartViews {
     std::vector<ChartOutline> outlines;
+    std::vector<detail::Box2> box;  ///< per view, its box
     double step = 0.0;
+    void add(ChartOutline o) {
+        box.push_back(turnedBox(o, 0));
+        outlines.push_back(std::move(o));
+    }
+    detail::Box2 boxOf(int v, int q) const { return quarterBox(box[v], q); }
+};
+
+/// A chart's masks at one cell size, made when first asked for: per view (its outline turned
+/// by a free angle, ChartViews) and quarter turn, with a margin (to test) or without (to
+/// place), all of a view and turn from one raster.
+struct ChartMasks {
+    std::vector<std::unique_ptr<Raster>> raw;
+    std::vector<std::pair<int, std::vector<std::unique_ptr<Mask>>>> byMargin;
+    const Mask& get(const ChartViews& views, int v, int q, double cell, int margin) {
+        const std::size_t at = 4 * static_cast<std::size_t>(v) + q;
+        auto it = std::find_if(byMargin.begin(), byMargin.end(), [&](const auto& e) { return e.first == margin; });
+        if (it == byMargin.end()) {
+            byMargin.emplace_back();
+            byMargin.back().first = margin;
+            it = byMargin.end() - 1;
+        }
+        std::vector<std::unique_ptr<Mask>>& slots = it->second;
+        if (slots.size() <= at) slots.resize(at + 1);
+        if (!slots[at]) {
+            if (raw.size() <= at) raw.resize(at + 1);
+            if (!raw[at]) raw[at] = std::make_unique<Raster>(rasterOf(views.outlines[v], q, views.boxOf(v, q).lo, cell));
+            slots[at] = std::make_unique<Mask>(maskOf(*raw[at], margin));
+        }
+        return *slots[at];
+    }
 };
 
 /// Places a chart where it ends lowest (then leftmost) in the free cells of `canvas`, at the
@@ -476,24 +629,23 @@ struct ChartViews {
 /// false where it fits nowhere. `masks`: the chart's at this cell size, made here where
 /// missing.
 bool placeLowest(Canvas& canvas, const ChartViews& views, int turns, double cell, int margin, ChartMasks& masks,
-                 PackedChart& out, int& cellX, int& cellY) {
+                 PackedChart& out, detail::Box2& box, int& cellX, int& cellY) {
     long bestKey = -1;
     int bx = 0, by = 0, bq = 0, bv = 0;
     for (int v = 0; v < static_cast<int>(views.outlines.size()); ++v)
         for (int q = 0; q < turns; ++q)
-            if (canvas.improve(masks.get(masks.tested, views.outlines[v], v, q, cell, margin), bestKey, bx, by)) {
+            if (canvas.improve(masks.get(views, v, q, cell, margin), bestKey, bx, by)) {
                 bq = q;
                 bv = v;
             }
     if (bestKey < 0) return false;
-    const ChartOutline& view = views.outlines[bv];
-    const detail::Box2 b = turnedBox(view, bq);
+    box = views.boxOf(bv, bq);
     cellX = bx + margin;
     cellY = by + margin;
-    canvas.place(masks.get(masks.placed, view, bv, bq, cell, 0), cellX, cellY);
+    canvas.place(masks.get(views, bv, bq, cell, 0), cellX, cellY);
     out.quarterTurns = bq;
     out.angle = bv * views.step;
-    out.offset = Eigen::Vector2d(cellX * cell, cellY * cell) - b.lo;
+    out.offset = Eigen::Vector2d(cellX * cell, cellY * cell) - box.lo;
     return true;
 }
 
@@ -526,20 +678,20 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
     for (int i = 0; i < n; ++i) rank[orders[0][i]] = i;
     for (int k = 0; k < n; ++k) {
         views[k].step = (M_PI / 2) / angles;
-        views[k].outlines.push_back(charts[k]);
+        views[k].add(charts[k]);
         for (int v = 1; v < angles && rank[k] < kAngledCharts; ++v) {
             ChartOutline o = charts[k];
             const double co = std::cos(v * views[k].step), si = std::sin(v * views[k].step);
             for (auto& l : o.loops)
                 for (auto& x : l) x = turned(x, co, si);
-            views[k].outlines.push_back(std::move(o));
+            views[k].add(std::move(o));
         }
     }
     // Every width is tried on one raster cell (a res-th of the first guess at the side), so
-    // each chart is rasterised once per margin and quarter turn for all widths and both
+    // each chart is rasterised once per quarter turn for all widths, margins and both
     // orders; the canvas is as many cells across as the width (the side's share) takes.
     const double cell0 = side0 / res;
-    std::map<int, std::vector<ChartMasks>> cached;  // by margin in cells
+    std::vector<ChartMasks> masks0(n);
     auto attemptOn = [&](const std::vector<int>& order, double side, double cell, int margin,
                          std::vector<ChartMasks>& masks) {
         const int cols = std::max(8, static_cast<int>(std::lround(side * extent.x() / cell)));
@@ -553,28 +705,26 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
         const double rows = std::ceil(bound * extent.y() / cell) + margin + 2;
         Canvas canvas(cols, rows < 1e9 ? static_cast<int>(rows) : std::numeric_limits<int>::max());
         std::vector<PackedChart> placed(n);
+        std::vector<detail::Box2> boxes(n);
         bool failed = false;
         for (int k : order) {
             if (context) context->throwIfCancelled();
             int x = 0, y = 0;
-            if (!placeLowest(canvas, views[k], turns, cell, margin, masks[k], placed[k], x, y)) {
+            if (!placeLowest(canvas, views[k], turns, cell, margin, masks[k], placed[k], boxes[k], x, y)) {
                 failed = true;
                 break;
             }
-            const detail::Box2 b = placedBox(charts[k], placed[k]);
-            if (sideFor(b.hi + placed[k].offset, extent) > bound) {
+            if (sideFor(boxes[k].hi + placed[k].offset, extent) > bound) {
                 failed = true;
                 break;
             }
         }
-        if (!failed) best.offer(charts, placed, margin, cell, marginFraction, options.marginPixels > 0);
+        if (!failed) best.offer(boxes, placed, margin, cell, marginFraction, options.marginPixels > 0);
     };
     auto attemptIn = [&](const std::vector<int>& order, double side) {
         const int cols = std::max(8, static_cast<int>(std::lround(side * extent.x() / cell0)));
         const int margin = marginCells(options, static_cast<int>(std::lround(cols / extent.x())));
-        std::vector<ChartMasks>& masks = cached[margin];
-        if (masks.empty()) masks.resize(n);
-        attemptOn(order, side, cell0, margin, masks);
+        attemptOn(order, side, cell0, margin, masks0);
     };
     std::size_t bestOrder = 0;
     for (std::size_t i = 0; i < orders.size(); ++i) {
@@ -643,7 +793,7 @@ PackResult packTiles(const std::vector<ChartOutline>& charts, const PackOptions&
                                                   largestFirst(n, [&](int k) { return extent[k]; })};
     std::vector<PackedChart> placed(n);
     std::vector<ChartViews> views(n);
-    for (int k = 0; k < n; ++k) views[k].outlines = {charts[k]};
+    for (int k = 0; k < n; ++k) views[k].add(charts[k]);
     // The two orders of one side share the charts' masks at its cell size.
     double maskSide = -1.0;
     std::vector<ChartMasks> masks;
@@ -662,7 +812,8 @@ PackResult packTiles(const std::vector<ChartOutline>& charts, const PackOptions&
         for (int k : order) {
             if (context) context->throwIfCancelled();
             int x = 0, y = 0;
-            if (!placeLowest(canvas, views[k], turns, cell, margin, masks[k], placed[k], x, y)) return false;
+            detail::Box2 box;
+            if (!placeLowest(canvas, views[k], turns, cell, margin, masks[k], placed[k], box, x, y)) return false;
             placed[k].tile = static_cast<int>(x / tileCells.x()) + kTilesPerRow * static_cast<int>(y / tileCells.y());
         }
         return true;
@@ -843,7 +994,9 @@ PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions
                 height = std::max(height, bestY);
             }
             if (failed) continue;
-            best.offer(charts, placed, margin, cell, marginFraction, options.marginPixels > 0);
+            std::vector<detail::Box2> boxes(n);
+            for (int k = 0; k < n; ++k) boxes[k] = placedBox(charts[k], placed[k]);
+            best.offer(boxes, placed, margin, cell, marginFraction, options.marginPixels > 0);
         }
         if (best.charts.empty()) {  // cannot happen for finite charts; fall back to boxes
             PackOptions o = options;
@@ -897,7 +1050,7 @@ StripResult packStrip(const std::vector<std::vector<ChartOutline>>& candidates, 
     for (int k = 0; k < n; ++k) {
         for (const ChartOutline& c : candidates[k]) {
             const detail::Box2 b = turnedBox(c, 0);
-            masks[k].push_back(maskOf(c, 0, b.lo, cell, margin));
+            masks[k].push_back(maskOf(rasterOf(c, 0, b.lo, cell), margin));
         }
         if (!candidates[k].empty()) area[k] = candidates[k][0].area;
         total += area[k];
