@@ -181,6 +181,7 @@ struct Mask {
         const std::pair<int, int>* end() const { return last; }
     };
     Row row(int r) const { return {spans.data() + start[r], spans.data() + start[r + 1]}; }
+    /// Closes the row whose spans were appended since the last.
     void endRow() {
         int most = 0;
         for (std::size_t k = start.back(); k < spans.size(); ++k) most = std::max(most, spans[k].second - spans[k].first);
@@ -197,51 +198,56 @@ struct Raster {
 };
 
 Raster rasterOf(const ChartOutline& outline, int q, const Eigen::Vector2d& lo, double cell) {
+    // The outline in cell units from the box's corner.
+    std::vector<std::vector<Eigen::Vector2d>> loops(outline.loops.size());
     double maxX = 0.0, maxY = 0.0;
-    for (const auto& loop : outline.loops)
-        for (const auto& p : loop) {
-            const Eigen::Vector2d t = turn(p, q) - lo;
+    for (std::size_t L = 0; L < loops.size(); ++L) {
+        loops[L].reserve(outline.loops[L].size());
+        for (const auto& p : outline.loops[L]) {
+            const Eigen::Vector2d t = (turn(p, q) - lo) / cell;
             maxX = std::max(maxX, t.x());
             maxY = std::max(maxY, t.y());
+            loops[L].push_back(t);
         }
+    }
     Raster out;
-    const int w = out.w = std::max(1, static_cast<int>(std::ceil(maxX / cell)));
-    const int h = out.h = std::max(1, static_cast<int>(std::ceil(maxY / cell)));
+    const int w = out.w = std::max(1, static_cast<int>(std::ceil(maxX)));
+    const int h = out.h = std::max(1, static_cast<int>(std::ceil(maxY)));
     const int cols = w + 2, words = out.words = (cols + 63) / 64;
     out.bits.assign(static_cast<std::size_t>(h) * words, 0);
-    auto cover = [&](int r, int a, int b) {
-        bits::set(out.bits.data() + static_cast<std::size_t>(r) * words, std::max(a, 0), std::min(b, cols));
+    auto cover = [&](int r, double a, double b) {
+        bits::set(out.bits.data() + static_cast<std::size_t>(r) * words, std::max(static_cast<int>(std::floor(a)), 0),
+                  std::min(static_cast<int>(std::ceil(b)), cols));
     };
-    // Every edge covers the cells of its pieces in each row band it crosses: with the
-    // scanlines below this is conservative — a part of the chart that no scanline
-    // crosses lies between two of them, and its own edges then cover it. The scanlines
-    // cross each cell row at three heights (so thin parts are kept); their crossings are
-    // gathered per edge over the rows it spans, keyed by row and height: linear in edges
-    // plus crossings.
+    // Every edge covers the cells of its pieces in each row band it crosses (and the cell
+    // past its right end): with the scanlines below this is conservative — a part of the
+    // chart that no scanline crosses lies between two of them, and its own edges then cover
+    // it. The scanlines cross each cell row at three heights (so thin parts are kept); their
+    // crossings are gathered per edge over the rows it spans, keyed by row and height: linear
+    // in edges plus crossings.
     const double heights[3] = {0.05, 0.5, 0.95};
     std::vector<std::pair<int, double>> crossings;
-    for (const auto& loop : outline.loops)
+    for (const auto& loop : loops)
         for (std::size_t i = 0, j = loop.size() - 1; i < loop.size(); j = i++) {
-            const Eigen::Vector2d a = turn(loop[j], q) - lo, b = turn(loop[i], q) - lo;
-            const int r0 = std::clamp(static_cast<int>(std::floor(std::min(a.y(), b.y()) / cell)), 0, h - 1);
-            const int r1 = std::clamp(static_cast<int>(std::floor(std::max(a.y(), b.y()) / cell)), 0, h - 1);
+            const Eigen::Vector2d& a = loop[j];
+            const Eigen::Vector2d& b = loop[i];
+            const int r0 = std::clamp(static_cast<int>(std::floor(std::min(a.y(), b.y()))), 0, h - 1);
+            const int r1 = std::clamp(static_cast<int>(std::floor(std::max(a.y(), b.y()))), 0, h - 1);
             for (int r = r0; r <= r1; ++r)
                 for (int f = 0; f < 3; ++f) {
-                    const double y = (r + heights[f]) * cell;
+                    const double y = r + heights[f];
                     if ((b.y() > y) != (a.y() > y))
                         crossings.emplace_back(3 * r + f, b.x() + (y - b.y()) / (a.y() - b.y()) * (a.x() - b.x()));
                 }
-            for (int r = r0; r <= r1; ++r) {
-                const double y0 = r * cell, y1 = (r + 1) * cell;
-                double xa = a.x(), xb = b.x();
-                if (a.y() != b.y()) {  // clip the edge to the band
-                    const double ta = std::clamp((y0 - a.y()) / (b.y() - a.y()), 0.0, 1.0);
-                    const double tb = std::clamp((y1 - a.y()) / (b.y() - a.y()), 0.0, 1.0);
-                    xa = a.x() + (b.x() - a.x()) * ta;
-                    xb = a.x() + (b.x() - a.x()) * tb;
-                }
-                cover(r, static_cast<int>(std::floor(std::min(xa, xb) / cell)),
-                      static_cast<int>(std::ceil(std::max(xa, xb) / cell)) + 1);
+            if (r0 == r1) {  // within one band
+                cover(r0, std::min(a.x(), b.x()), std::max(a.x(), b.x()) + 1);
+                continue;
+            }
+            for (int r = r0; r <= r1; ++r) {  // clipped to each band
+                const double ta = std::clamp((r - a.y()) / (b.y() - a.y()), 0.0, 1.0);
+                const double tb = std::clamp((r + 1 - a.y()) / (b.y() - a.y()), 0.0, 1.0);
+                const double xa = a.x() + (b.x() - a.x()) * ta, xb = a.x() + (b.x() - a.x()) * tb;
+                cover(r, std::min(xa, xb), std::max(xa, xb) + 1);
             }
         }
     // Each scanline's crossings in order (bucketed by scanline, each bucket sorted), inside
@@ -254,8 +260,7 @@ Raster rasterOf(const ChartOutline& outline, int q, const Eigen::Vector2d& lo, d
     for (const auto& c : crossings) xs[fill[c.first]++] = c.second;
     for (int k = 0; k < 3 * h; ++k) {
         std::sort(xs.begin() + first[k], xs.begin() + first[k + 1]);
-        for (int i = first[k]; i + 1 < first[k + 1]; i += 2)
-            cover(k / 3, static_cast<int>(std::floor(xs[i] / cell)), static_cast<int>(std::ceil(xs[i + 1] / cell)));
+        for (int i = first[k]; i + 1 < first[k + 1]; i += 2) cover(k / 3, xs[i], xs[i + 1]);
     }
     return out;
 }
