@@ -427,6 +427,12 @@ private:
         const int positions = width - m.width + 1, fw = (positions + 63) / 64;
         open_.assign(fw, ~0ull);
         if (positions % 64) open_[fw - 1] = (1ull << (positions % 64)) - 1;
+        int lo = 0, hi = fw - 1;  // the words with open columns lie between
+        // The 64 bits from column 64 w + 64 at + s of a row (s < 64; the columns read lie
+        // inside the row's words: x + b ≤ width).
+        auto read = [](const std::uint64_t* row, int w, int s) {
+            return (row[w] >> s) | ((row[w + 1] << 1) << (63 - s));
+        };
         auto closes = [&](int r) {
             const int yr = y + r;
             if (yr >= rowCount()) return false;  // an empty row
@@ -434,13 +440,14 @@ private:
                 if (b <= a) continue;
                 const int k = floorLog2(b - a), tail = b - (1 << k);
                 const std::uint64_t* runs = level(yr, k);
-                std::uint64_t left = 0;
-                for (int w = 0; w < fw; ++w)
-                    if (open_[w]) {
-                        open_[w] &= ~(bitsAt(runs, 64 * w + a, words) | bitsAt(runs, 64 * w + tail, words));
-                        left |= open_[w];
-                    }
-                if (!left) return true;
+                const std::uint64_t* ra = runs + (a >> 6);
+                const std::uint64_t* rt = runs + (tail >> 6);
+                const int sa = a & 63, st = tail & 63;
+                for (int w = lo; w <= hi; ++w)
+                    if (open_[w]) open_[w] &= ~(read(ra, w, sa) | read(rt, w, st));
+                while (lo <= hi && !open_[lo]) ++lo;
+                while (hi >= lo && !open_[hi]) --hi;
+                if (lo > hi) return true;
             }
             return false;
         };
@@ -450,9 +457,7 @@ private:
                 hot = r;
                 return -1;
             }
-        for (int w = 0; w < fw; ++w)
-            if (open_[w]) return 64 * w + __builtin_ctzll(open_[w]);
-        return -1;
+        return lo <= hi ? 64 * lo + __builtin_ctzll(open_[lo]) : -1;
     }
 
     int words;   ///< per row and level: the width and room for the reads past it
