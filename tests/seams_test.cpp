@@ -145,6 +145,35 @@ TEST_CASE("polygon intersection area of many-sided outlines equals clipping's", 
     }
 }
 
+// Only the parts of each outline inside the other's box are clipped (intersectionArea cuts
+// them to the boxes' common part first): a comb whose teeth leave and re-enter that box, with
+// holes inside it and outside it, gives its exact overlap with a bar across the teeth.
+TEST_CASE("polygon intersection area of a comb across a bar: the parts outside the boxes' common part do not count",
+          "[charts][polygon]") {
+    using detail::Loop2;
+    Loop2 comb = {{0, 0}, {10, 0}, {10, 1}};
+    for (int k = 4; k >= 0; --k) comb.insert(comb.end(), {{2.0 * k + 1, 1}, {2.0 * k + 1, 4}, {2.0 * k, 4}, {2.0 * k, 1}});
+    comb.pop_back();  // the last tooth's foot is the first corner's column
+    const Loop2 bar = {{-1, 2}, {11, 2}, {11, 3}, {-1, 3}};
+    const Loop2 outside = {{4.2, 0.2}, {4.2, 0.8}, {4.8, 0.8}, {4.8, 0.2}};  // a hole in the back, clockwise
+    const Loop2 inside = {{0.2, 2.2}, {0.2, 2.8}, {0.8, 2.8}, {0.8, 2.2}};   // a hole in the first tooth
+    REQUIRE(detail::signedArea(comb) == Approx(10.0 + 5 * 3.0));
+    for (const double turn : {0.0, 0.3}) {
+        const Eigen::Rotation2Dd R(turn);
+        auto turned = [&](Loop2 l) {
+            for (auto& p : l) p = R * p;
+            return l;
+        };
+        const detail::Region2 a = {turned(comb)}, b = {turned(bar)};
+        const detail::Region2 holed = {turned(comb), turned(outside), turned(inside)};
+        INFO("turned " << turn);
+        CHECK(detail::intersectionArea(a, b, 1e-12) == Approx(5.0).epsilon(1e-8));
+        CHECK(detail::intersectionArea(b, a, 1e-12) == Approx(5.0).epsilon(1e-8));
+        CHECK(detail::intersectionArea(holed, b, 1e-12) == Approx(5.0 - 0.36).epsilon(1e-8));
+        CHECK(detail::intersectionArea(b, holed, 1e-12) == Approx(5.0 - 0.36).epsilon(1e-8));
+    }
+}
+
 TEST_CASE("the UV check finds overlaps and flips, and not touching triangles", "[charts][uvcheck]") {
     const std::vector<Eigen::Vector3d> pos = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0}, {0.2, 0.2, 1}, {1.2, 0.2, 1}, {0.2, 1.2, 1}};
     std::vector<Eigen::Vector2d> uv;

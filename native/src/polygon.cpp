@@ -71,6 +71,45 @@ ClipperLib::Paths toPaths(const Region2& r, const Eigen::Vector2d& centre, doubl
     return out;
 }
 
+/// The part of region r inside box `keep`, loop by loop (Sutherland-Hodgman against each of
+/// the box's sides: a convex window keeps every point's even-odd count inside it; the
+/// pieces a loop leaves along the box's sides have no area). A loop inside the box is kept
+/// as it is, one outside it dropped.
+Region2 clippedTo(const Region2& r, const Box2& keep) {
+    Region2 out;
+    for (const auto& loop : r) {
+        Box2 b;
+        for (const auto& p : loop) b.add(p);
+        if (!b.overlaps(keep)) continue;
+        if (b.lo.x() >= keep.lo.x() && b.lo.y() >= keep.lo.y() && b.hi.x() <= keep.hi.x() && b.hi.y() <= keep.hi.y()) {
+            out.push_back(loop);
+            continue;
+        }
+        Loop2 cur = loop, next;
+        for (int side = 0; side < 4 && !cur.empty(); ++side) {
+            const int axis = side / 2;
+            const bool below = side % 2 == 0;  // keep coordinate >= lo, or <= hi
+            const double at = below ? keep.lo[axis] : keep.hi[axis];
+            auto inside = [&](const Eigen::Vector2d& p) { return below ? p[axis] >= at : p[axis] <= at; };
+            next.clear();
+            for (std::size_t i = 0, j = cur.size() - 1; i < cur.size(); j = i++) {
+                const Eigen::Vector2d &a = cur[j], &b = cur[i];
+                const bool ia = inside(a), ib = inside(b);
+                if (ia != ib) {
+                    const double s = (at - a[axis]) / (b[axis] - a[axis]);
+                    Eigen::Vector2d x = a + s * (b - a);
+                    x[axis] = at;
+                    next.push_back(x);
+                }
+                if (ib) next.push_back(b);
+            }
+            std::swap(cur, next);
+        }
+        if (cur.size() >= 3) out.push_back(std::move(cur));
+    }
+    return out;
+}
+
 double pathsArea(const ClipperLib::Paths& paths) {
     double a = 0.0;
     for (const auto& p : paths) a += ClipperLib::Area(p);
@@ -106,9 +145,14 @@ double intersectionArea(const Region2& a, const Region2& b, double eps) {
     const Eigen::Vector2d centre = 0.5 * (both.lo + both.hi);
     const double half = std::max(0.5 * (both.hi - both.lo).maxCoeff(), 1e-300);
     const double scale = kUnits / half;
+    // Only the parts of each inside the other's box can meet.
+    Box2 meet;
+    meet.lo = ba.lo.cwiseMax(bb.lo);
+    meet.hi = ba.hi.cwiseMin(bb.hi);
+    if (meet.empty() || meet.lo.y() > meet.hi.y()) return 0.0;
     ClipperLib::Clipper clip;
-    clip.AddPaths(toPaths(a, centre, scale), ClipperLib::ptSubject, true);
-    clip.AddPaths(toPaths(b, centre, scale), ClipperLib::ptClip, true);
+    clip.AddPaths(toPaths(clippedTo(a, meet), centre, scale), ClipperLib::ptSubject, true);
+    clip.AddPaths(toPaths(clippedTo(b, meet), centre, scale), ClipperLib::ptClip, true);
     ClipperLib::Paths common;
     clip.Execute(ClipperLib::ctIntersection, common, ClipperLib::pftEvenOdd, ClipperLib::pftEvenOdd);
     if (common.empty()) return 0.0;
