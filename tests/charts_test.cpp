@@ -194,6 +194,26 @@ TEST_CASE("the atlas is identical with one and with two threads", "[charts][atla
     for (const Model& m : {boxModel(), demoModel()}) CHECK(fixtures::sameAtlasWithOneAndTwoThreads(m));
 }
 
+// Growing tries the seams of a batch side by side on the charts as the batch found them and
+// keeps their verdicts in order, a seam whose charts an earlier one joined waiting for the next
+// batch; the batch grows with the threads. The teapot's joins fall inside batches of every
+// size here: one, three and seven threads give the atlas bit for bit.
+TEST_CASE("growing's batches give the atlas of one trial at a time for any thread count", "[charts][atlas][shared]") {
+    const Model teapot = readBpt(sharedModel("teapot.bpt"));
+    RunContext one(1);
+    const AtlasResult a = buildAtlas(teapot, {}, &one);
+    REQUIRE(a.charts.size() < teapot.patches.size());
+    for (int threads : {3, 7}) {
+        INFO(threads << " threads");
+        RunContext many(threads);
+        const AtlasResult b = buildAtlas(teapot, {}, &many);
+        CHECK(b.seamStates == a.seamStates);
+        CHECK(b.chartStats.trials == a.chartStats.trials);
+        REQUIRE(b.patches.size() == a.patches.size());
+        for (std::size_t p = 0; p < a.patches.size(); ++p) CHECK(b.patches[p].texture.points == a.patches[p].texture.points);
+    }
+}
+
 TEST_CASE("the atlas fits the unit square with its margin, and its texture is the packed chart", "[charts][atlas]") {
     const Model m = demoModel();
     AtlasOptions o;

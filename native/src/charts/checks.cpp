@@ -204,6 +204,7 @@ ChartChecks::ChartChecks(const ChartInputs& in, const RigidPlacement& rigid, std
     samples_.resize(n);
     ownFolds_.assign(n, -1);
     foldNodes_.resize(n);
+    foldOnce_ = std::make_unique<std::once_flag[]>(n);
     parallelFor(n, in.threads, in.context, [&](int p) { samples_[p] = healthSamples(in.model.patches[p], rigid.local[p]); });
     setTolerance(t_);
 }
@@ -231,7 +232,7 @@ void ChartChecks::setTolerance(double t, const std::vector<double>& later) {
 long ChartChecks::exactFolds(int p, const TextureSurface& t) {
     FoldNodes& f = foldNodes_[p];
     const Patch& patch = in_.model.patches[p];
-    if (!f.built) {
+    std::call_once(foldOnce_[p], [&]() {
         // accumulateContinuous's nodes: 3 Gauss–Legendre points per cell; a node counts where
         // it is inside the trim and the surface has area there (the quadrature skips the rest),
         // the surface's derivatives taken on the grid as the quadrature takes them.
@@ -251,7 +252,13 @@ long ChartChecks::exactFolds(int p, const TextureSurface& t) {
         f.basisU = gridBasis(t.knotsU, t.orderU, t.countU, u);
         f.basisV = gridBasis(t.knotsV, t.orderV, t.countV, v);
         f.built = true;
-    }
+        ownFolds_[p] = countFolds(p, rigid_.local[p]);
+    });
+    return countFolds(p, t);
+}
+
+long ChartChecks::countFolds(int p, const TextureSurface& t) const {
+    const FoldNodes& f = foldNodes_[p];
     const double orientation = placements_[p].orientation;
     long folds = 0;
     forEachJacobian(t, f.basisU, f.basisV, f.counts, [&](std::size_t, const Eigen::Vector2d& tu, const Eigen::Vector2d& tv) {
@@ -285,8 +292,8 @@ std::vector<char> ChartChecks::broken(const std::vector<TextureSurface>& tex, co
         // of extreme stretch (next to a pole) between the samples, where they show nothing.
         bool folds = h.foldovers > healthy_[p].foldovers;
         if (!broken[p] && exactFoldTest) {
-            if (ownFolds_[p] < 0) ownFolds_[p] = exactFolds(p, rigid_.local[p]);
-            folds = exactFolds(p, tex[p]) > ownFolds_[p];
+            const long now = exactFolds(p, tex[p]);  // makes ownFolds_[p] the first time
+            folds = now > ownFolds_[p];
             broken[p] = folds;
         }
         if (need) (*need)[p] = folds ? kNever : within ? t : leastPassing(p, h);
@@ -321,12 +328,12 @@ double ChartChecks::leastPassing(int p, const PatchHealth& h) const {
 // pair in the textures tested, and at least 1e-7 of the patches' size (rounding). A band
 // of the polylines' chordal error would hide the thin wedges where a fan of sewn patches
 // around a corner adds up to more than a full turn.
-double ChartChecks::band(const std::vector<TextureSurface>& tex, int p, int q) const {
+double ChartChecks::band(const std::vector<TextureSurface>& tex, int p, int q, const std::vector<char>& active) const {
     const SeamGraph& g = in_.g;
     double gap = 0.0;
     for (int k : rigid_.incident[p]) {
         const Spring& sp = g.springs[k];
-        if (!rigid_.active[k] || sp.a == sp.b || (sp.a != q && sp.b != q)) continue;
+        if (!active[k] || sp.a == sp.b || (sp.a != q && sp.b != q)) continue;
         gap = std::max(gap, (rigid_.rows.at(tex[sp.a], k, true) - rigid_.rows.at(tex[sp.b], k, false)).norm());
     }
     return std::max(2.0 * gap, 1e-7 * std::max(g.patchSize[p], g.patchSize[q]));
@@ -334,7 +341,8 @@ double ChartChecks::band(const std::vector<TextureSurface>& tex, int p, int q) c
 
 std::vector<std::pair<int, int>> ChartChecks::overlapping(const std::vector<TextureSurface>& tex,
                                                         const std::vector<std::pair<int, int>>& candidates,
-                                                        std::size_t limit) const {
+                                                        std::size_t limit, const std::vector<char>* active) const {
+    const std::vector<char>& sewn = active ? *active : rigid_.active;
     const SeamGraph& g = in_.g;
     std::vector<int> patches;
     for (const auto& [p, q] : candidates) patches.insert(patches.end(), {p, q});
@@ -375,7 +383,7 @@ std::vector<std::pair<int, int>> ChartChecks::overlapping(const std::vector<Text
             const auto [p, q] = candidates[k];
             const auto i = at(p), j = at(q);
             if (!box[i].overlaps(box[j])) return;
-            bad[k] = intersectionArea(region[i], region[j], band(tex, p, q)) >
+            bad[k] = intersectionArea(region[i], region[j], band(tex, p, q, sewn)) >
                      in_.opt.overlapTolerance * std::min(area[i], area[j]);
         });
         for (std::size_t k = from; k < to && out.size() < limit; ++k)

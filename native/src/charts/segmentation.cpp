@@ -1,6 +1,7 @@
 // Stage 5 of buildCharts: charts grown from single patches, seam by seam (stages.h).
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <thread>
@@ -72,12 +73,19 @@ struct Trial {
     std::vector<std::pair<int, long>> deps;
     /// Where it failed on an overlap: a pair of patches that overlapped.
     std::vector<std::pair<int, int>> overlaps;
+    std::vector<std::pair<int, TextureSurface>> result;  ///< where it passed: what it moved, as moved
 };
 
-/// What one trial running beside others needs of its own.
-struct Scratch {
+/// A worker's own copy of the charts as the batch found them (the textures and the sewn
+/// springs), which its trials change and put back: trials of one batch that meet the same
+/// charts run side by side, each on the state before the batch.
+struct Slot {
+    std::vector<TextureSurface> grown;
+    std::vector<char> active;
+    std::size_t changedAt = 0, sewnAt = 0;  ///< how far it has followed Grower's changed_ and sewn_
     std::vector<char> inWindow;
     std::vector<double> need;
+    std::vector<AdjustRows> adjustRows;  ///< the adjustment's cache, of this worker's trials
 };
 
 /// Growing: every patch starts as a chart of its own, and the seams are sewn in the growing
@@ -110,8 +118,8 @@ public:
         failed_.resize(g_.seams.size());
         const int workers = in.threads > 0 ? in.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
         batchSize_ = static_cast<std::size_t>(4 * workers);
-        scratch_.resize(batchSize_);
-        claimed_.assign(n_, 0);
+        slots_.resize(workers);
+        tainted_.assign(n_, 0);
     }
 
     /// Charts join along one seam at a time, so that a chart is never closed around a hole
@@ -181,19 +189,26 @@ private:
         });
     }
 
-    /// One pass over `order`. Trials run in batches of seams that come next in the order and
-    /// touch disjoint charts; a seam that touches a chart an earlier seam of the batch may
-    /// change waits for the next batch (and so does any later seam touching its charts), so
-    /// every seam meets its charts as it would one trial at a time, in order, and the charts do
-    /// not depend on the thread count. `decide(k, X, Y)`, for a seam whose charts no waiting
-    /// seam claims: whether to try it now; `first(k)`: once per seam, in order, as the pass
-    /// reaches it.
+    /// One pass over `order`. Trials run in batches of the seams that come next in the order,
+    /// side by side, each on the charts as the batch found them (Slot); their verdicts are then
+    /// taken in order, and a seam whose charts a seam before it in the batch has joined (or may
+    /// have: one waiting itself) waits for the next batch. So every seam meets its charts as it
+    /// would one trial at a time, in order, and the charts do not depend on the thread count.
+    /// Most trials fail and change nothing, so most of a batch is kept. `decide(k, X, Y)`:
+    /// whether to try seam k between charts X and Y now; `first(k)`: once per seam, in order,
+    /// as the pass reaches it.
     template <class Charts, class Decide, class First>
     void pass(const std::vector<int>& order, const Charts& chartsOf, const Decide& decide, const First& first) {
         const std::size_t lookahead = 16 * batchSize_;
-        std::vector<char> done(order.size(), 0);
-        std::vector<int> claims;
+        std::vector<char> done(order.size(), 0), reached(order.size(), 0);
+        struct Considered {
+            std::size_t at;
+            int X, Y;
+            int trial;  ///< in the batch, or -1: not tried
+        };
+        std::vector<Considered> considered;
         std::vector<Trial> batch;
+        std::vector<int> tainted;
         for (std::size_t pos = 0;;) {
             while (pos < order.size() && done[pos]) ++pos;
             if (pos == order.size()) break;
@@ -201,53 +216,97 @@ private:
                 if (done[j]) continue;
                 const int k = order[j];
                 const auto [X, Y] = chartsOf(k);
-                if (!claimed_[X] && !claimed_[Y]) {
-                    done[j] = 1;
+                if (!reached[j]) {
+                    reached[j] = 1;
                     first(k);
-                    if (!decide(k, X, Y)) continue;
-                    Trial& t = batch.emplace_back();
-                    t.k = k;
-                    t.X = X;
-                    t.Y = Y;
                 }
-                for (int c : {X, Y})
-                    if (!claimed_[c]) {
-                        claimed_[c] = 1;
-                        claims.push_back(c);
-                    }
+                if (!decide(k, X, Y)) {
+                    considered.push_back({j, X, Y, -1});
+                    continue;
+                }
+                considered.push_back({j, X, Y, static_cast<int>(batch.size())});
+                Trial& t = batch.emplace_back();
+                t.k = k;
+                t.X = X;
+                t.Y = Y;
             }
-            parallelFor(static_cast<int>(batch.size()), in_.threads, in_.context,
-                        [&](int i) { run(batch[i], scratch_[i]); });
-            for (Trial& t : batch) commit(t);
-            batch.clear();
-            for (int c : claims) claimed_[c] = 0;
-            claims.clear();
+            std::atomic<std::size_t> next{0};
+            const int workers = static_cast<int>(std::min(slots_.size(), batch.size()));
+            parallelFor(workers, in_.threads, in_.context, [&](int w) {
+                for (std::size_t i; (i = next.fetch_add(1)) < batch.size();) {
+                    if (in_.context && in_.context->cancelled()) return;
+                    run(batch[i], slots_[w]);
+                }
+            });
             if (in_.context) in_.context->throwIfCancelled();
+            for (const Considered& c : considered) {
+                const bool wait = tainted_[c.X] || tainted_[c.Y];
+                if (!wait) {
+                    done[c.at] = 1;
+                    if (c.trial >= 0) commit(batch[c.trial]);
+                }
+                if (wait || (c.trial >= 0 && batch[c.trial].ok))
+                    for (int x : {c.X, c.Y})
+                        if (!tainted_[x]) {
+                            tainted_[x] = 1;
+                            tainted.push_back(x);
+                        }
+            }
+            for (int x : tainted) tainted_[x] = 0;
+            tainted.clear();
+            considered.clear();
+            batch.clear();
         }
     }
 
-    /// The trial (see Trial), leaving its verdict in `t`.
-    void run(Trial& t, Scratch& sc) {
+    /// Brings a worker's copy up to the charts as they are (Slot), the first time a whole copy.
+    void sync(Slot& s) const {
+        if (s.grown.empty()) {
+            s.grown = grown;
+            s.active = S_.active;
+            s.changedAt = changed_.size();
+            s.sewnAt = sewn_.size();
+            s.inWindow.assign(n_, 0);
+            s.adjustRows.resize(n_);
+        }
+        for (; s.changedAt < changed_.size(); ++s.changedAt) s.grown[changed_[s.changedAt]] = grown[changed_[s.changedAt]];
+        for (; s.sewnAt < sewn_.size(); ++s.sewnAt) s.active[sewn_[s.sewnAt]] = 1;
+    }
+
+    /// The trial (see Trial) on worker copy `s`, leaving its verdict in `t` (and, where it
+    /// passed, what it moved in t.result) and `s` as it found it.
+    void run(Trial& t, Slot& s) {
+        sync(s);
+        const Seam& sm = g_.seams[t.k];
+        for (int id : sm.springs) s.active[id] = 1;
+        tryJoin(t, s);
+        if (t.ok) {
+            t.result.reserve(t.saved.size());
+            for (const auto& [p, tex] : t.saved) t.result.emplace_back(p, s.grown[p]);
+        }
+        for (auto& [p, tex] : t.saved) s.grown[p] = tex;
+        for (int id : sm.springs) s.active[id] = 0;
+    }
+
+    void tryJoin(Trial& t, Slot& s) {
         const int X = t.X, Y = t.Y;
         const Seam& sm = g_.seams[t.k];
-        std::vector<char>& inWindow = sc.inWindow;
-        if (inWindow.empty()) inWindow.assign(n_, 0);
+        std::vector<TextureSurface>& grown = s.grown;
+        std::vector<char>& inWindow = s.inWindow;
         t.grp = memberOf_[X];
         if (X != Y) {
             t.grp.insert(t.grp.end(), memberOf_[Y].begin(), memberOf_[Y].end());
             std::inplace_merge(t.grp.begin(), t.grp.begin() + static_cast<long>(memberOf_[X].size()), t.grp.end());
             for (int p : memberOf_[Y]) t.saved.emplace_back(p, grown[p]);
         }
-        out_.seamStates[t.k] = SeamState::Sewn;
-        for (int id : sm.springs) S_.active[id] = 1;
-        if (X != Y) moveOnto(sm, Y);
-        const std::vector<int> window = windowOf(sm, inWindow);
+        if (X != Y) moveOnto(sm, Y, grown);
+        const std::vector<int> window = windowOf(sm, inWindow, s.active);
         for (int p : window)
             if (X == Y || compOf_[p] != Y) t.saved.emplace_back(p, grown[p]);
-        const std::vector<int> springs = springsOf(window, inWindow);
+        const std::vector<int> springs = springsOf(window, inWindow, s.active);
         for (int p : window) t.deps.emplace_back(p, patchVersion_[p]);
-        for (int s : springs)
-            for (int p : {g_.springs[s].a, g_.springs[s].b})
+        for (int sp : springs)
+            for (int p : {g_.springs[sp].a, g_.springs[sp].b})
                 if (!inWindow[p]) t.deps.emplace_back(p, patchVersion_[p]);
         std::sort(t.deps.begin(), t.deps.end());
         t.deps.erase(std::unique(t.deps.begin(), t.deps.end()), t.deps.end());
@@ -255,7 +314,7 @@ private:
         // Y overlaps one of X outside the window, nothing the trial does mends it, and it
         // fails now (the same verdict as after its relaxation, without it).
         if (X != Y && in_.opt.removeOverlaps) {
-            t.overlaps = overlapsNear(t.grp, inWindow, Y, Pairs::Fixed, failed_[t.k]);
+            t.overlaps = overlapsNear(t.grp, inWindow, Y, Pairs::Fixed, failed_[t.k], s);
             if (!t.overlaps.empty()) {
                 t.ok = false;
                 t.least = std::numeric_limits<double>::infinity();
@@ -270,15 +329,18 @@ private:
         // overlaps (where most trials that get this far fail) and then again for the
         // tolerance, fold-overs at the quadrature's nodes too (the costlier test).
         auto test = [&](bool exact) {
-            const std::vector<char> bad = checks_.broken(grown, {window}, &sc.need, exact);
+            const std::vector<char> bad = checks_.broken(grown, {window}, &s.need, exact);
             t.ok = std::none_of(window.begin(), window.end(), [&](int p) { return bad[p] != 0; });
             t.least = 0.0;
-            for (int p : window) t.least = std::max(t.least, sc.need[p]);
+            for (int p : window) t.least = std::max(t.least, s.need[p]);
         };
         test(false);
-        if (t.ok) adjustTextures(actx_, S_.active, grown, {window}, kTrialTolerance, kTrialRounds, grown);
+        if (t.ok) {
+            const AdjustContext own{actx_.in, &s.adjustRows, actx_.incidentOf, actx_.selfOf, actx_.rows};
+            adjustTextures(own, s.active, grown, {window}, kTrialTolerance, kTrialRounds, grown);
+        }
         if (t.ok && in_.opt.removeOverlaps) {
-            t.overlaps = overlapsNear(t.grp, inWindow, Y, Pairs::Window, failed_[t.k]);
+            t.overlaps = overlapsNear(t.grp, inWindow, Y, Pairs::Window, failed_[t.k], s);
             t.ok = t.overlaps.empty();
             if (!t.ok) t.least = std::numeric_limits<double>::infinity();
         }
@@ -290,6 +352,15 @@ private:
     void commit(Trial& t) {
         ++out_.stats.trials;
         if (t.ok) {
+            out_.seamStates[t.k] = SeamState::Sewn;
+            for (int id : g_.seams[t.k].springs) {
+                S_.active[id] = 1;
+                sewn_.push_back(id);
+            }
+            for (auto& [p, tex] : t.result) {
+                grown[p] = std::move(tex);
+                changed_.push_back(p);
+            }
             // What the join changed: the patches it moved or relaxed, and the two the seam's
             // springs now join.
             for (const auto& [p, tex] : t.saved) ++patchVersion_[p];
@@ -304,14 +375,11 @@ private:
         Failed& f = failed_[t.k];
         f = {t.X, t.Y, version_[t.X], version_[t.Y], t.least, std::move(t.deps), {}};
         for (const auto& [p, q] : t.overlaps) f.overlaps.push_back({p, q, patchVersion_[p], patchVersion_[q]});
-        out_.seamStates[t.k] = SeamState::CutSegmentation;
-        for (int id : g_.seams[t.k].springs) S_.active[id] = 0;
-        for (auto& [p, tex] : t.saved) grown[p] = std::move(tex);
     }
 
     /// Moves chart Y by the rigid motion that best meets the other chart at seam `sm`'s
     /// springs (a translation only where the alignment bounds the patches' rotations).
-    void moveOnto(const Seam& sm, int Y) {
+    void moveOnto(const Seam& sm, int Y, std::vector<TextureSurface>& grown) const {
         double W = 0.0;
         Eigen::Vector2d xs = Eigen::Vector2d::Zero(), ys = Eigen::Vector2d::Zero();
         std::vector<std::tuple<double, Eigen::Vector2d, Eigen::Vector2d>> pairs;
@@ -337,14 +405,14 @@ private:
     }
 
     /// The patches within kWindow sewn seams of seam `sm`'s two, sorted, marked in `inWindow`.
-    std::vector<int> windowOf(const Seam& sm, std::vector<char>& inWindow) const {
+    std::vector<int> windowOf(const Seam& sm, std::vector<char>& inWindow, const std::vector<char>& active) const {
         std::vector<int> window = {sm.a, sm.b};
         inWindow[sm.a] = inWindow[sm.b] = 1;
         for (std::size_t at = 0, ring = 0; ring < kWindow; ++ring) {
             const std::size_t end = window.size();
             for (; at < end; ++at)
                 for (int s : S_.incident[window[at]]) {
-                    if (!S_.active[s]) continue;
+                    if (!active[s]) continue;
                     const int q = g_.springs[s].a == window[at] ? g_.springs[s].b : g_.springs[s].a;
                     if (!inWindow[q]) {
                         inWindow[q] = 1;
@@ -357,11 +425,12 @@ private:
     }
 
     /// The active springs of `patches`, each once; an end outside them is held fixed.
-    std::vector<int> springsOf(const std::vector<int>& patches, const std::vector<char>& inside) const {
+    std::vector<int> springsOf(const std::vector<int>& patches, const std::vector<char>& inside,
+                               const std::vector<char>& active) const {
         std::vector<int> springs;
         for (int p : patches)
             for (int s : S_.incident[p])
-                if (S_.active[s] && (g_.springs[s].a == p || !inside[g_.springs[s].a])) springs.push_back(s);
+                if (active[s] && (g_.springs[s].a == p || !inside[g_.springs[s].a])) springs.push_back(s);
         return springs;
     }
 
@@ -373,7 +442,8 @@ private:
     /// window with X outside it, which only Y's rigid move changes (before it: a join, X ≠ Y).
     enum class Pairs { Window, Fixed };
     std::vector<std::pair<int, int>> overlapsNear(const std::vector<int>& grp, const std::vector<char>& window, int Y,
-                                                  Pairs which, const Failed& last) const {
+                                                  Pairs which, const Failed& last, const Slot& s) const {
+        const std::vector<TextureSurface>& grown = s.grown;
         const int m = static_cast<int>(grp.size());
         std::vector<Box2> hull(m);
         for (int i = 0; i < m; ++i) hull[i] = hullOf(grown[grp[i]]);
@@ -399,7 +469,7 @@ private:
                 return (o[0] == pq.first && o[1] == pq.second) || (o[0] == pq.second && o[1] == pq.first);
             });
         });
-        return checks_.overlapping(grown, pairs, 1);
+        return checks_.overlapping(grown, pairs, 1, &s.active);
     }
 
     const ChartInputs& in_;
@@ -419,8 +489,10 @@ private:
     std::vector<long> patchVersion_;  ///< per patch: how many joins have changed its texture or its sewn springs
     std::vector<Failed> failed_;
     std::size_t batchSize_ = 1;
-    std::vector<Scratch> scratch_;
-    std::vector<char> claimed_;  ///< per chart label: a seam of the batch forming may change it
+    std::vector<Slot> slots_;     ///< per worker
+    std::vector<char> tainted_;   ///< per chart label: a seam of the batch being kept joined it, or waits
+    std::vector<int> changed_;    ///< the patches whose texture each kept join changed, in turn (for Slot)
+    std::vector<int> sewn_;       ///< the springs each kept join sewed, in turn
 };
 
 }  // namespace

@@ -15,6 +15,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <utility>
 #include <vector>
 
@@ -186,15 +187,17 @@ public:
     /// one seam within the band of their widest sewn gap. Only the candidates are outlined.
     /// With `limit`, only the first `limit` overlapping candidates (in their order) are
     /// sought, and only the patches of the candidates tested before they are found outlined.
+    /// `active`: the sewn springs (those of the rigid placement where not given).
     std::vector<std::pair<int, int>> overlapping(const std::vector<TextureSurface>& tex,
                                                  const std::vector<std::pair<int, int>>& candidates,
-                                                 std::size_t limit = std::numeric_limits<std::size_t>::max()) const;
+                                                 std::size_t limit = std::numeric_limits<std::size_t>::max(),
+                                                 const std::vector<char>* active = nullptr) const;
     /// Pairs of one chart whose outlines overlap in `tex`; only the given charts are measured.
     std::vector<std::pair<int, int>> overlapsWithin(const std::vector<TextureSurface>& tex,
                                                     const std::vector<std::vector<int>>& charts) const;
 
 private:
-    double band(const std::vector<TextureSurface>& tex, int p, int q) const;
+    double band(const std::vector<TextureSurface>& tex, int p, int q, const std::vector<char>& active) const;
     /// Whether patch p, beyond the tolerance, keeps at each of levels_[from..] below its own
     /// 95 % level at most kBeyondSlack more of its area outside than its own flattening.
     bool keepsOwnShare(int p, const PatchHealth& h, std::size_t from) const;
@@ -202,8 +205,11 @@ private:
     /// deviations h, passes it; infinite if none.
     double leastPassing(int p, const PatchHealth& h) const;
     /// Fold-overs of texture `t` of patch p at the nodes of the quadrature the atlas reports
-    /// (accumulateContinuous, 4 cells per span): the same count, from the texture alone.
+    /// (accumulateContinuous, 4 cells per span): the same count, from the texture alone. The
+    /// nodes and the count of p's own flattening are made once, by the first caller (trials
+    /// running side by side may test one patch).
     long exactFolds(int p, const TextureSurface& t);
+    long countFolds(int p, const TextureSurface& t) const;  ///< exactFolds, its nodes made
 
     /// Of one patch, the nodes of that quadrature where it counts (inside the trim, the
     /// surface of non-zero area): built once, when first needed.
@@ -223,6 +229,7 @@ private:
     std::vector<PatchHealth> healthy_;    ///< per patch as flattened
     std::vector<long> ownFolds_;        ///< per patch: its own flattening's fold-overs by the quadrature, once needed
     std::vector<FoldNodes> foldNodes_;  ///< per patch, once needed
+    std::unique_ptr<std::once_flag[]> foldOnce_;  ///< per patch: its nodes and own fold-overs made
     SpringPoints springPoints_;
 };
 
