@@ -261,6 +261,44 @@ TEST_CASE("atlas packing: a long strip goes along the diagonal where charts turn
     CHECK(std::min(std::abs(wa.x()), std::abs(wa.y())) < 0.05 * wa.norm());
 }
 
+// A strip longer than the first guess at the side, even along the diagonal: every width the
+// free placement tried was narrower than the strip at its best turn and failed, and the shelves
+// and the horizon packed it. Widths are now at least the strip's need: it lies along the
+// diagonal and the squares fill the two triangles beside it.
+TEST_CASE("regression: a strip too long for the first guess at the side is placed freely along the diagonal",
+          "[pack]") {
+    const double length = 10.0, width = 0.5;
+    std::vector<ChartOutline> charts(1);
+    charts[0].loops = {{{0, 0}, {length, 0}, {length, width}, {0, width}}};
+    charts[0].area = length * width;
+    for (int k = 0; k < 16; ++k) {
+        ChartOutline c;
+        c.loops = {{{0, 0}, {1, 0}, {1, 1}, {0, 1}}};
+        c.area = 1.0;
+        charts.push_back(c);
+    }
+    PackOptions o;
+    o.allowRotation = true;
+    std::vector<double> angle;
+    const PackResult r = packTurned(charts, o, 2, nullptr, angle);
+    // Along the diagonal the strip needs a side of (length + width) / sqrt(2) (7.42), and the
+    // squares fit beside it (each triangle holds 18 of them): efficiency 21 / 7.42² = 0.381 at
+    // best, 0.379 placed freely; the horizon's packing of it reached 0.362, and along an axis
+    // the side is at least the strip's length (0.21).
+    const double diagonalSide = (length + width) / std::sqrt(2.0);
+    INFO("efficiency " << r.efficiency);
+    CHECK(r.efficiency > 0.97 * 21.0 / (diagonalSide * diagonalSide));
+    // Overlap-free with the margin: independent of the packer's raster.
+    std::vector<ChartOutline> placed = charts;
+    for (std::size_t k = 0; k < placed.size(); ++k)
+        for (auto& p : placed[k].loops[0]) p = turned(p, std::cos(angle[k]), std::sin(angle[k]));
+    double gap = 1e300;
+    for (std::size_t i = 0; i < placed.size(); ++i)
+        for (std::size_t j = i + 1; j < placed.size(); ++j)
+            gap = std::min(gap, gapBetween(placed[i], placed[j], r, static_cast<int>(i), static_cast<int>(j)));
+    CHECK(gap >= 0.9 * o.marginPixels / o.textureWidth);
+}
+
 TEST_CASE("packing: a chart that spans the square is turned by 45 degrees where the others fill its corners", "[pack]") {
     // A unit square turned by 45 degrees has a box of side sqrt(2) whose four corners are
     // right isosceles triangles of legs 1/sqrt(2); four a little smaller fit them. Square

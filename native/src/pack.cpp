@@ -679,6 +679,19 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
                                             largestFirst(n, [&](int k) { return boxArea[k]; })};
     if (orders[1] == orders[0]) orders.pop_back();
     const double side0 = std::sqrt(total / (0.65 * extent.prod()));
+    // No width is narrower than what the widest chart needs at its best quarter turn, with
+    // its margin (a long strip turned along the diagonal sets the side by itself): a width
+    // below it is tried at it instead.
+    double least = 0.0;
+    for (int k = 0; k < n; ++k) {
+        double fits = 1e300;
+        for (int q = 0; q < turns; ++q) {
+            const detail::Box2 b = turnedBox(charts[k], q);
+            fits = std::min(fits, sideFor(b.hi - b.lo, extent));
+        }
+        least = std::max(least, fits);
+    }
+    const double narrowest = least * (1 + 2 * marginFraction) * 1.01;
     RasterBest best(extent);
     // Each of the kAngledCharts largest charts (they set the layout; the others fill its
     // gaps, where quarter turns serve) is also offered at the free angles.
@@ -746,7 +759,12 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
         // Widest first: a wide width packs near square at about the side a good packing has,
         // and with that bound the narrower (taller) widths stop at their first chart above it
         // (the narrowest first would each run to the end with no bound yet).
-        for (double widthFactor : {1.25, 1.1, 1.0, 0.9, 0.8}) attempt(side0 * widthFactor);
+        double last = -1.0;
+        for (double widthFactor : {1.25, 1.1, 1.0, 0.9, 0.8}) {
+            const double width = std::max(side0 * widthFactor, narrowest);
+            if (width != last) attempt(width);
+            last = width;
+        }
         fillRectangle(best, attempt);
     }
     // The margin is whole cells, a cell a res-th of the first guess at the side: rounded up,
@@ -1179,16 +1197,32 @@ PackResult packTurned(const std::vector<ChartOutline>& outlines, const PackOptio
         });
         turns.push_back(boxAngle);
         // The side (the texture's longer) a packing of usual density needs; a strip longer
-        // than 0.8 of it and narrower than 0.3 of its length goes along the diagonal.
+        // than 0.8 of it and narrower than 0.3 of its length goes along the diagonal: turned
+        // (in steps of a degree) to where its box needs the smallest side of the texture's
+        // rectangle, about 45 degrees from its smallest box for a straight strip, less where
+        // the strip bends or carries flaps.
         double total = 0.0;
         for (const auto& o : outlines) total += o.area;
-        const double side = std::sqrt(total / (0.65 * std::max(1, po.tiles) * textureExtent(po).prod()));
+        const Eigen::Vector2d extent = textureExtent(po);
+        const double side = std::sqrt(total / (0.65 * std::max(1, po.tiles) * extent.prod()));
         std::vector<double> diagonal = boxAngle;
         bool any = false;
         for (int k = 0; k < nc; ++k) {
             const Eigen::Vector2d& size = boxSize[k];
             if (size.maxCoeff() > 0.8 * side && size.minCoeff() < 0.3 * size.maxCoeff()) {
-                diagonal[k] += M_PI / 4;
+                double least = 1e300;
+                for (int step = 0; step < 90; ++step) {
+                    const double a = boxAngle[k] + step * (M_PI / 2) / 90;
+                    const double c = std::cos(a), s = std::sin(a);
+                    detail::Box2 b;
+                    for (const auto& l : outlines[k].loops)
+                        for (const auto& x : l) b.add(turned(x, c, s));
+                    const double need = sideFor(b.hi - b.lo, extent);
+                    if (need < least * (1 - 1e-9)) {
+                        least = need;
+                        diagonal[k] = a;
+                    }
+                }
                 any = true;
             }
         }
