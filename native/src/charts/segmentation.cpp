@@ -120,6 +120,7 @@ public:
         batchSize_ = static_cast<std::size_t>(4 * workers);
         slots_.resize(workers);
         tainted_.assign(n_, 0);
+        claimed_.assign(n_, 0);
     }
 
     /// Charts join along one seam at a time, so that a chart is never closed around a hole
@@ -201,17 +202,33 @@ private:
     void pass(const std::vector<int>& order, const Charts& chartsOf, const Decide& decide, const First& first) {
         const std::size_t lookahead = 16 * batchSize_;
         std::vector<char> done(order.size(), 0), reached(order.size(), 0);
+        constexpr int kWaits = -2;
         struct Considered {
             std::size_t at;
             int X, Y;
-            int trial;  ///< in the batch, or -1: not tried
+            int trial;  ///< in the batch, -1: not tried now, kWaits: left for the next batch
         };
         std::vector<Considered> considered;
         std::vector<Trial> batch;
-        std::vector<int> tainted;
+        std::vector<int> tainted, claims;
         for (std::size_t pos = 0;;) {
             while (pos < order.size() && done[pos]) ++pos;
             if (pos == order.size()) break;
+            // First the seams whose charts no seam before them in the batch may change (as
+            // waiting for them would); then, while the batch has room, those that wait, in order,
+            // tried on the charts as they are now.
+            auto tryNow = [&](Considered& c) {
+                const int k = order[c.at];
+                if (!decide(k, c.X, c.Y)) {
+                    c.trial = -1;
+                    return;
+                }
+                c.trial = static_cast<int>(batch.size());
+                Trial& t = batch.emplace_back();
+                t.k = k;
+                t.X = c.X;
+                t.Y = c.Y;
+            };
             for (std::size_t j = pos; j < order.size() && j < pos + lookahead && batch.size() < batchSize_; ++j) {
                 if (done[j]) continue;
                 const int k = order[j];
@@ -220,16 +237,19 @@ private:
                     reached[j] = 1;
                     first(k);
                 }
-                if (!decide(k, X, Y)) {
-                    considered.push_back({j, X, Y, -1});
-                    continue;
-                }
-                considered.push_back({j, X, Y, static_cast<int>(batch.size())});
-                Trial& t = batch.emplace_back();
-                t.k = k;
-                t.X = X;
-                t.Y = Y;
+                const bool waits = claimed_[X] || claimed_[Y];
+                for (int x : {X, Y})
+                    if (!claimed_[x]) {
+                        claimed_[x] = 1;
+                        claims.push_back(x);
+                    }
+                considered.push_back({j, X, Y, kWaits});
+                if (!waits) tryNow(considered.back());
             }
+            for (Considered& c : considered)
+                if (c.trial == kWaits && batch.size() < batchSize_) tryNow(c);
+            for (int x : claims) claimed_[x] = 0;
+            claims.clear();
             std::atomic<std::size_t> next{0};
             const int workers = static_cast<int>(std::min(slots_.size(), batch.size()));
             parallelFor(workers, in_.threads, in_.context, [&](int w) {
@@ -240,7 +260,7 @@ private:
             });
             if (in_.context) in_.context->throwIfCancelled();
             for (const Considered& c : considered) {
-                const bool wait = tainted_[c.X] || tainted_[c.Y];
+                const bool wait = c.trial == kWaits || tainted_[c.X] || tainted_[c.Y];
                 if (!wait) {
                     done[c.at] = 1;
                     if (c.trial >= 0) commit(batch[c.trial]);
@@ -491,6 +511,7 @@ private:
     std::size_t batchSize_ = 1;
     std::vector<Slot> slots_;     ///< per worker
     std::vector<char> tainted_;   ///< per chart label: a seam of the batch being kept joined it, or waits
+    std::vector<char> claimed_;   ///< per chart label: a seam of the batch forming may change it
     std::vector<int> changed_;    ///< the patches whose texture each kept join changed, in turn (for Slot)
     std::vector<int> sewn_;       ///< the springs each kept join sewed, in turn
 };
