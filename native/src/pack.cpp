@@ -422,14 +422,15 @@ private:
     /// The leftmost column at which `m` fits at row y, or -1. The mask's rows are tested in
     /// turn on the set of columns still open, each removing those where one of its spans
     /// meets an occupied cell; it stops when none is left. `hot`: the row that closed the last
-    /// set (tested first, it most often closes the next), then the rows with the longest spans.
+    /// set (tested first, it most often closes the next), then the rows far apart first
+    /// (Mask::spread).
     int leftmostFit(const Mask& m, int y, int& hot) {
         const int positions = width - m.width + 1, fw = (positions + 63) / 64;
         open_.assign(fw, ~0ull);
         if (positions % 64) open_[fw - 1] = (1ull << (positions % 64)) - 1;
         int lo = 0, hi = fw - 1;  // the words with open columns lie between
-        // The 64 bits from column 64 w + 64 at + s of a row (s < 64; the columns read lie
-        // inside the row's words: x + b ≤ width).
+        // The 64 bits from column 64·w + s on of a row already offset to a span's first word
+        // (s < 64; the columns read lie inside the row's words, as x + b ≤ width + 1).
         auto read = [](const std::uint64_t* row, int w, int s) {
             return (row[w] >> s) | ((row[w + 1] << 1) << (63 - s));
         };

@@ -191,11 +191,13 @@ private:
     }
 
     /// One pass over `order`. Trials run in batches of the seams that come next in the order,
-    /// side by side, each on the charts as the batch found them (Slot); their verdicts are then
-    /// taken in order, and a seam whose charts a seam before it in the batch has joined (or may
-    /// have: one waiting itself) waits for the next batch. So every seam meets its charts as it
-    /// would one trial at a time, in order, and the charts do not depend on the thread count.
-    /// Most trials fail and change nothing, so most of a batch is kept. `decide(k, X, Y)`:
+    /// side by side, each on the charts as the batch found them (Slot): first those whose charts
+    /// no earlier seam of the batch may change, then, in the room left, those whose charts one
+    /// may join. Their verdicts are then taken in order, and a seam whose charts a seam before
+    /// it in the batch has joined (or may have: one waiting itself) waits for the next batch. So
+    /// every seam meets its charts as it would one trial at a time, in order, and the charts do
+    /// not depend on the thread count. Most trials fail and change nothing, so most of the room
+    /// filled is kept. `decide(k, X, Y)`:
     /// whether to try seam k between charts X and Y now; `first(k)`: once per seam, in order,
     /// as the pass reaches it.
     template <class Charts, class Decide, class First>
@@ -304,10 +306,11 @@ private:
             t.result.reserve(t.saved.size());
             for (const auto& [p, tex] : t.saved) t.result.emplace_back(p, s.grown[p]);
         }
-        for (auto& [p, tex] : t.saved) s.grown[p] = tex;
+        for (auto& [p, tex] : t.saved) s.grown[p] = std::move(tex);  // commit reads only which patches
         for (int id : sm.springs) s.active[id] = 0;
     }
 
+    /// The trial's body: join (or close) and test, on `s`, which run puts back.
     void tryJoin(Trial& t, Slot& s) {
         const int X = t.X, Y = t.Y;
         const Seam& sm = g_.seams[t.k];
