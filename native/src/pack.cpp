@@ -511,6 +511,17 @@ detail::Box2 quarterBox(const detail::Box2& b, int q) {
     return out;
 }
 
+/// The least side of the texture's rectangle (`shape`) that holds a chart whose box is `b`, at
+/// the best of its `turns` quarter turns.
+double leastSide(const detail::Box2& b, int turns, const Eigen::Vector2d& shape) {
+    double least = 1e300;
+    for (int q = 0; q < turns; ++q) {
+        const detail::Box2 t = quarterBox(b, q);
+        least = std::min(least, sideFor(t.hi - t.lo, shape));
+    }
+    return least;
+}
+
 /// The box of a chart as placed, before its offset: turned by its angle, then its quarter turns.
 detail::Box2 placedBox(const ChartOutline& chart, const PackedChart& c) {
     if (c.angle == 0.0) return turnedBox(chart, c.quarterTurns);
@@ -671,10 +682,11 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
     const int turns = options.allowRotation ? 4 : 1;
     // Two orders, the tighter kept: largest area first, and largest box first, which places
     // rings and long strips before the small charts that fit their holes and the gaps beside them.
+    std::vector<detail::Box2> box0(n);
     std::vector<double> boxArea(n);
     for (int k = 0; k < n; ++k) {
-        const detail::Box2 b = turnedBox(charts[k], 0);
-        boxArea[k] = (b.hi - b.lo).prod();
+        box0[k] = turnedBox(charts[k], 0);
+        boxArea[k] = (box0[k].hi - box0[k].lo).prod();
     }
     std::vector<std::vector<int>> orders = {largestFirst(n, [&](int k) { return area[k]; }),
                                             largestFirst(n, [&](int k) { return boxArea[k]; })};
@@ -684,14 +696,7 @@ PackResult packFree(const std::vector<ChartOutline>& charts, const PackOptions& 
     // its margin (a long strip turned along the diagonal sets the side by itself): a width
     // below it is tried at it instead.
     double least = 0.0;
-    for (int k = 0; k < n; ++k) {
-        double fits = 1e300;
-        for (int q = 0; q < turns; ++q) {
-            const detail::Box2 b = turnedBox(charts[k], q);
-            fits = std::min(fits, sideFor(b.hi - b.lo, extent));
-        }
-        least = std::max(least, fits);
-    }
+    for (int k = 0; k < n; ++k) least = std::max(least, leastSide(box0[k], turns, extent));
     const double narrowest = least * (1 + 2 * marginFraction) * 1.01;
     RasterBest best(extent);
     // Each of the kAngledCharts largest charts (they set the layout; the others fill its
@@ -809,10 +814,7 @@ PackResult packTiles(const std::vector<ChartOutline>& charts, const PackOptions&
     std::vector<double> extent(n, 1e300);
     double least = std::sqrt(total / (tiles * shape.prod()));
     for (int k = 0; k < n; ++k) {
-        for (int q = 0; q < turns; ++q) {
-            const detail::Box2 b = turnedBox(charts[k], q);
-            extent[k] = std::min(extent[k], sideFor(b.hi - b.lo, shape));
-        }
+        extent[k] = leastSide(turnedBox(charts[k], 0), turns, shape);
         // (the tile's shorter side binds: its cells less the margins and the border)
         least = std::max(least, extent[k] * res / std::max(1.0, res - (2 * margin + 2) / shape.minCoeff()));
     }
@@ -926,15 +928,15 @@ PackResult packCharts(const std::vector<ChartOutline>& charts, const PackOptions
             return boxes.efficiency > free.efficiency ? boxes : free;
         }
     }
-    auto boxOf = [&](int k, int q) { return turnedBox(charts[k], q); };
     const double marginFraction = marginFractionOf(options);
     const Eigen::Vector2d extent = textureExtent(options);
     double boxArea = 0.0;
     std::vector<detail::Box2> box0(n);
     for (int k = 0; k < n; ++k) {
-        box0[k] = boxOf(k, 0);
+        box0[k] = turnedBox(charts[k], 0);
         boxArea += (box0[k].hi - box0[k].lo).prod();
     }
+    auto boxOf = [&](int k, int q) { return quarterBox(box0[k], q); };
     if (options.method == PackMethod::Boxes) {
         std::vector<Eigen::Vector2d> size(n);
         double widest = 0.0;
@@ -1161,6 +1163,15 @@ Eigen::Vector2d turned(const Eigen::Vector2d& x, double c, double s) {
 
 namespace {
 
+/// The box of `outline` turned counter-clockwise by `angle`.
+detail::Box2 boxTurnedBy(const ChartOutline& outline, double angle) {
+    const double c = std::cos(angle), s = std::sin(angle);
+    detail::Box2 b;
+    for (const auto& l : outline.loops)
+        for (const auto& x : l) b.add(turned(x, c, s));
+    return b;
+}
+
 std::vector<ChartOutline> turnedOutlines(const std::vector<ChartOutline>& outlines, const std::vector<double>& angle) {
     std::vector<ChartOutline> out = outlines;
     for (std::size_t k = 0; k < out.size(); ++k) {
@@ -1184,10 +1195,7 @@ PackResult packTurned(const std::vector<ChartOutline>& outlines, const PackOptio
             double bestArea = 1e300;
             for (int step = 0; step < 30; ++step) {
                 const double a = step * (M_PI / 2) / 30;
-                const double c = std::cos(a), s = std::sin(a);
-                detail::Box2 b;
-                for (const auto& l : outlines[k].loops)
-                    for (const auto& x : l) b.add(turned(x, c, s));
+                const detail::Box2 b = boxTurnedBy(outlines[k], a);
                 const double area = (b.hi - b.lo).prod();
                 if (area < bestArea * (1 - 1e-9)) {
                     bestArea = area;
@@ -1214,10 +1222,7 @@ PackResult packTurned(const std::vector<ChartOutline>& outlines, const PackOptio
                 double least = 1e300;
                 for (int step = 0; step < 90; ++step) {
                     const double a = boxAngle[k] + step * (M_PI / 2) / 90;
-                    const double c = std::cos(a), s = std::sin(a);
-                    detail::Box2 b;
-                    for (const auto& l : outlines[k].loops)
-                        for (const auto& x : l) b.add(turned(x, c, s));
+                    const detail::Box2 b = boxTurnedBy(outlines[k], a);
                     const double need = sideFor(b.hi - b.lo, extent);
                     if (need < least * (1 - 1e-9)) {
                         least = need;

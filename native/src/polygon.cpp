@@ -135,10 +135,7 @@ double intersectionArea(const Region2& a, const Region2& b, double eps) {
         });
     };
     if (!finite(a) || !finite(b)) return std::numeric_limits<double>::infinity();
-    Box2 ga = ba;
-    ga.lo.array() -= eps;
-    ga.hi.array() += eps;
-    if (!ga.overlaps(bb)) return 0.0;
+    if (!ba.overlaps(bb)) return 0.0;
     Box2 both = ba;
     both.add(bb.lo);
     both.add(bb.hi);
@@ -149,7 +146,6 @@ double intersectionArea(const Region2& a, const Region2& b, double eps) {
     Box2 meet;
     meet.lo = ba.lo.cwiseMax(bb.lo);
     meet.hi = ba.hi.cwiseMin(bb.hi);
-    if (meet.empty() || meet.lo.y() > meet.hi.y()) return 0.0;
     ClipperLib::Clipper clip;
     clip.AddPaths(toPaths(clippedTo(a, meet), centre, scale), ClipperLib::ptSubject, true);
     clip.AddPaths(toPaths(clippedTo(b, meet), centre, scale), ClipperLib::ptClip, true);

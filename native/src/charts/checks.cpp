@@ -251,7 +251,6 @@ long ChartChecks::exactFolds(int p, const TextureSurface& t) {
                         });
         f.basisU = gridBasis(t.knotsU, t.orderU, t.countU, u);
         f.basisV = gridBasis(t.knotsV, t.orderV, t.countV, v);
-        f.built = true;
         ownFolds_[p] = countFolds(p, rigid_.local[p]);
     });
     return countFolds(p, t);

@@ -216,7 +216,6 @@ private:
     struct FoldNodes {
         std::vector<char> counts;  ///< per node (v-major): whether it is counted
         GridBasis basisU, basisV;  ///< the texture's basis at the nodes
-        bool built = false;
     };
 
     const ChartInputs& in_;
