@@ -19,7 +19,10 @@ import bpy
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(__file__))
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "bench"))
+import blender_uv  # noqa: E402
 import harness  # noqa: E402
+import measure  # noqa: E402
 
 args = harness.setup()
 from nurbs_atlas.blender_io.mesh_out import read_corners  # noqa: E402
@@ -41,6 +44,11 @@ KNOWN = {}
 # its own body's outside, welded into one mesh; its closed faces cut into quarter turns put more
 # mesh edges along the contact.
 KNOWN_MISWOUND_EDGES = {"nist_ctc_02_asme1_ap242-e2.stp": 64, "trj3_s1-id-203.stp": 168}
+# UV islands beyond one per chart (Blender's Pack Islands moves each island on its own): where
+# two parts of a chart meet only at a point, or along a seam whose two sides' UVs lie further
+# apart than the sewn tolerance. These may not grow; T-junctions along sewn seams are split, so
+# every other model has one island per chart.
+KNOWN_EXTRA_ISLANDS = {"Ventilator.stp": 1, "nist_ctc_02_asme1_ap242-e2.stp": 2}
 
 
 def run_model(c, name, table):
@@ -78,14 +86,18 @@ def run_model(c, name, table):
             f"{name}: every patch in exactly one chart")
     c.check(set(np.unique(patch_of).tolist()) <= set(range(patches)), f"{name}: triangles name their patch")
     chk = harness.atlas_uv_check(atlas)
+    _, triangles, corner_uv = blender_uv.corner_arrays(atlas.data)
+    islands = int(measure.islands(triangles, corner_uv, 1e-6).max()) + 1
     fig = data["figures"]
     row = {"model": name, "faces": cad.faces, "trimmed": cad.trimmed_faces, "skipped": len(cad.skipped),
            "charts": fig["charts"], "l2": round(fig["l2_stretch"], 4), "linf": round(fig["linf_stretch"], 2),
            "packing": round(fig["packing_efficiency"], 3), "overlaps_within": chk["overlaps_within_charts"],
            "overlaps_between": chk["overlaps_between_charts"], "flipped": chk["flipped"], "zero_uv_area": chk["zero_area"],
            "seam_gap": chk["max_seam_gap"], "import_s": round(t_import, 2), "generate_s": round(t_generate, 2),
-           "triangles": chk["triangles"]}
+           "triangles": chk["triangles"], "uv_islands": islands}
     table.append(row)
+    c.check(islands - fig["charts"] <= KNOWN_EXTRA_ISLANDS.get(name, 0),
+            f"{name}: one UV island per chart: {islands} islands, {fig['charts']} charts")
     known = KNOWN.get(name)
     c.check(chk["overlaps_between_charts"] == 0, f"{name}: no overlap between charts: {row}")
     c.check(chk["max_seam_gap"] <= 1e-3, f"{name}: sewn faces meet in UV: {row}")

@@ -154,7 +154,8 @@ def _atlas_mesh(name, model_data, grps, textures, patch_chart, resolution, defle
     tris = wound_triangles(t["triangles"], t["triangle_patch"], textures.orientation())
     uvs = textures.evaluate(t["vertex_patch"].astype(np.int32), t["parameters"])
     return build_mesh(bpy, name, t["positions"], t["parameters"], uvs, tris, t["triangle_patch"],
-                      patch_chart=patch_chart)
+                      patch_chart=patch_chart,
+                      stitch_patches=[i for g in grps if g["kind"] != "subd" for i in g["patches"]])
 
 
 class NURBS_ATLAS_OT_generate(_BackgroundJob, AtlasOptions, bpy.types.Operator):

@@ -3,6 +3,9 @@ Run with /usr/bin/python3 tests/python/test_core.py (PYTHONPATH=addon)."""
 
 import unittest
 
+import numpy as np
+
+from nurbs_atlas.blender_io.mesh_out import join_sewn_corners, stitch_t_junctions, weld
 from nurbs_atlas.core import figures
 from nurbs_atlas.core.native import native
 from nurbs_atlas.core.options import DEFAULTS, PREFERENCE_OPTIONS, RANGES, option_value, stored_texture_size
@@ -79,6 +82,80 @@ class OptionPrecedence(unittest.TestCase):
         # Given is given: a script asking for 0.1 gets 0.1 whatever the preference says.
         self.assertEqual(option_value("threshold", argument=DEFAULTS["threshold"], preference=0.3),
                          DEFAULTS["threshold"])
+
+
+def _islands(tris, corner_uv):
+    """UV islands as Blender joins them: triangles across edges whose corners' UVs agree."""
+    corner_uv = np.asarray(corner_uv).reshape(-1, 3, 2)
+    label = list(range(len(tris)))
+
+    def root(i):
+        while label[i] != i:
+            i = label[i]
+        return i
+
+    sides = {}
+    for t, tri in enumerate(tris):
+        for i in range(3):
+            a, b = int(tri[i]), int(tri[(i + 1) % 3])
+            sides.setdefault((min(a, b), max(a, b)), []).append((t, {a: corner_uv[t, i], b: corner_uv[t, (i + 1) % 3]}))
+    for (a, b), faces in sides.items():
+        for (t, uv), (u, uv2) in zip(faces, faces[1:]):
+            if np.allclose(uv[a], uv2[a], atol=1e-12) and np.allclose(uv[b], uv2[b], atol=1e-12):
+                label[root(t)] = root(u)
+    return len({root(t) for t in range(len(tris))})
+
+
+class TJunctions(unittest.TestCase):
+    """A chart whose two patches are meshed apart along their sewn seam is one UV island once
+    its T-junctions are split (Blender joins islands across shared edges only)."""
+
+    @staticmethod
+    def mesh(right_chart=0):
+        # The unit square in two triangles (patch 0), beside [1, 2] × [0, 1] as a 2 × 2 grid of
+        # quads (patch 1): the grid's vertex (1, 0.5) lies on the square's edge. UV = position / 2.
+        left = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]]
+        right = [[1 + 0.5 * i, 0.5 * j, 0] for j in range(3) for i in range(3)]
+        pos = np.array(left + right, dtype=float)
+        tris = [[0, 1, 2], [0, 2, 3]]
+        for j in range(2):
+            for i in range(2):
+                a = 4 + 3 * j + i
+                tris += [[a, a + 1, a + 4], [a, a + 4, a + 3]]
+        tris = np.array(tris)
+        verts, welded, _ = weld(pos, tris, 1e-9)
+        corner_uv = (pos[:, :2] / 2)[tris].reshape(-1, 2)
+        chart = np.array([0, 0] + [right_chart] * 8)
+        return verts, welded, corner_uv, chart
+
+    def test_split_joins_the_chart(self):
+        verts, tris, uv, chart = self.mesh()
+        self.assertEqual(_islands(tris, uv), 2)
+        t, u, p, source = stitch_t_junctions(verts, tris, uv, uv, chart)
+        u = join_sewn_corners(t.reshape(-1), np.repeat(chart[source], 3), u, np.full(len(t), 3))
+        self.assertEqual(len(t), 11)  # the square's triangle along the seam in two
+        self.assertEqual(_islands(t, u), 1)
+        self.assertEqual(sorted(np.bincount(source).tolist()), [1] * 9 + [2])
+        area = lambda q: 0.5 * np.cross(q[:, 1] - q[:, 0], q[:, 2] - q[:, 0])  # noqa: E731
+        a = area(u.reshape(-1, 3, 2))
+        self.assertTrue((a > 0).all())  # nothing turned over
+        self.assertAlmostEqual(float(a.sum()), 0.5, places=12)  # the UV layout unchanged: 1 × 2 / 4
+        # The new corners: the square's two triangles along the seam meet at the grid's vertex,
+        # its (u,v) halfway along the square's edge.
+        v = int(np.flatnonzero(np.isclose(verts, [1.0, 0.5, 0.0]).all(axis=1))[0])
+        new = (t == v) & (source[:, None] < 2)
+        self.assertEqual(int(new.sum()), 2)
+        self.assertTrue(np.allclose(p.reshape(-1, 3, 2)[new], [0.5, 0.25]))
+
+    def test_other_chart_and_conforming_mesh_left_alone(self):
+        verts, tris, uv, chart = self.mesh(right_chart=1)  # a cut seam: two charts
+        t, u, _, _ = stitch_t_junctions(verts, tris, uv, uv, chart)
+        self.assertTrue(np.array_equal(t, tris) and np.array_equal(u, uv))
+        t2, u2, _, _ = stitch_t_junctions(verts, t[:2], u[:6], u[:6], chart[:2])  # no T-junction
+        self.assertTrue(np.array_equal(t2, tris[:2]))
+        verts, tris, uv, chart = self.mesh()  # the square not to be split (a subdivision level's grid)
+        t3, _, _, _ = stitch_t_junctions(verts, tris, uv, uv, chart, tri_stitch=[False] * 2 + [True] * 8)
+        self.assertTrue(np.array_equal(t3, tris))
 
 
 if __name__ == "__main__":
