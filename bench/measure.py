@@ -27,12 +27,19 @@ def half_edges(triangles):
 
 
 def shared_edges(triangles):
-    """Pairs of half-edges on one mesh edge: (key, tri_left, tri_right, corners of each side)."""
+    """Pairs of half-edges on one mesh edge, every pair where more than two triangles meet
+    there: (key, tri_left, tri_right, corners of each side)."""
     key, tri, ca, cb = half_edges(triangles)
     order = np.argsort(key, kind="stable")
     k = key[order]
-    same = np.nonzero(k[1:] == k[:-1])[0]
-    i, j = order[same], order[same + 1]
+    pairs = []
+    for d in range(1, len(k)):
+        same = np.nonzero(k[d:] == k[:-d])[0]
+        if not len(same):
+            break
+        pairs.append((order[same], order[same + d]))
+    i = np.concatenate([p[0] for p in pairs]) if pairs else np.zeros(0, dtype=np.int64)
+    j = np.concatenate([p[1] for p in pairs]) if pairs else np.zeros(0, dtype=np.int64)
     return key[i], tri[i], tri[j], (ca[i], cb[i]), (ca[j], cb[j])
 
 
