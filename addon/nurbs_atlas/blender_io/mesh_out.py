@@ -95,6 +95,11 @@ def _cell_keys(cells):
     return (c[:, 0] << 42) | (c[:, 1] << 21) | c[:, 2]
 
 
+def _twice_area(q):
+    """Twice the signed area of each UV triangle q (k, 3, 2)."""
+    return np.cross(q[:, 1] - q[:, 0], q[:, 2] - q[:, 0])
+
+
 def _ragged(counts):
     """For groups of `counts` entries: (group of each entry, its index within the group)."""
     counts = np.asarray(counts, dtype=np.int64)
@@ -232,11 +237,8 @@ def stitch_t_junctions(verts, tris, corner_uv, corner_param, tri_chart, tri_stit
         second_c = chain[chain_start[fan_group] + fan_pos + 1]
         fan = np.stack([first_c, second_c, cc[fan_group]], axis=1)
         # A fan triangle that the texture's UV at v would turn over keeps the UV on (a, b).
-        def signed(rows, table):
-            q = table[rows]
-            return np.cross(q[:, 1] - q[:, 0], q[:, 2] - q[:, 0])
-        before = signed(np.stack([ca, cb, cc], axis=1), corner_uv)
-        turned = np.sign(signed(fan, p_uv)) != np.sign(before[fan_group])
+        before = _twice_area(corner_uv[np.stack([ca, cb, cc], axis=1)])
+        turned = np.sign(_twice_area(p_uv[fan])) != np.sign(before[fan_group])
         bad = np.zeros(len(split), dtype=bool)
         np.logical_or.at(bad, fan_group, turned)
         rows_uv = np.where(bad[fan_group][:, None, None], p_uv_on[fan], p_uv[fan])
