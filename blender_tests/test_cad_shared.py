@@ -4,9 +4,10 @@ it); the embedded parts of test_cad.py cover the same paths without it.
 
 Per model it checks that the face count is Open CASCADE's (faces read, whole or in the
 pieces of a closed face, + skipped faces),
-that an atlas is written, that every chart is a union of whole faces, and — on the UV
-triangles Blender holds, checked independently — overlaps within and between charts,
-flipped triangles and the UV gap where two sewn faces meet (at most 1e-3 of the atlas).
+that an atlas is written, that every chart is a union of whole faces and one UV island as
+Blender joins them, and — on the UV triangles Blender holds, checked independently — overlaps
+within and between charts, flipped triangles and the UV gap where two sewn faces meet (at most
+1e-3 of the atlas).
 Models with a known shortfall are reported with their figures and must not get worse;
 the others must be clean. A table of the figures is printed and written as JSON."""
 
