@@ -42,10 +42,10 @@ def efficiency(mesh, layer, faces=None):
 
 
 def bridged(mesh, layer):
-    """A copy of `mesh` in which every chart is one UV island for Blender. Where two
-    patches of a chart are meshed apart along their sewn seam (T-junctions, or a closed
-    face's pieces meshed each on its own), the chart's pieces meet only at corners of equal
-    UV and Blender, which joins islands across shared edges, packs them apart. At such a
+    """A copy of `mesh` in which every chart is one UV island for Blender wherever its parts
+    touch. Where parts of a chart meet only at corners of equal UV (at a point; the add-on
+    splits the T-junctions of a seam meshed apart), Blender, which joins islands across shared
+    edges, packs them apart. At such a
     meeting of corners a (vertex va) and b (vb) of two pieces, the triangle (va, a', vb) with
     a' the next corner of a's triangle shares that triangle's edge (va, a'), and the triangle
     (vb, b', va) shares (vb, b') of b's; the two share (va, vb) (one triangle (va, a', b')
@@ -208,11 +208,12 @@ def main():
     lines = [f"# Packing: ours against Blender {bpy.app.version_string}'s Pack Islands on the same charts", "",
              "Pack Islands: exact shapes (concave), any rotation, margin 4/2048 as a fraction, on our atlas's UV "
              "layer as the add-on writes it. Efficiency: the charts' UV area over the square of the layout's "
-             "larger side. Blender packs UV islands (faces joined across edges with equal UVs). Where two patches "
-             "of a chart are meshed apart along their sewn seam (T-junctions), the chart's pieces meet only at "
-             "vertices and Blender packs them apart: *UV islands* counts the pieces as the add-on writes the mesh. "
-             "*Blender* packs the same mesh with a sliver triangle bridging each such seam, so that each chart is "
-             "one island (*bridged*), as our packer packs it; *Blender, pieces* packs the mesh as written.", "",
+             "larger side. Blender packs UV islands (faces joined across edges with equal UVs). The add-on splits "
+             "the mesh at the T-junctions of a sewn seam, so a chart is one island where its faces meet along an "
+             "edge; parts of a chart that meet only at a point Blender packs apart: *UV islands* counts the pieces "
+             "as the add-on writes the mesh. *Blender* packs the same mesh with a sliver triangle bridging each "
+             "such meeting, so that each chart is one island wherever its parts touch (*bridged*), as our packer "
+             "packs it; *Blender, pieces* packs the mesh as written.", "",
              "| model | patches | charts | UV islands | bridged | ours | ours (s) | Blender | Blender (s) | "
              "Blender, pieces | pieces (s) |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
