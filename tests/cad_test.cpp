@@ -534,6 +534,30 @@ TEST_CASE("shared CAD models: every face reads, and the faces that were skipped 
     }
 }
 
+// Open CASCADE gives each face's nodes on an edge that face's own (u,v) (from its pcurve); the
+// mesh joins the faces' nodes at the first face's point, and each moved node's (u,v) must follow
+// it, or the faces' textures are read apart by up to the file's edge tolerance (the soapbox's
+// loose pcurves: 9.6e-4 of its size, a texel and more at 2048 px).
+TEST_CASE("regression: every CAD mesh node's (u,v) lies where its patch meets the node's point", "[cad][shared]") {
+    for (const auto& [name, bound] : std::vector<std::pair<const char*, double>>{
+             {"ec_soapbox-A.stp", 1e-4}, {"nist_ctc_02_asme1_ap242-e2.stp", 1e-5}, {"trj3_s1-id-203.stp", 1e-5}}) {
+        const CadImport cad = readCad(fixtures::sharedModel(name));
+        const Tessellation t = tessellateCad(cad);
+        Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+        for (const Eigen::Vector3d& q : t.positions) {
+            lo = lo.cwiseMin(q);
+            hi = hi.cwiseMax(q);
+        }
+        double worst = 0.0;
+        for (std::size_t v = 0; v < t.positions.size(); ++v) {
+            const NurbsSurface& s = cad.model.patches[t.vertexPatch[v]].surface;
+            worst = std::max(worst, (s.evaluatePoint(t.parameters[v].x(), t.parameters[v].y()) - t.positions[v]).norm());
+        }
+        INFO(name << ": worst node " << worst / (hi - lo).norm() << " of the model's size");
+        CHECK(worst <= bound * (hi - lo).norm());
+    }
+}
+
 // Their texture (order 3 × 11, one span each way) folds fitted to the 16-cell grid's samples
 // (and to a 32-cell flattening's), not fitted to the same flattening sampled finer: the refit
 // mends them without a finer flattening, which costs far more than a fit.

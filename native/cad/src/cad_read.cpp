@@ -1703,6 +1703,31 @@ void snapShortEdges(Tessellation& t, double shortest) {
         }
 }
 
+/// The (u,v) on `s` nearest `target` from `uv` on (Gauss–Newton on |S(u,v) − target|², a few
+/// steps, kept in the domain), or `uv` itself where that comes no nearer (a pole, a target off
+/// the surface's reach).
+Eigen::Vector2d nearestParameters(const NurbsSurface& s, const Eigen::Vector2d& uv, const Eigen::Vector3d& target) {
+    const auto du = s.domainU(), dv = s.domainV();
+    Eigen::Vector2d x = uv;
+    const double start = (s.evaluatePoint(uv.x(), uv.y()) - target).norm();
+    double best = start;
+    Eigen::Vector2d bestX = uv;
+    for (int step = 0; step < 4 && best > 0.0; ++step) {
+        const SurfacePoint q = s.evaluate(x.x(), x.y(), 1);
+        Eigen::Matrix<double, 3, 2> J;
+        J << q.du, q.dv;
+        const Eigen::Matrix2d JtJ = J.transpose() * J;
+        if (!(std::abs(JtJ.determinant()) > 1e-18 * JtJ.squaredNorm())) break;
+        x += JtJ.ldlt().solve(J.transpose() * (target - q.p));
+        x = Eigen::Vector2d(std::clamp(x.x(), du[0], du[1]), std::clamp(x.y(), dv[0], dv[1]));
+        const double d = (s.evaluatePoint(x.x(), x.y()) - target).norm();
+        if (!(d < best)) break;
+        best = d;
+        bestX = x;
+    }
+    return bestX;
+}
+
 Tessellation meshFacesSteps(const CadShape& cs, const Model& model, double relativeDeflection) {
     Tessellation t;
     const TopoDS_Shape& shape = cs.shape;
@@ -1769,7 +1794,10 @@ Tessellation meshFacesSteps(const CadShape& cs, const Model& model, double relat
     // Watertight: the faces on one edge share its mesh nodes (Open CASCADE's polygons on
     // the triangulations, in the edge's order). Each face evaluated its own surface there,
     // which differs by up to the edge's tolerance; all take the first face's point, so
-    // the mesh welds exactly. Both sides of a seam edge (a closed face) are joined too.
+    // the mesh welds exactly, and each moved node's (u,v) becomes its face's nearest to that
+    // point, so that the textures of the faces meeting there are read at one place (a loose
+    // file's pcurves put a node's (u,v) up to its tolerance off: 1e-3 of the soapbox's size).
+    // Both sides of a seam edge (a closed face) are joined too.
     TopTools_IndexedMapOfShape faceIndex;
     for (const TopoDS_Face& f : cs.faces) faceIndex.Add(f);
     TopTools_IndexedDataMapOfShapeListOfShape edgeFaces;
@@ -1808,9 +1836,13 @@ Tessellation meshFacesSteps(const CadShape& cs, const Model& model, double relat
         for (std::size_t j = 1; j < sides.size(); ++j) {
             if (sides[j].size() != sides[0].size()) continue;
             for (std::size_t i = 0; i < sides[0].size(); ++i) {
-                Eigen::Vector3d& q = t.positions[sides[j][i]];
+                const int node = sides[j][i];
+                Eigen::Vector3d& q = t.positions[node];
                 const Eigen::Vector3d& p0 = t.positions[sides[0][i]];
-                if ((q - p0).norm() <= joinDistance) q = p0;
+                if (q == p0 || (q - p0).norm() > joinDistance) continue;
+                q = p0;
+                t.parameters[node] =
+                    nearestParameters(model.patches[t.vertexPatch[node]].surface, t.parameters[node], p0);
             }
         }
     }
