@@ -1703,15 +1703,13 @@ void snapShortEdges(Tessellation& t, double shortest) {
         }
 }
 
-/// The (u,v) on `s` nearest `target` from `uv` on (Gauss–Newton on |S(u,v) − target|², a few
-/// steps, kept in the domain), or `uv` itself where that comes no nearer (a pole, a target off
+/// The (u,v) of `s` nearest `target`, sought from `uv` (Gauss–Newton on |S(u,v) − target|², a
+/// few steps, kept in the domain); `uv` itself where no step comes nearer (a pole, a target off
 /// the surface's reach).
 Eigen::Vector2d nearestParameters(const NurbsSurface& s, const Eigen::Vector2d& uv, const Eigen::Vector3d& target) {
     const auto du = s.domainU(), dv = s.domainV();
-    Eigen::Vector2d x = uv;
-    const double start = (s.evaluatePoint(uv.x(), uv.y()) - target).norm();
-    double best = start;
-    Eigen::Vector2d bestX = uv;
+    Eigen::Vector2d x = uv, bestX = uv;
+    double best = (s.evaluatePoint(uv.x(), uv.y()) - target).norm();
     for (int step = 0; step < 4 && best > 0.0; ++step) {
         const SurfacePoint q = s.evaluate(x.x(), x.y(), 1);
         Eigen::Matrix<double, 3, 2> J;
