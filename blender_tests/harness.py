@@ -56,6 +56,17 @@ def atlas_uv_check(ob):
                              measure)
 
 
+def uv_islands(mesh):
+    """UV islands as Blender's own operators take them: faces joined across every edge whose
+    UVs agree at both ends (the benchmark's measure, to 1e-6)."""
+    sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "bench"))
+    import blender_uv
+    import measure
+
+    _, triangles, corner_uv = blender_uv.corner_arrays(mesh)
+    return int(measure.islands(triangles, corner_uv, 1e-6).max()) + 1
+
+
 def signed_volume(mesh):
     """Volume the mesh encloses, by the divergence theorem: > 0 when its faces point outward."""
     import numpy as np

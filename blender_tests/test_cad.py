@@ -12,10 +12,7 @@ import bpy
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(__file__))
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "bench"))
-import blender_uv  # noqa: E402
 import harness  # noqa: E402
-import measure  # noqa: E402
 
 args = harness.setup()
 from nurbs_atlas.blender_io.mesh_out import PARAM_ATTRIBUTE, PATCH_ATTRIBUTE, read_corners  # noqa: E402
@@ -112,13 +109,6 @@ def test_revolved_part(c):
         c.check(_open_edges(atlas.data) == 0, "watertight")
 
 
-def _pieces(mesh):
-    """UV islands as Blender's own operators take them: faces joined across every edge whose
-    UVs agree at both ends (the benchmark's measure, to 1e-6)."""
-    _, triangles, corner_uv = blender_uv.corner_arrays(mesh)
-    return int(measure.islands(triangles, corner_uv, 1e-6).max()) + 1
-
-
 def test_charts_are_uv_islands(c):
     """Each chart of a CAD atlas is one UV island in Blender: the sides of a sewn seam carry one
     UV, so Pack Islands moves every chart whole (it packed pieces of charts apart where the
@@ -133,7 +123,7 @@ def test_charts_are_uv_islands(c):
     chart = np.empty(len(me.polygons), dtype=np.int32)
     me.attributes["nurbs_chart"].data.foreach_get("value", chart)
     charts = len(np.unique(chart))
-    c.check(_pieces(me) == charts, f"one UV island per chart: {_pieces(me)} islands, {charts} charts")
+    c.check(harness.uv_islands(me) == charts, f"one UV island per chart: {harness.uv_islands(me)} islands, {charts} charts")
     for o in bpy.context.view_layer.objects:
         o.select_set(o == atlas)
     bpy.context.view_layer.objects.active = atlas
@@ -142,7 +132,7 @@ def test_charts_are_uv_islands(c):
     bpy.context.scene.tool_settings.use_uv_select_sync = True
     c.check(bpy.ops.uv.pack_islands(rotate=True, margin=0.002) == {'FINISHED'}, "Pack Islands ran")
     bpy.ops.object.mode_set(mode='OBJECT')
-    c.check(_pieces(atlas.data) == charts, f"Pack Islands moved every chart whole: {_pieces(atlas.data)} pieces, "
+    c.check(harness.uv_islands(atlas.data) == charts, f"Pack Islands moved every chart whole: {harness.uv_islands(atlas.data)} pieces, "
             f"{charts} charts")
 
 

@@ -20,10 +20,7 @@ import bpy
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(__file__))
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "bench"))
-import blender_uv  # noqa: E402
 import harness  # noqa: E402
-import measure  # noqa: E402
 
 args = harness.setup()
 from nurbs_atlas.blender_io.mesh_out import read_corners  # noqa: E402
@@ -87,8 +84,7 @@ def run_model(c, name, table):
             f"{name}: every patch in exactly one chart")
     c.check(set(np.unique(patch_of).tolist()) <= set(range(patches)), f"{name}: triangles name their patch")
     chk = harness.atlas_uv_check(atlas)
-    _, triangles, corner_uv = blender_uv.corner_arrays(atlas.data)
-    islands = int(measure.islands(triangles, corner_uv, 1e-6).max()) + 1
+    islands = harness.uv_islands(atlas.data)
     fig = data["figures"]
     row = {"model": name, "faces": cad.faces, "trimmed": cad.trimmed_faces, "skipped": len(cad.skipped),
            "charts": fig["charts"], "l2": round(fig["l2_stretch"], 4), "linf": round(fig["linf_stretch"], 2),

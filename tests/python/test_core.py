@@ -1,6 +1,8 @@
 """The add-on's plain-Python core (no bpy): what it reports after Generate.
 Run with /usr/bin/python3 tests/python/test_core.py (PYTHONPATH=addon)."""
 
+import os
+import sys
 import unittest
 
 import numpy as np
@@ -9,6 +11,9 @@ from nurbs_atlas.blender_io.mesh_out import join_sewn_corners, stitch_t_junction
 from nurbs_atlas.core import figures
 from nurbs_atlas.core.native import native
 from nurbs_atlas.core.options import DEFAULTS, PREFERENCE_OPTIONS, RANGES, option_value, stored_texture_size
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "bench"))
+import measure  # noqa: E402
 
 
 class StretchWarnings(unittest.TestCase):
@@ -86,24 +91,7 @@ class OptionPrecedence(unittest.TestCase):
 
 def _islands(tris, corner_uv):
     """UV islands as Blender joins them: triangles across edges whose corners' UVs agree."""
-    corner_uv = np.asarray(corner_uv).reshape(-1, 3, 2)
-    label = list(range(len(tris)))
-
-    def root(i):
-        while label[i] != i:
-            i = label[i]
-        return i
-
-    sides = {}
-    for t, tri in enumerate(tris):
-        for i in range(3):
-            a, b = int(tri[i]), int(tri[(i + 1) % 3])
-            sides.setdefault((min(a, b), max(a, b)), []).append((t, {a: corner_uv[t, i], b: corner_uv[t, (i + 1) % 3]}))
-    for (a, b), faces in sides.items():
-        for (t, uv), (u, uv2) in zip(faces, faces[1:]):
-            if np.allclose(uv[a], uv2[a], atol=1e-12) and np.allclose(uv[b], uv2[b], atol=1e-12):
-                label[root(t)] = root(u)
-    return len({root(t) for t in range(len(tris))})
+    return int(measure.islands(np.asarray(tris), np.asarray(corner_uv).reshape(-1, 3, 2), 1e-12).max()) + 1
 
 
 class TJunctions(unittest.TestCase):

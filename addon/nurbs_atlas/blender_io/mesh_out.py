@@ -95,11 +95,6 @@ def _cell_keys(cells):
     return (c[:, 0] << 42) | (c[:, 1] << 21) | c[:, 2]
 
 
-def _twice_area(q):
-    """Twice the signed area of each UV triangle q (k, 3, 2)."""
-    return np.cross(q[:, 1] - q[:, 0], q[:, 2] - q[:, 0])
-
-
 def _ragged(counts):
     """For groups of `counts` entries: (group of each entry, its index within the group)."""
     counts = np.asarray(counts, dtype=np.int64)
@@ -237,8 +232,9 @@ def stitch_t_junctions(verts, tris, corner_uv, corner_param, tri_chart, tri_stit
         second_c = chain[chain_start[fan_group] + fan_pos + 1]
         fan = np.stack([first_c, second_c, cc[fan_group]], axis=1)
         # A fan triangle that the texture's UV at v would turn over keeps the UV on (a, b).
-        before = _twice_area(corner_uv[np.stack([ca, cb, cc], axis=1)])
-        turned = np.sign(_twice_area(p_uv[fan])) != np.sign(before[fan_group])
+        threes = np.full(len(fan), 3)
+        before = _signed_areas(corner_uv[np.stack([ca, cb, cc], axis=1)].reshape(-1, 2), threes[:len(split)])
+        turned = np.sign(_signed_areas(p_uv[fan].reshape(-1, 2), threes)) != np.sign(before[fan_group])
         bad = np.zeros(len(split), dtype=bool)
         np.logical_or.at(bad, fan_group, turned)
         rows_uv = np.where(bad[fan_group][:, None, None], p_uv_on[fan], p_uv[fan])
