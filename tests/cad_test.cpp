@@ -537,7 +537,7 @@ TEST_CASE("shared CAD models: every face reads, and the faces that were skipped 
 // Open CASCADE gives each face's nodes on an edge that face's own (u,v) (from its pcurve); the
 // mesh joins the faces' nodes at the first face's point, and each moved node's (u,v) must follow
 // it, or the faces' textures are read apart by up to the file's edge tolerance (the soapbox's
-// loose pcurves: 9.6e-4 of its size, a texel and more at 2048 px).
+// pcurves are loose, NIST's and trj3's tight: the bounds follow).
 TEST_CASE("regression: every CAD mesh node's (u,v) lies where its patch meets the node's point", "[cad][shared]") {
     for (const auto& [name, bound] : std::vector<std::pair<const char*, double>>{
              {"ec_soapbox-A.stp", 1e-4}, {"nist_ctc_02_asme1_ap242-e2.stp", 1e-5}, {"trj3_s1-id-203.stp", 1e-5}}) {

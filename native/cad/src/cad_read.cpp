@@ -1794,7 +1794,7 @@ Tessellation meshFacesSteps(const CadShape& cs, const Model& model, double relat
     // which differs by up to the edge's tolerance; all take the first face's point, so
     // the mesh welds exactly, and each moved node's (u,v) becomes its face's nearest to that
     // point, so that the textures of the faces meeting there are read at one place (a loose
-    // file's pcurves put a node's (u,v) up to its tolerance off: 1e-3 of the soapbox's size).
+    // file's pcurves put a node's (u,v) up to the edge's tolerance off).
     // Both sides of a seam edge (a closed face) are joined too.
     TopTools_IndexedMapOfShape faceIndex;
     for (const TopoDS_Face& f : cs.faces) faceIndex.Add(f);
