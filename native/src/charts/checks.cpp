@@ -6,6 +6,7 @@
 
 #include "nurbs_atlas/metrics.h"
 
+#include "basis_row.h"
 #include "charts/stages.h"
 #include "quadrature.h"
 
@@ -55,23 +56,6 @@ SpringPoints springPointsOf(const SeamGraph& g) {
             }
         }
     return out;
-}
-
-/// The patch's trimmed outline in the space of texture `t`: its boundary vertices and the
-/// spring points of the other sides (see SpringPoints).
-Region2 outlineRegion(const PatchBoundary& b, const TextureSurface& t,
-                      const std::vector<std::vector<std::vector<Eigen::Vector2d>>>& extra) {
-    Region2 r;
-    for (std::size_t L = 0; L < b.loops.size(); ++L) {
-        Loop2 loop;
-        const auto& vs = b.loops[L].vertices;
-        for (std::size_t k = 0; k < vs.size(); ++k) {
-            loop.push_back(t.evaluatePoint(vs[k].uv.x(), vs[k].uv.y()));
-            for (const auto& x : extra[L][k]) loop.push_back(t.evaluatePoint(x.x(), x.y()));
-        }
-        r.push_back(std::move(loop));
-    }
-    return r;
 }
 
 }  // namespace
@@ -205,6 +189,8 @@ ChartChecks::ChartChecks(const ChartInputs& in, const RigidPlacement& rigid, std
     ownFolds_.assign(n, -1);
     foldNodes_.resize(n);
     foldOnce_ = std::make_unique<std::once_flag[]>(n);
+    outlineRows_.resize(n);
+    outlineOnce_ = std::make_unique<std::once_flag[]>(n);
     parallelFor(n, in.threads, in.context, [&](int p) { samples_[p] = healthSamples(in.model.patches[p], rigid.local[p]); });
     setTolerance(t_);
 }
@@ -227,6 +213,47 @@ void ChartChecks::setTolerance(double t, const std::vector<double>& later) {
         placements_[p].beyondTolerance = healthy_[p].outside > kOutsideShare;
         stats_.patchesBeyondTolerance += placements_[p].beyondTolerance;
     }
+}
+
+Region2 ChartChecks::outline(int p, const TextureSurface& t) const {
+    OutlineRows& o = outlineRows_[p];
+    std::call_once(outlineOnce_[p], [&]() {
+        // The points in order along each loop: every boundary vertex, then the other sides'
+        // spring points on its segment (see SpringPoints).
+        const PatchBoundary& b = in_.g.boundaries[p];
+        const auto& extra = springPoints_[p];
+        std::vector<std::pair<int, double>> row;
+        auto add = [&](const Eigen::Vector2d& uv) {
+            rationalBasisRow(t, uv.x(), uv.y(), row);
+            for (const auto& [i, v] : row) {
+                o.index.push_back(i);
+                o.value.push_back(v);
+            }
+            o.start.push_back(static_cast<int>(o.index.size()));
+        };
+        o.start.push_back(0);
+        for (std::size_t L = 0; L < b.loops.size(); ++L) {
+            const auto& vs = b.loops[L].vertices;
+            for (std::size_t k = 0; k < vs.size(); ++k) {
+                add(vs[k].uv);
+                for (const auto& x : extra[L][k]) add(x);
+            }
+            o.loopEnd.push_back(static_cast<int>(o.start.size()) - 1);
+        }
+    });
+    Region2 r;
+    r.reserve(o.loopEnd.size());
+    for (int k = 0, L = 0; L < static_cast<int>(o.loopEnd.size()); ++L) {
+        Loop2 loop;
+        loop.reserve(o.loopEnd[L] - k);
+        for (; k < o.loopEnd[L]; ++k) {
+            Eigen::Vector2d x = Eigen::Vector2d::Zero();
+            for (int e = o.start[k]; e < o.start[k + 1]; ++e) x += o.value[e] * t.points[o.index[e]];
+            loop.push_back(x);
+        }
+        r.push_back(std::move(loop));
+    }
+    return r;
 }
 
 long ChartChecks::exactFolds(int p, const TextureSurface& t) {
@@ -373,7 +400,7 @@ std::vector<std::pair<int, int>> ChartChecks::overlapping(const std::vector<Text
             }
         parallelFor(static_cast<int>(need.size()), in_.threads, in_.context, [&](int n) {
             const int i = need[n], p = patches[i];
-            region[i] = outlineRegion(g.boundaries[p], tex[p], springPoints_[p]);
+            region[i] = outline(p, tex[p]);
             area[i] = std::abs(regionArea(region[i]));
             box[i] = regionBox(region[i]);
         });

@@ -150,6 +150,28 @@ RigidEnergy rigidEnergy(const Patch& patch, const NurbsSurfaceT<2>& texture, int
     E.tie = (T.transpose() * T).pruned();
     const Eigen::SparseMatrix<double> D = differenceMatrix(texture);
     E.smooth = (D.transpose() * D).pruned();
+    // The three columns and the diagonal merged by row.
+    using It = Eigen::SparseMatrix<double>::InnerIterator;
+    E.blockStart.assign(E.count + 1, 0);
+    for (int j = 0; j < E.count; ++j) {
+        It a(E.A, j), t(E.tie, j), m(E.smooth, j);
+        bool diagonal = true;  // still to come
+        for (;;) {
+            int row = diagonal ? j : E.count;
+            if (a) row = std::min<int>(row, a.row());
+            if (t) row = std::min<int>(row, t.row());
+            if (m) row = std::min<int>(row, m.row());
+            if (row == E.count) break;
+            RigidEnergy::BlockEntry b;
+            b.row = row;
+            if (a && a.row() == row) b.a = a.value(), ++a;
+            if (t && t.row() == row) b.tie = t.value(), ++t;
+            if (m && m.row() == row) b.smooth = m.value(), ++m;
+            if (diagonal && row == j) b.diagonal = true, diagonal = false;
+            E.block.push_back(b);
+        }
+        E.blockStart[j + 1] = static_cast<int>(E.block.size());
+    }
     return E;
 }
 
@@ -174,46 +196,89 @@ SpringRows springRows(const SeamGraph& g, const std::vector<NurbsSurfaceT<2>>& t
 
 namespace {
 
-/// The patches' own terms of a relaxation, block-diagonal: each patch's energy, its ties,
-/// smoothness rows and diagonal (kTie, kSmooth, kDiagonal times `meanDiag`). Each patch's columns
-/// are merged straight into the compressed matrix (sorted rows of three sparse columns and
-/// the diagonal): a triplet list would be sorted again on every trial.
-Eigen::SparseMatrix<double> patchBlocks(const std::vector<int>& group, const std::vector<int>& offset, int N,
-                                        const std::vector<RigidEnergy>& energy, double meanDiag) {
-    std::size_t nnz = 0;
-    for (int p : group)
-        nnz += energy[p].A.nonZeros() + energy[p].tie.nonZeros() + energy[p].smooth.nonZeros() + energy[p].count;
-    std::vector<int> outer(N + 1, 0), inner;
-    std::vector<double> values;
-    inner.reserve(nnz);
-    values.reserve(nnz);
-    using It = Eigen::SparseMatrix<double>::InnerIterator;
+/// A relaxation's matrix, both triangles, compressed by columns with sorted rows: each patch's
+/// block (RigidEnergy::block, its regular terms times `meanDiag`) plus w times the seams' entries
+/// `trip` (duplicates summed in their order). Built in one pass over the columns (the seams'
+/// entries bucketed by column first) instead of a triplet sort, a sum and copies on every trial.
+Eigen::SparseMatrix<double> windowMatrix(const std::vector<int>& group, const std::vector<int>& offset, int N,
+                                         const std::vector<RigidEnergy>& energy, double meanDiag,
+                                         const std::vector<Eigen::Triplet<double>>& trip, double w) {
+    // The seams' entries by column, in their order, then by row within a column (stable).
+    std::vector<int> start(N + 1, 0);
+    for (const auto& e : trip) ++start[e.col() + 1];
+    for (int c = 0; c < N; ++c) start[c + 1] += start[c];
+    std::vector<std::pair<int, double>> seam(trip.size());
+    {
+        std::vector<int> at(start.begin(), start.end() - 1);
+        for (const auto& e : trip) seam[at[e.col()]++] = {e.row(), e.value()};
+    }
+    std::size_t cap = trip.size();
+    for (int p : group) cap += energy[p].block.size();
+    Eigen::SparseMatrix<double> A(N, N);
+    A.resizeNonZeros(static_cast<Eigen::Index>(cap));
+    int* outer = A.outerIndexPtr();
+    int* inner = A.innerIndexPtr();
+    double* value = A.valuePtr();
+    const double tie = kTie * meanDiag, smooth = kSmooth * meanDiag, diagonal = kDiagonal * meanDiag;
+    int nnz = 0;
+    outer[0] = 0;
     for (int p : group) {
         const RigidEnergy& E = energy[p];
         const int o = offset[p];
         for (int j = 0; j < E.count; ++j) {
-            It a(E.A, j), t(E.tie, j), m(E.smooth, j);
-            bool diagonal = true;  // still to come
-            for (;;) {
-                int row = diagonal ? j : E.count;
-                if (a) row = std::min<int>(row, a.row());
-                if (t) row = std::min<int>(row, t.row());
-                if (m) row = std::min<int>(row, m.row());
-                if (row == E.count) break;
-                double v = 0.0;
-                if (a && a.row() == row) v += a.value(), ++a;
-                if (t && t.row() == row) v += kTie * meanDiag * t.value(), ++t;
-                if (m && m.row() == row) v += kSmooth * meanDiag * m.value(), ++m;
-                if (diagonal && row == j) v += kDiagonal * meanDiag, diagonal = false;
-                inner.push_back(o + row);
-                values.push_back(v);
+            const int c = o + j;
+            // This column's seam entries: sorted by row, duplicates summed in place.
+            auto* s0 = seam.data() + start[c];
+            auto* s1 = seam.data() + start[c + 1];
+            std::stable_sort(s0, s1, [](const auto& x, const auto& y) { return x.first < y.first; });
+            auto* end = s0;
+            for (auto* x = s0; x != s1; ++x) {
+                if (end != s0 && (end - 1)->first == x->first)
+                    (end - 1)->second += x->second;
+                else
+                    *end++ = *x;
             }
-            outer[o + j + 1] = static_cast<int>(inner.size());
+            const RigidEnergy::BlockEntry* b = E.block.data() + E.blockStart[j];
+            const RigidEnergy::BlockEntry* b1 = E.block.data() + E.blockStart[j + 1];
+            for (auto* x = s0; b != b1 || x != end;) {
+                const int rb = b != b1 ? o + b->row : N, rs = x != end ? x->first : N;
+                const int row = std::min(rb, rs);
+                double v = 0.0;
+                if (rb == row) {
+                    v = b->a;
+                    v += tie * b->tie;
+                    v += smooth * b->smooth;
+                    if (b->diagonal) v += diagonal;
+                    ++b;
+                }
+                if (rs == row) v += w * x->second, ++x;
+                inner[nnz] = row;
+                value[nnz] = v;
+                ++nnz;
+            }
+            outer[c + 1] = nnz;
         }
     }
-    return Eigen::Map<const Eigen::SparseMatrix<double>>(N, N, static_cast<int>(inner.size()), outer.data(),
-                                                         inner.data(), values.data());
+    A.resizeNonZeros(nnz);
+    return A;
 }
+
+using Permutation = Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int>;
+
+/// Eigen's LDLᵀ of a matrix already in its elimination order (its upper triangle), solving in the
+/// original order. SimplicialLDLT's compute would order it again, or with NaturalOrdering<int>
+/// copy it twice: it recognises "no ordering" only as NaturalOrdering<Eigen::Index>, which does
+/// not compile with its int permutations.
+class OrderedLdlt : public Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Upper, Eigen::NaturalOrdering<int>> {
+public:
+    /// `upper` = P A Pᵀ for A's permutation P = `toOrder` (its inverse `fromOrder`).
+    OrderedLdlt(const Eigen::SparseMatrix<double>& upper, const Permutation& toOrder, const Permutation& fromOrder) {
+        analyzePattern_preordered(upper, true);
+        factorize_preordered<true>(upper);
+        m_P = toOrder;
+        m_Pinv = fromOrder;
+    }
+};
 
 }  // namespace
 
@@ -329,10 +394,18 @@ bool relaxChart(const SeamGraph& g, const SpringRows& rows, const SeamTerms& ter
                 trip.emplace_back(ob + e.col, oa + e.row, e.value);
             }
     }
-    Eigen::SparseMatrix<double> sewn(N, N);
-    sewn.setFromTriplets(trip.begin(), trip.end());
-    const Eigen::SparseMatrix<double> A = patchBlocks(group, offset, N, energy, meanDiag) + w * sewn;
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(A);
+    const Eigen::SparseMatrix<double> A = windowMatrix(group, offset, N, energy, meanDiag, trip, w);
+    // A fill-reducing order (approximate minimum degree) of A's pattern, which is symmetric and
+    // complete already: Eigen's AMDOrdering would first build Aᵀ + A from one triangle again.
+    Permutation toOrder, fromOrder;
+    {
+        Eigen::SparseMatrix<double> pattern = A;
+        Eigen::internal::minimum_degree_ordering(pattern, fromOrder);
+    }
+    toOrder = fromOrder.inverse();
+    Eigen::SparseMatrix<double> ordered(N, N);
+    ordered.selfadjointView<Eigen::Upper>() = A.selfadjointView<Eigen::Lower>().twistedBy(toOrder);
+    const OrderedLdlt ldlt(ordered, toOrder, fromOrder);
     if (ldlt.info() != Eigen::Success) return false;
 
     // The right-hand side's constant part: the smoothness and diagonal terms hold the

@@ -46,6 +46,17 @@ struct RigidEnergy {
     std::array<bool, 4> poles{};         ///< which domain edges collapse to a point (collapsedEdges)
     double area = 0.0;                ///< Σ w: the patch's surface area
     double trace = 0.0;               ///< of A
+
+    /// A, tie, smooth and the diagonal on one pattern (their union, column-major, rows sorted):
+    /// a relaxation's block of the patch is a + μ (kTie tie + kSmooth smooth + kDiagonal on the
+    /// diagonal), μ its window's mean diagonal. Merged once here, not on every trial.
+    struct BlockEntry {
+        int row = 0;
+        double a = 0.0, tie = 0.0, smooth = 0.0;
+        bool diagonal = false;
+    };
+    std::vector<int> blockStart;  ///< column j: entries blockStart[j] … blockStart[j + 1]
+    std::vector<BlockEntry> block;
 };
 
 /// The energy of `patch` for textures with the basis of `texture`, on `cells` × `cells`

@@ -211,6 +211,17 @@ private:
     long exactFolds(int p, const TextureSurface& t);
     long countFolds(int p, const TextureSurface& t) const;  ///< exactFolds, its nodes made
 
+    /// The patch's trimmed outline in the space of texture `t` of p (any: every texture of a
+    /// patch shares its knots and weights): its boundary vertices and the spring points of the
+    /// other sides, each a sum over its basis row, the rows made once, by the first caller.
+    Region2 outline(int p, const TextureSurface& t) const;
+    struct OutlineRows {
+        std::vector<int> loopEnd;  ///< per loop: one past its last point
+        std::vector<int> start;    ///< point k: entries start[k] … start[k + 1]
+        std::vector<int> index;
+        std::vector<double> value;
+    };
+
     /// Of one patch, the nodes of that quadrature where it counts (inside the trim, the
     /// surface of non-zero area): built once, when first needed.
     struct FoldNodes {
@@ -229,6 +240,8 @@ private:
     std::vector<long> ownFolds_;        ///< per patch: its own flattening's fold-overs by the quadrature, once needed
     std::vector<FoldNodes> foldNodes_;  ///< per patch, once needed
     std::unique_ptr<std::once_flag[]> foldOnce_;  ///< per patch: its nodes and own fold-overs made
+    mutable std::vector<OutlineRows> outlineRows_;          ///< per patch, once needed
+    mutable std::unique_ptr<std::once_flag[]> outlineOnce_;  ///< per patch: its outline's rows made
     SpringPoints springPoints_;
 };
 
