@@ -278,6 +278,42 @@ public:
         m_P = toOrder;
         m_Pinv = fromOrder;
     }
+
+    /// solve(b) for both columns of `b` in one pass over L (Eigen's solve walks L once per
+    /// column); the same operations in the same order, so the same result.
+    Points solve2(const Points& b) const {
+        const Eigen::Index n = b.rows();
+        Points x(n, 2);
+        for (Eigen::Index i = 0; i < n; ++i) x.row(m_P.indices()[i]) = b.row(i);
+        using It = Eigen::SparseMatrix<double>::InnerIterator;
+        const Eigen::SparseMatrix<double>& L = m_matrix;
+        for (Eigen::Index i = 0; i < n; ++i) {
+            const double x0 = x(i, 0), x1 = x(i, 1);
+            for (It it(L, i); it; ++it) {
+                if (it.index() <= i) continue;
+                if (x0 != 0.0) x(it.index(), 0) -= x0 * it.value();
+                if (x1 != 0.0) x(it.index(), 1) -= x1 * it.value();
+            }
+        }
+        for (Eigen::Index i = 0; i < n; ++i) {
+            const double inv = 1.0 / m_diag[i];
+            x(i, 0) = inv * x(i, 0);
+            x(i, 1) = inv * x(i, 1);
+        }
+        for (Eigen::Index i = n - 1; i >= 0; --i) {
+            double t0 = x(i, 0), t1 = x(i, 1);
+            for (It it(L, i); it; ++it) {
+                if (it.index() <= i) continue;
+                t0 -= it.value() * x(it.index(), 0);
+                t1 -= it.value() * x(it.index(), 1);
+            }
+            x(i, 0) = t0;
+            x(i, 1) = t1;
+        }
+        Points out(n, 2);
+        for (Eigen::Index i = 0; i < n; ++i) out.row(m_Pinv.indices()[i]) = x.row(i);
+        return out;
+    }
 };
 
 }  // namespace
@@ -448,7 +484,7 @@ bool relaxChart(const SeamGraph& g, const SpringRows& rows, const SeamTerms& ter
                 for (int k = 0; k < smp.count; ++k) B.row(o + index[k]).noalias() += (WQ * c[k]).transpose();
             }
         }
-        const Points next = ldlt.solve(B);
+        const Points next = ldlt.solve2(B);
         if (!next.allFinite()) return false;
         const double moved = (next - P).rowwise().norm().maxCoeff();
         P = next;
