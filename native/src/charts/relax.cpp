@@ -142,19 +142,20 @@ RigidEnergy rigidEnergy(const Patch& patch, const NurbsSurfaceT<2>& texture, int
             E.area += smp.weight;
             E.samples.push_back(smp);
         }
-    E.A.resize(E.count, E.count);
-    E.A.setFromTriplets(trip.begin(), trip.end());
-    for (int k = 0; k < E.count; ++k) E.trace += E.A.coeff(k, k);
+    Eigen::SparseMatrix<double> A(E.count, E.count);
+    A.setFromTriplets(trip.begin(), trip.end());
+    for (int k = 0; k < E.count; ++k) E.trace += A.coeff(k, k);
     E.poles = collapsedEdges(s);
     const Eigen::SparseMatrix<double> T = tieMatrix(texture.countU, texture.countV, E.poles);
-    E.tie = (T.transpose() * T).pruned();
+    const Eigen::SparseMatrix<double> tie = (T.transpose() * T).pruned();
     const Eigen::SparseMatrix<double> D = differenceMatrix(texture);
-    E.smooth = (D.transpose() * D).pruned();
+    const Eigen::SparseMatrix<double> smooth = (D.transpose() * D).pruned();
     // The three columns and the diagonal merged by row.
     using It = Eigen::SparseMatrix<double>::InnerIterator;
+    const bool ties = tie.nonZeros() > 0;
     E.blockStart.assign(E.count + 1, 0);
     for (int j = 0; j < E.count; ++j) {
-        It a(E.A, j), t(E.tie, j), m(E.smooth, j);
+        It a(A, j), t(tie, j), m(smooth, j);
         bool diagonal = true;  // still to come
         for (;;) {
             int row = diagonal ? j : E.count;
@@ -162,15 +163,16 @@ RigidEnergy rigidEnergy(const Patch& patch, const NurbsSurfaceT<2>& texture, int
             if (t) row = std::min<int>(row, t.row());
             if (m) row = std::min<int>(row, m.row());
             if (row == E.count) break;
-            RigidEnergy::BlockEntry b;
-            b.row = row;
-            if (a && a.row() == row) b.a = a.value(), ++a;
-            if (t && t.row() == row) b.tie = t.value(), ++t;
-            if (m && m.row() == row) b.smooth = m.value(), ++m;
-            if (diagonal && row == j) b.diagonal = true, diagonal = false;
-            E.block.push_back(b);
+            E.blockRow.push_back(row);
+            E.blockA.push_back(a && a.row() == row ? a.value() : 0.0);
+            E.blockSmooth.push_back(m && m.row() == row ? m.value() : 0.0);
+            if (ties) E.blockTie.push_back(t && t.row() == row ? t.value() : 0.0);
+            if (a && a.row() == row) ++a;
+            if (t && t.row() == row) ++t;
+            if (m && m.row() == row) ++m;
+            if (row == j) diagonal = false;
         }
-        E.blockStart[j + 1] = static_cast<int>(E.block.size());
+        E.blockStart[j + 1] = static_cast<int>(E.blockRow.size());
     }
     return E;
 }
@@ -213,7 +215,7 @@ Eigen::SparseMatrix<double> windowMatrix(const std::vector<int>& group, const st
         for (const auto& e : trip) seam[at[e.col()]++] = {e.row(), e.value()};
     }
     std::size_t cap = trip.size();
-    for (int p : group) cap += energy[p].block.size();
+    for (int p : group) cap += energy[p].blockRow.size();
     Eigen::SparseMatrix<double> A(N, N);
     A.resizeNonZeros(static_cast<Eigen::Index>(cap));
     int* outer = A.outerIndexPtr();
@@ -238,17 +240,18 @@ Eigen::SparseMatrix<double> windowMatrix(const std::vector<int>& group, const st
                 else
                     *end++ = *x;
             }
-            const RigidEnergy::BlockEntry* b = E.block.data() + E.blockStart[j];
-            const RigidEnergy::BlockEntry* b1 = E.block.data() + E.blockStart[j + 1];
+            const bool ties = !E.blockTie.empty();
+            int b = E.blockStart[j];
+            const int b1 = E.blockStart[j + 1];
             for (auto* x = s0; b != b1 || x != end;) {
-                const int rb = b != b1 ? o + b->row : N, rs = x != end ? x->first : N;
+                const int rb = b != b1 ? o + E.blockRow[b] : N, rs = x != end ? x->first : N;
                 const int row = std::min(rb, rs);
                 double v = 0.0;
                 if (rb == row) {
-                    v = b->a;
-                    v += tie * b->tie;
-                    v += smooth * b->smooth;
-                    if (b->diagonal) v += diagonal;
+                    v = E.blockA[b];
+                    if (ties) v += tie * E.blockTie[b];
+                    v += smooth * E.blockSmooth[b];
+                    if (E.blockRow[b] == j) v += diagonal;
                     ++b;
                 }
                 if (rs == row) v += w * x->second, ++x;
@@ -453,7 +456,12 @@ bool relaxChart(const SeamGraph& g, const SpringRows& rows, const SeamTerms& ter
     for (int p : group) {
         const RigidEnergy& E = energy[p];
         const auto block = P0.middleRows(offset[p], E.count);
-        regRhs.middleRows(offset[p], E.count) = meanDiag * (kSmooth * (E.smooth * block) + kDiagonal * block);
+        // kSmooth DᵀD times the points, from the block's columns.
+        Points smoothed = Points::Zero(E.count, 2);
+        for (int j = 0; j < E.count; ++j)
+            for (int b = E.blockStart[j]; b < E.blockStart[j + 1]; ++b)
+                if (E.blockSmooth[b] != 0.0) smoothed.row(E.blockRow[b]) += (kSmooth * E.blockSmooth[b]) * block.row(j);
+        regRhs.middleRows(offset[p], E.count) = meanDiag * (smoothed + kDiagonal * block);
     }
     for (const auto& [i, x] : springRhs) regRhs.row(i) += x.transpose();
     Points P = P0;

@@ -40,23 +40,18 @@ struct RigidEnergy {
     std::vector<RigidSample> samples;
     std::vector<int> index;               ///< the samples' control points, one run per sample
     std::vector<Eigen::Vector2d> coeff;   ///< with D's two columns there
-    Eigen::SparseMatrix<double> A;    ///< Σ w D Dᵀ (count × count)
-    Eigen::SparseMatrix<double> tie;     ///< TᵀT of the rows T that keep a pole one point
-    Eigen::SparseMatrix<double> smooth;  ///< DᵀD of the smoothness rows D (differenceMatrix)
     std::array<bool, 4> poles{};         ///< which domain edges collapse to a point (collapsedEdges)
     double area = 0.0;                ///< Σ w: the patch's surface area
     double trace = 0.0;               ///< of A
 
-    /// A, tie, smooth and the diagonal on one pattern (their union, column-major, rows sorted):
-    /// a relaxation's block of the patch is a + μ (kTie tie + kSmooth smooth + kDiagonal on the
-    /// diagonal), μ its window's mean diagonal. Merged once here, not on every trial.
-    struct BlockEntry {
-        int row = 0;
-        double a = 0.0, tie = 0.0, smooth = 0.0;
-        bool diagonal = false;
-    };
+    /// The energy's matrix A = Σ w D Dᵀ (count × count), the ties' TᵀT (the rows T that keep a
+    /// pole one point), the smoothness rows' DᵀD (differenceMatrix) and the diagonal on one
+    /// pattern (their union, by columns, rows sorted): a relaxation's block of the patch is
+    /// A + μ (kTie TᵀT + kSmooth DᵀD + kDiagonal I), μ its window's mean diagonal.
     std::vector<int> blockStart;  ///< column j: entries blockStart[j] … blockStart[j + 1]
-    std::vector<BlockEntry> block;
+    std::vector<int> blockRow;
+    std::vector<double> blockA, blockSmooth;
+    std::vector<double> blockTie;  ///< empty where the patch has no pole
 };
 
 /// The energy of `patch` for textures with the basis of `texture`, on `cells` × `cells`
