@@ -232,7 +232,9 @@ Eigen::SparseMatrix<double> windowMatrix(const std::vector<int>& group, const st
             // This column's seam entries: sorted by row, duplicates summed in place.
             auto* s0 = seam.data() + start[c];
             auto* s1 = seam.data() + start[c + 1];
-            std::stable_sort(s0, s1, [](const auto& x, const auto& y) { return x.first < y.first; });
+            // Stable insertion sort: a column holds a few runs, each sorted already (SeamTerms).
+            for (auto* x = s0 + 1; x < s1; ++x)
+                for (auto* y = x; y != s0 && (y - 1)->first > y->first; --y) std::swap(*(y - 1), *y);
             auto* end = s0;
             for (auto* x = s0; x != s1; ++x) {
                 if (end != s0 && (end - 1)->first == x->first)
