@@ -283,6 +283,7 @@ void accumulateContinuous(const Patch& patch, const NurbsSurfaceT<2>& texture, D
     const std::vector<double> un = detail::cellNodes(eu, gx), vn = detail::cellNodes(ev, gx);
     const std::size_t nu = un.size();
     const std::vector<char> inside = insideTrimGrid(polys, un, vn);
+    acc.reserve(static_cast<std::size_t>(std::count(inside.begin(), inside.end(), 1)));
     std::vector<Eigen::Matrix<double, 3, 2>> JS(inside.size());
     std::vector<Eigen::Matrix2d> JT(inside.size());
     detail::forEachJacobian(s, detail::gridBasis(s.knotsU, s.orderU, s.countU, un),

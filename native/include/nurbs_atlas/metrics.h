@@ -51,6 +51,8 @@ public:
     void merge(const DistortionAccumulator& other);
     DistortionMetrics finish() const;
     bool empty() const { return samples_.empty(); }
+    /// Room for `more` samples beyond those held (a caller that knows how many will come).
+    void reserve(std::size_t more) { samples_.reserve(samples_.size() + more); }
 
 private:
     friend class DistortionSummary;
