@@ -55,6 +55,30 @@ TEST_CASE("polygon intersection area is exact and ignores touching boundaries", 
     CHECK(detail::intersectionArea(left, right, 1e-3) < 1e-6);
 }
 
+TEST_CASE("polygon intersection area with a limit: exact above it, at most the limit below it",
+          "[charts][polygon]") {
+    using detail::Region2;
+    auto rect = [](double x0, double y0, double x1, double y1) {
+        return Region2{{{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}}};
+    };
+    // Two unit squares overlapping on a strip 0.01 wide: 0.01 before shrinking by eps/2 on each
+    // side, (0.01 - eps)(1 - eps) after.
+    const Region2 a = rect(0, 0, 1, 1), b = rect(0.99, 0, 1.99, 1);
+    const double eps = 0.004, exact = (0.01 - eps) * (1.0 - eps);
+    CHECK(detail::intersectionArea(a, b, eps) == Approx(exact).epsilon(1e-6));
+    // A limit below the unshrunk area: the exact answer.
+    CHECK(detail::intersectionArea(a, b, eps, 0.005) == Approx(exact).epsilon(1e-6));
+    // A limit at or above it: an answer within the limit, so the overlap is not taken.
+    const double limited = detail::intersectionArea(a, b, eps, 0.02);
+    CHECK(limited <= 0.02);
+    CHECK(limited >= exact * (1.0 - 1e-6));
+    // A sliver narrower than eps shrinks to nothing, with or without a limit below its area.
+    const Region2 c = rect(0.999, 0, 1.999, 1);
+    CHECK(detail::intersectionArea(a, c, eps) == Approx(0.0).margin(1e-12));
+    CHECK(detail::intersectionArea(a, c, eps, 1e-4) == Approx(0.0).margin(1e-12));
+    CHECK(detail::intersectionArea(a, c, eps, 1e-3) <= 1e-3);
+}
+
 // Two walls of a box corner unfolded beside their floor (trj3's faces 94 and 95): rectangles
 // of 7.5 × 3 and 3 × 18.5 from one corner, overlapping on 3 × 3 with two sides on one line,
 // turned by an angle so that no edge is axis-aligned, their sides sampled with different

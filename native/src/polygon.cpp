@@ -125,7 +125,7 @@ double pathsArea(const ClipperLib::Paths& paths) {
 // a real overlap loses only a strip eps/2 wide along its border. Clipping, not a sum of
 // boundary pieces judged by their distance to the other outline: where two outlines share a
 // stretch and then part, such a piece lies near both and can fall on the wrong side.
-double intersectionArea(const Region2& a, const Region2& b, double eps) {
+double intersectionArea(const Region2& a, const Region2& b, double eps, double limit) {
     Box2 ba = regionBox(a), bb = regionBox(b);
     if (ba.empty() || bb.empty()) return 0.0;
     // An outline that is not a number somewhere overlaps for all one can tell.
@@ -152,6 +152,8 @@ double intersectionArea(const Region2& a, const Region2& b, double eps) {
     ClipperLib::Paths common;
     clip.Execute(ClipperLib::ctIntersection, common, ClipperLib::pftEvenOdd, ClipperLib::pftEvenOdd);
     if (common.empty()) return 0.0;
+    const double before = std::max(0.0, pathsArea(common)) / (scale * scale);
+    if (before <= limit) return before;
     const double r = 0.5 * eps * scale;
     if (r >= 1.0) {
         ClipperLib::ClipperOffset erode(2.0);

@@ -2,6 +2,7 @@
 // Internal: area computations on closed polygons in the plane (chart
 // outlines). A region is a set of loops, outer loops counter-clockwise and holes
 // clockwise, so that the signed areas add up to the region's area.
+#include <limits>
 #include <vector>
 
 #include <Eigen/Core>
@@ -35,7 +36,10 @@ bool insideRegion(const Region2& region, const Eigen::Vector2d& p);
 /// through different vertices count nothing, so regions that only touch give 0 and a
 /// region with itself gives its area less a strip eps/2 wide along its border. Exact for
 /// polygons to 1e-9 of the regions' box (Clipper's integer grid); infinite where a
-/// coordinate is not finite.
-double intersectionArea(const Region2& a, const Region2& b, double eps);
+/// coordinate is not finite. With `limit`, an intersection of at most `limit` before it is
+/// shrunk is returned as it is (the shrunk one is no larger): the answer is exact where it
+/// exceeds `limit`, at most `limit` where the exact one is.
+double intersectionArea(const Region2& a, const Region2& b, double eps,
+                        double limit = -std::numeric_limits<double>::infinity());
 
 }  // namespace nurbs_atlas::detail

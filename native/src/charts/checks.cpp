@@ -409,8 +409,8 @@ std::vector<std::pair<int, int>> ChartChecks::overlapping(const std::vector<Text
             const auto [p, q] = candidates[k];
             const auto i = at(p), j = at(q);
             if (!box[i].overlaps(box[j])) return;
-            bad[k] = intersectionArea(region[i], region[j], band(tex, p, q, sewn)) >
-                     in_.opt.overlapTolerance * std::min(area[i], area[j]);
+            const double allowed = in_.opt.overlapTolerance * std::min(area[i], area[j]);
+            bad[k] = intersectionArea(region[i], region[j], band(tex, p, q, sewn), allowed) > allowed;
         });
         for (std::size_t k = from; k < to && out.size() < limit; ++k)
             if (bad[k]) out.push_back(candidates[k]);
