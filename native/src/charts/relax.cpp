@@ -199,9 +199,9 @@ SpringRows springRows(const SeamGraph& g, const std::vector<NurbsSurfaceT<2>>& t
 namespace {
 
 /// A relaxation's matrix, both triangles, compressed by columns with sorted rows: each patch's
-/// block (RigidEnergy::block, its regular terms times `meanDiag`) plus w times the seams' entries
-/// `trip` (duplicates summed in their order). Built in one pass over the columns (the seams'
-/// entries bucketed by column first) instead of a triplet sort, a sum and copies on every trial.
+/// merged block (RigidEnergy::blockStart, its regular terms times `meanDiag`) plus w times the
+/// seams' entries `trip` (duplicates summed in their order). Built in one pass over the columns,
+/// the seams' entries bucketed by column first: no triplet sort, sum or copy of a matrix.
 Eigen::SparseMatrix<double> windowMatrix(const std::vector<int>& group, const std::vector<int>& offset, int N,
                                          const std::vector<RigidEnergy>& energy, double meanDiag,
                                          const std::vector<Eigen::Triplet<double>>& trip, double w) {
@@ -227,6 +227,7 @@ Eigen::SparseMatrix<double> windowMatrix(const std::vector<int>& group, const st
     for (int p : group) {
         const RigidEnergy& E = energy[p];
         const int o = offset[p];
+        const bool ties = !E.blockTie.empty();
         for (int j = 0; j < E.count; ++j) {
             const int c = o + j;
             // This column's seam entries: sorted by row, duplicates summed in place.
@@ -242,7 +243,6 @@ Eigen::SparseMatrix<double> windowMatrix(const std::vector<int>& group, const st
                 else
                     *end++ = *x;
             }
-            const bool ties = !E.blockTie.empty();
             int b = E.blockStart[j];
             const int b1 = E.blockStart[j + 1];
             for (auto* x = s0; b != b1 || x != end;) {
@@ -458,7 +458,8 @@ bool relaxChart(const SeamGraph& g, const SpringRows& rows, const SeamTerms& ter
     for (int p : group) {
         const RigidEnergy& E = energy[p];
         const auto block = P0.middleRows(offset[p], E.count);
-        // kSmooth DᵀD times the points, from the block's columns.
+        // kSmooth DᵀD times the points, from the block's columns (the scale taken onto each
+        // entry, as Eigen's product of the matrix takes it: the same right-hand side).
         Points smoothed = Points::Zero(E.count, 2);
         for (int j = 0; j < E.count; ++j)
             for (int b = E.blockStart[j]; b < E.blockStart[j + 1]; ++b)
