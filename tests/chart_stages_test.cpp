@@ -261,3 +261,41 @@ TEST_CASE("relaxation: a seam's summed terms are the sum of its springs' outer p
         check(one);
     }
 }
+
+// The fold test skips the quadrature's nodes on knot-span cells proven unable to fold; the proof
+// must never pass a cell where the texture folds, or a mirrored one under the wrong orientation.
+TEST_CASE("checks: a knot-span cell is proven unable to fold only where no point of it folds", "[charts][stages]") {
+    const Patch sq = flatSquare(0.0, "square");  // one bicubic Bézier cell, control points at (i/3, j/3)
+    SECTION("an isometry and a mild shear cannot fold; mirrored, only under the mirrored orientation") {
+        CHECK(detail::cannotFold(scaledTexture(sq, 1.0), 0, 0, 1.0));
+        std::vector<Eigen::Vector2d> sheared;
+        for (const auto& p : sq.surface.points) sheared.emplace_back(p.x() + 0.3 * p.y(), p.y());
+        CHECK(detail::cannotFold(textureLike(sq.surface, sheared), 0, 0, 1.0));
+        CHECK_FALSE(detail::cannotFold(scaledTexture(sq, 1.0), 0, 0, -1.0));
+        CHECK_FALSE(detail::cannotFold(scaledTexture(sq, -1.0), 0, 0, 1.0));
+        CHECK(detail::cannotFold(scaledTexture(sq, -1.0), 0, 0, -1.0));
+    }
+    SECTION("an inner control point pulled past its neighbour: the texture folds there, and is not passed") {
+        std::vector<Eigen::Vector2d> pts;
+        for (const auto& p : sq.surface.points) pts.emplace_back(p.x(), p.y());
+        pts[1 * 4 + 1].x() = 4.0;  // (1/3, 1/3) pulled far beyond (2/3, 1/3) and (1, 1/3)
+        const TextureSurface t = textureLike(sq.surface, pts);
+        // The fold is real: det J_T < 0 somewhere on the cell.
+        double least = 1.0;
+        for (int j = 1; j < 40; ++j)
+            for (int i = 1; i < 40; ++i) {
+                const auto e = t.evaluate(i / 40.0, j / 40.0, 1);
+                least = std::min(least, e.du.x() * e.dv.y() - e.du.y() * e.dv.x());
+            }
+        REQUIRE(least < 0.0);
+        CHECK_FALSE(detail::cannotFold(t, 0, 0, 1.0));
+    }
+    SECTION("unequal weights on the cell: not proven (the texture is rational there)") {
+        NurbsSurface s = sq.surface;
+        s.weights.assign(s.points.size(), 1.0);
+        s.weights[5] = 2.0;
+        std::vector<Eigen::Vector2d> pts;
+        for (const auto& p : s.points) pts.emplace_back(p.x(), p.y());
+        CHECK_FALSE(detail::cannotFold(textureLike(s, pts), 0, 0, 1.0));
+    }
+}

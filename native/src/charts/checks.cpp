@@ -283,11 +283,51 @@ long ChartChecks::exactFolds(int p, const TextureSurface& t) {
     return countFolds(p, t);
 }
 
+bool cannotFold(const TextureSurface& t, int i0, int j0, double orientation) {
+    const int ku = t.orderU, kv = t.orderV;
+    const double w = t.weight(i0, j0);
+    for (int b = 0; b < kv; ++b)
+        for (int a = 0; a < ku; ++a)
+            if (t.weight(i0 + a, j0 + b) != w) return false;
+    std::array<Eigen::Vector2d, 64> du, dv;
+    if ((ku - 1) * kv > 64 || ku * (kv - 1) > 64) return false;
+    int nu = 0, nv = 0;
+    for (int b = 0; b < kv; ++b)
+        for (int a = 0; a + 1 < ku; ++a) du[nu++] = t.point(i0 + a + 1, j0 + b) - t.point(i0 + a, j0 + b);
+    for (int b = 0; b + 1 < kv; ++b)
+        for (int a = 0; a < ku; ++a) dv[nv++] = t.point(i0 + a, j0 + b + 1) - t.point(i0 + a, j0 + b);
+    std::array<double, 64> lu, lv;  // squared lengths
+    for (int k = 0; k < nu; ++k) lu[k] = du[k].squaredNorm();
+    for (int l = 0; l < nv; ++l) lv[l] = dv[l].squaredNorm();
+    for (int k = 0; k < nu; ++k)
+        for (int l = 0; l < nv; ++l) {
+            const double c = orientation * (du[k].x() * dv[l].y() - du[k].y() * dv[l].x());
+            if (!(c > 0.0 && c * c > 1e-8 * lu[k] * lv[l])) return false;
+        }
+    return true;
+}
+
+
 long ChartChecks::countFolds(int p, const TextureSurface& t) const {
     const FoldNodes& f = foldNodes_[p];
     const double orientation = placements_[p].orientation;
+    // Only the nodes on knot-span cells where the texture might fold are looked at: a cell that
+    // cannot fold has none there.
+    const std::vector<int>& fu = f.basisU.first;
+    const std::vector<int>& fv = f.basisV.first;
+    const std::size_t nu = fu.size();
+    std::vector<char> use = f.counts;
+    std::vector<signed char> cell(static_cast<std::size_t>(t.countU) * t.countV, -1);  // per (i0, j0): unknown
+    for (std::size_t j = 0; j < fv.size(); ++j)
+        for (std::size_t i = 0; i < nu; ++i) {
+            char& u = use[j * nu + i];
+            if (!u) continue;
+            signed char& c = cell[static_cast<std::size_t>(fv[j]) * t.countU + fu[i]];
+            if (c < 0) c = cannotFold(t, fu[i], fv[j], orientation) ? 1 : 0;
+            if (c) u = 0;
+        }
     long folds = 0;
-    forEachJacobian(t, f.basisU, f.basisV, f.counts, [&](std::size_t, const Eigen::Vector2d& tu, const Eigen::Vector2d& tv) {
+    forEachJacobian(t, f.basisU, f.basisV, use, [&](std::size_t, const Eigen::Vector2d& tu, const Eigen::Vector2d& tv) {
         folds += orientation * (tu.x() * tv.y() - tu.y() * tv.x()) < 0.0;
     });
     return folds;

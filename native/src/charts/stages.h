@@ -155,6 +155,14 @@ using SpringPoints = std::vector<std::vector<std::vector<std::vector<Eigen::Vect
 /// The box of a texture's control points, which holds the texture.
 Box2 hullOf(const TextureSurface& t);
 
+/// Whether texture `t` cannot fold anywhere on the knot-span cell whose control points start at
+/// (i0, j0): there its derivatives T_u and T_v are non-negative combinations of the control
+/// points' differences along u and along v (where the cell's weights are equal: the texture is
+/// polynomial there), so det(T_u, T_v) is a non-negative combination of the differences' cross
+/// products; with each of those, times `orientation`, above 1e-4 of its two lengths the
+/// determinant keeps its sign at every point of the cell, far beyond what rounding moves.
+bool cannotFold(const TextureSurface& t, int i0, int j0, double orientation);
+
 /// The tolerance, fold-over and overlap tests of sewn charts, against each patch as flattened.
 class ChartChecks {
 public:
