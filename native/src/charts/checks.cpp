@@ -289,8 +289,8 @@ bool cannotFold(const TextureSurface& t, int i0, int j0, double orientation) {
     for (int b = 0; b < kv; ++b)
         for (int a = 0; a < ku; ++a)
             if (t.weight(i0 + a, j0 + b) != w) return false;
+    if ((ku - 1) * kv > 64 || ku * (kv - 1) > 64) return false;  // orders above 8: not proven
     std::array<Eigen::Vector2d, 64> du, dv;
-    if ((ku - 1) * kv > 64 || ku * (kv - 1) > 64) return false;
     int nu = 0, nv = 0;
     for (int b = 0; b < kv; ++b)
         for (int a = 0; a + 1 < ku; ++a) du[nu++] = t.point(i0 + a + 1, j0 + b) - t.point(i0 + a, j0 + b);
@@ -307,7 +307,6 @@ bool cannotFold(const TextureSurface& t, int i0, int j0, double orientation) {
     return true;
 }
 
-
 long ChartChecks::countFolds(int p, const TextureSurface& t) const {
     const FoldNodes& f = foldNodes_[p];
     const double orientation = placements_[p].orientation;
@@ -317,7 +316,8 @@ long ChartChecks::countFolds(int p, const TextureSurface& t) const {
     const std::vector<int>& fv = f.basisV.first;
     const std::size_t nu = fu.size();
     std::vector<char> use = f.counts;
-    std::vector<signed char> cell(static_cast<std::size_t>(t.countU) * t.countV, -1);  // per (i0, j0): unknown
+    // Per cell by its first control point (i0, j0): -1 not yet known, 1 cannot fold, 0 might.
+    std::vector<signed char> cell(static_cast<std::size_t>(t.countU) * t.countV, -1);
     for (std::size_t j = 0; j < fv.size(); ++j)
         for (std::size_t i = 0; i < nu; ++i) {
             char& u = use[j * nu + i];
