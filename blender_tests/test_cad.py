@@ -123,7 +123,8 @@ def test_charts_are_uv_islands(c):
     chart = np.empty(len(me.polygons), dtype=np.int32)
     me.attributes["nurbs_chart"].data.foreach_get("value", chart)
     charts = len(np.unique(chart))
-    c.check(harness.uv_islands(me) == charts, f"one UV island per chart: {harness.uv_islands(me)} islands, {charts} charts")
+    islands = harness.uv_islands(me)
+    c.check(islands == charts, f"one UV island per chart: {islands} islands, {charts} charts")
     for o in bpy.context.view_layer.objects:
         o.select_set(o == atlas)
     bpy.context.view_layer.objects.active = atlas
@@ -132,8 +133,8 @@ def test_charts_are_uv_islands(c):
     bpy.context.scene.tool_settings.use_uv_select_sync = True
     c.check(bpy.ops.uv.pack_islands(rotate=True, margin=0.002) == {'FINISHED'}, "Pack Islands ran")
     bpy.ops.object.mode_set(mode='OBJECT')
-    c.check(harness.uv_islands(atlas.data) == charts, f"Pack Islands moved every chart whole: {harness.uv_islands(atlas.data)} pieces, "
-            f"{charts} charts")
+    pieces = harness.uv_islands(atlas.data)
+    c.check(pieces == charts, f"Pack Islands moved every chart whole: {pieces} pieces, {charts} charts")
 
 
 def _imported(c, name, write):

@@ -232,9 +232,8 @@ def stitch_t_junctions(verts, tris, corner_uv, corner_param, tri_chart, tri_stit
         second_c = chain[chain_start[fan_group] + fan_pos + 1]
         fan = np.stack([first_c, second_c, cc[fan_group]], axis=1)
         # A fan triangle that the texture's UV at v would turn over keeps the UV on (a, b).
-        threes = np.full(len(fan), 3)
-        before = _signed_areas(corner_uv[np.stack([ca, cb, cc], axis=1)].reshape(-1, 2), threes[:len(split)])
-        turned = np.sign(_signed_areas(p_uv[fan].reshape(-1, 2), threes)) != np.sign(before[fan_group])
+        before = _signed_areas(corner_uv[np.stack([ca, cb, cc], axis=1)].reshape(-1, 2), np.full(len(split), 3))
+        turned = np.sign(_signed_areas(p_uv[fan].reshape(-1, 2), np.full(len(fan), 3))) != np.sign(before[fan_group])
         bad = np.zeros(len(split), dtype=bool)
         np.logical_or.at(bad, fan_group, turned)
         rows_uv = np.where(bad[fan_group][:, None, None], p_uv_on[fan], p_uv[fan])
