@@ -37,6 +37,9 @@ target_link_libraries(nurbs_atlas_core PUBLIC Eigen3::Eigen Threads::Threads
                                         PRIVATE PkgConfig::polyclipping PkgConfig::dxflib PkgConfig::libpng)
 target_compile_options(nurbs_atlas_core PRIVATE ${NURBS_ATLAS_WARNINGS})
 set_target_properties(nurbs_atlas_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# The metrics' quadrature computes square roots over whole grids of nodes: without errno
+# (never read in this project) the compiler can vectorise them.
+set_source_files_properties(src/metrics.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
 
 if(NURBS_ATLAS_CAD)
   add_subdirectory(cad)

@@ -160,3 +160,58 @@ TEST_CASE("the model-wide summary agrees with merging every sample", "[metrics]"
         moved += std::abs(s.areaHistogram.fraction[b] - exact.areaHistogram.fraction[b]);
     CHECK(moved < 0.05);
 }
+
+TEST_CASE("a map stretched a million times one way and shrunk as much the other keeps its small singular value",
+          "[metrics]") {
+    // Γ = 1e6, γ = 1e-6: Γ² + γ² holds γ² below its rounding, so γ must come from Γγ = |S_u × S_v| / |det J_T|.
+    Eigen::Matrix<double, 3, 2> JS;
+    JS << 1e6, 0, 0, 1e-6, 0, 0;
+    DistortionAccumulator acc;
+    acc.add(JS, Eigen::Matrix2d::Identity(), 1.0);
+    const DistortionMetrics m = acc.finish();
+    CHECK(m.angleMax == Approx(1e12).epsilon(1e-12));
+    CHECK(m.areaMax == Approx(1.0).epsilon(1e-12));
+}
+
+TEST_CASE("the histograms' bins are those of their edges: at them and between them", "[metrics]") {
+    Histogram h;
+    {
+        DistortionAccumulator one;
+        Eigen::Matrix<double, 3, 2> JS;
+        JS << 1, 0, 0, 1, 0, 0;
+        one.add(JS, Eigen::Matrix2d::Identity(), 1.0);
+        h = one.finish().angleHistogram;
+    }
+    REQUIRE(h.fraction.size() == 21);
+    // Every edge, a few ulps either side, the middles, below the first, far above, infinity, NaN:
+    // the bin a binary search of the edges gives (the last edge at or below, clamped to the bins).
+    std::vector<double> xs = {0.0, 0.5, 0.999, 2.5, 1e9, INFINITY, std::nan("")};
+    for (std::size_t k = 0; k + 1 < h.edges.size(); ++k) {
+        double x = h.edges[k];
+        for (int i = 0; i < 3; ++i) x = std::nextafter(x, 0.0);
+        for (int i = 0; i < 7; ++i, x = std::nextafter(x, 3.0)) xs.push_back(x);
+        xs.push_back(h.edges[k] + 0.025);
+    }
+    for (double x : xs) {
+        INFO(std::hexfloat << x);
+        const long search = std::upper_bound(h.edges.begin(), h.edges.end(), x) - h.edges.begin() - 1;
+        CHECK(detail::histogramBin(h, x) == std::clamp<long>(search, 0, 20));
+    }
+}
+
+TEST_CASE("the summary's octave bins are floor(256 log2 x) exactly at and near their ends", "[metrics]") {
+    std::vector<double> xs = {1.0, 1e-3, 0.5, 2.0, 7.0, 1e5, 0.999999, 1.000001};
+    for (int j = -40; j <= 40; ++j) {
+        const double e = std::exp2(j / 256.0);
+        double x = e;
+        for (int k = 0; k < 3; ++k) x = std::nextafter(x, 0.0);
+        for (int k = 0; k < 7; ++k, x = std::nextafter(x, 2.0)) xs.push_back(x);  // e − 3 ulp … e + 3 ulp
+        xs.push_back(e * (1.0 + 2e-12));
+        xs.push_back(e * (1.0 - 2e-12));
+        xs.push_back(std::exp2((j + 0.5) / 256.0));
+    }
+    for (double x : xs) {
+        INFO(std::hexfloat << x);
+        CHECK(detail::octaveKey(x) == static_cast<long>(std::floor(256.0 * std::log2(x))));
+    }
+}

@@ -22,32 +22,85 @@ Histogram makeHistogram() {
     return h;
 }
 
-void addTo(Histogram& h, double value, double weight) {
-    const auto it = std::upper_bound(h.edges.begin(), h.edges.end(), value);
-    const long k = std::clamp<long>(static_cast<long>(it - h.edges.begin()) - 1, 0, static_cast<long>(h.fraction.size()) - 1);
-    h.fraction[k] += weight;
+void addTo(Histogram& h, double value, double weight) { h.fraction[detail::histogramBin(h, value)] += weight; }
+
+}  // namespace
+
+// As std::upper_bound finds the bin, but in O(1): the first bin (where a near-isometric map
+// puts nearly all its samples) by one comparison, any other from the one the uniform edges of
+// makeHistogram() give, moved to the exact one.
+long detail::histogramBin(const Histogram& h, double value) {
+    const double* const e = h.edges.data();
+    const long last = static_cast<long>(h.fraction.size()) - 1;
+    if (!(value < e[last])) return last;
+    if (value < e[1]) return 0;
+    long k = std::min(static_cast<long>((value - e[0]) / (e[1] - e[0])), last - 1);
+    while (k < last && !(value < e[k + 1])) ++k;
+    while (k > 0 && value < e[k]) --k;
+    return k;
+}
+
+namespace {
+
+/// |S_u × S_v|, det J_T, and the singular values Γ ≥ γ of J = J_S J_T⁻¹ in closed form: with
+/// the first fundamental form (E, F, G) of J_S and adj(J_T) = [t11 −t01; −t10 t00],
+/// trace(JᵀJ) = Γ² + γ² = (E (t11² + t01²) − 2F (t10 t11 + t00 t01) + G (t00² + t10²)) / det²
+/// and Γγ = |S_u × S_v| / |det|. No branches, so that a loop over many nodes vectorises; a
+/// zero or non-finite det gives values `addTerms` does not read.
+struct StretchTerms {
+    double cross, det, big, small;
+};
+
+inline StretchTerms stretchTerms(double sx, double sy, double sz, double rx, double ry, double rz, double t00,
+                                 double t01, double t10, double t11) {
+    const double E = sx * sx + sy * sy + sz * sz, F = sx * rx + sy * ry + sz * rz, G = rx * rx + ry * ry + rz * rz;
+    const double cx = sy * rz - sz * ry, cy = sz * rx - sx * rz, cz = sx * ry - sy * rx;
+    StretchTerms t;
+    t.cross = std::sqrt(cx * cx + cy * cy + cz * cz);
+    t.det = t00 * t11 - t01 * t10;
+    const double tr = (E * (t11 * t11 + t01 * t01) - 2.0 * F * (t10 * t11 + t00 * t01) + G * (t00 * t00 + t10 * t10)) /
+                      (t.det * t.det);
+    const double sigma = t.cross / std::abs(t.det);
+    const double disc = std::sqrt(std::max(tr * tr / 4.0 - sigma * sigma, 0.0));
+    t.big = std::sqrt(tr / 2.0 + disc);
+    t.small = sigma / t.big;  // Γγ = σ: no cancellation when Γ ≫ γ
+    return t;
+}
+
+/// stretchTerms at n nodes: S holds S_u's x, y, z then S_v's (6 arrays of n), T the texture's
+/// t00, t01, t10, t11 (4 of n); out gets cross, det, big, small (4 of n). The pointers do not
+/// alias (__restrict, which GCC and Clang take in C++): the loop vectorises.
+void stretchTermsGrid(std::size_t n, const double* __restrict S, const double* __restrict T, double* __restrict out) {
+    for (std::size_t k = 0; k < n; ++k) {
+        const StretchTerms t = stretchTerms(S[k], S[n + k], S[2 * n + k], S[3 * n + k], S[4 * n + k], S[5 * n + k], T[k],
+                                            T[n + k], T[2 * n + k], T[3 * n + k]);
+        out[k] = t.cross;
+        out[n + k] = t.det;
+        out[2 * n + k] = t.big;
+        out[3 * n + k] = t.small;
+    }
 }
 
 }  // namespace
 
 void DistortionAccumulator::add(const Eigen::Matrix<double, 3, 2>& JS, const Eigen::Matrix2d& JT, double measure,
                                 double orientation) {
-    const double area3D = JS.col(0).cross(JS.col(1)).norm() * measure;
+    const StretchTerms t = stretchTerms(JS(0, 0), JS(1, 0), JS(2, 0), JS(0, 1), JS(1, 1), JS(2, 1), JT(0, 0), JT(0, 1),
+                                        JT(1, 0), JT(1, 1));
+    addTerms(t.cross, t.det, t.big, t.small, measure, orientation);
+}
+
+void DistortionAccumulator::addTerms(double cross, double det, double big, double small, double measure,
+                                     double orientation) {
+    const double area3D = cross * measure;
     if (!(area3D > 0.0) || !std::isfinite(area3D)) return;  // a pole or a zero-area triangle: no surface to map
-    const double det = JT.determinant();
     if (orientation * det < 0.0) ++foldovers_;
     if (!(std::abs(det) > 0.0) || !std::isfinite(det)) {
         ++degenerate_;
         samples_.push_back({INFINITY, 0.0, area3D, 0.0});
         return;
     }
-    const Eigen::Matrix<double, 3, 2> J = JS * JT.inverse();
-    const Eigen::Matrix2d G = J.transpose() * J;  // eigenvalues Γ², γ²
-    const double tr = G.trace(), dt = std::max(G.determinant(), 0.0);
-    const double disc = std::sqrt(std::max(tr * tr / 4.0 - dt, 0.0));
-    const double big = std::sqrt(tr / 2.0 + disc);
-    const double small = std::sqrt(std::max(tr / 2.0 - disc, 0.0));
-    samples_.push_back({big, small, area3D, std::abs(det) * measure});
+    samples_.push_back({big, big > 0.0 ? small : 0.0, area3D, std::abs(det) * measure});
 }
 
 void DistortionAccumulator::merge(const DistortionAccumulator& o) {
@@ -63,17 +116,19 @@ DistortionMetrics DistortionAccumulator::finish() const {
     m.degenerate = degenerate_;
     m.areaHistogram = makeHistogram();
     m.angleHistogram = makeHistogram();
+    double area3D = 0.0, area2D = 0.0;  // in locals: the loops below keep them in registers
     for (const Sample& s : samples_) {
-        m.area3D += s.area3D;
-        m.area2D += s.area2D;
+        area3D += s.area3D;
+        area2D += s.area2D;
     }
+    m.area3D = area3D;
+    m.area2D = area2D;
     if (samples_.empty() || !(m.area2D > 0.0)) {
         if (!samples_.empty()) m.l2Stretch = m.lInfStretch = m.areaMax = m.angleMax = m.areaMean = m.angleMean = INFINITY;
         return m;
     }
     const double k = std::sqrt(m.area2D / m.area3D);  // Γ_normalised = Γ · k
-    double sumStretch = 0.0, sumArea = 0.0, sumAngle = 0.0, weight = 0.0;
-    m.lInfStretch = m.areaMax = m.angleMax = 0.0;
+    double sumStretch = 0.0, sumArea = 0.0, sumAngle = 0.0, weight = 0.0, bigMax = 0.0, areaMax = 0.0, angleMax = 0.0;
     for (const Sample& s : samples_) {
         const double big = s.big * k, small = s.small * k;
         const double sigma = big * small;
@@ -83,12 +138,15 @@ DistortionMetrics DistortionAccumulator::finish() const {
         sumArea += area * s.area3D;
         sumAngle += angle * s.area3D;
         weight += s.area3D;
-        m.lInfStretch = std::max(m.lInfStretch, big);
-        m.areaMax = std::max(m.areaMax, area);
-        m.angleMax = std::max(m.angleMax, angle);
-        addTo(m.areaHistogram, area, s.area3D / m.area3D);
-        addTo(m.angleHistogram, angle, s.area3D / m.area3D);
+        bigMax = std::max(bigMax, big);
+        areaMax = std::max(areaMax, area);
+        angleMax = std::max(angleMax, angle);
+        addTo(m.areaHistogram, area, s.area3D / area3D);
+        addTo(m.angleHistogram, angle, s.area3D / area3D);
     }
+    m.lInfStretch = bigMax;
+    m.areaMax = areaMax;
+    m.angleMax = angleMax;
     m.l2Stretch = std::sqrt(sumStretch / weight);
     m.areaMean = sumArea / weight;
     m.angleMean = sumAngle / weight;
@@ -138,35 +196,94 @@ std::vector<T> grouped(std::vector<T> items, const KeyOf& keyOf, const Merge& me
 
 }  // namespace
 
+namespace {
+
+// Where x lies within 1/8 octave of 1 (a near-isometric map's σ and Γ/γ nearly always do) the
+// bin [2^(j/256), 2^((j+1)/256)) holding x is found in a table, and taken where x stays
+// 1e-12 of itself clear of both ends — so far beyond log2's rounding (a few 1e-16) that
+// floor(256 · log2 x) gives the same j.
+constexpr int kOctaveReach = 32;  // the table's bins: j = −32 … 31
+
+struct OctaveTable {
+    std::array<double, 2 * kOctaveReach> lo, hi;  // bin j + kOctaveReach: its ends moved 1e-12 inwards
+};
+
+const OctaveTable kOctaves = [] {
+    OctaveTable t;
+    for (int j = -kOctaveReach; j < kOctaveReach; ++j) {
+        t.lo[j + kOctaveReach] = std::exp2(j / 256.0) * (1.0 + 1e-12);
+        t.hi[j + kOctaveReach] = std::exp2((j + 1) / 256.0) * (1.0 - 1e-12);
+    }
+    return t;
+}();
+
+inline long octaveKeyOf(double x) {
+    // (x − 1) · 256 / ln 2 is j to first order, never below it (e^y − 1 ≥ y): the bin is the
+    // guess's or one or two below it.
+    const double guess = (x - 1.0) * (256.0 / M_LN2);
+    if (guess > -kOctaveReach + 3 && guess < kOctaveReach) {
+        const int g = static_cast<int>(std::floor(guess)) + kOctaveReach;
+        for (int j = g; j >= g - 2; --j)
+            if (x > kOctaves.lo[j] && x < kOctaves.hi[j]) return j - kOctaveReach;
+    }
+    return static_cast<long>(std::floor(256.0 * std::log2(x)));
+}
+
+}  // namespace
+
+long detail::octaveKey(double x) { return octaveKeyOf(x); }
+
 DistortionSummary::DistortionSummary(const DistortionAccumulator& acc) {
     samples_ = static_cast<long>(acc.samples_.size());
     foldovers_ = acc.foldovers_;
     degenerate_ = acc.degenerate_;
     Histogram angles = makeHistogram();
-    std::vector<Bin> raw;
-    raw.reserve(acc.samples_.size());
-    std::vector<std::pair<long, double>> rawAngles;
-    rawAngles.reserve(acc.samples_.size());
+    // Written in place field by field: a braced temporary pushed back is stored in parts and
+    // read back whole, which the processor cannot forward (a stall per sample).
+    std::vector<Bin> raw(acc.samples_.size());
+    std::vector<std::pair<long, double>> rawAngles(acc.samples_.size());
+    std::size_t used = 0;
+    // The sums in locals (members would go through memory on every sample, behind the vectors'
+    // stores), added in the samples' order.
+    double area3D = 0, area2D = 0, stretch = 0, angleSum = 0, bigMax = 0, angleMax = 0;
+    double sigmaMin = INFINITY, sigmaMax = 0;
+    bool infinite = false;
     for (const auto& s : acc.samples_) {
-        area3D_ += s.area3D;
-        area2D_ += s.area2D;
+        area3D += s.area3D;
+        area2D += s.area2D;
         const double sigma = s.big * s.small;
         if (!(std::isfinite(sigma) && sigma > 0.0)) {
-            infinite_ = true;
+            infinite = true;
             continue;
         }
         const double angle = s.big / s.small;
-        stretch_ += 0.5 * (s.big * s.big + s.small * s.small) * s.area3D;
-        angle_ += angle * s.area3D;
-        bigMax_ = std::max(bigMax_, s.big);
-        angleMax_ = std::max(angleMax_, angle);
+        stretch += 0.5 * (s.big * s.big + s.small * s.small) * s.area3D;
+        angleSum += angle * s.area3D;
+        bigMax = std::max(bigMax, s.big);
+        angleMax = std::max(angleMax, angle);
         addTo(angles, angle, s.area3D);
-        sigmaMin_ = std::min(sigmaMin_, sigma);
-        sigmaMax_ = std::max(sigmaMax_, sigma);
-        raw.push_back({static_cast<long>(std::floor(256.0 * std::log2(sigma))), s.area3D, sigma * s.area3D,
-                       s.area3D / sigma});
-        rawAngles.emplace_back(static_cast<long>(std::floor(256.0 * std::log2(angle))), s.area3D);
+        sigmaMin = std::min(sigmaMin, sigma);
+        sigmaMax = std::max(sigmaMax, sigma);
+        Bin& b = raw[used];
+        b.key = octaveKeyOf(sigma);
+        b.area3D = s.area3D;
+        b.sigmaArea = sigma * s.area3D;
+        b.areaOverSigma = s.area3D / sigma;
+        rawAngles[used].first = octaveKeyOf(angle);
+        rawAngles[used].second = s.area3D;
+        ++used;
     }
+    raw.resize(used);
+    rawAngles.resize(used);
+    area3D_ = area3D;
+    area2D_ = area2D;
+    stretch_ = stretch;
+    angle_ = angleSum;
+    bigMax_ = bigMax;
+    angleMax_ = angleMax;
+    sigmaMin_ = sigmaMin;
+    sigmaMax_ = sigmaMax;
+    infinite_ = infinite;
     angleWeights_ = angles.fraction;
     angleBins_ = grouped(
         std::move(rawAngles), [](const std::pair<long, double>& a) { return a.first; },
@@ -284,14 +401,31 @@ void accumulateContinuous(const Patch& patch, const NurbsSurfaceT<2>& texture, D
     const std::size_t nu = un.size();
     const std::vector<char> inside = insideTrimGrid(polys, un, vn);
     acc.reserve(static_cast<std::size_t>(std::count(inside.begin(), inside.end(), 1)));
-    std::vector<Eigen::Matrix<double, 3, 2>> JS(inside.size());
-    std::vector<Eigen::Matrix2d> JT(inside.size());
+    // The Jacobians' entries by node, one array each, and their terms in one loop over the grid
+    // that the compiler vectorises; the samples then added in the order of the cells.
+    const std::size_t n = inside.size();
+    std::vector<double> J(10 * n);
+    double* const S = J.data();
+    double* const T = S + 6 * n;
     detail::forEachJacobian(s, detail::gridBasis(s.knotsU, s.orderU, s.countU, un),
                             detail::gridBasis(s.knotsV, s.orderV, s.countV, vn), inside,
-                            [&](std::size_t k, const Eigen::Vector3d& du, const Eigen::Vector3d& dv) { JS[k] << du, dv; });
+                            [&](std::size_t k, const Eigen::Vector3d& du, const Eigen::Vector3d& dv) {
+                                for (int c = 0; c < 3; ++c) {
+                                    S[c * n + k] = du[c];
+                                    S[(3 + c) * n + k] = dv[c];
+                                }
+                            });
     detail::forEachJacobian(texture, detail::gridBasis(texture.knotsU, texture.orderU, texture.countU, un),
                             detail::gridBasis(texture.knotsV, texture.orderV, texture.countV, vn), inside,
-                            [&](std::size_t k, const Eigen::Vector2d& du, const Eigen::Vector2d& dv) { JT[k] << du, dv; });
+                            [&](std::size_t k, const Eigen::Vector2d& du, const Eigen::Vector2d& dv) {
+                                T[k] = du[0];       // t00
+                                T[n + k] = dv[0];   // t01
+                                T[2 * n + k] = du[1];  // t10
+                                T[3 * n + k] = dv[1];  // t11
+                            });
+    std::vector<double> terms(4 * n);
+    stretchTermsGrid(n, S, T, terms.data());
+    const double *const cross = terms.data(), *const det = cross + n, *const big = det + n, *const small = big + n;
     for (std::size_t b = 0; b + 1 < ev.size(); ++b)
         for (std::size_t a = 0; a + 1 < eu.size(); ++a) {
             const double hu = eu[a + 1] - eu[a], hv = ev[b + 1] - ev[b];
@@ -299,7 +433,7 @@ void accumulateContinuous(const Patch& patch, const NurbsSurfaceT<2>& texture, D
                 for (int i = 0; i < 3; ++i) {
                     const std::size_t k = (b * 3 + j) * nu + a * 3 + i;
                     if (!inside[k]) continue;
-                    acc.add(JS[k], JT[k], gw[i] * gw[j] * hu * hv, orientation);
+                    acc.addTerms(cross[k], det[k], big[k], small[k], gw[i] * gw[j] * hu * hv, orientation);
                 }
         }
 }

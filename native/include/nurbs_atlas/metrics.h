@@ -56,6 +56,9 @@ public:
 
 private:
     friend class DistortionSummary;
+    friend void accumulateContinuous(const Patch&, const NurbsSurfaceT<2>&, DistortionAccumulator&, int, double);
+    /// A sample from the terms `add` computes from its Jacobians (metrics.cpp: `stretchTerms`).
+    void addTerms(double cross, double det, double big, double small, double measure, double orientation);
     struct Sample {
         double big, small, area3D, area2D;
     };
@@ -105,6 +108,14 @@ private:
     long samples_ = 0, foldovers_ = 0, degenerate_ = 0;
     bool infinite_ = false;    ///< a sample without texture area (σ infinite)
 };
+
+namespace detail {
+/// The bin of `value` in `h`: the last edge at or below it; the first bin below the first
+/// edge, the last for infinity and NaN.
+long histogramBin(const Histogram& h, double value);
+/// floor(256 · log2 x) for a finite x > 0, equal to what std::log2 gives: the summary's bin of x.
+long octaveKey(double x);
+}  // namespace detail
 
 class JsonWriter;
 /// The metrics as one JSON object (the same field names in every report).

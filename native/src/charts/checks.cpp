@@ -409,7 +409,6 @@ std::vector<std::pair<int, int>> ChartChecks::overlapping(const std::vector<Text
                                                         const std::vector<std::pair<int, int>>& candidates,
                                                         std::size_t limit, const std::vector<char>* active) const {
     const std::vector<char>& sewn = active ? *active : rigid_.active;
-    const SeamGraph& g = in_.g;
     std::vector<int> patches;
     for (const auto& [p, q] : candidates) patches.insert(patches.end(), {p, q});
     std::sort(patches.begin(), patches.end());
