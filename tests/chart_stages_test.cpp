@@ -167,6 +167,10 @@ TEST_CASE("checks: outlines that overlap count, outlines that touch along a seam
     const std::vector<TextureSurface> moved = {rigid.local[0], scaledTexture(m.patches[1], 1.0, -0.25)};
     CHECK(checks.overlapping(moved, pair) == pair);
     CHECK(checks.overlapsWithin(moved, {{0, 1}}) == pair);
+    // A quarter of the smaller square overlaps: an overlap where a fifth is allowed, none
+    // where three tenths are (the growing trials' gross test before relaxing).
+    CHECK(checks.overlapping(moved, pair, 1, &rigid.active, 0.2) == pair);
+    CHECK(checks.overlapping(moved, pair, 1, &rigid.active, 0.3).empty());
     // Apart: their boxes do not meet.
     const std::vector<TextureSurface> apart = {rigid.local[0], scaledTexture(m.patches[1], 1.0, 0.5)};
     CHECK(checks.overlapping(apart, pair).empty());

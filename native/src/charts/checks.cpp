@@ -407,8 +407,9 @@ double ChartChecks::band(const std::vector<TextureSurface>& tex, int p, int q, c
 
 std::vector<std::pair<int, int>> ChartChecks::overlapping(const std::vector<TextureSurface>& tex,
                                                         const std::vector<std::pair<int, int>>& candidates,
-                                                        std::size_t limit, const std::vector<char>* active) const {
+                                                        std::size_t limit, const std::vector<char>* active, double share) const {
     const std::vector<char>& sewn = active ? *active : rigid_.active;
+    const double allowedShare = share < 0.0 ? in_.opt.overlapTolerance : share;
     std::vector<int> patches;
     for (const auto& [p, q] : candidates) patches.insert(patches.end(), {p, q});
     std::sort(patches.begin(), patches.end());
@@ -448,7 +449,7 @@ std::vector<std::pair<int, int>> ChartChecks::overlapping(const std::vector<Text
             const auto [p, q] = candidates[k];
             const auto i = at(p), j = at(q);
             if (!box[i].overlaps(box[j])) return;
-            const double allowed = in_.opt.overlapTolerance * std::min(area[i], area[j]);
+            const double allowed = allowedShare * std::min(area[i], area[j]);
             bad[k] = intersectionArea(region[i], region[j], band(tex, p, q, sewn), allowed) > allowed;
         });
         for (std::size_t k = from; k < to && out.size() < limit; ++k)

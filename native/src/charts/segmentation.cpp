@@ -20,6 +20,11 @@ constexpr int kTrialRounds = 10;
 constexpr double kRankTie = 1e-5;
 /// How many sewn seams around the seams a growing trial sews its relaxation reaches.
 constexpr std::size_t kWindow = 2;
+/// A join whose rigid move lays a patch of its window over another of the two charts by more
+/// than this share of the smaller one's area fails before its relaxation: relaxing moves the
+/// window's patches by about the seam's gaps and keeps them near their flattened shapes, so it
+/// does not clear an overlap of that size (the overlap test after it allows 1e-5).
+constexpr double kGrossOverlap = 0.3;
 /// The tolerances growing passes through below the threshold, a 1-2-5 series: charts grow
 /// at each in turn, then at the threshold itself.
 constexpr double kLadder[] = {0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0};
@@ -335,9 +340,12 @@ private:
         t.deps.erase(std::unique(t.deps.begin(), t.deps.end()), t.deps.end());
         // What lies outside the window only moves rigidly with chart Y: where such a patch of
         // Y overlaps one of X outside the window, nothing the trial does mends it, and it
-        // fails now (the same verdict as after its relaxation, without it).
+        // fails now (the same verdict as after its relaxation, without it). So does a join
+        // whose move lays a window patch far over another (kGrossOverlap).
         if (X != Y && in_.opt.removeOverlaps) {
             t.overlaps = overlapsNear(t.grp, inWindow, Y, Pairs::Fixed, failed_[t.k], s);
+            if (t.overlaps.empty())
+                t.overlaps = overlapsNear(t.grp, inWindow, Y, Pairs::Window, failed_[t.k], s, kGrossOverlap);
             if (!t.overlaps.empty()) {
                 t.ok = false;
                 t.least = std::numeric_limits<double>::infinity();
@@ -461,11 +469,13 @@ private:
     /// of `grp` (the charts X and Y) that the trial may have moved against it, or none (the
     /// control points' box of a texture holds it, so only pairs whose boxes meet are
     /// outlined). The pairs that overlapped in the seam's last failed trial are tested first.
-    /// `which`: the pairs with a window patch (after the relaxation), or those of Y outside the
-    /// window with X outside it, which only Y's rigid move changes (before it: a join, X ≠ Y).
+    /// `which`: the pairs with a window patch, or those of Y outside the window with X outside
+    /// it, which only Y's rigid move changes (a join, X ≠ Y). `share`: the overlap allowed (as
+    /// ChartChecks::overlapping).
     enum class Pairs { Window, Fixed };
     std::vector<std::pair<int, int>> overlapsNear(const std::vector<int>& grp, const std::vector<char>& window, int Y,
-                                                  Pairs which, const Failed& last, const Slot& s) const {
+                                                  Pairs which, const Failed& last, const Slot& s,
+                                                  double share = -1.0) const {
         const std::vector<TextureSurface>& grown = s.grown;
         const int m = static_cast<int>(grp.size());
         std::vector<Box2> hull(m);
@@ -492,7 +502,7 @@ private:
                 return (o[0] == pq.first && o[1] == pq.second) || (o[0] == pq.second && o[1] == pq.first);
             });
         });
-        return checks_.overlapping(grown, pairs, 1, &s.active);
+        return checks_.overlapping(grown, pairs, 1, &s.active, share);
     }
 
     const ChartInputs& in_;

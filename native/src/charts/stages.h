@@ -195,11 +195,13 @@ public:
     /// one seam within the band of their widest sewn gap. Only the candidates are outlined.
     /// With `limit`, only the first `limit` overlapping candidates (in their order) are
     /// sought, and only the patches of the candidates tested before they are found outlined.
-    /// `active`: the sewn springs (those of the rigid placement where not given).
+    /// `active`: the sewn springs (those of the rigid placement where not given). `share`: the
+    /// overlap allowed, a share of the smaller patch's area (below 0: the options'
+    /// overlapTolerance).
     std::vector<std::pair<int, int>> overlapping(const std::vector<TextureSurface>& tex,
                                                  const std::vector<std::pair<int, int>>& candidates,
                                                  std::size_t limit = std::numeric_limits<std::size_t>::max(),
-                                                 const std::vector<char>* active = nullptr) const;
+                                                 const std::vector<char>* active = nullptr, double share = -1.0) const;
     /// Pairs of one chart whose outlines overlap in `tex`; only the given charts are measured.
     std::vector<std::pair<int, int>> overlapsWithin(const std::vector<TextureSurface>& tex,
                                                     const std::vector<std::vector<int>>& charts) const;
