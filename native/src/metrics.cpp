@@ -238,12 +238,21 @@ DistortionSummary::DistortionSummary(const DistortionAccumulator& acc) {
     foldovers_ = acc.foldovers_;
     degenerate_ = acc.degenerate_;
     Histogram angles = makeHistogram();
-    // Written in place field by field: a braced temporary pushed back is stored in parts and
-    // read back whole, which the processor cannot forward (a stall per sample).
-    std::vector<Bin> raw(acc.samples_.size());
-    std::vector<std::pair<long, double>> rawAngles(acc.samples_.size());
-    std::size_t used = 0;
-    // The sums in locals (members would go through memory on every sample, behind the vectors'
+    // The bins within octaveKey's table (nearly every sample of a near-isometric map) are
+    // summed in place, in the samples' order as grouped() would; the few others are collected
+    // and grouped, then the two joined in key order. A sum starting from 0 is bit for bit one
+    // starting from the first sample.
+    struct Dense {
+        double area3D = 0, sigmaArea = 0, areaOverSigma = 0;
+        bool used = false;
+    };
+    std::array<Dense, 2 * kOctaveReach> dense{};
+    std::array<double, 2 * kOctaveReach> denseAngle{};
+    std::array<bool, 2 * kOctaveReach> denseAngleUsed{};
+    auto inTable = [](long key) { return key >= -kOctaveReach && key < kOctaveReach; };
+    std::vector<Bin> raw;
+    std::vector<std::pair<long, double>> rawAngles;
+    // The sums in locals (members would go through memory on every sample, behind the tables'
     // stores), added in the samples' order.
     double area3D = 0, area2D = 0, stretch = 0, angleSum = 0, bigMax = 0, angleMax = 0;
     double sigmaMin = INFINITY, sigmaMax = 0;
@@ -264,17 +273,23 @@ DistortionSummary::DistortionSummary(const DistortionAccumulator& acc) {
         addTo(angles, angle, s.area3D);
         sigmaMin = std::min(sigmaMin, sigma);
         sigmaMax = std::max(sigmaMax, sigma);
-        Bin& b = raw[used];
-        b.key = octaveKeyOf(sigma);
-        b.area3D = s.area3D;
-        b.sigmaArea = sigma * s.area3D;
-        b.areaOverSigma = s.area3D / sigma;
-        rawAngles[used].first = octaveKeyOf(angle);
-        rawAngles[used].second = s.area3D;
-        ++used;
+        const long key = octaveKeyOf(sigma), angleKey = octaveKeyOf(angle);
+        if (inTable(key)) {
+            Dense& d = dense[static_cast<std::size_t>(key + kOctaveReach)];
+            d.area3D += s.area3D;
+            d.sigmaArea += sigma * s.area3D;
+            d.areaOverSigma += s.area3D / sigma;
+            d.used = true;
+        } else {
+            raw.push_back({key, s.area3D, sigma * s.area3D, s.area3D / sigma});
+        }
+        if (inTable(angleKey)) {
+            denseAngle[static_cast<std::size_t>(angleKey + kOctaveReach)] += s.area3D;
+            denseAngleUsed[static_cast<std::size_t>(angleKey + kOctaveReach)] = true;
+        } else {
+            rawAngles.emplace_back(angleKey, s.area3D);
+        }
     }
-    raw.resize(used);
-    rawAngles.resize(used);
     area3D_ = area3D;
     area2D_ = area2D;
     stretch_ = stretch;
@@ -285,16 +300,28 @@ DistortionSummary::DistortionSummary(const DistortionAccumulator& acc) {
     sigmaMax_ = sigmaMax;
     infinite_ = infinite;
     angleWeights_ = angles.fraction;
-    angleBins_ = grouped(
+    std::vector<std::pair<long, double>> outside = grouped(
         std::move(rawAngles), [](const std::pair<long, double>& a) { return a.first; },
         [](std::pair<long, double>& into, const std::pair<long, double>& a) { into.second += a.second; });
-    bins_ = grouped(
+    auto split = std::partition_point(outside.begin(), outside.end(), [](const auto& a) { return a.first < 0; });
+    angleBins_.assign(outside.begin(), split);
+    for (int j = 0; j < 2 * kOctaveReach; ++j)
+        if (denseAngleUsed[static_cast<std::size_t>(j)]) angleBins_.emplace_back(j - kOctaveReach, denseAngle[static_cast<std::size_t>(j)]);
+    angleBins_.insert(angleBins_.end(), split, outside.end());
+    std::vector<Bin> outsideBins = grouped(
         std::move(raw), [](const Bin& b) { return b.key; },
         [](Bin& into, const Bin& b) {
             into.area3D += b.area3D;
             into.sigmaArea += b.sigmaArea;
             into.areaOverSigma += b.areaOverSigma;
         });
+    auto at = std::partition_point(outsideBins.begin(), outsideBins.end(), [](const Bin& b) { return b.key < 0; });
+    bins_.assign(outsideBins.begin(), at);
+    for (int j = 0; j < 2 * kOctaveReach; ++j) {
+        const Dense& d = dense[static_cast<std::size_t>(j)];
+        if (d.used) bins_.push_back({j - kOctaveReach, d.area3D, d.sigmaArea, d.areaOverSigma});
+    }
+    bins_.insert(bins_.end(), at, outsideBins.end());
 }
 
 void DistortionSummary::merge(const DistortionSummary& o) {
