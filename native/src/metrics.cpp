@@ -229,6 +229,17 @@ inline long octaveKeyOf(double x) {
     return static_cast<long>(std::floor(256.0 * std::log2(x)));
 }
 
+/// The bins grouped outside octaveKey's table (keys below and above it, ascending) with the
+/// table's own in key order between them: `fromTable(j, out)` appends table bin j if it holds any.
+template <class T, class KeyOf, class FromTable>
+std::vector<T> withTable(const std::vector<T>& outside, const KeyOf& keyOf, const FromTable& fromTable) {
+    const auto split = std::partition_point(outside.begin(), outside.end(), [&](const T& t) { return keyOf(t) < 0; });
+    std::vector<T> out(outside.begin(), split);
+    for (int j = 0; j < 2 * kOctaveReach; ++j) fromTable(j, out);
+    out.insert(out.end(), split, outside.end());
+    return out;
+}
+
 }  // namespace
 
 long detail::octaveKey(double x) { return octaveKeyOf(x); }
@@ -242,14 +253,12 @@ DistortionSummary::DistortionSummary(const DistortionAccumulator& acc) {
     // summed in place, in the samples' order as grouped() would; the few others are collected
     // and grouped, then the two joined in key order. A sum starting from 0 is bit for bit one
     // starting from the first sample.
-    struct Dense {
-        double area3D = 0, sigmaArea = 0, areaOverSigma = 0;
-        bool used = false;
-    };
-    std::array<Dense, 2 * kOctaveReach> dense{};
+    // A table bin holds a sample where its area is positive (every sample's is).
+    std::array<Bin, 2 * kOctaveReach> dense{};
     std::array<double, 2 * kOctaveReach> denseAngle{};
-    std::array<bool, 2 * kOctaveReach> denseAngleUsed{};
     auto inTable = [](long key) { return key >= -kOctaveReach && key < kOctaveReach; };
+    auto angleKeyOf = [](const std::pair<long, double>& a) { return a.first; };
+    auto binKeyOf = [](const Bin& b) { return b.key; };
     std::vector<Bin> raw;
     std::vector<std::pair<long, double>> rawAngles;
     // The sums in locals (members would go through memory on every sample, behind the tables'
@@ -275,17 +284,15 @@ DistortionSummary::DistortionSummary(const DistortionAccumulator& acc) {
         sigmaMax = std::max(sigmaMax, sigma);
         const long key = octaveKeyOf(sigma), angleKey = octaveKeyOf(angle);
         if (inTable(key)) {
-            Dense& d = dense[static_cast<std::size_t>(key + kOctaveReach)];
+            Bin& d = dense[static_cast<std::size_t>(key + kOctaveReach)];
             d.area3D += s.area3D;
             d.sigmaArea += sigma * s.area3D;
             d.areaOverSigma += s.area3D / sigma;
-            d.used = true;
         } else {
             raw.push_back({key, s.area3D, sigma * s.area3D, s.area3D / sigma});
         }
         if (inTable(angleKey)) {
             denseAngle[static_cast<std::size_t>(angleKey + kOctaveReach)] += s.area3D;
-            denseAngleUsed[static_cast<std::size_t>(angleKey + kOctaveReach)] = true;
         } else {
             rawAngles.emplace_back(angleKey, s.area3D);
         }
@@ -300,28 +307,25 @@ DistortionSummary::DistortionSummary(const DistortionAccumulator& acc) {
     sigmaMax_ = sigmaMax;
     infinite_ = infinite;
     angleWeights_ = angles.fraction;
-    std::vector<std::pair<long, double>> outside = grouped(
-        std::move(rawAngles), [](const std::pair<long, double>& a) { return a.first; },
-        [](std::pair<long, double>& into, const std::pair<long, double>& a) { into.second += a.second; });
-    auto split = std::partition_point(outside.begin(), outside.end(), [](const auto& a) { return a.first < 0; });
-    angleBins_.assign(outside.begin(), split);
-    for (int j = 0; j < 2 * kOctaveReach; ++j)
-        if (denseAngleUsed[static_cast<std::size_t>(j)]) angleBins_.emplace_back(j - kOctaveReach, denseAngle[static_cast<std::size_t>(j)]);
-    angleBins_.insert(angleBins_.end(), split, outside.end());
-    std::vector<Bin> outsideBins = grouped(
-        std::move(raw), [](const Bin& b) { return b.key; },
-        [](Bin& into, const Bin& b) {
-            into.area3D += b.area3D;
-            into.sigmaArea += b.sigmaArea;
-            into.areaOverSigma += b.areaOverSigma;
-        });
-    auto at = std::partition_point(outsideBins.begin(), outsideBins.end(), [](const Bin& b) { return b.key < 0; });
-    bins_.assign(outsideBins.begin(), at);
-    for (int j = 0; j < 2 * kOctaveReach; ++j) {
-        const Dense& d = dense[static_cast<std::size_t>(j)];
-        if (d.used) bins_.push_back({j - kOctaveReach, d.area3D, d.sigmaArea, d.areaOverSigma});
-    }
-    bins_.insert(bins_.end(), at, outsideBins.end());
+    angleBins_ = withTable(grouped(std::move(rawAngles), angleKeyOf,
+                                   [](std::pair<long, double>& into, const std::pair<long, double>& a) {
+                                       into.second += a.second;
+                                   }),
+                           angleKeyOf, [&](int j, std::vector<std::pair<long, double>>& out) {
+                               if (denseAngle[static_cast<std::size_t>(j)] > 0.0)
+                                   out.emplace_back(j - kOctaveReach, denseAngle[static_cast<std::size_t>(j)]);
+                           });
+    bins_ = withTable(grouped(std::move(raw), binKeyOf,
+                              [](Bin& into, const Bin& b) {
+                                  into.area3D += b.area3D;
+                                  into.sigmaArea += b.sigmaArea;
+                                  into.areaOverSigma += b.areaOverSigma;
+                              }),
+                      binKeyOf, [&](int j, std::vector<Bin>& out) {
+                          Bin d = dense[static_cast<std::size_t>(j)];
+                          d.key = j - kOctaveReach;
+                          if (d.area3D > 0.0) out.push_back(d);
+                      });
 }
 
 void DistortionSummary::merge(const DistortionSummary& o) {
